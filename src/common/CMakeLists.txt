@@ -1,0 +1,3 @@
+# Plain data types shared by the encoder, the glTF layer and the tools (header-only).
+add_library(tdct_common INTERFACE)
+target_include_directories(tdct_common INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/..)
