@@ -1,0 +1,66 @@
+// A small glTF 2.0 document layer: the JSON is kept verbatim (nlohmann::json), so everything the
+// tools do not touch (materials, skins, extras, unknown extensions) is written back unchanged.
+// Only buffers and bufferViews are re-laid-out on save.
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace tdct::gltf {
+
+// Every problem with input files or with writing outputs. The message names the file and the problem.
+class Error : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct Document {
+  nlohmann::json json;                        // the glTF JSON, verbatim
+  std::vector<std::vector<uint8_t>> buffers;  // buffers[i] holds json["buffers"][i]'s bytes
+  std::string base_dir;                       // directory that relative URIs resolve against
+  bool was_glb = false;
+};
+
+// Loads a .glb or .gltf (base64 data URIs, external files relative to the file, the GLB BIN chunk).
+// Validates the container, buffers, bufferViews and accessor ranges; throws Error on any problem.
+Document load(const std::string& path);
+
+// Same as load() on bytes already in memory. `source_name` only appears in error messages;
+// `base_dir` resolves external buffer URIs. GLB is recognised by its magic.
+Document parse(const uint8_t* data, size_t size, const std::string& base_dir,
+               const std::string& source_name);
+
+struct SaveOptions {
+  // For .gltf outputs: embed the buffer as a base64 data URI instead of writing `<stem>.bin`.
+  bool embed_buffer = false;
+  // The file the document was loaded from; save() refuses to overwrite it (and its .bin).
+  std::string input_path;
+};
+
+// Writes `path` as .glb (when it ends in ".glb", case-insensitive) or as .gltf with one external
+// `<stem>.bin` next to it (or an embedded buffer). All buffers are merged into one buffer 0 with every
+// bufferView 4-byte aligned. Each file is written atomically (temp file in the same directory, fsync,
+// rename); on failure the temp file is removed and Error is thrown.
+void save(const Document& doc, const std::string& path, const SaveOptions& options = {});
+
+// The .glb bytes save() would write for `doc`.
+std::vector<uint8_t> to_glb_bytes(const Document& doc);
+
+// Appends `bytes` bytes to buffer 0 (creating it if needed) at a 4-byte aligned offset and adds a
+// bufferView for them. Returns the new bufferView index.
+int add_buffer_view(Document& doc, const void* data, size_t bytes);
+
+// Drops every bufferView that no JSON field named "bufferView" refers to (accessors, sparse
+// accessors, images, extensions such as KHR_draco_mesh_compression, anywhere in the JSON), renumbers
+// the references, and rebuilds the data as one buffer 0 that holds only the remaining views.
+void compact(Document& doc);
+
+// Merges all buffers into one buffer 0 holding exactly the bufferViews' bytes, each 4-byte aligned,
+// and rewrites bufferView.buffer/byteOffset. Used by save() and compact().
+void merge_buffers(Document& doc);
+
+}  // namespace tdct::gltf

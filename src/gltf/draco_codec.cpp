@@ -1,0 +1,176 @@
+#include "gltf/draco_codec.h"
+
+#include <memory>
+
+#include <draco/compression/config/compression_shared.h>
+#include <draco/compression/decode.h>
+#include <draco/compression/encode.h>
+#include <draco/compression/mesh/mesh_edgebreaker_encoder.h>
+#include <draco/mesh/mesh.h>
+
+#include "gltf/document.h"
+
+namespace tdct::gltf {
+namespace {
+
+bool starts_with(const std::string& text, const char* prefix) { return text.rfind(prefix, 0) == 0; }
+
+draco::GeometryAttribute::Type draco_type(const std::string& gltf_name) {
+  if (gltf_name == "POSITION") return draco::GeometryAttribute::POSITION;
+  if (gltf_name == "NORMAL") return draco::GeometryAttribute::NORMAL;
+  if (starts_with(gltf_name, "TEXCOORD_")) return draco::GeometryAttribute::TEX_COORD;
+  if (starts_with(gltf_name, "COLOR_")) return draco::GeometryAttribute::COLOR;
+  return draco::GeometryAttribute::GENERIC;
+}
+
+int quantization_bits(const std::string& gltf_name, const DracoSettings& settings) {
+  switch (draco_type(gltf_name)) {
+    case draco::GeometryAttribute::POSITION: return settings.position_bits;
+    case draco::GeometryAttribute::NORMAL: return settings.normal_bits;
+    case draco::GeometryAttribute::TEX_COORD: return settings.texcoord_bits;
+    default: return settings.generic_bits;
+  }
+}
+
+// Joint indices must stay exact integers; everything else is float (quantized by Draco).
+bool is_integer_attribute(const std::string& gltf_name) { return starts_with(gltf_name, "JOINTS_"); }
+
+template <typename T>
+void set_values(draco::PointAttribute& attribute, const DracoInput::Attribute& source, uint32_t vertex_count) {
+  const size_t components = size_t(source.components);
+  std::vector<T> value(components);
+  for (uint32_t v = 0; v < vertex_count; ++v) {
+    for (size_t c = 0; c < components; ++c) value[c] = T(source.values[v * components + c]);
+    attribute.SetAttributeValue(draco::AttributeValueIndex(v), value.data());
+  }
+}
+
+void check_input(const DracoInput& input) {
+  if (input.vertex_count == 0 || input.indices.empty() || input.indices.size() % 3)
+    throw Error("encode_draco: need vertices and a non-empty triangle list");
+  for (uint32_t index : input.indices)
+    if (index >= input.vertex_count)
+      throw Error("encode_draco: index " + std::to_string(index) + " >= vertex count " +
+                  std::to_string(input.vertex_count));
+  bool has_position = false;
+  for (const auto& attribute : input.attributes) {
+    if (attribute.components < 1 || attribute.components > 4 ||
+        attribute.values.size() != size_t(input.vertex_count) * size_t(attribute.components))
+      throw Error("encode_draco: attribute " + attribute.gltf_name + " has the wrong size");
+    has_position |= attribute.gltf_name == "POSITION" && attribute.components == 3;
+  }
+  if (!has_position) throw Error("encode_draco: a 3-component POSITION attribute is required");
+}
+
+// One Draco point per input vertex, identity mapping, no deduplication (see the header).
+std::unique_ptr<draco::Mesh> build_mesh(const DracoInput& input, std::map<std::string, int>& attribute_index) {
+  auto mesh = std::make_unique<draco::Mesh>();
+  mesh->set_num_points(input.vertex_count);
+  for (size_t i = 0; i < input.indices.size(); i += 3)
+    mesh->AddFace({draco::PointIndex(input.indices[i]), draco::PointIndex(input.indices[i + 1]),
+                   draco::PointIndex(input.indices[i + 2])});
+  for (const auto& source : input.attributes) {
+    const bool integer = is_integer_attribute(source.gltf_name);
+    const draco::DataType data_type = integer ? draco::DT_UINT16 : draco::DT_FLOAT32;
+    draco::GeometryAttribute geometry;
+    geometry.Init(draco_type(source.gltf_name), nullptr, uint8_t(source.components), data_type, false,
+                  int64_t(draco::DataTypeLength(data_type)) * source.components, 0);
+    const int id = mesh->AddAttribute(geometry, /*identity_mapping=*/true, input.vertex_count);
+    if (id < 0) throw Error("encode_draco: Draco rejected attribute " + source.gltf_name);
+    if (integer) set_values<uint16_t>(*mesh->attribute(id), source, input.vertex_count);
+    else set_values<float>(*mesh->attribute(id), source, input.vertex_count);
+    attribute_index[source.gltf_name] = id;
+  }
+  return mesh;
+}
+
+std::unique_ptr<draco::Mesh> decode_mesh(const uint8_t* data, size_t size) {
+  draco::DecoderBuffer buffer;
+  buffer.Init(reinterpret_cast<const char*>(data), size);
+  draco::Decoder decoder;
+  auto decoded = decoder.DecodeMeshFromBuffer(&buffer);
+  if (!decoded.ok()) throw Error("Draco stream cannot be decoded: " + decoded.status().error_msg_string());
+  std::unique_ptr<draco::Mesh> mesh = std::move(decoded).value();
+  if (!mesh || mesh->num_points() == 0) throw Error("Draco stream holds no mesh");
+  return mesh;
+}
+
+std::vector<float> point_values(const draco::PointAttribute& attribute, uint32_t point_count) {
+  const int components = attribute.num_components();
+  std::vector<float> values(size_t(point_count) * size_t(components));
+  for (uint32_t p = 0; p < point_count; ++p)
+    if (!attribute.ConvertValue<float>(attribute.mapped_index(draco::PointIndex(p)), int8_t(components),
+                                       &values[size_t(p) * size_t(components)]))
+      throw Error("Draco attribute " + std::to_string(attribute.unique_id()) + " cannot be read as float");
+  return values;
+}
+
+std::vector<uint32_t> triangle_list(const draco::Mesh& mesh) {
+  std::vector<uint32_t> indices;
+  indices.reserve(size_t(mesh.num_faces()) * 3);
+  for (draco::FaceIndex f(0); f < mesh.num_faces(); ++f)
+    for (draco::PointIndex p : mesh.face(f)) indices.push_back(p.value());
+  return indices;
+}
+
+}  // namespace
+
+DracoOutput encode_draco(const DracoInput& input, const DracoSettings& settings) {
+  check_input(input);
+  std::map<std::string, int> attribute_index;
+  const std::unique_ptr<draco::Mesh> mesh = build_mesh(input, attribute_index);
+
+  draco::EncoderOptions options = draco::EncoderOptions::CreateDefaultOptions();
+  options.SetSpeed(settings.encode_speed, settings.decode_speed);
+  options.SetGlobalInt("edgebreaker_method", draco::MESH_EDGEBREAKER_VALENCE_ENCODING);
+  for (const auto& [name, id] : attribute_index) {
+    const int bits = quantization_bits(name, settings);
+    if (bits > 0 && !is_integer_attribute(name)) options.SetAttributeInt(id, "quantization_bits", bits);
+  }
+  // The encoder is used directly (not draco::Encoder) to reach its attribute encoding data below.
+  draco::MeshEdgebreakerEncoder encoder;
+  encoder.SetMesh(*mesh);
+  draco::EncoderBuffer buffer;
+  const draco::Status status = encoder.Encode(options, &buffer);
+  if (!status.ok()) throw Error("Draco encoding failed: " + status.error_msg_string());
+
+  DracoOutput out;
+  out.bytes.assign(buffer.data(), buffer.data() + buffer.size());
+  for (const auto& [name, id] : attribute_index) out.attribute_ids[name] = int(mesh->attribute(id)->unique_id());
+
+  const std::unique_ptr<draco::Mesh> decoded = decode_mesh(out.bytes.data(), out.bytes.size());
+  out.decoded_vertex_count = decoded->num_points();
+  out.decoded_indices = triangle_list(*decoded);
+  const draco::PointAttribute* position =
+      decoded->GetAttributeByUniqueId(uint32_t(out.attribute_ids.at("POSITION")));
+  if (!position) throw Error("Draco round trip lost the POSITION attribute");
+  out.decoded_positions = point_values(*position, out.decoded_vertex_count);
+
+  // Decoded position value k was encoded from corner encoded_attribute_value_index_to_corner_map[k]
+  // of the encoder's corner table; that corner's point is the input vertex.
+  const auto& value_to_corner =
+      encoder.GetAttributeEncodingData(attribute_index.at("POSITION"))->encoded_attribute_value_index_to_corner_map;
+  out.decoded_to_input.resize(out.decoded_vertex_count);
+  for (uint32_t p = 0; p < out.decoded_vertex_count; ++p) {
+    const uint32_t value = position->mapped_index(draco::PointIndex(p)).value();
+    if (value >= value_to_corner.size()) throw Error("Draco round trip: decoded point without an encoded corner");
+    out.decoded_to_input[p] = mesh->CornerToPointId(value_to_corner[value]).value();
+  }
+  return out;
+}
+
+DracoDecoded decode_draco(const uint8_t* data, size_t size) {
+  const std::unique_ptr<draco::Mesh> mesh = decode_mesh(data, size);
+  DracoDecoded out;
+  out.vertex_count = mesh->num_points();
+  out.indices = triangle_list(*mesh);
+  for (int i = 0; i < mesh->num_attributes(); ++i) {
+    const draco::PointAttribute& attribute = *mesh->attribute(i);
+    const int id = int(attribute.unique_id());
+    out.attributes_by_id[id] = point_values(attribute, out.vertex_count);
+    out.components_by_id[id] = attribute.num_components();
+  }
+  return out;
+}
+
+}  // namespace tdct::gltf

@@ -1,0 +1,66 @@
+// Draco mesh coding for KHR_draco_mesh_compression, on Draco's core codec only (never draco/io, see
+// docs/TOOLCHAIN.md). The encoder reports exactly which input vertex every decoded point came from,
+// so per-vertex data that is not in the Draco stream (morph targets) can follow the decoded order.
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace tdct::gltf {
+
+struct DracoInput {
+  uint32_t vertex_count = 0;
+  std::vector<uint32_t> indices;  // triangle list, 3 per face, each < vertex_count
+  struct Attribute {
+    std::string gltf_name;  // "POSITION", "NORMAL", "TEXCOORD_0", "COLOR_0", "JOINTS_0", ...
+    int components = 0;
+    std::vector<float> values;  // vertex_count * components
+  };
+  std::vector<Attribute> attributes;  // must contain POSITION with 3 components
+};
+
+// Quantization bits per attribute kind; 0 keeps that kind lossless (unquantized float). JOINTS_n
+// attributes are always coded as lossless uint16.
+struct DracoSettings {
+  int position_bits = 12;
+  int normal_bits = 10;
+  int texcoord_bits = 12;
+  int generic_bits = 12;  // COLOR_n, TANGENT, WEIGHTS_n, _CUSTOM and the rest
+  int encode_speed = 5;   // Draco speed, 0 (smallest) .. 10 (fastest)
+  int decode_speed = 5;
+};
+
+struct DracoOutput {
+  std::vector<uint8_t> bytes;
+  std::map<std::string, int> attribute_ids;  // glTF name -> Draco unique id (the extension's "attributes")
+  uint32_t decoded_vertex_count = 0;
+  std::vector<uint32_t> decoded_to_input;  // per decoded point: the input vertex it came from
+  std::vector<uint32_t> decoded_indices;   // the decoded triangle list
+  std::vector<float> decoded_positions;    // decoded_vertex_count * 3, exactly what a decoder yields
+};
+
+// Encodes with Edgebreaker in valence mode (Touma-Gotsman-like, forced), then decodes the bytes to
+// fill the decoded_* fields.
+//
+// Mesh construction: every glTF vertex becomes its own Draco point with identity attribute mapping
+// and no value or point deduplication, so vertices sharing a position stay distinct points (their
+// morph deltas may differ). Edgebreaker builds connectivity from position value indices, so such
+// vertices are not connected across a seam; an ordinary mesh decodes to exactly vertex_count points.
+// The decoded count differs when Edgebreaker splits non-manifold vertices (more points, several
+// mapping to one input vertex) or drops vertices no triangle references (fewer points).
+// Throws Error on invalid input or when Draco fails.
+DracoOutput encode_draco(const DracoInput& input, const DracoSettings& settings = {});
+
+struct DracoDecoded {
+  uint32_t vertex_count = 0;
+  std::vector<uint32_t> indices;                    // triangle list
+  std::map<int, std::vector<float>> attributes_by_id;  // Draco unique id -> vertex_count * components
+  std::map<int, int> components_by_id;
+};
+
+// Decodes a Draco mesh stream; throws Error on corrupt input.
+DracoDecoded decode_draco(const uint8_t* data, size_t size);
+
+}  // namespace tdct::gltf
