@@ -50,6 +50,10 @@ struct DracoOutput {
 // vertices are not connected across a seam; an ordinary mesh decodes to exactly vertex_count points.
 // The decoded count differs when Edgebreaker splits non-manifold vertices (more points, several
 // mapping to one input vertex) or drops vertices no triangle references (fewer points).
+// Degenerate triangles (a repeated index) are dropped, and so are vertices used only by them.
+// Measured on the corpus: cow 2904 -> 2904, horse 8431 -> 8431, MorphStressTest 1504 -> 1504,
+// AnimatedMorphSphere 1876 -> 1896 and CesiumMan 3273 -> 3572 (non-manifold splits), two
+// RobotExpressive primitives 64 -> 62 (degenerate triangles).
 // Throws Error on invalid input or when Draco fails.
 DracoOutput encode_draco(const DracoInput& input, const DracoSettings& settings = {});
 

@@ -1,0 +1,202 @@
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include "draco_meshes.h"
+#include "test_util.h"
+#include "gltf/accessor.h"
+#include "gltf/document.h"
+#include "gltf/draco_codec.h"
+
+namespace tdct::gltf {
+namespace {
+
+using testing::draco_test_meshes;
+
+// Draco quantizes each attribute on a grid spanning its largest per-component range.
+float quantization_step(const DracoInput::Attribute& attribute, uint32_t vertex_count, int bits) {
+  float range = 0;
+  for (int c = 0; c < attribute.components; ++c) {
+    float lo = INFINITY, hi = -INFINITY;
+    for (uint32_t v = 0; v < vertex_count; ++v) {
+      lo = std::min(lo, attribute.values[v * attribute.components + c]);
+      hi = std::max(hi, attribute.values[v * attribute.components + c]);
+    }
+    range = std::max(range, hi - lo);
+  }
+  return range / float((1 << bits) - 1);
+}
+
+int bits_for(const std::string& name, const DracoSettings& settings) {
+  if (name == "POSITION") return settings.position_bits;
+  if (name == "NORMAL") return settings.normal_bits;
+  if (name.rfind("TEXCOORD_", 0) == 0) return settings.texcoord_bits;
+  return settings.generic_bits;
+}
+
+// Each triangle rotated so that its smallest index comes first (keeps orientation), then sorted.
+// Degenerate triangles (a repeated index) are left out: Edgebreaker drops them (RobotExpressive has some).
+std::vector<std::array<uint32_t, 3>> canonical_triangles(const std::vector<uint32_t>& indices) {
+  std::vector<std::array<uint32_t, 3>> triangles;
+  for (size_t t = 0; t < indices.size(); t += 3) {
+    std::array<uint32_t, 3> tri = {indices[t], indices[t + 1], indices[t + 2]};
+    if (tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2]) continue;
+    std::rotate(tri.begin(), std::min_element(tri.begin(), tri.end()), tri.end());
+    triangles.push_back(tri);
+  }
+  std::sort(triangles.begin(), triangles.end());
+  return triangles;
+}
+
+void expect_faithful_round_trip(const DracoInput& input, const DracoSettings& settings, const DracoOutput& out) {
+  const DracoDecoded decoded = decode_draco(out.bytes.data(), out.bytes.size());
+  ASSERT_EQ(out.decoded_vertex_count, decoded.vertex_count);
+  EXPECT_EQ(out.decoded_indices, decoded.indices);
+  EXPECT_EQ(out.decoded_positions, decoded.attributes_by_id.at(out.attribute_ids.at("POSITION")));
+  ASSERT_EQ(out.decoded_vertex_count, out.decoded_to_input.size());
+  for (uint32_t source : out.decoded_to_input) ASSERT_LT(source, input.vertex_count);
+
+  // Every decoded value is the quantized value of the input vertex the map names.
+  for (const auto& attribute : input.attributes) {
+    SCOPED_TRACE(attribute.gltf_name);
+    const int id = out.attribute_ids.at(attribute.gltf_name);
+    ASSERT_EQ(attribute.components, decoded.components_by_id.at(id));
+    const std::vector<float>& values = decoded.attributes_by_id.at(id);
+    const int bits = bits_for(attribute.gltf_name, settings);
+    // Normals are octahedrally coded: the error bound is a few steps of the [-1, 1] square.
+    const float tolerance = attribute.gltf_name == "NORMAL" ? 4.0f / float((1 << bits) - 1)
+                            : bits > 0 ? quantization_step(attribute, input.vertex_count, bits)
+                                       : 0.0f;
+    for (uint32_t p = 0; p < decoded.vertex_count; ++p)
+      for (int c = 0; c < attribute.components; ++c)
+        ASSERT_NEAR(attribute.values[out.decoded_to_input[p] * attribute.components + c],
+                    values[p * attribute.components + c], tolerance)
+            << "decoded point " << p << " from input vertex " << out.decoded_to_input[p];
+  }
+
+  // The decoded faces are the input faces, orientation kept, once mapped back to input vertices.
+  std::vector<uint32_t> mapped(out.decoded_indices.size());
+  for (size_t i = 0; i < mapped.size(); ++i) mapped[i] = out.decoded_to_input[out.decoded_indices[i]];
+  EXPECT_EQ(canonical_triangles(input.indices), canonical_triangles(mapped));
+}
+
+TEST(Draco, StreamUsesEdgebreakerValenceCoding) {
+  const DracoOutput out = encode_draco(testing::grid(6));
+  ASSERT_GT(out.bytes.size(), 12u);
+  EXPECT_EQ("DRACO", std::string(out.bytes.begin(), out.bytes.begin() + 5));
+  EXPECT_EQ(1, out.bytes[7]);   // encoder type: triangular mesh
+  EXPECT_EQ(1, out.bytes[8]);   // method: MESH_EDGEBREAKER_ENCODING
+  EXPECT_EQ(2, out.bytes[11]);  // edgebreaker method: MESH_EDGEBREAKER_VALENCE_ENCODING
+}
+
+TEST(Draco, DecodedPointsMapToTheirInputVertices) {
+  const DracoSettings settings;
+  for (const auto& mesh : draco_test_meshes()) {
+    SCOPED_TRACE(mesh.name);
+    expect_faithful_round_trip(mesh.input, settings, encode_draco(mesh.input, settings));
+  }
+}
+
+TEST(Draco, LosslessAttributesDecodeExactly) {
+  DracoSettings lossless;
+  lossless.position_bits = lossless.normal_bits = lossless.texcoord_bits = lossless.generic_bits = 0;
+  for (const auto& mesh : draco_test_meshes()) {
+    SCOPED_TRACE(mesh.name);
+    expect_faithful_round_trip(mesh.input, lossless, encode_draco(mesh.input, lossless));
+  }
+}
+
+// Measured with the meshes of draco_meshes.h: identity mapping keeps ordinary meshes, seams and
+// coincident vertices 1:1; non-manifold vertices are split and unreferenced vertices dropped.
+TEST(Draco, DecodedVertexCountFollowsTheMeshConstruction) {
+  for (const auto& mesh : draco_test_meshes()) {
+    SCOPED_TRACE(mesh.name);
+    const DracoOutput out = encode_draco(mesh.input);
+    std::vector<uint32_t> sources = out.decoded_to_input;
+    std::sort(sources.begin(), sources.end());
+    const bool one_to_one = std::adjacent_find(sources.begin(), sources.end()) == sources.end();
+    if (mesh.name == "non_manifold") {
+      EXPECT_EQ(13u, out.decoded_vertex_count);  // bow-tie vertex and the fan edge's two ends split
+      EXPECT_FALSE(one_to_one);
+    } else if (mesh.name == "unreferenced_vertices") {
+      EXPECT_EQ(mesh.input.vertex_count - 3, out.decoded_vertex_count);
+      EXPECT_TRUE(one_to_one);
+    } else {
+      EXPECT_EQ(mesh.input.vertex_count, out.decoded_vertex_count);
+      EXPECT_TRUE(one_to_one);
+    }
+  }
+}
+
+// Real meshes: every indexed triangle primitive of the corpus, with POSITION, NORMAL, TEXCOORD_0.
+TEST(Draco, CorpusPrimitivesMapToTheirInputVertices) {
+  const auto files = testing::corpus_files();
+  if (files.empty()) GTEST_SKIP() << "shared corpus not found at " << testing::corpus_dir();
+  const DracoSettings settings;
+  for (const auto& file : files) {
+    const Document doc = load(file.string());
+    const nlohmann::json meshes = doc.json.value("meshes", nlohmann::json::array());
+    for (size_t m = 0; m < meshes.size(); ++m)
+      for (const auto& primitive : meshes[m]["primitives"]) {
+        if (primitive.value("mode", 4) != 4 || !primitive.contains("indices")) continue;
+        SCOPED_TRACE(file.filename().string() + " mesh " + std::to_string(m));
+        DracoInput input;
+        input.indices = read_indices(doc, primitive["indices"].get<int>());
+        for (const char* name : {"POSITION", "NORMAL", "TEXCOORD_0"}) {
+          if (!primitive["attributes"].contains(name)) continue;
+          const std::string type = doc.json["accessors"][primitive["attributes"][name].get<int>()]["type"];
+          const std::vector<float> values = read_accessor_floats(doc, primitive["attributes"][name].get<int>());
+          const int components = type == "VEC2" ? 2 : 3;
+          input.vertex_count = uint32_t(values.size() / size_t(components));
+          input.attributes.push_back({name, components, values});
+        }
+        const DracoOutput out = encode_draco(input, settings);
+        expect_faithful_round_trip(input, settings, out);
+        // Measured vertex counts, readable with --gtest_output=xml.
+        RecordProperty(file.filename().string() + "_mesh" + std::to_string(m),
+                       std::to_string(input.vertex_count) + "->" + std::to_string(out.decoded_vertex_count));
+      }
+  }
+}
+
+TEST(Draco, JointIndicesStayExact) {
+  DracoInput mesh = testing::grid(5);
+  std::vector<float> joints;
+  for (uint32_t v = 0; v < mesh.vertex_count; ++v)
+    joints.insert(joints.end(), {float(v % 7), float(v % 3 + 40), 0, float(v)});
+  mesh.attributes.push_back({"JOINTS_0", 4, joints});
+  const DracoOutput out = encode_draco(mesh);
+  const DracoDecoded stream = decode_draco(out.bytes.data(), out.bytes.size());
+  const std::vector<float>& decoded = stream.attributes_by_id.at(out.attribute_ids.at("JOINTS_0"));
+  for (uint32_t p = 0; p < out.decoded_vertex_count; ++p)
+    for (int c = 0; c < 4; ++c) ASSERT_EQ(joints[out.decoded_to_input[p] * 4 + c], decoded[p * 4 + c]);
+}
+
+TEST(Draco, InvalidInputIsRejected) {
+  DracoInput mesh = testing::grid(3);
+  mesh.indices.push_back(0);
+  EXPECT_THROW(encode_draco(mesh), Error);
+  mesh = testing::grid(3);
+  mesh.indices.back() = 99;
+  EXPECT_THROW(encode_draco(mesh), Error);
+  mesh = testing::grid(3);
+  mesh.attributes[0].values.pop_back();
+  EXPECT_THROW(encode_draco(mesh), Error);
+  mesh = testing::grid(3);
+  mesh.attributes.erase(mesh.attributes.begin());
+  EXPECT_THROW(encode_draco(mesh), Error);
+}
+
+TEST(Draco, CorruptStreamsThrow) {
+  const DracoOutput out = encode_draco(testing::grid(8));
+  const std::vector<uint8_t> garbage(64, 0x5A);
+  EXPECT_THROW(decode_draco(garbage.data(), garbage.size()), Error);
+  EXPECT_THROW(decode_draco(out.bytes.data(), 0), Error);
+  for (size_t size = 1; size < out.bytes.size(); ++size)
+    EXPECT_THROW(decode_draco(out.bytes.data(), size), Error) << "prefix " << size;
+}
+
+}  // namespace
+}  // namespace tdct::gltf
