@@ -144,11 +144,12 @@ std::string percent_decode(const std::string& uri) {
   return out;
 }
 
-std::string percent_encode(const std::string& name) {
+// Encodes a relative URI path; '/' separators are kept.
+std::string percent_encode(const std::string& path) {
   static const char* kHex = "0123456789ABCDEF";
   std::string out;
-  for (unsigned char ch : name) {
-    if (std::isalnum(ch) || std::strchr("-._~", ch)) {
+  for (unsigned char ch : path) {
+    if (std::isalnum(ch) || std::strchr("-._~/", ch)) {
       out += char(ch);
     } else {
       out += '%';
@@ -157,6 +158,25 @@ std::string percent_encode(const std::string& name) {
     }
   }
   return out;
+}
+
+bool is_relative_uri(const std::string& uri) {
+  return uri.rfind("data:", 0) != 0 && uri.find("://") == std::string::npos;
+}
+
+// Relative image URIs point into the input's directory; when the output goes elsewhere, rewrite
+// them relative to the output so it still finds its textures.
+void rebase_image_uris(json& root, const std::string& from_dir, const fs::path& to_dir) {
+  const fs::path from = fs::absolute(from_dir.empty() ? "." : from_dir).lexically_normal();
+  const fs::path to = fs::absolute(to_dir.empty() ? "." : to_dir).lexically_normal();
+  auto images = root.find("images");
+  if (from == to || images == root.end() || !images->is_array()) return;
+  for (json& image : *images) {
+    auto uri = image.find("uri");
+    if (uri == image.end() || !uri->is_string() || !is_relative_uri(uri->get<std::string>())) continue;
+    const fs::path target = (from / percent_decode(uri->get<std::string>())).lexically_normal();
+    *uri = percent_encode(target.lexically_relative(to).generic_string());
+  }
 }
 
 std::vector<uint8_t> read_external_buffer(const fs::path& path, uint64_t byte_length) {
@@ -207,7 +227,7 @@ void load_buffers(Document& doc, const Container& container) {
           throw Error(where + ": data URI holds " + std::to_string(bytes.size()) +
                       " bytes, byteLength is " + std::to_string(byte_length));
         bytes.resize(size_t(byte_length));
-      } else if (text.find("://") != std::string::npos) {
+      } else if (!is_relative_uri(text)) {
         throw Error(where + ": remote URI " + text + " is not supported");
       } else {
         bytes = read_external_buffer(fs::path(doc.base_dir) / percent_decode(text), byte_length);
@@ -417,11 +437,12 @@ void save(const Document& source, const std::string& path, const SaveOptions& op
   const fs::path out_path(path);
   if (same_file(out_path, options.input_path))
     throw Error(path + ": refusing to overwrite the input file");
+  Document doc = source;
+  rebase_image_uris(doc.json, doc.base_dir, out_path.parent_path());
   if (ends_with_glb(path)) {
-    write_file_atomically(out_path, as_chars(to_glb_bytes(source)));
+    write_file_atomically(out_path, as_chars(to_glb_bytes(doc)));
     return;
   }
-  Document doc = source;
   merge_buffers(doc);
   if (!doc.buffers.empty()) {
     json& buffer = doc.json["buffers"][0];

@@ -43,7 +43,8 @@ struct SaveOptions {
 
 // Writes `path` as .glb (when it ends in ".glb", case-insensitive) or as .gltf with one external
 // `<stem>.bin` next to it (or an embedded buffer). All buffers are merged into one buffer 0 with every
-// bufferView 4-byte aligned. Each file is written atomically (temp file in the same directory, fsync,
+// bufferView 4-byte aligned. Relative image URIs are rewritten relative to the output's directory
+// (the images themselves are not copied). Each file is written atomically (temp file in the same directory, fsync,
 // rename); on failure the temp file is removed and Error is thrown.
 void save(const Document& doc, const std::string& path, const SaveOptions& options = {});
 

@@ -13,9 +13,14 @@ namespace {
 using nlohmann::json;
 using testing::TempDir;
 
-// The JSON minus what save() is allowed to change: the buffers and where each bufferView lives.
-json without_buffer_layout(json j) {
+// The JSON minus what save() is allowed to change: the buffers, where each bufferView lives, and
+// relative image URIs (compared as the absolute file they name).
+json without_buffer_layout(json j, const std::string& base_dir) {
   j.erase("buffers");
+  if (j.contains("images"))
+    for (json& image : j["images"])
+      if (image.contains("uri"))
+        image["uri"] = std::filesystem::weakly_canonical(std::filesystem::path(base_dir) / image["uri"].get<std::string>()).string();
   if (j.contains("bufferViews"))
     for (json& view : j["bufferViews"]) {
       view.erase("buffer");
@@ -25,7 +30,8 @@ json without_buffer_layout(json j) {
 }
 
 void expect_same_content(const Document& expected, const Document& actual, const std::string& label) {
-  EXPECT_EQ(without_buffer_layout(expected.json), without_buffer_layout(actual.json)) << label;
+  EXPECT_EQ(without_buffer_layout(expected.json, expected.base_dir), without_buffer_layout(actual.json, actual.base_dir))
+      << label;
   const size_t accessors = expected.json.value("accessors", json::array()).size();
   for (size_t i = 0; i < accessors; ++i) {
     const std::vector<float> a = read_accessor_floats(expected, int(i));
