@@ -11,6 +11,14 @@ namespace {
 using nlohmann::json;
 
 constexpr int kTriangles = 4;
+constexpr int kArrayBuffer = 34962, kElementArrayBuffer = 34963;
+
+// Tags the accessor's bufferView with its GPU buffer target, as the corpus files do (the
+// glTF-Validator hints BUFFER_VIEW_TARGET_MISSING otherwise).
+int with_target(Document& doc, int accessor, int target) {
+  doc.json["bufferViews"][doc.json["accessors"][accessor]["bufferView"].get<size_t>()]["target"] = target;
+  return accessor;
+}
 
 void check_sequence(const tdct::MeshSequence& s) {
   if (s.vertex_count == 0 || s.frame_count == 0)
@@ -65,10 +73,13 @@ Document build_morph_sequence_document(const tdct::MeshSequence& s, float fps) {
 
   const size_t vertex_floats = size_t(s.vertex_count) * 3;
   json primitive = {{"mode", kTriangles}, {"material", 0}};
-  primitive["attributes"]["POSITION"] = add_float_accessor(doc, s.frame(0), s.vertex_count, "VEC3", true, true);
+  primitive["attributes"]["POSITION"] =
+      with_target(doc, add_float_accessor(doc, s.frame(0), s.vertex_count, "VEC3", true, true), kArrayBuffer);
   const std::vector<float> normals = vertex_normals(s);
-  primitive["attributes"]["NORMAL"] = add_float_accessor(doc, normals.data(), s.vertex_count, "VEC3", true, false);
-  primitive["indices"] = add_index_accessor(doc, s.triangles.data(), s.triangles.size());
+  primitive["attributes"]["NORMAL"] =
+      with_target(doc, add_float_accessor(doc, normals.data(), s.vertex_count, "VEC3", true, false), kArrayBuffer);
+  primitive["indices"] =
+      with_target(doc, add_index_accessor(doc, s.triangles.data(), s.triangles.size()), kElementArrayBuffer);
 
   const uint32_t target_count = s.frame_count - 1;
   json mesh = json::object();
@@ -78,7 +89,8 @@ Document build_morph_sequence_document(const tdct::MeshSequence& s, float fps) {
     std::vector<float> delta(vertex_floats);
     for (uint32_t t = 1; t <= target_count; ++t) {
       for (size_t i = 0; i < vertex_floats; ++i) delta[i] = s.frame(t)[i] - s.frame(0)[i];
-      targets.push_back({{"POSITION", add_float_accessor(doc, delta.data(), s.vertex_count, "VEC3", true, true)}});
+      const int target = add_float_accessor(doc, delta.data(), s.vertex_count, "VEC3", true, true);
+      targets.push_back({{"POSITION", with_target(doc, target, kArrayBuffer)}});
       names.push_back("f" + std::to_string(t));
     }
     primitive["targets"] = std::move(targets);
