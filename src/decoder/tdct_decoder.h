@@ -1,0 +1,88 @@
+/*
+ * gltf-tdct runtime decoder: decodes a TDCT motion stream (the payload of the EXT_tdct_compression glTF
+ * extension) into per-frame vertex attributes.
+ *
+ * - C API, no dependencies beyond the C/C++ standard library, no global state, no allocation: the caller
+ *   owns every buffer. tdct_read_info() says how much scratch memory tdct_decode() needs.
+ * - Safe for untrusted input: every entry point takes the stream size and the output sizes, validates the
+ *   header against fixed limits before touching any buffer, and never reads or writes out of bounds, whatever
+ *   the bytes. Each layer carries a CRC-32; a complete layer that fails it is reported as corrupt.
+ * - Progressive: the stream is a sequence of layers ordered from low to high temporal frequency. A prefix of
+ *   the stream decodes the complete layers it holds (at least layer 0) into a coarser animation.
+ * - Deterministic: the output is bit-identical on every conforming platform (IEEE-754 binary32, no fused
+ *   multiply-add contraction; see the spec's "Arithmetic" section).
+ */
+#ifndef TDCT_DECODER_H
+#define TDCT_DECODER_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define TDCT_MAX_CHANNELS 3
+#define TDCT_MAX_LAYERS 64
+
+enum tdct_result {
+  TDCT_OK = 0,
+  TDCT_ERROR_INVALID_ARGUMENT = -1, /* a null pointer, a bad option, a channel count mismatch */
+  TDCT_ERROR_TRUNCATED = -2,        /* the stream ends before the header or before layer 0 is complete */
+  TDCT_ERROR_CORRUPT = -3,          /* header field out of range, CRC mismatch, or invalid coded data */
+  TDCT_ERROR_UNSUPPORTED = -4,      /* not a TDCT stream of a version or type this decoder knows */
+  TDCT_ERROR_BUFFER_TOO_SMALL = -5, /* an output or scratch buffer is smaller than needed */
+  TDCT_ERROR_LIMITS = -6            /* the stream is valid but exceeds this decoder's size limits */
+};
+
+enum tdct_channel_type { TDCT_CHANNEL_POSITION = 0, TDCT_CHANNEL_NORMAL = 1, TDCT_CHANNEL_TANGENT = 2 };
+
+typedef struct tdct_stream_info {
+  uint32_t version_major;
+  uint32_t version_minor;
+  uint32_t vertex_count;
+  uint32_t frame_count; /* including frame 0, the base the caller supplies */
+  uint32_t block_length;
+  uint32_t cluster_count;
+  uint32_t channel_count;
+  uint32_t channel_type[TDCT_MAX_CHANNELS];
+  float channel_step[TDCT_MAX_CHANNELS];
+  uint32_t layer_count;
+  uint32_t layers_available; /* complete layers inside the bytes given (0 if layer 0 is incomplete) */
+  uint32_t layer_end_band[TDCT_MAX_LAYERS];
+  uint64_t layer_end_offset[TDCT_MAX_LAYERS]; /* stream bytes needed to hold layers 0..j */
+  uint64_t scratch_size;                      /* bytes of scratch memory tdct_decode() needs */
+} tdct_stream_info;
+
+/* Parses and validates the header. Works on any prefix that holds the header. */
+int tdct_read_info(const void* stream, size_t stream_size, tdct_stream_info* info);
+
+typedef struct tdct_channel_buffers {
+  const float* base;           /* frame-0 values, vertex_count x 3 floats */
+  size_t base_stride;          /* bytes between vertices; 0 means 12 */
+  float* output;               /* receives the requested frames */
+  size_t output_size;          /* bytes available at output */
+  size_t output_vertex_stride; /* bytes between vertices; 0 means 12 */
+  size_t output_frame_stride;  /* bytes between frames; 0 means vertex_count * vertex stride */
+} tdct_channel_buffers;
+
+typedef struct tdct_decode_options {
+  uint32_t first_frame;   /* first frame written (frame 0 is the base itself) */
+  uint32_t frame_count;   /* frames written; 0 means all frames from first_frame */
+  uint32_t max_layers;    /* decode at most this many layers; 0 means every complete layer */
+  uint32_t output_deltas; /* nonzero: write value - base, i.e. morph target displacements */
+} tdct_decode_options;
+
+/* Decodes frames [first_frame, first_frame + frame_count) of every channel. channels[i] describes stream
+ * channel i; channel_count must equal the stream's. options may be NULL (all frames, all layers, values). */
+int tdct_decode(const void* stream, size_t stream_size, const tdct_decode_options* options,
+                const tdct_channel_buffers* channels, uint32_t channel_count, void* scratch,
+                size_t scratch_size);
+
+const char* tdct_result_string(int result);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* TDCT_DECODER_H */

@@ -1,0 +1,105 @@
+// The TDCT motion stream layout: the one definition shared by the encoder and the decoder.
+// The normative description is extension_spec/EXT_tdct_compression/README.md, "Appendix: Bitstream".
+#pragma once
+#include <cstdint>
+
+namespace tdct {
+namespace format {
+
+constexpr uint8_t kMagic[4] = {'T', 'D', 'C', 'T'};
+constexpr uint8_t kVersionMajor = 1;
+constexpr uint8_t kVersionMinor = 0;
+
+enum StreamType : uint8_t {
+  kStreamMeshMotion = 0,  // vertex attribute sequences over a fixed connectivity
+  // 1 is reserved for keyed animation tracks.
+};
+
+enum ChannelType : uint8_t { kChannelPosition = 0, kChannelNormal = 1, kChannelTangent = 2 };
+
+// How a channel's frame f is predicted from frame 0 before its residual is added.
+enum Predictor : uint8_t {
+  kPredictAffine = 0,  // p = L (x0 - c) + (c + t): the cluster's full affine map (positions)
+  kPredictLinear = 1,  // p = L x0: the cluster's linear part only (normals, tangents)
+  kPredictNone = 2,    // p = x0
+};
+
+// Prediction of the quantized affine coefficients across frames.
+enum AffinePredictor : uint8_t {
+  kAffineFromIdentity = 0,  // residual = q_f - q_identity
+  kAffineDelta = 1,         // residual = q_f - q_{f-1}
+  kAffineExtrapolate = 2,   // residual = q_f - (2 q_{f-1} - q_{f-2})
+};
+
+constexpr uint32_t kHeaderBytes = 40;
+constexpr uint32_t kChannelRecordBytes = 8;
+constexpr uint32_t kLayerRecordBytes = 12;
+
+// Limits a decoder enforces before it allocates anything.
+constexpr uint32_t kMaxChannels = 3;
+constexpr uint32_t kMaxClusters = 1024;
+constexpr uint32_t kMaxLayers = 64;
+constexpr uint32_t kMaxBlockLength = 4096;
+constexpr uint32_t kMaxVertices = 1u << 24;
+constexpr uint32_t kMaxFrames = 1u << 16;
+constexpr uint32_t kMinAffineStepLog2 = 4;
+constexpr uint32_t kMaxAffineStepLog2 = 24;
+// Quantized values (affine coefficients, DCT coefficients) stay within +-kMaxQuantized.
+constexpr int64_t kMaxQuantized = (int64_t(1) << 30) - 1;
+
+// Header fields, in stream order (little-endian):
+//   0  magic[4]
+//   4  u8 version_major, u8 version_minor, u8 stream_type, u8 flags (0 in version 1.0)
+//   8  u32 vertex_count V
+//  12  u32 frame_count F (frame 0 is the base the decoder already has)
+//  16  u16 block_length N, u16 cluster_count K
+//  20  u8 affine_step_log2 A, u8 affine_predictor, u8 channel_count C, u8 layer_count L
+//  24  f32 center[3], f32 scale
+//  40  C channel records: u8 type, u8 predictor, u16 reserved (0), f32 coefficient step
+//      L layer records:   u16 first_band, u16 reserved (0), u32 byte_size, u32 crc32 of the layer bytes
+//      then the L layer payloads, back to back.
+struct Header {
+  uint8_t version_major = kVersionMajor;
+  uint8_t version_minor = kVersionMinor;
+  uint8_t stream_type = kStreamMeshMotion;
+  uint8_t flags = 0;
+  uint32_t vertex_count = 0;
+  uint32_t frame_count = 0;
+  uint32_t block_length = 0;
+  uint32_t cluster_count = 0;
+  uint32_t affine_step_log2 = 0;
+  uint32_t affine_predictor = kAffineDelta;
+  uint32_t channel_count = 0;
+  uint32_t layer_count = 0;
+  float center[3] = {0, 0, 0};
+  float scale = 1;
+  struct Channel {
+    uint8_t type = kChannelPosition;
+    uint8_t predictor = kPredictAffine;
+    float step = 0;
+  } channels[kMaxChannels];
+  struct Layer {
+    uint32_t first_band = 0;
+    uint32_t byte_size = 0;
+    uint32_t crc32 = 0;
+  } layers[kMaxLayers];
+
+  uint32_t coded_frames() const { return frame_count ? frame_count - 1 : 0; }
+  uint32_t block_count() const {
+    return block_length ? (coded_frames() + block_length - 1) / block_length : 0;
+  }
+  uint32_t block_frames(uint32_t block) const {
+    uint32_t left = coded_frames() - block * block_length;
+    return left < block_length ? left : block_length;
+  }
+  uint32_t payload_offset() const {
+    return kHeaderBytes + channel_count * kChannelRecordBytes + layer_count * kLayerRecordBytes;
+  }
+  // One past the last band of layer j.
+  uint32_t layer_end_band(uint32_t j) const {
+    return j + 1 < layer_count ? layers[j + 1].first_band : block_length;
+  }
+};
+
+}  // namespace format
+}  // namespace tdct

@@ -1,0 +1,130 @@
+#include "tdct_header.h"
+
+#include <cmath>
+#include <cstring>
+
+#include "tdct_decoder.h"
+
+namespace tdct {
+namespace {
+
+uint16_t read_u16(const uint8_t* p) { return uint16_t(p[0] | (p[1] << 8)); }
+uint32_t read_u32(const uint8_t* p) {
+  return uint32_t(p[0]) | (uint32_t(p[1]) << 8) | (uint32_t(p[2]) << 16) | (uint32_t(p[3]) << 24);
+}
+float read_f32(const uint8_t* p) {
+  uint32_t bits = read_u32(p);
+  float f;
+  std::memcpy(&f, &bits, 4);
+  return f;
+}
+void put_u8(std::vector<uint8_t>& out, uint32_t v) { out.push_back(uint8_t(v)); }
+void put_u16(std::vector<uint8_t>& out, uint32_t v) {
+  out.push_back(uint8_t(v));
+  out.push_back(uint8_t(v >> 8));
+}
+void put_u32(std::vector<uint8_t>& out, uint32_t v) {
+  for (int i = 0; i < 4; ++i) out.push_back(uint8_t(v >> (8 * i)));
+}
+void put_f32(std::vector<uint8_t>& out, float f) {
+  uint32_t bits;
+  std::memcpy(&bits, &f, 4);
+  put_u32(out, bits);
+}
+
+}  // namespace
+
+int parse_header(const uint8_t* p, size_t size, format::Header& h) {
+  if (!p) return TDCT_ERROR_INVALID_ARGUMENT;
+  if (size < 8) return TDCT_ERROR_TRUNCATED;
+  if (std::memcmp(p, format::kMagic, 4) != 0) return TDCT_ERROR_UNSUPPORTED;
+  h.version_major = p[4];
+  h.version_minor = p[5];
+  h.stream_type = p[6];
+  h.flags = p[7];
+  if (h.version_major != format::kVersionMajor || h.stream_type != format::kStreamMeshMotion)
+    return TDCT_ERROR_UNSUPPORTED;
+  if (h.flags != 0) return TDCT_ERROR_UNSUPPORTED;  // no flags are defined in version 1
+  if (size < format::kHeaderBytes) return TDCT_ERROR_TRUNCATED;
+  h.vertex_count = read_u32(p + 8);
+  h.frame_count = read_u32(p + 12);
+  h.block_length = read_u16(p + 16);
+  h.cluster_count = read_u16(p + 18);
+  h.affine_step_log2 = p[20];
+  h.affine_predictor = p[21];
+  h.channel_count = p[22];
+  h.layer_count = p[23];
+  for (int i = 0; i < 3; ++i) h.center[i] = read_f32(p + 24 + 4 * i);
+  h.scale = read_f32(p + 36);
+
+  if (h.vertex_count == 0 || h.frame_count == 0 || h.cluster_count == 0 || h.block_length == 0)
+    return TDCT_ERROR_CORRUPT;
+  if (h.vertex_count > format::kMaxVertices || h.frame_count > format::kMaxFrames ||
+      h.cluster_count > format::kMaxClusters || h.block_length > format::kMaxBlockLength)
+    return TDCT_ERROR_LIMITS;
+  const uint32_t coded = h.coded_frames();
+  if (coded > 0 && h.block_length > coded) return TDCT_ERROR_CORRUPT;
+  if (coded == 0 && h.block_length != 1) return TDCT_ERROR_CORRUPT;
+  if (h.affine_step_log2 < format::kMinAffineStepLog2 || h.affine_step_log2 > format::kMaxAffineStepLog2 ||
+      h.affine_predictor > format::kAffineExtrapolate)
+    return TDCT_ERROR_CORRUPT;
+  if (h.channel_count == 0 || h.channel_count > format::kMaxChannels || h.layer_count == 0 ||
+      h.layer_count > format::kMaxLayers)
+    return TDCT_ERROR_CORRUPT;
+  if (!std::isfinite(h.center[0]) || !std::isfinite(h.center[1]) || !std::isfinite(h.center[2]) ||
+      !std::isfinite(h.scale) || !(h.scale > 0))
+    return TDCT_ERROR_CORRUPT;
+  if (size < h.payload_offset()) return TDCT_ERROR_TRUNCATED;
+
+  const uint8_t* q = p + format::kHeaderBytes;
+  for (uint32_t c = 0; c < h.channel_count; ++c, q += format::kChannelRecordBytes) {
+    h.channels[c].type = q[0];
+    h.channels[c].predictor = q[1];
+    h.channels[c].step = read_f32(q + 4);
+    if (q[0] > format::kChannelTangent || q[1] > format::kPredictNone || read_u16(q + 2) != 0)
+      return TDCT_ERROR_CORRUPT;
+    if (!std::isfinite(h.channels[c].step) || !(h.channels[c].step > 0)) return TDCT_ERROR_CORRUPT;
+  }
+  for (uint32_t j = 0; j < h.layer_count; ++j, q += format::kLayerRecordBytes) {
+    h.layers[j].first_band = read_u16(q);
+    h.layers[j].byte_size = read_u32(q + 4);
+    h.layers[j].crc32 = read_u32(q + 8);
+    if (read_u16(q + 2) != 0) return TDCT_ERROR_CORRUPT;
+    if (j == 0 && h.layers[j].first_band != 0) return TDCT_ERROR_CORRUPT;
+    if (j > 0 && (h.layers[j].first_band <= h.layers[j - 1].first_band || h.layers[j].first_band >= h.block_length))
+      return TDCT_ERROR_CORRUPT;
+  }
+  return TDCT_OK;
+}
+
+void write_header(const format::Header& h, std::vector<uint8_t>& out) {
+  out.insert(out.end(), format::kMagic, format::kMagic + 4);
+  put_u8(out, h.version_major);
+  put_u8(out, h.version_minor);
+  put_u8(out, h.stream_type);
+  put_u8(out, h.flags);
+  put_u32(out, h.vertex_count);
+  put_u32(out, h.frame_count);
+  put_u16(out, h.block_length);
+  put_u16(out, h.cluster_count);
+  put_u8(out, h.affine_step_log2);
+  put_u8(out, h.affine_predictor);
+  put_u8(out, h.channel_count);
+  put_u8(out, h.layer_count);
+  for (int i = 0; i < 3; ++i) put_f32(out, h.center[i]);
+  put_f32(out, h.scale);
+  for (uint32_t c = 0; c < h.channel_count; ++c) {
+    put_u8(out, h.channels[c].type);
+    put_u8(out, h.channels[c].predictor);
+    put_u16(out, 0);
+    put_f32(out, h.channels[c].step);
+  }
+  for (uint32_t j = 0; j < h.layer_count; ++j) {
+    put_u16(out, h.layers[j].first_band);
+    put_u16(out, 0);
+    put_u32(out, h.layers[j].byte_size);
+    put_u32(out, h.layers[j].crc32);
+  }
+}
+
+}  // namespace tdct

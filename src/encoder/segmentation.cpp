@@ -1,0 +1,364 @@
+#include "segmentation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "affine_fit.h"
+
+namespace tdct {
+namespace {
+
+// splitmix64: a fixed, portable generator (std:: distributions differ between standard libraries).
+struct SplitMix64 {
+  uint64_t state;
+  uint64_t next() {
+    uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  }
+  double uniform() { return double(next() >> 11) * (1.0 / 9007199254740992.0); }
+};
+
+// Squared distance with eight independent partial sums: vectorisable without reassociating anything.
+float squared_distance(const float* a, const float* b, size_t n) {
+  float lane[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  size_t i = 0;
+  for (; i + 8 <= n; i += 8)
+    for (int l = 0; l < 8; ++l) {
+      float d = a[i + l] - b[i + l];
+      lane[l] += d * d;
+    }
+  float tail = 0;
+  for (; i < n; ++i) {
+    float d = a[i] - b[i];
+    tail += d * d;
+  }
+  return ((lane[0] + lane[1]) + (lane[2] + lane[3])) + ((lane[4] + lane[5]) + (lane[6] + lane[7])) + tail;
+}
+
+void normalise(const Normalisation& norm, const float* x, double out[3]) {
+  for (int a = 0; a < 3; ++a) out[a] = (double(x[a]) - norm.center[a]) / norm.scale;
+}
+
+}  // namespace
+
+Adjacency Adjacency::from_triangles(uint32_t vertex_count, const std::vector<uint32_t>& triangles) {
+  std::vector<std::pair<uint32_t, uint32_t>> edges;
+  edges.reserve(triangles.size() * 2);
+  for (size_t t = 0; t + 2 < triangles.size(); t += 3) {
+    for (int e = 0; e < 3; ++e) {
+      uint32_t a = triangles[t + e], b = triangles[t + (e + 1) % 3];
+      if (a == b) continue;
+      edges.emplace_back(a, b);
+      edges.emplace_back(b, a);
+    }
+  }
+  std::sort(edges.begin(), edges.end());
+  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  Adjacency adj;
+  adj.offsets.assign(vertex_count + 1, 0);
+  for (auto& e : edges) adj.offsets[e.first + 1]++;
+  for (uint32_t v = 0; v < vertex_count; ++v) adj.offsets[v + 1] += adj.offsets[v];
+  adj.neighbours.resize(edges.size());
+  for (size_t i = 0; i < edges.size(); ++i) adj.neighbours[i] = edges[i].second;
+  return adj;
+}
+
+void k_ring(const Adjacency& adjacency, uint32_t v, uint32_t rings, std::vector<uint32_t>& stamp, uint32_t epoch,
+            std::vector<uint32_t>& out) {
+  out.clear();
+  out.push_back(v);
+  stamp[v] = epoch;
+  size_t ring_begin = 0;
+  for (uint32_t r = 0; r < rings; ++r) {
+    size_t ring_end = out.size();
+    for (size_t i = ring_begin; i < ring_end; ++i) {
+      uint32_t u = out[i];
+      for (uint32_t e = adjacency.offsets[u]; e < adjacency.offsets[u + 1]; ++e) {
+        uint32_t w = adjacency.neighbours[e];
+        if (stamp[w] != epoch) {
+          stamp[w] = epoch;
+          out.push_back(w);
+        }
+      }
+    }
+    ring_begin = ring_end;
+  }
+}
+
+std::vector<float> vertex_motion_features(const MeshSequence& seq, const Adjacency& adjacency, uint32_t rings,
+                                          const Normalisation& norm, const std::vector<uint32_t>& frames,
+                                          std::vector<double>* fit_error) {
+  const uint32_t V = seq.vertex_count;
+  const size_t T = frames.size(), dimension = 12 * T;
+  std::vector<float> features(size_t(V) * dimension);
+  // Vertex-major copy of the sampled frames, so that each neighbour's trajectory is contiguous.
+  std::vector<double> trajectories(size_t(V) * T * 3);
+  for (size_t i = 0; i < T; ++i) {
+    const float* frame = seq.frame(frames[i]);
+    for (uint32_t v = 0; v < V; ++v) normalise(norm, frame + size_t(v) * 3, &trajectories[(size_t(v) * T + i) * 3]);
+  }
+  std::vector<uint32_t> stamp(V, 0), ring;
+  std::vector<double> accumulated(T * 12);
+  if (fit_error) fit_error->assign(V, 0.0);
+  for (uint32_t v = 0; v < V; ++v) {
+    k_ring(adjacency, v, rings, stamp, v + 1, ring);
+    AffineNormalMatrix normal;
+    for (uint32_t u : ring) {
+      double d[3];
+      normalise(norm, seq.frame(0) + size_t(u) * 3, d);
+      normal.add(d);
+    }
+    AffineSolver solver(normal);
+    // A_f = sum_u y_{f,u} (P [d_u; 1])^T + identity term: accumulate rank-one updates per neighbour.
+    std::fill(accumulated.begin(), accumulated.end(), 0.0);
+    for (uint32_t u : ring) {
+      double d[3];
+      normalise(norm, seq.frame(0) + size_t(u) * 3, d);
+      Eigen::Vector4d p = solver.inverse() * Eigen::Vector4d(d[0], d[1], d[2], 1.0);
+      const double* y = &trajectories[size_t(u) * T * 3];
+      for (size_t i = 0; i < T; ++i) {
+        double* a = &accumulated[i * 12];
+        for (int r = 0; r < 3; ++r)
+          for (int c = 0; c < 4; ++c) a[r * 4 + c] += y[i * 3 + r] * p[c];
+      }
+    }
+    float* out = &features[size_t(v) * dimension];
+    for (size_t i = 0; i < T; ++i)
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 4; ++c)
+          out[i * 12 + r * 4 + c] = float(accumulated[i * 12 + r * 4 + c] + solver.identity_term()(r, c));
+    if (fit_error) {
+      double sum = 0;
+      for (uint32_t u : ring) {
+        double d[3];
+        normalise(norm, seq.frame(0) + size_t(u) * 3, d);
+        const double* y = &trajectories[size_t(u) * T * 3];
+        for (size_t i = 0; i < T; ++i)
+          for (int r = 0; r < 3; ++r) {
+            const float* a = out + i * 12 + r * 4;
+            double e = a[0] * d[0] + a[1] * d[1] + a[2] * d[2] + a[3] - y[i * 3 + r];
+            sum += e * e;
+          }
+      }
+      (*fit_error)[v] = sum / (double(ring.size()) * double(T));
+    }
+  }
+  return features;
+}
+
+std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uint32_t max_iterations,
+                             uint64_t seed) {
+  std::vector<uint32_t> labels(n, 0);
+  if (n == 0 || k <= 1) return labels;
+  if (k > n) k = uint32_t(n);
+  SplitMix64 rng{seed};
+  std::vector<float> centers(size_t(k) * d);
+  // Greedy k-means++ seeding: at each step draw a few candidates by D^2 sampling and keep the one that lowers
+  // the potential most. Plain k-means++ too often seeds on outliers (e.g. vertices whose neighbourhood
+  // straddles two motions) and then merges two true clusters.
+  const int trials = 2 + int(std::log(double(k)));
+  std::vector<double> nearest(n, std::numeric_limits<double>::infinity()), candidate(n), best_candidate(n);
+  auto seed_center = [&](uint32_t j, size_t pick) {
+    std::copy(x + pick * d, x + (pick + 1) * d, centers.begin() + size_t(j) * d);
+  };
+  size_t pick = size_t(rng.next() % n);
+  seed_center(0, pick);
+  for (size_t i = 0; i < n; ++i) nearest[i] = squared_distance(x + i * d, x + pick * d, d);
+  for (uint32_t j = 1; j < k; ++j) {
+    double total = 0;
+    for (double v : nearest) total += v;
+    if (!(total > 0)) {  // every point coincides with a center: the remaining centers are duplicates
+      seed_center(j, pick);
+      continue;
+    }
+    double best_potential = std::numeric_limits<double>::infinity();
+    size_t best_pick = 0;
+    for (int t = 0; t < trials; ++t) {
+      double r = rng.uniform() * total, cumulative = 0;
+      size_t c = n - 1;
+      for (size_t i = 0; i < n; ++i) {
+        cumulative += nearest[i];
+        if (cumulative > r && nearest[i] > 0) {
+          c = i;
+          break;
+        }
+      }
+      double potential = 0;
+      for (size_t i = 0; i < n; ++i) {
+        candidate[i] = std::min(nearest[i], double(squared_distance(x + i * d, x + c * d, d)));
+        potential += candidate[i];
+      }
+      if (potential < best_potential) {
+        best_potential = potential;
+        best_pick = c;
+        best_candidate.swap(candidate);
+      }
+    }
+    pick = best_pick;
+    seed_center(j, pick);
+    nearest.swap(best_candidate);
+  }
+  for (size_t i = 0; i < n; ++i) {
+    double best = std::numeric_limits<double>::infinity();
+    for (uint32_t j = 0; j < k; ++j) {
+      double dist = squared_distance(x + i * d, &centers[size_t(j) * d], d);
+      if (dist < best) {
+        best = dist;
+        labels[i] = j;
+      }
+    }
+    nearest[i] = best;
+  }
+
+  // Hamerly: upper bound to the own center, lower bound to the second closest.
+  std::vector<double> upper(n), lower(n, 0.0);
+  for (size_t i = 0; i < n; ++i) upper[i] = std::sqrt(nearest[i]);
+  std::vector<double> sums(size_t(k) * d), movement(k), half_gap(k);
+  std::vector<uint32_t> members(k);
+  std::vector<float> previous(centers.size());
+  for (uint32_t iteration = 0; iteration < max_iterations; ++iteration) {
+    // Recompute the centers as their members' means (empty clusters keep their center).
+    std::fill(sums.begin(), sums.end(), 0.0);
+    std::fill(members.begin(), members.end(), 0u);
+    for (size_t i = 0; i < n; ++i) {
+      double* s = &sums[size_t(labels[i]) * d];
+      const float* p = x + i * d;
+      for (size_t t = 0; t < d; ++t) s[t] += p[t];
+      members[labels[i]]++;
+    }
+    previous = centers;
+    double max_move = 0;
+    for (uint32_t j = 0; j < k; ++j) {
+      if (members[j])
+        for (size_t t = 0; t < d; ++t) centers[size_t(j) * d + t] = float(sums[size_t(j) * d + t] / members[j]);
+      movement[j] = std::sqrt(double(squared_distance(&centers[size_t(j) * d], &previous[size_t(j) * d], d)));
+      max_move = std::max(max_move, movement[j]);
+    }
+    for (size_t i = 0; i < n; ++i) {
+      upper[i] += movement[labels[i]];
+      lower[i] -= max_move;
+    }
+    for (uint32_t j = 0; j < k; ++j) {
+      double best = std::numeric_limits<double>::infinity();
+      for (uint32_t l = 0; l < k; ++l)
+        if (l != j) best = std::min(best, double(squared_distance(&centers[size_t(j) * d], &centers[size_t(l) * d], d)));
+      half_gap[j] = 0.5 * std::sqrt(best);
+    }
+    size_t changed = 0;
+    for (size_t i = 0; i < n; ++i) {
+      double bound = std::max(half_gap[labels[i]], lower[i]);
+      if (upper[i] <= bound) continue;
+      upper[i] = std::sqrt(double(squared_distance(x + i * d, &centers[size_t(labels[i]) * d], d)));
+      if (upper[i] <= bound) continue;
+      double best = std::numeric_limits<double>::infinity(), second = best;
+      uint32_t best_label = labels[i];
+      for (uint32_t j = 0; j < k; ++j) {
+        double dist = std::sqrt(double(squared_distance(x + i * d, &centers[size_t(j) * d], d)));
+        if (dist < best || (dist == best && j < best_label)) {
+          second = best;
+          best = dist;
+          best_label = j;
+        } else if (dist < second) {
+          second = dist;
+        }
+      }
+      if (best_label != labels[i]) ++changed;
+      labels[i] = best_label;
+      upper[i] = best;
+      lower[i] = second;
+    }
+    if (changed == 0 && iteration > 0) break;
+  }
+  return labels;
+}
+
+std::vector<double> fit_cluster_maps(const MeshSequence& seq, const std::vector<uint32_t>& labels, uint32_t k,
+                                     const Normalisation& norm) {
+  const uint32_t V = seq.vertex_count, T = seq.frame_count - 1;
+  std::vector<AffineNormalMatrix> normals(k);
+  std::vector<double> base(size_t(V) * 3);
+  for (uint32_t v = 0; v < V; ++v) {
+    normalise(norm, seq.frame(0) + size_t(v) * 3, &base[size_t(v) * 3]);
+    normals[labels[v]].add(&base[size_t(v) * 3]);
+  }
+  std::vector<AffineSolver> solvers;
+  solvers.reserve(k);
+  for (uint32_t c = 0; c < k; ++c) solvers.emplace_back(normals[c]);
+  std::vector<double> maps(size_t(k) * T * 12);
+  std::vector<Affine34> rhs(k);
+  for (uint32_t f = 1; f <= T; ++f) {
+    for (auto& b : rhs) b.setZero();
+    const float* frame = seq.frame(f);
+    for (uint32_t v = 0; v < V; ++v) {
+      double y[3];
+      normalise(norm, frame + size_t(v) * 3, y);
+      const double* d = &base[size_t(v) * 3];
+      Affine34& b = rhs[labels[v]];
+      for (int r = 0; r < 3; ++r) {
+        b(r, 0) += y[r] * d[0];
+        b(r, 1) += y[r] * d[1];
+        b(r, 2) += y[r] * d[2];
+        b(r, 3) += y[r];
+      }
+    }
+    for (uint32_t c = 0; c < k; ++c) {
+      Affine34 h = solvers[c].solve(rhs[c]);
+      double* out = &maps[(size_t(c) * T + (f - 1)) * 12];
+      for (int r = 0; r < 3; ++r)
+        for (int col = 0; col < 4; ++col) out[r * 4 + col] = h(r, col);
+    }
+  }
+  return maps;
+}
+
+void refine_clusters(const MeshSequence& seq, const Adjacency& adjacency, uint32_t k, const Normalisation& norm,
+                     uint32_t iterations, bool global_first_round, std::vector<uint32_t>& labels) {
+  const uint32_t V = seq.vertex_count, T = seq.frame_count - 1;
+  if (T == 0 || k <= 1) return;
+  std::vector<uint32_t> candidates;
+  for (uint32_t it = 0; it < iterations; ++it) {
+    std::vector<double> maps = fit_cluster_maps(seq, labels, k, norm);
+    std::vector<uint32_t> next = labels;
+    size_t changed = 0;
+    for (uint32_t v = 0; v < V; ++v) {
+      candidates.assign(1, labels[v]);
+      if (it == 0 && global_first_round)
+        for (uint32_t c = 0; c < k; ++c)
+          if (c != labels[v]) candidates.push_back(c);
+      for (uint32_t e = adjacency.offsets[v]; e < adjacency.offsets[v + 1]; ++e) {
+        uint32_t c = labels[adjacency.neighbours[e]];
+        if (std::find(candidates.begin(), candidates.end(), c) == candidates.end()) candidates.push_back(c);
+      }
+      if (candidates.size() == 1) continue;
+      double d[3];
+      normalise(norm, seq.frame(0) + size_t(v) * 3, d);
+      double best = std::numeric_limits<double>::infinity();
+      uint32_t best_label = labels[v];
+      for (uint32_t c : candidates) {
+        double cost = 0;
+        const double* m = &maps[size_t(c) * T * 12];
+        for (uint32_t f = 1; f <= T && cost < best; ++f, m += 12) {
+          double y[3];
+          normalise(norm, seq.frame(f) + size_t(v) * 3, y);
+          for (int r = 0; r < 3; ++r) {
+            double e = m[r * 4] * d[0] + m[r * 4 + 1] * d[1] + m[r * 4 + 2] * d[2] + m[r * 4 + 3] - y[r];
+            cost += e * e;
+          }
+        }
+        if (cost < best) {
+          best = cost;
+          best_label = c;
+        }
+      }
+      if (best_label != labels[v]) ++changed;
+      next[v] = best_label;
+    }
+    labels.swap(next);
+    if (changed == 0) break;
+  }
+}
+
+}  // namespace tdct

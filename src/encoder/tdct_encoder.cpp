@@ -1,0 +1,555 @@
+#include "tdct_encoder.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+
+#include "crc32.h"
+#include "dct_basis.h"
+#include "segmentation.h"
+#include "tdct_decoder.h"
+#include "tdct_format.h"
+#include "tdct_header.h"
+#include "tdct_prediction.h"
+#include "tdct_syntax.h"
+
+namespace tdct {
+
+EncoderParams paper_preset() {
+  EncoderParams p;
+  p.clusters = 20;
+  p.neighbourhood_rings = 3;
+  p.refine_iterations = 0;
+  p.affine_bits = 17;
+  p.block_length = 0;
+  p.step_mode = StepMode::PaperEightBit;
+  p.rounding = 0.5;
+  return p;
+}
+
+EncoderParams default_preset() {
+  EncoderParams p;
+  p.clusters = 32;
+  p.neighbourhood_rings = 1;  // fewer neighbourhoods straddle two motions; 3x faster than 3 rings
+  p.refine_iterations = 4;
+  p.robust_segmentation = true;
+  p.affine_bits = 17;
+  p.block_length = 0;
+  p.step_mode = StepMode::TargetRmse;
+  p.target_rmse_percent = 0.05;
+  p.rounding = 0.4;
+  return p;
+}
+
+bool preset_by_name(const std::string& name, EncoderParams* params) {
+  if (name == "paper") {
+    *params = paper_preset();
+    return true;
+  }
+  if (name == "default") {
+    *params = default_preset();
+    return true;
+  }
+  return false;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+void require(bool condition, const std::string& message) {
+  if (!condition) throw std::invalid_argument(message);
+}
+
+void validate(const EncoderInput& input, const EncoderParams& params) {
+  require(input.positions != nullptr, "encoder input has no positions");
+  const MeshSequence& s = *input.positions;
+  require(s.vertex_count >= 1, "the mesh has no vertices");
+  require(s.frame_count >= 1, "the sequence has no frames");
+  require(s.vertex_count <= format::kMaxVertices, "too many vertices for the TDCT format (limit 16777216)");
+  require(s.frame_count <= format::kMaxFrames, "too many frames for the TDCT format (limit 65536)");
+  require(s.positions.size() == size_t(s.vertex_count) * s.frame_count * 3,
+          "positions array size does not match vertex_count x frame_count x 3");
+  require(s.triangles.size() % 3 == 0, "triangle list length is not a multiple of 3");
+  for (uint32_t i : s.triangles) require(i < s.vertex_count, "triangle index out of range");
+  for (float x : s.positions) require(std::isfinite(x), "positions contain NaN or infinite values");
+  require(input.directions.size() + 1 <= format::kMaxChannels, "at most two direction channels are supported");
+  for (const DirectionSequence* d : input.directions) {
+    require(d != nullptr && d->values.size() == s.positions.size(), "direction channel size mismatch");
+    require(d->channel_type == format::kChannelNormal || d->channel_type == format::kChannelTangent,
+            "direction channel must be NORMAL or TANGENT");
+    for (float x : d->values) require(std::isfinite(x), "direction values contain NaN or infinite values");
+  }
+  require(params.clusters >= 1 && params.clusters <= format::kMaxClusters, "clusters must be in [1, 1024]");
+  require(params.affine_bits >= format::kMinAffineStepLog2 + 2 && params.affine_bits <= format::kMaxAffineStepLog2 + 2,
+          "affine bits must be in [6, 26]");
+  require(params.block_length <= format::kMaxBlockLength, "block length must be at most 4096");
+  require(params.max_layers >= 1 && params.max_layers <= format::kMaxLayers, "layers must be in [1, 64]");
+  require(params.rounding >= 0 && params.rounding <= 0.5, "rounding must be in [0, 0.5]");
+  require(params.neighbourhood_rings >= 1 && params.neighbourhood_rings <= 8, "neighbourhood rings must be in [1, 8]");
+  require(std::isfinite(params.normal_step) && params.normal_step > 0, "normal step must be positive");
+  if (params.step_mode == StepMode::Fixed)
+    require(std::isfinite(params.step_relative) && params.step_relative > 0, "step must be positive");
+  if (params.step_mode == StepMode::TargetRmse)
+    require(std::isfinite(params.target_rmse_percent) && params.target_rmse_percent > 0, "target error must be positive");
+  if (params.step_mode == StepMode::TargetBpfv)
+    require(std::isfinite(params.target_bpfv) && params.target_bpfv > 0, "target bpfv must be positive");
+}
+
+// One channel's residual spectra, band-major like the decoder: row (block start + band) holds 3V values.
+struct Spectra {
+  uint32_t type = format::kChannelPosition;
+  uint32_t predictor = format::kPredictAffine;
+  std::vector<double> coefficients;  // T x 3V
+};
+
+struct Quantized {
+  std::vector<int32_t> rows;  // T x 3V
+  std::vector<uint16_t> eob;  // blocks x 3V
+};
+
+class StreamBuilder {
+ public:
+  StreamBuilder(const format::Header& header, const std::vector<uint16_t>& labels, const std::vector<int32_t>& affine_q)
+      : h_(header), labels_(labels), affine_q_(affine_q) {}
+
+  // Writes the whole stream; `channels` holds the quantised spectra of every channel.
+  std::vector<uint8_t> build(format::Header& header, const std::vector<Quantized>& channels) const {
+    LabelModels label_models;
+    AffineModels affine_models;
+    std::vector<EndOfBlockModels> eob_models(h_.channel_count);
+    std::vector<CoefficientModels> coefficient_models(h_.channel_count);
+    std::vector<std::vector<uint8_t>> layers(h_.layer_count);
+    const size_t width = size_t(h_.vertex_count) * 3;
+    for (uint32_t j = 0; j < h_.layer_count; ++j) {
+      RangeEncoder rc(&layers[j]);
+      EncodeIO io{rc};
+      if (j == 0) {
+        std::vector<uint16_t> labels = labels_;
+        code_labels(io, label_models, h_.cluster_count, h_.vertex_count, labels.data());
+        code_affine(io, affine_models);
+        for (uint32_t ch = 0; ch < h_.channel_count; ++ch)
+          for (uint32_t b = 0; b < h_.block_count(); ++b) {
+            std::vector<uint16_t> eob(channels[ch].eob.begin() + b * width, channels[ch].eob.begin() + (b + 1) * width);
+            code_end_of_block(io, eob_models[ch], h_.vertex_count, h_.block_frames(b), eob.data());
+          }
+      }
+      for (uint32_t band = h_.layers[j].first_band; band < h_.layer_end_band(j); ++band)
+        for (uint32_t ch = 0; ch < h_.channel_count; ++ch)
+          for (uint32_t b = 0; b < h_.block_count(); ++b) {
+            if (band >= h_.block_frames(b)) continue;
+            const int32_t* row = &channels[ch].rows[(size_t(b) * h_.block_length + band) * width];
+            code_band(io, coefficient_models[ch], band, h_.vertex_count, &channels[ch].eob[b * width],
+                      band ? row - width : static_cast<const int32_t*>(nullptr), const_cast<int32_t*>(row));
+          }
+      rc.finish();
+    }
+    header = h_;
+    std::vector<uint8_t> stream;
+    for (uint32_t j = 0; j < h_.layer_count; ++j) {
+      header.layers[j].byte_size = uint32_t(layers[j].size());
+      header.layers[j].crc32 = crc32(layers[j].data(), layers[j].size());
+    }
+    write_header(header, stream);
+    for (auto& l : layers) stream.insert(stream.end(), l.begin(), l.end());
+    return stream;
+  }
+
+  size_t affine_bytes(uint32_t predictor) const {
+    std::vector<uint8_t> bytes;
+    RangeEncoder rc(&bytes);
+    EncodeIO io{rc};
+    AffineModels models;
+    code_affine(io, models, predictor);
+    rc.finish();
+    return bytes.size();
+  }
+  size_t label_bytes() const {
+    std::vector<uint8_t> bytes;
+    RangeEncoder rc(&bytes);
+    EncodeIO io{rc};
+    LabelModels models;
+    std::vector<uint16_t> labels = labels_;
+    code_labels(io, models, h_.cluster_count, h_.vertex_count, labels.data());
+    rc.finish();
+    return bytes.size();
+  }
+  size_t end_of_block_bytes(const std::vector<Quantized>& channels) const {
+    std::vector<uint8_t> bytes;
+    RangeEncoder rc(&bytes);
+    EncodeIO io{rc};
+    const size_t width = size_t(h_.vertex_count) * 3;
+    for (uint32_t ch = 0; ch < h_.channel_count; ++ch) {
+      EndOfBlockModels models;
+      for (uint32_t b = 0; b < h_.block_count(); ++b) {
+        std::vector<uint16_t> eob(channels[ch].eob.begin() + b * width, channels[ch].eob.begin() + (b + 1) * width);
+        code_end_of_block(io, models, h_.vertex_count, h_.block_frames(b), eob.data());
+      }
+    }
+    rc.finish();
+    return bytes.size();
+  }
+
+ private:
+  void code_affine(EncodeIO& io, AffineModels& models, int predictor = -1) const {
+    int32_t identity[12];
+    identity_quantized(h_.affine_step_log2, identity);
+    std::vector<int32_t> q = affine_q_;
+    code_affine_maps(io, models, predictor < 0 ? h_.affine_predictor : uint32_t(predictor), h_.cluster_count,
+                     h_.coded_frames(), identity, q.data());
+  }
+
+  const format::Header& h_;
+  const std::vector<uint16_t>& labels_;
+  const std::vector<int32_t>& affine_q_;
+};
+
+std::vector<uint32_t> layer_first_bands(uint32_t block_length, uint32_t max_layers) {
+  std::vector<uint32_t> first{0};
+  for (uint32_t b = 1; b < block_length && first.size() < max_layers; b *= 2) first.push_back(b);
+  return first;
+}
+
+void quantize(const Spectra& s, const format::Header& h, float step, double rounding, Quantized& q) {
+  const size_t width = size_t(h.vertex_count) * 3;
+  q.rows.assign(s.coefficients.size(), 0);
+  q.eob.assign(size_t(h.block_count()) * width, 0);
+  const double inverse = 1.0 / double(step);
+  for (size_t i = 0; i < s.coefficients.size(); ++i) {
+    double x = s.coefficients[i] * inverse;
+    double magnitude = std::floor(std::fabs(x) + rounding);
+    magnitude = std::min(magnitude, double(format::kMaxQuantized));
+    q.rows[i] = int32_t(x < 0 ? -magnitude : magnitude);
+  }
+  for (uint32_t b = 0; b < h.block_count(); ++b)
+    for (uint32_t band = 0; band < h.block_frames(b); ++band) {
+      const int32_t* row = &q.rows[(size_t(b) * h.block_length + band) * width];
+      uint16_t* eob = &q.eob[b * width];
+      for (size_t i = 0; i < width; ++i)
+        if (row[i]) eob[i] = uint16_t(band + 1);
+    }
+}
+
+// Total squared reconstruction error of a quantiser step, from the spectra (the basis is orthonormal).
+double squared_error(const Spectra& s, double step, double rounding) {
+  const double inverse = 1.0 / step;
+  double total = 0;
+  for (double c : s.coefficients) {
+    double magnitude = std::floor(std::fabs(c) * inverse + rounding);
+    double e = std::fabs(c) - magnitude * step;
+    total += e * e;
+  }
+  return total;
+}
+
+
+struct Measured {
+  std::vector<std::vector<float>> decoded;
+  double rmse = 0, max_error = 0;
+};
+
+// Decodes the stream with the runtime decoder, as a loader would, and measures the position error.
+Measured decode_and_measure(const std::vector<uint8_t>& stream, const std::vector<const float*>& base_values,
+                            const MeshSequence& seq) {
+  const size_t width = size_t(seq.vertex_count) * 3;
+  const uint32_t channels = uint32_t(base_values.size());
+  Measured m;
+  m.decoded.assign(channels, std::vector<float>(size_t(seq.frame_count) * width));
+  tdct_stream_info info;
+  int status = tdct_read_info(stream.data(), stream.size(), &info);
+  std::vector<uint8_t> scratch(status == TDCT_OK ? size_t(info.scratch_size) : 0);
+  std::vector<tdct_channel_buffers> buffers(channels);
+  for (uint32_t ch = 0; ch < channels; ++ch) {
+    buffers[ch] = {};
+    buffers[ch].base = base_values[ch];
+    buffers[ch].output = m.decoded[ch].data();
+    buffers[ch].output_size = m.decoded[ch].size() * sizeof(float);
+  }
+  if (status == TDCT_OK)
+    status = tdct_decode(stream.data(), stream.size(), nullptr, buffers.data(), channels, scratch.data(), scratch.size());
+  if (status != TDCT_OK)
+    throw std::logic_error(std::string("internal error: the encoder's stream does not decode: ") +
+                           tdct_result_string(status));
+  double rmse_sum = 0;
+  for (uint32_t f = 0; f < seq.frame_count; ++f) {
+    double sum = 0;
+    for (size_t i = 0; i < width; i += 3) {
+      double e2 = 0;
+      for (int a = 0; a < 3; ++a) {
+        double e = double(m.decoded[0][f * width + i + a]) - double(seq.positions[f * width + i + a]);
+        e2 += e * e;
+      }
+      sum += e2;
+      m.max_error = std::max(m.max_error, std::sqrt(e2));
+    }
+    rmse_sum += std::sqrt(sum / seq.vertex_count);
+  }
+  m.rmse = rmse_sum / seq.frame_count;
+  return m;
+}
+
+}  // namespace
+
+EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
+  const auto start = Clock::now();
+  validate(input, params);
+  const MeshSequence& seq = *input.positions;
+  const uint32_t V = seq.vertex_count, F = seq.frame_count, T = F - 1;
+  const size_t width = size_t(V) * 3;
+
+  // Normalisation: the frame-0 bounding box. Stored as float32, and used as stored.
+  float lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) lo[a] = hi[a] = seq.positions[a];
+  for (uint32_t v = 0; v < V; ++v)
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], seq.positions[v * 3 + a]);
+      hi[a] = std::max(hi[a], seq.positions[v * 3 + a]);
+    }
+  double diagonal = std::sqrt(double(hi[0] - lo[0]) * (hi[0] - lo[0]) + double(hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                              double(hi[2] - lo[2]) * (hi[2] - lo[2]));
+  format::Header h;
+  for (int a = 0; a < 3; ++a) h.center[a] = float(0.5 * (double(lo[a]) + double(hi[a])));
+  h.scale = float(diagonal > 0 ? diagonal : 1.0);
+  if (!(h.scale > 0) || !std::isfinite(h.scale)) h.scale = 1.0f;
+  Normalisation norm;
+  for (int a = 0; a < 3; ++a) norm.center[a] = h.center[a];
+  norm.scale = h.scale;
+
+  h.vertex_count = V;
+  h.frame_count = F;
+  h.block_length = T == 0 ? 1 : (params.block_length == 0 || params.block_length > T ? T : params.block_length);
+  const uint32_t K = T == 0 ? 1 : std::min(params.clusters, V);
+  h.cluster_count = K;
+  h.affine_step_log2 = params.affine_bits - 2;
+  h.channel_count = uint32_t(1 + input.directions.size());
+  std::vector<uint32_t> first_bands = layer_first_bands(h.block_length, params.max_layers);
+  h.layer_count = uint32_t(first_bands.size());
+  for (uint32_t j = 0; j < h.layer_count; ++j) h.layers[j].first_band = first_bands[j];
+
+  // 1. Motion segmentation.
+  std::vector<uint32_t> labels(V, 0);
+  Adjacency adjacency = Adjacency::from_triangles(V, seq.triangles);
+  if (K > 1) {
+    // Bound the feature matrix (V x 12 per frame) to 256 MB by sampling frames evenly.
+    const uint64_t budget = (uint64_t(256) << 20) / (uint64_t(V) * 12 * sizeof(float));
+    const uint32_t sampled = uint32_t(std::max<uint64_t>(1, std::min<uint64_t>(T, budget)));
+    std::vector<uint32_t> frames(sampled);
+    for (uint32_t i = 0; i < sampled; ++i) frames[i] = 1 + uint32_t(uint64_t(i) * T / sampled);
+    std::vector<double> fit_error;
+    std::vector<float> features = vertex_motion_features(seq, adjacency, params.neighbourhood_rings, norm, frames,
+                                                         params.robust_segmentation ? &fit_error : nullptr);
+    const size_t dimension = size_t(12) * sampled;
+    if (params.robust_segmentation) {
+      std::vector<double> sorted = fit_error;
+      std::nth_element(sorted.begin(), sorted.begin() + long(V / 2), sorted.end());
+      const double threshold = 2.0 * sorted[V / 2];
+      std::vector<float> reliable;
+      for (uint32_t v = 0; v < V; ++v)
+        if (fit_error[v] <= threshold)
+          reliable.insert(reliable.end(), features.begin() + long(v * dimension), features.begin() + long((v + 1) * dimension));
+      const size_t count = reliable.size() / dimension;
+      std::vector<uint32_t> reliable_labels =
+          kmeans(reliable.data(), count, dimension, K, params.kmeans_iterations, params.seed);
+      // Unreliable vertices take the label of the nearest reliable vertex along the mesh (multi-source BFS);
+      // the refinement below then settles them by prediction error.
+      std::vector<uint32_t> queue;
+      std::vector<char> labelled(V, 0);
+      for (uint32_t v = 0, i = 0; v < V; ++v)
+        if (fit_error[v] <= threshold) {
+          labels[v] = reliable_labels[i++];
+          labelled[v] = 1;
+          queue.push_back(v);
+        }
+      for (size_t head = 0; head < queue.size(); ++head)
+        for (uint32_t e = adjacency.offsets[queue[head]]; e < adjacency.offsets[queue[head] + 1]; ++e) {
+          uint32_t w = adjacency.neighbours[e];
+          if (!labelled[w]) {
+            labelled[w] = 1;
+            labels[w] = labels[queue[head]];
+            queue.push_back(w);
+          }
+        }
+    } else {
+      labels = kmeans(features.data(), V, dimension, K, params.kmeans_iterations, params.seed);
+    }
+    refine_clusters(seq, adjacency, K, norm, params.refine_iterations, params.robust_segmentation, labels);
+  }
+
+  // 2. Piecewise affine prediction, quantised maps.
+  std::vector<int32_t> affine_q(size_t(K) * T * 12);
+  if (T > 0) {
+    std::vector<double> maps = fit_cluster_maps(seq, labels, K, norm);
+    const double inverse_step = std::ldexp(1.0, int(h.affine_step_log2));
+    for (size_t i = 0; i < maps.size(); ++i) {
+      double q = std::nearbyint(maps[i] * inverse_step);
+      require(std::fabs(q) <= double(format::kMaxQuantized),
+              "motion too large for the affine precision: lower the affine bits");
+      affine_q[i] = int32_t(q);
+    }
+  }
+  std::vector<uint16_t> labels16(labels.begin(), labels.end());
+  StreamBuilder builder(h, labels16, affine_q);
+  size_t best_affine = SIZE_MAX;
+  for (uint32_t predictor = format::kAffineFromIdentity; predictor <= format::kAffineExtrapolate; ++predictor) {
+    size_t bytes = builder.affine_bytes(predictor);
+    if (bytes < best_affine) {
+      best_affine = bytes;
+      h.affine_predictor = predictor;
+    }
+  }
+
+  // 3. Closed-loop residuals against the dequantised maps, and their temporal DCT spectra.
+  std::vector<const float*> channel_values{seq.positions.data()};
+  std::vector<Spectra> spectra(h.channel_count);
+  spectra[0].type = format::kChannelPosition;
+  spectra[0].predictor = format::kPredictAffine;
+  for (size_t i = 0; i < input.directions.size(); ++i) {
+    channel_values.push_back(input.directions[i]->values.data());
+    spectra[i + 1].type = input.directions[i]->channel_type;
+    spectra[i + 1].predictor = format::kPredictLinear;
+  }
+  std::vector<AffineMap> frame_maps(K);
+  std::vector<double> residual(size_t(T) * width);
+  std::vector<float> basis;
+  for (uint32_t ch = 0; ch < h.channel_count; ++ch) {
+    const float* values = channel_values[ch];
+    for (uint32_t f = 1; f <= T; ++f) {
+      for (uint32_t k = 0; k < K; ++k)
+        frame_maps[k] = dequantize_affine(&affine_q[(size_t(k) * T + (f - 1)) * 12], h.affine_step_log2, h.center, h.scale);
+      for (uint32_t v = 0; v < V; ++v) {
+        float p[3];
+        predict(spectra[ch].predictor, frame_maps[labels[v]], h.center, values + size_t(v) * 3, p);
+        for (int a = 0; a < 3; ++a)
+          residual[size_t(f - 1) * width + v * 3 + a] = double(values[(size_t(f) * V + v) * 3 + a]) - double(p[a]);
+      }
+    }
+    std::vector<double>& out = spectra[ch].coefficients;
+    out.assign(size_t(T) * width, 0.0);
+    for (uint32_t b = 0; b < h.block_count(); ++b) {
+      const uint32_t n = h.block_frames(b);
+      basis.resize(size_t(n) * n);
+      dct_basis(n, n, basis.data());
+      const size_t first = size_t(b) * h.block_length;
+      for (uint32_t c = 0; c < n; ++c) {
+        double* row = &out[(first + c) * width];
+        for (uint32_t l = 0; l < n; ++l) {
+          const double w = basis[size_t(l) * n + c];
+          const double* e = &residual[(first + l) * width];
+          for (size_t i = 0; i < width; ++i) row[i] += w * e[i];
+        }
+      }
+    }
+  }
+
+  // 4. Quantiser steps.
+  const double min_step = double(h.scale) * 1e-7;
+  auto position_step_for_error = [&](double target_rms) {
+    // Largest step whose total squared error stays within V * F * target^2 (bisection in log space).
+    const double budget = double(V) * F * target_rms * target_rms;
+    double a = std::log(min_step), b = std::log(double(h.scale));
+    for (int it = 0; it < 40; ++it) {
+      double mid = 0.5 * (a + b);
+      if (squared_error(spectra[0], std::exp(mid), params.rounding) <= budget) a = mid; else b = mid;
+    }
+    return std::exp(a);
+  };
+  double step = min_step;
+  switch (params.step_mode) {
+    case StepMode::PaperEightBit: {
+      double mn = 0, mx = 0;
+      for (double c : spectra[0].coefficients) {
+        mn = std::min(mn, c);
+        mx = std::max(mx, c);
+      }
+      step = (mx - mn) / 255.0;
+      break;
+    }
+    case StepMode::Fixed: step = params.step_relative * h.scale; break;
+    case StepMode::TargetRmse: step = position_step_for_error(params.target_rmse_percent / 100.0 * h.scale); break;
+    case StepMode::TargetBpfv: break;  // below, it needs the coder
+  }
+  h.channels[0] = {uint8_t(format::kChannelPosition), uint8_t(format::kPredictAffine), float(std::max(step, min_step))};
+  for (uint32_t ch = 1; ch < h.channel_count; ++ch)
+    h.channels[ch] = {uint8_t(spectra[ch].type), uint8_t(spectra[ch].predictor), float(params.normal_step)};
+
+  std::vector<Quantized> quantized(h.channel_count);
+  for (uint32_t ch = 1; ch < h.channel_count; ++ch)
+    quantize(spectra[ch], h, h.channels[ch].step, params.rounding, quantized[ch]);
+  format::Header written;
+  auto build_with_step = [&](double s) {
+    h.channels[0].step = float(std::max(s, min_step));
+    quantize(spectra[0], h, h.channels[0].step, params.rounding, quantized[0]);
+    return StreamBuilder(h, labels16, affine_q).build(written, quantized);
+  };
+  std::vector<uint8_t> stream;
+  Measured measured;
+  double chosen_step = h.channels[0].step;
+  if (params.step_mode == StepMode::TargetBpfv) {
+    const double budget_bytes = params.target_bpfv * double(V) * F / 8.0;
+    double a = std::log(min_step), b = std::log(double(h.scale));
+    for (int it = 0; it < 24; ++it) {
+      double mid = 0.5 * (a + b);
+      if (double(build_with_step(std::exp(mid)).size()) <= budget_bytes) b = mid; else a = mid;
+    }
+    chosen_step = std::exp(b);
+    stream = build_with_step(chosen_step);
+    measured = decode_and_measure(stream, channel_values, seq);
+  } else if (params.step_mode == StepMode::TargetRmse && T > 0) {
+    // The spectral estimate bounds the mean per-frame rmse from above (Jensen); close the gap with a few
+    // bisection steps on the decoded error itself.
+    const double target = params.target_rmse_percent / 100.0 * diagonal;
+    const double estimate = h.channels[0].step;
+    double a = std::log(estimate), b = std::log(estimate * 16.0);
+    chosen_step = estimate;
+    stream = build_with_step(estimate);
+    measured = decode_and_measure(stream, channel_values, seq);
+    for (int it = 0; it < 8; ++it) {
+      double mid = 0.5 * (a + b);
+      std::vector<uint8_t> candidate = build_with_step(std::exp(mid));
+      Measured m = decode_and_measure(candidate, channel_values, seq);
+      if (m.rmse <= target) {
+        a = mid;
+        chosen_step = std::exp(mid);
+        stream.swap(candidate);
+        measured = std::move(m);
+      } else {
+        b = mid;
+      }
+    }
+  } else {
+    stream = build_with_step(h.channels[0].step);
+    measured = decode_and_measure(stream, channel_values, seq);
+  }
+
+  // Rebuild the chosen stream so that the header and quantised spectra below describe it (same bytes).
+  if (build_with_step(chosen_step) != stream) throw std::logic_error("internal error: encoding is not repeatable");
+
+  EncodeResult result;
+  result.labels = labels;
+  result.decoded = std::move(measured.decoded);
+  EncoderStats& st = result.stats;
+  st.clusters = K;
+  st.block_length = h.block_length;
+  st.affine_predictor = written.affine_predictor;
+  st.position_step = written.channels[0].step;
+  st.stream_bytes = stream.size();
+  st.header_bytes = written.payload_offset();
+  st.label_bytes = builder.label_bytes();
+  st.affine_bytes = best_affine;
+  st.end_of_block_bytes = builder.end_of_block_bytes(quantized);
+  uint64_t side = st.header_bytes + st.label_bytes + st.affine_bytes + st.end_of_block_bytes;
+  st.coefficient_bytes = stream.size() > side ? stream.size() - side : 0;
+  for (uint32_t j = 0; j < written.layer_count; ++j) st.layer_bytes.push_back(written.layers[j].byte_size);
+  st.diagonal = diagonal;
+  st.rmse = measured.rmse;
+  st.max_error = measured.max_error;
+  st.rmse_percent = diagonal > 0 ? 100.0 * st.rmse / diagonal : 0;
+  st.max_error_percent = diagonal > 0 ? 100.0 * st.max_error / diagonal : 0;
+  result.stream = std::move(stream);
+  st.encode_seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  return result;
+}
+
+}  // namespace tdct

@@ -1,0 +1,59 @@
+// Helpers shared by the codec tests: decoding through the public C API and error measurement.
+#pragma once
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <vector>
+
+#include "common/mesh_sequence.h"
+#include "tdct_decoder.h"
+
+namespace tdct_test {
+
+// Decodes every frame of a single-channel stream (positions); returns the tdct_result.
+inline int decode_positions(const std::vector<uint8_t>& stream, size_t size, const float* base, uint32_t vertices,
+                            uint32_t frames, std::vector<float>& out, uint32_t max_layers = 0) {
+  tdct_stream_info info;
+  int r = tdct_read_info(stream.data(), size, &info);
+  if (r != TDCT_OK) return r;
+  if (info.vertex_count != vertices || info.frame_count != frames || info.channel_count != 1) return -100;
+  std::vector<uint8_t> scratch(size_t(info.scratch_size));
+  out.assign(size_t(vertices) * frames * 3, 0.0f);
+  tdct_channel_buffers io = {};
+  io.base = base;
+  io.output = out.data();
+  io.output_size = out.size() * sizeof(float);
+  tdct_decode_options options = {};
+  options.max_layers = max_layers;
+  return tdct_decode(stream.data(), size, &options, &io, 1, scratch.data(), scratch.size());
+}
+
+// Mean over frames of the per-frame vertex rmse (METRICS.md), model units.
+inline double mean_rmse(const tdct::MeshSequence& a, const std::vector<float>& b) {
+  double total = 0;
+  const size_t width = size_t(a.vertex_count) * 3;
+  for (uint32_t f = 0; f < a.frame_count; ++f) {
+    double sum = 0;
+    for (size_t i = 0; i < width; ++i) {
+      double e = double(a.positions[f * width + i]) - double(b[f * width + i]);
+      sum += e * e;
+    }
+    total += std::sqrt(sum / a.vertex_count);
+  }
+  return total / a.frame_count;
+}
+
+// Two partitions are equal up to renaming of the labels.
+inline bool same_partition(const std::vector<uint32_t>& a, const std::vector<uint32_t>& b) {
+  if (a.size() != b.size()) return false;
+  std::map<uint32_t, uint32_t> ab, ba;
+  for (size_t i = 0; i < a.size(); ++i) {
+    auto x = ab.emplace(a[i], b[i]);
+    auto y = ba.emplace(b[i], a[i]);
+    if (x.first->second != b[i] || y.first->second != a[i]) return false;
+  }
+  return true;
+}
+
+}  // namespace tdct_test

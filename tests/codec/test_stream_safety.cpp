@@ -1,0 +1,222 @@
+// Untrusted streams: every truncated prefix, corrupted bytes, header fields out of range, and the golden
+// stream frozen for format version 1.0.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+
+#include "codec_test_util.h"
+#include "tdct_encoder.h"
+#include "testgen/animation_generator.h"
+
+namespace {
+
+tdct::MeshSequence small_sequence(uint32_t vertices = 150, uint32_t frames = 17) {
+  tdct::testgen::GeneratorOptions o;
+  o.kind = tdct::testgen::Kind::ArticulatedLimbs;
+  o.target_vertices = vertices;
+  o.frames = frames;
+  return tdct::testgen::generate(o);
+}
+
+tdct::EncodeResult encode_small(const tdct::MeshSequence& seq, uint32_t block_length = 0) {
+  tdct::EncoderParams p = tdct::default_preset();
+  p.step_mode = tdct::StepMode::Fixed;
+  p.step_relative = 2e-4;
+  p.block_length = block_length;
+  tdct::EncoderInput input;
+  input.positions = &seq;
+  return tdct::encode(input, p);
+}
+
+TEST(StreamSafety, EveryTruncatedPrefixDecodesCoarserOrFailsCleanly) {
+  auto seq = small_sequence();
+  for (uint32_t block : {0u, 5u}) {
+    auto r = encode_small(seq, block);
+    tdct_stream_info full;
+    ASSERT_EQ(tdct_read_info(r.stream.data(), r.stream.size(), &full), TDCT_OK);
+    double previous_error = 1e30;
+    uint32_t previous_layers = 0;
+    for (size_t size = 0; size <= r.stream.size(); ++size) {
+      // Copy into an exactly sized buffer so that ASan catches any read past the prefix.
+      std::vector<uint8_t> prefix(r.stream.begin(), r.stream.begin() + long(size));
+      std::vector<float> out;
+      int result = tdct_test::decode_positions(prefix, size, seq.frame(0), seq.vertex_count, seq.frame_count, out);
+      tdct_stream_info info;
+      if (size < full.layer_end_offset[0]) {
+        EXPECT_NE(result, TDCT_OK) << "size " << size;
+        continue;
+      }
+      ASSERT_EQ(result, TDCT_OK) << "size " << size;
+      ASSERT_EQ(tdct_read_info(prefix.data(), size, &info), TDCT_OK);
+      for (float x : out) ASSERT_TRUE(std::isfinite(x));
+      if (info.layers_available != previous_layers) {
+        double error = tdct_test::mean_rmse(seq, out);
+        EXPECT_LE(error, previous_error * (1 + 1e-6)) << "layers " << info.layers_available;
+        previous_error = error;
+        previous_layers = info.layers_available;
+      }
+    }
+    EXPECT_EQ(previous_layers, full.layer_count);
+    EXPECT_NEAR(previous_error, r.stats.rmse, 1e-12);
+  }
+}
+
+TEST(StreamSafety, CorruptedBytesAreRejectedOrDecodeSafely) {
+  auto seq = small_sequence();
+  auto r = encode_small(seq);
+  uint64_t state = 1234;
+  int rejected = 0;
+  for (int trial = 0; trial < 600; ++trial) {
+    std::vector<uint8_t> bad = r.stream;
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    size_t at = size_t(state >> 33) % bad.size();
+    bad[at] ^= uint8_t(1u << ((state >> 20) % 8));
+    std::vector<float> out;
+    int result = tdct_test::decode_positions(bad, bad.size(), seq.frame(0), seq.vertex_count, seq.frame_count, out);
+    if (result != TDCT_OK) ++rejected;
+  }
+  // Flips in the payload are caught by the layer CRCs; a few header flips (e.g. a step) still decode.
+  EXPECT_GT(rejected, 500);
+}
+
+TEST(StreamSafety, RandomGarbageWithAValidLookingHeaderNeverCrashes) {
+  auto seq = small_sequence();
+  auto r = encode_small(seq);
+  tdct_stream_info info;
+  ASSERT_EQ(tdct_read_info(r.stream.data(), r.stream.size(), &info), TDCT_OK);
+  uint64_t state = 77;
+  std::vector<uint8_t> scratch(size_t(info.scratch_size));
+  std::vector<float> out(size_t(seq.vertex_count) * seq.frame_count * 3);
+  for (int trial = 0; trial < 200; ++trial) {
+    std::vector<uint8_t> bad = r.stream;
+    // Keep the header, scramble the payload, and fix the CRCs so that the garbage reaches the range decoder.
+    size_t offset = 40 + 8 + 12 * info.layer_count;
+    for (size_t i = offset; i < bad.size(); ++i) {
+      state = state * 6364136223846793005ull + 1442695040888963407ull;
+      bad[i] = uint8_t(state >> 56);
+    }
+    // Recompute each layer CRC in place.
+    size_t start = offset;
+    for (uint32_t j = 0; j < info.layer_count; ++j) {
+      size_t end = size_t(info.layer_end_offset[j]);
+      uint32_t crc = 0xFFFFFFFFu;
+      for (size_t i = start; i < end; ++i) {
+        crc ^= bad[i];
+        for (int k = 0; k < 8; ++k) crc = (crc & 1) ? 0xEDB88320u ^ (crc >> 1) : crc >> 1;
+      }
+      crc ^= 0xFFFFFFFFu;
+      std::memcpy(&bad[40 + 8 + 12 * j + 8], &crc, 4);
+      start = end;
+    }
+    tdct_channel_buffers io = {};
+    io.base = seq.frame(0);
+    io.output = out.data();
+    io.output_size = out.size() * sizeof(float);
+    int result = tdct_decode(bad.data(), bad.size(), nullptr, &io, 1, scratch.data(), scratch.size());
+    EXPECT_TRUE(result == TDCT_OK || result == TDCT_ERROR_CORRUPT) << result;
+  }
+}
+
+TEST(StreamSafety, HeaderFieldsOutOfRangeAreRejected) {
+  auto seq = small_sequence();
+  auto r = encode_small(seq);
+  struct Case {
+    size_t offset;
+    uint8_t value;
+    int expected;
+  } cases[] = {
+      {0, 'X', TDCT_ERROR_UNSUPPORTED},   // magic
+      {4, 2, TDCT_ERROR_UNSUPPORTED},     // major version
+      {6, 1, TDCT_ERROR_UNSUPPORTED},     // keyed-track stream type, not a mesh motion
+      {7, 1, TDCT_ERROR_UNSUPPORTED},     // unknown flag
+      {20, 2, TDCT_ERROR_CORRUPT},        // affine step below the minimum
+      {21, 3, TDCT_ERROR_CORRUPT},        // affine predictor
+      {22, 0, TDCT_ERROR_CORRUPT},        // no channels
+      {23, 0, TDCT_ERROR_CORRUPT},        // no layers
+      {40, 9, TDCT_ERROR_CORRUPT},        // channel type
+      {42, 1, TDCT_ERROR_CORRUPT},        // reserved
+  };
+  for (const Case& c : cases) {
+    std::vector<uint8_t> bad = r.stream;
+    bad[c.offset] = c.value;
+    tdct_stream_info info;
+    EXPECT_EQ(tdct_read_info(bad.data(), bad.size(), &info), c.expected) << "offset " << c.offset;
+  }
+  // Vertex count too large for this decoder: refused before any allocation.
+  std::vector<uint8_t> huge = r.stream;
+  huge[8] = huge[9] = huge[10] = 0xFF;
+  huge[11] = 0x7F;
+  tdct_stream_info info;
+  EXPECT_EQ(tdct_read_info(huge.data(), huge.size(), &info), TDCT_ERROR_LIMITS);
+  EXPECT_EQ(tdct_read_info(nullptr, 10, &info), TDCT_ERROR_INVALID_ARGUMENT);
+}
+
+// The golden input: a 6 x 6 grid under an explicit polynomial motion (no libm, so it is the same everywhere).
+tdct::MeshSequence golden_sequence() {
+  tdct::MeshSequence s;
+  const uint32_t n = 6, frames = 9;
+  s.vertex_count = n * n;
+  s.frame_count = frames;
+  for (uint32_t f = 0; f < frames; ++f)
+    for (uint32_t y = 0; y < n; ++y)
+      for (uint32_t x = 0; x < n; ++x) {
+        float t = float(f) / 8.0f, u = float(x) / 5.0f, v = float(y) / 5.0f;
+        s.positions.push_back(u + 0.1f * t * v);
+        s.positions.push_back(v - 0.05f * t * t * u);
+        s.positions.push_back(0.2f * t * u * v + (x >= 3 ? 0.3f * t : 0.0f));
+      }
+  for (uint32_t y = 0; y + 1 < n; ++y)
+    for (uint32_t x = 0; x + 1 < n; ++x) {
+      uint32_t a = y * n + x;
+      s.triangles.insert(s.triangles.end(), {a, a + 1, a + n + 1, a, a + n + 1, a + n});
+    }
+  return s;
+}
+
+std::vector<uint8_t> read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::vector<uint8_t>(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+const std::string kGoldenStream = std::string(TDCT_TEST_DATA_DIR) + "/golden_v1_0_grid.tdct";
+const std::string kGoldenDecoded = std::string(TDCT_TEST_DATA_DIR) + "/golden_v1_0_grid.f32";
+
+tdct::EncoderParams golden_params() {
+  tdct::EncoderParams p = tdct::default_preset();
+  p.clusters = 3;
+  p.step_mode = tdct::StepMode::Fixed;
+  p.step_relative = 1e-3;
+  return p;
+}
+
+TEST(GoldenStream, Version1StreamDecodesToTheFrozenOutput) {
+  auto stream = read_file(kGoldenStream);
+  auto expected = read_file(kGoldenDecoded);
+  ASSERT_FALSE(stream.empty()) << "missing " << kGoldenStream;
+  auto seq = golden_sequence();
+  std::vector<float> out;
+  ASSERT_EQ(tdct_test::decode_positions(stream, stream.size(), seq.frame(0), seq.vertex_count, seq.frame_count, out),
+            TDCT_OK);
+  ASSERT_EQ(expected.size(), out.size() * sizeof(float));
+  EXPECT_EQ(0, std::memcmp(expected.data(), out.data(), expected.size()));
+}
+
+TEST(GoldenStream, EncoderStillWritesTheFrozenStream) {
+  auto seq = golden_sequence();
+  tdct::EncoderInput input;
+  input.positions = &seq;
+  auto r = tdct::encode(input, golden_params());
+  if (const char* dir = std::getenv("TDCT_WRITE_GOLDEN")) {
+    std::ofstream(std::string(dir) + "/golden_v1_0_grid.tdct", std::ios::binary)
+        .write(reinterpret_cast<const char*>(r.stream.data()), std::streamsize(r.stream.size()));
+    std::ofstream(std::string(dir) + "/golden_v1_0_grid.f32", std::ios::binary)
+        .write(reinterpret_cast<const char*>(r.decoded[0].data()), std::streamsize(r.decoded[0].size() * 4));
+  }
+  // A change here is a format change: bump the version and freeze new golden files on purpose.
+  EXPECT_EQ(r.stream, read_file(kGoldenStream));
+}
+
+}  // namespace
