@@ -311,9 +311,15 @@ double fit_density(uint32_t target, CountAt&& count_at) {
 }
 
 // Stored positions are floats; rounding the rest pose first makes every later frame an exact
-// function (e.g. an exact affine map) of the stored frame 0.
+// function (e.g. an exact affine map) of the stored frame 0. The volatile is needed: g++ 12.2's
+// SLP vectorizer at -O2 folds double(float(x)) back to x for vectorized lanes (wrong code).
+double rounded_to_float(double x) {
+  volatile float stored = float(x);
+  return stored;
+}
+
 void round_to_float(Surface& surface) {
-  for (Vec3& p : surface.points) p = {double(float(p.x)), double(float(p.y)), double(float(p.z))};
+  for (Vec3& p : surface.points) p = {rounded_to_float(p.x), rounded_to_float(p.y), rounded_to_float(p.z)};
 }
 
 // Samples pose(t, rest_points, posed_points) at t = f / 30 s for f >= 1; frame 0 is the rest pose.

@@ -76,6 +76,29 @@ TEST_P(EveryKind, SameOptionsGiveIdenticalBytesAndOtherSeedsDiffer) {
                std::memcmp(a.positions.data(), c.positions.data(), a.positions.size() * sizeof(float)) == 0);
 }
 
+// FNV-1a over the exact bytes of positions and triangles.
+uint64_t fingerprint(const MeshSequence& s) {
+  uint64_t hash = 0xcbf29ce484222325ull;
+  auto mix = [&](const void* data, size_t bytes) {
+    for (size_t i = 0; i < bytes; ++i) hash = (hash ^ static_cast<const unsigned char*>(data)[i]) * 0x100000001b3ull;
+  };
+  mix(s.positions.data(), s.positions.size() * sizeof(float));
+  mix(s.triangles.data(), s.triangles.size() * sizeof(uint32_t));
+  return hash;
+}
+
+// Output recorded with g++ 12 -O3, g++ 12 -O0 and clang++ 14 -O3 (all identical). A mismatch means
+// the generator changed (update the values deliberately) or a compiler altered its arithmetic.
+TEST(Generator, OutputMatchesRecordedFingerprints) {
+  const std::pair<Kind, uint64_t> expected[] = {
+      {Kind::ArticulatedLimbs, 3898770265288897120ull},  {Kind::ClothWave, 15412805899874421999ull},
+      {Kind::RigidParts, 7843562843448041176ull},        {Kind::TwistingBar, 1815753819087443134ull},
+      {Kind::FacialBlendShapes, 2155659862815122514ull}, {Kind::PiecewiseAffine, 3299568245654384975ull},
+  };
+  for (const auto& [kind, hash] : expected)
+    EXPECT_EQ(fingerprint(generate(make_options(kind, 400, 20, 2024))), hash) << kind_name(kind);
+}
+
 TEST_P(EveryKind, FrameCountOnlyTruncatesTheSameAnimation) {
   const MeshSequence short_run = generate(make_options(GetParam(), 500, 5));
   const MeshSequence long_run = generate(make_options(GetParam(), 500, 40));
