@@ -303,7 +303,9 @@ double fit_density(uint32_t target, CountAt&& count_at) {
   while (count_at(high) < target) high *= 2;
   while (high - low > 1e-4 * high) {
     const double mid = 0.5 * (low + high);
-    (count_at(mid) < target ? low : high) = mid;
+    const uint32_t count = count_at(mid);
+    if (std::fabs(double(count) - double(target)) <= 0.002 * target) return mid;  // close enough
+    (count < target ? low : high) = mid;
   }
   const double miss_low = double(target) - double(count_at(low));
   const double miss_high = double(count_at(high)) - double(target);
