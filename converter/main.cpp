@@ -1,0 +1,275 @@
+// gltf-tdct: command-line front end. Parses arguments, calls src/convert, prints.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "gltf/morph_sequence_writer.h"
+#include "tdct_gltf.h"
+
+namespace {
+
+using namespace tdct::gltf;
+
+const char* kUsage = R"(gltf-tdct: compress morph-target animations in glTF with the Temporal-DCT codec
+
+usage:
+  gltf-tdct compress IN.glb|gltf OUT.glb|gltf [options]
+  gltf-tdct decompress IN OUT [--layers N] [--max-bytes N]
+  gltf-tdct info FILE
+  gltf-tdct import-obj DIR OUT.glb [--fps N] [compress options | --no-compress]
+
+compress options:
+  --preset paper|default   codec settings: the paper's (K=20, 3-ring fits, 17-bit affine, 8-bit residual
+                           step) or ours (default; robust segmentation, dead-zone quantiser, error target)
+  --target-error PCT       mean position rmse over frames, % of the frame-0 bounding-box diagonal
+                           (default 0.05)
+  --target-bpfv N          motion stream bits per frame and vertex instead of an error target
+  --step PCT               fixed residual quantiser step, % of the bbox diagonal
+  --clusters K             motion clusters (default 32; paper 20)
+  --affine-bits N          affine map precision in bits (default 17)
+  --block-length N         temporal DCT length in frames (default: whole sequence)
+  --layers N               progressive layers at most (default 16)
+  --position-bits N        Draco base-mesh position quantisation (default 12)
+  --normal-bits N          Draco normal quantisation (default 10)
+  --texcoord-bits N        Draco texture-coordinate quantisation (default 12)
+  --normal-step X          quantiser step of normal/tangent residuals (unit vectors, default 0.0039)
+  --no-draco               keep the base mesh uncompressed (vertex order unchanged)
+  --quiet                  no progress or summary
+
+exit codes: 0 ok, 1 usage, 2 invalid or unreadable input, 3 unsupported input, 4 output not written
+)";
+
+[[noreturn]] void usage_error(const std::string& message) {
+  std::fprintf(stderr, "gltf-tdct: %s\n(run gltf-tdct --help for usage)\n", message.c_str());
+  std::exit(kExitUsage);
+}
+
+double number(const std::vector<std::string>& args, size_t& i, const std::string& flag) {
+  if (i + 1 >= args.size()) usage_error(flag + " needs a value");
+  const std::string& text = args[++i];
+  char* end = nullptr;
+  double v = std::strtod(text.c_str(), &end);
+  if (end == text.c_str() || *end || !std::isfinite(v)) usage_error(flag + ": not a number: " + text);
+  return v;
+}
+
+uint32_t count(const std::vector<std::string>& args, size_t& i, const std::string& flag, double lo, double hi) {
+  double v = number(args, i, flag);
+  if (v < lo || v > hi || v != std::floor(v))
+    usage_error(flag + " must be an integer in [" + std::to_string(int64_t(lo)) + ", " + std::to_string(int64_t(hi)) + "]");
+  return uint32_t(v);
+}
+
+// Parses compress options from args[start..]; returns the index of the first unparsed argument.
+CompressOptions parse_compress_options(const std::vector<std::string>& args, size_t start, bool* quiet,
+                                       bool* no_compress) {
+  CompressOptions o;
+  o.codec = tdct::default_preset();
+  // The preset first, so that explicit options refine it whatever their order.
+  for (size_t i = start; i + 1 < args.size(); ++i)
+    if (args[i] == "--preset" && !tdct::preset_by_name(args[i + 1], &o.codec))
+      usage_error("unknown preset " + args[i + 1] + " (paper or default)");
+  for (size_t i = start; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "--preset") ++i;
+    else if (a == "--target-error") {
+      o.codec.step_mode = tdct::StepMode::TargetRmse;
+      o.codec.target_rmse_percent = number(args, i, a);
+      if (!(o.codec.target_rmse_percent > 0)) usage_error("--target-error must be positive");
+    } else if (a == "--target-bpfv") {
+      o.codec.step_mode = tdct::StepMode::TargetBpfv;
+      o.codec.target_bpfv = number(args, i, a);
+      if (!(o.codec.target_bpfv > 0)) usage_error("--target-bpfv must be positive");
+    } else if (a == "--step") {
+      o.codec.step_mode = tdct::StepMode::Fixed;
+      o.codec.step_relative = number(args, i, a) / 100.0;
+      if (!(o.codec.step_relative > 0)) usage_error("--step must be positive");
+    } else if (a == "--clusters") o.codec.clusters = count(args, i, a, 1, 1024);
+    else if (a == "--affine-bits") o.codec.affine_bits = count(args, i, a, 6, 26);
+    else if (a == "--block-length") o.codec.block_length = count(args, i, a, 0, 4096);
+    else if (a == "--layers") o.codec.max_layers = count(args, i, a, 1, 64);
+    else if (a == "--position-bits") o.draco.position_bits = int(count(args, i, a, 0, 30));
+    else if (a == "--normal-bits") o.draco.normal_bits = int(count(args, i, a, 0, 30));
+    else if (a == "--texcoord-bits") o.draco.texcoord_bits = int(count(args, i, a, 0, 30));
+    else if (a == "--normal-step") {
+      o.codec.normal_step = number(args, i, a);
+      if (!(o.codec.normal_step > 0)) usage_error("--normal-step must be positive");
+    } else if (a == "--no-draco") o.use_draco = false;
+    else if (a == "--quiet") *quiet = true;
+    else if (a == "--no-compress" && no_compress) *no_compress = true;
+    else usage_error("unknown option " + a);
+  }
+  o.progress = !*quiet;
+  return o;
+}
+
+void print_summary(const CompressReport& r) {
+  for (const auto& w : r.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  double vf = 0, motion = 0, draco = 0, weighted_rmse = 0, worst = 0;
+  for (const auto& p : r.primitives) {
+    if (!p.compressed) continue;
+    const double n = double(p.vertices) * p.frames;
+    vf += n;
+    motion += double(p.stream_bytes);
+    draco += double(p.draco_bytes);
+    weighted_rmse += n * 100.0 * p.rmse / p.diagonal;
+    worst = std::max(worst, 100.0 * p.max_error / p.diagonal);
+    std::printf("meshes[%d].primitives[%d]: V=%u F=%u K=%u, motion %llu B (%.3f bpfv), base %llu B, "
+                "rmse %.4f %% max %.4f %% of bbox diagonal, %.2f s (%s)\n",
+                p.mesh, p.primitive, p.vertices, p.frames, p.clusters, (unsigned long long)p.stream_bytes,
+                8.0 * p.stream_bytes / n, (unsigned long long)p.draco_bytes, 100.0 * p.rmse / p.diagonal,
+                100.0 * p.max_error / p.diagonal, p.encode_seconds, p.note.c_str());
+  }
+  std::printf("input %llu B -> output %llu B, ratio %.2f:1", (unsigned long long)r.input_bytes,
+              (unsigned long long)r.output_bytes, r.output_bytes ? double(r.input_bytes) / r.output_bytes : 0.0);
+  if (vf > 0)
+    std::printf(", %.3f bpfv motion, %.3f bpfv with base, %.3f bpfv file; rmse %.4f %%, max %.4f %% of bbox diagonal",
+                8 * motion / vf, 8 * (motion + draco) / vf, 8.0 * r.output_bytes / vf, weighted_rmse / vf, worst);
+  std::printf("\n");
+}
+
+// Reads the vertices and triangles of one OBJ file (v and f lines; polygons are fanned).
+tdct::MeshSequence read_obj(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw ConvertError(kExitBadInput, path + ": cannot open");
+  tdct::MeshSequence m;
+  std::string line;
+  size_t number_line = 0;
+  while (std::getline(in, line)) {
+    ++number_line;
+    std::istringstream s(line);
+    std::string tag;
+    s >> tag;
+    if (tag == "v") {
+      float x, y, z;
+      if (!(s >> x >> y >> z) || !std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z))
+        throw ConvertError(kExitBadInput, path + ":" + std::to_string(number_line) + ": bad vertex");
+      m.positions.insert(m.positions.end(), {x, y, z});
+    } else if (tag == "f") {
+      std::vector<uint32_t> face;
+      std::string corner;
+      while (s >> corner) {
+        long index = std::strtol(corner.c_str(), nullptr, 10);
+        long vertices = long(m.positions.size() / 3);
+        if (index < 0) index = vertices + index + 1;
+        if (index < 1) throw ConvertError(kExitBadInput, path + ":" + std::to_string(number_line) + ": bad face");
+        face.push_back(uint32_t(index - 1));
+      }
+      for (size_t k = 2; k < face.size(); ++k) m.triangles.insert(m.triangles.end(), {face[0], face[k - 1], face[k]});
+    }
+  }
+  m.vertex_count = uint32_t(m.positions.size() / 3);
+  m.frame_count = 1;
+  for (uint32_t i : m.triangles)
+    if (i >= m.vertex_count) throw ConvertError(kExitBadInput, path + ": face index out of range");
+  return m;
+}
+
+int import_obj(const std::vector<std::string>& args) {
+  if (args.size() < 4) usage_error("import-obj needs DIR and OUT");
+  std::vector<std::string> files;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(args[2], ec))
+    if (e.path().extension() == ".obj") files.push_back(e.path().string());
+  if (ec) throw ConvertError(kExitBadInput, args[2] + ": " + ec.message());
+  if (files.empty()) throw ConvertError(kExitBadInput, args[2] + ": no .obj files");
+  std::sort(files.begin(), files.end());  // frame order = file name order (zero-padded numbers)
+  float fps = 24;
+  std::vector<std::string> rest(args.begin(), args.end());
+  for (size_t i = 4; i + 1 < rest.size(); ++i)
+    if (rest[i] == "--fps") {
+      fps = float(number(rest, i, "--fps"));
+      rest.erase(rest.begin() + long(i) - 1, rest.begin() + long(i) + 1);
+      break;
+    }
+  tdct::MeshSequence seq = read_obj(files[0]);
+  seq.frame_count = uint32_t(files.size());
+  for (size_t f = 1; f < files.size(); ++f) {
+    tdct::MeshSequence frame = read_obj(files[f]);
+    if (frame.vertex_count != seq.vertex_count || frame.triangles != seq.triangles)
+      throw ConvertError(kExitBadInput, files[f] + ": connectivity differs from " + files[0]);
+    seq.positions.insert(seq.positions.end(), frame.positions.begin(), frame.positions.end());
+  }
+  bool quiet = false, no_compress = false;
+  CompressOptions options = parse_compress_options(rest, 4, &quiet, &no_compress);
+  const std::string& out = args[3];
+  if (no_compress) {
+    write_morph_sequence(seq, out, fps);
+    if (!quiet) std::printf("wrote %s: %zu frames x %u vertices\n", out.c_str(), files.size(), seq.vertex_count);
+    return kExitOk;
+  }
+  std::string staging = out + ".import.glb";
+  write_morph_sequence(seq, staging, fps);
+  CompressReport report;
+  try {
+    report = compress_file(staging, out, options);
+  } catch (...) {
+    std::filesystem::remove(staging, ec);
+    throw;
+  }
+  std::filesystem::remove(staging, ec);
+  if (!quiet) print_summary(report);
+  return kExitOk;
+}
+
+int run(const std::vector<std::string>& args) {
+  if (args.size() < 2 || args[1] == "--help" || args[1] == "-h" || args[1] == "help") {
+    std::fputs(kUsage, args.size() < 2 ? stderr : stdout);
+    return args.size() < 2 ? kExitUsage : kExitOk;
+  }
+  const std::string& command = args[1];
+  if (command == "compress") {
+    if (args.size() < 4) usage_error("compress needs IN and OUT");
+    bool quiet = false;
+    CompressOptions options = parse_compress_options(args, 4, &quiet, nullptr);
+    CompressReport report = compress_file(args[2], args[3], options);
+    if (!quiet) print_summary(report);
+    else for (const auto& w : report.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+    return kExitOk;
+  }
+  if (command == "decompress") {
+    if (args.size() < 4) usage_error("decompress needs IN and OUT");
+    DecompressOptions options;
+    for (size_t i = 4; i < args.size(); ++i) {
+      if (args[i] == "--layers") options.max_layers = count(args, i, args[i], 1, 64);
+      else if (args[i] == "--max-bytes") options.max_bytes = uint64_t(number(args, i, args[i]));
+      else usage_error("unknown option " + args[i]);
+    }
+    DecompressReport report = decompress_file(args[2], args[3], options);
+    std::printf("input %llu B -> output %llu B, %u primitives decoded\n", (unsigned long long)report.input_bytes,
+                (unsigned long long)report.output_bytes, report.primitives_decoded);
+    return kExitOk;
+  }
+  if (command == "info") {
+    if (args.size() != 3) usage_error("info needs one FILE");
+    std::fputs(describe_file(args[2]).c_str(), stdout);
+    return kExitOk;
+  }
+  if (command == "import-obj") return import_obj(args);
+  usage_error("unknown command " + command);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv, argv + argc);
+  try {
+    return run(args);
+  } catch (const ConvertError& e) {
+    std::fprintf(stderr, "gltf-tdct: error: %s\n", e.what());
+    return e.code;
+  } catch (const tdct::gltf::Error& e) {
+    std::fprintf(stderr, "gltf-tdct: error: %s\n", e.what());
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "gltf-tdct: error: %s\n", e.what());
+    return kExitBadInput;
+  }
+}

@@ -1,0 +1,379 @@
+// gltf-tdct compress: every triangle primitive with morph targets becomes a Draco-coded base mesh
+// (KHR_draco_mesh_compression, edgebreaker valence) plus a TDCT motion stream (EXT_tdct_compression);
+// everything else in the file is kept as it is.
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <set>
+
+#include "gltf/accessor.h"
+#include "gltf/document.h"
+#include "gltf_util.h"
+#include "tdct_decoder.h"
+#include "tdct_format.h"
+#include "tdct_gltf.h"
+
+namespace tdct::gltf {
+namespace {
+
+using nlohmann::json;
+
+// Extensions that change how buffer data is read: rewriting a file that requires one of these could corrupt it.
+bool extension_is_safe_to_pass_through(const std::string& name) {
+  static const char* prefixes[] = {"KHR_materials_", "KHR_texture_", "KHR_lights_", "EXT_texture_",
+                                   "KHR_mesh_quantization", "KHR_node_visibility", "EXT_lights_"};
+  for (const char* p : prefixes)
+    if (name.rfind(p, 0) == 0) return true;
+  return name == kDracoExtensionName;
+}
+
+struct TargetData {
+  std::vector<std::vector<float>> position, normal, tangent;  // per target, V x 3 (empty when absent)
+};
+
+// What makes a primitive compressible, or why not (empty string = compressible).
+std::string why_not_compressible(const Document& doc, const json& prim, const std::vector<int>& uses,
+                                 bool use_draco, bool* draco_possible) {
+  *draco_possible = use_draco;
+  if (prim.value("mode", 4) != 4) return "not a triangle list (mode " + std::to_string(prim.value("mode", 4)) + ")";
+  if (!prim.contains("targets") || prim["targets"].empty()) return "no morph targets";
+  if (!prim.contains("attributes") || !prim["attributes"].contains("POSITION")) return "no POSITION attribute";
+  if (prim.contains("extensions") && (prim["extensions"].contains(kDracoExtensionName) ||
+                                      prim["extensions"].contains(kExtensionName)))
+    return "already compressed";
+  if (prim["targets"].size() >= format::kMaxFrames) return "too many morph targets";
+  for (const auto& t : prim["targets"])
+    for (const auto& a : t.items())
+      if (a.key() != "POSITION" && a.key() != "NORMAL" && a.key() != "TANGENT")
+        return "morph target attribute " + a.key() + " is not supported";
+  for (const auto& t : prim["targets"])
+    for (const auto& a : t.items())
+      if (uses[a.value().get<size_t>()] > 1) return "a morph target accessor is shared with another primitive";
+  // Draco replaces the base attributes: only possible if no one else reads them.
+  for (const auto& a : prim["attributes"].items())
+    if (uses[a.value().get<size_t>()] > 1) *draco_possible = false;
+  if (prim.contains("indices") && uses[prim["indices"].get<size_t>()] > 1) *draco_possible = false;
+  (void)doc;
+  return "";
+}
+
+void require_finite(const std::vector<float>& v, const std::string& what) {
+  for (float x : v)
+    if (!std::isfinite(x)) throw ConvertError(kExitBadInput, what + " contains NaN or infinite values");
+}
+
+class PrimitiveCompressor {
+ public:
+  PrimitiveCompressor(Document& doc, int mesh, int prim, const CompressOptions& options, bool draco)
+      : doc_(doc), prim_(doc.json["meshes"][mesh]["primitives"][prim]), options_(options), draco_(draco) {
+    report_.mesh = mesh;
+    report_.primitive = prim;
+  }
+
+  PrimitiveReport run() {
+    const std::string where =
+        "meshes[" + std::to_string(report_.mesh) + "].primitives[" + std::to_string(report_.primitive) + "]";
+    json& attributes = prim_["attributes"];
+    const int position_accessor = attributes["POSITION"].get<int>();
+    std::vector<float> base = read_accessor_floats(doc_, position_accessor);
+    require_finite(base, where + " POSITION");
+    const uint32_t input_vertices = uint32_t(base.size() / 3);
+    std::vector<uint32_t> indices;
+    if (prim_.contains("indices")) {
+      indices = read_indices(doc_, prim_["indices"].get<int>());
+    } else {
+      for (uint32_t i = 0; i < input_vertices; ++i) indices.push_back(i);
+    }
+    for (uint32_t i : indices)
+      if (i >= input_vertices) throw ConvertError(kExitBadInput, where + ": index out of range");
+    indices.resize(indices.size() / 3 * 3);
+
+    TargetData targets;
+    const json& target_list = prim_["targets"];
+    bool has_normals = false, has_tangents = false;
+    for (const auto& t : target_list) {
+      auto read = [&](const char* name, std::vector<std::vector<float>>& out) {
+        if (t.contains(name)) {
+          out.push_back(read_accessor_floats(doc_, t[name].get<int>()));
+          require_finite(out.back(), where + " morph target " + name);
+          if (out.back().size() != size_t(input_vertices) * 3)
+            throw ConvertError(kExitBadInput, where + ": morph target " + name + " count differs from POSITION");
+          return true;
+        }
+        out.emplace_back();
+        return false;
+      };
+      read("POSITION", targets.position);
+      has_normals |= read("NORMAL", targets.normal);
+      has_tangents |= read("TANGENT", targets.tangent);
+    }
+    if (has_normals && !attributes.contains("NORMAL")) has_normals = false;   // nothing to add deltas to
+    if (has_tangents && !attributes.contains("TANGENT")) has_tangents = false;
+
+    // Base attributes, in the order the decoder will see them.
+    std::map<std::string, std::vector<float>> base_attributes;
+    std::map<std::string, int> components;
+    for (const auto& a : attributes.items()) {
+      base_attributes[a.key()] = read_accessor_floats(doc_, a.value().get<int>());
+      components[a.key()] = component_count(doc_.json["accessors"][a.value().get<size_t>()]["type"].get<std::string>());
+      require_finite(base_attributes[a.key()], where + " " + a.key());
+    }
+
+    std::vector<uint32_t> point_to_input;  // decoded point -> input vertex
+    std::vector<uint32_t> decoded_indices = indices;
+    std::vector<float> decoded_base = base;
+    std::map<std::string, std::vector<float>> decoded_attributes;
+    DracoOutput draco_output;
+    if (draco_) {
+      DracoInput in;
+      in.vertex_count = input_vertices;
+      in.indices = indices;
+      for (auto& [name, values] : base_attributes) in.attributes.push_back({name, components[name], values});
+      draco_output = encode_draco(in, options_.draco);
+      point_to_input = draco_output.decoded_to_input;
+      decoded_indices = draco_output.decoded_indices;
+      decoded_base = draco_output.decoded_positions;
+      DracoDecoded decoded = decode_draco(draco_output.bytes.data(), draco_output.bytes.size());
+      for (auto& [name, id] : draco_output.attribute_ids) decoded_attributes[name] = decoded.attributes_by_id[id];
+    } else {
+      for (uint32_t i = 0; i < input_vertices; ++i) point_to_input.push_back(i);
+      decoded_attributes = base_attributes;
+    }
+    const uint32_t V = uint32_t(point_to_input.size());
+    const uint32_t T = uint32_t(target_list.size()), F = T + 1;
+    if (V == 0) throw ConvertError(kExitBadInput, where + ": the mesh has no referenced vertices");
+
+    // Frames in decoded point order: frame 0 is what the decoder has, frame f the original base + target.
+    MeshSequence seq;
+    seq.vertex_count = V;
+    seq.frame_count = F;
+    seq.triangles = decoded_indices;
+    seq.positions.resize(size_t(F) * V * 3);
+    std::copy(decoded_base.begin(), decoded_base.end(), seq.positions.begin());
+    std::vector<uint32_t> frame_targets(T);
+    for (uint32_t t = 0; t < T; ++t) frame_targets[t] = t;
+    auto fill_frames = [&](const std::vector<float>& original_base, const std::vector<std::vector<float>>& deltas,
+                           int base_components, std::vector<float>& out) {
+      for (uint32_t f = 1; f < F; ++f) {
+        const std::vector<float>& d = deltas[frame_targets[f - 1]];
+        for (uint32_t p = 0; p < V; ++p)
+          for (int a = 0; a < 3; ++a) {
+            float b = original_base[size_t(point_to_input[p]) * base_components + a];
+            out[(size_t(f) * V + p) * 3 + a] = d.empty() ? b : b + d[size_t(point_to_input[p]) * 3 + a];
+          }
+      }
+    };
+    fill_frames(base, targets.position, 3, seq.positions);
+
+    std::vector<DirectionSequence> directions;
+    std::vector<std::string> channel_names{"POSITION"};
+    auto add_direction = [&](const char* name, uint8_t type, const std::vector<std::vector<float>>& deltas) {
+      DirectionSequence d;
+      d.channel_type = type;
+      d.values.resize(size_t(F) * V * 3);
+      const std::vector<float>& decoded = decoded_attributes[name];
+      const int c = components[name];
+      for (uint32_t p = 0; p < V; ++p)
+        for (int a = 0; a < 3; ++a) d.values[size_t(p) * 3 + a] = decoded[size_t(p) * c + a];
+      fill_frames(base_attributes[name], deltas, c, d.values);
+      directions.push_back(std::move(d));
+      channel_names.push_back(name);
+    };
+    if (has_normals) add_direction("NORMAL", format::kChannelNormal, targets.normal);
+    if (has_tangents) add_direction("TANGENT", format::kChannelTangent, targets.tangent);
+
+    EncoderInput input;
+    input.positions = &seq;
+    for (auto& d : directions) input.directions.push_back(&d);
+    EncodeResult encoded;
+    try {
+      encoded = encode(input, options_.codec);
+    } catch (const std::invalid_argument& e) {
+      throw ConvertError(kExitBadInput, where + ": " + e.what());
+    }
+
+    // Error of every frame against the input (frame 0 carries the Draco quantisation error).
+    double diag2 = 0;
+    {
+      float lo[3] = {base[0], base[1], base[2]}, hi[3] = {base[0], base[1], base[2]};
+      for (uint32_t v = 0; v < input_vertices; ++v)
+        for (int a = 0; a < 3; ++a) {
+          lo[a] = std::min(lo[a], base[v * 3 + a]);
+          hi[a] = std::max(hi[a], base[v * 3 + a]);
+        }
+      for (int a = 0; a < 3; ++a) diag2 += double(hi[a] - lo[a]) * (hi[a] - lo[a]);
+    }
+    std::vector<float> original_frame0(size_t(V) * 3);
+    for (uint32_t p = 0; p < V; ++p)
+      for (int a = 0; a < 3; ++a) original_frame0[p * 3 + a] = base[size_t(point_to_input[p]) * 3 + a];
+    double rmse_sum = 0, max_error = 0;
+    for (uint32_t f = 0; f < F; ++f) {
+      const float* original = f == 0 ? original_frame0.data() : seq.frame(f);
+      const float* decoded = encoded.decoded[0].data() + size_t(f) * V * 3;
+      double sum = 0;
+      for (uint32_t p = 0; p < V; ++p) {
+        double e2 = 0;
+        for (int a = 0; a < 3; ++a) {
+          double e = double(decoded[p * 3 + a]) - original[p * 3 + a];
+          e2 += e * e;
+        }
+        sum += e2;
+        max_error = std::max(max_error, std::sqrt(e2));
+      }
+      rmse_sum += std::sqrt(sum / V);
+    }
+
+    // Rewrite the JSON: base via Draco (or untouched), targets without data, the stream in buffer 0.
+    if (draco_) {
+      json ext;
+      ext["bufferView"] = add_buffer_view(doc_, draco_output.bytes.data(), draco_output.bytes.size());
+      ext["attributes"] = json::object();
+      for (auto& [name, id] : draco_output.attribute_ids) ext["attributes"][name] = id;
+      prim_["extensions"][kDracoExtensionName] = ext;
+      for (const auto& a : attributes.items()) {
+        json& acc = doc_.json["accessors"][a.value().get<size_t>()];
+        const bool joints = a.key().rfind("JOINTS_", 0) == 0;
+        make_dataless(acc, V, joints ? 5123 : 5126);
+        if (a.key() == "POSITION") set_min_max(acc, decoded_base.data(), V, 3);
+      }
+      json index_accessor = {{"count", decoded_indices.size()},
+                             {"componentType", V > 65535 ? 5125 : 5123},
+                             {"type", "SCALAR"}};
+      if (prim_.contains("indices")) {
+        json& acc = doc_.json["accessors"][prim_["indices"].get<size_t>()];
+        make_dataless(acc, decoded_indices.size(), V > 65535 ? 5125 : 5123);
+      } else {
+        doc_.json["accessors"].push_back(index_accessor);
+        prim_["indices"] = doc_.json["accessors"].size() - 1;
+      }
+      report_.draco_bytes = draco_output.bytes.size();
+    }
+    const size_t width = size_t(V) * 3;
+    for (uint32_t f = 1; f < F; ++f) {
+      const uint32_t t = frame_targets[f - 1];
+      json& target = prim_["targets"][t];
+      for (size_t ch = 0; ch < channel_names.size(); ++ch) {
+        if (!target.contains(channel_names[ch])) {
+          // A target without this attribute still gets decoded deltas; only existing accessors are kept.
+          continue;
+        }
+        json& acc = doc_.json["accessors"][target[channel_names[ch]].get<size_t>()];
+        make_dataless(acc, V);
+        acc["type"] = "VEC3";
+        std::vector<float> delta(width);
+        const float* value = encoded.decoded[ch].data() + size_t(f) * width;
+        const float* base_value = encoded.decoded[ch].data();
+        for (size_t i = 0; i < width; ++i) delta[i] = value[i] - base_value[i];
+        set_min_max(acc, delta.data(), V, 3);
+      }
+    }
+    json ext;
+    ext["bufferView"] = add_buffer_view(doc_, encoded.stream.data(), encoded.stream.size());
+    ext["channels"] = channel_names;
+    ext["frameTargets"] = frame_targets;
+    tdct_stream_info info;
+    tdct_read_info(encoded.stream.data(), encoded.stream.size(), &info);
+    std::vector<uint64_t> layer_ends(info.layer_end_offset, info.layer_end_offset + info.layer_count);
+    ext["layerByteOffsets"] = layer_ends;
+    ext["quality"] = {{"rmse", rmse_sum / F}, {"maxError", max_error}, {"bboxDiagonal", std::sqrt(diag2)}};
+    prim_["extensions"][kExtensionName] = ext;
+
+    report_.compressed = true;
+    report_.vertices = V;
+    report_.frames = F;
+    report_.clusters = encoded.stats.clusters;
+    report_.layers = info.layer_count;
+    report_.stream_bytes = encoded.stream.size();
+    report_.diagonal = std::sqrt(diag2);
+    report_.rmse = rmse_sum / F;
+    report_.max_error = max_error;
+    report_.encode_seconds = encoded.stats.encode_seconds;
+    report_.note = std::to_string(T) + " targets, channels";
+    for (auto& n : channel_names) report_.note += " " + n;
+    return report_;
+  }
+
+ private:
+  Document& doc_;
+  json& prim_;
+  const CompressOptions& options_;
+  bool draco_;
+  PrimitiveReport report_;
+};
+
+}  // namespace
+
+CompressReport compress_file(const std::string& input, const std::string& output, const CompressOptions& options) {
+  CompressReport report;
+  report.input_bytes = file_size(input);
+  Document doc;
+  try {
+    doc = load(input);
+  } catch (const Error& e) {
+    throw ConvertError(kExitBadInput, e.what());
+  }
+  for (const auto& name : array_member(doc.json, "extensionsRequired")) {
+    std::string n = name.is_string() ? name.get<std::string>() : "?";
+    if (n == kExtensionName) throw ConvertError(kExitUnsupported, input + ": already compressed with " + n);
+    if (!extension_is_safe_to_pass_through(n))
+      throw ConvertError(kExitUnsupported, input + ": requires extension " + n +
+                                               ", which gltf-tdct cannot safely rewrite");
+  }
+  const std::vector<int> uses = accessor_use_counts(doc);
+  const bool tty = options.progress && isatty(2);
+  json& meshes = doc.json["meshes"];
+  size_t total = 0, done = 0;
+  for (auto& mesh : meshes) total += array_member(mesh, "primitives").size();
+  for (size_t m = 0; m < meshes.size(); ++m) {
+    for (size_t p = 0; p < array_member(meshes[m], "primitives").size(); ++p) {
+      const json& prim = meshes[m]["primitives"][p];
+      bool draco_possible = false;
+      std::string reason = why_not_compressible(doc, prim, uses, options.use_draco, &draco_possible);
+      ++done;
+      if (!reason.empty()) {
+        PrimitiveReport r;
+        r.mesh = int(m);
+        r.primitive = int(p);
+        r.note = reason;
+        report.primitives.push_back(r);
+        if (prim.contains("targets"))
+          report.warnings.push_back("meshes[" + std::to_string(m) + "].primitives[" + std::to_string(p) +
+                                    "] passed through unchanged: " + reason);
+        continue;
+      }
+      if (options.use_draco && !draco_possible)
+        report.warnings.push_back("meshes[" + std::to_string(m) + "].primitives[" + std::to_string(p) +
+                                  "]: base attributes are shared with another primitive; base kept uncompressed");
+      if (tty) std::fprintf(stderr, "\r[%zu/%zu] compressing meshes[%zu].primitives[%zu]...", done, total, m, p);
+      report.primitives.push_back(PrimitiveCompressor(doc, int(m), int(p), options, draco_possible).run());
+    }
+  }
+  if (tty) std::fprintf(stderr, "\r%60s\r", "");
+  bool any = false, any_draco = false;
+  for (auto& r : report.primitives) {
+    any |= r.compressed;
+    any_draco |= r.draco_bytes > 0;
+  }
+  if (!any) report.warnings.push_back("no primitive with morph targets could be compressed: output equals input");
+  if (any) {
+    add_extension_name(doc.json, "extensionsUsed", kExtensionName);
+    add_extension_name(doc.json, "extensionsRequired", kExtensionName);
+  }
+  if (any_draco) {
+    add_extension_name(doc.json, "extensionsUsed", kDracoExtensionName);
+    add_extension_name(doc.json, "extensionsRequired", kDracoExtensionName);
+  }
+  compact(doc);
+  SaveOptions save_options;
+  save_options.input_path = input;
+  try {
+    save(doc, output, save_options);
+  } catch (const Error& e) {
+    throw ConvertError(kExitOutputFailed, e.what());
+  }
+  report.output_bytes = file_size(output);
+  return report;
+}
+
+}  // namespace tdct::gltf

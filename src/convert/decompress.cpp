@@ -1,0 +1,246 @@
+// gltf-tdct decompress / info: decode KHR_draco_mesh_compression and EXT_tdct_compression primitives back into
+// plain accessors, or describe what a file holds.
+#include <cmath>
+#include <cstring>
+#include <sstream>
+
+#include "gltf/accessor.h"
+#include "gltf/document.h"
+#include "gltf_util.h"
+#include "tdct_decoder.h"
+#include "tdct_gltf.h"
+
+namespace tdct::gltf {
+namespace {
+
+using nlohmann::json;
+
+const uint8_t* buffer_view_bytes(const Document& doc, int view, size_t* size) {
+  const json& views = array_member(doc.json, "bufferViews");
+  if (view < 0 || size_t(view) >= views.size()) throw ConvertError(kExitBadInput, "bufferView out of range");
+  const json& v = views[size_t(view)];
+  size_t buffer = v.value("buffer", size_t(0)), offset = v.value("byteOffset", size_t(0)),
+         length = v.value("byteLength", size_t(0));
+  if (buffer >= doc.buffers.size() || offset + length > doc.buffers[buffer].size() || offset + length < offset)
+    throw ConvertError(kExitBadInput, "bufferView " + std::to_string(view) + " exceeds its buffer");
+  *size = length;
+  return doc.buffers[buffer].data() + offset;
+}
+
+// Replaces an accessor's content by float data in a new bufferView (keeps name and extras).
+void fill_accessor(Document& doc, size_t accessor, const float* data, size_t count, int components, bool minmax) {
+  json& a = doc.json["accessors"][accessor];
+  make_dataless(a, count);
+  a["bufferView"] = add_buffer_view(doc, data, count * components * sizeof(float));
+  if (minmax) set_min_max(a, data, count, components);
+}
+
+void fill_indices(Document& doc, size_t accessor, const std::vector<uint32_t>& indices, uint32_t vertices) {
+  json& a = doc.json["accessors"][accessor];
+  const bool wide = vertices > 65535;
+  make_dataless(a, indices.size(), wide ? 5125 : 5123);
+  if (wide) {
+    a["bufferView"] = add_buffer_view(doc, indices.data(), indices.size() * 4);
+  } else {
+    std::vector<uint16_t> narrow(indices.begin(), indices.end());
+    a["bufferView"] = add_buffer_view(doc, narrow.data(), narrow.size() * 2);
+  }
+}
+
+void decode_draco_primitive(Document& doc, json& prim) {
+  const json ext = prim["extensions"][kDracoExtensionName];
+  size_t size = 0;
+  const uint8_t* bytes = buffer_view_bytes(doc, ext.value("bufferView", -1), &size);
+  DracoDecoded decoded;
+  try {
+    decoded = decode_draco(bytes, size);
+  } catch (const Error& e) {
+    throw ConvertError(kExitBadInput, std::string("KHR_draco_mesh_compression: ") + e.what());
+  }
+  for (const auto& a : object_member(ext, "attributes").items()) {
+    if (!prim["attributes"].contains(a.key())) continue;
+    int id = a.value().get<int>();
+    if (!decoded.attributes_by_id.count(id)) throw ConvertError(kExitBadInput, "Draco attribute id missing");
+    const size_t accessor = prim["attributes"][a.key()].get<size_t>();
+    const int components = decoded.components_by_id[id];
+    std::vector<float>& values = decoded.attributes_by_id[id];
+    if (a.key().rfind("JOINTS_", 0) == 0) {
+      std::vector<uint16_t> joints(values.begin(), values.end());
+      json& acc = doc.json["accessors"][accessor];
+      make_dataless(acc, decoded.vertex_count, 5123);
+      acc["bufferView"] = add_buffer_view(doc, joints.data(), joints.size() * 2);
+    } else {
+      fill_accessor(doc, accessor, values.data(), decoded.vertex_count, components, a.key() == "POSITION");
+    }
+  }
+  if (prim.contains("indices")) fill_indices(doc, prim["indices"].get<size_t>(), decoded.indices, decoded.vertex_count);
+  prim["extensions"].erase(kDracoExtensionName);
+}
+
+int channel_type_of(const std::string& name) {
+  if (name == "POSITION") return TDCT_CHANNEL_POSITION;
+  if (name == "NORMAL") return TDCT_CHANNEL_NORMAL;
+  if (name == "TANGENT") return TDCT_CHANNEL_TANGENT;
+  return -1;
+}
+
+// Decodes the motion of one primitive into its target accessors (after its base has been decoded).
+void decode_tdct_primitive(Document& doc, json& prim, const DecompressOptions& options) {
+  const json ext = prim["extensions"][kExtensionName];
+  size_t size = 0;
+  const uint8_t* bytes = buffer_view_bytes(doc, ext.value("bufferView", -1), &size);
+  if (options.max_bytes && options.max_bytes < size) size = size_t(options.max_bytes);
+  tdct_stream_info info;
+  int r = tdct_read_info(bytes, size, &info);
+  if (r != TDCT_OK) throw ConvertError(kExitBadInput, std::string("EXT_tdct_compression stream: ") + tdct_result_string(r));
+  const json channels = array_member(ext, "channels");
+  const json frame_targets = array_member(ext, "frameTargets");
+  const size_t target_count = array_member(prim, "targets").size();
+  if (channels.size() != info.channel_count || frame_targets.size() + 1 != info.frame_count ||
+      target_count + 1 != info.frame_count)
+    throw ConvertError(kExitBadInput, "EXT_tdct_compression: channels/frameTargets do not match the stream");
+  std::vector<char> seen(target_count, 0);
+  for (const auto& t : frame_targets) {
+    if (!t.is_number_integer() || t.get<int64_t>() < 0 || size_t(t.get<int64_t>()) >= target_count || seen[t.get<size_t>()])
+      throw ConvertError(kExitBadInput, "EXT_tdct_compression: frameTargets is not a permutation of the targets");
+    seen[t.get<size_t>()] = 1;
+  }
+  const uint32_t V = info.vertex_count, F = info.frame_count;
+  std::vector<std::vector<float>> base(info.channel_count), out(info.channel_count);
+  std::vector<tdct_channel_buffers> io(info.channel_count);
+  for (uint32_t c = 0; c < info.channel_count; ++c) {
+    const std::string name = channels[c].get<std::string>();
+    if (channel_type_of(name) != int(info.channel_type[c]))
+      throw ConvertError(kExitBadInput, "EXT_tdct_compression: channel " + name + " does not match the stream");
+    if (!prim["attributes"].contains(name)) throw ConvertError(kExitBadInput, "EXT_tdct_compression: no base " + name);
+    std::vector<float> values = read_accessor_floats(doc, prim["attributes"][name].get<int>());
+    const int components = name == "TANGENT" ? 4 : 3;
+    if (values.size() != size_t(V) * components)
+      throw ConvertError(kExitBadInput, "EXT_tdct_compression: stream vertex count differs from the base " + name);
+    base[c].resize(size_t(V) * 3);
+    for (uint32_t v = 0; v < V; ++v)
+      for (int a = 0; a < 3; ++a) base[c][v * 3 + a] = values[size_t(v) * components + a];
+    out[c].resize(size_t(F - 1) * V * 3);
+    io[c] = {};
+    io[c].base = base[c].data();
+    io[c].output = out[c].data();
+    io[c].output_size = out[c].size() * sizeof(float);
+  }
+  std::vector<uint8_t> scratch(size_t(info.scratch_size));
+  tdct_decode_options o = {};
+  o.first_frame = 1;
+  o.frame_count = F - 1;
+  o.max_layers = options.max_layers;
+  o.output_deltas = 1;
+  if (F > 1) {
+    r = tdct_decode(bytes, size, &o, io.data(), info.channel_count, scratch.data(), scratch.size());
+    if (r != TDCT_OK) throw ConvertError(kExitBadInput, std::string("EXT_tdct_compression stream: ") + tdct_result_string(r));
+  }
+  for (uint32_t f = 1; f < F; ++f) {
+    json& target = prim["targets"][frame_targets[f - 1].get<size_t>()];
+    for (uint32_t c = 0; c < info.channel_count; ++c) {
+      const std::string name = channels[c].get<std::string>();
+      if (!target.contains(name)) continue;
+      fill_accessor(doc, target[name].get<size_t>(), out[c].data() + size_t(f - 1) * V * 3, V, 3, name == "POSITION");
+      doc.json["accessors"][target[name].get<size_t>()]["type"] = "VEC3";
+    }
+  }
+  prim["extensions"].erase(kExtensionName);
+}
+
+void drop_empty_extensions(json& prim) {
+  if (prim.contains("extensions") && prim["extensions"].empty()) prim.erase("extensions");
+}
+
+}  // namespace
+
+DecompressReport decompress_file(const std::string& input, const std::string& output, const DecompressOptions& options) {
+  DecompressReport report;
+  report.input_bytes = file_size(input);
+  Document doc;
+  try {
+    doc = load(input);
+  } catch (const Error& e) {
+    throw ConvertError(kExitBadInput, e.what());
+  }
+  for (auto& mesh : doc.json["meshes"])
+    for (auto& prim : mesh["primitives"]) {
+      if (!prim.contains("extensions")) continue;
+      if (prim["extensions"].contains(kDracoExtensionName)) decode_draco_primitive(doc, prim);
+      if (prim["extensions"].contains(kExtensionName)) {
+        decode_tdct_primitive(doc, prim, options);
+        report.primitives_decoded++;
+      }
+      drop_empty_extensions(prim);
+    }
+  for (const char* list : {"extensionsUsed", "extensionsRequired"}) {
+    remove_extension_name(doc.json, list, kExtensionName);
+    remove_extension_name(doc.json, list, kDracoExtensionName);
+  }
+  compact(doc);
+  SaveOptions save_options;
+  save_options.input_path = input;
+  try {
+    save(doc, output, save_options);
+  } catch (const Error& e) {
+    throw ConvertError(kExitOutputFailed, e.what());
+  }
+  report.output_bytes = file_size(output);
+  return report;
+}
+
+std::string describe_file(const std::string& path) {
+  Document doc;
+  try {
+    doc = load(path);
+  } catch (const Error& e) {
+    throw ConvertError(kExitBadInput, e.what());
+  }
+  std::ostringstream s;
+  s << path << ": " << file_size(path) << " bytes, " << array_member(doc.json, "meshes").size() << " meshes, "
+    << array_member(doc.json, "animations").size() << " animations\n";
+  uint64_t motion_total = 0, draco_total = 0;
+  const json& meshes = doc.json["meshes"];
+  for (size_t m = 0; m < meshes.size(); ++m)
+    for (size_t p = 0; p < array_member(meshes[m], "primitives").size(); ++p) {
+      const json& prim = meshes[m]["primitives"][p];
+      s << "  meshes[" << m << "].primitives[" << p << "]: ";
+      const json exts = object_member(prim, "extensions");
+      if (exts.contains(kDracoExtensionName)) {
+        size_t size = 0;
+        buffer_view_bytes(doc, exts[kDracoExtensionName].value("bufferView", -1), &size);
+        draco_total += size;
+        s << "Draco base " << size << " B; ";
+      }
+      if (!exts.contains(kExtensionName)) {
+        s << array_member(prim, "targets").size() << " morph targets, not TDCT-compressed\n";
+        continue;
+      }
+      size_t size = 0;
+      const uint8_t* bytes = buffer_view_bytes(doc, exts[kExtensionName].value("bufferView", -1), &size);
+      tdct_stream_info info;
+      int r = tdct_read_info(bytes, size, &info);
+      if (r != TDCT_OK) {
+        s << "TDCT stream unreadable: " << tdct_result_string(r) << "\n";
+        continue;
+      }
+      motion_total += size;
+      const double vf = double(info.vertex_count) * double(info.frame_count);
+      s << "TDCT v" << info.version_major << "." << info.version_minor << ", V=" << info.vertex_count
+        << " F=" << info.frame_count << " K=" << info.cluster_count << " block=" << info.block_length
+        << " channels=" << array_member(exts[kExtensionName], "channels").dump() << " layers=" << info.layer_count
+        << ", stream " << size << " B, " << 8.0 * double(size) / vf << " bpfv (motion)";
+      if (exts[kExtensionName].contains("quality")) {
+        const json& q = exts[kExtensionName]["quality"];
+        double diag = q.value("bboxDiagonal", 0.0);
+        if (diag > 0)
+          s << ", stored quality: rmse " << 100.0 * q.value("rmse", 0.0) / diag << " %, max "
+            << 100.0 * q.value("maxError", 0.0) / diag << " % of the bbox diagonal";
+      }
+      s << "\n";
+    }
+  s << "  total: TDCT motion " << motion_total << " B, Draco base " << draco_total << " B\n";
+  return s.str();
+}
+
+}  // namespace tdct::gltf

@@ -1,0 +1,32 @@
+// Small helpers over the verbatim glTF JSON shared by compress and decompress.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "gltf/document.h"
+
+namespace tdct::gltf {
+
+// j[key] when present, else a shared empty array/object (safe to iterate; never a dangling temporary).
+const nlohmann::json& array_member(const nlohmann::json& j, const char* key);
+const nlohmann::json& object_member(const nlohmann::json& j, const char* key);
+
+// How many times each accessor is referenced by meshes, skins and animations.
+std::vector<int> accessor_use_counts(const Document& doc);
+
+// Turns an accessor into one without data (the extension supplies it): no bufferView, byteOffset, sparse
+// or normalized; FLOAT unless another component type is given.
+void make_dataless(nlohmann::json& accessor, size_t count, int component_type = 5126);
+
+// Exact per-component min/max of float data.
+void set_min_max(nlohmann::json& accessor, const float* data, size_t count, int components);
+
+void add_extension_name(nlohmann::json& root, const char* list, const std::string& name);
+void remove_extension_name(nlohmann::json& root, const char* list, const std::string& name);
+// True if any mesh primitive still carries the extension.
+bool any_primitive_uses(const nlohmann::json& root, const std::string& name);
+
+uint64_t file_size(const std::string& path);
+
+}  // namespace tdct::gltf

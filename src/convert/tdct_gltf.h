@@ -1,0 +1,68 @@
+// The glTF-level operations behind `gltf-tdct`: compress morph-target primitives into
+// KHR_draco_mesh_compression + EXT_tdct_compression, decompress back to plain glTF, and describe a file.
+// The CLI in converter/ only parses arguments and prints; tests call these functions in-process.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "gltf/draco_codec.h"
+#include "tdct_encoder.h"
+
+namespace tdct::gltf {
+
+constexpr const char* kExtensionName = "EXT_tdct_compression";
+constexpr const char* kDracoExtensionName = "KHR_draco_mesh_compression";
+
+// Exit codes shared by the CLI and the tests.
+enum ExitCode { kExitOk = 0, kExitUsage = 1, kExitBadInput = 2, kExitUnsupported = 3, kExitOutputFailed = 4 };
+
+// An error with the exit code it maps to.
+struct ConvertError : std::runtime_error {
+  ConvertError(ExitCode c, const std::string& what) : std::runtime_error(what), code(c) {}
+  ExitCode code;
+};
+
+struct CompressOptions {
+  EncoderParams codec = default_preset();
+  bool use_draco = true;
+  DracoSettings draco;
+  bool progress = false;  // print per-primitive progress to stderr
+};
+
+struct PrimitiveReport {
+  int mesh = 0, primitive = 0;
+  bool compressed = false;
+  std::string note;  // why it was passed through, or what was coded
+  uint32_t vertices = 0, frames = 0, clusters = 0, layers = 0;
+  uint64_t stream_bytes = 0, draco_bytes = 0;
+  double diagonal = 0, rmse = 0, max_error = 0;  // positions over all frames vs the input, model units
+  double encode_seconds = 0;
+};
+
+struct CompressReport {
+  uint64_t input_bytes = 0, output_bytes = 0;
+  std::vector<PrimitiveReport> primitives;
+  std::vector<std::string> warnings;
+};
+
+// Reads `input`, writes `output` atomically (never over the input). Throws ConvertError.
+CompressReport compress_file(const std::string& input, const std::string& output, const CompressOptions& options);
+
+struct DecompressOptions {
+  uint32_t max_layers = 0;  // 0 = every layer
+  uint64_t max_bytes = 0;   // 0 = the whole stream; else decode only the layers inside this prefix
+};
+
+struct DecompressReport {
+  uint64_t input_bytes = 0, output_bytes = 0;
+  uint32_t primitives_decoded = 0;
+  std::vector<std::string> warnings;
+};
+
+DecompressReport decompress_file(const std::string& input, const std::string& output, const DecompressOptions& options);
+
+// A human-readable description of a file: sizes, and per compressed primitive V, F, K, layers, bpfv, quality.
+std::string describe_file(const std::string& path);
+
+}  // namespace tdct::gltf
