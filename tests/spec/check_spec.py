@@ -1,0 +1,335 @@
+#!/usr/bin/env python3
+"""Keeps extension_spec/EXT_tdct_compression in agreement with the decoder sources.
+
+1. The header / channel record / layer record tables of the spec's "Appendix: Bitstream" (markdown tables with
+   columns Offset | Size | Type | Field) are contiguous, their sizes match kHeaderBytes, kChannelRecordBytes and
+   kLayerRecordBytes, and every field sits at the offset parse_header() reads it from and in the order
+   write_header() writes it.
+2. Every constant and enum value of tdct_format.h (and the range coder / Exp-Golomb constants) appears in the spec
+   with the same number.
+3. The spec's example JSON validates against the schema (a hand-written subset of JSON Schema) and satisfies the
+   extension's JSON-level conformance rules.
+
+Usage: check_spec.py <source root>. Standard library only.
+"""
+import json
+import os
+import re
+import sys
+
+FAILURES = []
+
+
+def check(condition, message):
+    if not condition:
+        FAILURES.append(message)
+    return condition
+
+
+def read(root, *parts):
+    with open(os.path.join(root, *parts), encoding="utf-8") as f:
+        return f.read()
+
+
+# ---- C++ constants ------------------------------------------------------------------------------------------
+
+def eval_cpp_int(expr, known=None):
+    """Evaluates a constant integer expression such as `(int64_t(1) << 30) - 1` or `1u << kProbBits`."""
+    e = re.sub(r"\bk\w+", lambda m: str((known or {})[m.group(0)]) if m.group(0) in (known or {}) else m.group(0), expr)
+    e = re.sub(r"\b(?:u?int\d+_t|size_t)\s*\(", "(", e)
+    e = re.sub(r"(\d+)(?:ull|ll|ul|u|l)\b", r"\1", e, flags=re.I)
+    if not re.fullmatch(r"[0-9()<>+\-* ]+", e):
+        raise ValueError("not a constant integer expression: " + expr)
+    return int(eval(e, {"__builtins__": {}}))  # only digits and operators, checked above
+
+
+def cpp_constants(source):
+    """name -> value for `constexpr <int type> kName = expr;` and for enumerators `kName = N`."""
+    out = {}
+    source = re.sub(r"//[^\n]*", "", source)
+    for m in re.finditer(r"constexpr\s+(?:u?int\d+_t|int)\s+(k\w+)\s*=\s*([^;]+);", source):
+        out[m.group(1)] = eval_cpp_int(m.group(2), out)
+    for body in re.findall(r"enum\s+\w+\s*:\s*\w+\s*\{(.*?)\}", source, re.S):
+        for m in re.finditer(r"(k\w+)\s*=\s*(\d+)", body):
+            out[m.group(1)] = int(m.group(2))
+    return out
+
+
+# ---- Markdown ------------------------------------------------------------------------------------------------
+
+def split_row(line):
+    return [c.strip() for c in line.strip().strip("|").split("|")]
+
+
+def tables(markdown):
+    """Yields (heading, header cells, rows) for every markdown table."""
+    heading = ""
+    lines = markdown.splitlines()
+    i = 0
+    while i < len(lines):
+        line = lines[i]
+        if line.startswith("#"):
+            heading = line.lstrip("#").strip()
+        if line.startswith("|") and i + 1 < len(lines) and re.fullmatch(r"\|[\s:|-]+\|?", lines[i + 1].strip()):
+            header = split_row(line)
+            rows = []
+            i += 2
+            while i < len(lines) and lines[i].startswith("|"):
+                rows.append(split_row(lines[i]))
+                i += 1
+            yield heading, header, rows
+            continue
+        i += 1
+
+
+def unquote(cell):
+    return cell.strip().strip("`")
+
+
+TYPE_SIZES = {"u8": 1, "u16": 2, "u32": 4, "f32": 4}
+
+
+def type_size(t):
+    m = re.fullmatch(r"(u8|u16|u32|f32)(?:\[(\d+)\])?", t)
+    if not m:
+        return None
+    return TYPE_SIZES[m.group(1)] * int(m.group(2) or 1)
+
+
+def layout_table(markdown, heading):
+    for h, header, rows in tables(markdown):
+        if h == heading and header[:4] == ["Offset", "Size", "Type", "Field"]:
+            return [(int(r[0]), int(r[1]), r[2], unquote(r[3])) for r in rows]
+    return None
+
+
+# ---- What the code reads and writes --------------------------------------------------------------------------
+
+def function_body(source, signature):
+    start = source.index(signature)
+    depth = 0
+    for i in range(source.index("{", start), len(source)):
+        depth += {"{": 1, "}": -1}.get(source[i], 0)
+        if depth == 0:
+            return source[start:i + 1]
+    raise ValueError("unbalanced braces after " + signature)
+
+
+READ_SIZES = {"read_u16": 2, "read_u32": 4, "read_f32": 4}
+
+
+def parse_offsets(body):
+    """Field offsets and sizes that parse_header() reads, per record kind."""
+    channel_start = body.index("for (uint32_t c = 0")
+    layer_start = body.index("for (uint32_t j = 0")
+    header_src, channel_src, layer_src = body[:channel_start], body[channel_start:layer_start], body[layer_start:]
+
+    header = {}
+    if "memcmp(p, format::kMagic, 4)" in header_src:
+        header["magic"] = (0, 4)
+    for m in re.finditer(r"h\.(\w+) = p\[(\d+)\];", header_src):
+        header[m.group(1)] = (int(m.group(2)), 1)
+    for m in re.finditer(r"h\.(\w+) = (read_u16|read_u32|read_f32)\(p \+ (\d+)\);", header_src):
+        header[m.group(1)] = (int(m.group(3)), READ_SIZES[m.group(2)])
+    for m in re.finditer(r"for \(int i = 0; i < (\d+); \+\+i\) h\.(\w+)\[i\] = read_f32\(p \+ (\d+) \+ 4 \* i\);",
+                         header_src):
+        header[m.group(2)] = (int(m.group(3)), 4 * int(m.group(1)))
+
+    def record(src, prefix):
+        fields = {}
+        for m in re.finditer(prefix + r"\.(\w+) = q\[(\d+)\];", src):
+            fields[m.group(1)] = (int(m.group(2)), 1)
+        for m in re.finditer(prefix + r"\.(\w+) = (read_u16|read_u32|read_f32)\(q(?: \+ (\d+))?\);", src):
+            fields[m.group(1)] = (int(m.group(3) or 0), READ_SIZES[m.group(2)])
+        for m in re.finditer(r"read_u16\(q \+ (\d+)\) != 0", src):
+            fields["reserved"] = (int(m.group(1)), 2)
+        return fields
+
+    return header, record(channel_src, r"h\.channels\[c\]"), record(layer_src, r"h\.layers\[j\]")
+
+
+PUT_TYPES = {"put_u8": "u8", "put_u16": "u16", "put_u32": "u32", "put_f32": "f32"}
+
+
+def write_order(body):
+    """(field, type) in the order write_header() writes them, per record kind."""
+    channel_start = body.index("for (uint32_t c = 0")
+    layer_start = body.index("for (uint32_t j = 0")
+    parts = [body[:channel_start], body[channel_start:layer_start], body[layer_start:]]
+    out = []
+    for src in parts:
+        fields = []
+        if "format::kMagic" in src:
+            fields.append(("magic", "u8[4]"))
+        for m in re.finditer(r"(?:for \(int i = 0; i < (\d+); \+\+i\) )?(put_u8|put_u16|put_u32|put_f32)\(out, ([^)]*)\)",
+                             src):
+            count, put, arg = m.group(1), m.group(2), m.group(3).strip()
+            t = PUT_TYPES[put] + ("[%s]" % count if count else "")
+            name = "reserved" if arg == "0" else re.sub(r"\[\w+\]$", "", arg).split(".")[-1]
+            fields.append((name, t))
+        out.append(fields)
+    return out
+
+
+# ---- Minimal JSON Schema subset ------------------------------------------------------------------------------
+
+JSON_TYPES = {
+    "object": lambda v: isinstance(v, dict),
+    "array": lambda v: isinstance(v, list),
+    "string": lambda v: isinstance(v, str),
+    "integer": lambda v: isinstance(v, int) and not isinstance(v, bool),
+    "number": lambda v: isinstance(v, (int, float)) and not isinstance(v, bool),
+    "boolean": lambda v: isinstance(v, bool),
+}
+
+
+def validate(value, schema, path):
+    t = schema.get("type")
+    if t and not check(JSON_TYPES[t](value), "%s: expected %s, got %r" % (path, t, value)):
+        return
+    if "enum" in schema:
+        check(value in schema["enum"], "%s: %r not in %r" % (path, value, schema["enum"]))
+    if "minimum" in schema and JSON_TYPES["number"](value):
+        check(value >= schema["minimum"], "%s: %r < minimum %r" % (path, value, schema["minimum"]))
+    if isinstance(value, list):
+        if "minItems" in schema:
+            check(len(value) >= schema["minItems"], "%s: fewer than %d items" % (path, schema["minItems"]))
+        if "maxItems" in schema:
+            check(len(value) <= schema["maxItems"], "%s: more than %d items" % (path, schema["maxItems"]))
+        if schema.get("uniqueItems"):
+            check(len({json.dumps(v) for v in value}) == len(value), "%s: items not unique" % path)
+        for i, item in enumerate(value):
+            validate(item, schema.get("items", {}), "%s[%d]" % (path, i))
+    if isinstance(value, dict):
+        for name in schema.get("required", []):
+            check(name in value, "%s: missing required property %s" % (path, name))
+        for name, sub in schema.get("properties", {}).items():
+            if name in value:
+                validate(value[name], sub, path + "." + name)
+
+
+# ---- Checks ----------------------------------------------------------------------------------------------------
+
+def check_layouts(spec, constants, header_cpp):
+    parsed = parse_offsets(function_body(header_cpp, "int parse_header("))
+    written = write_order(function_body(header_cpp, "void write_header("))
+    kinds = [("Header", "kHeaderBytes"), ("Channel record", "kChannelRecordBytes"), ("Layer record", "kLayerRecordBytes")]
+    for (heading, size_name), code_offsets, code_order in zip(kinds, parsed, written):
+        table = layout_table(spec, heading)
+        if not check(table, "spec: no Offset | Size | Type | Field table under heading '%s'" % heading):
+            continue
+        offset = 0
+        for row_offset, size, typ, field in table:
+            check(row_offset == offset, "%s.%s: offset %d, expected %d (table not contiguous)" % (heading, field, row_offset, offset))
+            check(type_size(typ) == size, "%s.%s: type %s does not have size %d" % (heading, field, typ, size))
+            if check(field in code_offsets, "%s.%s: not read by parse_header()" % (heading, field)):
+                check(code_offsets[field] == (row_offset, size),
+                      "%s.%s: spec says offset %d size %d, parse_header() reads offset %d size %d"
+                      % ((heading, field, row_offset, size) + code_offsets[field]))
+            offset = row_offset + size
+        check(offset == constants[size_name], "%s: table covers %d bytes, %s = %d" % (heading, offset, size_name, constants[size_name]))
+        missing = set(code_offsets) - {r[3] for r in table}
+        check(not missing, "%s: fields read by parse_header() missing from the spec: %s" % (heading, sorted(missing)))
+        check([(r[3], r[2]) for r in table] == code_order,
+              "%s: spec field order %s differs from write_header() order %s" % (heading, [(r[3], r[2]) for r in table], code_order))
+
+
+def spec_numbers(spec):
+    """name -> set of numbers given for `name` in a table row (first cell) or in the text as `name` = N."""
+    found = {}
+    for _, _, rows in tables(spec):
+        for r in rows:
+            if len(r) >= 2 and re.fullmatch(r"`k\w+`", r[0]):
+                m = re.match(r"\s*(\d+)", r[1])
+                if m:
+                    found.setdefault(unquote(r[0]), set()).add(int(m.group(1)))
+    for m in re.finditer(r"`(k\w+)`\s*=\s*(\d+)", spec):
+        found.setdefault(m.group(1), set()).add(int(m.group(2)))
+    return found
+
+
+def check_constants(spec, constants):
+    found = spec_numbers(spec)
+    for name, value in sorted(constants.items()):
+        if check(name in found, "spec: %s (= %d in the code) is not given" % (name, value)):
+            check(found[name] == {value}, "spec: %s is given as %s, the code has %d" % (name, sorted(found[name]), value))
+    for name in sorted(set(found) - set(constants)):
+        check(False, "spec: %s is not a constant of the code" % name)
+
+
+def check_schema_file(schema, filename):
+    check(schema.get("$schema") == "https://json-schema.org/draft/2020-12/schema", "schema: $schema is not draft 2020-12")
+    check(schema.get("$id") == filename, "schema: $id %r is not the file name" % schema.get("$id"))
+    check(schema.get("type") == "object" and "title" in schema, "schema: needs title and type object")
+    check({"$ref": "glTFProperty.schema.json"} in schema.get("allOf", []), "schema: allOf glTFProperty.schema.json missing")
+    check(schema.get("required") == ["bufferView", "channels", "frameTargets"], "schema: wrong required list")
+    for name, prop in schema.get("properties", {}).items():
+        check(name in ("extensions", "extras") or "description" in prop, "schema: property %s has no description" % name)
+
+
+def check_example(spec, schema):
+    blocks = re.findall(r"```json\n(.*?)```", spec, re.S)
+    if not check(blocks, "spec: no ```json example"):
+        return
+    uses = 0
+    for block in blocks:
+        doc = json.loads(block)
+        for mi, mesh in enumerate(doc.get("meshes", [])):
+            for pi, prim in enumerate(mesh.get("primitives", [])):
+                ext = prim.get("extensions", {}).get("EXT_tdct_compression")
+                if ext is None:
+                    continue
+                uses += 1
+                where = "example meshes[%d].primitives[%d]" % (mi, pi)
+                validate(ext, schema, where + ".extensions.EXT_tdct_compression")
+                for key in ("extensionsUsed", "extensionsRequired"):
+                    check("EXT_tdct_compression" in doc.get(key, []), "example: %s lacks EXT_tdct_compression" % key)
+                    if "KHR_draco_mesh_compression" in prim.get("extensions", {}):
+                        check("KHR_draco_mesh_compression" in doc.get(key, []), "example: %s lacks KHR_draco_mesh_compression" % key)
+                targets = prim.get("targets", [])
+                ft = ext.get("frameTargets", [])
+                check(sorted(ft) == list(range(len(targets))), where + ": frameTargets is not a permutation of the targets")
+                accessors = doc.get("accessors", [])
+                count = accessors[prim["attributes"]["POSITION"]]["count"] if "POSITION" in prim.get("attributes", {}) else None
+                for ti, target in enumerate(targets):
+                    check(sorted(target) == sorted(ext.get("channels", [])), "%s: targets[%d] attributes differ from channels" % (where, ti))
+                    for attr, index in target.items():
+                        acc = accessors[index]
+                        check("bufferView" not in acc and "sparse" not in acc, "%s: target accessor %d has data" % (where, index))
+                        check(acc.get("componentType") == 5126 and acc.get("type") == "VEC3", "%s: target accessor %d is not FLOAT VEC3" % (where, index))
+                        check(count is None or acc.get("count") == count, "%s: target accessor %d count differs from the base" % (where, index))
+                        if attr == "POSITION":
+                            check("min" in acc and "max" in acc, "%s: POSITION target accessor %d lacks min/max" % (where, index))
+                offsets = ext.get("layerByteOffsets")
+                if offsets:
+                    check(all(a < b for a, b in zip(offsets, offsets[1:])), where + ": layerByteOffsets not increasing")
+                    view = doc.get("bufferViews", [])[ext["bufferView"]]
+                    check(offsets[-1] <= view["byteLength"], where + ": last layer ends past the bufferView")
+                    check("byteStride" not in view and "target" not in view, where + ": stream bufferView has byteStride/target")
+    check(uses > 0, "spec: the example uses no EXT_tdct_compression primitive")
+
+
+def main():
+    root = sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path.dirname(__file__), "..", "..")
+    spec_dir = os.path.join("extension_spec", "EXT_tdct_compression")
+    schema_name = "mesh.primitive.EXT_tdct_compression.schema.json"
+    spec = read(root, spec_dir, "README.md")
+    schema = json.loads(read(root, spec_dir, "schema", schema_name))
+    constants = cpp_constants(read(root, "src", "decoder", "tdct_format.h"))
+    coder = cpp_constants(read(root, "src", "decoder", "range_coder.h"))
+    coder.update(cpp_constants(read(root, "src", "decoder", "tdct_syntax.h")))
+
+    check(len(constants) >= 20, "tdct_format.h: only %d constants found; has its layout changed?" % len(constants))
+    check_layouts(spec, constants, read(root, "src", "decoder", "tdct_header.cpp"))
+    check_constants(spec, dict(constants, **coder))
+    check_schema_file(schema, schema_name)
+    check_example(spec, schema)
+
+    for f in FAILURES:
+        print("FAIL:", f)
+    print("%d constants, 3 record layouts, example JSON: %s" % (len(constants) + len(coder), "FAILED" if FAILURES else "ok"))
+    return 1 if FAILURES else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
