@@ -9,6 +9,8 @@
    with the same number.
 3. The spec's example JSON validates against the schema (a hand-written subset of JSON Schema) and satisfies the
    extension's JSON-level conformance rules.
+4. An independent decoder written from the spec alone (reference_decoder.py) decodes the frozen golden stream of
+   tests/codec/golden bit-exactly.
 
 Usage: check_spec.py <source root>. Standard library only.
 """
@@ -309,6 +311,25 @@ def check_example(spec, schema):
     check(uses > 0, "spec: the example uses no EXT_tdct_compression primitive")
 
 
+def check_golden_decode(root):
+    import struct
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import reference_decoder as ref
+    golden = os.path.join(root, "tests", "codec", "golden")
+    with open(os.path.join(golden, "golden_v1_0_grid.tdct"), "rb") as f:
+        stream = f.read()
+    with open(os.path.join(golden, "golden_v1_0_grid.f32"), "rb") as f:
+        expected = f.read()
+    # The golden input's frame 0 (tests/codec/test_stream_safety.cpp): a 6 x 6 grid (x / 5, y / 5, 0).
+    base = []
+    for y in range(6):
+        for x in range(6):
+            base += [ref.f32(float(x) / 5.0), ref.f32(float(y) / 5.0), 0.0]
+    _, out = ref.decode(stream, [base])
+    got = b"".join(struct.pack("<f", v) for frame in out[0] for v in frame)
+    check(got == expected, "reference decoder from the spec: golden stream decodes to different bits")
+
+
 def main():
     root = sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path.dirname(__file__), "..", "..")
     spec_dir = os.path.join("extension_spec", "EXT_tdct_compression")
@@ -324,10 +345,11 @@ def main():
     check_constants(spec, dict(constants, **coder))
     check_schema_file(schema, schema_name)
     check_example(spec, schema)
+    check_golden_decode(root)
 
     for f in FAILURES:
         print("FAIL:", f)
-    print("%d constants, 3 record layouts, example JSON: %s" % (len(constants) + len(coder), "FAILED" if FAILURES else "ok"))
+    print("%d constants, 3 record layouts, example JSON, golden decode from the spec: %s" % (len(constants) + len(coder), "FAILED" if FAILURES else "ok"))
     return 1 if FAILURES else 0
 
 

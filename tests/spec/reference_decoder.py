@@ -1,0 +1,182 @@
+#!/usr/bin/env python3
+"""Independent TDCT decoder written from extension_spec/EXT_tdct_compression/README.md alone (slow, for tests).
+
+It shares no code with src/decoder: check_spec.py decodes the frozen golden stream with it and compares bit for bit."""
+import math, struct
+
+def f32(x): return struct.unpack('<f', struct.pack('<f', x))[0]
+
+class Reject(Exception): pass
+
+QMAX = (1 << 30) - 1
+
+class RC:
+    def __init__(self, data):
+        self.d = data; self.pos = 0; self.over = 0; self.code = 0; self.range = 0xFFFFFFFF
+        for _ in range(5): self.code = ((self.code << 8) | self.nb()) & 0xFFFFFFFF
+    def nb(self):
+        if self.pos < len(self.d):
+            self.pos += 1; return self.d[self.pos - 1]
+        self.over += 1; return 0
+    def norm(self):
+        while self.range < (1 << 24):
+            self.range = (self.range << 8) & 0xFFFFFFFF
+            self.code = ((self.code << 8) | self.nb()) & 0xFFFFFFFF
+    def bit(self, m, k):
+        bound = (self.range >> 12) * m[k]
+        if self.code < bound: self.range = bound; b = 0
+        else: self.code -= bound; self.range -= bound; b = 1
+        p = m[k]; m[k] = p - (p >> 5) if b else p + ((4096 - p) >> 5)
+        self.norm(); return b
+    def direct(self, n):
+        v = 0
+        for _ in range(n):
+            self.range >>= 1
+            b = 1 if self.code >= self.range else 0
+            if b: self.code -= self.range
+            v = (v << 1) | b; self.norm()
+        return v
+
+def uint_model(): return [2048] * 31
+def uint(rc, M):
+    length = 0
+    while length < 30:
+        if rc.bit(M, length) == 0: break
+        length += 1
+    return ((1 << length) + rc.direct(length)) - 1
+def sint_model(): return {'z': [2048], 's': [2048], 'm': uint_model()}
+def sint(rc, S):
+    if rc.bit(S['z'], 0) == 0: return 0
+    neg = rc.bit(S['s'], 0); m = uint(rc, S['m'])
+    if m >= QMAX: raise Reject('sint')
+    return -(m + 1) if neg else m + 1
+
+def parse(s):
+    u16 = lambda o: struct.unpack_from('<H', s, o)[0]; u32 = lambda o: struct.unpack_from('<I', s, o)[0]
+    f = lambda o: struct.unpack_from('<f', s, o)[0]
+    assert s[:4] == b'TDCT' and s[4] == 1 and s[6] == 0 and s[7] == 0
+    h = dict(V=u32(8), F=u32(12), N=u16(16), K=u16(18), A=s[20], ap=s[21], C=s[22], L=s[23],
+             center=[f(24), f(28), f(32)], scale=f(36))
+    o = 40; h['ch'] = []
+    for _ in range(h['C']): h['ch'].append(dict(type=s[o], pred=s[o+1], step=f(o+4))); o += 8
+    h['ly'] = []
+    for _ in range(h['L']): h['ly'].append(dict(first=u16(o), size=u32(o+4), crc=u32(o+8))); o += 12
+    h['payload'] = o
+    return h
+
+def cospi(m, n):
+    c = {k: 1.0 / float(math.factorial(k)) for k in range(2, 20)}
+    rr = m % (4*n); q = rr // n; w = rr - q*n
+    use_sin = q % 2 == 1; neg = q in (1, 2)
+    if 2*w > n: w = n - w; use_sin = not use_sin
+    x = float(w) * (math.pi / (2.0*float(n))); x2 = x*x
+    if use_sin:
+        r = c[19]
+        for k, sg in ((17,-1),(15,1),(13,-1),(11,1),(9,-1),(7,1),(5,-1),(3,1)): r = r*x2 - c[k] if sg < 0 else r*x2 + c[k]
+        v = x - (r*x2)*x
+    else:
+        r = c[18]
+        for k, sg in ((16,-1),(14,1),(12,-1),(10,1),(8,-1),(6,1),(4,-1),(2,1)): r = r*x2 - c[k] if sg < 0 else r*x2 + c[k]
+        v = 1.0 - r*x2
+    return -v if neg else v
+
+def decode(s, bases, J=None):
+    import binascii
+    h = parse(s); V, F, N, K, C, L = h['V'], h['F'], h['N'], h['K'], h['C'], h['L']
+    T = F - 1; B = (T + N - 1) // N if T else 0
+    nb = [min(N, T - b*N) for b in range(B)]
+    end = [h['ly'][j+1]['first'] if j + 1 < L else N for j in range(L)]
+    same = [2048]; tree = [2048] * 2048; aff = [sint_model() for _ in range(3)]
+    eobm = [[uint_model() for _ in range(8)] for _ in range(C)]
+    sig = [[[2048]*9 for _ in range(8)] for _ in range(C)]; sgn = [[2048]*8 for _ in range(C)]
+    g1 = [[[2048]*9 for _ in range(8)] for _ in range(C)]; g2 = [[[2048]*9 for _ in range(8)] for _ in range(C)]
+    rem = [[uint_model() for _ in range(8)] for _ in range(C)]
+    label = [0]*V; q = {}; eob = {}; Q = {}
+    off = h['payload']; J = J or L
+    for j in range(J):
+        data = s[off:off + h['ly'][j]['size']]; off += h['ly'][j]['size']
+        if binascii.crc32(data) != h['ly'][j]['crc']: raise Reject('crc')
+        rc = RC(data)
+        if j == 0:
+            bits = 0
+            while (1 << bits) < K: bits += 1
+            for v in range(V):
+                if v > 0 and rc.bit(same, 0) == 1: label[v] = label[v-1]; continue
+                node = 1; lab = 0
+                for _ in range(bits):
+                    bt = rc.bit(tree, node); lab = 2*lab + bt; node = 2*node + bt
+                if lab >= K: raise Reject('label')
+                label[v] = lab
+            qI = [0]*12; qI[0] = qI[5] = qI[10] = 1 << h['A']
+            for k in range(K):
+                for g in range(T):
+                    for jj in range(12):
+                        p1 = q[k, g-1][jj] if g >= 1 else qI[jj]; p2 = q[k, g-2][jj] if g >= 2 else qI[jj]
+                        pred = qI[jj] if h['ap'] == 0 else p1 if h['ap'] == 1 else 2*p1 - p2
+                        cls = 2 if jj % 4 == 3 else (0 if jj // 4 == jj % 4 else 1)
+                        q.setdefault((k, g), [0]*12)[jj] = pred + sint(rc, aff[cls])
+                        if abs(q[k, g][jj]) > QMAX: raise Reject('aff')
+            mclass = lambda n: min(7, n.bit_length())
+            for ch in range(C):
+                for b in range(B):
+                    e = eob[ch, b] = [0]*(3*V)
+                    for i in range(3*V):
+                        ctx = mclass(e[i-3]) if i >= 3 else 0
+                        e[i] = uint(rc, eobm[ch][ctx])
+                        if e[i] > nb[b]: raise Reject('eob')
+        for band in range(h['ly'][j]['first'], end[j]):
+            bc = 0 if band == 0 else min(7, 1 + band.bit_length() - 1)
+            small = lambda x: 2 if abs(x) >= 2 else (1 if x else 0)
+            for ch in range(C):
+                for b in range(B):
+                    if band >= nb[b]: continue
+                    row = Q[ch, b, band] = [0]*(3*V); prev = Q.get((ch, b, band-1)); e = eob[ch, b]
+                    for i in range(3*V):
+                        if e[i] <= band: continue
+                        ctx = (3*small(prev[i]) if band > 0 else 0) + (small(row[i-3]) if i >= 3 else 0)
+                        nz = 1 if band + 1 == e[i] else rc.bit(sig[ch][bc], ctx)
+                        if not nz: continue
+                        neg = rc.bit(sgn[ch], bc); m = 1
+                        if rc.bit(g1[ch][bc], ctx):
+                            m = 2
+                            if rc.bit(g2[ch][bc], ctx):
+                                r = uint(rc, rem[ch][bc])
+                                if r > QMAX - 3: raise Reject('rem')
+                                m = 3 + r
+                        row[i] = -m if neg else m
+        if rc.over: raise Reject('overrun')
+    D = end[J-1]
+    step = 1.0
+    for _ in range(h['A']): step = f32(step * 0.5)
+    ts = f32(h['scale'] * step); cen = h['center']
+    maps = {}
+    for (k, g), qq in q.items():
+        Lm = [[f32(f32(float(qq[4*r+c])) * step) for c in range(3)] for r in range(3)]
+        of = [f32(cen[r] + f32(f32(float(qq[4*r+3])) * ts)) for r in range(3)]
+        maps[k, g] = (Lm, of)
+    out = []
+    for ch in range(C):
+        x0 = bases[ch]; frames = [list(x0)]
+        st = h['ch'][ch]['step']; pr = h['ch'][ch]['pred']
+        for b in range(B):
+            n = nb[b]; e = eob[ch, b]; bands = min(D, max(e))
+            X = [[f32(f32(float(v)) * st) for v in Q[ch, b, c]] for c in range(bands)]
+            a0 = math.sqrt(1.0/n); a = math.sqrt(2.0/n)
+            basis = [[f32((a0 if c == 0 else a) * cospi((2*l+1)*c, n)) for c in range(bands)] for l in range(n)]
+            for l in range(n):
+                f = 1 + b*N + l; fr = []
+                for v in range(V):
+                    Lm, of = maps[label[v], f-1]; x = x0[3*v:3*v+3]
+                    if pr == 0:
+                        d = [f32(x[r] - cen[r]) for r in range(3)]
+                        p = [f32(f32(f32(f32(Lm[r][0]*d[0]) + f32(Lm[r][1]*d[1])) + f32(Lm[r][2]*d[2])) + of[r]) for r in range(3)]
+                    elif pr == 1:
+                        p = [f32(f32(f32(Lm[r][0]*x[0]) + f32(Lm[r][1]*x[1])) + f32(Lm[r][2]*x[2])) for r in range(3)]
+                    else: p = list(x)
+                    for aa in range(3):
+                        acc = 0.0
+                        for c in range(bands): acc = f32(acc + f32(basis[l][c] * X[c][3*v+aa]))
+                        fr.append(f32(p[aa] + acc))
+                frames.append(fr)
+        out.append(frames)
+    return h, out
