@@ -306,13 +306,13 @@ class PrimitiveCompressor {
 
 CompressReport compress_file(const std::string& input, const std::string& output, const CompressOptions& options) {
   CompressReport report;
-  report.input_bytes = file_size(input);
   Document doc;
   try {
     doc = load(input);
   } catch (const Error& e) {
     throw ConvertError(kExitBadInput, e.what());
   }
+  report.input_bytes = asset_size(input, doc);
   for (const auto& name : array_member(doc.json, "extensionsRequired")) {
     std::string n = name.is_string() ? name.get<std::string>() : "?";
     if (n == kExtensionName) throw ConvertError(kExitUnsupported, input + ": already compressed with " + n);
@@ -372,7 +372,7 @@ CompressReport compress_file(const std::string& input, const std::string& output
   } catch (const Error& e) {
     throw ConvertError(kExitOutputFailed, e.what());
   }
-  report.output_bytes = file_size(output);
+  report.output_bytes = asset_size(output, load(output));
   return report;
 }
 

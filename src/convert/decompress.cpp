@@ -156,13 +156,13 @@ void drop_empty_extensions(json& prim) {
 
 DecompressReport decompress_file(const std::string& input, const std::string& output, const DecompressOptions& options) {
   DecompressReport report;
-  report.input_bytes = file_size(input);
   Document doc;
   try {
     doc = load(input);
   } catch (const Error& e) {
     throw ConvertError(kExitBadInput, e.what());
   }
+  report.input_bytes = asset_size(input, doc);
   for (auto& mesh : doc.json["meshes"])
     for (auto& prim : mesh["primitives"]) {
       if (!prim.contains("extensions")) continue;
@@ -185,7 +185,7 @@ DecompressReport decompress_file(const std::string& input, const std::string& ou
   } catch (const Error& e) {
     throw ConvertError(kExitOutputFailed, e.what());
   }
-  report.output_bytes = file_size(output);
+  report.output_bytes = asset_size(output, load(output));
   return report;
 }
 

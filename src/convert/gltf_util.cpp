@@ -90,4 +90,17 @@ uint64_t file_size(const std::string& path) {
   return ec ? 0 : uint64_t(s);
 }
 
+uint64_t asset_size(const std::string& path, const Document& doc) {
+  uint64_t total = file_size(path);
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  for (const char* list : {"buffers", "images"})
+    for (const auto& item : array_member(doc.json, list)) {
+      if (!item.contains("uri") || !item["uri"].is_string()) continue;
+      const std::string uri = item["uri"].get<std::string>();
+      if (uri.rfind("data:", 0) == 0) continue;
+      total += file_size((dir / uri).string());
+    }
+  return total;
+}
+
 }  // namespace tdct::gltf

@@ -28,5 +28,7 @@ void remove_extension_name(nlohmann::json& root, const char* list, const std::st
 bool any_primitive_uses(const nlohmann::json& root, const std::string& name);
 
 uint64_t file_size(const std::string& path);
+// Bytes a user downloads for an asset: the file plus its external buffers and images.
+uint64_t asset_size(const std::string& path, const Document& doc);
 
 }  // namespace tdct::gltf

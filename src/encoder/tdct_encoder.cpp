@@ -384,7 +384,8 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     const double inverse_step = std::ldexp(1.0, int(h.affine_step_log2));
     for (size_t i = 0; i < maps.size(); ++i) {
       double q = std::nearbyint(maps[i] * inverse_step);
-      require(std::fabs(q) <= double(format::kMaxQuantized),
+      // A quarter of the coded range, so that every predictor's residual (up to 4 |q|) stays codable.
+      require(std::fabs(q) <= double(format::kMaxQuantized / 4),
               "motion too large for the affine precision: lower the affine bits");
       affine_q[i] = int32_t(q);
     }

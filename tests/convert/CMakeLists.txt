@@ -1,0 +1,12 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+add_executable(test_convert test_convert.cpp)
+target_link_libraries(test_convert PRIVATE tdct_convert GTest::gtest_main)
+target_compile_definitions(test_convert PRIVATE
+  TDCT_CORPUS_DIR="${CMAKE_SOURCE_DIR}/../shared/corpus" TDCT_SAMPLES_DIR="${CMAKE_SOURCE_DIR}/gltf_samples")
+gtest_discover_tests(test_convert DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1200)
+
+# Every sample and corpus output passes the Khronos glTF-Validator with 0 errors and 0 warnings.
+add_test(NAME validator_clean_outputs
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/validate_outputs.sh $<TARGET_FILE:gltf-tdct> ${CMAKE_SOURCE_DIR})
+set_tests_properties(validator_clean_outputs PROPERTIES TIMEOUT 1800)

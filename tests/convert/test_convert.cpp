@@ -1,0 +1,198 @@
+// compress -> decompress round trips on real assets: every frame within the error bound, everything the codec
+// does not touch unchanged, deterministic bytes, bad input rejected with a code and no output.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
+#include "gltf/accessor.h"
+#include "gltf/document.h"
+#include "gltf_util.h"
+#include <unistd.h>
+#include "tdct_gltf.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace tdct::gltf;
+using nlohmann::json;
+
+std::vector<std::string> asset_files() {
+  std::vector<std::string> files;
+  for (const char* dir : {TDCT_CORPUS_DIR, TDCT_SAMPLES_DIR}) {
+    if (!fs::exists(dir)) continue;
+    for (const auto& e : fs::recursive_directory_iterator(dir)) {
+      const std::string ext = e.path().extension().string();
+      const std::string name = e.path().filename().string();
+      if ((ext == ".gltf" || ext == ".glb") && name.find(".tdct.") == std::string::npos) files.push_back(e.path().string());
+    }
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+fs::path scratch_dir() {
+  fs::path d = fs::temp_directory_path() / ("tdct_convert_test_" + std::to_string(::getpid()));
+  fs::create_directories(d);
+  return d;
+}
+
+// Morph frames of one primitive: frame 0 = base POSITION, frame t+1 = base + target t.
+std::vector<std::vector<float>> frames_of(const Document& doc, const json& prim) {
+  std::vector<std::vector<float>> frames;
+  frames.push_back(read_accessor_floats(doc, prim["attributes"]["POSITION"].get<int>()));
+  for (const auto& t : prim["targets"]) {
+    std::vector<float> f = frames[0];
+    if (t.contains("POSITION")) {
+      auto d = read_accessor_floats(doc, t["POSITION"].get<int>());
+      for (size_t i = 0; i < f.size(); ++i) f[i] += d[i];
+    }
+    frames.push_back(f);
+  }
+  return frames;
+}
+
+double diagonal(const std::vector<float>& p) {
+  float lo[3] = {p[0], p[1], p[2]}, hi[3] = {p[0], p[1], p[2]};
+  for (size_t i = 0; i < p.size(); i += 3)
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], p[i + a]);
+      hi[a] = std::max(hi[a], p[i + a]);
+    }
+  double d = 0;
+  for (int a = 0; a < 3; ++a) d += double(hi[a] - lo[a]) * (hi[a] - lo[a]);
+  return std::sqrt(d);
+}
+
+// Matches each decoded vertex to the original vertex whose whole trajectory is closest (Draco reorders
+// and splits vertices; duplicates at one position may move differently) and returns the largest error.
+double max_trajectory_error(const std::vector<std::vector<float>>& original, const std::vector<std::vector<float>>& decoded) {
+  const size_t vo = original[0].size() / 3, vd = decoded[0].size() / 3;
+  double worst = 0;
+  for (size_t d = 0; d < vd; ++d) {
+    double best = 1e300;
+    for (size_t o = 0; o < vo; ++o) {
+      double e = 0;
+      for (size_t f = 0; f < original.size() && e < best; ++f)
+        for (int a = 0; a < 3; ++a) {
+          double x = double(decoded[f][d * 3 + a]) - original[f][o * 3 + a];
+          e = std::max(e, x * x);
+        }
+      best = std::min(best, e);
+    }
+    worst = std::max(worst, std::sqrt(best));
+  }
+  return worst;
+}
+
+TEST(Convert, EveryAssetRoundTripsWithinItsBoundAndKeepsEverythingElse) {
+  auto files = asset_files();
+  if (files.empty()) GTEST_SKIP() << "no assets: neither " << TDCT_CORPUS_DIR << " nor " << TDCT_SAMPLES_DIR;
+  fs::path dir = scratch_dir();
+  for (const std::string& file : files) {
+    SCOPED_TRACE(file);
+    Document original = load(file);
+    // The large classic sequences are covered by the benchmark; keep the test quick.
+    if (fs::file_size(file) > 2'000'000) continue;
+    fs::path compressed = dir / "c.glb", plain = dir / "p.glb";
+    CompressOptions options;
+    options.codec.target_rmse_percent = 0.05;
+    CompressReport report = compress_file(file, compressed.string(), options);
+    DecompressReport back = decompress_file(compressed.string(), plain.string(), {});
+    Document out = load(plain.string());
+    // Untouched parts are identical.
+    for (const char* key : {"materials", "nodes", "scenes", "skins", "animations", "textures", "samplers", "asset"})
+      EXPECT_EQ(original.json.value(key, json()), out.json.value(key, json())) << key;
+    for (const auto& anim : array_member(original.json, "animations"))
+      for (const auto& s : array_member(anim, "samplers"))
+        EXPECT_EQ(read_accessor_floats(original, s["output"].get<int>()), read_accessor_floats(out, s["output"].get<int>()));
+    for (const PrimitiveReport& p : report.primitives) {
+      if (!p.compressed) continue;
+      const json& po = original.json["meshes"][p.mesh]["primitives"][p.primitive];
+      const json& pd = out.json["meshes"][p.mesh]["primitives"][p.primitive];
+      EXPECT_FALSE(pd.contains("extensions") && pd["extensions"].contains(kExtensionName));
+      auto fo = frames_of(original, po), fd = frames_of(out, pd);
+      ASSERT_EQ(fo.size(), fd.size());
+      double diag = diagonal(fo[0]);
+      // The mean error meets the target; single vertices stay within a few percent of the diagonal.
+      EXPECT_LE(100.0 * p.rmse / diag, 0.05 * 1.01 + 0.02);  // + the 12-bit Draco base error in frame 0
+      EXPECT_LE(100.0 * max_trajectory_error(fo, fd) / diag, 100.0 * p.max_error / diag * 1.0001 + 1e-6);
+      EXPECT_LT(100.0 * p.max_error / diag, 2.0);
+    }
+    EXPECT_GT(back.output_bytes, 0u);
+  }
+  fs::remove_all(dir);
+}
+
+TEST(Convert, OutputIsDeterministicAndNoDracoKeepsTheVertexOrder) {
+  auto files = asset_files();
+  auto it = std::find_if(files.begin(), files.end(), [](const std::string& f) { return f.find("AnimatedMorphCube") != std::string::npos; });
+  if (it == files.end()) GTEST_SKIP() << "AnimatedMorphCube not found";
+  fs::path dir = scratch_dir();
+  CompressOptions options;
+  compress_file(*it, (dir / "a.glb").string(), options);
+  compress_file(*it, (dir / "b.glb").string(), options);
+  std::ifstream a(dir / "a.glb", std::ios::binary), b(dir / "b.glb", std::ios::binary);
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(a), {}), std::string(std::istreambuf_iterator<char>(b), {}));
+  options.use_draco = false;
+  compress_file(*it, (dir / "n.glb").string(), options);
+  decompress_file((dir / "n.glb").string(), (dir / "np.glb").string(), {});
+  Document original = load(*it), out = load((dir / "np.glb").string());
+  const json& po = original.json["meshes"][0]["primitives"][0];
+  const json& pd = out.json["meshes"][0]["primitives"][0];
+  EXPECT_EQ(read_accessor_floats(original, po["attributes"]["POSITION"].get<int>()),
+            read_accessor_floats(out, pd["attributes"]["POSITION"].get<int>()));
+  auto fo = frames_of(original, po), fd = frames_of(out, pd);
+  double diag = diagonal(fo[0]), worst = 0;
+  for (size_t f = 0; f < fo.size(); ++f)
+    for (size_t i = 0; i < fo[f].size(); ++i) worst = std::max(worst, std::fabs(double(fo[f][i]) - fd[f][i]));
+  EXPECT_LT(100.0 * worst / diag, 0.5);
+  fs::remove_all(dir);
+}
+
+TEST(Convert, BadInputGivesAnErrorCodeAndNoOutput) {
+  fs::path dir = scratch_dir();
+  auto expect_code = [&](const std::string& in, ExitCode code) {
+    fs::path out = dir / "out.glb";
+    fs::remove(out);
+    try {
+      compress_file(in, out.string(), {});
+      ADD_FAILURE() << "no error for " << in;
+    } catch (const ConvertError& e) {
+      EXPECT_EQ(e.code, code) << e.what();
+    }
+    EXPECT_FALSE(fs::exists(out));
+  };
+  expect_code((dir / "missing.glb").string(), kExitBadInput);
+  { std::ofstream(dir / "garbage.glb") << "glTF garbage"; }
+  expect_code((dir / "garbage.glb").string(), kExitBadInput);
+  {
+    std::ofstream(dir / "meshopt.gltf")
+        << R"({"asset":{"version":"2.0"},"extensionsUsed":["EXT_meshopt_compression"],"extensionsRequired":["EXT_meshopt_compression"]})";
+  }
+  expect_code((dir / "meshopt.gltf").string(), kExitUnsupported);
+  {
+    // A NaN in a morph target.
+    std::ofstream(dir / "nan.gltf") << R"({"asset":{"version":"2.0"},
+      "buffers":[{"byteLength":72,"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAADAfwAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAAA"}],
+      "bufferViews":[{"buffer":0,"byteLength":36},{"buffer":0,"byteOffset":36,"byteLength":36}],
+      "accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]},
+                   {"bufferView":1,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[0,0,0]}],
+      "meshes":[{"primitives":[{"attributes":{"POSITION":0},"targets":[{"POSITION":1}]}],"weights":[0]}]})";
+  }
+  expect_code((dir / "nan.gltf").string(), kExitBadInput);
+  // The input is never overwritten.
+  auto files = asset_files();
+  if (!files.empty() && files[0].size()) {
+    fs::path copy = dir / "in.glb";
+    fs::copy_file(files[0], copy);
+    auto before = fs::file_size(copy);
+    EXPECT_THROW(compress_file(copy.string(), copy.string(), {}), ConvertError);
+    EXPECT_EQ(fs::file_size(copy), before);
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace

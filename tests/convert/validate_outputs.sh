@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Compresses and decompresses every asset of gltf_samples/ and ../shared/corpus/ and runs the Khronos
+# glTF-Validator on each output. An output may not have more errors or warnings than its input (three corpus
+# files carry skinning warnings of their own); outputs of clean inputs must be clean.
+set -u
+tool=$1
+root=$2
+validator="$root/tests/validator/validate.mjs"
+if [ ! -d "$root/tests/validator/node_modules/gltf-validator" ]; then
+  echo "glTF-Validator not installed: run tests/validator/install.sh" >&2
+  exit 1
+fi
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+counts() {  # prints "errors warnings" for one file
+  node "$validator" "$1" 2>/dev/null | sed -n 's/.*: \([0-9]*\) errors, \([0-9]*\) warnings.*/\1 \2/p' | head -1
+}
+status=0
+checked=0
+for dir in "$root/gltf_samples" "$root/../shared/corpus"; do
+  [ -d "$dir" ] || { echo "skipping $dir: not found"; continue; }
+  while IFS= read -r input; do
+    name=$(basename "$input"); name=${name%.*}
+    "$tool" compress "$input" "$out/$name.tdct.glb" --quiet || { echo "FAIL compress $input"; status=1; continue; }
+    "$tool" decompress "$out/$name.tdct.glb" "$out/$name.plain.glb" > /dev/null || { echo "FAIL decompress $input"; status=1; continue; }
+    read -r in_e in_w <<< "$(counts "$input")"
+    for output in "$out/$name.tdct.glb" "$out/$name.plain.glb"; do
+      read -r e w <<< "$(counts "$output")"
+      checked=$((checked + 1))
+      if [ -z "$e" ] || [ "$e" -gt 0 ] || [ "$w" -gt "${in_w:-0}" ]; then
+        echo "FAIL $output: $e errors, $w warnings (input: $in_e errors, $in_w warnings)"
+        node "$validator" "$output" | head -20
+        status=1
+      else
+        echo "ok   $(basename "$output"): $e errors, $w warnings (input had $in_w warnings)"
+      fi
+    done
+  done < <(find "$dir" \( -name '*.gltf' -o -name '*.glb' \) ! -name '*.tdct.*' | sort)
+done
+echo "$checked outputs validated"
+[ "$checked" -gt 0 ] || status=1
+exit $status
