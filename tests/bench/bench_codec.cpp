@@ -121,8 +121,8 @@ class Report {
   std::string text_;
 };
 
-std::string format(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
-std::string format(const char* fmt, ...) {
+std::string string_printf(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
+std::string string_printf(const char* fmt, ...) {
   char buffer[1024];
   va_list args;
   va_start(args, fmt);
@@ -140,6 +140,14 @@ std::string cpu_model() {
       if (colon != std::string::npos) return line.substr(line.find_first_not_of(' ', colon + 1));
     }
   return "unknown";
+}
+
+// Other work on the machine slows the timings (not the rates or errors); the load average says how much.
+std::string load_average() {
+  std::ifstream loadavg("/proc/loadavg");
+  std::string one, five, fifteen;
+  loadavg >> one >> five >> fifteen;
+  return loadavg ? one + " " + five + " " + fifteen : "unknown";
 }
 
 double median(std::vector<double> values) {
@@ -319,13 +327,13 @@ std::vector<RowSpec> row_specs(bool quick) {
   for (double target : {0.2, 0.1, 0.05, 0.02, 0.01, 0.005}) {
     EncoderParams p = tdct::default_preset();
     p.target_rmse_percent = target;
-    rows.push_back({format("default, target %g %%", target), p, 1, Curve::DefaultSweep, true});
+    rows.push_back({string_printf("default, target %g %%", target), p, 1, Curve::DefaultSweep, true});
   }
-  for (double step : {4e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4}) {
+  for (double step : {1.6e-2, 8e-3, 4e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4}) {
     EncoderParams p = tdct::paper_preset();
     p.step_mode = StepMode::Fixed;
     p.step_relative = step;
-    rows.push_back({format("paper, step %g diag", step), p, 1, Curve::PaperFixedSteps, false});
+    rows.push_back({string_printf("paper, step %g diag", step), p, 1, Curve::PaperFixedSteps, false});
   }
   return rows;
 }
@@ -384,7 +392,7 @@ RowResult run_row(const PreparedSequence& seq, const RowSpec& spec, bool quick) 
     const double achieved = measure(input, decoded.output, bbox_diagonal(input.frame(0), input.vertex_count))
                                 .rmse_percent;
     if (!(achieved <= spec.params.target_rmse_percent * (1 + 1e-6))) {
-      row.failure = format("rmse %.6f %% exceeds the target %.6f %%", achieved, spec.params.target_rmse_percent);
+      row.failure = string_printf("rmse %.6f %% exceeds the target %.6f %%", achieved, spec.params.target_rmse_percent);
       return row;
     }
   }
@@ -429,10 +437,10 @@ void report_rd_comparison(Report& report, const std::vector<RowResult>& rows) {
   auto compare_at = [&](const char* where, double rmse) {
     const std::optional<double> a = bpfv_at(ours, rmse), b = bpfv_at(papers, rmse);
     if (a && b)
-      report.line(format("- at %s (rmse %.4f %%): default %.3f vs paper %.3f bpfv_with_base, ratio %.3f", where,
+      report.line(string_printf("- at %s (rmse %.4f %%): default %.3f vs paper %.3f bpfv_with_base, ratio %.3f", where,
                          rmse, *a, *b, *a / *b));
     else
-      report.line(format("- at %s (rmse %.4f %%): outside one of the measured curves", where, rmse));
+      report.line(string_printf("- at %s (rmse %.4f %%): outside one of the measured curves", where, rmse));
   };
   report.line("");
   report.line("RD comparison (bpfv_with_base of the default sweep / the paper preset's fixed-step curve at equal "
@@ -449,10 +457,10 @@ void report_sequence(Report& report, const PreparedSequence& seq, const std::vec
   const MeshSequence& s = seq.original;
   const double vertex_frames = double(s.vertex_count) * s.frame_count;
   report.line("");
-  report.line(format("## %s: V = %u (Draco-decoded; %u before Draco), F = %u, %zu triangles", seq.name.c_str(),
+  report.line(string_printf("## %s: V = %u (Draco-decoded; %u before Draco), F = %u, %zu triangles", seq.name.c_str(),
                      s.vertex_count, seq.input_vertex_count, s.frame_count, s.triangles.size() / 3));
   report.line("");
-  report.line(format("Draco base mesh (12-bit positions, edgebreaker valence): %llu bytes = %.3f bpfv; its frame-0 "
+  report.line(string_printf("Draco base mesh (12-bit positions, edgebreaker valence): %llu bytes = %.3f bpfv; its frame-0 "
                      "vertex rmse %.5f %%, max %.5f %% of the diagonal (%.6g model units).",
                      static_cast<unsigned long long>(seq.draco_bytes), 8.0 * double(seq.draco_bytes) / vertex_frames,
                      seq.draco_error.rmse_percent, seq.draco_error.max_error_percent, seq.diagonal));
@@ -462,10 +470,10 @@ void report_sequence(Report& report, const PreparedSequence& seq, const std::vec
   report.line("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
   for (const RowResult& r : rows) {
     if (!r.ok) {
-      report.line(format("| %s | FAILED: %s | | | | | | | | |", r.spec.label.c_str(), r.failure.c_str()));
+      report.line(string_printf("| %s | FAILED: %s | | | | | | | | |", r.spec.label.c_str(), r.failure.c_str()));
       continue;
     }
-    report.line(format("| %s | %.3f | %.3f | %.4f | %.4f | %.4f | %.1f | %u | %.3f | %.1f |", r.spec.label.c_str(),
+    report.line(string_printf("| %s | %.3f | %.3f | %.4f | %.4f | %.4f | %.1f | %u | %.3f | %.1f |", r.spec.label.c_str(),
                        r.bpfv_motion, r.bpfv_with_base, r.vs_original.rmse_percent, r.vs_original.max_error_percent,
                        r.vs_original.kg_percent, 100.0 * r.side_share, r.clusters, r.encode_vfps / 1e6,
                        r.decode_vfps / 1e6));
@@ -474,7 +482,7 @@ void report_sequence(Report& report, const PreparedSequence& seq, const std::vec
   for (const RowResult& r : rows)
     if (r.ok) fewest_runs = std::min(fewest_runs, r.decode_runs);
   if (fewest_runs != std::numeric_limits<int>::max())
-    report.line(format("\nEncode: wall time of tdct::encode (rate control included), median of %d run(s) for the "
+    report.line(string_printf("\nEncode: wall time of tdct::encode (rate control included), median of %d run(s) for the "
                        "two presets, 1 run for the other rows. Decode: tdct_decode of all frames of the full stream, "
                        "one thread, median of >= %d runs.",
                        rows.front().spec.encode_runs, fewest_runs));
@@ -497,8 +505,9 @@ int main(int argc, char** argv) {
   Report report;
   report.line("# TDCT codec benchmark (tdct_bench_codec" + std::string(options.quick ? " --quick" : "") + ")");
   report.line("");
-  report.line(format("Machine: %u hardware threads (nproc), CPU: %s. Encoder and decoder single-threaded.",
-                     std::thread::hardware_concurrency(), cpu_model().c_str()));
+  report.line(string_printf("Machine: %u hardware threads (nproc), CPU: %s, load average at start %s. Encoder and "
+                            "decoder single-threaded.",
+                            std::thread::hardware_concurrency(), cpu_model().c_str(), load_average().c_str()));
   report.line("Rates: bpfv over all F frames; bpfv_with_base adds the Draco base mesh. Errors against the original "
               "positions (frame 0 included, it carries the Draco error): rmse = mean over frames of the per-frame "
               "vertex rmse, % of the frame-0 bounding-box diagonal (vertex rmse, not the paper's surface rmse); "
@@ -522,7 +531,7 @@ int main(int argc, char** argv) {
   generator.target_vertices = options.generated_vertices;
   generator.frames = options.generated_frames;
   try {
-    sources.emplace_back(format("generated %s (target %u V x %u F, seed %llu)",
+    sources.emplace_back(string_printf("generated %s (target %u V x %u F, seed %llu)",
                                 tdct::testgen::kind_name(generator.kind), generator.target_vertices,
                                 generator.frames, static_cast<unsigned long long>(generator.seed)),
                          tdct::testgen::generate(generator));
