@@ -306,12 +306,7 @@ class PrimitiveCompressor {
 
 CompressReport compress_file(const std::string& input, const std::string& output, const CompressOptions& options) {
   CompressReport report;
-  Document doc;
-  try {
-    doc = load(input);
-  } catch (const Error& e) {
-    throw ConvertError(kExitBadInput, e.what());
-  }
+  Document doc = load_input(input);
   report.input_bytes = asset_size(input, doc);
   for (const auto& name : array_member(doc.json, "extensionsRequired")) {
     std::string n = name.is_string() ? name.get<std::string>() : "?";
@@ -365,13 +360,7 @@ CompressReport compress_file(const std::string& input, const std::string& output
     add_extension_name(doc.json, "extensionsRequired", kDracoExtensionName);
   }
   compact(doc);
-  SaveOptions save_options;
-  save_options.input_path = input;
-  try {
-    save(doc, output, save_options);
-  } catch (const Error& e) {
-    throw ConvertError(kExitOutputFailed, e.what());
-  }
+  save_output(doc, output, input);
   report.output_bytes = asset_size(output, load(output));
   return report;
 }

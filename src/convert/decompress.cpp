@@ -156,12 +156,7 @@ void drop_empty_extensions(json& prim) {
 
 DecompressReport decompress_file(const std::string& input, const std::string& output, const DecompressOptions& options) {
   DecompressReport report;
-  Document doc;
-  try {
-    doc = load(input);
-  } catch (const Error& e) {
-    throw ConvertError(kExitBadInput, e.what());
-  }
+  Document doc = load_input(input);
   report.input_bytes = asset_size(input, doc);
   for (auto& mesh : doc.json["meshes"])
     for (auto& prim : mesh["primitives"]) {
@@ -178,24 +173,13 @@ DecompressReport decompress_file(const std::string& input, const std::string& ou
     remove_extension_name(doc.json, list, kDracoExtensionName);
   }
   compact(doc);
-  SaveOptions save_options;
-  save_options.input_path = input;
-  try {
-    save(doc, output, save_options);
-  } catch (const Error& e) {
-    throw ConvertError(kExitOutputFailed, e.what());
-  }
+  save_output(doc, output, input);
   report.output_bytes = asset_size(output, load(output));
   return report;
 }
 
 std::string describe_file(const std::string& path) {
-  Document doc;
-  try {
-    doc = load(path);
-  } catch (const Error& e) {
-    throw ConvertError(kExitBadInput, e.what());
-  }
+  Document doc = load_input(path);
   std::ostringstream s;
   s << path << ": " << file_size(path) << " bytes, " << array_member(doc.json, "meshes").size() << " meshes, "
     << array_member(doc.json, "animations").size() << " animations\n";

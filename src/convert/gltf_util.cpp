@@ -1,5 +1,7 @@
 #include "gltf_util.h"
 
+#include "tdct_gltf.h"
+
 #include <algorithm>
 #include <filesystem>
 
@@ -88,6 +90,24 @@ uint64_t file_size(const std::string& path) {
   std::error_code ec;
   auto s = std::filesystem::file_size(path, ec);
   return ec ? 0 : uint64_t(s);
+}
+
+Document load_input(const std::string& input) {
+  try {
+    return load(input);
+  } catch (const Error& e) {
+    throw ConvertError(kExitBadInput, e.what());
+  }
+}
+
+void save_output(const Document& doc, const std::string& output, const std::string& input) {
+  SaveOptions options;
+  options.input_path = input;
+  try {
+    save(doc, output, options);
+  } catch (const Error& e) {
+    throw ConvertError(kExitOutputFailed, e.what());
+  }
 }
 
 uint64_t asset_size(const std::string& path, const Document& doc) {

@@ -28,6 +28,11 @@ void remove_extension_name(nlohmann::json& root, const char* list, const std::st
 bool any_primitive_uses(const nlohmann::json& root, const std::string& name);
 
 uint64_t file_size(const std::string& path);
+
+// load() and save() with their errors mapped to the CLI's exit codes (ConvertError); save never
+// overwrites `input`.
+Document load_input(const std::string& input);
+void save_output(const Document& doc, const std::string& output, const std::string& input);
 // Bytes a user downloads for an asset: the file plus its external buffers and images.
 uint64_t asset_size(const std::string& path, const Document& doc);
 
