@@ -193,10 +193,22 @@ std::vector<uint8_t> read_external_buffer(const fs::path& path, uint64_t byte_le
   return bytes;
 }
 
+// EXT_meshopt_compression writers leave the uncompressed "fallback" buffer without uri or data; its bytes
+// only exist once a decoder expands the compressed bufferViews into it.
+bool uses_meshopt_compression(const json& root) {
+  const auto views = root.find("bufferViews");
+  if (views == root.end() || !views->is_array()) return false;
+  return std::any_of(views->begin(), views->end(), [](const json& view) {
+    const auto extensions = view.find("extensions");
+    return extensions != view.end() && extensions->is_object() && extensions->contains("EXT_meshopt_compression");
+  });
+}
+
 void load_buffers(Document& doc, const Container& container) {
   const auto buffers = doc.json.find("buffers");
   if (buffers == doc.json.end()) return;
   if (!buffers->is_array()) throw Error("\"buffers\" is not an array");
+  const bool meshopt = uses_meshopt_compression(doc.json);
   for (size_t i = 0; i < buffers->size(); ++i) {
     const std::string where = item_name("buffers", i);
     const json& buffer = (*buffers)[i];
@@ -204,7 +216,9 @@ void load_buffers(Document& doc, const Container& container) {
     const uint64_t byte_length = get_uint(buffer, "byteLength", where);
     std::vector<uint8_t> bytes;
     const auto uri = buffer.find("uri");
-    if (uri == buffer.end()) {
+    if (uri == buffer.end() && (i != 0 || !container.bin) && meshopt) {
+      bytes.assign(size_t(byte_length), 0);  // a meshopt fallback placeholder: zeros until decoded
+    } else if (uri == buffer.end()) {
       if (i != 0 || !container.bin)
         throw Error(where + " has no uri and there is no GLB BIN chunk for it");
       if (container.bin_size < byte_length)

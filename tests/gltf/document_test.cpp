@@ -161,6 +161,27 @@ TEST(Document, BadJsonAndBuffersAreRejectedWithTheFileName) {
   expect_error("type.gltf", R"({"asset":{"version":"2.0"},"buffers":[{"byteLength":"4"}]})", "byteLength");
 }
 
+TEST(Document, MeshoptFallbackBufferWithoutUriLoadsAsZeros) {
+  TempDir dir;
+  // As gltfpack writes it: the compressed bytes in buffer 0, the uncompressed layout in a URI-less buffer 1.
+  const std::string views =
+      R"("bufferViews":[{"buffer":0,"byteLength":4},{"buffer":1,"byteLength":12,"byteStride":12,)"
+      R"("extensions":{"EXT_meshopt_compression":{"buffer":0,"byteLength":4,"byteStride":12,"count":1,"mode":"ATTRIBUTES"}}}])";
+  const std::string buffers =
+      R"("buffers":[{"byteLength":4,"uri":"data:application/octet-stream;base64,AQIDBA=="},)"
+      R"({"byteLength":12,"extensions":{"EXT_meshopt_compression":{"fallback":true}}}])";
+  write_bytes(dir.file("meshopt.gltf"), R"({"asset":{"version":"2.0"},)" + buffers + "," + views +
+                                            R"(,"accessors":[{"bufferView":1,"componentType":5126,"count":1,"type":"VEC3"}]})");
+  const Document doc = load(dir.file("meshopt.gltf"));
+  ASSERT_EQ(2u, doc.buffers.size());
+  EXPECT_EQ(std::vector<uint8_t>(12, 0), doc.buffers[1]);
+  EXPECT_EQ((std::vector<float>{0, 0, 0}), read_accessor_floats(doc, 0));
+
+  // Without a meshopt bufferView, a URI-less buffer other than the GLB BIN chunk is still an error.
+  write_bytes(dir.file("plain.gltf"), R"({"asset":{"version":"2.0"},"buffers":[{"byteLength":12}]})");
+  EXPECT_THROW(load(dir.file("plain.gltf")), Error);
+}
+
 TEST(Document, SaveIsAtomicAndRefusesToOverwriteTheInput) {
   TempDir dir;
   const std::string input = dir.file("input.glb");
