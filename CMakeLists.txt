@@ -31,6 +31,7 @@ if(TDCT_BUILD_TOOLS)
   add_subdirectory(src/testgen)
   add_subdirectory(src/gltf)
   add_subdirectory(src/convert)
+  add_subdirectory(src/compare)
   add_subdirectory(converter)
 endif()
 

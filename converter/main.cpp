@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "compare.h"
 #include "gltf/morph_sequence_writer.h"
 #include "tdct_gltf.h"
 
@@ -24,6 +25,7 @@ usage:
   gltf-tdct decompress IN OUT [--layers N] [--max-bytes N]
   gltf-tdct info FILE
   gltf-tdct import-obj DIR OUT.glb [--fps N] [compress options | --no-compress]
+  gltf-tdct compare A B [--json]   position error of B against A (animated and key-frame form), sizes
 
 compress options:
   --preset paper|default   codec settings: the paper's (K=20, 3-ring fits, 17-bit affine, 8-bit residual
@@ -253,6 +255,14 @@ int run(const std::vector<std::string>& args) {
     return kExitOk;
   }
   if (command == "import-obj") return import_obj(args);
+  if (command == "compare") {
+    if (args.size() < 4 || args.size() > 5 || (args.size() == 5 && args[4] != "--json"))
+      usage_error("compare needs A and B, optionally --json");
+    const tdct::compare::CompareReport report = tdct::compare::compare_files(args[2], args[3]);
+    if (args.size() == 5) std::printf("%s\n", tdct::compare::to_json(report).dump(2).c_str());
+    else std::fputs(tdct::compare::format_table(report).c_str(), stdout);
+    return kExitOk;
+  }
   usage_error("unknown command " + command);
 }
 

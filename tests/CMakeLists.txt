@@ -14,3 +14,4 @@ if(NOT TDCT_SANITIZE)
             -DREADELF=${CMAKE_READELF} -DGOLDEN_DIR=${CMAKE_CURRENT_SOURCE_DIR}/codec/golden
             -P ${CMAKE_CURRENT_SOURCE_DIR}/decoder_package/package_test.cmake)
 endif()
+add_subdirectory(compare)

@@ -1,0 +1,364 @@
+#include "scene_evaluator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+
+#include "gltf/accessor.h"
+
+namespace tdct::compare {
+namespace {
+
+using nlohmann::json;
+using gltf::Error;
+
+const json& member(const json& j, const char* key) {
+  static const json kEmpty = json::array();
+  const auto it = j.find(key);
+  return it == j.end() ? kEmpty : *it;
+}
+
+Matrix4 identity() { return {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1}; }
+
+Matrix4 multiply(const Matrix4& a, const Matrix4& b) {
+  Matrix4 r{};
+  for (int col = 0; col < 4; ++col)
+    for (int row = 0; row < 4; ++row) {
+      double s = 0;
+      for (int k = 0; k < 4; ++k) s += a[k * 4 + row] * b[col * 4 + k];
+      r[col * 4 + row] = s;
+    }
+  return r;
+}
+
+Matrix4 trs_matrix(const std::array<double, 3>& t, std::array<double, 4> q, const std::array<double, 3>& s) {
+  const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  if (n > 0)
+    for (double& c : q) c /= n;
+  const double x = q[0], y = q[1], z = q[2], w = q[3];
+  const double rotation[9] = {1 - 2 * (y * y + z * z), 2 * (x * y + z * w),     2 * (x * z - y * w),
+                              2 * (x * y - z * w),     1 - 2 * (x * x + z * z), 2 * (y * z + x * w),
+                              2 * (x * z + y * w),     2 * (y * z - x * w),     1 - 2 * (x * x + y * y)};
+  Matrix4 m = identity();
+  for (int col = 0; col < 3; ++col)
+    for (int row = 0; row < 3; ++row) m[col * 4 + row] = rotation[col * 3 + row] * s[size_t(col)];
+  for (int row = 0; row < 3; ++row) m[12 + row] = t[size_t(row)];
+  return m;
+}
+
+void transform_point(const Matrix4& m, const double p[3], double out[3]) {
+  for (int row = 0; row < 3; ++row) out[row] = m[row] * p[0] + m[4 + row] * p[1] + m[8 + row] * p[2] + m[12 + row];
+}
+
+std::vector<double> slerp(const float* a, const float* b, double s) {
+  double dot = 0;
+  for (int i = 0; i < 4; ++i) dot += double(a[i]) * b[i];
+  const double sign = dot < 0 ? -1 : 1;  // the shorter arc
+  dot = std::abs(dot);
+  double wa = 1 - s, wb = s;
+  if (dot < 1 - 1e-9) {
+    const double angle = std::acos(std::min(1.0, dot));
+    wa = std::sin((1 - s) * angle) / std::sin(angle);
+    wb = std::sin(s * angle) / std::sin(angle);
+  }
+  std::vector<double> r(4);
+  for (int i = 0; i < 4; ++i) r[size_t(i)] = wa * a[i] + sign * wb * b[i];
+  return r;
+}
+
+}  // namespace
+
+SceneEvaluator::SceneEvaluator(const gltf::Document& doc) {
+  const json& root = doc.json;
+  for (const json& mesh : member(root, "meshes")) {
+    std::vector<Primitive> primitives;
+    for (const json& prim : member(mesh, "primitives")) {
+      Primitive p;
+      const json& attributes = prim.at("attributes");
+      if (!attributes.contains("POSITION")) throw Error("a mesh primitive has no POSITION");
+      p.positions = gltf::read_accessor_floats(doc, attributes["POSITION"].get<int>());
+      const size_t vertices = p.positions.size() / 3;
+      for (const json& target : member(prim, "targets")) {
+        p.targets.push_back(target.contains("POSITION") ? gltf::read_accessor_floats(doc, target["POSITION"].get<int>())
+                                                        : std::vector<float>(vertices * 3, 0.0f));
+        if (p.targets.back().size() != vertices * 3) throw Error("a morph target's POSITION count differs from the base");
+      }
+      for (int set = 0; attributes.contains("JOINTS_" + std::to_string(set)); ++set) {
+        const std::string index = std::to_string(set);
+        if (!attributes.contains("WEIGHTS_" + index)) break;
+        p.joints.push_back(gltf::read_accessor_floats(doc, attributes["JOINTS_" + index].get<int>()));
+        p.skin_weights.push_back(gltf::read_accessor_floats(doc, attributes["WEIGHTS_" + index].get<int>()));
+        if (p.joints.back().size() != vertices * 4 || p.skin_weights.back().size() != vertices * 4)
+          throw Error("JOINTS_" + index + "/WEIGHTS_" + index + " are not VEC4 of the vertex count");
+      }
+      primitives.push_back(std::move(p));
+    }
+    meshes_.push_back(std::move(primitives));
+  }
+
+  const json& nodes = member(root, "nodes");
+  nodes_.resize(nodes.size());
+  for (size_t i = 0; i < nodes.size(); ++i) {
+    const json& n = nodes[i];
+    Node& node = nodes_[i];
+    node.mesh = n.value("mesh", -1);
+    node.skin = n.value("skin", -1);
+    if (node.mesh >= int(meshes_.size())) throw Error("nodes[" + std::to_string(i) + "].mesh does not exist");
+    if (n.contains("matrix")) {
+      node.has_matrix = true;
+      for (size_t k = 0; k < 16; ++k) node.matrix[k] = n["matrix"].at(k).get<double>();
+    }
+    for (size_t k = 0; k < 3 && n.contains("translation"); ++k) node.translation[k] = n["translation"].at(k).get<double>();
+    for (size_t k = 0; k < 4 && n.contains("rotation"); ++k) node.rotation[k] = n["rotation"].at(k).get<double>();
+    for (size_t k = 0; k < 3 && n.contains("scale"); ++k) node.scale[k] = n["scale"].at(k).get<double>();
+    for (const json& child : member(n, "children")) {
+      const size_t c = child.get<size_t>();
+      if (c >= nodes.size() || nodes_[c].parent >= 0) throw Error("the node hierarchy is not a forest");
+      nodes_[c].parent = int(i);
+    }
+    if (node.mesh >= 0) {
+      size_t targets = 0;
+      for (const Primitive& p : meshes_[size_t(node.mesh)]) targets = std::max(targets, p.targets.size());
+      const json& defaults = n.contains("weights") ? n["weights"] : member(root["meshes"][size_t(node.mesh)], "weights");
+      node.weights.assign(targets, 0.0);
+      for (size_t k = 0; k < targets && k < defaults.size(); ++k) node.weights[k] = defaults[k].get<double>();
+    }
+  }
+
+  for (const json& s : member(root, "skins")) {
+    Skin skin;
+    for (const json& j : member(s, "joints")) {
+      skin.joints.push_back(j.get<int>());
+      if (skin.joints.back() < 0 || size_t(skin.joints.back()) >= nodes_.size()) throw Error("a skin joint does not exist");
+    }
+    skin.inverse_bind.assign(skin.joints.size(), identity());
+    if (s.contains("inverseBindMatrices")) {
+      const std::vector<float> m = gltf::read_accessor_floats(doc, s["inverseBindMatrices"].get<int>());
+      if (m.size() < skin.joints.size() * 16) throw Error("a skin has fewer inverseBindMatrices than joints");
+      for (size_t j = 0; j < skin.joints.size(); ++j) std::copy_n(m.begin() + long(j * 16), 16, skin.inverse_bind[j].begin());
+    }
+    skins_.push_back(std::move(skin));
+  }
+
+  for (const json& a : member(root, "animations")) {
+    Animation animation;
+    animation.name = a.value("name", std::string());
+    const json& samplers = member(a, "samplers");
+    for (const json& c : member(a, "channels")) {
+      const json& target = c.at("target");
+      if (!target.contains("node")) continue;  // e.g. KHR_animation_pointer targets: not geometry
+      Channel channel;
+      channel.node = target["node"].get<int>();
+      if (channel.node < 0 || size_t(channel.node) >= nodes_.size()) throw Error("an animation channel targets no node");
+      const std::string path = target.at("path").get<std::string>();
+      if (path == "translation") channel.path = Path::Translation;
+      else if (path == "rotation") channel.path = Path::Rotation;
+      else if (path == "scale") channel.path = Path::Scale;
+      else if (path == "weights") channel.path = Path::Weights;
+      else continue;
+      const json& sampler = samplers.at(c.at("sampler").get<size_t>());
+      const std::string interpolation = sampler.value("interpolation", std::string("LINEAR"));
+      channel.interpolation = interpolation == "STEP"          ? Interpolation::Step
+                              : interpolation == "CUBICSPLINE" ? Interpolation::CubicSpline
+                                                               : Interpolation::Linear;
+      channel.times = gltf::read_accessor_floats(doc, sampler.at("input").get<int>());
+      channel.values = gltf::read_accessor_floats(doc, sampler.at("output").get<int>());
+      const size_t per_key = channel.interpolation == Interpolation::CubicSpline ? 3 : 1;
+      if (channel.times.empty() || channel.values.size() % (channel.times.size() * per_key) != 0)
+        throw Error("an animation sampler's output does not match its input count");
+      channel.components = channel.values.size() / (channel.times.size() * per_key);
+      animation.channels.push_back(std::move(channel));
+    }
+    animations_.push_back(std::move(animation));
+  }
+
+  std::vector<int> roots;
+  const json& scenes = member(root, "scenes");
+  if (!scenes.empty()) {
+    for (const json& n : member(scenes.at(root.value("scene", size_t(0))), "nodes")) roots.push_back(n.get<int>());
+  } else {
+    for (size_t i = 0; i < nodes_.size(); ++i)
+      if (nodes_[i].parent < 0) roots.push_back(int(i));
+  }
+  std::function<void(int)> visit = [&](int n) {
+    if (n < 0 || size_t(n) >= nodes_.size()) throw Error("a scene refers to a node that does not exist");
+    if (nodes_[size_t(n)].mesh >= 0)
+      for (size_t p = 0; p < meshes_[size_t(nodes_[size_t(n)].mesh)].size(); ++p)
+        instances_.push_back({n, nodes_[size_t(n)].mesh, int(p)});
+    for (const json& child : member(nodes[size_t(n)], "children")) visit(child.get<int>());
+  };
+  for (int n : roots) visit(n);
+}
+
+size_t SceneEvaluator::vertex_count(const PrimitiveInstance& p) const {
+  return meshes_[size_t(p.mesh)][size_t(p.primitive)].positions.size() / 3;
+}
+
+size_t SceneEvaluator::target_count(const PrimitiveInstance& p) const {
+  return meshes_[size_t(p.mesh)][size_t(p.primitive)].targets.size();
+}
+
+std::vector<double> SceneEvaluator::keyframe_times(int animation) const {
+  std::vector<double> times;
+  for (const Channel& c : animations_[size_t(animation)].channels) times.insert(times.end(), c.times.begin(), c.times.end());
+  std::sort(times.begin(), times.end());
+  times.erase(std::unique(times.begin(), times.end()), times.end());
+  return times;
+}
+
+std::vector<int> SceneEvaluator::node_and_ancestors(int node) const {
+  std::vector<int> chain;
+  for (int n = node; n >= 0; n = nodes_[size_t(n)].parent) chain.push_back(n);
+  return chain;
+}
+
+void SceneEvaluator::add_channel_times(const Animation& animation, int node, bool with_weights,
+                                       std::vector<double>& times) const {
+  for (const Channel& c : animation.channels)
+    if (c.node == node && (with_weights || c.path != Path::Weights)) times.insert(times.end(), c.times.begin(), c.times.end());
+}
+
+std::vector<double> SceneEvaluator::driving_times(int animation, const PrimitiveInstance& p) const {
+  const Animation& a = animations_[size_t(animation)];
+  std::vector<double> times;
+  add_channel_times(a, p.node, true, times);
+  const int skin = nodes_[size_t(p.node)].skin;
+  std::vector<int> movers;  // nodes whose transform moves the vertices
+  if (skin >= 0) {
+    for (int joint : skins_[size_t(skin)].joints)
+      for (int n : node_and_ancestors(joint)) movers.push_back(n);
+  } else {
+    movers = node_and_ancestors(p.node);
+  }
+  std::sort(movers.begin(), movers.end());
+  movers.erase(std::unique(movers.begin(), movers.end()), movers.end());
+  for (int n : movers)
+    if (n != p.node || skin >= 0) add_channel_times(a, n, false, times);
+  std::sort(times.begin(), times.end());
+  times.erase(std::unique(times.begin(), times.end()), times.end());
+  return times;
+}
+
+namespace {
+
+// The channel's value at `t` (clamped to its key range), per glTF 2.0 Appendix C.
+template <class ChannelT>
+std::vector<double> sample(const ChannelT& c, double t, bool is_rotation, bool cubic, bool step) {
+  const size_t n = c.times.size(), k = c.components, per_key = cubic ? 3 : 1;
+  auto value = [&](size_t key) { return c.values.data() + (key * per_key + (cubic ? 1 : 0)) * k; };
+  std::vector<double> out(k);
+  size_t i = 0;
+  double s = 0;
+  if (t <= c.times[0]) {
+    i = 0;
+  } else if (t >= c.times[n - 1]) {
+    i = n - 1;
+  } else {
+    i = size_t(std::upper_bound(c.times.begin(), c.times.end(), float(t)) - c.times.begin()) - 1;
+    while (i + 1 < n && c.times[i + 1] <= t) ++i;
+    while (i > 0 && c.times[i] > t) --i;
+    s = (t - c.times[i]) / (double(c.times[i + 1]) - c.times[i]);
+  }
+  if (s == 0 || step) {
+    for (size_t j = 0; j < k; ++j) out[j] = value(i)[j];
+    return out;
+  }
+  if (cubic) {
+    const double dt = double(c.times[i + 1]) - c.times[i];
+    const float* out_tangent = c.values.data() + (i * 3 + 2) * k;
+    const float* in_tangent = c.values.data() + ((i + 1) * 3) * k;
+    const double s2 = s * s, s3 = s2 * s;
+    for (size_t j = 0; j < k; ++j)
+      out[j] = (2 * s3 - 3 * s2 + 1) * value(i)[j] + (s3 - 2 * s2 + s) * dt * out_tangent[j] +
+               (-2 * s3 + 3 * s2) * value(i + 1)[j] + (s3 - s2) * dt * in_tangent[j];
+  } else if (is_rotation && k == 4) {
+    out = slerp(value(i), value(i + 1), s);
+  } else {
+    for (size_t j = 0; j < k; ++j) out[j] = (1 - s) * value(i)[j] + s * value(i + 1)[j];
+  }
+  return out;
+}
+
+}  // namespace
+
+SceneEvaluator::PoseState SceneEvaluator::pose_state(const Pose& pose) const {
+  std::vector<Node> nodes = nodes_;
+  if (pose.animation >= 0)
+    for (const Channel& c : animations_[size_t(pose.animation)].channels) {
+      const std::vector<double> v = sample(c, pose.time, c.path == Path::Rotation,
+                                           c.interpolation == Interpolation::CubicSpline, c.interpolation == Interpolation::Step);
+      Node& node = nodes[size_t(c.node)];
+      if (c.path == Path::Weights) {
+        for (size_t k = 0; k < v.size() && k < node.weights.size(); ++k) node.weights[k] = v[k];
+        continue;
+      }
+      node.has_matrix = false;  // animated nodes use TRS (glTF forbids animating a node with a matrix)
+      if (c.path == Path::Translation && v.size() == 3) std::copy(v.begin(), v.end(), node.translation.begin());
+      else if (c.path == Path::Rotation && v.size() == 4) std::copy(v.begin(), v.end(), node.rotation.begin());
+      else if (c.path == Path::Scale && v.size() == 3) std::copy(v.begin(), v.end(), node.scale.begin());
+    }
+  PoseState state;
+  state.world.resize(nodes.size());
+  std::vector<char> done(nodes.size(), 0);
+  std::function<const Matrix4&(size_t)> world = [&](size_t n) -> const Matrix4& {
+    if (!done[n]) {
+      const Node& node = nodes[n];
+      const Matrix4 local = node.has_matrix ? node.matrix : trs_matrix(node.translation, node.rotation, node.scale);
+      state.world[n] = node.parent >= 0 ? multiply(world(size_t(node.parent)), local) : local;
+      done[n] = 1;
+    }
+    return state.world[n];
+  };
+  for (size_t n = 0; n < nodes.size(); ++n) world(n);
+  for (Node& node : nodes) state.weights.push_back(std::move(node.weights));
+  return state;
+}
+
+std::vector<double> SceneEvaluator::trajectories(const PrimitiveInstance& p, const std::vector<Pose>& poses) const {
+  const Primitive& prim = meshes_[size_t(p.mesh)][size_t(p.primitive)];
+  const size_t V = prim.positions.size() / 3, F = poses.size();
+  const int skin = nodes_[size_t(p.node)].skin;
+  std::vector<double> out(V * F * 3);
+  std::vector<Matrix4> joint_matrices;
+  for (size_t f = 0; f < F; ++f) {
+    const PoseState state = pose_state(poses[f]);
+    if (skin >= 0) {
+      const Skin& s = skins_[size_t(skin)];
+      joint_matrices.resize(s.joints.size());
+      for (size_t j = 0; j < s.joints.size(); ++j)
+        joint_matrices[j] = multiply(state.world[size_t(s.joints[j])], s.inverse_bind[j]);
+    }
+    const std::vector<double>& weights = state.weights[size_t(p.node)];
+    for (size_t v = 0; v < V; ++v) {
+      double local[3];
+      for (size_t c = 0; c < 3; ++c) {
+        const size_t i = v * 3 + c;
+        double x = prim.positions[i];
+        if (poses[f].keyframe > 0 && size_t(poses[f].keyframe) <= prim.targets.size())
+          x += prim.targets[size_t(poses[f].keyframe - 1)][i];
+        else if (poses[f].keyframe < 0)
+          for (size_t t = 0; t < prim.targets.size() && t < weights.size(); ++t) x += weights[t] * prim.targets[t][i];
+        local[c] = x;
+      }
+      double* world = &out[(v * F + f) * 3];
+      if (skin < 0 || prim.joints.empty()) {
+        transform_point(state.world[size_t(p.node)], local, world);
+        continue;
+      }
+      world[0] = world[1] = world[2] = 0;
+      for (size_t set = 0; set < prim.joints.size(); ++set)
+        for (size_t k = 0; k < 4; ++k) {
+          const double w = prim.skin_weights[set][v * 4 + k];
+          if (w == 0) continue;
+          const size_t joint = size_t(prim.joints[set][v * 4 + k]);
+          if (joint >= joint_matrices.size()) throw Error("a JOINTS value exceeds the skin's joint count");
+          double moved[3];
+          transform_point(joint_matrices[joint], local, moved);
+          for (int c = 0; c < 3; ++c) world[c] += w * moved[c];
+        }
+    }
+  }
+  return out;
+}
+
+}  // namespace tdct::compare

@@ -1,0 +1,101 @@
+// Vertex positions of a glTF scene as a loader would show them: node hierarchy, animation channels
+// (translation/rotation/scale/weights; LINEAR, STEP, CUBICSPLINE), default mesh.weights / node.weights,
+// morph targets and skinning (joints' world matrices times inverseBindMatrices).
+#pragma once
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "gltf/document.h"
+
+namespace tdct::compare {
+
+using Matrix4 = std::array<double, 16>;  // column-major, as glTF stores matrices
+
+// One primitive of one node that draws a mesh.
+struct PrimitiveInstance {
+  int node = 0, mesh = 0, primitive = 0;
+};
+
+// What to evaluate. `animation` < 0 is the static pose (no channel applied). `keyframe` >= 0 selects the
+// key-frame form instead of the mesh's weights: 0 = the base shape, t + 1 = base + target t, at the pose.
+struct Pose {
+  int animation = -1;
+  double time = 0;
+  int keyframe = -1;
+};
+
+class SceneEvaluator {
+ public:
+  // Reads every accessor it needs up front; throws gltf::Error on an inconsistent animation or skin.
+  explicit SceneEvaluator(const gltf::Document& doc);
+
+  // Every primitive of every mesh node in the default scene (all root nodes when there is no scene).
+  const std::vector<PrimitiveInstance>& instances() const { return instances_; }
+  size_t vertex_count(const PrimitiveInstance& p) const;
+  size_t target_count(const PrimitiveInstance& p) const;
+  size_t mesh_count() const { return meshes_.size(); }
+  size_t primitive_count(int mesh) const { return meshes_[size_t(mesh)].size(); }
+
+  size_t animation_count() const { return animations_.size(); }
+  const std::string& animation_name(int animation) const { return animations_[size_t(animation)].name; }
+  size_t channel_count(int animation) const { return animations_[size_t(animation)].channels.size(); }
+  // Sorted union of the input times of every channel of the animation.
+  std::vector<double> keyframe_times(int animation) const;
+  // Sorted union of the input times of the channels that move `p`: its node's weights, the TRS of the node
+  // and its ancestors and, when skinned, of every joint and the joints' ancestors. Empty if none does.
+  std::vector<double> driving_times(int animation, const PrimitiveInstance& p) const;
+
+  // World-space positions of `p` (vertex_count * 3) in every pose, vertex-major: out[(v * poses + f) * 3 + c].
+  std::vector<double> trajectories(const PrimitiveInstance& p, const std::vector<Pose>& poses) const;
+
+ private:
+  enum class Path { Translation, Rotation, Scale, Weights };
+  enum class Interpolation { Linear, Step, CubicSpline };
+  struct Channel {
+    int node = 0;
+    Path path = Path::Translation;
+    Interpolation interpolation = Interpolation::Linear;
+    std::vector<float> times, values;
+    size_t components = 0;  // floats per key (per value, tangents excluded)
+  };
+  struct Animation {
+    std::string name;
+    std::vector<Channel> channels;
+  };
+  struct Node {
+    int parent = -1, mesh = -1, skin = -1;
+    bool has_matrix = false;
+    Matrix4 matrix{};
+    std::array<double, 3> translation{0, 0, 0}, scale{1, 1, 1};
+    std::array<double, 4> rotation{0, 0, 0, 1};
+    std::vector<double> weights;  // node.weights, else mesh.weights, else zeros
+  };
+  struct Primitive {
+    std::vector<float> positions;                // vertices * 3
+    std::vector<std::vector<float>> targets;     // per target: vertices * 3 POSITION deltas (zeros if absent)
+    std::vector<std::vector<float>> joints, skin_weights;  // per JOINTS_n/WEIGHTS_n set: vertices * 4
+  };
+  struct Skin {
+    std::vector<int> joints;
+    std::vector<Matrix4> inverse_bind;
+  };
+  // Node world matrices and morph weights at one pose.
+  struct PoseState {
+    std::vector<Matrix4> world;
+    std::vector<std::vector<double>> weights;
+  };
+
+  PoseState pose_state(const Pose& pose) const;
+  void add_channel_times(const Animation& animation, int node, bool with_weights, std::vector<double>& times) const;
+  std::vector<int> node_and_ancestors(int node) const;
+
+  std::vector<Node> nodes_;
+  std::vector<std::vector<Primitive>> meshes_;
+  std::vector<Skin> skins_;
+  std::vector<Animation> animations_;
+  std::vector<PrimitiveInstance> instances_;
+};
+
+}  // namespace tdct::compare
