@@ -35,7 +35,9 @@ EncoderParams default_preset() {
   p.neighbourhood_rings = 1;  // fewer neighbourhoods straddle two motions; 3x faster than 3 rings
   p.refine_iterations = 4;
   p.robust_segmentation = true;
-  p.affine_bits = 17;
+  p.auto_tune = true;
+  p.feature_frames = 32;  // the clusters are found as well on a few frames, at a fraction of the k-means cost
+  p.affine_bits = 15;
   p.block_length = 0;
   p.step_mode = StepMode::TargetRmse;
   p.target_rmse_percent = 0.05;
@@ -219,8 +221,10 @@ void quantize(const Spectra& s, const format::Header& h, float step, double roun
   const double inverse = 1.0 / double(step);
   for (size_t i = 0; i < s.coefficients.size(); ++i) {
     double x = s.coefficients[i] * inverse;
-    double magnitude = std::floor(std::fabs(x) + rounding);
-    magnitude = std::min(magnitude, double(format::kMaxQuantized));
+    // floor() of a non-negative value below 2^62 by truncation: inline, where std::floor is a libm call
+    // on baseline x86-64.
+    double magnitude = std::min(std::fabs(x) + rounding, double(format::kMaxQuantized));
+    magnitude = double(int64_t(magnitude));
     q.rows[i] = int32_t(x < 0 ? -magnitude : magnitude);
   }
   for (uint32_t b = 0; b < h.block_count(); ++b)
@@ -237,7 +241,7 @@ double squared_error(const Spectra& s, double step, double rounding) {
   const double inverse = 1.0 / step;
   double total = 0;
   for (double c : s.coefficients) {
-    double magnitude = std::floor(std::fabs(c) * inverse + rounding);
+    double magnitude = double(int64_t(std::min(std::fabs(c) * inverse + rounding, double(format::kMaxQuantized))));
     double e = std::fabs(c) - magnitude * step;
     total += e * e;
   }
@@ -290,264 +294,384 @@ Measured decode_and_measure(const std::vector<uint8_t>& stream, const std::vecto
   return m;
 }
 
-}  // namespace
 
-EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
-  const auto start = Clock::now();
-  validate(input, params);
+
+// Everything about the input that does not depend on the codec choices (K, block length).
+struct Setup {
+  const MeshSequence* seq = nullptr;
+  uint32_t V = 0, F = 0, T = 0;
+  size_t width = 0;
+  double diagonal = 0;
+  float center[3] = {0, 0, 0};
+  float scale = 1;
+  Normalisation norm;
+  Adjacency adjacency;
+  std::vector<const float*> channel_values;  // per channel, F x V x 3
+  std::vector<uint8_t> channel_types;
+  // Segmentation features (computed once, shared by every K tried).
+  std::vector<float> features;
+  std::vector<double> fit_error;
+  size_t dimension = 0;
+};
+
+Setup make_setup(const EncoderInput& input, const EncoderParams& params) {
+  Setup s;
   const MeshSequence& seq = *input.positions;
-  const uint32_t V = seq.vertex_count, F = seq.frame_count, T = F - 1;
-  const size_t width = size_t(V) * 3;
-
+  s.seq = &seq;
+  s.V = seq.vertex_count;
+  s.F = seq.frame_count;
+  s.T = s.F - 1;
+  s.width = size_t(s.V) * 3;
   // Normalisation: the frame-0 bounding box. Stored as float32, and used as stored.
   float lo[3], hi[3];
   for (int a = 0; a < 3; ++a) lo[a] = hi[a] = seq.positions[a];
-  for (uint32_t v = 0; v < V; ++v)
+  for (uint32_t v = 0; v < s.V; ++v)
     for (int a = 0; a < 3; ++a) {
       lo[a] = std::min(lo[a], seq.positions[v * 3 + a]);
       hi[a] = std::max(hi[a], seq.positions[v * 3 + a]);
     }
-  double diagonal = std::sqrt(double(hi[0] - lo[0]) * (hi[0] - lo[0]) + double(hi[1] - lo[1]) * (hi[1] - lo[1]) +
-                              double(hi[2] - lo[2]) * (hi[2] - lo[2]));
-  format::Header h;
-  for (int a = 0; a < 3; ++a) h.center[a] = float(0.5 * (double(lo[a]) + double(hi[a])));
-  h.scale = float(diagonal > 0 ? diagonal : 1.0);
-  if (!(h.scale > 0) || !std::isfinite(h.scale)) h.scale = 1.0f;
-  Normalisation norm;
-  for (int a = 0; a < 3; ++a) norm.center[a] = h.center[a];
-  norm.scale = h.scale;
+  s.diagonal = std::sqrt(double(hi[0] - lo[0]) * (hi[0] - lo[0]) + double(hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                         double(hi[2] - lo[2]) * (hi[2] - lo[2]));
+  for (int a = 0; a < 3; ++a) s.center[a] = float(0.5 * (double(lo[a]) + double(hi[a])));
+  s.scale = float(s.diagonal > 0 ? s.diagonal : 1.0);
+  if (!(s.scale > 0) || !std::isfinite(s.scale)) s.scale = 1.0f;
+  for (int a = 0; a < 3; ++a) s.norm.center[a] = s.center[a];
+  s.norm.scale = s.scale;
+  s.adjacency = Adjacency::from_triangles(s.V, seq.triangles);
+  s.channel_values.push_back(seq.positions.data());
+  s.channel_types.push_back(format::kChannelPosition);
+  for (const DirectionSequence* d : input.directions) {
+    s.channel_values.push_back(d->values.data());
+    s.channel_types.push_back(d->channel_type);
+  }
+  if (s.T > 0 && std::min(params.clusters, s.V) > 1) {
+    // Bound the feature matrix (V x 12 per frame) to 256 MB by sampling frames evenly.
+    const uint64_t budget = (uint64_t(256) << 20) / (uint64_t(s.V) * 12 * sizeof(float));
+    uint64_t wanted = params.feature_frames ? std::min<uint64_t>(params.feature_frames, s.T) : s.T;
+    const uint32_t sampled = uint32_t(std::max<uint64_t>(1, std::min<uint64_t>(wanted, budget)));
+    std::vector<uint32_t> frames(sampled);
+    for (uint32_t i = 0; i < sampled; ++i) frames[i] = 1 + uint32_t(uint64_t(i) * s.T / sampled);
+    s.features = vertex_motion_features(seq, s.adjacency, params.neighbourhood_rings, s.norm, frames,
+                                        params.robust_segmentation ? &s.fit_error : nullptr);
+    s.dimension = size_t(12) * sampled;
+  }
+  return s;
+}
 
+// Motion segmentation into K clusters (section 2.1), optionally robust, then refined.
+std::vector<uint32_t> segment(const Setup& s, const EncoderParams& params, uint32_t K) {
+  const uint32_t V = s.V;
+  std::vector<uint32_t> labels(V, 0);
+  if (K <= 1) return labels;
+  const size_t dimension = s.dimension;
+  if (params.robust_segmentation) {
+    std::vector<double> sorted = s.fit_error;
+    std::nth_element(sorted.begin(), sorted.begin() + long(V / 2), sorted.end());
+    const double threshold = 2.0 * sorted[V / 2];
+    std::vector<float> reliable;
+    for (uint32_t v = 0; v < V; ++v)
+      if (s.fit_error[v] <= threshold)
+        reliable.insert(reliable.end(), s.features.begin() + long(v * dimension),
+                        s.features.begin() + long((v + 1) * dimension));
+    const size_t count = reliable.size() / dimension;
+    std::vector<uint32_t> reliable_labels = kmeans(reliable.data(), count, dimension, K, params.kmeans_iterations, params.seed);
+    // Unreliable vertices take the label of the nearest reliable vertex along the mesh (multi-source BFS);
+    // the refinement below then settles them by prediction error.
+    std::vector<uint32_t> queue;
+    std::vector<char> labelled(V, 0);
+    for (uint32_t v = 0, i = 0; v < V; ++v)
+      if (s.fit_error[v] <= threshold) {
+        labels[v] = reliable_labels[i++];
+        labelled[v] = 1;
+        queue.push_back(v);
+      }
+    for (size_t head = 0; head < queue.size(); ++head)
+      for (uint32_t e = s.adjacency.offsets[queue[head]]; e < s.adjacency.offsets[queue[head] + 1]; ++e) {
+        uint32_t w = s.adjacency.neighbours[e];
+        if (!labelled[w]) {
+          labelled[w] = 1;
+          labels[w] = labels[queue[head]];
+          queue.push_back(w);
+        }
+      }
+  } else {
+    labels = kmeans(s.features.data(), V, dimension, K, params.kmeans_iterations, params.seed);
+  }
+  refine_clusters(*s.seq, s.adjacency, K, s.norm, params.refine_iterations, params.robust_segmentation, labels);
+  return labels;
+}
+
+// One complete set of codec choices, ready to be quantised and coded at any step.
+struct Candidate {
+  format::Header h;
+  std::vector<uint32_t> labels;
+  std::vector<uint16_t> labels16;
+  std::vector<int32_t> affine_q;
+  std::vector<Spectra> spectra;
+  size_t affine_bytes = 0;
+};
+
+Candidate make_candidate(const Setup& s, const EncoderParams& params, const std::vector<uint32_t>& labels, uint32_t K,
+                         uint32_t block_length) {
+  const uint32_t V = s.V, T = s.T;
+  const size_t width = s.width;
+  Candidate c;
+  format::Header& h = c.h;
+  for (int a = 0; a < 3; ++a) h.center[a] = s.center[a];
+  h.scale = s.scale;
   h.vertex_count = V;
-  h.frame_count = F;
-  h.block_length = T == 0 ? 1 : (params.block_length == 0 || params.block_length > T ? T : params.block_length);
-  const uint32_t K = T == 0 ? 1 : std::min(params.clusters, V);
+  h.frame_count = s.F;
+  h.block_length = T == 0 ? 1 : (block_length == 0 || block_length > T ? T : block_length);
   h.cluster_count = K;
   h.affine_step_log2 = params.affine_bits - 2;
-  h.channel_count = uint32_t(1 + input.directions.size());
+  h.channel_count = uint32_t(s.channel_values.size());
   std::vector<uint32_t> first_bands = layer_first_bands(h.block_length, params.max_layers);
   h.layer_count = uint32_t(first_bands.size());
   for (uint32_t j = 0; j < h.layer_count; ++j) h.layers[j].first_band = first_bands[j];
+  c.labels = labels;
+  c.labels16.assign(labels.begin(), labels.end());
 
-  // 1. Motion segmentation.
-  std::vector<uint32_t> labels(V, 0);
-  Adjacency adjacency = Adjacency::from_triangles(V, seq.triangles);
-  if (K > 1) {
-    // Bound the feature matrix (V x 12 per frame) to 256 MB by sampling frames evenly.
-    const uint64_t budget = (uint64_t(256) << 20) / (uint64_t(V) * 12 * sizeof(float));
-    const uint32_t sampled = uint32_t(std::max<uint64_t>(1, std::min<uint64_t>(T, budget)));
-    std::vector<uint32_t> frames(sampled);
-    for (uint32_t i = 0; i < sampled; ++i) frames[i] = 1 + uint32_t(uint64_t(i) * T / sampled);
-    std::vector<double> fit_error;
-    std::vector<float> features = vertex_motion_features(seq, adjacency, params.neighbourhood_rings, norm, frames,
-                                                         params.robust_segmentation ? &fit_error : nullptr);
-    const size_t dimension = size_t(12) * sampled;
-    if (params.robust_segmentation) {
-      std::vector<double> sorted = fit_error;
-      std::nth_element(sorted.begin(), sorted.begin() + long(V / 2), sorted.end());
-      const double threshold = 2.0 * sorted[V / 2];
-      std::vector<float> reliable;
-      for (uint32_t v = 0; v < V; ++v)
-        if (fit_error[v] <= threshold)
-          reliable.insert(reliable.end(), features.begin() + long(v * dimension), features.begin() + long((v + 1) * dimension));
-      const size_t count = reliable.size() / dimension;
-      std::vector<uint32_t> reliable_labels =
-          kmeans(reliable.data(), count, dimension, K, params.kmeans_iterations, params.seed);
-      // Unreliable vertices take the label of the nearest reliable vertex along the mesh (multi-source BFS);
-      // the refinement below then settles them by prediction error.
-      std::vector<uint32_t> queue;
-      std::vector<char> labelled(V, 0);
-      for (uint32_t v = 0, i = 0; v < V; ++v)
-        if (fit_error[v] <= threshold) {
-          labels[v] = reliable_labels[i++];
-          labelled[v] = 1;
-          queue.push_back(v);
-        }
-      for (size_t head = 0; head < queue.size(); ++head)
-        for (uint32_t e = adjacency.offsets[queue[head]]; e < adjacency.offsets[queue[head] + 1]; ++e) {
-          uint32_t w = adjacency.neighbours[e];
-          if (!labelled[w]) {
-            labelled[w] = 1;
-            labels[w] = labels[queue[head]];
-            queue.push_back(w);
-          }
-        }
-    } else {
-      labels = kmeans(features.data(), V, dimension, K, params.kmeans_iterations, params.seed);
-    }
-    refine_clusters(seq, adjacency, K, norm, params.refine_iterations, params.robust_segmentation, labels);
-  }
-
-  // 2. Piecewise affine prediction, quantised maps.
-  std::vector<int32_t> affine_q(size_t(K) * T * 12);
+  // Piecewise affine prediction (section 2.2), quantised maps.
+  c.affine_q.assign(size_t(K) * T * 12, 0);
   if (T > 0) {
-    std::vector<double> maps = fit_cluster_maps(seq, labels, K, norm);
+    std::vector<double> maps = fit_cluster_maps(*s.seq, labels, K, s.norm);
     const double inverse_step = std::ldexp(1.0, int(h.affine_step_log2));
     for (size_t i = 0; i < maps.size(); ++i) {
       double q = std::nearbyint(maps[i] * inverse_step);
       // A quarter of the coded range, so that every predictor's residual (up to 4 |q|) stays codable.
       require(std::fabs(q) <= double(format::kMaxQuantized / 4),
               "motion too large for the affine precision: lower the affine bits");
-      affine_q[i] = int32_t(q);
+      c.affine_q[i] = int32_t(q);
     }
   }
-  std::vector<uint16_t> labels16(labels.begin(), labels.end());
-  StreamBuilder builder(h, labels16, affine_q);
-  size_t best_affine = SIZE_MAX;
+  StreamBuilder builder(h, c.labels16, c.affine_q);
+  c.affine_bytes = SIZE_MAX;
   for (uint32_t predictor = format::kAffineFromIdentity; predictor <= format::kAffineExtrapolate; ++predictor) {
     size_t bytes = builder.affine_bytes(predictor);
-    if (bytes < best_affine) {
-      best_affine = bytes;
+    if (bytes < c.affine_bytes) {
+      c.affine_bytes = bytes;
       h.affine_predictor = predictor;
     }
   }
 
-  // 3. Closed-loop residuals against the dequantised maps, and their temporal DCT spectra.
-  std::vector<const float*> channel_values{seq.positions.data()};
-  std::vector<Spectra> spectra(h.channel_count);
-  spectra[0].type = format::kChannelPosition;
-  spectra[0].predictor = format::kPredictAffine;
-  for (size_t i = 0; i < input.directions.size(); ++i) {
-    channel_values.push_back(input.directions[i]->values.data());
-    spectra[i + 1].type = input.directions[i]->channel_type;
-    spectra[i + 1].predictor = format::kPredictLinear;
-  }
+  // Closed-loop residuals against the dequantised maps, and their temporal DCT spectra (section 2.3).
+  c.spectra.resize(h.channel_count);
   std::vector<AffineMap> frame_maps(K);
   std::vector<double> residual(size_t(T) * width);
   std::vector<float> basis;
   for (uint32_t ch = 0; ch < h.channel_count; ++ch) {
-    const float* values = channel_values[ch];
+    Spectra& sp = c.spectra[ch];
+    sp.type = s.channel_types[ch];
+    sp.predictor = ch == 0 ? format::kPredictAffine : format::kPredictLinear;
+    const float* values = s.channel_values[ch];
     for (uint32_t f = 1; f <= T; ++f) {
       for (uint32_t k = 0; k < K; ++k)
-        frame_maps[k] = dequantize_affine(&affine_q[(size_t(k) * T + (f - 1)) * 12], h.affine_step_log2, h.center, h.scale);
+        frame_maps[k] = dequantize_affine(&c.affine_q[(size_t(k) * T + (f - 1)) * 12], h.affine_step_log2, h.center, h.scale);
       for (uint32_t v = 0; v < V; ++v) {
         float p[3];
-        predict(spectra[ch].predictor, frame_maps[labels[v]], h.center, values + size_t(v) * 3, p);
+        predict(sp.predictor, frame_maps[labels[v]], h.center, values + size_t(v) * 3, p);
         for (int a = 0; a < 3; ++a)
           residual[size_t(f - 1) * width + v * 3 + a] = double(values[(size_t(f) * V + v) * 3 + a]) - double(p[a]);
       }
     }
-    std::vector<double>& out = spectra[ch].coefficients;
-    out.assign(size_t(T) * width, 0.0);
+    sp.coefficients.assign(size_t(T) * width, 0.0);
     for (uint32_t b = 0; b < h.block_count(); ++b) {
       const uint32_t n = h.block_frames(b);
       basis.resize(size_t(n) * n);
       dct_basis(n, n, basis.data());
       const size_t first = size_t(b) * h.block_length;
-      for (uint32_t c = 0; c < n; ++c) {
-        double* row = &out[(first + c) * width];
+      for (uint32_t band = 0; band < n; ++band) {
+        double* row = &sp.coefficients[(first + band) * width];
         for (uint32_t l = 0; l < n; ++l) {
-          const double w = basis[size_t(l) * n + c];
+          const double w = basis[size_t(l) * n + band];
           const double* e = &residual[(first + l) * width];
           for (size_t i = 0; i < width; ++i) row[i] += w * e[i];
         }
       }
     }
   }
+  return c;
+}
 
-  // 4. Quantiser steps.
-  const double min_step = double(h.scale) * 1e-7;
-  auto position_step_for_error = [&](double target_rms) {
-    // Largest step whose total squared error stays within V * F * target^2 (bisection in log space).
-    const double budget = double(V) * F * target_rms * target_rms;
-    double a = std::log(min_step), b = std::log(double(h.scale));
-    for (int it = 0; it < 40; ++it) {
-      double mid = 0.5 * (a + b);
-      if (squared_error(spectra[0], std::exp(mid), params.rounding) <= budget) a = mid; else b = mid;
+// Largest position step whose total squared error stays within V * F * target^2 (bisection in log space).
+// By Jensen's inequality this bounds the mean per-frame rmse from above.
+double step_for_error(const Candidate& c, const Setup& s, double rounding, double target_rms) {
+  const double min_step = double(s.scale) * 1e-7;
+  const double budget = double(s.V) * s.F * target_rms * target_rms;
+  double a = std::log(min_step), b = std::log(double(s.scale));
+  for (int it = 0; it < 24; ++it) {  // the bracket spans 16 nats: 24 halvings leave 1e-6 relative
+    double mid = 0.5 * (a + b);
+    if (squared_error(c.spectra[0], std::exp(mid), rounding) <= budget) a = mid; else b = mid;
+  }
+  return std::exp(a);
+}
+
+class CandidateCoder {
+ public:
+  CandidateCoder(Candidate& c, const EncoderParams& params, double min_step)
+      : c_(c), params_(params), min_step_(min_step), quantized_(c.h.channel_count) {
+    for (uint32_t ch = 1; ch < c.h.channel_count; ++ch) {
+      c.h.channels[ch] = {uint8_t(c.spectra[ch].type), uint8_t(c.spectra[ch].predictor), float(params.normal_step)};
+      quantize(c.spectra[ch], c.h, c.h.channels[ch].step, params.rounding, quantized_[ch]);
     }
-    return std::exp(a);
-  };
+  }
+  std::vector<uint8_t> build(double step) {
+    c_.h.channels[0] = {uint8_t(format::kChannelPosition), uint8_t(format::kPredictAffine), float(std::max(step, min_step_))};
+    quantize(c_.spectra[0], c_.h, c_.h.channels[0].step, params_.rounding, quantized_[0]);
+    return StreamBuilder(c_.h, c_.labels16, c_.affine_q).build(written_, quantized_);
+  }
+  const format::Header& written() const { return written_; }
+  const std::vector<Quantized>& quantized() const { return quantized_; }
+
+ private:
+  Candidate& c_;
+  const EncoderParams& params_;
+  double min_step_;
+  std::vector<Quantized> quantized_;
+  format::Header written_;
+};
+
+// The codec choices to try: the configured ones, or a small search over K and the block length.
+std::vector<std::pair<uint32_t, uint32_t>> search_space(const Setup& s, const EncoderParams& params, uint32_t K) {
+  std::vector<uint32_t> blocks{params.block_length};
+  std::vector<uint32_t> clusters{K};
+  if (params.auto_tune && s.T > 1) {
+    for (uint32_t b : {32u, 16u})
+      if (b < s.T && b != params.block_length) blocks.push_back(b);
+    for (uint32_t k : {K / 4, K / 2, K * 2})
+      if (k >= 2 && k <= std::min<uint32_t>(format::kMaxClusters, s.V / 8) && k != K) clusters.push_back(k);
+  }
+  std::vector<std::pair<uint32_t, uint32_t>> space;
+  for (uint32_t b : blocks) space.push_back({K, b});
+  for (size_t i = 1; i < clusters.size(); ++i) space.push_back({clusters[i], 0u});  // block filled in later
+  return space;
+}
+
+}  // namespace
+
+EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
+  const auto start = Clock::now();
+  validate(input, params);
+  const Setup setup = make_setup(input, params);
+  const MeshSequence& seq = *input.positions;
+  const uint32_t K = setup.T == 0 ? 1 : std::min(params.clusters, setup.V);
+  const double min_step = double(setup.scale) * 1e-7;
+  const double target_rms = params.target_rmse_percent / 100.0 * setup.diagonal;
+  const bool searching = params.auto_tune && params.step_mode == StepMode::TargetRmse && setup.T > 1;
+
+  // Choose K and the block length: compare stream sizes at the step the spectral bound gives for the target
+  // (the same error bound for every candidate), first over block lengths at the configured K, then over K.
+  std::vector<uint32_t> labels = segment(setup, params, K);
+  Candidate best = make_candidate(setup, params, labels, K, params.block_length);
+  if (searching) {
+    auto size_of = [&](Candidate& c) {
+      CandidateCoder coder(c, params, min_step);
+      return coder.build(step_for_error(c, setup, params.rounding, target_rms)).size();
+    };
+    size_t best_size = size_of(best);
+    uint32_t best_block = params.block_length;
+    for (auto [k, block] : search_space(setup, params, K)) {
+      if (k == K && block == params.block_length) continue;
+      std::vector<uint32_t> trial_labels = k == K ? labels : segment(setup, params, k);
+      Candidate c = make_candidate(setup, params, trial_labels, k, k == K ? block : best_block);
+      size_t size = size_of(c);
+      if (size < best_size) {
+        best_size = size;
+        if (k == K) best_block = block;
+        best = std::move(c);
+      }
+    }
+  }
+  Candidate& chosen = best;
+  CandidateCoder coder(chosen, params, min_step);
+
+  // Quantiser step.
   double step = min_step;
   switch (params.step_mode) {
     case StepMode::PaperEightBit: {
       double mn = 0, mx = 0;
-      for (double c : spectra[0].coefficients) {
+      for (double c : chosen.spectra[0].coefficients) {
         mn = std::min(mn, c);
         mx = std::max(mx, c);
       }
       step = (mx - mn) / 255.0;
       break;
     }
-    case StepMode::Fixed: step = params.step_relative * h.scale; break;
-    case StepMode::TargetRmse: step = position_step_for_error(params.target_rmse_percent / 100.0 * h.scale); break;
+    case StepMode::Fixed: step = params.step_relative * setup.scale; break;
+    case StepMode::TargetRmse: step = step_for_error(chosen, setup, params.rounding, target_rms); break;
     case StepMode::TargetBpfv: break;  // below, it needs the coder
   }
-  h.channels[0] = {uint8_t(format::kChannelPosition), uint8_t(format::kPredictAffine), float(std::max(step, min_step))};
-  for (uint32_t ch = 1; ch < h.channel_count; ++ch)
-    h.channels[ch] = {uint8_t(spectra[ch].type), uint8_t(spectra[ch].predictor), float(params.normal_step)};
+  step = std::max(step, min_step);
 
-  std::vector<Quantized> quantized(h.channel_count);
-  for (uint32_t ch = 1; ch < h.channel_count; ++ch)
-    quantize(spectra[ch], h, h.channels[ch].step, params.rounding, quantized[ch]);
-  format::Header written;
-  auto build_with_step = [&](double s) {
-    h.channels[0].step = float(std::max(s, min_step));
-    quantize(spectra[0], h, h.channels[0].step, params.rounding, quantized[0]);
-    return StreamBuilder(h, labels16, affine_q).build(written, quantized);
-  };
   std::vector<uint8_t> stream;
   Measured measured;
-  double chosen_step = h.channels[0].step;
+  double chosen_step = step;
   if (params.step_mode == StepMode::TargetBpfv) {
-    const double budget_bytes = params.target_bpfv * double(V) * F / 8.0;
-    double a = std::log(min_step), b = std::log(double(h.scale));
+    const double budget_bytes = params.target_bpfv * double(setup.V) * setup.F / 8.0;
+    double a = std::log(min_step), b = std::log(double(setup.scale));
     for (int it = 0; it < 24; ++it) {
       double mid = 0.5 * (a + b);
-      if (double(build_with_step(std::exp(mid)).size()) <= budget_bytes) b = mid; else a = mid;
+      if (double(coder.build(std::exp(mid)).size()) <= budget_bytes) b = mid; else a = mid;
     }
     chosen_step = std::exp(b);
-    stream = build_with_step(chosen_step);
-    measured = decode_and_measure(stream, channel_values, seq);
-  } else if (params.step_mode == StepMode::TargetRmse && T > 0) {
-    // The spectral estimate bounds the mean per-frame rmse from above (Jensen); close the gap with a few
-    // bisection steps on the decoded error itself.
-    const double target = params.target_rmse_percent / 100.0 * diagonal;
-    const double estimate = h.channels[0].step;
-    double a = std::log(estimate), b = std::log(estimate * 16.0);
-    chosen_step = estimate;
-    stream = build_with_step(estimate);
-    measured = decode_and_measure(stream, channel_values, seq);
-    for (int it = 0; it < 8; ++it) {
-      double mid = 0.5 * (a + b);
-      std::vector<uint8_t> candidate = build_with_step(std::exp(mid));
-      Measured m = decode_and_measure(candidate, channel_values, seq);
-      if (m.rmse <= target) {
-        a = mid;
-        chosen_step = std::exp(mid);
+    stream = coder.build(chosen_step);
+    measured = decode_and_measure(stream, setup.channel_values, seq);
+  } else if (params.step_mode == StepMode::TargetRmse && setup.T > 0) {
+    // The spectral estimate is an upper bound; move towards the target on the decoded error itself with a few
+    // secant steps on log(error) against log(step), keeping the largest step that meets the target.
+    stream = coder.build(step);
+    measured = decode_and_measure(stream, setup.channel_values, seq);
+    double log_step = std::log(step), log_error = std::log(std::max(measured.rmse, 1e-300));
+    double slope = 1.0;  // error grows about linearly with the step
+    for (int it = 0; it < 3 && measured.rmse > 0; ++it) {
+      double next = log_step + (std::log(target_rms) - log_error) / slope;
+      next = std::min(next, log_step + std::log(4.0));
+      if (!(next > std::log(chosen_step) + 1e-3)) break;
+      std::vector<uint8_t> candidate = coder.build(std::exp(next));
+      Measured m = decode_and_measure(candidate, setup.channel_values, seq);
+      double log_m = std::log(std::max(m.rmse, 1e-300));
+      if (std::fabs(next - log_step) > 1e-9) slope = std::max(0.2, (log_m - log_error) / (next - log_step));
+      log_step = next;
+      log_error = log_m;
+      if (m.rmse <= target_rms) {
+        chosen_step = std::exp(next);
         stream.swap(candidate);
         measured = std::move(m);
       } else {
-        b = mid;
+        break;
       }
     }
   } else {
-    stream = build_with_step(h.channels[0].step);
-    measured = decode_and_measure(stream, channel_values, seq);
+    stream = coder.build(chosen_step);
+    measured = decode_and_measure(stream, setup.channel_values, seq);
   }
 
   // Rebuild the chosen stream so that the header and quantised spectra below describe it (same bytes).
-  if (build_with_step(chosen_step) != stream) throw std::logic_error("internal error: encoding is not repeatable");
+  if (coder.build(chosen_step) != stream) throw std::logic_error("internal error: encoding is not repeatable");
+  const format::Header& written = coder.written();
 
   EncodeResult result;
-  result.labels = labels;
+  result.labels = chosen.labels;
   result.decoded = std::move(measured.decoded);
+  StreamBuilder builder(chosen.h, chosen.labels16, chosen.affine_q);
   EncoderStats& st = result.stats;
-  st.clusters = K;
-  st.block_length = h.block_length;
+  st.clusters = chosen.h.cluster_count;
+  st.block_length = written.block_length;
   st.affine_predictor = written.affine_predictor;
   st.position_step = written.channels[0].step;
   st.stream_bytes = stream.size();
   st.header_bytes = written.payload_offset();
   st.label_bytes = builder.label_bytes();
-  st.affine_bytes = best_affine;
-  st.end_of_block_bytes = builder.end_of_block_bytes(quantized);
+  st.affine_bytes = chosen.affine_bytes;
+  st.end_of_block_bytes = builder.end_of_block_bytes(coder.quantized());
   uint64_t side = st.header_bytes + st.label_bytes + st.affine_bytes + st.end_of_block_bytes;
   st.coefficient_bytes = stream.size() > side ? stream.size() - side : 0;
   for (uint32_t j = 0; j < written.layer_count; ++j) st.layer_bytes.push_back(written.layers[j].byte_size);
-  st.diagonal = diagonal;
+  st.diagonal = setup.diagonal;
   st.rmse = measured.rmse;
   st.max_error = measured.max_error;
-  st.rmse_percent = diagonal > 0 ? 100.0 * st.rmse / diagonal : 0;
-  st.max_error_percent = diagonal > 0 ? 100.0 * st.max_error / diagonal : 0;
+  st.rmse_percent = setup.diagonal > 0 ? 100.0 * st.rmse / setup.diagonal : 0;
+  st.max_error_percent = setup.diagonal > 0 ? 100.0 * st.max_error / setup.diagonal : 0;
   result.stream = std::move(stream);
   st.encode_seconds = std::chrono::duration<double>(Clock::now() - start).count();
   return result;

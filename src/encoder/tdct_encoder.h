@@ -21,11 +21,15 @@ enum class StepMode {
 struct EncoderParams {
   uint32_t clusters = 20;             // K; clamped to the vertex count
   uint32_t neighbourhood_rings = 3;   // v* of eq. (1): vertices within this many edges
+  uint32_t feature_frames = 0;        // frames sampled for the segmentation features; 0 = all (the paper)
   uint32_t kmeans_iterations = 100;   // Lloyd iterations at most (stops earlier when assignments settle)
   uint32_t refine_iterations = 0;     // re-assign vertices to the cluster map that predicts them best
   // Cluster only the vertices whose neighbourhood moves affinely (fit error <= 2x the median), then assign
   // every vertex by prediction error. The paper clusters all vertices.
   bool robust_segmentation = false;
+  // With StepMode::TargetRmse: also try K/4, K/2, 2K clusters and 32- and 16-frame DCT blocks, and keep the
+  // smallest stream at the target (sequences differ: smooth motion wants long blocks, jittery motion short).
+  bool auto_tune = false;
   uint64_t seed = 1;                  // k-means++ seeding
   uint32_t affine_bits = 17;          // affine coefficient precision: step 2^-(bits - 2) (in diagonal units)
   uint32_t block_length = 0;          // temporal DCT length; 0 = the whole sequence (the paper)

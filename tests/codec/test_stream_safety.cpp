@@ -184,8 +184,15 @@ std::vector<uint8_t> read_file(const std::string& path) {
 const std::string kGoldenStream = std::string(TDCT_TEST_DATA_DIR) + "/golden_v1_0_grid.tdct";
 const std::string kGoldenDecoded = std::string(TDCT_TEST_DATA_DIR) + "/golden_v1_0_grid.f32";
 
+// Spelled out in full, so that retuning a preset does not touch the frozen stream.
 tdct::EncoderParams golden_params() {
-  tdct::EncoderParams p = tdct::default_preset();
+  tdct::EncoderParams p;
+  p.neighbourhood_rings = 1;
+  p.refine_iterations = 4;
+  p.robust_segmentation = true;
+  p.auto_tune = false;
+  p.affine_bits = 17;
+  p.rounding = 0.4;
   p.clusters = 3;
   p.step_mode = tdct::StepMode::Fixed;
   p.step_relative = 1e-3;
