@@ -211,11 +211,15 @@ class PrimitiveCompressor {
     for (uint32_t f = 0; f < F; ++f) {
       const float* original = f == 0 ? original_frame0.data() : seq.frame(f);
       const float* decoded = encoded.decoded[0].data() + size_t(f) * V * 3;
+      const float* base_decoded = encoded.decoded[0].data();
       double sum = 0;
       for (uint32_t p = 0; p < V; ++p) {
         double e2 = 0;
         for (int a = 0; a < 3; ++a) {
-          double e = double(decoded[p * 3 + a]) - original[p * 3 + a];
+          // What a loader shows: the base plus the stored delta, both float32.
+          const float delta = decoded[p * 3 + a] - base_decoded[p * 3 + a];
+          const float shown = base_decoded[p * 3 + a] + delta;
+          double e = double(shown) - original[p * 3 + a];
           e2 += e * e;
         }
         sum += e2;
