@@ -114,12 +114,13 @@ class Decoder {
   }
 
   void reconstruct(const tdct_channel_buffers* channels, uint32_t first_frame, uint32_t frame_count,
-                   bool deltas) {
+                   uint32_t vertices, bool deltas) {
+    vertices_ = vertices;
     prepare_maps();
     for (uint32_t ch = 0; ch < h_.channel_count; ++ch) {
       const tdct_channel_buffers& io = channels[ch];
       Strides s{io.base_stride ? io.base_stride : 12, io.output_vertex_stride ? io.output_vertex_stride : 12, 0};
-      s.frame = io.output_frame_stride ? io.output_frame_stride : s.vertex * h_.vertex_count;
+      s.frame = io.output_frame_stride ? io.output_frame_stride : s.vertex * vertices_;
       if (first_frame == 0) write_base_frame(io, s, deltas);
       for (uint32_t b = 0; b < h_.block_count(); ++b) {
         uint32_t begin = 1 + b * h_.block_length, end = begin + h_.block_frames(b);
@@ -177,7 +178,7 @@ class Decoder {
   void write_base_frame(const tdct_channel_buffers& io, const Strides& s, bool deltas) {
     const uint8_t* base = reinterpret_cast<const uint8_t*>(io.base);
     uint8_t* out = reinterpret_cast<uint8_t*>(io.output);
-    for (uint32_t v = 0; v < h_.vertex_count; ++v) {
+    for (uint32_t v = 0; v < vertices_; ++v) {
       float* o = reinterpret_cast<float*>(out + v * s.vertex);
       if (deltas)
         o[0] = o[1] = o[2] = 0.0f;
@@ -190,7 +191,7 @@ class Decoder {
   uint32_t active_bands(uint32_t ch, uint32_t b) const {
     const uint16_t* eob = eob_of(ch, b);
     uint32_t n = 0;
-    for (size_t i = 0; i < size_t(h_.vertex_count) * 3; ++i) n = eob[i] > n ? eob[i] : n;
+    for (size_t i = 0; i < size_t(vertices_) * 3; ++i) n = eob[i] > n ? eob[i] : n;
     return n < bands_decoded_ ? n : bands_decoded_;
   }
 
@@ -201,14 +202,14 @@ class Decoder {
     const uint32_t predictor = h_.channels[ch].predictor;
     for (uint32_t c = 0; c < bands; ++c) {
       float* row = row_of(ch, b, c);
-      for (size_t i = 0; i < size_t(h_.vertex_count) * 3; ++i) row[i] = row[i] * step;
+      for (size_t i = 0; i < size_t(vertices_) * 3; ++i) row[i] = row[i] * step;
     }
     if (bands) dct_basis(n, bands, basis_);
     const uint32_t block_start = 1 + b * h_.block_length;
     const uint8_t* base = reinterpret_cast<const uint8_t*>(io.base);
     uint8_t* out = reinterpret_cast<uint8_t*>(io.output);
-    for (uint32_t v0 = 0; v0 < h_.vertex_count; v0 += kChunkVertices) {
-      const uint32_t v1 = v0 + kChunkVertices < h_.vertex_count ? v0 + kChunkVertices : h_.vertex_count;
+    for (uint32_t v0 = 0; v0 < vertices_; v0 += kChunkVertices) {
+      const uint32_t v1 = v0 + kChunkVertices < vertices_ ? v0 + kChunkVertices : vertices_;
       const size_t width = size_t(v1 - v0) * 3;
       for (uint32_t f = lo; f < hi; ++f) {
         const uint32_t local = f - block_start;
@@ -247,6 +248,7 @@ class Decoder {
   float* basis_;
   float* accumulator_;
   uint32_t bands_decoded_ = 0;
+  uint32_t vertices_ = 0;  // vertices reconstructed (a level-of-detail prefix, or all)
 };
 
 }  // namespace
@@ -295,14 +297,16 @@ extern "C" int tdct_decode(const void* stream, size_t stream_size, const tdct_de
   if (opt.first_frame >= h.frame_count) return TDCT_ERROR_INVALID_ARGUMENT;
   if (opt.frame_count == 0) opt.frame_count = h.frame_count - opt.first_frame;
   if (opt.frame_count > h.frame_count - opt.first_frame) return TDCT_ERROR_INVALID_ARGUMENT;
+  if (opt.vertex_count > h.vertex_count) return TDCT_ERROR_INVALID_ARGUMENT;
+  const uint32_t vertices = opt.vertex_count ? opt.vertex_count : h.vertex_count;
 
   for (uint32_t c = 0; c < channel_count; ++c) {
     const tdct_channel_buffers& io = channels[c];
     size_t base_stride = io.base_stride ? io.base_stride : 12;
     size_t vertex_stride = io.output_vertex_stride ? io.output_vertex_stride : 12;
-    size_t frame_stride = io.output_frame_stride ? io.output_frame_stride : vertex_stride * h.vertex_count;
+    size_t frame_stride = io.output_frame_stride ? io.output_frame_stride : vertex_stride * vertices;
     if (!io.base || base_stride % 4 || base_stride < 12) return TDCT_ERROR_INVALID_ARGUMENT;
-    if (!check_buffer(io.output, io.output_size, vertex_stride, frame_stride, h.vertex_count, opt.frame_count))
+    if (!check_buffer(io.output, io.output_size, vertex_stride, frame_stride, vertices, opt.frame_count))
       return io.output && vertex_stride % 4 == 0 && frame_stride % 4 == 0 && vertex_stride >= 12
                  ? TDCT_ERROR_BUFFER_TOO_SMALL
                  : TDCT_ERROR_INVALID_ARGUMENT;
@@ -321,7 +325,7 @@ extern "C" int tdct_decode(const void* stream, size_t stream_size, const tdct_de
   Decoder decoder(h, aligned);
   result = decoder.decode_layers(bytes + h.payload_offset(), views, available);
   if (result != TDCT_OK) return result;
-  decoder.reconstruct(channels, opt.first_frame, opt.frame_count, opt.output_deltas != 0);
+  decoder.reconstruct(channels, opt.first_frame, opt.frame_count, vertices, opt.output_deltas != 0);
   return TDCT_OK;
 }
 

@@ -71,9 +71,12 @@ typedef struct tdct_decode_options {
   uint32_t frame_count;   /* frames written; 0 means all frames from first_frame */
   uint32_t max_layers;    /* decode at most this many layers; 0 means every complete layer */
   uint32_t output_deltas; /* nonzero: write value - base, i.e. morph target displacements */
+  uint32_t vertex_count;  /* reconstruct only vertices [0, vertex_count); 0 means all. With vertices ordered
+                             coarse to fine this is a level of detail: only its spectra are inverse-transformed */
 } tdct_decode_options;
 
-/* Decodes frames [first_frame, first_frame + frame_count) of every channel. channels[i] describes stream
+/* Decodes frames [first_frame, first_frame + frame_count) of every channel (of the first vertex_count vertices;
+ * base and output buffers then hold that many vertices and the default frame stride uses that count). channels[i] describes stream
  * channel i; channel_count must equal the stream's. options may be NULL (all frames, all layers, values). */
 int tdct_decode(const void* stream, size_t stream_size, const tdct_decode_options* options,
                 const tdct_channel_buffers* channels, uint32_t channel_count, void* scratch,

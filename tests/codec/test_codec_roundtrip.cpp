@@ -244,3 +244,37 @@ TEST(Codec, BadInputIsRejectedWithAMessage) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Codec, VertexPrefixDecodesExactlyTheFirstVerticesOfTheFullDecode) {
+  auto seq = make(Kind::ClothWave, 600, 24);
+  auto r = encode(seq, fixed_step(1e-4));
+  tdct_stream_info info;
+  ASSERT_EQ(tdct_read_info(r.stream.data(), r.stream.size(), &info), TDCT_OK);
+  std::vector<uint8_t> scratch(size_t(info.scratch_size));
+  const uint32_t V = seq.vertex_count;
+  for (uint32_t n : {1u, 37u, 256u, 257u, V}) {
+    std::vector<float> out(size_t(n) * seq.frame_count * 3);
+    tdct_channel_buffers io = {};
+    io.base = seq.frame(0);
+    io.output = out.data();
+    io.output_size = out.size() * sizeof(float);
+    tdct_decode_options o = {};
+    o.vertex_count = n;
+    ASSERT_EQ(tdct_decode(r.stream.data(), r.stream.size(), &o, &io, 1, scratch.data(), scratch.size()), TDCT_OK);
+    for (uint32_t f = 0; f < seq.frame_count; ++f)
+      ASSERT_EQ(0, std::memcmp(&out[size_t(f) * n * 3], &r.decoded[0][size_t(f) * V * 3], size_t(n) * 12)) << n;
+  }
+  tdct_decode_options too_many = {};
+  too_many.vertex_count = V + 1;
+  std::vector<float> out(size_t(V + 1) * seq.frame_count * 3);
+  tdct_channel_buffers io = {};
+  io.base = seq.frame(0);
+  io.output = out.data();
+  io.output_size = out.size() * sizeof(float);
+  EXPECT_EQ(tdct_decode(r.stream.data(), r.stream.size(), &too_many, &io, 1, scratch.data(), scratch.size()),
+            TDCT_ERROR_INVALID_ARGUMENT);
+}
+
+}  // namespace
