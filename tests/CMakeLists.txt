@@ -15,3 +15,15 @@ if(NOT TDCT_SANITIZE)
             -P ${CMAKE_CURRENT_SOURCE_DIR}/decoder_package/package_test.cmake)
 endif()
 add_subdirectory(compare)
+
+# Stream corpora: every tests/fuzz/must_fail stream is rejected, every fuzzer seed decodes.
+add_executable(check_stream_corpus fuzz/check_stream_corpus.cpp)
+target_link_libraries(check_stream_corpus PRIVATE tdct_decoder)
+add_test(NAME stream_corpus COMMAND check_stream_corpus ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/must_fail
+                                    ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/stream)
+if(TDCT_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+
+# The WebAssembly decoder (needs emscripten; skipped without it).
+add_subdirectory(wasm)

@@ -1,0 +1,108 @@
+// Decodes an untrusted TDCT stream the way an engine would: header first, then buffers sized from it. Shared by
+// the stream fuzzer and the corpus check, so the corpora exercise exactly what the fuzzer does.
+#pragma once
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <memory>
+#include <vector>
+
+#include "crc32.h"
+#include "tdct_decoder.h"
+#include "tdct_format.h"
+
+namespace tdct_fuzz {
+
+// Inputs whose output or scratch would exceed this are skipped: a valid header may ask for 2^38 bytes, and a
+// few-kB input that decodes millions of vertex-frames slows the fuzzer down to a crawl without reaching new code.
+constexpr uint64_t kMaxBufferBytes = 16ull << 20;
+
+enum class Outcome { kRejectedHeader, kTooLarge, kRejectedStream, kDecoded };
+
+// Frame 0 for any vertex count: a fixed, non-degenerate pattern.
+inline std::vector<float> make_base(uint32_t vertex_count) {
+  std::vector<float> base(size_t(vertex_count) * 3);
+  for (size_t i = 0; i < base.size(); ++i) base[i] = float(int(i * 2654435761u % 2001) - 1000) / 1000.0f;
+  return base;
+}
+
+// Checks a decode contract that does not depend on the bytes; aborts so that the fuzzer reports it.
+inline void require(bool condition) {
+  if (!condition) std::abort();
+}
+
+// read_info, then decode every frame of every complete layer into exactly sized buffers; then, for streams that
+// decode, a second call over a sub-range with deltas, strides and fewer layers, and a call with a scratch buffer
+// one byte short. Returns how far the stream got.
+inline Outcome decode_stream(const uint8_t* data, size_t size, int* result = nullptr) {
+  int dummy;
+  int& r = result ? *result : dummy;
+  tdct_stream_info info;
+  r = tdct_read_info(data, size, &info);
+  if (r != TDCT_OK) return Outcome::kRejectedHeader;
+  require(info.channel_count >= 1 && info.channel_count <= TDCT_MAX_CHANNELS && info.frame_count >= 1);
+  const uint64_t values = uint64_t(info.vertex_count) * 3;
+  const uint64_t output_bytes = values * info.frame_count * info.channel_count * sizeof(float);
+  if (output_bytes > kMaxBufferBytes || info.scratch_size > kMaxBufferBytes) return Outcome::kTooLarge;
+
+  const std::vector<float> base = make_base(info.vertex_count);
+  // Exactly sized and left uninitialised (most inputs fail their CRC before anything is written): ASan catches
+  // any access past them.
+  const size_t channel_floats = size_t(values) * info.frame_count;
+  std::unique_ptr<float[]> output(new float[channel_floats * info.channel_count]);
+  // Exactly scratch_size bytes at an odd address: the decoder aligns the pointer itself.
+  std::unique_ptr<uint8_t[]> scratch(new uint8_t[size_t(info.scratch_size) + 1]);
+  tdct_channel_buffers channels[TDCT_MAX_CHANNELS] = {};
+  for (uint32_t c = 0; c < info.channel_count; ++c) {
+    channels[c].base = base.data();
+    channels[c].output = output.get() + c * channel_floats;
+    channels[c].output_size = channel_floats * sizeof(float);
+  }
+  r = tdct_decode(data, size, nullptr, channels, info.channel_count, scratch.get() + 1, size_t(info.scratch_size));
+  if (r != TDCT_OK) return Outcome::kRejectedStream;
+  require(info.layers_available >= 1);
+
+  // A sub-range of frames and a vertex prefix (level of detail) into a strided buffer (16-byte vertices), as
+  // morph-target deltas, from layer 0 alone.
+  const uint32_t first = info.frame_count > 1 ? 1 : 0, frames = info.frame_count - first;
+  const size_t strided_floats = size_t(info.vertex_count) * 4 * frames;
+  std::unique_ptr<float[]> strided(new float[strided_floats]);
+  tdct_decode_options options = {};
+  options.first_frame = first;
+  options.max_layers = 1;
+  options.output_deltas = 1;
+  options.vertex_count = info.vertex_count / 2 + 1;
+  for (uint32_t c = 0; c < info.channel_count; ++c) {
+    channels[c].output = strided.get();
+    channels[c].output_size = strided_floats * sizeof(float);
+    channels[c].output_vertex_stride = 16;
+  }
+  int strided_result =
+      tdct_decode(data, size, &options, channels, info.channel_count, scratch.get() + 1, size_t(info.scratch_size));
+  require(strided_result == TDCT_OK);  // layer 0 alone decodes whenever all layers do
+
+  // One byte of scratch short must be refused before anything is written.
+  if (info.scratch_size > 0)
+    require(tdct_decode(data, size, nullptr, channels, info.channel_count, scratch.get(),
+                        size_t(info.scratch_size) - 1) == TDCT_ERROR_BUFFER_TOO_SMALL);
+  return Outcome::kDecoded;
+}
+
+// A copy of the stream with the CRC of every complete layer recomputed, so that mutated layer bytes reach the
+// range decoder instead of stopping at the CRC check. Empty if the header does not parse.
+inline std::vector<uint8_t> with_valid_crcs(const uint8_t* data, size_t size) {
+  tdct_stream_info info;
+  if (tdct_read_info(data, size, &info) != TDCT_OK) return {};
+  std::vector<uint8_t> fixed(data, data + size);
+  const size_t table = tdct::format::kHeaderBytes + info.channel_count * tdct::format::kChannelRecordBytes;
+  uint64_t begin = table + info.layer_count * tdct::format::kLayerRecordBytes;
+  for (uint32_t j = 0; j < info.layers_available; ++j) {
+    const uint64_t end = info.layer_end_offset[j];
+    const uint32_t crc = tdct::crc32(fixed.data() + begin, size_t(end - begin));
+    std::memcpy(fixed.data() + table + j * tdct::format::kLayerRecordBytes + 8, &crc, 4);  // little-endian hosts
+    begin = end;
+  }
+  return fixed;
+}
+
+}  // namespace tdct_fuzz
