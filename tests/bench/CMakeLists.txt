@@ -10,3 +10,15 @@ target_compile_definitions(tdct_bench_codec PRIVATE TDCT_BENCH_CORPUS_DIR="${CMA
 add_test(NAME bench_codec_quick
          COMMAND tdct_bench_codec --quick --only-generated --generated-vertices 1500 --generated-frames 40)
 set_tests_properties(bench_codec_quick PROPERTIES TIMEOUT 60)
+
+# Progressive decoding (issue 7): error per layer boundary and per byte prefix, cost of layering, decode time
+# per layer count; writes tests/bench/results/progressive.md and progressive_<sequence>.svg.
+add_executable(tdct_bench_progressive bench_progressive.cpp)
+target_link_libraries(tdct_bench_progressive PRIVATE tdct_encoder tdct_decoder tdct_gltf tdct_testgen)
+target_compile_options(tdct_bench_progressive PRIVATE ${TDCT_WARNINGS})
+target_compile_definitions(tdct_bench_progressive PRIVATE TDCT_BENCH_CORPUS_DIR="${CMAKE_SOURCE_DIR}/../shared/corpus"
+                           TDCT_BENCH_RESULTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/results")
+# Smoke run on one small generated animation (prints only): fails on a rise of KG (the total squared error)
+# between layer boundaries or a prefix that decodes differently from its last complete layer.
+add_test(NAME bench_progressive_quick COMMAND tdct_bench_progressive --quick)
+set_tests_properties(bench_progressive_quick PROPERTIES TIMEOUT 60)
