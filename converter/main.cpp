@@ -22,7 +22,7 @@ const char* kUsage = R"(gltf-tdct: compress morph-target animations in glTF with
 
 usage:
   gltf-tdct compress IN.glb|gltf OUT.glb|gltf [options]
-  gltf-tdct decompress IN OUT [--layers N] [--max-bytes N]
+  gltf-tdct decompress IN OUT [--layers N] [--max-bytes N] [--lod N]
   gltf-tdct info FILE
   gltf-tdct import-obj DIR OUT.glb [--fps N] [compress options | --no-compress]
   gltf-tdct compare A B [--json]   position error of B against A (animated and key-frame form), sizes
@@ -43,6 +43,9 @@ compress options:
   --texcoord-bits N        Draco texture-coordinate quantisation (default 12)
   --normal-step X          quantiser step of normal/tangent residuals (unit vectors, default 0.0039)
   --no-draco               keep the base mesh uncompressed (vertex order unchanged)
+  --lod N                  N levels of detail (implies --no-draco): vertices reordered coarse to fine by
+                           nested simplification; decompress --lod picks a level
+  --lod-ratio R            triangles kept from one level to the next coarser (default 0.25)
   --quiet                  no progress or summary
 
 exit codes: 0 ok, 1 usage, 2 invalid or unreadable input, 3 unsupported input, 4 output not written
@@ -103,8 +106,17 @@ CompressOptions parse_compress_options(const std::vector<std::string>& args, siz
     else if (a == "--normal-step") {
       o.codec.normal_step = number(args, i, a);
       if (!(o.codec.normal_step > 0)) usage_error("--normal-step must be positive");
-    } else if (a == "--no-draco") o.use_draco = false;
-    else if (a == "--quiet") *quiet = true;
+    } else if (a == "--no-draco") {
+      o.use_draco = false;
+    } else if (a == "--lod") {
+      o.lod_levels = count(args, i, a, 1, 16);
+      if (o.lod_levels > 1) o.use_draco = false;
+    } else if (a == "--lod-ratio") {
+      o.lod_ratio = number(args, i, a);
+      if (!(o.lod_ratio > 0 && o.lod_ratio < 1)) usage_error("--lod-ratio must be in (0, 1)");
+    } else if (a == "--quiet") {
+      *quiet = true;
+    }
     else if (a == "--no-compress" && no_compress) *no_compress = true;
     else usage_error("unknown option " + a);
   }
@@ -242,6 +254,7 @@ int run(const std::vector<std::string>& args) {
     for (size_t i = 4; i < args.size(); ++i) {
       if (args[i] == "--layers") options.max_layers = count(args, i, args[i], 1, 64);
       else if (args[i] == "--max-bytes") options.max_bytes = uint64_t(number(args, i, args[i]));
+      else if (args[i] == "--lod") options.lod = count(args, i, args[i], 0, 16);
       else usage_error("unknown option " + args[i]);
     }
     DecompressReport report = decompress_file(args[2], args[3], options);

@@ -5,6 +5,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <meshoptimizer.h>
+
 #include <set>
 
 #include "gltf/accessor.h"
@@ -34,8 +36,8 @@ struct TargetData {
 
 // What makes a primitive compressible, or why not (empty string = compressible).
 std::string why_not_compressible(const Document& doc, const json& prim, const std::vector<int>& uses,
-                                 bool use_draco, bool* draco_possible) {
-  *draco_possible = use_draco;
+                                 bool* base_rewritable) {
+  *base_rewritable = true;
   if (prim.value("mode", 4) != 4) return "not a triangle list (mode " + std::to_string(prim.value("mode", 4)) + ")";
   if (!prim.contains("targets") || prim["targets"].empty()) return "no morph targets";
   if (!prim.contains("attributes") || !prim["attributes"].contains("POSITION")) return "no POSITION attribute";
@@ -50,10 +52,10 @@ std::string why_not_compressible(const Document& doc, const json& prim, const st
   for (const auto& t : prim["targets"])
     for (const auto& a : t.items())
       if (uses[a.value().get<size_t>()] > 1) return "a morph target accessor is shared with another primitive";
-  // Draco replaces the base attributes: only possible if no one else reads them.
+  // Draco and level-of-detail ordering rewrite the base attributes: only possible if no one else reads them.
   for (const auto& a : prim["attributes"].items())
-    if (uses[a.value().get<size_t>()] > 1) *draco_possible = false;
-  if (prim.contains("indices") && uses[prim["indices"].get<size_t>()] > 1) *draco_possible = false;
+    if (uses[a.value().get<size_t>()] > 1) *base_rewritable = false;
+  if (prim.contains("indices") && uses[prim["indices"].get<size_t>()] > 1) *base_rewritable = false;
   (void)doc;
   return "";
 }
@@ -63,10 +65,60 @@ void require_finite(const std::vector<float>& v, const std::string& what) {
     if (!std::isfinite(x)) throw ConvertError(kExitBadInput, what + " contains NaN or infinite values");
 }
 
+// Nested levels of detail by repeated simplification, and the vertex order that puts each level's vertices
+// first. Collapses are chosen on the most deformed key frame, so that regions that move (joints, bulges)
+// keep more detail than the rest pose alone would suggest.
+struct LodPlan {
+  std::vector<uint32_t> order;                     // new vertex -> input vertex
+  std::vector<uint32_t> vertex_counts;             // per level, coarse to fine
+  std::vector<std::vector<uint32_t>> level_indices;  // per level, coarse to fine, in the new numbering
+};
+
+LodPlan plan_levels_of_detail(const std::vector<uint32_t>& indices, const std::vector<float>& positions,
+                              uint32_t vertex_count, uint32_t levels, double ratio) {
+  std::vector<std::vector<uint32_t>> fine_to_coarse{indices};
+  while (fine_to_coarse.size() < levels) {
+    const std::vector<uint32_t>& finer = fine_to_coarse.back();
+    size_t target = size_t(double(finer.size() / 3) * ratio) * 3;
+    if (target < 3) break;
+    std::vector<uint32_t> coarser(finer.size());
+    size_t n = meshopt_simplify(coarser.data(), finer.data(), finer.size(), positions.data(), vertex_count,
+                                sizeof(float) * 3, target, 1.0f, 0, nullptr);
+    // Edge collapses stop at attribute seams; meshes made of many seams (split normals/UVs) only shrink
+    // with the sloppy simplifier, which also keeps a subset of the vertices.
+    if (n > target + target / 2)
+      n = meshopt_simplifySloppy(coarser.data(), finer.data(), finer.size(), positions.data(), vertex_count,
+                                 sizeof(float) * 3, target, 1.0f, nullptr);
+    if (n == 0 || n >= finer.size()) break;  // cannot simplify further
+    coarser.resize(n);
+    fine_to_coarse.push_back(std::move(coarser));
+  }
+  LodPlan plan;
+  std::vector<uint32_t> new_index(vertex_count, UINT32_MAX);
+  for (auto level = fine_to_coarse.rbegin(); level != fine_to_coarse.rend(); ++level) {
+    for (uint32_t v : *level)
+      if (new_index[v] == UINT32_MAX) {
+        new_index[v] = uint32_t(plan.order.size());
+        plan.order.push_back(v);
+      }
+    plan.vertex_counts.push_back(uint32_t(plan.order.size()));
+  }
+  for (uint32_t v = 0; v < vertex_count; ++v)  // unreferenced vertices last, outside every level
+    if (new_index[v] == UINT32_MAX) {
+      new_index[v] = uint32_t(plan.order.size());
+      plan.order.push_back(v);
+    }
+  for (auto level = fine_to_coarse.rbegin(); level != fine_to_coarse.rend(); ++level) {
+    plan.level_indices.emplace_back();
+    for (uint32_t v : *level) plan.level_indices.back().push_back(new_index[v]);
+  }
+  return plan;
+}
+
 class PrimitiveCompressor {
  public:
-  PrimitiveCompressor(Document& doc, int mesh, int prim, const CompressOptions& options, bool draco)
-      : doc_(doc), prim_(doc.json["meshes"][mesh]["primitives"][prim]), options_(options), draco_(draco) {
+  PrimitiveCompressor(Document& doc, int mesh, int prim, const CompressOptions& options, bool draco, bool lod)
+      : doc_(doc), prim_(doc.json["meshes"][mesh]["primitives"][prim]), options_(options), draco_(draco), lod_(lod) {
     report_.mesh = mesh;
     report_.primitive = prim;
   }
@@ -136,6 +188,30 @@ class PrimitiveCompressor {
       decoded_base = draco_output.decoded_positions;
       DracoDecoded decoded = decode_draco(draco_output.bytes.data(), draco_output.bytes.size());
       for (auto& [name, id] : draco_output.attribute_ids) decoded_attributes[name] = decoded.attributes_by_id[id];
+    } else if (lod_) {
+      // Simplify on the most deformed key frame (largest mean squared displacement from the base).
+      std::vector<float> simplify_positions = base;
+      double largest = 0;
+      for (const auto& d : targets.position) {
+        double sum = 0;
+        for (float x : d) sum += double(x) * x;
+        if (sum > largest && !d.empty()) {
+          largest = sum;
+          for (size_t i = 0; i < base.size(); ++i) simplify_positions[i] = base[i] + d[i];
+        }
+      }
+      lod_plan_ = plan_levels_of_detail(indices, simplify_positions, input_vertices, options_.lod_levels,
+                                        options_.lod_ratio);
+      point_to_input = lod_plan_.order;
+      decoded_indices = lod_plan_.level_indices.back();
+      for (auto& [name, values] : base_attributes) {
+        const int c = components[name];
+        std::vector<float>& out = decoded_attributes[name];
+        out.resize(values.size());
+        for (size_t p = 0; p < point_to_input.size(); ++p)
+          for (int a = 0; a < c; ++a) out[p * c + a] = values[size_t(point_to_input[p]) * c + a];
+      }
+      decoded_base = decoded_attributes["POSITION"];
     } else {
       for (uint32_t i = 0; i < input_vertices; ++i) point_to_input.push_back(i);
       decoded_attributes = base_attributes;
@@ -253,6 +329,39 @@ class PrimitiveCompressor {
       }
       report_.draco_bytes = draco_output.bytes.size();
     }
+    json lod_json;
+    if (lod_) {
+      // The base attributes and indices in the new vertex order; a plain index accessor per coarser level.
+      for (const auto& a : attributes.items()) {
+        const size_t accessor = a.value().get<size_t>();
+        json& acc = doc_.json["accessors"][accessor];
+        const std::vector<float>& values = decoded_attributes[a.key()];
+        if (a.key().rfind("JOINTS_", 0) == 0) {
+          std::vector<uint16_t> joints(values.begin(), values.end());
+          make_dataless(acc, V, 5123);
+          acc["bufferView"] = add_buffer_view(doc_, joints.data(), joints.size() * 2);
+        } else {
+          make_dataless(acc, V);
+          acc["bufferView"] = add_buffer_view(doc_, values.data(), values.size() * sizeof(float));
+          if (a.key() == "POSITION") set_min_max(acc, values.data(), V, 3);
+        }
+      }
+      std::vector<int> level_accessors;
+      for (size_t l = 0; l + 1 < lod_plan_.level_indices.size(); ++l)
+        level_accessors.push_back(add_index_accessor(doc_, lod_plan_.level_indices[l].data(), lod_plan_.level_indices[l].size()));
+      const int full = add_index_accessor(doc_, decoded_indices.data(), decoded_indices.size());
+      if (prim_.contains("indices")) {
+        // Keep the primitive's own accessor index (other JSON may name it); point it at the new data.
+        json& acc = doc_.json["accessors"][prim_["indices"].get<size_t>()];
+        acc = doc_.json["accessors"][size_t(full)];
+        doc_.json["accessors"].erase(size_t(full));  // the last accessor: erasing it renumbers nothing
+        level_accessors.push_back(prim_["indices"].get<int>());
+      } else {
+        prim_["indices"] = full;
+        level_accessors.push_back(full);
+      }
+      lod_json = {{"vertexCounts", lod_plan_.vertex_counts}, {"indices", level_accessors}};
+    }
     const size_t width = size_t(V) * 3;
     for (uint32_t f = 1; f < F; ++f) {
       const uint32_t t = frame_targets[f - 1];
@@ -281,6 +390,7 @@ class PrimitiveCompressor {
     std::vector<uint64_t> layer_ends(info.layer_end_offset, info.layer_end_offset + info.layer_count);
     ext["layerByteOffsets"] = layer_ends;
     ext["quality"] = {{"rmse", rmse_sum / F}, {"maxError", max_error}, {"bboxDiagonal", std::sqrt(diag2)}};
+    if (lod_) ext["lod"] = lod_json;
     prim_["extensions"][kExtensionName] = ext;
 
     report_.compressed = true;
@@ -299,10 +409,12 @@ class PrimitiveCompressor {
   }
 
  private:
+  LodPlan lod_plan_;
   Document& doc_;
   json& prim_;
   const CompressOptions& options_;
   bool draco_;
+  bool lod_;
   PrimitiveReport report_;
 };
 
@@ -327,8 +439,8 @@ CompressReport compress_file(const std::string& input, const std::string& output
   for (size_t m = 0; m < meshes.size(); ++m) {
     for (size_t p = 0; p < array_member(meshes[m], "primitives").size(); ++p) {
       const json& prim = meshes[m]["primitives"][p];
-      bool draco_possible = false;
-      std::string reason = why_not_compressible(doc, prim, uses, options.use_draco, &draco_possible);
+      bool base_rewritable = false;
+      std::string reason = why_not_compressible(doc, prim, uses, &base_rewritable);
       ++done;
       if (!reason.empty()) {
         PrimitiveReport r;
@@ -341,11 +453,13 @@ CompressReport compress_file(const std::string& input, const std::string& output
                                     "] passed through unchanged: " + reason);
         continue;
       }
-      if (options.use_draco && !draco_possible)
+      const bool draco = options.use_draco && base_rewritable;
+      const bool lod = !options.use_draco && options.lod_levels > 1 && base_rewritable;
+      if ((options.use_draco || options.lod_levels > 1) && !base_rewritable)
         report.warnings.push_back("meshes[" + std::to_string(m) + "].primitives[" + std::to_string(p) +
-                                  "]: base attributes are shared with another primitive; base kept uncompressed");
+                                  "]: base attributes are shared with another primitive; base kept as it is (no Draco, no levels of detail)");
       if (tty) std::fprintf(stderr, "\r[%zu/%zu] compressing meshes[%zu].primitives[%zu]...", done, total, m, p);
-      report.primitives.push_back(PrimitiveCompressor(doc, int(m), int(p), options, draco_possible).run());
+      report.primitives.push_back(PrimitiveCompressor(doc, int(m), int(p), options, draco, lod).run());
     }
   }
   if (tty) std::fprintf(stderr, "\r%60s\r", "");

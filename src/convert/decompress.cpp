@@ -77,6 +77,28 @@ void decode_draco_primitive(Document& doc, json& prim) {
   prim["extensions"].erase(kDracoExtensionName);
 }
 
+// Keeps the first n vertices of every base attribute and replaces the triangles by a level's.
+void truncate_to_level(Document& doc, json& prim, uint32_t n, const std::vector<uint32_t>& indices) {
+  for (uint32_t i : indices)
+    if (i >= n) throw ConvertError(kExitBadInput, "EXT_tdct_compression.lod: level index out of its vertex range");
+  for (const auto& a : prim["attributes"].items()) {
+    const size_t accessor = a.value().get<size_t>();
+    const int components = component_count(doc.json["accessors"][accessor]["type"].get<std::string>());
+    std::vector<float> values = read_accessor_floats(doc, int(accessor));
+    values.resize(size_t(n) * components);
+    if (a.key().rfind("JOINTS_", 0) == 0) {
+      std::vector<uint16_t> joints(values.begin(), values.end());
+      json& acc = doc.json["accessors"][accessor];
+      make_dataless(acc, n, 5123);
+      acc["bufferView"] = add_buffer_view(doc, joints.data(), joints.size() * 2);
+    } else {
+      fill_accessor(doc, accessor, values.data(), n, components, a.key() == "POSITION");
+    }
+  }
+  if (!prim.contains("indices")) throw ConvertError(kExitBadInput, "EXT_tdct_compression.lod: primitive has no indices");
+  fill_indices(doc, prim["indices"].get<size_t>(), indices, n);
+}
+
 int channel_type_of(const std::string& name) {
   if (name == "POSITION") return TDCT_CHANNEL_POSITION;
   if (name == "NORMAL") return TDCT_CHANNEL_NORMAL;
@@ -106,6 +128,21 @@ void decode_tdct_primitive(Document& doc, json& prim, const DecompressOptions& o
     seen[t.get<size_t>()] = 1;
   }
   const uint32_t V = info.vertex_count, F = info.frame_count;
+  // A coarser level of detail: its vertices are the first `n`, its triangles a level index accessor.
+  uint32_t n = V;
+  int level_indices = -1;
+  if (options.lod > 0 && ext.contains("lod")) {
+    const json& counts = array_member(ext["lod"], "vertexCounts");
+    const json& levels = array_member(ext["lod"], "indices");
+    if (counts.empty() || counts.size() != levels.size())
+      throw ConvertError(kExitBadInput, "EXT_tdct_compression.lod: vertexCounts and indices differ in length");
+    const size_t level = options.lod >= counts.size() ? 0 : counts.size() - 1 - options.lod;
+    if (!counts[level].is_number_unsigned() || counts[level].get<uint64_t>() == 0 || counts[level].get<uint64_t>() > V ||
+        !levels[level].is_number_integer())
+      throw ConvertError(kExitBadInput, "EXT_tdct_compression.lod: invalid level");
+    n = counts[level].get<uint32_t>();
+    level_indices = levels[level].get<int>();
+  }
   std::vector<std::vector<float>> base(info.channel_count), out(info.channel_count);
   std::vector<tdct_channel_buffers> io(info.channel_count);
   for (uint32_t c = 0; c < info.channel_count; ++c) {
@@ -120,7 +157,7 @@ void decode_tdct_primitive(Document& doc, json& prim, const DecompressOptions& o
     base[c].resize(size_t(V) * 3);
     for (uint32_t v = 0; v < V; ++v)
       for (int a = 0; a < 3; ++a) base[c][v * 3 + a] = values[size_t(v) * components + a];
-    out[c].resize(size_t(F - 1) * V * 3);
+    out[c].resize(size_t(F - 1) * n * 3);
     io[c] = {};
     io[c].base = base[c].data();
     io[c].output = out[c].data();
@@ -132,6 +169,7 @@ void decode_tdct_primitive(Document& doc, json& prim, const DecompressOptions& o
   o.frame_count = F - 1;
   o.max_layers = options.max_layers;
   o.output_deltas = 1;
+  o.vertex_count = n;
   if (F > 1) {
     r = tdct_decode(bytes, size, &o, io.data(), info.channel_count, scratch.data(), scratch.size());
     if (r != TDCT_OK) throw ConvertError(kExitBadInput, std::string("EXT_tdct_compression stream: ") + tdct_result_string(r));
@@ -141,10 +179,11 @@ void decode_tdct_primitive(Document& doc, json& prim, const DecompressOptions& o
     for (uint32_t c = 0; c < info.channel_count; ++c) {
       const std::string name = channels[c].get<std::string>();
       if (!target.contains(name)) continue;
-      fill_accessor(doc, target[name].get<size_t>(), out[c].data() + size_t(f - 1) * V * 3, V, 3, name == "POSITION");
+      fill_accessor(doc, target[name].get<size_t>(), out[c].data() + size_t(f - 1) * n * 3, n, 3, name == "POSITION");
       doc.json["accessors"][target[name].get<size_t>()]["type"] = "VEC3";
     }
   }
+  if (level_indices >= 0) truncate_to_level(doc, prim, n, read_indices(doc, level_indices));
   prim["extensions"].erase(kExtensionName);
 }
 

@@ -27,6 +27,11 @@ struct CompressOptions {
   EncoderParams codec = default_preset();
   bool use_draco = true;
   DracoSettings draco;
+  // Levels of detail (issue 7): with lod_levels > 1 (and no Draco, whose traversal would fix the vertex
+  // order) vertices are reordered coarse to fine by nested mesh simplification, each level keeping about
+  // lod_ratio of the next finer level's triangles; EXT_tdct_compression.lod lists the levels.
+  uint32_t lod_levels = 1;
+  double lod_ratio = 0.25;
   bool progress = false;  // print per-primitive progress to stderr
 };
 
@@ -52,6 +57,7 @@ CompressReport compress_file(const std::string& input, const std::string& output
 struct DecompressOptions {
   uint32_t max_layers = 0;  // 0 = every layer
   uint64_t max_bytes = 0;   // 0 = the whole stream; else decode only the layers inside this prefix
+  uint32_t lod = 0;         // 0 = full detail; n = n levels coarser (clamped to the coarsest level)
 };
 
 struct DecompressReport {

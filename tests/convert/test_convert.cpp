@@ -196,3 +196,45 @@ TEST(Convert, BadInputGivesAnErrorCodeAndNoOutput) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Convert, LevelsOfDetailArePrefixesOfTheFullAnimation) {
+  auto files = asset_files();
+  auto it = std::find_if(files.begin(), files.end(), [](const std::string& f) { return f.find("AnimatedMorphSphere") != std::string::npos; });
+  if (it == files.end()) GTEST_SKIP() << "AnimatedMorphSphere not found";
+  fs::path dir = scratch_dir();
+  CompressOptions options;
+  options.use_draco = false;
+  options.lod_levels = 3;
+  compress_file(*it, (dir / "lod.glb").string(), options);
+  Document compressed = load((dir / "lod.glb").string());
+  const json& ext = compressed.json["meshes"][0]["primitives"][0]["extensions"][kExtensionName];
+  ASSERT_TRUE(ext.contains("lod"));
+  const auto counts = ext["lod"]["vertexCounts"].get<std::vector<uint32_t>>();
+  ASSERT_EQ(counts.size(), 3u);
+  EXPECT_LT(counts[0], counts[1]);
+  EXPECT_LT(counts[1], counts[2]);
+  decompress_file((dir / "lod.glb").string(), (dir / "full.glb").string(), {});
+  Document full = load((dir / "full.glb").string());
+  auto full_frames = frames_of(full, full.json["meshes"][0]["primitives"][0]);
+  for (uint32_t level = 1; level <= 2; ++level) {
+    DecompressOptions d;
+    d.lod = level;
+    decompress_file((dir / "lod.glb").string(), (dir / "level.glb").string(), d);
+    Document coarse = load((dir / "level.glb").string());
+    const json& prim = coarse.json["meshes"][0]["primitives"][0];
+    auto frames = frames_of(coarse, prim);
+    const uint32_t n = counts[2 - level];
+    ASSERT_EQ(frames[0].size(), size_t(n) * 3);
+    // The level's vertices are exactly the first n vertices of the full decode, in every frame.
+    for (size_t f = 0; f < frames.size(); ++f)
+      for (size_t i = 0; i < frames[f].size(); ++i) ASSERT_EQ(frames[f][i], full_frames[f][i]) << "level " << level;
+    auto indices = read_indices(coarse, prim["indices"].get<int>());
+    EXPECT_FALSE(indices.empty());
+    for (uint32_t i : indices) ASSERT_LT(i, n);
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace
