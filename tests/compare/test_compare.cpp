@@ -133,6 +133,25 @@ TEST(Compare, CoincidentVerticesWithDifferentMotionMatchTheirOwnTrajectory) {
   expect_exact(r.animated, "animated");
 }
 
+// gltfpack may merge or renumber meshes; then every A primitive is matched against all of B's vertices.
+TEST(Compare, RestructuredMeshesAreMatchedAgainstAllOfBsVertices) {
+  TempDir dir;
+  const gltf::Document a = gltf::build_morph_sequence_document(small_animation());
+  gltf::Document b = a;
+  json& root = b.json;
+  root["meshes"].push_back(root["meshes"][0]);  // the geometry moves to mesh 1 on a new node 1
+  root["nodes"].push_back({{"mesh", 1}});
+  root["nodes"][0].erase("mesh");
+  root["scenes"][0]["nodes"] = json::array({0, 1});
+  for (json& channel : root["animations"][0]["channels"]) channel["target"]["node"] = 1;
+  gltf::save(a, dir.file("a.glb"));
+  gltf::save(b, dir.file("b.glb"));
+  const CompareReport r = compare_files(dir.file("a.glb"), dir.file("b.glb"));
+  EXPECT_FALSE(r.matched_by_primitive);
+  expect_exact(r.animated, "animated");
+  expect_exact(r.keyframes, "key-frame form");
+}
+
 // Re-packs every bufferView whose length is a multiple of 4 as an EXT_meshopt_compression ATTRIBUTES
 // stream of 4-byte elements appended to buffer 0; the view itself moves to a URI-less fallback buffer
 // (zeros, same offsets), as gltfpack lays it out. Returns the GLB bytes (buffer 0 = BIN chunk).
