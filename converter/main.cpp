@@ -41,7 +41,7 @@ compress options:
   --position-bits N        Draco base-mesh position quantisation (default 12)
   --normal-bits N          Draco normal quantisation (default 10)
   --texcoord-bits N        Draco texture-coordinate quantisation (default 12)
-  --normal-step X          quantiser step of normal/tangent residuals (unit vectors, default 0.0039)
+  --normal-step X          quantiser step of normal/tangent residuals (unit vectors, default 0.0078)
   --no-draco               keep the base mesh uncompressed (vertex order unchanged)
   --lod N                  N levels of detail (implies --no-draco): vertices reordered coarse to fine by
                            nested simplification; decompress --lod picks a level

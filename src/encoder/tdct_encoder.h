@@ -39,7 +39,8 @@ struct EncoderParams {
   double target_rmse_percent = 0.05;  // StepMode::TargetRmse
   double target_bpfv = 2.0;           // StepMode::TargetBpfv (motion stream only)
   double rounding = 0.5;              // quantiser rounding offset; < 0.5 is a dead zone
-  double normal_step = 1.0 / 256;     // step of normal / tangent residual coefficients (unit vectors)
+  double normal_step = 1.0 / 128;     // step of normal / tangent residual coefficients (unit vectors;
+                                      // about the precision of gltfpack's 8-bit normal deltas)
 };
 
 // The paper's settings: K = 20, 3-ring fits, 17-bit affine maps, 8-bit residuals, one DCT over the sequence.

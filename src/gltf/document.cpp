@@ -217,7 +217,12 @@ void load_buffers(Document& doc, const Container& container) {
     std::vector<uint8_t> bytes;
     const auto uri = buffer.find("uri");
     if (uri == buffer.end() && (i != 0 || !container.bin) && meshopt) {
-      bytes.assign(size_t(byte_length), 0);  // a meshopt fallback placeholder: zeros until decoded
+      // A meshopt fallback placeholder: zeros until decoded. Its size comes from untrusted JSON alone, so it is
+      // capped like other data-less content (the compressed views it expands from are far smaller).
+      constexpr uint64_t kMaxPlaceholderBytes = uint64_t(1) << 30;
+      if (byte_length > kMaxPlaceholderBytes)
+        throw Error(where + ": meshopt fallback buffer of " + std::to_string(byte_length) + " bytes exceeds the 1 GiB limit");
+      bytes.assign(size_t(byte_length), 0);
     } else if (uri == buffer.end()) {
       if (i != 0 || !container.bin)
         throw Error(where + " has no uri and there is no GLB BIN chunk for it");
