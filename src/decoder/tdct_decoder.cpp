@@ -163,7 +163,9 @@ class Decoder {
         float* row = row_of(ch, b, band);
         std::memset(row, 0, size_t(h_.vertex_count) * 3 * sizeof(float));
         code_band(io, models_->coefficients[ch], band, h_.vertex_count, eob_of(ch, b),
-                  band ? row_of(ch, b, band - 1) : static_cast<const float*>(nullptr), row);
+                  band ? row_of(ch, b, band - 1) : static_cast<const float*>(nullptr), row,
+                  static_cast<const int32_t*>(nullptr),
+                  h_.channels[ch].coefficient_prediction == format::kCoefficientsFromPrevious);
         if (io.failed) return;
       }
     }

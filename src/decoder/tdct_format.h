@@ -25,6 +25,13 @@ enum Predictor : uint8_t {
 };
 
 // Prediction of the quantized affine coefficients across frames.
+// Prediction of a quantised DCT coefficient before it is coded.
+enum CoefficientPrediction : uint8_t {
+  kCoefficientsUnpredicted = 0,    // the coefficient itself is coded
+  kCoefficientsFromPrevious = 1,   // q(v) - q(v-1), same band and axis: neighbours in the (Draco traversal)
+                                   // vertex order have similar residual spectra on smooth deformations
+};
+
 enum AffinePredictor : uint8_t {
   kAffineFromIdentity = 0,  // residual = q_f - q_identity
   kAffineDelta = 1,         // residual = q_f - q_{f-1}
@@ -55,7 +62,7 @@ constexpr int64_t kMaxQuantized = (int64_t(1) << 30) - 1;
 //  16  u16 block_length N, u16 cluster_count K
 //  20  u8 affine_step_log2 A, u8 affine_predictor, u8 channel_count C, u8 layer_count L
 //  24  f32 center[3], f32 scale
-//  40  C channel records: u8 type, u8 predictor, u16 reserved (0), f32 coefficient step
+//  40  C channel records: u8 type, u8 predictor, u8 coefficient_prediction, u8 reserved (0), f32 coefficient step
 //      L layer records:   u16 first_band, u16 reserved (0), u32 byte_size, u32 crc32 of the layer bytes
 //      then the L layer payloads, back to back.
 struct Header {
@@ -76,6 +83,7 @@ struct Header {
   struct Channel {
     uint8_t type = kChannelPosition;
     uint8_t predictor = kPredictAffine;
+    uint8_t coefficient_prediction = kCoefficientsUnpredicted;
     float step = 0;
   } channels[kMaxChannels];
   struct Layer {

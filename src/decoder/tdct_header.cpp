@@ -80,8 +80,10 @@ int parse_header(const uint8_t* p, size_t size, format::Header& h) {
   for (uint32_t c = 0; c < h.channel_count; ++c, q += format::kChannelRecordBytes) {
     h.channels[c].type = q[0];
     h.channels[c].predictor = q[1];
+    h.channels[c].coefficient_prediction = q[2];
     h.channels[c].step = read_f32(q + 4);
-    if (q[0] > format::kChannelTangent || q[1] > format::kPredictNone || read_u16(q + 2) != 0)
+    if (q[0] > format::kChannelTangent || q[1] > format::kPredictNone || q[2] > format::kCoefficientsFromPrevious ||
+        q[3] != 0)
       return TDCT_ERROR_CORRUPT;
     if (!std::isfinite(h.channels[c].step) || !(h.channels[c].step > 0)) return TDCT_ERROR_CORRUPT;
   }
@@ -116,7 +118,8 @@ void write_header(const format::Header& h, std::vector<uint8_t>& out) {
   for (uint32_t c = 0; c < h.channel_count; ++c) {
     put_u8(out, h.channels[c].type);
     put_u8(out, h.channels[c].predictor);
-    put_u16(out, 0);
+    put_u8(out, h.channels[c].coefficient_prediction);
+    put_u8(out, 0);
     put_f32(out, h.channels[c].step);
   }
   for (uint32_t j = 0; j < h.layer_count; ++j) {

@@ -223,17 +223,27 @@ inline uint32_t small_magnitude_of(Value q) {
   return q >= Value(2) || q <= Value(-2) ? 2u : (q != Value(0) ? 1u : 0u);
 }
 
+// With `predict`, what is coded is q(v) - q(v-1) (same band and axis, q(-1) = 0) and the end of block counts refer
+// to those differences. Contexts always come from the rows' q values. The encoder passes the differences in
+// `residual` (null when not predicting); the decoder passes null and rebuilds q in `row`.
 template <class IO, class Value>
 inline void code_band(IO& io, CoefficientModels& m, uint32_t band, uint32_t vertex_count, const uint16_t* eob,
-                      const Value* previous_row, Value* row) {
+                      const Value* previous_row, Value* row, const int32_t* residual, bool predict) {
   const int bc = band_class(band);
   for (uint32_t i = 0; i < vertex_count * 3; ++i) {
-    if (eob[i] <= band) continue;
+    const Value prediction = predict && i >= 3 ? row[i - 3] : Value(0);
+    if (eob[i] <= band) {
+      if (IO::kDecoding) row[i] = prediction;
+      continue;
+    }
     uint32_t context = (previous_row ? small_magnitude_of(previous_row[i]) * 3 : 0) +
                        (i >= 3 ? small_magnitude_of(row[i - 3]) : 0);
-    int32_t q = IO::kDecoding ? 0 : int32_t(row[i]);
+    int32_t q = IO::kDecoding ? 0 : (residual ? residual[i] : int32_t(row[i]));
     int nonzero = band + 1 == eob[i] ? 1 : io.bit(m.significant[bc][context], q != 0);
-    if (!nonzero) continue;  // the decoder's rows start zeroed
+    if (!nonzero) {
+      if (IO::kDecoding) row[i] = prediction;
+      continue;
+    }
     int negative = io.bit(m.sign[bc], q < 0);
     uint32_t magnitude = uint32_t(q < 0 ? -int64_t(q) : q);
     uint32_t value = 1;
@@ -249,7 +259,7 @@ inline void code_band(IO& io, CoefficientModels& m, uint32_t band, uint32_t vert
         value = 3 + rest;
       }
     }
-    if (IO::kDecoding) row[i] = negative ? -Value(int32_t(value)) : Value(int32_t(value));
+    if (IO::kDecoding) row[i] = (negative ? -Value(int32_t(value)) : Value(int32_t(value))) + prediction;
   }
 }
 

@@ -36,7 +36,8 @@ EncoderParams default_preset() {
   p.refine_iterations = 4;
   p.robust_segmentation = true;
   p.auto_tune = true;
-  p.feature_frames = 32;  // the clusters are found as well on a few frames, at a fraction of the k-means cost
+  p.feature_frames = 32;
+  p.coefficient_prediction = true;  // the clusters are found as well on a few frames, at a fraction of the k-means cost
   p.affine_bits = 15;
   p.block_length = 0;
   p.step_mode = StepMode::TargetRmse;
@@ -108,8 +109,9 @@ struct Spectra {
 };
 
 struct Quantized {
-  std::vector<int32_t> rows;  // T x 3V
-  std::vector<uint16_t> eob;  // blocks x 3V
+  std::vector<int32_t> rows;      // T x 3V
+  std::vector<int32_t> residual;  // with coefficient prediction: q(v) - q(v-1), the values coded; else empty
+  std::vector<uint16_t> eob;      // blocks x 3V, of the coded values
 };
 
 class StreamBuilder {
@@ -142,9 +144,12 @@ class StreamBuilder {
         for (uint32_t ch = 0; ch < h_.channel_count; ++ch)
           for (uint32_t b = 0; b < h_.block_count(); ++b) {
             if (band >= h_.block_frames(b)) continue;
-            const int32_t* row = &channels[ch].rows[(size_t(b) * h_.block_length + band) * width];
+            const size_t offset = (size_t(b) * h_.block_length + band) * width;
+            const int32_t* row = &channels[ch].rows[offset];
+            const int32_t* residual = channels[ch].residual.empty() ? nullptr : &channels[ch].residual[offset];
             code_band(io, coefficient_models[ch], band, h_.vertex_count, &channels[ch].eob[b * width],
-                      band ? row - width : static_cast<const int32_t*>(nullptr), const_cast<int32_t*>(row));
+                      band ? row - width : static_cast<const int32_t*>(nullptr), const_cast<int32_t*>(row),
+                      residual, residual != nullptr);
           }
       rc.finish();
     }
@@ -214,9 +219,12 @@ std::vector<uint32_t> layer_first_bands(uint32_t block_length, uint32_t max_laye
   return first;
 }
 
-void quantize(const Spectra& s, const format::Header& h, float step, double rounding, Quantized& q) {
+// Quantises one channel's spectra; with `predict`, also forms the differences to the previous vertex. Returns
+// false (and codes nothing predicted) if a difference would leave the codable range.
+bool quantize(const Spectra& s, const format::Header& h, float step, double rounding, bool predict, Quantized& q) {
   const size_t width = size_t(h.vertex_count) * 3;
   q.rows.assign(s.coefficients.size(), 0);
+  q.residual.clear();
   q.eob.assign(size_t(h.block_count()) * width, 0);
   const double inverse = 1.0 / double(step);
   for (size_t i = 0; i < s.coefficients.size(); ++i) {
@@ -227,13 +235,33 @@ void quantize(const Spectra& s, const format::Header& h, float step, double roun
     magnitude = double(int64_t(magnitude));
     q.rows[i] = int32_t(x < 0 ? -magnitude : magnitude);
   }
+  bool predicted = false;
+  if (predict) {
+    q.residual = q.rows;
+    predicted = true;
+    for (size_t r = 0; r < q.rows.size() / width && predicted; ++r) {
+      const int32_t* row = &q.rows[r * width];
+      int32_t* out = &q.residual[r * width];
+      for (size_t i = 3; i < width; ++i) {
+        int64_t d = int64_t(row[i]) - row[i - 3];
+        if (d > format::kMaxQuantized || d < -format::kMaxQuantized) {
+          predicted = false;
+          break;
+        }
+        out[i] = int32_t(d);
+      }
+    }
+    if (!predicted) q.residual.clear();
+  }
+  const std::vector<int32_t>& coded = predicted ? q.residual : q.rows;
   for (uint32_t b = 0; b < h.block_count(); ++b)
     for (uint32_t band = 0; band < h.block_frames(b); ++band) {
-      const int32_t* row = &q.rows[(size_t(b) * h.block_length + band) * width];
+      const int32_t* row = &coded[(size_t(b) * h.block_length + band) * width];
       uint16_t* eob = &q.eob[b * width];
       for (size_t i = 0; i < width; ++i)
         if (row[i]) eob[i] = uint16_t(band + 1);
     }
+  return predicted == predict;
 }
 
 // Total squared reconstruction error of a quantiser step, from the spectra (the basis is orthonormal).
@@ -510,20 +538,47 @@ class CandidateCoder {
  public:
   CandidateCoder(Candidate& c, const EncoderParams& params, double min_step)
       : c_(c), params_(params), min_step_(min_step), quantized_(c.h.channel_count) {
+    c.h.channels[0] = {uint8_t(format::kChannelPosition), uint8_t(format::kPredictAffine),
+                       uint8_t(format::kCoefficientsUnpredicted), float(min_step)};
     for (uint32_t ch = 1; ch < c.h.channel_count; ++ch) {
-      c.h.channels[ch] = {uint8_t(c.spectra[ch].type), uint8_t(c.spectra[ch].predictor), float(params.normal_step)};
-      quantize(c.spectra[ch], c.h, c.h.channels[ch].step, params.rounding, quantized_[ch]);
+      c.h.channels[ch] = {uint8_t(c.spectra[ch].type), uint8_t(c.spectra[ch].predictor),
+                          uint8_t(format::kCoefficientsUnpredicted), float(params.normal_step)};
+      quantize_channel(ch);
     }
   }
   std::vector<uint8_t> build(double step) {
-    c_.h.channels[0] = {uint8_t(format::kChannelPosition), uint8_t(format::kPredictAffine), float(std::max(step, min_step_))};
-    quantize(c_.spectra[0], c_.h, c_.h.channels[0].step, params_.rounding, quantized_[0]);
+    c_.h.channels[0].step = float(std::max(step, min_step_));
+    quantize_channel(0);
     return StreamBuilder(c_.h, c_.labels16, c_.affine_q).build(written_, quantized_);
+  }
+  // Per channel, keeps coefficient prediction from the previous vertex where it makes the stream smaller.
+  void choose_coefficient_prediction(double step) {
+    size_t best = build(step).size();
+    for (uint32_t ch = 0; ch < c_.h.channel_count; ++ch) {
+      c_.h.channels[ch].coefficient_prediction = format::kCoefficientsFromPrevious;
+      if (!quantize_channel(ch)) continue;
+      size_t size = build(step).size();
+      if (size < best) {
+        best = size;
+      } else {
+        c_.h.channels[ch].coefficient_prediction = format::kCoefficientsUnpredicted;
+        quantize_channel(ch);
+      }
+    }
   }
   const format::Header& written() const { return written_; }
   const std::vector<Quantized>& quantized() const { return quantized_; }
 
  private:
+  bool quantize_channel(uint32_t ch) {
+    format::Header::Channel& channel = c_.h.channels[ch];
+    const bool predict = channel.coefficient_prediction == format::kCoefficientsFromPrevious;
+    if (quantize(c_.spectra[ch], c_.h, channel.step, params_.rounding, predict, quantized_[ch])) return true;
+    channel.coefficient_prediction = format::kCoefficientsUnpredicted;
+    quantize(c_.spectra[ch], c_.h, channel.step, params_.rounding, false, quantized_[ch]);
+    return false;
+  }
+
   Candidate& c_;
   const EncoderParams& params_;
   double min_step_;
@@ -602,6 +657,10 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     case StepMode::TargetBpfv: break;  // below, it needs the coder
   }
   step = std::max(step, min_step);
+  if (params.coefficient_prediction)
+    coder.choose_coefficient_prediction(params.step_mode == StepMode::TargetBpfv
+                                            ? step_for_error(chosen, setup, params.rounding, target_rms)
+                                            : step);
 
   std::vector<uint8_t> stream;
   Measured measured;

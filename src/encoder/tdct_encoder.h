@@ -30,6 +30,9 @@ struct EncoderParams {
   // With StepMode::TargetRmse: also try K/4, K/2, 2K clusters and 32- and 16-frame DCT blocks, and keep the
   // smallest stream at the target (sequences differ: smooth motion wants long blocks, jittery motion short).
   bool auto_tune = false;
+  // Code each DCT coefficient as the difference to the previous vertex's (same band and axis) in channels
+  // where that is smaller: neighbours in the Draco traversal order move alike on smooth deformations.
+  bool coefficient_prediction = false;
   uint64_t seed = 1;                  // k-means++ seeding
   uint32_t affine_bits = 17;          // affine coefficient precision: step 2^-(bits - 2) (in diagonal units)
   uint32_t block_length = 0;          // temporal DCT length; 0 = the whole sequence (the paper)

@@ -145,3 +145,46 @@ TEST(Syntax, GarbageNeverDecodesOutOfRangeLabels) {
 }
 
 }  // namespace
+
+namespace {
+
+// A band row coded as differences to the previous vertex decodes back to the same coefficients, including
+// entries past their end of block (which take the prediction) and large values.
+TEST(Syntax, PredictedBandRowsRoundTrip) {
+  Lcg rng{2024};
+  const uint32_t vertices = 300;
+  const size_t width = size_t(vertices) * 3;
+  std::vector<int32_t> previous(width), row(width), residual(width);
+  for (int trial = 0; trial < 20; ++trial) {
+    for (size_t i = 0; i < width; ++i) {
+      previous[i] = int32_t(rng.next() % 7) - 3;
+      // Smooth in i (neighbouring vertices alike), with occasional large jumps.
+      row[i] = (i >= 3 ? row[i - 3] : 0) + int32_t(rng.next() % 5) - 2 + ((rng.next() % 97) == 0 ? 100000 : 0);
+    }
+    std::vector<uint16_t> eob(width, 0);
+    for (size_t i = 0; i < width; ++i) {
+      residual[i] = row[i] - (i >= 3 ? row[i - 3] : 0);
+      eob[i] = residual[i] != 0 ? 2 : uint16_t(rng.next() % 2);  // band 1: nonzero differences need eob >= 2
+    }
+    std::vector<uint8_t> bytes;
+    {
+      tdct::RangeEncoder rc(&bytes);
+      tdct::EncodeIO io{rc};
+      auto* m = new tdct::CoefficientModels();
+      tdct::code_band(io, *m, 1, vertices, eob.data(), previous.data(), row.data(), residual.data(), true);
+      delete m;
+      rc.finish();
+    }
+    tdct::RangeDecoder rc(bytes.data(), bytes.size());
+    tdct::DecodeIO io{rc};
+    auto* m = new tdct::CoefficientModels();
+    std::vector<float> previous_f(previous.begin(), previous.end()), decoded(width, 0.0f);
+    tdct::code_band(io, *m, 1, vertices, eob.data(), previous_f.data(), decoded.data(),
+                    static_cast<const int32_t*>(nullptr), true);
+    delete m;
+    ASSERT_FALSE(io.failed);
+    for (size_t i = 0; i < width; ++i) ASSERT_EQ(decoded[i], float(row[i])) << i;
+  }
+}
+
+}  // namespace

@@ -137,7 +137,8 @@ TEST(StreamSafety, HeaderFieldsOutOfRangeAreRejected) {
       {22, 0, TDCT_ERROR_CORRUPT},        // no channels
       {23, 0, TDCT_ERROR_CORRUPT},        // no layers
       {40, 9, TDCT_ERROR_CORRUPT},        // channel type
-      {42, 1, TDCT_ERROR_CORRUPT},        // reserved
+      {42, 2, TDCT_ERROR_CORRUPT},        // coefficient prediction
+      {43, 1, TDCT_ERROR_CORRUPT},        // reserved
   };
   for (const Case& c : cases) {
     std::vector<uint8_t> bad = r.stream;

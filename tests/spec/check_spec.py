@@ -145,6 +145,8 @@ def parse_offsets(body):
             fields[m.group(1)] = (int(m.group(3) or 0), READ_SIZES[m.group(2)])
         for m in re.finditer(r"read_u16\(q \+ (\d+)\) != 0", src):
             fields["reserved"] = (int(m.group(1)), 2)
+        for m in re.finditer(r"q\[(\d+)\] != 0", src):
+            fields["reserved"] = (int(m.group(1)), 1)
         return fields
 
     return header, record(channel_src, r"h\.channels\[c\]"), record(layer_src, r"h\.layers\[j\]")

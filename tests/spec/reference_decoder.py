@@ -58,7 +58,7 @@ def parse(s):
     h = dict(V=u32(8), F=u32(12), N=u16(16), K=u16(18), A=s[20], ap=s[21], C=s[22], L=s[23],
              center=[f(24), f(28), f(32)], scale=f(36))
     o = 40; h['ch'] = []
-    for _ in range(h['C']): h['ch'].append(dict(type=s[o], pred=s[o+1], step=f(o+4))); o += 8
+    for _ in range(h['C']): h['ch'].append(dict(type=s[o], pred=s[o+1], cpred=s[o+2], step=f(o+4))); o += 8
     h['ly'] = []
     for _ in range(h['L']): h['ly'].append(dict(first=u16(o), size=u32(o+4), crc=u32(o+8))); o += 12
     h['payload'] = o
@@ -130,12 +130,14 @@ def decode(s, bases, J=None):
             for ch in range(C):
                 for b in range(B):
                     if band >= nb[b]: continue
-                    row = Q[ch, b, band] = [0]*(3*V); prev = Q.get((ch, b, band-1)); e = eob[ch, b]
+                    row = Q[ch, b, band] = [0.0]*(3*V); prev = Q.get((ch, b, band-1)); e = eob[ch, b]
+                    cp = h['ch'][ch]['cpred'] == 1
                     for i in range(3*V):
-                        if e[i] <= band: continue
+                        pd = row[i-3] if cp and i >= 3 else 0.0
+                        if e[i] <= band: row[i] = pd; continue
                         ctx = (3*small(prev[i]) if band > 0 else 0) + (small(row[i-3]) if i >= 3 else 0)
                         nz = 1 if band + 1 == e[i] else rc.bit(sig[ch][bc], ctx)
-                        if not nz: continue
+                        if not nz: row[i] = pd; continue
                         neg = rc.bit(sgn[ch], bc); m = 1
                         if rc.bit(g1[ch][bc], ctx):
                             m = 2
@@ -143,7 +145,7 @@ def decode(s, bases, J=None):
                                 r = uint(rc, rem[ch][bc])
                                 if r > QMAX - 3: raise Reject('rem')
                                 m = 3 + r
-                        row[i] = -m if neg else m
+                        row[i] = f32(f32(float(-m if neg else m)) + pd)
         if rc.over: raise Reject('overrun')
     D = end[J-1]
     step = 1.0
@@ -160,7 +162,7 @@ def decode(s, bases, J=None):
         st = h['ch'][ch]['step']; pr = h['ch'][ch]['pred']
         for b in range(B):
             n = nb[b]; e = eob[ch, b]; bands = min(D, max(e))
-            X = [[f32(f32(float(v)) * st) for v in Q[ch, b, c]] for c in range(bands)]
+            X = [[f32(v * st) for v in Q[ch, b, c]] for c in range(bands)]
             a0 = math.sqrt(1.0/n); a = math.sqrt(2.0/n)
             basis = [[f32((a0 if c == 0 else a) * cospi((2*l+1)*c, n)) for c in range(bands)] for l in range(n)]
             for l in range(n):
