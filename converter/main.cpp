@@ -34,9 +34,10 @@ compress options:
                            (default 0.05)
   --target-bpfv N          motion stream bits per frame and vertex instead of an error target
   --step PCT               fixed residual quantiser step, % of the bbox diagonal
-  --clusters K             motion clusters (default 32; paper 20)
-  --affine-bits N          affine map precision in bits (default 17)
-  --block-length N         temporal DCT length in frames (default: whole sequence)
+  --clusters K             motion clusters (default: searched in 8..64; paper 20); disables the search
+  --affine-bits N          affine map precision in bits (default 15; paper 17)
+  --block-length N         temporal DCT length in frames, 0 = whole sequence (default: searched among whole,
+                           32, 16; paper: whole); disables the search
   --layers N               progressive layers at most (default 16)
   --position-bits N        Draco base-mesh position quantisation (default 12)
   --normal-bits N          Draco normal quantisation (default 10)
@@ -98,7 +99,10 @@ CompressOptions parse_compress_options(const std::vector<std::string>& args, siz
       if (!(o.codec.step_relative > 0)) usage_error("--step must be positive");
     } else if (a == "--clusters") o.codec.clusters = count(args, i, a, 1, 1024);
     else if (a == "--affine-bits") o.codec.affine_bits = count(args, i, a, 6, 26);
-    else if (a == "--block-length") o.codec.block_length = count(args, i, a, 0, 4096);
+    else if (a == "--block-length") {
+      o.codec.block_length = count(args, i, a, 0, 4096);
+      o.codec.auto_tune = false;
+    }
     else if (a == "--layers") o.codec.max_layers = count(args, i, a, 1, 64);
     else if (a == "--position-bits") o.draco.position_bits = int(count(args, i, a, 0, 30));
     else if (a == "--normal-bits") o.draco.normal_bits = int(count(args, i, a, 0, 30));
@@ -138,14 +142,14 @@ void print_summary(const CompressReport& r) {
     std::printf("meshes[%d].primitives[%d]: V=%u F=%u K=%u, motion %llu B (%.3f bpfv), base %llu B, "
                 "rmse %.4f %% max %.4f %% of bbox diagonal, %.2f s (%s)\n",
                 p.mesh, p.primitive, p.vertices, p.frames, p.clusters, (unsigned long long)p.stream_bytes,
-                8.0 * p.stream_bytes / n, (unsigned long long)p.draco_bytes, 100.0 * p.rmse / p.diagonal,
+                8.0 * double(p.stream_bytes) / n, (unsigned long long)p.draco_bytes, 100.0 * p.rmse / p.diagonal,
                 100.0 * p.max_error / p.diagonal, p.encode_seconds, p.note.c_str());
   }
   std::printf("input %llu B -> output %llu B, ratio %.2f:1", (unsigned long long)r.input_bytes,
-              (unsigned long long)r.output_bytes, r.output_bytes ? double(r.input_bytes) / r.output_bytes : 0.0);
+              (unsigned long long)r.output_bytes, r.output_bytes ? double(r.input_bytes) / double(r.output_bytes) : 0.0);
   if (vf > 0)
     std::printf(", %.3f bpfv motion, %.3f bpfv with base, %.3f bpfv file; rmse %.4f %%, max %.4f %% of bbox diagonal",
-                8 * motion / vf, 8 * (motion + draco) / vf, 8.0 * r.output_bytes / vf, weighted_rmse / vf, worst);
+                8 * motion / vf, 8 * (motion + draco) / vf, 8.0 * double(r.output_bytes) / vf, weighted_rmse / vf, worst);
   std::printf("\n");
 }
 

@@ -433,12 +433,15 @@ CompressReport compress_file(const std::string& input, const std::string& output
   }
   const std::vector<int> uses = accessor_use_counts(doc);
   const bool tty = options.progress && isatty(2);
-  json& meshes = doc.json["meshes"];
+  // Never create members the input lacks (a null "meshes" would make the output invalid).
+  json no_meshes = json::array();
+  json& meshes = doc.json.contains("meshes") && doc.json["meshes"].is_array() ? doc.json["meshes"] : no_meshes;
   size_t total = 0, done = 0;
   for (auto& mesh : meshes) total += array_member(mesh, "primitives").size();
   for (size_t m = 0; m < meshes.size(); ++m) {
     for (size_t p = 0; p < array_member(meshes[m], "primitives").size(); ++p) {
       const json& prim = meshes[m]["primitives"][p];
+      check_primitive_accessors(doc, prim, input);
       bool base_rewritable = false;
       std::string reason = why_not_compressible(doc, prim, uses, &base_rewritable);
       ++done;

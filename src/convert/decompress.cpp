@@ -142,6 +142,8 @@ void decode_tdct_primitive(Document& doc, json& prim, const DecompressOptions& o
       throw ConvertError(kExitBadInput, "EXT_tdct_compression.lod: invalid level");
     n = counts[level].get<uint32_t>();
     level_indices = levels[level].get<int>();
+    if (level_indices < 0 || size_t(level_indices) >= array_member(doc.json, "accessors").size())
+      throw ConvertError(kExitBadInput, "EXT_tdct_compression.lod: a level names a missing accessor");
   }
   std::vector<std::vector<float>> base(info.channel_count), out(info.channel_count);
   std::vector<tdct_channel_buffers> io(info.channel_count);
@@ -197,9 +199,13 @@ DecompressReport decompress_file(const std::string& input, const std::string& ou
   DecompressReport report;
   Document doc = load_input(input);
   report.input_bytes = asset_size(input, doc);
-  for (auto& mesh : doc.json["meshes"])
+  json no_meshes = json::array();
+  json& meshes = doc.json.contains("meshes") && doc.json["meshes"].is_array() ? doc.json["meshes"] : no_meshes;
+  for (auto& mesh : meshes) {
+    if (!mesh.is_object() || !mesh.contains("primitives") || !mesh["primitives"].is_array()) continue;
     for (auto& prim : mesh["primitives"]) {
       if (!prim.contains("extensions")) continue;
+      check_primitive_accessors(doc, prim, input);
       if (prim["extensions"].contains(kDracoExtensionName)) decode_draco_primitive(doc, prim);
       if (prim["extensions"].contains(kExtensionName)) {
         decode_tdct_primitive(doc, prim, options);
@@ -207,6 +213,7 @@ DecompressReport decompress_file(const std::string& input, const std::string& ou
       }
       drop_empty_extensions(prim);
     }
+  }
   for (const char* list : {"extensionsUsed", "extensionsRequired"}) {
     remove_extension_name(doc.json, list, kExtensionName);
     remove_extension_name(doc.json, list, kDracoExtensionName);
@@ -223,7 +230,7 @@ std::string describe_file(const std::string& path) {
   s << path << ": " << file_size(path) << " bytes, " << array_member(doc.json, "meshes").size() << " meshes, "
     << array_member(doc.json, "animations").size() << " animations\n";
   uint64_t motion_total = 0, draco_total = 0;
-  const json& meshes = doc.json["meshes"];
+  const json& meshes = array_member(doc.json, "meshes");
   for (size_t m = 0; m < meshes.size(); ++m)
     for (size_t p = 0; p < array_member(meshes[m], "primitives").size(); ++p) {
       const json& prim = meshes[m]["primitives"][p];

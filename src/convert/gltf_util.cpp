@@ -92,6 +92,20 @@ uint64_t file_size(const std::string& path) {
   return ec ? 0 : uint64_t(s);
 }
 
+void check_primitive_accessors(const Document& doc, const nlohmann::json& prim, const std::string& where) {
+  const size_t count = array_member(doc.json, "accessors").size();
+  auto check = [&](const nlohmann::json& v, const std::string& what) {
+    if (!v.is_number_unsigned() || v.get<uint64_t>() >= count)
+      throw ConvertError(kExitBadInput, where + ": " + what + " names a missing accessor");
+  };
+  for (const auto& a : object_member(prim, "attributes").items()) check(a.value(), "attribute " + a.key());
+  if (prim.contains("indices")) check(prim["indices"], "indices");
+  for (const auto& t : array_member(prim, "targets")) {
+    if (!t.is_object()) throw ConvertError(kExitBadInput, where + ": a morph target is not an object");
+    for (const auto& a : t.items()) check(a.value(), "morph target " + a.key());
+  }
+}
+
 Document load_input(const std::string& input) {
   try {
     return load(input);

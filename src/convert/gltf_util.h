@@ -27,6 +27,9 @@ void remove_extension_name(nlohmann::json& root, const char* list, const std::st
 // True if any mesh primitive still carries the extension.
 bool any_primitive_uses(const nlohmann::json& root, const std::string& name);
 
+// Throws ConvertError (bad input) unless every accessor a primitive names (attributes, indices, targets) exists.
+void check_primitive_accessors(const Document& doc, const nlohmann::json& prim, const std::string& where);
+
 uint64_t file_size(const std::string& path);
 
 // load() and save() with their errors mapped to the CLI's exit codes (ConvertError); save never
