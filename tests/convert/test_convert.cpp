@@ -238,3 +238,29 @@ TEST(Convert, LevelsOfDetailArePrefixesOfTheFullAnimation) {
 }
 
 }  // namespace
+
+namespace {
+
+// gltf_samples/*/X.tdct.glb are frozen outputs of `gltf-tdct compress X.gltf` with the default options. A change
+// in these bytes is a change of the encoder or the format: regenerate them on purpose (see gltf_samples/README.md).
+TEST(Convert, SampleOutputsAreFrozenAndStillDecode) {
+  fs::path dir = scratch_dir();
+  size_t checked = 0;
+  for (const auto& e : fs::directory_iterator(TDCT_SAMPLES_DIR)) {
+    if (!e.is_directory()) continue;
+    const std::string name = e.path().filename().string();
+    const fs::path source = e.path() / (name + ".gltf"), frozen = e.path() / (name + ".tdct.glb");
+    if (!fs::exists(source) || !fs::exists(frozen)) continue;
+    SCOPED_TRACE(name);
+    compress_file(source.string(), (dir / "again.glb").string(), {});
+    std::ifstream a(frozen, std::ios::binary), b(dir / "again.glb", std::ios::binary);
+    EXPECT_EQ(std::string(std::istreambuf_iterator<char>(a), {}), std::string(std::istreambuf_iterator<char>(b), {}));
+    DecompressReport back = decompress_file(frozen.string(), (dir / "plain.glb").string(), {});
+    EXPECT_GT(back.primitives_decoded, 0u);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 3u);
+  fs::remove_all(dir);
+}
+
+}  // namespace
