@@ -12,10 +12,9 @@ add_library(tdct_decoder STATIC $<TARGET_OBJECTS:tdct_decoder_objects>)
 target_include_directories(tdct_decoder PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
                                                $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 set_target_properties(tdct_decoder PROPERTIES EXPORT_NAME decoder LINKER_LANGUAGE CXX)
-# The objects are C++ (they reference operator new/delete, std::__throw_length_error and __cxa_guard_*, see
-# tests/decoder_package): a program linked by the C compiler must name the C++ runtime and libm itself.
-target_link_libraries(tdct_decoder INTERFACE $<INSTALL_INTERFACE:$<$<NOT:$<LINK_LANGUAGE:CXX>>:stdc++>>
-                                             $<INSTALL_INTERFACE:$<$<NOT:$<LINK_LANGUAGE:CXX>>:m>>)
+# The objects need nothing from the C++ runtime (no allocation, no static guards, no exceptions; checked by
+# tests/decoder_package), only memset from libc and sqrt from libm: a C program links them with -lm.
+target_link_libraries(tdct_decoder INTERFACE $<INSTALL_INTERFACE:m>)
 add_library(gltf_tdct::decoder ALIAS tdct_decoder)
 set(decoder_targets tdct_decoder)
 

@@ -18,15 +18,20 @@ float read_f32(const uint8_t* p) {
   std::memcpy(&f, &bits, 4);
   return f;
 }
-void put_u8(std::vector<uint8_t>& out, uint32_t v) { out.push_back(uint8_t(v)); }
-void put_u16(std::vector<uint8_t>& out, uint32_t v) {
+// Writes into a caller buffer (no allocation, so the decoder library needs no C++ runtime).
+struct ByteWriter {
+  uint8_t* p;
+  void push_back(uint8_t b) { *p++ = b; }
+};
+void put_u8(ByteWriter& out, uint32_t v) { out.push_back(uint8_t(v)); }
+void put_u16(ByteWriter& out, uint32_t v) {
   out.push_back(uint8_t(v));
   out.push_back(uint8_t(v >> 8));
 }
-void put_u32(std::vector<uint8_t>& out, uint32_t v) {
+void put_u32(ByteWriter& out, uint32_t v) {
   for (int i = 0; i < 4; ++i) out.push_back(uint8_t(v >> (8 * i)));
 }
-void put_f32(std::vector<uint8_t>& out, float f) {
+void put_f32(ByteWriter& out, float f) {
   uint32_t bits;
   std::memcpy(&bits, &f, 4);
   put_u32(out, bits);
@@ -99,8 +104,9 @@ int parse_header(const uint8_t* p, size_t size, format::Header& h) {
   return TDCT_OK;
 }
 
-void write_header(const format::Header& h, std::vector<uint8_t>& out) {
-  out.insert(out.end(), format::kMagic, format::kMagic + 4);
+void write_header(const format::Header& h, uint8_t* buffer) {
+  ByteWriter out{buffer};
+  for (uint8_t m : format::kMagic) out.push_back(m);
   put_u8(out, h.version_major);
   put_u8(out, h.version_minor);
   put_u8(out, h.stream_type);

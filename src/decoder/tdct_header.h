@@ -3,7 +3,6 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
-#include <vector>
 
 #include "tdct_format.h"
 
@@ -12,7 +11,8 @@ namespace tdct {
 // Returns a tdct_result code. On success every field is within the format's limits and mutually consistent.
 int parse_header(const uint8_t* data, size_t size, format::Header& header);
 
-// Appends the header and layer table (layer sizes and CRCs must already be filled in).
-void write_header(const format::Header& header, std::vector<uint8_t>& out);
+// Writes the header and layer table (layer sizes and CRCs must already be filled in) into `buffer`, which must
+// hold header.payload_offset() bytes.
+void write_header(const format::Header& header, uint8_t* buffer);
 
 }  // namespace tdct

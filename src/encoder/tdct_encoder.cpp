@@ -159,7 +159,8 @@ class StreamBuilder {
       header.layers[j].byte_size = uint32_t(layers[j].size());
       header.layers[j].crc32 = crc32(layers[j].data(), layers[j].size());
     }
-    write_header(header, stream);
+    stream.resize(header.payload_offset());
+    write_header(header, stream.data());
     for (auto& l : layers) stream.insert(stream.end(), l.begin(), l.end());
     return stream;
   }

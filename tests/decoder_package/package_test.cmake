@@ -76,10 +76,11 @@ string(REGEX MATCHALL "[^\n]*(__cxa_throw|__cxa_begin_catch|__gxx_personality_v0
 if(forbidden)
   message(FATAL_ERROR "libtdct_decoder.a uses exceptions or RTTI:\n${forbidden}")
 endif()
-# What the static library takes from the C++ runtime (reported, not an error: C programs link -lstdc++).
+# 6. Nothing from the C++ runtime either: the static library links into a C program with -lm alone.
 run(${NM} -u -C ${prefix}/lib/libtdct_decoder.a)
 string(REGEX MATCHALL "U (operator [a-z]+|std::[^\n]+|__cxa_[a-z_]+)" cxx_runtime "${run_output}")
-list(REMOVE_DUPLICATES cxx_runtime)
-list(TRANSFORM cxx_runtime REPLACE "^U " "")
-list(JOIN cxx_runtime ", " cxx_runtime)
-message(STATUS "C++ runtime symbols libtdct_decoder.a references: ${cxx_runtime}")
+if(cxx_runtime)
+  list(REMOVE_DUPLICATES cxx_runtime)
+  list(JOIN cxx_runtime ", " cxx_runtime)
+  message(FATAL_ERROR "libtdct_decoder.a needs the C++ runtime: ${cxx_runtime}")
+endif()
