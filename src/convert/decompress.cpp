@@ -195,21 +195,21 @@ void drop_empty_extensions(json& prim) {
 
 }  // namespace
 
-DecompressReport decompress_file(const std::string& input, const std::string& output, const DecompressOptions& options) {
-  DecompressReport report;
-  Document doc = load_input(input);
-  report.input_bytes = asset_size(input, doc);
+uint32_t decode_extensions(Document& doc, const DecompressOptions& options) {
+  uint32_t decoded = 0;
   json no_meshes = json::array();
   json& meshes = doc.json.contains("meshes") && doc.json["meshes"].is_array() ? doc.json["meshes"] : no_meshes;
-  for (auto& mesh : meshes) {
+  for (size_t m = 0; m < meshes.size(); ++m) {
+    json& mesh = meshes[m];
     if (!mesh.is_object() || !mesh.contains("primitives") || !mesh["primitives"].is_array()) continue;
-    for (auto& prim : mesh["primitives"]) {
-      if (!prim.contains("extensions")) continue;
-      check_primitive_accessors(doc, prim, input);
+    for (size_t p = 0; p < mesh["primitives"].size(); ++p) {
+      json& prim = mesh["primitives"][p];
+      if (!prim.is_object() || !prim.contains("extensions")) continue;
+      check_primitive_accessors(doc, prim, "meshes[" + std::to_string(m) + "].primitives[" + std::to_string(p) + "]");
       if (prim["extensions"].contains(kDracoExtensionName)) decode_draco_primitive(doc, prim);
       if (prim["extensions"].contains(kExtensionName)) {
         decode_tdct_primitive(doc, prim, options);
-        report.primitives_decoded++;
+        ++decoded;
       }
       drop_empty_extensions(prim);
     }
@@ -219,6 +219,18 @@ DecompressReport decompress_file(const std::string& input, const std::string& ou
     remove_extension_name(doc.json, list, kDracoExtensionName);
   }
   compact(doc);
+  return decoded;
+}
+
+DecompressReport decompress_file(const std::string& input, const std::string& output, const DecompressOptions& options) {
+  DecompressReport report;
+  Document doc = load_input(input);
+  report.input_bytes = asset_size(input, doc);
+  try {
+    report.primitives_decoded = decode_extensions(doc, options);
+  } catch (const ConvertError& e) {
+    throw ConvertError(e.code, input + ": " + e.what());
+  }
   save_output(doc, output, input);
   report.output_bytes = asset_size(output, load(output));
   return report;

@@ -68,6 +68,12 @@ struct DecompressReport {
 
 DecompressReport decompress_file(const std::string& input, const std::string& output, const DecompressOptions& options);
 
+// The loader-side helper: decodes every KHR_draco_mesh_compression and EXT_tdct_compression primitive of a loaded
+// document in memory into plain accessors (base attributes, indices, morph targets), removes both extensions,
+// and drops the compressed bytes, so the model behaves exactly like an uncompressed one. Returns the number of
+// TDCT primitives decoded. Throws ConvertError on invalid or corrupt data.
+uint32_t decode_extensions(Document& doc, const DecompressOptions& options = {});
+
 // A human-readable description of a file: sizes, and per compressed primitive V, F, K, layers, bpfv, quality.
 std::string describe_file(const std::string& path);
 
