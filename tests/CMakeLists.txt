@@ -27,3 +27,4 @@ endif()
 
 # The WebAssembly decoder (needs emscripten; skipped without it).
 add_subdirectory(wasm)
+add_subdirectory(examples)
