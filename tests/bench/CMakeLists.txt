@@ -22,3 +22,18 @@ target_compile_definitions(tdct_bench_progressive PRIVATE TDCT_BENCH_CORPUS_DIR=
 # between layer boundaries or a prefix that decodes differently from its last complete layer.
 add_test(NAME bench_progressive_quick COMMAND tdct_bench_progressive --quick)
 set_tests_properties(bench_progressive_quick PROPERTIES TIMEOUT 60)
+
+# Decode speed, size, error and decoder memory of a TDCT stream vs gltfpack-style meshopt morph targets (int16 deltas,
+# meshopt_encodeVertexBuffer), same input, same run; writes nothing unless --out (results/decode_vs_meshopt.md).
+find_package(meshoptimizer CONFIG REQUIRED)
+find_package(ZLIB REQUIRED)
+add_executable(tdct_bench_decode_vs_meshopt bench_decode_vs_meshopt.cpp)
+target_link_libraries(tdct_bench_decode_vs_meshopt PRIVATE tdct_encoder tdct_decoder tdct_testgen tdct_gltf
+                      meshoptimizer::meshoptimizer ZLIB::ZLIB)
+target_compile_options(tdct_bench_decode_vs_meshopt PRIVATE ${TDCT_WARNINGS})
+target_compile_definitions(tdct_bench_decode_vs_meshopt PRIVATE
+                           TDCT_BENCH_CORPUS_DIR="${CMAKE_SOURCE_DIR}/../shared/corpus")
+# Smoke run (1500 V x 40 F): both decoders must reproduce their inputs within their quantization error (ours: the
+# encoder's reconstruction and its rmse target; meshopt: the int16 deltas exactly, every coordinate within step / 2).
+add_test(NAME bench_decode_vs_meshopt_quick COMMAND tdct_bench_decode_vs_meshopt --quick)
+set_tests_properties(bench_decode_vs_meshopt_quick PROPERTIES TIMEOUT 120)

@@ -1,0 +1,523 @@
+// tdct_bench_decode_vs_meshopt: decode speed, size, error and decoder memory of a TDCT motion stream against
+// the way gltfpack -cc stores the same morph-target animation (int16 deltas, meshopt vertex codec), on the same
+// input, timed in the same run (runs alternate between the two decoders). Numbers follow METRICS.md.
+//
+// Input: a generated animation of the paper's Dance size (testgen articulated-limbs, 7061 V x 201 F) and Cow
+// (../shared/corpus/classic/cow.glb through read_morph_sequence(), skipped with a message when absent). Frame 0 is
+// the base both decoders are given as exact float positions (no Draco, no base quantization: only the motion
+// coding is compared; gltfpack would also quantize the base to 14 bits).
+//
+// Ours: tdct::encode (default preset, target rmse 0.05 % of the diagonal), then tdct_decode of all F frames into
+// float positions (frame 0 included, a copy of the base), one thread, scratch (info.scratch_size) and output
+// allocated outside the timed region.
+//
+// meshopt, as gltfpack -cc writes morph targets: one quantization step for all axes, step = (largest extent of the
+// frame-0 bounding box) / (2^14 - 1) (gltfpack's default 14-bit position grid, -vp 14); each frame's deltas
+// (frame - base) rounded to the nearest multiple of the step as int16, stored x, y, z, 0 (stride 8, as gltfpack
+// stores int16 position/delta streams), one meshopt_encodeVertexBuffer buffer per frame (per target). Timed:
+// for every frame meshopt_decodeVertexBuffer into one reused V x 8 byte buffer, then base + delta * step into the
+// float output (F frames, frame 0 = memcpy of the base): the same output as ours.
+//
+// Exit status is non-zero when a decoder does not reproduce its input within its quantization error: ours must
+// equal the encoder's reconstruction and meet its rmse target; meshopt must give back the int16 deltas exactly and
+// every coordinate within step / 2 (plus float rounding) of the original.
+#include <zlib.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdarg>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <limits>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <meshoptimizer.h>
+
+#include "gltf/document.h"
+#include "gltf/morph_sequence_writer.h"
+#include "tdct_decoder.h"
+#include "tdct_encoder.h"
+#include "testgen/animation_generator.h"
+
+#ifndef TDCT_BENCH_CORPUS_DIR
+#define TDCT_BENCH_CORPUS_DIR "../shared/corpus"
+#endif
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using tdct::MeshSequence;
+
+constexpr int kPositionBits = 14;
+
+struct Options {
+  std::string corpus_dir = TDCT_BENCH_CORPUS_DIR;
+  std::string out_path;
+  bool quick = false;
+  int runs = 15;
+  uint32_t vertices = 7061, frames = 201;
+};
+
+[[noreturn]] void usage(int status) {
+  std::fprintf(status ? stderr : stdout,
+               "usage: tdct_bench_decode_vs_meshopt [--quick] [--runs N] [--corpus DIR] [--out FILE.md]\n"
+               "                                    [--generated-vertices N] [--generated-frames F]\n"
+               "  --quick   smoke run: a 1500 V x 40 F generated animation only, 5 runs; checks both decoders\n"
+               "  --runs N  timed runs per decoder (default 15, at least 11 outside --quick)\n");
+  std::exit(status);
+}
+
+Options parse_options(int argc, char** argv) {
+  Options o;
+  bool runs_given = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> const char* {
+      if (i + 1 >= argc) usage(2);
+      return argv[++i];
+    };
+    auto count = [&]() {
+      const char* text = value();
+      char* end = nullptr;
+      const long v = std::strtol(text, &end, 10);
+      if (end == text || *end || v <= 0 || v > 1000000) usage(2);
+      return uint32_t(v);
+    };
+    if (a == "--quick") o.quick = true;
+    else if (a == "--runs") { o.runs = int(count()); runs_given = true; }
+    else if (a == "--corpus") o.corpus_dir = value();
+    else if (a == "--out") o.out_path = value();
+    else if (a == "--generated-vertices") o.vertices = count();
+    else if (a == "--generated-frames") o.frames = count();
+    else if (a == "--help" || a == "-h") usage(0);
+    else usage(2);
+  }
+  if (o.quick) {
+    o.vertices = 1500;
+    o.frames = 40;
+    if (!runs_given) o.runs = 5;
+  } else if (o.runs < 11) {
+    std::fprintf(stderr, "--runs: at least 11 outside --quick\n");
+    usage(2);
+  }
+  return o;
+}
+
+std::string fmt(const char* f, ...) __attribute__((format(printf, 1, 2)));
+std::string fmt(const char* f, ...) {
+  char buffer[2048];
+  va_list args;
+  va_start(args, f);
+  std::vsnprintf(buffer, sizeof buffer, f, args);
+  va_end(args);
+  return buffer;
+}
+
+class Report {
+ public:
+  void line(const std::string& text) {
+    std::cout << text << '\n' << std::flush;
+    text_ += text + '\n';
+  }
+  const std::string& text() const { return text_; }
+
+ private:
+  std::string text_;
+};
+
+std::string cpu_model() {
+  std::ifstream cpuinfo("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(cpuinfo, line))
+    if (line.rfind("model name", 0) == 0) return line.substr(line.find_first_not_of(" \t", line.find(':') + 1));
+  return "unknown";
+}
+
+std::string load_average() {
+  std::ifstream in("/proc/loadavg");
+  std::string a, b, c;
+  in >> a >> b >> c;
+  return in ? a + " " + b + " " + c : "unknown";
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+uint64_t deflated_size(const void* data, size_t size) {
+  uLongf bound = compressBound(uLong(size));
+  std::vector<Bytef> out(bound);
+  if (compress2(out.data(), &bound, static_cast<const Bytef*>(data), uLong(size), 9) != Z_OK) return 0;
+  return bound;
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Error (METRICS.md)
+
+struct Distortion {
+  double rmse_percent = 0, max_error_percent = 0, max_coordinate_error = 0;
+};
+
+Distortion measure(const MeshSequence& ref, const std::vector<float>& decoded, double diagonal) {
+  const uint32_t V = ref.vertex_count, F = ref.frame_count;
+  double rmse_sum = 0, max_sq = 0, max_coord = 0;
+  for (uint32_t f = 0; f < F; ++f) {
+    const float* a = ref.frame(f);
+    const float* b = decoded.data() + size_t(f) * V * 3;
+    double frame_sq = 0;
+    for (uint32_t v = 0; v < V; ++v) {
+      double sq = 0;
+      for (int k = 0; k < 3; ++k) {
+        const double e = double(a[v * 3 + k]) - double(b[v * 3 + k]);
+        sq += e * e;
+        max_coord = std::max(max_coord, std::fabs(e));
+      }
+      frame_sq += sq;
+      max_sq = std::max(max_sq, sq);
+    }
+    rmse_sum += std::sqrt(frame_sq / V);
+  }
+  return {100.0 * rmse_sum / F / diagonal, 100.0 * std::sqrt(max_sq) / diagonal, max_coord};
+}
+
+void bbox(const float* xyz, uint32_t V, double lo[3], double hi[3]) {
+  for (int k = 0; k < 3; ++k) {
+    lo[k] = std::numeric_limits<double>::infinity();
+    hi[k] = -lo[k];
+  }
+  for (uint32_t v = 0; v < V; ++v)
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], double(xyz[v * 3 + k]));
+      hi[k] = std::max(hi[k], double(xyz[v * 3 + k]));
+    }
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// meshopt, gltfpack-style
+
+struct MeshoptEncoded {
+  float step = 0;                             // model units per int16 unit
+  std::vector<std::vector<uint8_t>> frames;   // frames[f - 1]: meshopt buffer of frame f's deltas
+  std::vector<std::vector<int16_t>> quantized;  // the int16 x, y, z, 0 each buffer holds (for the check)
+  uint64_t bytes = 0, deflated = 0;
+  uint64_t clamped = 0;  // deltas outside the int16 range (clamped)
+};
+
+// step 0: gltfpack's grid (largest extent / (2^14 - 1)); else that step in model units.
+MeshoptEncoded encode_meshopt(const MeshSequence& s, double step) {
+  const uint32_t V = s.vertex_count, F = s.frame_count;
+  double lo[3], hi[3];
+  bbox(s.frame(0), V, lo, hi);
+  const double extent = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
+  MeshoptEncoded e;
+  e.step = float(step > 0 ? step : extent / double((1 << kPositionBits) - 1));
+  const float inverse = 1.0f / e.step;
+  std::vector<uint8_t> all;  // every frame's buffer, concatenated, for the deflate size
+  for (uint32_t f = 1; f < F; ++f) {
+    std::vector<int16_t> q(size_t(V) * 4, 0);
+    for (uint32_t v = 0; v < V; ++v)
+      for (int k = 0; k < 3; ++k) {
+        const float d = (s.frame(f)[v * 3 + k] - s.frame(0)[v * 3 + k]) * inverse;
+        float r = std::nearbyint(d);
+        if (r > 32767.0f || r < -32767.0f) {
+          ++e.clamped;
+          r = std::clamp(r, -32767.0f, 32767.0f);
+        }
+        q[size_t(v) * 4 + k] = int16_t(r);
+      }
+    std::vector<uint8_t> buffer(meshopt_encodeVertexBufferBound(V, 8));
+    buffer.resize(meshopt_encodeVertexBuffer(buffer.data(), buffer.size(), q.data(), V, 8));
+    e.bytes += buffer.size();
+    all.insert(all.end(), buffer.begin(), buffer.end());
+    e.frames.push_back(std::move(buffer));
+    e.quantized.push_back(std::move(q));
+  }
+  e.deflated = deflated_size(all.data(), all.size());
+  return e;
+}
+
+// Decodes every frame into `output` (F x V x 3 floats); `deltas` is a V x 4 int16 scratch. Returns false on a
+// meshopt error. With dequantize == false only the meshopt decode runs (the int16 deltas are left in `deltas`).
+bool decode_meshopt(const MeshoptEncoded& e, const float* base, uint32_t V, uint32_t F, int16_t* deltas,
+                    float* output, bool dequantize, const std::vector<std::vector<int16_t>>* verify = nullptr) {
+  const float step = e.step;
+  if (dequantize) std::memcpy(output, base, size_t(V) * 3 * sizeof(float));
+  for (uint32_t f = 1; f < F; ++f) {
+    const std::vector<uint8_t>& buffer = e.frames[f - 1];
+    if (meshopt_decodeVertexBuffer(deltas, V, 8, buffer.data(), buffer.size()) != 0) return false;
+    if (verify && std::memcmp(deltas, (*verify)[f - 1].data(), size_t(V) * 8) != 0) return false;
+    if (!dequantize) continue;
+    float* out = output + size_t(f) * V * 3;
+    for (uint32_t v = 0; v < V; ++v) {
+      out[v * 3 + 0] = base[v * 3 + 0] + float(deltas[v * 4 + 0]) * step;
+      out[v * 3 + 1] = base[v * 3 + 1] + float(deltas[v * 4 + 1]) * step;
+      out[v * 3 + 2] = base[v * 3 + 2] + float(deltas[v * 4 + 2]) * step;
+    }
+  }
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------------------------
+
+struct Result {
+  std::string name;
+  uint32_t V = 0, F = 0;
+  double diagonal = 0;
+  bool ok = true;
+  std::string failure;
+  // ours
+  uint64_t tdct_bytes = 0, tdct_deflated = 0, scratch_bytes = 0;
+  uint32_t clusters = 0, layers = 0, block_length = 0;
+  double encode_seconds = 0;
+  Distortion tdct_error;
+  std::vector<double> tdct_seconds;
+  // meshopt
+  MeshoptEncoded mo;
+  Distortion mo_error;
+  std::vector<double> mo_seconds, mo_decode_only_seconds;
+  // meshopt on a coarser grid with about our rmse (step = 2 x 0.05 % of the diagonal: uniform rounding gives a
+  // vertex rmse of step / 2): size at equal error. Same decode path, timed in the same loop.
+  MeshoptEncoded mo_eq;
+  Distortion mo_eq_error;
+  std::vector<double> mo_eq_seconds;
+  std::string load_before, load_after;
+};
+
+void fail(Result& r, const std::string& why) {
+  if (r.ok) r.failure = why;
+  else r.failure += "; " + why;
+  r.ok = false;
+}
+
+Result run(const std::string& name, const MeshSequence& s, const Options& o) {
+  Result r;
+  r.name = name;
+  r.V = s.vertex_count;
+  r.F = s.frame_count;
+  double lo[3], hi[3];
+  bbox(s.frame(0), r.V, lo, hi);
+  r.diagonal = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                         (hi[2] - lo[2]) * (hi[2] - lo[2]));
+  const size_t values = size_t(r.V) * r.F * 3;
+
+  // Ours: encode (not timed against meshopt), then prepare the decoder's buffers.
+  tdct::EncoderInput input;
+  input.positions = &s;
+  const tdct::EncoderParams params = tdct::default_preset();
+  const auto t0 = Clock::now();
+  tdct::EncodeResult encoded = tdct::encode(input, params);
+  r.encode_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  r.tdct_bytes = encoded.stream.size();
+  r.tdct_deflated = deflated_size(encoded.stream.data(), encoded.stream.size());
+  r.clusters = encoded.stats.clusters;
+  r.block_length = encoded.stats.block_length;
+  tdct_stream_info info;
+  if (tdct_read_info(encoded.stream.data(), encoded.stream.size(), &info) != TDCT_OK) {
+    fail(r, "tdct_read_info failed");
+    return r;
+  }
+  r.layers = info.layer_count;
+  r.scratch_bytes = info.scratch_size;
+  std::vector<uint8_t> scratch(size_t(info.scratch_size));
+  std::vector<float> ours(values, 0.0f);
+  tdct_channel_buffers io = {};
+  io.base = s.frame(0);
+  io.output = ours.data();
+  io.output_size = ours.size() * sizeof(float);
+
+  // meshopt: encode, buffers.
+  r.mo = encode_meshopt(s, 0);
+  r.mo_eq = encode_meshopt(s, 2.0 * params.target_rmse_percent / 100.0 * r.diagonal);
+  std::vector<int16_t> deltas(size_t(r.V) * 4);
+  std::vector<float> theirs(values, 0.0f);
+
+  // Warm-up and correctness (not timed).
+  int code = tdct_decode(encoded.stream.data(), encoded.stream.size(), nullptr, &io, 1, scratch.data(), scratch.size());
+  if (code != TDCT_OK) fail(r, std::string("tdct_decode: ") + tdct_result_string(code));
+  else if (encoded.decoded.empty() || encoded.decoded[0] != ours)
+    fail(r, "tdct_decode output differs from the encoder's reconstruction");
+  if (!decode_meshopt(r.mo, s.frame(0), r.V, r.F, deltas.data(), theirs.data(), true, &r.mo.quantized))
+    fail(r, "meshopt_decodeVertexBuffer failed or did not return the encoded int16 deltas");
+  if (!r.ok) return r;
+  r.tdct_error = measure(s, ours, r.diagonal);
+  r.mo_error = measure(s, theirs, r.diagonal);
+  if (!decode_meshopt(r.mo_eq, s.frame(0), r.V, r.F, deltas.data(), theirs.data(), true, &r.mo_eq.quantized))
+    fail(r, "meshopt (coarse grid) did not return the encoded int16 deltas");
+  r.mo_eq_error = measure(s, theirs, r.diagonal);
+  if (r.mo_eq.clamped) fail(r, "coarse-grid meshopt deltas outside int16");
+  if (!(r.tdct_error.rmse_percent <= params.target_rmse_percent * (1 + 1e-6)))
+    fail(r, fmt("TDCT rmse %.6f %% above its target %.6f %%", r.tdct_error.rmse_percent, params.target_rmse_percent));
+  // Each coordinate: |delta - q * step| <= step / 2, plus float rounding of the delta, the product and the sum.
+  float max_abs = 0;
+  for (float x : s.positions) max_abs = std::max(max_abs, std::fabs(x));
+  const double mo_bound = 0.5 * r.mo.step + 4.0 * std::numeric_limits<float>::epsilon() * (max_abs + 32767.0 * r.mo.step);
+  if (r.mo.clamped) fail(r, fmt("%llu meshopt deltas outside int16", static_cast<unsigned long long>(r.mo.clamped)));
+  if (!(r.mo_error.max_coordinate_error <= mo_bound))
+    fail(r, fmt("meshopt max coordinate error %.3g above step/2 %.3g", r.mo_error.max_coordinate_error, mo_bound));
+  if (!r.ok) return r;
+
+  // Timed runs, alternating so that other load on the machine hits both alike.
+  r.load_before = load_average();
+  for (int i = 0; i < o.runs; ++i) {
+    auto a = Clock::now();
+    tdct_decode(encoded.stream.data(), encoded.stream.size(), nullptr, &io, 1, scratch.data(), scratch.size());
+    r.tdct_seconds.push_back(std::chrono::duration<double>(Clock::now() - a).count());
+    a = Clock::now();
+    decode_meshopt(r.mo, s.frame(0), r.V, r.F, deltas.data(), theirs.data(), true);
+    r.mo_seconds.push_back(std::chrono::duration<double>(Clock::now() - a).count());
+    a = Clock::now();
+    decode_meshopt(r.mo, s.frame(0), r.V, r.F, deltas.data(), theirs.data(), false);
+    r.mo_decode_only_seconds.push_back(std::chrono::duration<double>(Clock::now() - a).count());
+    a = Clock::now();
+    decode_meshopt(r.mo_eq, s.frame(0), r.V, r.F, deltas.data(), theirs.data(), true);
+    r.mo_eq_seconds.push_back(std::chrono::duration<double>(Clock::now() - a).count());
+  }
+  r.load_after = load_average();
+  // The timed outputs are still right (a decoder that bails out early would look fast).
+  if (encoded.decoded[0] != ours) fail(r, "timed tdct_decode output changed");
+  if (measure(s, theirs, r.diagonal).rmse_percent != r.mo_eq_error.rmse_percent) fail(r, "timed meshopt output changed");
+  return r;
+}
+
+void report_results(Report& rep, const std::vector<Result>& results, const Options& o) {
+  rep.line("");
+  rep.line("| sequence | V x F | codec | bytes | deflate -9 bytes | bpfv_motion | decode Mvf/s (median) | "
+           "TDCT speed / this row's | rmse % diag | max err % diag | decoder memory |");
+  rep.line("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---|");
+  for (const Result& r : results) {
+    if (!r.ok) {
+      rep.line(fmt("| %s | %u x %u | FAILED: %s | | | | | | | | |", r.name.c_str(), r.V, r.F, r.failure.c_str()));
+      continue;
+    }
+    const double vf = double(r.V) * r.F;
+    const double output = double(r.V) * r.F * 12;
+    const double ours = vf / median(r.tdct_seconds), theirs = vf / median(r.mo_seconds),
+                 decode_only = vf / median(r.mo_decode_only_seconds);
+    rep.line(fmt("| %s | %u x %u | TDCT (default preset, target 0.05 %%; K = %u, block %u, %u layers) | %llu | %llu | "
+                 "%.3f | %.2f | 1 | %.4f | %.4f | output %.2f MB + scratch %.2f MB = %.2f MB (%.3fx output) |",
+                 r.name.c_str(), r.V, r.F, r.clusters, r.block_length, r.layers,
+                 static_cast<unsigned long long>(r.tdct_bytes), static_cast<unsigned long long>(r.tdct_deflated),
+                 8.0 * double(r.tdct_bytes) / vf, ours / 1e6, r.tdct_error.rmse_percent,
+                 r.tdct_error.max_error_percent, output / 1e6, double(r.scratch_bytes) / 1e6,
+                 (output + double(r.scratch_bytes)) / 1e6, (output + double(r.scratch_bytes)) / output));
+    rep.line(fmt("| %s | %u x %u | meshopt (int16 deltas, 14-bit grid, stride 8) + dequantize | %llu | %llu | %.3f | "
+                 "%.2f (decode only: %.2f) | **%.4f** | %.4f | %.4f | output %.2f MB + %.3f MB (one frame of int16) |",
+                 r.name.c_str(), r.V, r.F, static_cast<unsigned long long>(r.mo.bytes),
+                 static_cast<unsigned long long>(r.mo.deflated), 8.0 * double(r.mo.bytes) / vf, theirs / 1e6,
+                 decode_only / 1e6, ours / theirs, r.mo_error.rmse_percent, r.mo_error.max_error_percent, output / 1e6,
+                 double(r.V) * 8 / 1e6));
+    const double eq = vf / median(r.mo_eq_seconds);
+    rep.line(fmt("| %s | %u x %u | meshopt, coarse grid for about our rmse (step %.3g = 0.1 %% diag) + dequantize | "
+                 "%llu | %llu | %.3f | %.2f | **%.4f** | %.4f | %.4f | as above |",
+                 r.name.c_str(), r.V, r.F, double(r.mo_eq.step), static_cast<unsigned long long>(r.mo_eq.bytes),
+                 static_cast<unsigned long long>(r.mo_eq.deflated), 8.0 * double(r.mo_eq.bytes) / vf, eq / 1e6,
+                 ours / eq, r.mo_eq_error.rmse_percent, r.mo_eq_error.max_error_percent));
+  }
+  rep.line("");
+  for (const Result& r : results) {
+    if (!r.ok) continue;
+    auto spread = [](std::vector<double> v) {
+      std::sort(v.begin(), v.end());
+      return fmt("min %.3f / median %.3f / max %.3f ms", 1e3 * v.front(), 1e3 * median(v), 1e3 * v.back());
+    };
+    rep.line(fmt("- %s: diagonal %.6g, meshopt step %.6g model units (%.5f %% of the diagonal); TDCT encode %.1f s; "
+                 "%d alternating runs, TDCT %s, meshopt+dequantize %s, meshopt decode only %s, coarse-grid meshopt+dequantize %s; load average %s before, "
+                 "%s after.",
+                 r.name.c_str(), r.diagonal, double(r.mo.step), 100.0 * r.mo.step / r.diagonal, r.encode_seconds,
+                 o.runs, spread(r.tdct_seconds).c_str(), spread(r.mo_seconds).c_str(),
+                 spread(r.mo_decode_only_seconds).c_str(), spread(r.mo_eq_seconds).c_str(), r.load_before.c_str(), r.load_after.c_str()));
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Options o = parse_options(argc, argv);
+  Report rep;
+  rep.line(std::string("# TDCT decode vs meshopt (tdct_bench_decode_vs_meshopt") + (o.quick ? " --quick" : "") + ")");
+  rep.line("");
+  rep.line(fmt("Machine: %u hardware threads, CPU %s, load average at start %s. Both decoders single-threaded, "
+               "meshoptimizer %d.%d (Debian libmeshoptimizer-dev).",
+               std::thread::hardware_concurrency(), cpu_model().c_str(), load_average().c_str(),
+               MESHOPTIMIZER_VERSION / 1000, (MESHOPTIMIZER_VERSION % 1000) / 10));
+  rep.line("");
+  rep.line("Both decoders produce the same thing: float positions of all F frames (F x V x 12 bytes; frame 0 = the "
+           "base, given to both as exact floats, so only the motion coding differs). Throughput in millions of "
+           "vertex-frames per second (V x F / median seconds), the two decoders' runs alternating in one process. "
+           "meshopt is stored as gltfpack -cc stores morph targets: per frame, the deltas quantized to int16 on a "
+           "uniform grid of step = largest frame-0 bbox extent / (2^14 - 1) (gltfpack's default -vp 14), x y z + "
+           "padding (stride 8), one meshopt_encodeVertexBuffer buffer per frame; decoding = "
+           "meshopt_decodeVertexBuffer per frame into one reused buffer, then base + delta * step. bytes = the TDCT "
+           "stream / the sum of the meshopt buffers (no glTF container, no base mesh); deflate -9 = zlib level 9 of "
+           "the same bytes (meshopt output is meant to be followed by gzip/Brotli). rmse = mean over frames of the "
+           "per-frame vertex rmse against the original, % of the frame-0 bbox diagonal; max err = largest vertex "
+           "error. Decoder memory: what the caller allocates for one tdct_decode of all frames (output + "
+           "info.scratch_size) vs the output alone.");
+
+  std::vector<std::pair<std::string, MeshSequence>> inputs;
+  tdct::testgen::GeneratorOptions g;
+  g.kind = tdct::testgen::Kind::ArticulatedLimbs;
+  g.target_vertices = o.vertices;
+  g.frames = o.frames;
+  try {
+    inputs.emplace_back(fmt("generated %s%s", tdct::testgen::kind_name(g.kind), o.quick ? " (--quick size)" : " (Dance size)"),
+                        tdct::testgen::generate(g));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "cannot generate: %s\n", e.what());
+    return 2;
+  }
+  if (!o.quick) {
+    const std::filesystem::path cow = std::filesystem::path(o.corpus_dir) / "classic" / "cow.glb";
+    if (std::filesystem::exists(cow)) {
+      try {
+        inputs.emplace_back("cow.glb", tdct::gltf::read_morph_sequence(tdct::gltf::load(cow.string()), 0, 0));
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "cannot read %s: %s\n", cow.c_str(), e.what());
+        return 2;
+      }
+    } else {
+      rep.line("");
+      rep.line("skipping Cow: not found at " + cow.string());
+    }
+  }
+
+  std::vector<Result> results;
+  bool ok = true;
+  for (const auto& [name, seq] : inputs) {
+    try {
+      results.push_back(run(name, seq, o));
+    } catch (const std::exception& e) {
+      Result r;
+      r.name = name;
+      r.V = seq.vertex_count;
+      r.F = seq.frame_count;
+      fail(r, e.what());
+      results.push_back(r);
+    }
+    if (!results.back().ok) {
+      ok = false;
+      std::fprintf(stderr, "%s: FAILED: %s\n", name.c_str(), results.back().failure.c_str());
+    }
+  }
+  report_results(rep, results, o);
+
+  if (!o.out_path.empty()) {
+    std::ofstream out(o.out_path);
+    out << rep.text();
+    if (!out) {
+      std::fprintf(stderr, "cannot write %s\n", o.out_path.c_str());
+      return 1;
+    }
+  }
+  return ok ? 0 : 1;
+}
