@@ -44,6 +44,8 @@ compress options:
   --texcoord-bits N        Draco texture-coordinate quantisation (default 12)
   --normal-step X          quantiser step of normal/tangent residuals (unit vectors, default 0.0078)
   --no-draco               keep the base mesh uncompressed (vertex order unchanged)
+  --draco-static           also Draco-code the primitives without morph targets (static or skinned meshes);
+                           by default they are kept exactly as they are
   --lod N                  N levels of detail (implies --no-draco): vertices reordered coarse to fine by
                            nested simplification; decompress --lod picks a level
   --lod-ratio R            triangles kept from one level to the next coarser (default 0.25)
@@ -112,6 +114,8 @@ CompressOptions parse_compress_options(const std::vector<std::string>& args, siz
       if (!(o.codec.normal_step > 0)) usage_error("--normal-step must be positive");
     } else if (a == "--no-draco") {
       o.use_draco = false;
+    } else if (a == "--draco-static") {
+      o.draco_static = true;
     } else if (a == "--lod") {
       o.lod_levels = count(args, i, a, 1, 16);
       if (o.lod_levels > 1) o.use_draco = false;

@@ -34,16 +34,28 @@ struct TargetData {
   std::vector<std::vector<float>> position, normal, tangent;  // per target, V x 3 (empty when absent)
 };
 
-// What makes a primitive compressible, or why not (empty string = compressible).
-std::string why_not_compressible(const Document& doc, const json& prim, const std::vector<int>& uses,
-                                 bool* base_rewritable) {
-  *base_rewritable = true;
+// Draco and level-of-detail ordering rewrite the base attributes: only possible if no one else reads them.
+bool base_is_rewritable(const json& prim, const std::vector<int>& uses) {
+  for (const auto& a : prim["attributes"].items())
+    if (uses[a.value().get<size_t>()] > 1) return false;
+  return !(prim.contains("indices") && uses[prim["indices"].get<size_t>()] > 1);
+}
+
+// Why a triangle primitive's base cannot be Draco-coded ("" = it can).
+std::string why_base_not_compressible(const json& prim) {
   if (prim.value("mode", 4) != 4) return "not a triangle list (mode " + std::to_string(prim.value("mode", 4)) + ")";
-  if (!prim.contains("targets") || prim["targets"].empty()) return "no morph targets";
   if (!prim.contains("attributes") || !prim["attributes"].contains("POSITION")) return "no POSITION attribute";
   if (prim.contains("extensions") && (prim["extensions"].contains(kDracoExtensionName) ||
                                       prim["extensions"].contains(kExtensionName)))
     return "already compressed";
+  return "";
+}
+
+// What makes a primitive's motion compressible, or why not (empty string = compressible).
+std::string why_not_compressible(const json& prim, const std::vector<int>& uses) {
+  std::string base = why_base_not_compressible(prim);
+  if (!base.empty()) return base;
+  if (!prim.contains("targets") || prim["targets"].empty()) return "no morph targets";
   if (prim["targets"].size() >= format::kMaxFrames) return "too many morph targets";
   for (const auto& t : prim["targets"])
     for (const auto& a : t.items())
@@ -52,11 +64,6 @@ std::string why_not_compressible(const Document& doc, const json& prim, const st
   for (const auto& t : prim["targets"])
     for (const auto& a : t.items())
       if (uses[a.value().get<size_t>()] > 1) return "a morph target accessor is shared with another primitive";
-  // Draco and level-of-detail ordering rewrite the base attributes: only possible if no one else reads them.
-  for (const auto& a : prim["attributes"].items())
-    if (uses[a.value().get<size_t>()] > 1) *base_rewritable = false;
-  if (prim.contains("indices") && uses[prim["indices"].get<size_t>()] > 1) *base_rewritable = false;
-  (void)doc;
   return "";
 }
 
@@ -115,6 +122,81 @@ LodPlan plan_levels_of_detail(const std::vector<uint32_t>& indices, const std::v
   return plan;
 }
 
+// Replaces a primitive's base attributes and indices by a KHR_draco_mesh_compression stream: the accessors keep
+// their indices but lose their data (count, type and POSITION min/max describe the decoded mesh).
+void attach_draco_base(Document& doc, json& prim, const DracoOutput& draco) {
+  const uint32_t V = draco.decoded_vertex_count;
+  json ext;
+  ext["bufferView"] = add_buffer_view(doc, draco.bytes.data(), draco.bytes.size());
+  ext["attributes"] = json::object();
+  for (auto& [name, id] : draco.attribute_ids) ext["attributes"][name] = id;
+  prim["extensions"][kDracoExtensionName] = ext;
+  for (const auto& a : prim["attributes"].items()) {
+    json& acc = doc.json["accessors"][a.value().get<size_t>()];
+    const bool joints = a.key().rfind("JOINTS_", 0) == 0;
+    make_dataless(acc, V, joints ? 5123 : 5126);
+    if (a.key() == "POSITION") set_min_max(acc, draco.decoded_positions.data(), V, 3);
+  }
+  const int index_type = V > 65535 ? 5125 : 5123;
+  if (prim.contains("indices")) {
+    make_dataless(doc.json["accessors"][prim["indices"].get<size_t>()], draco.decoded_indices.size(), index_type);
+  } else {
+    doc.json["accessors"].push_back({{"count", draco.decoded_indices.size()}, {"componentType", index_type}, {"type", "SCALAR"}});
+    prim["indices"] = doc.json["accessors"].size() - 1;
+  }
+}
+
+// Reads a primitive's base attributes (all of them, as floats) and its triangle list.
+struct BaseMesh {
+  uint32_t vertex_count = 0;
+  std::vector<uint32_t> indices;
+  std::map<std::string, std::vector<float>> attributes;
+  std::map<std::string, int> components;
+};
+
+BaseMesh read_base_mesh(const Document& doc, const json& prim, const std::string& where) {
+  BaseMesh base;
+  for (const auto& a : prim["attributes"].items()) {
+    base.attributes[a.key()] = read_accessor_floats(doc, a.value().get<int>());
+    base.components[a.key()] = component_count(doc.json["accessors"][a.value().get<size_t>()]["type"].get<std::string>());
+    require_finite(base.attributes[a.key()], where + " " + a.key());
+  }
+  base.vertex_count = uint32_t(base.attributes["POSITION"].size() / 3);
+  if (prim.contains("indices")) {
+    base.indices = read_indices(doc, prim["indices"].get<int>());
+  } else {
+    for (uint32_t i = 0; i < base.vertex_count; ++i) base.indices.push_back(i);
+  }
+  for (uint32_t i : base.indices)
+    if (i >= base.vertex_count) throw ConvertError(kExitBadInput, where + ": index out of range");
+  base.indices.resize(base.indices.size() / 3 * 3);
+  return base;
+}
+
+// A primitive without morph targets: only its base goes through Draco (compress --draco-static).
+PrimitiveReport compress_static_primitive(Document& doc, int mesh, int primitive, const CompressOptions& options) {
+  json& prim = doc.json["meshes"][mesh]["primitives"][primitive];
+  const std::string where = "meshes[" + std::to_string(mesh) + "].primitives[" + std::to_string(primitive) + "]";
+  BaseMesh base = read_base_mesh(doc, prim, where);
+  PrimitiveReport report;
+  report.mesh = mesh;
+  report.primitive = primitive;
+  if (base.indices.empty()) {
+    report.note = "no triangles";
+    return report;
+  }
+  DracoInput in;
+  in.vertex_count = base.vertex_count;
+  in.indices = base.indices;
+  for (auto& [name, values] : base.attributes) in.attributes.push_back({name, base.components[name], values});
+  DracoOutput draco = encode_draco(in, options.draco);
+  attach_draco_base(doc, prim, draco);
+  report.draco_bytes = draco.bytes.size();
+  report.vertices = draco.decoded_vertex_count;
+  report.note = "static: Draco base only";
+  return report;
+}
+
 class PrimitiveCompressor {
  public:
   PrimitiveCompressor(Document& doc, int mesh, int prim, const CompressOptions& options, bool draco, bool lod)
@@ -127,19 +209,10 @@ class PrimitiveCompressor {
     const std::string where =
         "meshes[" + std::to_string(report_.mesh) + "].primitives[" + std::to_string(report_.primitive) + "]";
     json& attributes = prim_["attributes"];
-    const int position_accessor = attributes["POSITION"].get<int>();
-    std::vector<float> base = read_accessor_floats(doc_, position_accessor);
-    require_finite(base, where + " POSITION");
-    const uint32_t input_vertices = uint32_t(base.size() / 3);
-    std::vector<uint32_t> indices;
-    if (prim_.contains("indices")) {
-      indices = read_indices(doc_, prim_["indices"].get<int>());
-    } else {
-      for (uint32_t i = 0; i < input_vertices; ++i) indices.push_back(i);
-    }
-    for (uint32_t i : indices)
-      if (i >= input_vertices) throw ConvertError(kExitBadInput, where + ": index out of range");
-    indices.resize(indices.size() / 3 * 3);
+    BaseMesh base_mesh = read_base_mesh(doc_, prim_, where);
+    const std::vector<float>& base = base_mesh.attributes["POSITION"];
+    const uint32_t input_vertices = base_mesh.vertex_count;
+    const std::vector<uint32_t>& indices = base_mesh.indices;
 
     TargetData targets;
     const json& target_list = prim_["targets"];
@@ -163,14 +236,8 @@ class PrimitiveCompressor {
     if (has_normals && !attributes.contains("NORMAL")) has_normals = false;   // nothing to add deltas to
     if (has_tangents && !attributes.contains("TANGENT")) has_tangents = false;
 
-    // Base attributes, in the order the decoder will see them.
-    std::map<std::string, std::vector<float>> base_attributes;
-    std::map<std::string, int> components;
-    for (const auto& a : attributes.items()) {
-      base_attributes[a.key()] = read_accessor_floats(doc_, a.value().get<int>());
-      components[a.key()] = component_count(doc_.json["accessors"][a.value().get<size_t>()]["type"].get<std::string>());
-      require_finite(base_attributes[a.key()], where + " " + a.key());
-    }
+    std::map<std::string, std::vector<float>>& base_attributes = base_mesh.attributes;
+    std::map<std::string, int>& components = base_mesh.components;
 
     std::vector<uint32_t> point_to_input;  // decoded point -> input vertex
     std::vector<uint32_t> decoded_indices = indices;
@@ -306,27 +373,7 @@ class PrimitiveCompressor {
 
     // Rewrite the JSON: base via Draco (or untouched), targets without data, the stream in buffer 0.
     if (draco_) {
-      json ext;
-      ext["bufferView"] = add_buffer_view(doc_, draco_output.bytes.data(), draco_output.bytes.size());
-      ext["attributes"] = json::object();
-      for (auto& [name, id] : draco_output.attribute_ids) ext["attributes"][name] = id;
-      prim_["extensions"][kDracoExtensionName] = ext;
-      for (const auto& a : attributes.items()) {
-        json& acc = doc_.json["accessors"][a.value().get<size_t>()];
-        const bool joints = a.key().rfind("JOINTS_", 0) == 0;
-        make_dataless(acc, V, joints ? 5123 : 5126);
-        if (a.key() == "POSITION") set_min_max(acc, decoded_base.data(), V, 3);
-      }
-      json index_accessor = {{"count", decoded_indices.size()},
-                             {"componentType", V > 65535 ? 5125 : 5123},
-                             {"type", "SCALAR"}};
-      if (prim_.contains("indices")) {
-        json& acc = doc_.json["accessors"][prim_["indices"].get<size_t>()];
-        make_dataless(acc, decoded_indices.size(), V > 65535 ? 5125 : 5123);
-      } else {
-        doc_.json["accessors"].push_back(index_accessor);
-        prim_["indices"] = doc_.json["accessors"].size() - 1;
-      }
+      attach_draco_base(doc_, prim_, draco_output);
       report_.draco_bytes = draco_output.bytes.size();
     }
     json lod_json;
@@ -442,9 +489,14 @@ CompressReport compress_file(const std::string& input, const std::string& output
     for (size_t p = 0; p < array_member(meshes[m], "primitives").size(); ++p) {
       const json& prim = meshes[m]["primitives"][p];
       check_primitive_accessors(doc, prim, input);
-      bool base_rewritable = false;
-      std::string reason = why_not_compressible(doc, prim, uses, &base_rewritable);
+      const bool base_rewritable = prim.contains("attributes") && base_is_rewritable(prim, uses);
+      std::string reason = why_not_compressible(prim, uses);
       ++done;
+      if (reason == "no morph targets" && options.draco_static && options.use_draco && base_rewritable &&
+          why_base_not_compressible(prim).empty()) {
+        report.primitives.push_back(compress_static_primitive(doc, int(m), int(p), options));
+        continue;
+      }
       if (!reason.empty()) {
         PrimitiveReport r;
         r.mesh = int(m);

@@ -26,6 +26,7 @@ struct ConvertError : std::runtime_error {
 struct CompressOptions {
   EncoderParams codec = default_preset();
   bool use_draco = true;
+  bool draco_static = false;  // also Draco-code primitives without morph targets (their base only)
   DracoSettings draco;
   // Levels of detail (issue 7): with lod_levels > 1 (and no Draco, whose traversal would fix the vertex
   // order) vertices are reordered coarse to fine by nested mesh simplification, each level keeping about

@@ -24,6 +24,8 @@ draco::GeometryAttribute::Type draco_type(const std::string& gltf_name) {
 }
 
 int quantization_bits(const std::string& gltf_name, const DracoSettings& settings) {
+  // Skin weights must still sum to one after decoding (glTF requires normalised weights): keep them exact.
+  if (starts_with(gltf_name, "WEIGHTS_")) return 0;
   switch (draco_type(gltf_name)) {
     case draco::GeometryAttribute::POSITION: return settings.position_bits;
     case draco::GeometryAttribute::NORMAL: return settings.normal_bits;

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <set>
 
 #include "gltf/accessor.h"
 #include "gltf/document.h"
@@ -260,6 +261,41 @@ TEST(Convert, SampleOutputsAreFrozenAndStillDecode) {
     ++checked;
   }
   EXPECT_EQ(checked, 3u);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(Convert, DracoStaticCodesMeshesWithoutTargetsAndKeepsSkinWeightsExact) {
+  auto files = asset_files();
+  auto it = std::find_if(files.begin(), files.end(), [](const std::string& f) { return f.find("Fox.glb") != std::string::npos; });
+  if (it == files.end()) GTEST_SKIP() << "Fox.glb not found";
+  fs::path dir = scratch_dir();
+  CompressOptions options;
+  options.draco_static = true;
+  CompressReport report = compress_file(*it, (dir / "fox.glb").string(), options);
+  EXPECT_LT(report.output_bytes, report.input_bytes);
+  Document compressed = load((dir / "fox.glb").string());
+  EXPECT_TRUE(compressed.json["meshes"][0]["primitives"][0]["extensions"].contains(kDracoExtensionName));
+  decompress_file((dir / "fox.glb").string(), (dir / "plain.glb").string(), {});
+  Document original = load(*it), plain = load((dir / "plain.glb").string());
+  const json& po = original.json["meshes"][0]["primitives"][0];
+  const json& pd = plain.json["meshes"][0]["primitives"][0];
+  auto base_o = read_accessor_floats(original, po["attributes"]["POSITION"].get<int>());
+  auto base_d = read_accessor_floats(plain, pd["attributes"]["POSITION"].get<int>());
+  const double diag = diagonal(base_o);
+  EXPECT_LT(100.0 * max_trajectory_error({base_o}, {base_d}) / diag, 0.02);  // 12-bit positions
+  // Every decoded vertex's weights sum to one exactly as in the input (they are coded losslessly).
+  auto weights = read_accessor_floats(plain, pd["attributes"]["WEIGHTS_0"].get<int>());
+  auto weights_o = read_accessor_floats(original, po["attributes"]["WEIGHTS_0"].get<int>());
+  std::multiset<std::vector<float>> in, out;
+  for (size_t v = 0; v + 4 <= weights_o.size(); v += 4) in.insert({weights_o.begin() + long(v), weights_o.begin() + long(v) + 4});
+  for (size_t v = 0; v + 4 <= weights.size(); v += 4) {
+    std::vector<float> w(weights.begin() + long(v), weights.begin() + long(v) + 4);
+    EXPECT_TRUE(in.count(w)) << "vertex " << v / 4 << " has weights the input does not";
+  }
   fs::remove_all(dir);
 }
 

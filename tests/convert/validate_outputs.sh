@@ -23,8 +23,11 @@ for dir in "$root/gltf_samples" "$root/../shared/corpus"; do
     name=$(basename "$input"); name=${name%.*}
     "$tool" compress "$input" "$out/$name.tdct.glb" --quiet || { echo "FAIL compress $input"; status=1; continue; }
     "$tool" decompress "$out/$name.tdct.glb" "$out/$name.plain.glb" > /dev/null || { echo "FAIL decompress $input"; status=1; continue; }
+    # Also with the static and skinned meshes Draco-coded.
+    "$tool" compress "$input" "$out/$name.static.tdct.glb" --draco-static --quiet || { echo "FAIL compress --draco-static $input"; status=1; continue; }
+    "$tool" decompress "$out/$name.static.tdct.glb" "$out/$name.static.plain.glb" > /dev/null || { echo "FAIL decompress $input (static)"; status=1; continue; }
     read -r in_e in_w <<< "$(counts "$input")"
-    for output in "$out/$name.tdct.glb" "$out/$name.plain.glb"; do
+    for output in "$out/$name.tdct.glb" "$out/$name.plain.glb" "$out/$name.static.tdct.glb" "$out/$name.static.plain.glb"; do
       read -r e w <<< "$(counts "$output")"
       checked=$((checked + 1))
       if [ -z "$e" ] || [ "$e" -gt 0 ] || [ "$w" -gt "${in_w:-0}" ]; then
