@@ -1,16 +1,29 @@
-// Turns run_competitors.sh's results.jsonl into tests/bench/results/competitors.md.
-// usage: node make_table.mjs results.jsonl "revision and machine" > competitors.md
-import { readFileSync } from 'node:fs';
+// Turns run_competitors.sh's results.jsonl into tests/bench/results/competitors.md, one rate-distortion plot per
+// asset (rd_<asset>.svg, hand-written SVG) beside it, and the headline (also at the end of the markdown).
+// usage: node make_table.mjs results.jsonl "revision and machine" run.json OUT_DIR HEADLINE.txt REPO > competitors.md
+//   run.json: {decoderStartupUs, nodeVersion, duplicates: [[path, asset]...]}; OUT_DIR gets rd_*.svg;
+//   REPO: paths under it are shown relative to it.
+import { readFileSync, writeFileSync } from 'node:fs';
+import { join, relative } from 'node:path';
 
-const [resultsPath, provenance] = process.argv.slice(2);
-const rows = readFileSync(resultsPath, 'utf8').trim().split('\n').map((line) => JSON.parse(line));
-const assets = [...new Set(rows.map((r) => r.asset))];
+const [resultsPath, provenance, runPath, outDir, headlinePath, repo] = process.argv.slice(2);
+const allRows = readFileSync(resultsPath, 'utf8').trim().split('\n').map((line) => JSON.parse(line));
+const run = runPath ? JSON.parse(readFileSync(runPath, 'utf8')) : { duplicates: [] };
+const rows = allRows.filter((r) => !r.failed);
+const assets = [...new Set(allRows.map((r) => r.asset))];
+const shown = (p) => (repo && p.startsWith(repo + '/') ? relative(repo, p) : p);
 
 const pct = (x) => (x === undefined ? '-' : x < 0.001 && x > 0 ? x.toExponential(1) : x.toFixed(4));
 const int = (x) => x.toLocaleString('en-US');
 const bytes = (r) => r.compare.b.bytes;
+const gz = (r) => r.gzipBytes;
 const animated = (r) => r.compare.animated.overall;
 const keyframes = (r) => r.compare.keyframes.overall;
+const ms = (us) => (us === null || us === undefined ? '-' : us >= 100000 ? (us / 1000).toFixed(0) : (us / 1000).toFixed(1));
+const msf = (m) => (m === null || m === undefined ? '-' : m >= 100 ? m.toFixed(0) : m.toFixed(1));
+const times = (x) => (x === null || x === undefined || !isFinite(x) ? '-' : `${x >= 10 ? x.toFixed(0) : x.toFixed(2)}×`);
+const geomean = (xs) => (xs.length ? Math.exp(xs.reduce((s, x) => s + Math.log(x), 0) / xs.length) : null);
+const vpOf = (r) => /-vp (\d+)$/.exec(r.setting)?.[1];
 
 function flags(r) {
   const f = r.compare.flags, out = [];
@@ -42,54 +55,266 @@ function oursAt(points, rmse, size, form = animated) {
 }
 
 const ratio = (ours, theirs) => (ours ? `${ours.bound ? '≤ ' : ''}${(ours.bytes / theirs).toFixed(2)}` : 'n/a');
+const of = (asset, tool) => rows.filter((r) => r.asset === asset && r.tool === tool);
+const competitors = (asset) => rows.filter((r) => r.asset === asset && r.tool !== 'input' && r.tool !== 'gltf-tdct');
 
+// Headline for one asset and one size measure: geometric mean over gltfpack's -vp points of our size at its
+// animated rmse / its size; points below our finest rmse are left out, points above our coarsest count with our
+// coarsest size (an upper bound on our ratio).
+function headline(asset, size) {
+  const ours = of(asset, 'gltf-tdct');
+  const res = { ratios: [], bounds: 0, uncovered: 0, flags: new Set() };
+  for (const g of of(asset, 'gltfpack').filter(vpOf)) {
+    const o = oursAt(ours, animated(g).rmsePercent, size);
+    if (flags(g) !== 'none') res.flags.add(flags(g));
+    if (!o) { res.uncovered++; continue; }
+    res.ratios.push(o.bytes / size(g));
+    if (o.bound) res.bounds++;
+  }
+  res.gm = geomean(res.ratios);
+  return res;
+}
+
+// ---------------------------------------------------------------- rate-distortion plot (SVG)
+const esc = (s) => String(s).replace(/&/g, '&amp;').replace(/</g, '&lt;').replace(/>/g, '&gt;');
+const fmtBytes = (b) => (b >= 1e6 ? `${+(b / 1e6).toPrecision(3)} MB` : b >= 1e3 ? `${+(b / 1e3).toPrecision(3)} kB` : `${b} B`);
+const fmtPct = (p) => `${+p.toPrecision(2)}`;
+function logTicks(lo, hi) {
+  const ticks = [];
+  const decades = Math.log10(hi / lo);
+  const mults = decades > 3 ? [1] : decades > 1.2 ? [1, 2, 5] : [1, 1.5, 2, 3, 5, 7];
+  for (let k = Math.floor(Math.log10(lo)) - 1; k <= Math.ceil(Math.log10(hi)); ++k)
+    for (const m of mults) { const v = m * 10 ** k; if (v >= lo * 0.999 && v <= hi * 1.001) ticks.push(v); }
+  return ticks;
+}
+function rdPlot(asset) {
+  const W = 720, H = 460, L = 78, R = 240, T = 40, B = 56;
+  const ours = of(asset, 'gltf-tdct').filter((r) => r.setting !== 'default');
+  const packs = of(asset, 'gltfpack').filter(vpOf).sort((a, b) => vpOf(a) - vpOf(b));
+  const meshopt = of(asset, 'gltf-transform').filter((r) => r.setting === 'meshopt');
+  const draco = of(asset, 'gltf-transform').filter((r) => r.setting === 'draco');
+  const all = [...ours, ...packs, ...meshopt, ...draco].filter((r) => animated(r).rmsePercent > 0);
+  if (!all.length) return null;
+  const xs = all.flatMap((r) => [bytes(r), gz(r)]), ys = all.map((r) => animated(r).rmsePercent);
+  let [x0, x1] = [Math.min(...xs) / 1.15, Math.max(...xs) * 1.15], [y0, y1] = [Math.min(...ys) / 1.3, Math.max(...ys) * 1.3];
+  if (x1 / x0 < 2) { const c = Math.sqrt(x0 * x1); x0 = c / 1.5; x1 = c * 1.5; }
+  if (y1 / y0 < 3) { const c = Math.sqrt(y0 * y1); y0 = c / 2; y1 = c * 2; }
+  const px = (x) => L + ((Math.log(x) - Math.log(x0)) / (Math.log(x1) - Math.log(x0))) * (W - L - R);
+  const py = (y) => H - B - ((Math.log(y) - Math.log(y0)) / (Math.log(y1) - Math.log(y0))) * (H - T - B);
+  const s = [];
+  s.push(`<svg xmlns="http://www.w3.org/2000/svg" width="${W}" height="${H}" viewBox="0 0 ${W} ${H}" font-family="sans-serif" font-size="12">`);
+  s.push(`<rect width="${W}" height="${H}" fill="white"/>`);
+  s.push(`<text x="${L}" y="22" font-size="15" font-weight="bold">${esc(asset)}: size vs animated rmse (log-log)</text>`);
+  for (const t of logTicks(x0, x1)) {
+    s.push(`<line x1="${px(t).toFixed(1)}" y1="${T}" x2="${px(t).toFixed(1)}" y2="${H - B}" stroke="#e4e4e4"/>`);
+    s.push(`<text x="${px(t).toFixed(1)}" y="${H - B + 16}" text-anchor="middle">${fmtBytes(t)}</text>`);
+  }
+  for (const t of logTicks(y0, y1)) {
+    s.push(`<line x1="${L}" y1="${py(t).toFixed(1)}" x2="${W - R}" y2="${py(t).toFixed(1)}" stroke="#e4e4e4"/>`);
+    s.push(`<text x="${L - 6}" y="${(py(t) + 4).toFixed(1)}" text-anchor="end">${fmtPct(t)}</text>`);
+  }
+  s.push(`<rect x="${L}" y="${T}" width="${W - L - R}" height="${H - T - B}" fill="none" stroke="#333"/>`);
+  s.push(`<text x="${(L + W - R) / 2}" y="${H - 14}" text-anchor="middle">bytes (file + external files; log scale)</text>`);
+  s.push(`<text transform="translate(18 ${(T + H - B) / 2}) rotate(-90)" text-anchor="middle">animated rmse, % of bbox diagonal (log)</text>`);
+  const marker = (shape, x, y, color, hollow) => {
+    const fill = hollow ? 'white' : color;
+    if (shape === 'circle') return `<circle cx="${x.toFixed(1)}" cy="${y.toFixed(1)}" r="4" fill="${fill}" stroke="${color}" stroke-width="1.5"/>`;
+    if (shape === 'square') return `<rect x="${(x - 4).toFixed(1)}" y="${(y - 4).toFixed(1)}" width="8" height="8" fill="${fill}" stroke="${color}" stroke-width="1.5"/>`;
+    if (shape === 'diamond') return `<path d="M${x.toFixed(1)} ${(y - 5.5).toFixed(1)}l5.5 5.5l-5.5 5.5l-5.5 -5.5z" fill="${fill}" stroke="${color}" stroke-width="1.5"/>`;
+    return `<path d="M${x.toFixed(1)} ${(y - 5.5).toFixed(1)}l5.5 9.5h-11z" fill="${fill}" stroke="${color}" stroke-width="1.5"/>`;
+  };
+  const series = [
+    { label: 'gltf-tdct --target-error sweep', rs: ours.sort((a, b) => animated(b).rmsePercent - animated(a).rmsePercent), color: '#d62728', shape: 'circle', line: true,
+      tag: (r) => r.setting.replace('--target-error ', '') },
+    { label: 'gltfpack -cc -af 0 -vp 10/12/14', rs: packs, color: '#1f77b4', shape: 'square', line: true, tag: (r) => `vp${vpOf(r)}` },
+    { label: 'gltf-transform meshopt', rs: meshopt, color: '#2ca02c', shape: 'diamond', line: false },
+    { label: 'gltf-transform draco', rs: draco, color: '#9467bd', shape: 'triangle', line: false },
+  ];
+  for (const { rs, color, shape, line, tag } of series) {
+    const pts = rs.filter((r) => animated(r).rmsePercent > 0);
+    for (const [size, dash, hollow] of [[gz, '5 4', true], [bytes, '', false]]) {
+      if (line && pts.length > 1)
+        s.push(`<polyline fill="none" stroke="${color}" stroke-width="${dash ? 1.2 : 2}"${dash ? ` stroke-dasharray="${dash}"` : ''} points="${
+          pts.map((r) => `${px(size(r)).toFixed(1)},${py(animated(r).rmsePercent).toFixed(1)}`).join(' ')}"/>`);
+      for (const r of pts) s.push(marker(shape, px(size(r)), py(animated(r).rmsePercent), color, hollow));
+    }
+    if (tag) for (const r of pts)
+      s.push(`<text x="${(px(bytes(r)) + 6).toFixed(1)}" y="${(py(animated(r).rmsePercent) - 6).toFixed(1)}" font-size="10" fill="${color}">${esc(tag(r))}</text>`);
+  }
+  let ly = T + 8;
+  for (const { label, rs, color, shape, line } of series) {
+    const f = rs.length ? flags(rs[0]) : 'none';
+    if (line) s.push(`<line x1="${W - R + 14}" y1="${ly}" x2="${W - R + 40}" y2="${ly}" stroke="${color}" stroke-width="2"/>`);
+    s.push(marker(shape, W - R + 27, ly, color, false));
+    s.push(`<text x="${W - R + 48}" y="${ly + 4}">${esc(label)}</text>`);
+    if (!rs.length) s.push(`<text x="${W - R + 48}" y="${ly + 18}" font-size="10">(no output)</text>`);
+    else if (f !== 'none') s.push(`<text x="${W - R + 48}" y="${ly + 18}" font-size="10">(compare: ${esc(f)})</text>`);
+    ly += 36;
+  }
+  s.push(`<text x="${W - R + 14}" y="${ly + 4}" font-size="11">filled, solid: raw bytes</text>`);
+  s.push(`<text x="${W - R + 14}" y="${ly + 20}" font-size="11">hollow, dashed: gzip -9 bytes</text>`);
+  s.push(`<text x="${W - R + 14}" y="${ly + 36}" font-size="11">labels: --target-error % / -vp bits</text>`);
+  s.push('</svg>');
+  const file = `rd_${asset.replace(/[^A-Za-z0-9_.-]/g, '_')}.svg`;
+  writeFileSync(join(outDir, file), s.join('\n') + '\n');
+  return file;
+}
+
+// ---------------------------------------------------------------- markdown
 const out = [];
 out.push('# Competitors on the morph-target corpus');
 out.push('');
-out.push(`Generated by \`tests/bench/competitors/run_competitors.sh\` at ${provenance}. Tools: our \`gltf-tdct compress\`,`);
-out.push('npm `gltfpack` 1.3.0 with `-cc -af 0` (keeps every keyframe; default `-vp` is 14) and `gltf-transform meshopt` 4.5.1.');
+out.push(`Generated by \`tests/bench/competitors/run_competitors.sh\` at ${provenance}, Node ${run.nodeVersion ?? '?'}. Tools: our`);
+out.push('`gltf-tdct compress` (default preset and a `--target-error` sweep), npm `gltfpack` 1.3.0 (the WebAssembly build, run');
+out.push('by Node) with `-cc -af 0` (keeps every keyframe; default `-vp` is 14), `gltf-transform meshopt` and');
+out.push('`gltf-transform draco` (`@gltf-transform/cli` 4.5.1, default options).');
 out.push('Every output is measured by `gltf-tdct compare IN OUT --json` (docs METRICS.md): **animated** = positions as a');
 out.push('glTF loader shows them at the input\'s keyframe times (node transforms, weights, skinning); **key-frame** = frame 0');
 out.push('base, frame t+1 = base + target t. rmse = mean over frames of the vertex rmse, max = largest vertex error, both in %');
 out.push('of the frame-0 bounding-box diagonal; bytes = file + external buffers/images; gzip = zlib level 9 (`gzip -9`) of the file and');
-out.push('of each external file.');
-out.push('"ours / gltfpack" = our size at the same rmse (log-linear interpolation of our --target-error sweep,');
-out.push('envelope of the points; "≤" when gltfpack\'s rmse is above our coarsest point) divided by gltfpack\'s size, raw and');
-out.push('both gzipped, at the animated rmse and (last column) at the key-frame-form rmse; n/a when gltfpack\'s rmse is');
-out.push('below every point we produced.');
+out.push('of each external file. "compare flags" are compare\'s own: targets dropped, channels dropped, keyframes resampled,');
+out.push('meshes merged (not matched primitive by primitive), primitives not compared.');
+out.push('"ours / X" = our size at the same rmse (log-linear interpolation of our --target-error sweep,');
+out.push('envelope of the points; "≤" when X\'s rmse is above our coarsest point, so our coarsest, more accurate, point');
+out.push('bounds our size) divided by X\'s size, raw and both gzipped, at the animated rmse and (last column) at the');
+out.push('key-frame-form rmse; n/a when X\'s rmse is below every point we produced. Below 1 = we are smaller.');
+out.push('');
+out.push('## Assets');
+out.push('');
+out.push('| asset | source |');
+out.push('|---|---|');
+for (const asset of assets) out.push(`| ${asset} | \`${shown(allRows.find((r) => r.asset === asset && r.tool === 'input')?.source ?? '?')}\` |`);
+if (run.duplicates?.length) {
+  out.push('');
+  out.push('Also found, same content (file and external files) as an asset above, so measured once: ' +
+    run.duplicates.map(([p, a]) => `\`${shown(p)}\` (= ${a})`).join(', ') + '.');
+}
+const failed = allRows.filter((r) => r.failed);
+if (failed.length) {
+  out.push('');
+  out.push('Failed (no output measured): ' + failed.map((r) => `${r.asset} ${r.tool} \`${r.setting}\`` +
+    (r.failed === 'compare' ? ' (compare failed on the output)' : ' (tool exited with an error)')).join(', ') + '.');
+}
 out.push('');
 out.push('## Summary (animated evaluation)');
 out.push('');
-out.push('| asset | input B | ours B | ours rmse % | ours max % | gltfpack | B | gzip B | rmse % | max % | ours / gltfpack | ours / gltfpack (gzip) | same, key-frame rmse (gzip) | compare flags on gltfpack |');
-out.push('|---|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---|');
+out.push('| asset | input B | ours B | ours rmse % | ours max % | tool | setting | B | gzip B | rmse % | max % | ours / X | ours / X (gzip) | same, key-frame rmse (gzip) | compare flags on X |');
+out.push('|---|---:|---:|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---|');
 for (const asset of assets) {
-  const of = (tool) => rows.filter((r) => r.asset === asset && r.tool === tool);
-  const input = of('input')[0];
-  const ours = of('gltf-tdct');
+  const input = of(asset, 'input')[0];
+  const ours = of(asset, 'gltf-tdct');
   const def = ours.find((r) => r.setting === 'default');
-  for (const g of of('gltfpack')) {
+  if (!input || !def) continue;
+  for (const g of competitors(asset)) {
     out.push(`| ${asset} | ${int(input.compare.a.bytes)} | ${int(bytes(def))} | ${pct(animated(def).rmsePercent)} | ` +
-      `${pct(animated(def).maxErrorPercent)} | \`${g.setting}\` | ${int(bytes(g))} | ${int(g.gzipBytes)} | ` +
+      `${pct(animated(def).maxErrorPercent)} | ${g.tool} | \`${g.setting}\` | ${int(bytes(g))} | ${int(g.gzipBytes)} | ` +
       `${pct(animated(g).rmsePercent)} | ${pct(animated(g).maxErrorPercent)} | ` +
       `${ratio(oursAt(ours, animated(g).rmsePercent, bytes), bytes(g))} | ` +
-      `${ratio(oursAt(ours, animated(g).rmsePercent, (r) => r.gzipBytes), g.gzipBytes)} | ` +
-      `${ratio(oursAt(ours, keyframes(g).rmsePercent, (r) => r.gzipBytes, keyframes), g.gzipBytes)} | ${flags(g)} |`);
+      `${ratio(oursAt(ours, animated(g).rmsePercent, gz), g.gzipBytes)} | ` +
+      `${ratio(oursAt(ours, keyframes(g).rmsePercent, gz, keyframes), g.gzipBytes)} | ${flags(g)} |`);
+  }
+}
+
+out.push('');
+out.push('## Rate-distortion plots');
+out.push('');
+out.push('Size (raw and gzip -9) against animated rmse, both axes logarithmic: our `--target-error` sweep and gltfpack\'s');
+out.push('`-vp 10/12/14` as lines, meshopt and draco as points.');
+out.push('');
+for (const asset of assets) { const f = rdPlot(asset); out.push(f ? `- [${asset}](${f})` : `- ${asset}: nothing to plot`); }
+
+out.push('');
+out.push('## Speed (same run)');
+out.push('');
+const startupMs = run.decoderStartupUs ? (run.decoderStartupUs / 1000).toFixed(0) : '?';
+out.push('Wall time of one command, median of 3 runs, on the machine above while other jobs may share it (not the');
+out.push('codec benchmark of METRICS.md, which reports vertex-frames per second). **encode** = the command that wrote the');
+out.push('output: `gltf-tdct compress IN OUT --quiet`, `gltfpack -i IN -o OUT ...` (npm WebAssembly build, so Node start-up');
+out.push('and a WebAssembly gltfpack, slower than the native binary), `gltf-transform meshopt|draco IN OUT` (CLI start-up');
+out.push('included). **decode** = reading the compressed file and writing a plain .glb: ours `gltf-tdct decompress OUT DEC.glb`');
+out.push('(Draco base mesh + TDCT motion to float accessors); the others `node decode_gltf_transform.mjs OUT DEC.glb`');
+out.push('(glTF-Transform NodeIO with the npm `meshoptimizer` / `draco3dgltf` decoders, writes the .glb without');
+out.push('EXT_meshopt_compression / KHR_draco_mesh_compression, quantized attributes kept). That wall time includes Node');
+out.push(`start-up, module loading and decoder set-up (${startupMs} ms measured alone, \`--load-only\`), which a web page pays`);
+out.push('differently, so the script also reports **read in-process** = `io.read()` alone with the decoders ready (median of');
+out.push('3 reads in one process; it includes glTF-Transform parsing the document, not only the meshopt/Draco decoder). No');
+out.push('in-process number exists for ours here: the "read / ours" column divides by our whole-command decode time, which');
+out.push('favours the competitor. Ratios are X / ours (above 1 = slower than ours); ours = the default preset.');
+out.push('');
+out.push('| asset | tool | setting | encode ms | encode / ours | decode ms | decode / ours | read in-process ms | read / ours decode |');
+out.push('|---|---|---|---:|---:|---:|---:|---:|---:|');
+const speedRatios = new Map();
+for (const asset of assets) {
+  const def = of(asset, 'gltf-tdct').find((r) => r.setting === 'default');
+  if (!def) continue;
+  out.push(`| ${asset} | gltf-tdct | \`default\` | ${ms(def.encodeUs)} | 1 | ${ms(def.decodeUs)} | 1 | - | - |`);
+  for (const g of competitors(asset)) {
+    const read = g.decodeInProcess?.readMs;
+    const e = g.encodeUs / def.encodeUs, d = g.decodeUs ? g.decodeUs / def.decodeUs : null, rd = read ? (read * 1000) / def.decodeUs : null;
+    const key = `${g.tool} \`${g.setting}\``;
+    if (!speedRatios.has(key)) speedRatios.set(key, { e: [], d: [], rd: [] });
+    const acc = speedRatios.get(key);
+    acc.e.push(e); if (d) acc.d.push(d); if (rd) acc.rd.push(rd);
+    out.push(`| ${asset} | ${g.tool} | \`${g.setting}\` | ${ms(g.encodeUs)} | ${times(e)} | ` +
+      `${g.decodeFailed ? 'decode failed' : ms(g.decodeUs)} | ${times(d)} | ${msf(read)} | ${times(rd)} |`);
   }
 }
 out.push('');
+out.push('Geometric mean over the assets of the ratios above:');
+out.push('');
+out.push('| tool | setting | encode / ours | decode / ours | read in-process / ours decode |');
+out.push('|---|---|---:|---:|---:|');
+for (const [key, acc] of speedRatios)
+  out.push(`| ${key.replace(' `', ' | `')} | ${times(geomean(acc.e))} | ${times(geomean(acc.d))} | ${times(geomean(acc.rd))} |`);
+
+out.push('');
 out.push('## Every output');
 for (const asset of assets) {
-  const list = rows.filter((r) => r.asset === asset && r.tool !== 'input');
-  const input = rows.find((r) => r.asset === asset && r.tool === 'input');
+  const list = allRows.filter((r) => r.asset === asset && r.tool !== 'input');
+  const input = of(asset, 'input')[0];
+  if (!input) continue;
   const a = animated(input), k = keyframes(input);
   out.push('');
   out.push(`### ${asset}: ${int(input.compare.a.bytes)} B, animated V*F = ${int(a.vertexFrames)}, key-frame V*F = ${int(k.vertexFrames)}`);
   out.push('');
-  out.push('| tool | setting | B | gzip B | bpfv file | animated rmse % | max % | KG % | key-frame rmse % | max % | flags |');
-  out.push('|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|');
-  for (const r of list)
+  out.push('| tool | setting | B | gzip B | bpfv file | animated rmse % | max % | KG % | key-frame rmse % | max % | encode ms | decode ms | flags |');
+  out.push('|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|');
+  for (const r of list) {
+    if (r.failed) { out.push(`| ${r.tool} | \`${r.setting}\` | failed |  |  |  |  |  |  |  |  |  | ${r.failed === 'compare' ? 'compare failed' : 'tool failed'} |`); continue; }
     out.push(`| ${r.tool} | \`${r.setting}\` | ${int(bytes(r))} | ${int(r.gzipBytes)} | ${r.compare.animated.bpfvFile.toFixed(3)} | ` +
       `${pct(animated(r).rmsePercent)} | ${pct(animated(r).maxErrorPercent)} | ${pct(animated(r).kgPercent)} | ` +
-      `${pct(keyframes(r).rmsePercent)} | ${pct(keyframes(r).maxErrorPercent)} | ${flags(r)} |`);
+      `${pct(keyframes(r).rmsePercent)} | ${pct(keyframes(r).maxErrorPercent)} | ${ms(r.encodeUs)} | ${ms(r.decodeUs)} | ${flags(r)} |`);
+  }
 }
+
+// ---------------------------------------------------------------- headline (last)
+out.push('');
+out.push('## Headline: ours / gltfpack at equal or lower rmse');
+out.push('');
+out.push('Per asset: for each gltfpack `-cc -af 0 -vp 10/12/14` point, our size at its animated rmse (log-linear in both');
+out.push('size and rmse along our sweep\'s envelope) divided by its size; the geometric mean over the points our curve covers.');
+out.push('A point above our coarsest rmse counts with our coarsest size (we are more accurate there, so the ratio is an');
+out.push('upper bound, "≤"); a point below our finest rmse is left out. Raw: file bytes; gzip: gzip -9 of both. Then the');
+out.push('geometric mean over the assets that have at least one point. Below 1 = we are smaller.');
+out.push('');
+out.push('| asset | ours / gltfpack (raw) | ours / gltfpack (gzip) | -vp points used | of which ≤ bounds | compare flags on gltfpack |');
+out.push('|---|---:|---:|---:|---:|---|');
+const hl = [];
+const gmRaw = [], gmGz = [];
+for (const asset of assets) {
+  const raw = headline(asset, bytes), gzp = headline(asset, gz);
+  if (raw.gm !== null) gmRaw.push(raw.gm);
+  if (gzp.gm !== null) gmGz.push(gzp.gm);
+  const f = raw.ratios.length || raw.uncovered ? [...raw.flags].join('; ') || 'none' : '-';
+  const cell = (h) => (h.gm === null ? 'n/a' : `${h.bounds === h.ratios.length ? '≤ ' : ''}${h.gm.toFixed(3)}`);
+  out.push(`| ${asset} | ${cell(raw)} | ${cell(gzp)} | ${raw.ratios.length}/${raw.ratios.length + raw.uncovered} | ${raw.bounds} | ${f} |`);
+  hl.push(`  ${asset.padEnd(22)} raw ${cell(raw).padStart(8)}  gzip ${cell(gzp).padStart(8)}  (${raw.ratios.length}/${raw.ratios.length + raw.uncovered} -vp points, ${raw.bounds} bounds)${f !== 'none' && f !== '-' ? '  gltfpack: ' + f : ''}`);
+}
+const gR = geomean(gmRaw), gG = geomean(gmGz);
+out.push(`| **geometric mean** (${gmRaw.length} assets raw, ${gmGz.length} gzip) | **${gR?.toFixed(3) ?? 'n/a'}** | **${gG?.toFixed(3) ?? 'n/a'}** | | | |`);
+out.push('');
+out.push(`**Headline: ours / gltfpack -cc -af 0 at equal or lower animated rmse = ${gR?.toFixed(3) ?? 'n/a'} raw, ${gG?.toFixed(3) ?? 'n/a'} gzip -9** ` +
+  `(geometric mean over ${gmRaw.length} assets).`);
 console.log(out.join('\n'));
+if (headlinePath) writeFileSync(headlinePath, ['headline: ours / gltfpack -cc -af 0 at equal or lower animated rmse (geometric mean over -vp 10/12/14)',
+  ...hl, `  geometric mean over ${gmRaw.length} assets: raw ${gR?.toFixed(3) ?? 'n/a'}, gzip ${gG?.toFixed(3) ?? 'n/a'}`].join('\n') + '\n');
