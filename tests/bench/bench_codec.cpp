@@ -32,12 +32,15 @@
 #include "tdct_decoder.h"
 #include "tdct_encoder.h"
 #include "testgen/animation_generator.h"
+#include "bench_common.h"
 
 #ifndef TDCT_BENCH_CORPUS_DIR
 #define TDCT_BENCH_CORPUS_DIR "../shared/corpus"
 #endif
 
 namespace {
+
+using namespace tdct_bench;
 
 using Clock = std::chrono::steady_clock;
 using tdct::EncoderParams;
@@ -108,94 +111,9 @@ Options parse_options(int argc, char** argv) {
 }
 
 // Everything printed goes to stdout and, with --out, to the results file as well.
-class Report {
- public:
-  void line(const std::string& text) {
-    std::cout << text << '\n' << std::flush;
-    text_ += text;
-    text_ += '\n';
-  }
-  const std::string& text() const { return text_; }
-
- private:
-  std::string text_;
-};
-
-std::string string_printf(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
-std::string string_printf(const char* fmt, ...) {
-  char buffer[1024];
-  va_list args;
-  va_start(args, fmt);
-  std::vsnprintf(buffer, sizeof buffer, fmt, args);
-  va_end(args);
-  return buffer;
-}
-
-std::string cpu_model() {
-  std::ifstream cpuinfo("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(cpuinfo, line))
-    if (line.rfind("model name", 0) == 0) {
-      size_t colon = line.find(':');
-      if (colon != std::string::npos) return line.substr(line.find_first_not_of(' ', colon + 1));
-    }
-  return "unknown";
-}
-
 // Other work on the machine slows the timings (not the rates or errors); the load average says how much.
-std::string load_average() {
-  std::ifstream loadavg("/proc/loadavg");
-  std::string one, five, fifteen;
-  loadavg >> one >> five >> fifteen;
-  return loadavg ? one + " " + five + " " + fifteen : "unknown";
-}
-
-double median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  const size_t n = values.size();
-  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
-}
-
 // ---------------------------------------------------------------------------------------------------------
 // Input preparation: Draco base mesh, decoded vertex order
-
-struct Distortion {
-  double rmse_percent = 0;       // mean over frames of the per-frame vertex rmse, % of the diagonal
-  double max_error_percent = 0;  // largest vertex error, % of the diagonal
-  double kg_percent = 0;         // Karni & Gotsman
-};
-
-Distortion measure(const MeshSequence& reference, const std::vector<float>& decoded, double diagonal) {
-  const uint32_t V = reference.vertex_count, F = reference.frame_count;
-  double rmse_sum = 0, max_squared = 0, error_squared = 0, spread_squared = 0;
-  for (uint32_t f = 0; f < F; ++f) {
-    const float* a = reference.frame(f);
-    const float* b = decoded.data() + size_t(f) * V * 3;
-    double centroid[3] = {0, 0, 0};
-    for (uint32_t v = 0; v < V; ++v)
-      for (int k = 0; k < 3; ++k) centroid[k] += a[v * 3 + k];
-    for (double& c : centroid) c /= V;
-    double frame_squared = 0;
-    for (uint32_t v = 0; v < V; ++v) {
-      double vertex_squared = 0;
-      for (int k = 0; k < 3; ++k) {
-        const double e = double(a[v * 3 + k]) - double(b[v * 3 + k]);
-        const double d = double(a[v * 3 + k]) - centroid[k];
-        vertex_squared += e * e;
-        spread_squared += d * d;
-      }
-      frame_squared += vertex_squared;
-      max_squared = std::max(max_squared, vertex_squared);
-    }
-    error_squared += frame_squared;
-    rmse_sum += std::sqrt(frame_squared / V);
-  }
-  Distortion d;
-  d.rmse_percent = 100.0 * rmse_sum / F / diagonal;
-  d.max_error_percent = 100.0 * std::sqrt(max_squared) / diagonal;
-  d.kg_percent = 100.0 * std::sqrt(error_squared) / std::sqrt(spread_squared);
-  return d;
-}
 
 struct PreparedSequence {
   std::string name;
@@ -206,20 +124,6 @@ struct PreparedSequence {
   double diagonal = 0;              // frame-0 bounding-box diagonal of the original
   Distortion draco_error;           // of the Draco-decoded frame 0 alone
 };
-
-double bbox_diagonal(const float* xyz, uint32_t vertex_count) {
-  double lo[3] = {std::numeric_limits<double>::max(), std::numeric_limits<double>::max(),
-                  std::numeric_limits<double>::max()};
-  double hi[3] = {-lo[0], -lo[1], -lo[2]};
-  for (uint32_t v = 0; v < vertex_count; ++v)
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = std::min(lo[a], double(xyz[v * 3 + a]));
-      hi[a] = std::max(hi[a], double(xyz[v * 3 + a]));
-    }
-  double sum = 0;
-  for (int a = 0; a < 3; ++a) sum += (hi[a] - lo[a]) * (hi[a] - lo[a]);
-  return std::sqrt(sum);
-}
 
 PreparedSequence prepare(const std::string& name, const MeshSequence& source) {
   tdct::gltf::DracoInput draco_input;
@@ -327,13 +231,13 @@ std::vector<RowSpec> row_specs(bool quick) {
   for (double target : {0.2, 0.1, 0.05, 0.02, 0.01, 0.005}) {
     EncoderParams p = tdct::default_preset();
     p.target_rmse_percent = target;
-    rows.push_back({string_printf("default, target %g %%", target), p, 1, Curve::DefaultSweep, true});
+    rows.push_back({format_string("default, target %g %%", target), p, 1, Curve::DefaultSweep, true});
   }
   for (double step : {1.6e-2, 8e-3, 4e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4}) {
     EncoderParams p = tdct::paper_preset();
     p.step_mode = StepMode::Fixed;
     p.step_relative = step;
-    rows.push_back({string_printf("paper, step %g diag", step), p, 1, Curve::PaperFixedSteps, false});
+    rows.push_back({format_string("paper, step %g diag", step), p, 1, Curve::PaperFixedSteps, false});
   }
   return rows;
 }
@@ -392,7 +296,7 @@ RowResult run_row(const PreparedSequence& seq, const RowSpec& spec, bool quick) 
     const double achieved = measure(input, decoded.output, bbox_diagonal(input.frame(0), input.vertex_count))
                                 .rmse_percent;
     if (!(achieved <= spec.params.target_rmse_percent * (1 + 1e-6))) {
-      row.failure = string_printf("rmse %.6f %% exceeds the target %.6f %%", achieved, spec.params.target_rmse_percent);
+      row.failure = format_string("rmse %.6f %% exceeds the target %.6f %%", achieved, spec.params.target_rmse_percent);
       return row;
     }
   }
@@ -437,10 +341,10 @@ void report_rd_comparison(Report& report, const std::vector<RowResult>& rows) {
   auto compare_at = [&](const char* where, double rmse) {
     const std::optional<double> a = bpfv_at(ours, rmse), b = bpfv_at(papers, rmse);
     if (a && b)
-      report.line(string_printf("- at %s (rmse %.4f %%): default %.3f vs paper %.3f bpfv_with_base, ratio %.3f", where,
+      report.line(format_string("- at %s (rmse %.4f %%): default %.3f vs paper %.3f bpfv_with_base, ratio %.3f", where,
                          rmse, *a, *b, *a / *b));
     else
-      report.line(string_printf("- at %s (rmse %.4f %%): outside one of the measured curves", where, rmse));
+      report.line(format_string("- at %s (rmse %.4f %%): outside one of the measured curves", where, rmse));
   };
   report.line("");
   report.line("RD comparison (bpfv_with_base of the default sweep / the paper preset's fixed-step curve at equal "
@@ -457,10 +361,10 @@ void report_sequence(Report& report, const PreparedSequence& seq, const std::vec
   const MeshSequence& s = seq.original;
   const double vertex_frames = double(s.vertex_count) * s.frame_count;
   report.line("");
-  report.line(string_printf("## %s: V = %u (Draco-decoded; %u before Draco), F = %u, %zu triangles", seq.name.c_str(),
+  report.line(format_string("## %s: V = %u (Draco-decoded; %u before Draco), F = %u, %zu triangles", seq.name.c_str(),
                      s.vertex_count, seq.input_vertex_count, s.frame_count, s.triangles.size() / 3));
   report.line("");
-  report.line(string_printf("Draco base mesh (12-bit positions, edgebreaker valence): %llu bytes = %.3f bpfv; its frame-0 "
+  report.line(format_string("Draco base mesh (12-bit positions, edgebreaker valence): %llu bytes = %.3f bpfv; its frame-0 "
                      "vertex rmse %.5f %%, max %.5f %% of the diagonal (%.6g model units).",
                      static_cast<unsigned long long>(seq.draco_bytes), 8.0 * double(seq.draco_bytes) / vertex_frames,
                      seq.draco_error.rmse_percent, seq.draco_error.max_error_percent, seq.diagonal));
@@ -470,10 +374,10 @@ void report_sequence(Report& report, const PreparedSequence& seq, const std::vec
   report.line("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
   for (const RowResult& r : rows) {
     if (!r.ok) {
-      report.line(string_printf("| %s | FAILED: %s | | | | | | | | |", r.spec.label.c_str(), r.failure.c_str()));
+      report.line(format_string("| %s | FAILED: %s | | | | | | | | |", r.spec.label.c_str(), r.failure.c_str()));
       continue;
     }
-    report.line(string_printf("| %s | %.3f | %.3f | %.4f | %.4f | %.4f | %.1f | %u | %.3f | %.1f |", r.spec.label.c_str(),
+    report.line(format_string("| %s | %.3f | %.3f | %.4f | %.4f | %.4f | %.1f | %u | %.3f | %.1f |", r.spec.label.c_str(),
                        r.bpfv_motion, r.bpfv_with_base, r.vs_original.rmse_percent, r.vs_original.max_error_percent,
                        r.vs_original.kg_percent, 100.0 * r.side_share, r.clusters, r.encode_vfps / 1e6,
                        r.decode_vfps / 1e6));
@@ -482,7 +386,7 @@ void report_sequence(Report& report, const PreparedSequence& seq, const std::vec
   for (const RowResult& r : rows)
     if (r.ok) fewest_runs = std::min(fewest_runs, r.decode_runs);
   if (fewest_runs != std::numeric_limits<int>::max())
-    report.line(string_printf("\nEncode: wall time of tdct::encode (rate control included), median of %d run(s) for the "
+    report.line(format_string("\nEncode: wall time of tdct::encode (rate control included), median of %d run(s) for the "
                        "two presets, 1 run for the other rows. Decode: tdct_decode of all frames of the full stream, "
                        "one thread, median of >= %d runs.",
                        rows.front().spec.encode_runs, fewest_runs));
@@ -505,7 +409,7 @@ int main(int argc, char** argv) {
   Report report;
   report.line("# TDCT codec benchmark (tdct_bench_codec" + std::string(options.quick ? " --quick" : "") + ")");
   report.line("");
-  report.line(string_printf("Machine: %u hardware threads (nproc), CPU: %s, load average at start %s. Encoder and "
+  report.line(format_string("Machine: %u hardware threads (nproc), CPU: %s, load average at start %s. Encoder and "
                             "decoder single-threaded.",
                             std::thread::hardware_concurrency(), cpu_model().c_str(), load_average().c_str()));
   report.line("Rates: bpfv over all F frames; bpfv_with_base adds the Draco base mesh. Errors against the original "
@@ -531,7 +435,7 @@ int main(int argc, char** argv) {
   generator.target_vertices = options.generated_vertices;
   generator.frames = options.generated_frames;
   try {
-    sources.emplace_back(string_printf("generated %s (target %u V x %u F, seed %llu)",
+    sources.emplace_back(format_string("generated %s (target %u V x %u F, seed %llu)",
                                 tdct::testgen::kind_name(generator.kind), generator.target_vertices,
                                 generator.frames, static_cast<unsigned long long>(generator.seed)),
                          tdct::testgen::generate(generator));

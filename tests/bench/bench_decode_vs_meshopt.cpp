@@ -46,12 +46,15 @@
 #include "tdct_decoder.h"
 #include "tdct_encoder.h"
 #include "testgen/animation_generator.h"
+#include "bench_common.h"
 
 #ifndef TDCT_BENCH_CORPUS_DIR
 #define TDCT_BENCH_CORPUS_DIR "../shared/corpus"
 #endif
 
 namespace {
+
+using namespace tdct_bench;
 
 using Clock = std::chrono::steady_clock;
 using tdct::MeshSequence;
@@ -111,49 +114,6 @@ Options parse_options(int argc, char** argv) {
   return o;
 }
 
-std::string fmt(const char* f, ...) __attribute__((format(printf, 1, 2)));
-std::string fmt(const char* f, ...) {
-  char buffer[2048];
-  va_list args;
-  va_start(args, f);
-  std::vsnprintf(buffer, sizeof buffer, f, args);
-  va_end(args);
-  return buffer;
-}
-
-class Report {
- public:
-  void line(const std::string& text) {
-    std::cout << text << '\n' << std::flush;
-    text_ += text + '\n';
-  }
-  const std::string& text() const { return text_; }
-
- private:
-  std::string text_;
-};
-
-std::string cpu_model() {
-  std::ifstream cpuinfo("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(cpuinfo, line))
-    if (line.rfind("model name", 0) == 0) return line.substr(line.find_first_not_of(" \t", line.find(':') + 1));
-  return "unknown";
-}
-
-std::string load_average() {
-  std::ifstream in("/proc/loadavg");
-  std::string a, b, c;
-  in >> a >> b >> c;
-  return in ? a + " " + b + " " + c : "unknown";
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
 uint64_t deflated_size(const void* data, size_t size) {
   uLongf bound = compressBound(uLong(size));
   std::vector<Bytef> out(bound);
@@ -163,32 +123,6 @@ uint64_t deflated_size(const void* data, size_t size) {
 
 // ---------------------------------------------------------------------------------------------------------
 // Error (METRICS.md)
-
-struct Distortion {
-  double rmse_percent = 0, max_error_percent = 0, max_coordinate_error = 0;
-};
-
-Distortion measure(const MeshSequence& ref, const std::vector<float>& decoded, double diagonal) {
-  const uint32_t V = ref.vertex_count, F = ref.frame_count;
-  double rmse_sum = 0, max_sq = 0, max_coord = 0;
-  for (uint32_t f = 0; f < F; ++f) {
-    const float* a = ref.frame(f);
-    const float* b = decoded.data() + size_t(f) * V * 3;
-    double frame_sq = 0;
-    for (uint32_t v = 0; v < V; ++v) {
-      double sq = 0;
-      for (int k = 0; k < 3; ++k) {
-        const double e = double(a[v * 3 + k]) - double(b[v * 3 + k]);
-        sq += e * e;
-        max_coord = std::max(max_coord, std::fabs(e));
-      }
-      frame_sq += sq;
-      max_sq = std::max(max_sq, sq);
-    }
-    rmse_sum += std::sqrt(frame_sq / V);
-  }
-  return {100.0 * rmse_sum / F / diagonal, 100.0 * std::sqrt(max_sq) / diagonal, max_coord};
-}
 
 void bbox(const float* xyz, uint32_t V, double lo[3], double hi[3]) {
   for (int k = 0; k < 3; ++k) {
@@ -356,14 +290,14 @@ Result run(const std::string& name, const MeshSequence& s, const Options& o) {
   r.mo_eq_error = measure(s, theirs, r.diagonal);
   if (r.mo_eq.clamped) fail(r, "coarse-grid meshopt deltas outside int16");
   if (!(r.tdct_error.rmse_percent <= params.target_rmse_percent * (1 + 1e-6)))
-    fail(r, fmt("TDCT rmse %.6f %% above its target %.6f %%", r.tdct_error.rmse_percent, params.target_rmse_percent));
+    fail(r, format_string("TDCT rmse %.6f %% above its target %.6f %%", r.tdct_error.rmse_percent, params.target_rmse_percent));
   // Each coordinate: |delta - q * step| <= step / 2, plus float rounding of the delta, the product and the sum.
   float max_abs = 0;
   for (float x : s.positions) max_abs = std::max(max_abs, std::fabs(x));
   const double mo_bound = 0.5 * r.mo.step + 4.0 * std::numeric_limits<float>::epsilon() * (max_abs + 32767.0 * r.mo.step);
-  if (r.mo.clamped) fail(r, fmt("%llu meshopt deltas outside int16", static_cast<unsigned long long>(r.mo.clamped)));
+  if (r.mo.clamped) fail(r, format_string("%llu meshopt deltas outside int16", static_cast<unsigned long long>(r.mo.clamped)));
   if (!(r.mo_error.max_coordinate_error <= mo_bound))
-    fail(r, fmt("meshopt max coordinate error %.3g above step/2 %.3g", r.mo_error.max_coordinate_error, mo_bound));
+    fail(r, format_string("meshopt max coordinate error %.3g above step/2 %.3g", r.mo_error.max_coordinate_error, mo_bound));
   if (!r.ok) return r;
 
   // Timed runs, alternating so that other load on the machine hits both alike.
@@ -396,28 +330,28 @@ void report_results(Report& rep, const std::vector<Result>& results, const Optio
   rep.line("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---|");
   for (const Result& r : results) {
     if (!r.ok) {
-      rep.line(fmt("| %s | %u x %u | FAILED: %s | | | | | | | | |", r.name.c_str(), r.V, r.F, r.failure.c_str()));
+      rep.line(format_string("| %s | %u x %u | FAILED: %s | | | | | | | | |", r.name.c_str(), r.V, r.F, r.failure.c_str()));
       continue;
     }
     const double vf = double(r.V) * r.F;
     const double output = double(r.V) * r.F * 12;
     const double ours = vf / median(r.tdct_seconds), theirs = vf / median(r.mo_seconds),
                  decode_only = vf / median(r.mo_decode_only_seconds);
-    rep.line(fmt("| %s | %u x %u | TDCT (default preset, target 0.05 %%; K = %u, block %u, %u layers) | %llu | %llu | "
+    rep.line(format_string("| %s | %u x %u | TDCT (default preset, target 0.05 %%; K = %u, block %u, %u layers) | %llu | %llu | "
                  "%.3f | %.2f | 1 | %.4f | %.4f | output %.2f MB + scratch %.2f MB = %.2f MB (%.3fx output) |",
                  r.name.c_str(), r.V, r.F, r.clusters, r.block_length, r.layers,
                  static_cast<unsigned long long>(r.tdct_bytes), static_cast<unsigned long long>(r.tdct_deflated),
                  8.0 * double(r.tdct_bytes) / vf, ours / 1e6, r.tdct_error.rmse_percent,
                  r.tdct_error.max_error_percent, output / 1e6, double(r.scratch_bytes) / 1e6,
                  (output + double(r.scratch_bytes)) / 1e6, (output + double(r.scratch_bytes)) / output));
-    rep.line(fmt("| %s | %u x %u | meshopt (int16 deltas, 14-bit grid, stride 8) + dequantize | %llu | %llu | %.3f | "
+    rep.line(format_string("| %s | %u x %u | meshopt (int16 deltas, 14-bit grid, stride 8) + dequantize | %llu | %llu | %.3f | "
                  "%.2f (decode only: %.2f) | **%.4f** | %.4f | %.4f | output %.2f MB + %.3f MB (one frame of int16) |",
                  r.name.c_str(), r.V, r.F, static_cast<unsigned long long>(r.mo.bytes),
                  static_cast<unsigned long long>(r.mo.deflated), 8.0 * double(r.mo.bytes) / vf, theirs / 1e6,
                  decode_only / 1e6, ours / theirs, r.mo_error.rmse_percent, r.mo_error.max_error_percent, output / 1e6,
                  double(r.V) * 8 / 1e6));
     const double eq = vf / median(r.mo_eq_seconds);
-    rep.line(fmt("| %s | %u x %u | meshopt, coarse grid for about our rmse (step %.3g = 0.1 %% diag) + dequantize | "
+    rep.line(format_string("| %s | %u x %u | meshopt, coarse grid for about our rmse (step %.3g = 0.1 %% diag) + dequantize | "
                  "%llu | %llu | %.3f | %.2f | **%.4f** | %.4f | %.4f | as above |",
                  r.name.c_str(), r.V, r.F, double(r.mo_eq.step), static_cast<unsigned long long>(r.mo_eq.bytes),
                  static_cast<unsigned long long>(r.mo_eq.deflated), 8.0 * double(r.mo_eq.bytes) / vf, eq / 1e6,
@@ -428,9 +362,9 @@ void report_results(Report& rep, const std::vector<Result>& results, const Optio
     if (!r.ok) continue;
     auto spread = [](std::vector<double> v) {
       std::sort(v.begin(), v.end());
-      return fmt("min %.3f / median %.3f / max %.3f ms", 1e3 * v.front(), 1e3 * median(v), 1e3 * v.back());
+      return format_string("min %.3f / median %.3f / max %.3f ms", 1e3 * v.front(), 1e3 * median(v), 1e3 * v.back());
     };
-    rep.line(fmt("- %s: diagonal %.6g, meshopt step %.6g model units (%.5f %% of the diagonal); TDCT encode %.1f s; "
+    rep.line(format_string("- %s: diagonal %.6g, meshopt step %.6g model units (%.5f %% of the diagonal); TDCT encode %.1f s; "
                  "%d alternating runs, TDCT %s, meshopt+dequantize %s, meshopt decode only %s, coarse-grid meshopt+dequantize %s; load average %s before, "
                  "%s after.",
                  r.name.c_str(), r.diagonal, double(r.mo.step), 100.0 * r.mo.step / r.diagonal, r.encode_seconds,
@@ -446,7 +380,7 @@ int main(int argc, char** argv) {
   Report rep;
   rep.line(std::string("# TDCT decode vs meshopt (tdct_bench_decode_vs_meshopt") + (o.quick ? " --quick" : "") + ")");
   rep.line("");
-  rep.line(fmt("Machine: %u hardware threads, CPU %s, load average at start %s. Both decoders single-threaded, "
+  rep.line(format_string("Machine: %u hardware threads, CPU %s, load average at start %s. Both decoders single-threaded, "
                "meshoptimizer %d.%d (Debian libmeshoptimizer-dev).",
                std::thread::hardware_concurrency(), cpu_model().c_str(), load_average().c_str(),
                MESHOPTIMIZER_VERSION / 1000, (MESHOPTIMIZER_VERSION % 1000) / 10));
@@ -470,7 +404,7 @@ int main(int argc, char** argv) {
   g.target_vertices = o.vertices;
   g.frames = o.frames;
   try {
-    inputs.emplace_back(fmt("generated %s%s", tdct::testgen::kind_name(g.kind), o.quick ? " (--quick size)" : " (Dance size)"),
+    inputs.emplace_back(format_string("generated %s%s", tdct::testgen::kind_name(g.kind), o.quick ? " (--quick size)" : " (Dance size)"),
                         tdct::testgen::generate(g));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "cannot generate: %s\n", e.what());

@@ -42,6 +42,7 @@
 #include "tdct_decoder.h"
 #include "tdct_encoder.h"
 #include "testgen/animation_generator.h"
+#include "bench_common.h"
 
 #ifndef TDCT_BENCH_CORPUS_DIR
 #define TDCT_BENCH_CORPUS_DIR "../shared/corpus"
@@ -51,6 +52,8 @@
 #endif
 
 namespace {
+
+using namespace tdct_bench;
 
 using Clock = std::chrono::steady_clock;
 using tdct::EncoderParams;
@@ -111,110 +114,8 @@ Options parse_options(int argc, char** argv) {
   return o;
 }
 
-std::string format(const char* fmt, ...) __attribute__((format(printf, 1, 2)));
-std::string format(const char* fmt, ...) {
-  char buffer[2048];
-  va_list args;
-  va_start(args, fmt);
-  std::vsnprintf(buffer, sizeof buffer, fmt, args);
-  va_end(args);
-  return buffer;
-}
-
-class Report {
- public:
-  void line(const std::string& text = "") {
-    std::cout << text << '\n' << std::flush;
-    text_ += text;
-    text_ += '\n';
-  }
-  const std::string& text() const { return text_; }
-
- private:
-  std::string text_;
-};
-
-std::string cpu_model() {
-  std::ifstream cpuinfo("/proc/cpuinfo");
-  std::string line;
-  while (std::getline(cpuinfo, line))
-    if (line.rfind("model name", 0) == 0) {
-      const size_t colon = line.find(':');
-      if (colon != std::string::npos) return line.substr(line.find_first_not_of(' ', colon + 1));
-    }
-  return "unknown";
-}
-
-std::string load_average() {
-  std::ifstream loadavg("/proc/loadavg");
-  std::string one, five, fifteen;
-  loadavg >> one >> five >> fifteen;
-  return loadavg ? one + " " + five + " " + fifteen : "unknown";
-}
-
-double median_of(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  const size_t n = values.size();
-  return n % 2 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
-}
-
 // ---------------------------------------------------------------------------------------------------------
 // Distortion (METRICS.md): frame 0 is exact here, so the reference's frame 0 is also the decoder's base.
-
-struct Distortion {
-  double rmse_percent = 0;       // mean over frames of the per-frame vertex rmse, % of the frame-0 diagonal
-  double max_error_percent = 0;  // largest single vertex error, % of the diagonal
-  double kg_percent = 0;         // Karni & Gotsman
-};
-
-double frame0_diagonal(const MeshSequence& s) {
-  double lo[3], hi[3];
-  for (int a = 0; a < 3; ++a) {
-    lo[a] = std::numeric_limits<double>::infinity();
-    hi[a] = -lo[a];
-  }
-  const float* p = s.frame(0);
-  for (uint32_t v = 0; v < s.vertex_count; ++v)
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = std::min(lo[a], double(p[v * 3 + a]));
-      hi[a] = std::max(hi[a], double(p[v * 3 + a]));
-    }
-  double sum = 0;
-  for (int a = 0; a < 3; ++a) sum += (hi[a] - lo[a]) * (hi[a] - lo[a]);
-  return std::sqrt(sum);
-}
-
-Distortion distortion(const MeshSequence& reference, const std::vector<float>& decoded, double diagonal) {
-  const uint32_t V = reference.vertex_count, F = reference.frame_count;
-  double rmse_sum = 0, max_sq = 0, err_sq = 0, spread_sq = 0;
-  for (uint32_t f = 0; f < F; ++f) {
-    const float* x = reference.frame(f);
-    const float* y = decoded.data() + size_t(f) * V * 3;
-    double centroid[3] = {0, 0, 0};
-    for (uint32_t v = 0; v < V; ++v)
-      for (int a = 0; a < 3; ++a) centroid[a] += x[v * 3 + a];
-    for (double& c : centroid) c /= V;
-    double frame_sq = 0;
-    for (uint32_t v = 0; v < V; ++v) {
-      double e2 = 0;
-      for (int a = 0; a < 3; ++a) {
-        const double e = double(x[v * 3 + a]) - double(y[v * 3 + a]);
-        const double s = double(x[v * 3 + a]) - centroid[a];
-        e2 += e * e;
-        spread_sq += s * s;
-      }
-      frame_sq += e2;
-      max_sq = std::max(max_sq, e2);
-    }
-    err_sq += frame_sq;
-    rmse_sum += std::sqrt(frame_sq / V);
-  }
-  Distortion d;
-  d.rmse_percent = 100.0 * rmse_sum / F / diagonal;
-  d.max_error_percent = 100.0 * std::sqrt(max_sq) / diagonal;
-  d.kg_percent = 100.0 * std::sqrt(err_sq) / std::sqrt(spread_sq);
-  return d;
-}
 
 // ---------------------------------------------------------------------------------------------------------
 // Decoding
@@ -337,7 +238,7 @@ PresetRun run_preset(const MeshSequence& seq, double diagonal, const std::string
       r = single_decoder.decode(single.stream, single.stream.size(), 0);
       if (r != TDCT_OK || single.decoded.empty() || single_decoder.output() != single.decoded[0])
         run.fail("the max_layers = 1 stream does not decode to the encoder's reconstruction");
-      run.single_error = distortion(seq, single_decoder.output(), diagonal);
+      run.single_error = measure(seq, single_decoder.output(), diagonal);
     }
   }
 
@@ -349,7 +250,7 @@ PresetRun run_preset(const MeshSequence& seq, double diagonal, const std::string
     row.end_offset = info.layer_end_offset[j];
     r = decoder.decode(stream, size_t(row.end_offset), 0);
     if (r != TDCT_OK) {
-      run.fail(format("prefix of layers 0..%u (%llu bytes) fails: %s", j,
+      run.fail(format_string("prefix of layers 0..%u (%llu bytes) fails: %s", j,
                       static_cast<unsigned long long>(row.end_offset), tdct_result_string(r)));
       return run;
     }
@@ -362,20 +263,20 @@ PresetRun run_preset(const MeshSequence& seq, double diagonal, const std::string
       if (r != TDCT_OK) break;
     }
     if (r != TDCT_OK || decoder.output() != layer_outputs.back())
-      run.fail(format("max_layers = %u on the full stream differs from the prefix of layers 0..%u", j + 1, j));
-    row.decode_seconds = median_of(seconds);
-    row.error = distortion(seq, layer_outputs.back(), diagonal);
+      run.fail(format_string("max_layers = %u on the full stream differs from the prefix of layers 0..%u", j + 1, j));
+    row.decode_seconds = median(seconds);
+    row.error = measure(seq, layer_outputs.back(), diagonal);
     if (!std::isfinite(row.error.rmse_percent) || !std::isfinite(row.error.kg_percent) ||
         !std::isfinite(row.error.max_error_percent))
-      run.fail(format("layer %u: error is not finite", j));
+      run.fail(format_string("layer %u: error is not finite", j));
     if (j > 0) {
       const LayerRow& prev = run.layers.back();
       row.rmse_rose = rose(prev.error.rmse_percent, row.error.rmse_percent);
       if (row.rmse_rose && strict_rmse)
-        run.fail(format("rmse rises from layer %u (%.9g %%) to layer %u (%.9g %%)", j - 1, prev.error.rmse_percent,
+        run.fail(format_string("rmse rises from layer %u (%.9g %%) to layer %u (%.9g %%)", j - 1, prev.error.rmse_percent,
                         j, row.error.rmse_percent));
       if (rose(prev.error.kg_percent, row.error.kg_percent))
-        run.fail(format("KG rises from layer %u (%.9g %%) to layer %u (%.9g %%)", j - 1, prev.error.kg_percent, j,
+        run.fail(format_string("KG rises from layer %u (%.9g %%) to layer %u (%.9g %%)", j - 1, prev.error.kg_percent, j,
                         row.error.kg_percent));
       row.max_error_rose = rose(prev.error.max_error_percent, row.error.max_error_percent);
     }
@@ -394,22 +295,22 @@ PresetRun run_preset(const MeshSequence& seq, double diagonal, const std::string
     const int info_result = tdct_read_info(stream.data(), size_t(p.bytes), &prefix_info);
     p.layers = info_result == TDCT_OK ? prefix_info.layers_available : 0;
     if (info_result == TDCT_OK && p.layers != expected)
-      run.fail(format("prefix %llu bytes: layers_available %u, the layer table says %u",
+      run.fail(format_string("prefix %llu bytes: layers_available %u, the layer table says %u",
                       static_cast<unsigned long long>(p.bytes), p.layers, expected));
     p.result = decoder.decode(stream, size_t(p.bytes), 0);
     if (expected == 0) {
       if (p.result != TDCT_ERROR_TRUNCATED)
-        run.fail(format("prefix %llu bytes without a complete layer 0: %s, expected truncated",
+        run.fail(format_string("prefix %llu bytes without a complete layer 0: %s, expected truncated",
                         static_cast<unsigned long long>(p.bytes), tdct_result_string(p.result)));
     } else if (p.result != TDCT_OK) {
-      run.fail(format("prefix %llu bytes fails: %s", static_cast<unsigned long long>(p.bytes),
+      run.fail(format_string("prefix %llu bytes fails: %s", static_cast<unsigned long long>(p.bytes),
                       tdct_result_string(p.result)));
     } else {
-      p.rmse_percent = distortion(seq, decoder.output(), diagonal).rmse_percent;
+      p.rmse_percent = measure(seq, decoder.output(), diagonal).rmse_percent;
       p.matches_layer = decoder.output() == layer_outputs[expected - 1] &&
                         p.rmse_percent == run.layers[expected - 1].error.rmse_percent;
       if (!p.matches_layer)
-        run.fail(format("prefix %llu bytes does not decode like layers 0..%u",
+        run.fail(format_string("prefix %llu bytes does not decode like layers 0..%u",
                         static_cast<unsigned long long>(p.bytes), expected - 1));
     }
     run.prefixes.push_back(p);
@@ -432,7 +333,7 @@ std::string svg_escape(const std::string& s) {
 }
 
 std::string tick_label(double value) {
-  std::string s = format("%.10g", value);
+  std::string s = format_string("%.10g", value);
   return s;
 }
 
@@ -455,13 +356,13 @@ std::string svg_plot(const std::string& title, const std::vector<PresetRun>& run
     return top + ph * (d_hi - l) / (d_hi - d_lo);
   };
   std::ostringstream s;
-  s << format("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%.0f\" height=\"%.0f\" viewBox=\"0 0 %.0f %.0f\" "
+  s << format_string("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%.0f\" height=\"%.0f\" viewBox=\"0 0 %.0f %.0f\" "
               "font-family=\"sans-serif\" font-size=\"12\">\n",
               W, H, W, H);
-  s << format("<rect x=\"0\" y=\"0\" width=\"%.0f\" height=\"%.0f\" fill=\"white\"/>\n", W, H);
-  s << format("<text x=\"%.1f\" y=\"22\" text-anchor=\"middle\" font-size=\"14\">%s</text>\n", left + pw / 2,
+  s << format_string("<rect x=\"0\" y=\"0\" width=\"%.0f\" height=\"%.0f\" fill=\"white\"/>\n", W, H);
+  s << format_string("<text x=\"%.1f\" y=\"22\" text-anchor=\"middle\" font-size=\"14\">%s</text>\n", left + pw / 2,
               svg_escape(title).c_str());
-  s << format("<text x=\"%.1f\" y=\"38\" text-anchor=\"middle\" fill=\"#555\">a prefix decodes the complete layers "
+  s << format_string("<text x=\"%.1f\" y=\"38\" text-anchor=\"middle\" fill=\"#555\">a prefix decodes the complete layers "
               "inside it; dots: layer boundaries</text>\n",
               left + pw / 2);
   // Grid and ticks.
@@ -472,27 +373,27 @@ std::string svg_plot(const std::string& title, const std::vector<PresetRun>& run
       if (std::log10(value) > d_hi + 1e-9) break;
       const double y = Y(value);
       const bool major = m == 1;
-      s << format("<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"%s\" stroke-width=\"1\"/>\n",
+      s << format_string("<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"%s\" stroke-width=\"1\"/>\n",
                   left, y, left + pw, y, major ? "#ccc" : "#eee");
-      s << format("<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"black\"/>\n", left - (major ? 6 : 3),
+      s << format_string("<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"black\"/>\n", left - (major ? 6 : 3),
                   y, left, y);
       if (major || (label_minor && (m == 2 || m == 5)))
-        s << format("<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"end\"%s>%s</text>\n", left - 9, y + 4,
+        s << format_string("<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"end\"%s>%s</text>\n", left - 9, y + 4,
                     major ? "" : " fill=\"#666\" font-size=\"10\"", tick_label(value).c_str());
     }
   }
   for (int t = 0; t <= 10; ++t) {
     const double x = X(t / 10.0);
-    s << format("<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#eee\"/>\n", x, top, x, top + ph);
-    s << format("<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"black\"/>\n", x, top + ph, x,
+    s << format_string("<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#eee\"/>\n", x, top, x, top + ph);
+    s << format_string("<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"black\"/>\n", x, top + ph, x,
                 top + ph + 6);
-    s << format("<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">%.1f</text>\n", x, top + ph + 20, t / 10.0);
+    s << format_string("<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">%.1f</text>\n", x, top + ph + 20, t / 10.0);
   }
-  s << format("<rect x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" height=\"%.1f\" fill=\"none\" stroke=\"black\"/>\n", left,
+  s << format_string("<rect x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" height=\"%.1f\" fill=\"none\" stroke=\"black\"/>\n", left,
               top, pw, ph);
-  s << format("<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">fraction of the stream received</text>\n",
+  s << format_string("<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">fraction of the stream received</text>\n",
               left + pw / 2, H - 18);
-  s << format("<text x=\"18\" y=\"%.1f\" text-anchor=\"middle\" transform=\"rotate(-90 18 %.1f)\">rmse, %% of the "
+  s << format_string("<text x=\"18\" y=\"%.1f\" text-anchor=\"middle\" transform=\"rotate(-90 18 %.1f)\">rmse, %% of the "
               "frame-0 bbox diagonal (log)</text>\n",
               top + ph / 2, top + ph / 2);
   // Curves.
@@ -504,21 +405,21 @@ std::string svg_plot(const std::string& title, const std::vector<PresetRun>& run
     std::ostringstream points;
     for (size_t j = 0; j < run.layers.size(); ++j) {
       const double f = double(run.layers[j].end_offset) / double(run.stream_bytes);
-      if (j > 0) points << format("%.2f,%.2f ", X(f), Y(run.layers[j - 1].error.rmse_percent));
-      points << format("%.2f,%.2f ", X(f), Y(run.layers[j].error.rmse_percent));
+      if (j > 0) points << format_string("%.2f,%.2f ", X(f), Y(run.layers[j - 1].error.rmse_percent));
+      points << format_string("%.2f,%.2f ", X(f), Y(run.layers[j].error.rmse_percent));
     }
-    s << format("<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"2\" points=\"%s\"/>\n", colour,
+    s << format_string("<polyline fill=\"none\" stroke=\"%s\" stroke-width=\"2\" points=\"%s\"/>\n", colour,
                 points.str().c_str());
     for (const LayerRow& l : run.layers)
-      s << format("<circle cx=\"%.2f\" cy=\"%.2f\" r=\"3\" fill=\"%s\"/>\n",
+      s << format_string("<circle cx=\"%.2f\" cy=\"%.2f\" r=\"3\" fill=\"%s\"/>\n",
                   X(double(l.end_offset) / double(run.stream_bytes)), Y(l.error.rmse_percent), colour);
     const double ly = top + 10 + 36 * double(i);
-    s << format("<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"%s\" stroke-width=\"2\"/>\n",
+    s << format_string("<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"%s\" stroke-width=\"2\"/>\n",
                 left + pw + 15, ly, left + pw + 40, ly, colour);
-    s << format("<circle cx=\"%.1f\" cy=\"%.1f\" r=\"3\" fill=\"%s\"/>\n", left + pw + 27.5, ly, colour);
-    s << format("<text x=\"%.1f\" y=\"%.1f\">%s preset</text>\n", left + pw + 46, ly + 4,
+    s << format_string("<circle cx=\"%.1f\" cy=\"%.1f\" r=\"3\" fill=\"%s\"/>\n", left + pw + 27.5, ly, colour);
+    s << format_string("<text x=\"%.1f\" y=\"%.1f\">%s preset</text>\n", left + pw + 46, ly + 4,
                 svg_escape(run.label).c_str());
-    s << format("<text x=\"%.1f\" y=\"%.1f\" fill=\"#555\" font-size=\"10\">%zu layers, %llu bytes</text>\n",
+    s << format_string("<text x=\"%.1f\" y=\"%.1f\" fill=\"#555\" font-size=\"10\">%zu layers, %llu bytes</text>\n",
                 left + pw + 46, ly + 18, run.layers.size(), static_cast<unsigned long long>(run.stream_bytes));
   }
   s << "</svg>\n";
@@ -538,10 +439,10 @@ void report_sequence(Report& report, const Sequence& seq, double diagonal, const
   const MeshSequence& m = seq.mesh;
   const double vf = double(m.vertex_count) * m.frame_count;
   report.line();
-  report.line(format("## %s: V = %u, F = %u, frame-0 bbox diagonal %.6g model units", seq.description.c_str(),
+  report.line(format_string("## %s: V = %u, F = %u, frame-0 bbox diagonal %.6g model units", seq.description.c_str(),
                      m.vertex_count, m.frame_count, diagonal));
   for (const PresetRun& run : runs)
-    for (const std::string& f : run.failures) report.line(format("- FAILED (%s): %s", run.label.c_str(), f.c_str()));
+    for (const std::string& f : run.failures) report.line(format_string("- FAILED (%s): %s", run.label.c_str(), f.c_str()));
 
   report.line();
   report.line("Layer boundaries: the prefix holding layers 0..j (bytes = layer_end_offset[j]); bands = DCT bands "
@@ -554,12 +455,12 @@ void report_sequence(Report& report, const Sequence& seq, double diagonal, const
   for (const PresetRun& run : runs)
     for (size_t j = 0; j < run.layers.size(); ++j) {
       const LayerRow& l = run.layers[j];
-      report.line(format("| %s | %zu | %u / %u | %llu | %.1f | %.3f | %.4f%s | %.4f%s | %.4f | %.2f | %.1f |",
+      report.line(format_string("| %s | %zu | %u / %u | %llu | %.1f | %.3f | %.4f%s | %.4f%s | %.4f | %.2f | %.1f |",
                          run.label.c_str(), j, l.bands, run.block_length,
                          static_cast<unsigned long long>(l.end_offset),
                          100.0 * double(l.end_offset) / double(run.stream_bytes), 8.0 * double(l.end_offset) / vf,
                          l.error.rmse_percent,
-                         l.rmse_rose ? format(" (rises, +%.2g rel.)", l.error.rmse_percent /
+                         l.rmse_rose ? format_string(" (rises, +%.2g rel.)", l.error.rmse_percent /
                                                                          run.layers[j - 1].error.rmse_percent - 1)
                                            .c_str()
                                      : "",
@@ -573,13 +474,13 @@ void report_sequence(Report& report, const Sequence& seq, double diagonal, const
   report.line();
   std::string header = "| k/20 |", rule = "|---:|";
   for (const PresetRun& run : runs) {
-    header += format(" %s bytes | layers | rmse %% | check |", run.label.c_str());
+    header += format_string(" %s bytes | layers | rmse %% | check |", run.label.c_str());
     rule += "---:|---:|---:|---|";
   }
   report.line(header);
   report.line(rule);
   for (int k = 0; k < kPrefixCount; ++k) {
-    std::string row = format("| %d |", k + 1);
+    std::string row = format_string("| %d |", k + 1);
     for (const PresetRun& run : runs) {
       if (size_t(k) >= run.prefixes.size()) {
         row += " | | | |";
@@ -587,12 +488,12 @@ void report_sequence(Report& report, const Sequence& seq, double diagonal, const
       }
       const PrefixRow& p = run.prefixes[size_t(k)];
       if (p.layers == 0)
-        row += format(" %llu | 0 | - | %s |", static_cast<unsigned long long>(p.bytes),
+        row += format_string(" %llu | 0 | - | %s |", static_cast<unsigned long long>(p.bytes),
                       p.result == TDCT_ERROR_TRUNCATED ? "truncated (layer 0 incomplete)"
-                                                       : format("FAIL: %s", tdct_result_string(p.result)).c_str());
+                                                       : format_string("FAIL: %s", tdct_result_string(p.result)).c_str());
       else
-        row += format(" %llu | %u | %.4f | %s |", static_cast<unsigned long long>(p.bytes), p.layers, p.rmse_percent,
-                      p.matches_layer ? format("= layer %u", p.layers - 1).c_str() : "FAIL");
+        row += format_string(" %llu | %u | %.4f | %s |", static_cast<unsigned long long>(p.bytes), p.layers, p.rmse_percent,
+                      p.matches_layer ? format_string("= layer %u", p.layers - 1).c_str() : "FAIL");
     }
     report.line(row);
   }
@@ -605,14 +506,14 @@ void report_sequence(Report& report, const Sequence& seq, double diagonal, const
               "overhead % | rmse % layered | rmse % 1 layer | encode s layered / 1 layer |");
   report.line("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
   for (const PresetRun& run : runs) {
-    report.line(format("| %s | %zu | %u%s | %u%s | %.6g%s | %llu | %llu | %lld | %.2f | %.4f | %.4f | %.2f / %.2f |",
+    report.line(format_string("| %s | %zu | %u%s | %u%s | %.6g%s | %llu | %llu | %lld | %.2f | %.4f | %.4f | %.2f / %.2f |",
                        run.label.c_str(), run.layers.size(), run.clusters,
-                       run.clusters == run.single_clusters ? "" : format(" (1 layer: %u)", run.single_clusters).c_str(),
+                       run.clusters == run.single_clusters ? "" : format_string(" (1 layer: %u)", run.single_clusters).c_str(),
                        run.block_length,
                        run.block_length == run.single_block_length
                            ? ""
-                           : format(" (1 layer: %u)", run.single_block_length).c_str(),
-                       run.step, run.step == run.single_step ? "" : format(" (1 layer: %.6g)", run.single_step).c_str(),
+                           : format_string(" (1 layer: %u)", run.single_block_length).c_str(),
+                       run.step, run.step == run.single_step ? "" : format_string(" (1 layer: %.6g)", run.single_step).c_str(),
                        static_cast<unsigned long long>(run.stream_bytes),
                        static_cast<unsigned long long>(run.single_layer_bytes),
                        static_cast<long long>(run.stream_bytes) - static_cast<long long>(run.single_layer_bytes),
@@ -635,11 +536,11 @@ void report_summary(Report& report, const std::vector<Sequence>& sequences,
       if (run.layers.empty()) continue;
       const PrefixRow* half = run.prefixes.size() >= size_t(kPrefixCount / 2) ? &run.prefixes[kPrefixCount / 2 - 1]
                                                                                : nullptr;
-      report.line(format("| %s | %s | %zu | %llu | %.1f | %.4f | %s | %.4f | %.2f |", sequences[i].name.c_str(),
+      report.line(format_string("| %s | %s | %zu | %llu | %.1f | %.4f | %s | %.4f | %.2f |", sequences[i].name.c_str(),
                          run.label.c_str(), run.layers.size(), static_cast<unsigned long long>(run.stream_bytes),
                          100.0 * double(run.layers[0].end_offset) / double(run.stream_bytes),
                          run.layers[0].error.rmse_percent,
-                         half && half->layers ? format("%.4f", half->rmse_percent).c_str() : "-",
+                         half && half->layers ? format_string("%.4f", half->rmse_percent).c_str() : "-",
                          run.layers.back().error.rmse_percent,
                          100.0 * (double(run.stream_bytes) / double(run.single_layer_bytes) - 1)));
     }
@@ -660,7 +561,7 @@ int main(int argc, char** argv) {
   report.line("# Progressive decoding benchmark (tdct_bench_progressive" +
               std::string(options.quick ? " --quick" : "") + ")");
   report.line();
-  report.line(format("Machine: %u hardware threads, CPU: %s, load average at start %s (the machine is shared: "
+  report.line(format_string("Machine: %u hardware threads, CPU: %s, load average at start %s (the machine is shared: "
                      "timings are indicative, rates and errors are exact). Encoder and decoder single-threaded.",
                      std::thread::hardware_concurrency(), cpu_model().c_str(), load_average().c_str()));
   report.line("No Draco base mesh: the motion is encoded against the original frame 0 and the decoder gets it, so "
@@ -708,7 +609,7 @@ int main(int argc, char** argv) {
     gen.frames = g.frames;
     try {
       sequences.push_back({tdct::testgen::kind_name(g.kind),
-                           format("generated %s (target %u V x %u F, seed %llu)", tdct::testgen::kind_name(g.kind),
+                           format_string("generated %s (target %u V x %u F, seed %llu)", tdct::testgen::kind_name(g.kind),
                                   g.vertices, g.frames, static_cast<unsigned long long>(gen.seed)),
                            tdct::testgen::generate(gen)});
     } catch (const std::exception& e) {
@@ -740,7 +641,7 @@ int main(int argc, char** argv) {
         return 1;
       }
       report.line();
-      report.line(format("Plot: [%s](%s)", svg.filename().c_str(), svg.filename().c_str()));
+      report.line(format_string("Plot: [%s](%s)", svg.filename().c_str(), svg.filename().c_str()));
     }
     all_runs.push_back(std::move(runs));
   }
