@@ -16,6 +16,9 @@
 #include "vertex_matching.h"
 
 namespace tdct::compare {
+using scene::SceneEvaluator;
+using scene::PrimitiveInstance;
+using scene::Pose;
 namespace {
 
 namespace fs = std::filesystem;

@@ -9,7 +9,7 @@
 
 #include "gltf/document.h"
 
-namespace tdct::compare {
+namespace tdct::scene {
 
 using Matrix4 = std::array<double, 16>;  // column-major, as glTF stores matrices
 
@@ -98,4 +98,4 @@ class SceneEvaluator {
   std::vector<PrimitiveInstance> instances_;
 };
 
-}  // namespace tdct::compare
+}  // namespace tdct::scene

@@ -6,7 +6,7 @@
 
 #include "gltf/accessor.h"
 
-namespace tdct::compare {
+namespace tdct::scene {
 namespace {
 
 using nlohmann::json;
@@ -361,4 +361,4 @@ std::vector<double> SceneEvaluator::trajectories(const PrimitiveInstance& p, con
   return out;
 }
 
-}  // namespace tdct::compare
+}  // namespace tdct::scene
