@@ -2,7 +2,7 @@
 # Compiled once; the static library (target tdct_decoder) and, optionally, a shared one are made of the same
 # objects.
 include(GNUInstallDirs)
-add_library(tdct_decoder_objects OBJECT tdct_decoder.cpp tdct_header.cpp dct_basis.cpp)
+add_library(tdct_decoder_objects OBJECT tdct_decoder.cpp tdct_header.cpp tdct_tracks.cpp dct_basis.cpp)
 target_compile_options(tdct_decoder_objects PRIVATE ${TDCT_WARNINGS} ${TDCT_FP_FLAGS} -fno-exceptions -fno-rtti)
 set_target_properties(tdct_decoder_objects PROPERTIES POSITION_INDEPENDENT_CODE ON)
 

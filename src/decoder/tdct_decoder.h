@@ -84,6 +84,49 @@ int tdct_decode(const void* stream, size_t stream_size, const tdct_decode_option
 
 const char* tdct_result_string(int result);
 
+/* ---- Keyed animation tracks (stream_type 1) ------------------------------------------------------------------
+ * A keyed-track stream holds animation sampler data: key times (sampler inputs) and key values (sampler outputs:
+ * translation, rotation, scale, weights; CUBICSPLINE outputs with their tangents), each track decoding to the
+ * float32 array of the glTF accessor it replaces (element-major, tightly packed). Tracks are not progressive:
+ * the whole stream is needed, and it carries one CRC-32. */
+
+#define TDCT_STREAM_MESH_MOTION 0
+#define TDCT_STREAM_KEYED_TRACKS 1
+
+enum tdct_track_kind { TDCT_TRACK_TIMES = 0, TDCT_TRACK_VALUES = 1, TDCT_TRACK_QUATERNIONS = 2 };
+
+/* The stream type (TDCT_STREAM_*) of a stream of a version this decoder knows, or a negative tdct_result. */
+int tdct_stream_type(const void* stream, size_t stream_size);
+
+typedef struct tdct_tracks_info {
+  uint32_t version_major;
+  uint32_t version_minor;
+  uint32_t track_count;
+  uint64_t stream_size;  /* bytes of the whole stream (header, records, payload) */
+  uint64_t scratch_size; /* bytes of scratch memory tdct_decode_tracks() needs */
+} tdct_tracks_info;
+
+typedef struct tdct_track_info {
+  uint32_t kind;            /* tdct_track_kind */
+  uint32_t coding;          /* see the spec: times uniform/delta/raw; values constant/DCT */
+  uint32_t groups;          /* 1, or 3 for a CUBICSPLINE output (in-tangent, value, out-tangent per key) */
+  uint32_t component_count; /* floats per element: 1 for times, 4 for rotations, 3, or the morph target count */
+  uint32_t block_length;
+  uint32_t key_count;
+  float step;           /* quantisation step of a DCT-coded track, else 0 */
+  uint64_t value_count; /* floats the track decodes to: key_count * groups * component_count */
+} tdct_track_info;
+
+/* Parses and validates the header and every track record (needs header and records, not the payload). */
+int tdct_read_tracks_info(const void* stream, size_t stream_size, tdct_tracks_info* info);
+/* Describes track `track` (< track_count). */
+int tdct_read_track_info(const void* stream, size_t stream_size, uint32_t track, tdct_track_info* info);
+
+/* Decodes every track: outputs[i] receives track i's value_count floats (output_sizes[i] bytes available).
+ * track_count must equal the stream's. Key times are checked to increase strictly, values to be finite. */
+int tdct_decode_tracks(const void* stream, size_t stream_size, float* const* outputs, const size_t* output_sizes,
+                       uint32_t track_count, void* scratch, size_t scratch_size);
+
 #ifdef __cplusplus
 }
 #endif

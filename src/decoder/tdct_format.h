@@ -12,7 +12,7 @@ constexpr uint8_t kVersionMinor = 0;
 
 enum StreamType : uint8_t {
   kStreamMeshMotion = 0,  // vertex attribute sequences over a fixed connectivity
-  // 1 is reserved for keyed animation tracks.
+  kStreamKeyedTracks = 1, // animation sampler key times and values (tdct_track_format.h)
 };
 
 enum ChannelType : uint8_t { kChannelPosition = 0, kChannelNormal = 1, kChannelTangent = 2 };

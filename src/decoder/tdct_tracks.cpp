@@ -1,0 +1,346 @@
+// The keyed-track stream decoder (stream_type 1) behind the tdct_*tracks* functions of tdct_decoder.h.
+#include <cstring>
+#include <new>
+
+#include "crc32.h"
+#include "dct_basis.h"
+#include "tdct_decoder.h"
+#include "tdct_track_format.h"
+
+namespace tdct {
+namespace {
+
+using format::TrackHeader;
+
+uint16_t read_u16(const uint8_t* p) { return uint16_t(p[0] | (p[1] << 8)); }
+uint32_t read_u32(const uint8_t* p) {
+  return uint32_t(p[0]) | (uint32_t(p[1]) << 8) | (uint32_t(p[2]) << 16) | (uint32_t(p[3]) << 24);
+}
+float float_of_bits(uint32_t bits) {
+  float f;
+  std::memcpy(&f, &bits, 4);
+  return f;
+}
+bool is_finite(float f) { return f - f == 0.0f; }
+
+void put_u16(uint8_t*& p, uint32_t v) {
+  *p++ = uint8_t(v);
+  *p++ = uint8_t(v >> 8);
+}
+void put_u32(uint8_t*& p, uint32_t v) {
+  for (int i = 0; i < 4; ++i) *p++ = uint8_t(v >> (8 * i));
+}
+
+// Validates one record against the format's rules and limits.
+int parse_record(const uint8_t* r, TrackHeader::Track& t) {
+  t.kind = r[0];
+  t.coding = r[1];
+  t.groups = r[2];
+  if (r[3] != 0) return TDCT_ERROR_CORRUPT;
+  t.component_count = read_u16(r + 4);
+  t.block_length = read_u16(r + 6);
+  t.key_count = read_u32(r + 8);
+  t.step = float_of_bits(read_u32(r + 12));
+  if (t.key_count == 0 || t.key_count > format::kMaxTrackKeys) return TDCT_ERROR_CORRUPT;
+  if (t.kind == format::kTrackTimes) {
+    if (t.coding > format::kTimesRaw || t.groups != 1 || t.component_count != 1 || t.block_length != 0 ||
+        t.step != 0.0f)
+      return TDCT_ERROR_CORRUPT;
+    return TDCT_OK;
+  }
+  if (t.kind != format::kTrackValues && t.kind != format::kTrackQuaternions) return TDCT_ERROR_UNSUPPORTED;
+  if (t.groups != 1 && t.groups != 3) return TDCT_ERROR_CORRUPT;
+  if (t.component_count == 0 || t.component_count > format::kMaxTrackComponents) return TDCT_ERROR_CORRUPT;
+  if (t.kind == format::kTrackQuaternions && t.component_count != 4) return TDCT_ERROR_CORRUPT;
+  if (t.coding == format::kValuesConstant) {
+    if (t.block_length != 0 || t.step != 0.0f) return TDCT_ERROR_CORRUPT;
+  } else if (t.coding == format::kValuesDct) {
+    if (t.block_length == 0 || t.block_length > format::kMaxTrackBlockLength) return TDCT_ERROR_CORRUPT;
+    if (!(t.step > 0.0f) || !is_finite(t.step)) return TDCT_ERROR_CORRUPT;
+  } else {
+    return TDCT_ERROR_CORRUPT;
+  }
+  return TDCT_OK;
+}
+
+constexpr uint64_t kAlign = 64;
+uint64_t align_up(uint64_t x) { return (x + kAlign - 1) & ~(kAlign - 1); }
+
+// Scratch: the models, one sequence's coefficients and block counts, and the largest block's basis.
+struct TrackScratch {
+  uint64_t models, coefficients, ac_counts, basis, total;
+  TrackScratch(uint64_t max_keys, uint64_t max_block) {
+    uint64_t at = 0;
+    models = at;
+    at = align_up(at + sizeof(TrackModels));
+    coefficients = at;
+    at = align_up(at + max_keys * sizeof(int32_t));
+    ac_counts = at;
+    at = align_up(at + max_keys * sizeof(uint16_t));
+    basis = at;
+    at = align_up(at + max_block * max_block * sizeof(float));
+    total = at + kAlign;
+  }
+};
+
+// Reads every record; fills the largest sequence and block sizes. Returns a tdct_result code.
+int scan_records(const uint8_t* p, size_t size, const TrackHeader& h, uint64_t* max_keys, uint64_t* max_block) {
+  uint64_t values = 0;
+  *max_keys = 1;
+  *max_block = 1;
+  for (uint32_t i = 0; i < h.track_count; ++i) {
+    TrackHeader::Track t;
+    const uint64_t at = format::kTrackHeaderBytes + uint64_t(i) * format::kTrackRecordBytes;
+    if (at + format::kTrackRecordBytes > size) return TDCT_ERROR_TRUNCATED;
+    int r = parse_record(p + at, t);
+    if (r != TDCT_OK) return r;
+    values += t.value_count();
+    if (values > format::kMaxTrackValues) return TDCT_ERROR_LIMITS;
+    if (t.key_count > *max_keys) *max_keys = t.key_count;
+    if (t.block_length > *max_block) *max_block = t.block_length;
+  }
+  return TDCT_OK;
+}
+
+int parse_fixed_header(const uint8_t* p, size_t size, TrackHeader& h) {
+  if (!p) return TDCT_ERROR_INVALID_ARGUMENT;
+  if (size < 8) return TDCT_ERROR_TRUNCATED;
+  if (std::memcmp(p, format::kMagic, 4) != 0) return TDCT_ERROR_UNSUPPORTED;
+  h.version_major = p[4];
+  h.version_minor = p[5];
+  if (h.version_major != format::kVersionMajor || p[6] != format::kStreamKeyedTracks) return TDCT_ERROR_UNSUPPORTED;
+  if (p[7] != 0) return TDCT_ERROR_UNSUPPORTED;
+  if (size < format::kTrackHeaderBytes) return TDCT_ERROR_TRUNCATED;
+  h.track_count = read_u32(p + 8);
+  h.payload_size = read_u32(p + 12);
+  h.payload_crc32 = read_u32(p + 16);
+  if (read_u32(p + 20) != 0) return TDCT_ERROR_CORRUPT;
+  if (h.track_count == 0) return TDCT_ERROR_CORRUPT;
+  if (h.track_count > format::kMaxTracks) return TDCT_ERROR_LIMITS;
+  return TDCT_OK;
+}
+
+class TrackDecoder {
+ public:
+  TrackDecoder(const uint8_t* payload, size_t size, uint8_t* scratch, const TrackScratch& layout)
+      : rc_(payload, size), io_{rc_},
+        models_(new (scratch + layout.models) TrackModels()),
+        q_(reinterpret_cast<int32_t*>(scratch + layout.coefficients)),
+        ac_counts_(reinterpret_cast<uint16_t*>(scratch + layout.ac_counts)),
+        basis_(reinterpret_cast<float*>(scratch + layout.basis)) {}
+
+  int decode(const TrackHeader::Track& t, float* out) {
+    if (t.kind == format::kTrackTimes) return decode_times(t, out);
+    const uint32_t width = uint32_t(t.groups) * t.component_count;  // floats per key
+    if (t.coding == format::kValuesConstant) {
+      for (uint32_t j = 0; j < width; ++j) {
+        float v = float_of_bits(io_.direct(0, 32));
+        if (!is_finite(v)) return TDCT_ERROR_CORRUPT;
+        for (uint32_t k = 0; k < t.key_count; ++k) out[size_t(k) * width + j] = v;
+      }
+      return check_end();
+    }
+    TrackModels::Coefficients& m = models_->coefficients[t.kind == format::kTrackQuaternions ? 1 : 0];
+    for (uint32_t g = 0; g < t.groups; ++g) {
+      for (uint32_t c = 0; c < t.component_count; ++c) {
+        code_track_sequence(io_, m, t.key_count, t.block_length, q_, ac_counts_);
+        if (io_.failed || rc_.overrun()) return TDCT_ERROR_CORRUPT;
+        float* sequence = out + size_t(g) * t.component_count + c;
+        for (uint32_t start = 0, block = 0; start < t.key_count; start += t.block_length, ++block) {
+          const uint32_t n = t.key_count - start < t.block_length ? t.key_count - start : t.block_length;
+          if (n != basis_length_) {
+            dct_basis(n, n, basis_);
+            basis_length_ = n;
+          }
+          reconstruct_track_block(q_ + start, n, ac_counts_[block], t.step, basis_, sequence + size_t(start) * width,
+                                  width);
+        }
+      }
+    }
+    if (t.kind == format::kTrackQuaternions) {
+      const uint32_t value_group = t.groups == 3 ? 1 : 0;  // CUBICSPLINE tangents are not unit quaternions
+      for (uint32_t k = 0; k < t.key_count; ++k) renormalise_quaternion(out + size_t(k) * width + value_group * 4);
+    }
+    for (uint64_t i = 0; i < t.value_count(); ++i)
+      if (!is_finite(out[i])) return TDCT_ERROR_CORRUPT;
+    return check_end();
+  }
+
+ private:
+  int decode_times(const TrackHeader::Track& t, float* out) {
+    if (t.coding == format::kTimesUniform) {
+      const float start = float_of_bits(io_.direct(0, 32));
+      const float interval = float_of_bits(io_.direct(0, 32));
+      for (uint32_t k = 0; k < t.key_count; ++k) out[k] = start + float(k) * interval;
+    } else if (t.coding == format::kTimesDelta) {
+      uint32_t key = io_.direct(0, 32);
+      out[0] = float_of_bits(float_from_order_key(key));
+      int64_t delta = 0;
+      for (uint32_t k = 1; k < t.key_count; ++k) {
+        if (k == 1) {
+          uint32_t first = 0;
+          code_uint(io_, models_->first_delta, first);
+          delta = int64_t(first) + 1;
+        } else {
+          int32_t change = 0;
+          code_signed(io_, models_->delta_step, change);
+          delta += change;
+        }
+        if (io_.failed || delta < 1 || int64_t(key) + delta > int64_t(0xFFFFFFFFu)) return TDCT_ERROR_CORRUPT;
+        key = uint32_t(key + delta);
+        out[k] = float_of_bits(float_from_order_key(key));
+      }
+    } else {
+      for (uint32_t k = 0; k < t.key_count; ++k) out[k] = float_of_bits(io_.direct(0, 32));
+    }
+    for (uint32_t k = 0; k < t.key_count; ++k) {
+      if (!is_finite(out[k])) return TDCT_ERROR_CORRUPT;
+      if (k > 0 && !(out[k] > out[k - 1])) return TDCT_ERROR_CORRUPT;  // glTF inputs strictly increase
+    }
+    return check_end();
+  }
+  int check_end() { return io_.failed || rc_.overrun() ? TDCT_ERROR_CORRUPT : TDCT_OK; }
+
+  RangeDecoder rc_;
+  DecodeIO io_;
+  TrackModels* models_;
+  int32_t* q_;
+  uint16_t* ac_counts_;
+  float* basis_;
+  uint32_t basis_length_ = 0;
+};
+
+}  // namespace
+
+int parse_track_header(const uint8_t* p, size_t size, TrackHeader& h, TrackHeader::Track* tracks) {
+  int r = parse_fixed_header(p, size, h);
+  if (r != TDCT_OK || !tracks) return r;
+  uint64_t max_keys, max_block;
+  r = scan_records(p, size, h, &max_keys, &max_block);
+  if (r != TDCT_OK) return r;
+  for (uint32_t i = 0; i < h.track_count; ++i)
+    parse_record(p + format::kTrackHeaderBytes + size_t(i) * format::kTrackRecordBytes, tracks[i]);
+  return TDCT_OK;
+}
+
+void write_track_header(const TrackHeader& h, const TrackHeader::Track* tracks, uint8_t* out) {
+  uint8_t* p = out;
+  std::memcpy(p, format::kMagic, 4);
+  p += 4;
+  *p++ = h.version_major;
+  *p++ = h.version_minor;
+  *p++ = format::kStreamKeyedTracks;
+  *p++ = 0;
+  put_u32(p, h.track_count);
+  put_u32(p, h.payload_size);
+  put_u32(p, h.payload_crc32);
+  put_u32(p, 0);
+  for (uint32_t i = 0; i < h.track_count; ++i) {
+    const TrackHeader::Track& t = tracks[i];
+    *p++ = t.kind;
+    *p++ = t.coding;
+    *p++ = t.groups;
+    *p++ = 0;
+    put_u16(p, t.component_count);
+    put_u16(p, t.block_length);
+    put_u32(p, t.key_count);
+    uint32_t bits;
+    std::memcpy(&bits, &t.step, 4);
+    put_u32(p, bits);
+  }
+}
+
+}  // namespace tdct
+
+using tdct::format::TrackHeader;
+
+extern "C" {
+
+int tdct_stream_type(const void* stream, size_t stream_size) {
+  const uint8_t* p = static_cast<const uint8_t*>(stream);
+  if (!p) return TDCT_ERROR_INVALID_ARGUMENT;
+  if (stream_size < 8) return TDCT_ERROR_TRUNCATED;
+  if (std::memcmp(p, tdct::format::kMagic, 4) != 0 || p[4] != tdct::format::kVersionMajor)
+    return TDCT_ERROR_UNSUPPORTED;
+  if (p[6] != tdct::format::kStreamMeshMotion && p[6] != tdct::format::kStreamKeyedTracks)
+    return TDCT_ERROR_UNSUPPORTED;
+  return p[6];
+}
+
+int tdct_read_tracks_info(const void* stream, size_t stream_size, tdct_tracks_info* info) {
+  if (!info) return TDCT_ERROR_INVALID_ARGUMENT;
+  std::memset(info, 0, sizeof(*info));
+  const uint8_t* p = static_cast<const uint8_t*>(stream);
+  TrackHeader h;
+  int r = tdct::parse_fixed_header(p, stream_size, h);
+  if (r != TDCT_OK) return r;
+  uint64_t max_keys, max_block;
+  r = tdct::scan_records(p, stream_size, h, &max_keys, &max_block);
+  if (r != TDCT_OK) return r;
+  info->version_major = h.version_major;
+  info->version_minor = h.version_minor;
+  info->track_count = h.track_count;
+  info->stream_size = h.payload_offset() + h.payload_size;
+  info->scratch_size = tdct::TrackScratch(max_keys, max_block).total;
+  return TDCT_OK;
+}
+
+int tdct_read_track_info(const void* stream, size_t stream_size, uint32_t track, tdct_track_info* info) {
+  if (!info) return TDCT_ERROR_INVALID_ARGUMENT;
+  std::memset(info, 0, sizeof(*info));
+  const uint8_t* p = static_cast<const uint8_t*>(stream);
+  TrackHeader h;
+  int r = tdct::parse_fixed_header(p, stream_size, h);
+  if (r != TDCT_OK) return r;
+  if (track >= h.track_count) return TDCT_ERROR_INVALID_ARGUMENT;
+  const uint64_t at = tdct::format::kTrackHeaderBytes + uint64_t(track) * tdct::format::kTrackRecordBytes;
+  if (at + tdct::format::kTrackRecordBytes > stream_size) return TDCT_ERROR_TRUNCATED;
+  TrackHeader::Track t;
+  r = tdct::parse_record(p + at, t);
+  if (r != TDCT_OK) return r;
+  info->kind = t.kind;
+  info->coding = t.coding;
+  info->groups = t.groups;
+  info->component_count = t.component_count;
+  info->block_length = t.block_length;
+  info->key_count = t.key_count;
+  info->step = t.step;
+  info->value_count = t.value_count();
+  return TDCT_OK;
+}
+
+int tdct_decode_tracks(const void* stream, size_t stream_size, float* const* outputs, const size_t* output_sizes,
+                       uint32_t track_count, void* scratch, size_t scratch_size) {
+  const uint8_t* p = static_cast<const uint8_t*>(stream);
+  if (!outputs || !output_sizes || !scratch) return TDCT_ERROR_INVALID_ARGUMENT;
+  TrackHeader h;
+  int r = tdct::parse_fixed_header(p, stream_size, h);
+  if (r != TDCT_OK) return r;
+  if (track_count != h.track_count) return TDCT_ERROR_INVALID_ARGUMENT;
+  uint64_t max_keys, max_block;
+  r = tdct::scan_records(p, stream_size, h, &max_keys, &max_block);
+  if (r != TDCT_OK) return r;
+  const tdct::TrackScratch layout(max_keys, max_block);
+  if (scratch_size < layout.total) return TDCT_ERROR_BUFFER_TOO_SMALL;
+  for (uint32_t i = 0; i < h.track_count; ++i) {
+    TrackHeader::Track t;
+    tdct::parse_record(p + tdct::format::kTrackHeaderBytes + size_t(i) * tdct::format::kTrackRecordBytes, t);
+    if (!outputs[i]) return TDCT_ERROR_INVALID_ARGUMENT;
+    if (output_sizes[i] / sizeof(float) < t.value_count()) return TDCT_ERROR_BUFFER_TOO_SMALL;
+  }
+  const uint64_t payload = h.payload_offset();
+  if (payload + h.payload_size > stream_size) return TDCT_ERROR_TRUNCATED;
+  if (tdct::crc32(p + payload, h.payload_size) != h.payload_crc32) return TDCT_ERROR_CORRUPT;
+  uint8_t* aligned = reinterpret_cast<uint8_t*>(
+      (reinterpret_cast<uintptr_t>(scratch) + tdct::kAlign - 1) & ~uintptr_t(tdct::kAlign - 1));
+  tdct::TrackDecoder decoder(p + payload, h.payload_size, aligned, layout);
+  for (uint32_t i = 0; i < h.track_count; ++i) {
+    TrackHeader::Track t;
+    tdct::parse_record(p + tdct::format::kTrackHeaderBytes + size_t(i) * tdct::format::kTrackRecordBytes, t);
+    r = decoder.decode(t, outputs[i]);
+    if (r != TDCT_OK) return r;
+  }
+  return TDCT_OK;
+}
+
+}  // extern "C"

@@ -1,0 +1,310 @@
+#include "track_encoder.h"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+
+#include "crc32.h"
+#include "dct_basis.h"
+#include "range_coder.h"
+#include "tdct_decoder.h"
+
+namespace tdct {
+namespace {
+
+using format::TrackHeader;
+
+uint32_t bits_of(float f) {
+  uint32_t b;
+  std::memcpy(&b, &f, 4);
+  return b;
+}
+
+// The coding decided for one track, with the integers it codes.
+struct TrackPlan {
+  TrackHeader::Track record;
+  float uniform_start = 0, uniform_interval = 0;
+  std::vector<uint32_t> raw_bits;            // kTimesRaw, kValuesConstant
+  std::vector<std::vector<int32_t>> coefficients;  // kValuesDct: per (group, component), block after block
+};
+
+void validate(const TrackInput& t, size_t index) {
+  const std::string where = "track " + std::to_string(index) + ": ";
+  if (t.groups != 1 && t.groups != 3) throw std::invalid_argument(where + "groups must be 1 or 3");
+  if (t.components == 0 || t.components > format::kMaxTrackComponents)
+    throw std::invalid_argument(where + "component count out of range");
+  if (t.kind == format::kTrackTimes && (t.groups != 1 || t.components != 1))
+    throw std::invalid_argument(where + "key times are scalars");
+  if (t.kind == format::kTrackQuaternions && t.components != 4)
+    throw std::invalid_argument(where + "rotations have 4 components");
+  if (t.values.empty() || t.values.size() % (size_t(t.groups) * t.components) != 0)
+    throw std::invalid_argument(where + "value count is not a multiple of groups * components");
+  if (t.key_count() > format::kMaxTrackKeys) throw std::invalid_argument(where + "too many keys");
+  for (size_t i = 0; i < t.values.size(); ++i) {
+    if (!std::isfinite(t.values[i])) throw std::invalid_argument(where + "value is not finite");
+    if (t.kind == format::kTrackTimes && i > 0 && !(t.values[i] > t.values[i - 1]))
+      throw std::invalid_argument(where + "key times do not increase strictly");
+  }
+  if (t.kind != format::kTrackTimes && !(t.step > 0.0f && std::isfinite(t.step)))
+    throw std::invalid_argument(where + "quantisation step must be positive");
+}
+
+TrackPlan plan_times(const TrackInput& t) {
+  TrackPlan plan;
+  plan.record.kind = format::kTrackTimes;
+  plan.record.groups = 1;
+  plan.record.component_count = 1;
+  plan.record.key_count = t.key_count();
+  const std::vector<float>& v = t.values;
+  const uint32_t n = t.key_count();
+  // Uniform when start + i * interval (the decoder's float32 arithmetic) reproduces every time to within
+  // 1e-4 of the interval: exporters accumulate rounding, which is far below a frame and invisible.
+  const float start = v[0];
+  const float interval = n > 1 ? float((double(v[n - 1]) - double(v[0])) / double(n - 1)) : 0.0f;
+  bool uniform = n == 1 || interval > 0.0f;
+  for (uint32_t i = 0; i < n && uniform; ++i) {
+    const float r = start + float(i) * interval;
+    const float previous = i > 0 ? start + float(i - 1) * interval : 0.0f;
+    if (std::fabs(double(r) - double(v[i])) > 1e-4 * double(interval) || (i > 0 && !(r > previous))) uniform = false;
+  }
+  if (uniform) {
+    plan.record.coding = format::kTimesUniform;
+    plan.uniform_start = start;
+    plan.uniform_interval = interval;
+    return plan;
+  }
+  // Lossless: differences of order keys, with the change of difference coded from key 2 on.
+  bool delta_fits = true;
+  int64_t previous_delta = 0;
+  for (uint32_t i = 1; i < n && delta_fits; ++i) {
+    const int64_t delta =
+        int64_t(float_order_key(bits_of(v[i]))) - int64_t(float_order_key(bits_of(v[i - 1])));
+    if (i == 1)
+      delta_fits = delta - 1 < int64_t(format::kMaxQuantized);
+    else
+      delta_fits = std::llabs(delta - previous_delta) <= format::kMaxQuantized;
+    previous_delta = delta;
+  }
+  plan.record.coding = delta_fits ? format::kTimesDelta : format::kTimesRaw;
+  for (float f : v) plan.raw_bits.push_back(bits_of(f));
+  return plan;
+}
+
+template <class IO>
+void code_times(IO& io, TrackModels& models, const TrackPlan& plan) {
+  const uint32_t n = plan.record.key_count;
+  if (plan.record.coding == format::kTimesUniform) {
+    io.direct(bits_of(plan.uniform_start), 32);
+    io.direct(bits_of(plan.uniform_interval), 32);
+  } else if (plan.record.coding == format::kTimesDelta) {
+    io.direct(float_order_key(plan.raw_bits[0]), 32);
+    int64_t previous_delta = 0;
+    for (uint32_t i = 1; i < n; ++i) {
+      const int64_t delta = int64_t(float_order_key(plan.raw_bits[i])) - int64_t(float_order_key(plan.raw_bits[i - 1]));
+      if (i == 1) {
+        uint32_t first = uint32_t(delta - 1);
+        code_uint(io, models.first_delta, first);
+      } else {
+        int32_t change = int32_t(delta - previous_delta);
+        code_signed(io, models.delta_step, change);
+      }
+      previous_delta = delta;
+    }
+  } else {
+    for (uint32_t b : plan.raw_bits) io.direct(b, 32);
+  }
+}
+
+// Forward orthonormal DCT-II of each block (double precision, on the decoder's float basis) and rounding to
+// the nearest multiple of the step.
+std::vector<int32_t> quantise_sequence(const TrackInput& t, uint32_t group, uint32_t component, uint32_t block_length) {
+  const uint32_t keys = t.key_count(), width = t.groups * t.components;
+  std::vector<int32_t> q(keys);
+  std::vector<float> basis;
+  uint32_t basis_length = 0;
+  for (uint32_t start = 0; start < keys; start += block_length) {
+    const uint32_t n = std::min(block_length, keys - start);
+    if (n != basis_length) {
+      basis.resize(size_t(n) * n);
+      dct_basis(n, n, basis.data());
+      basis_length = n;
+    }
+    for (uint32_t band = 0; band < n; ++band) {
+      double c = 0;
+      for (uint32_t f = 0; f < n; ++f)
+        c += double(basis[size_t(f) * n + band]) * double(t.values[size_t(start + f) * width + group * t.components + component]);
+      const double scaled = std::round(c / double(t.step));
+      if (std::fabs(scaled) > double(format::kMaxQuantized))
+        throw std::invalid_argument("track quantisation step too small for its values");
+      q[start + band] = int32_t(scaled);
+    }
+  }
+  return q;
+}
+
+template <class IO>
+void code_values(IO& io, TrackModels& models, const TrackPlan& plan) {
+  if (plan.record.coding == format::kValuesConstant) {
+    for (uint32_t b : plan.raw_bits) io.direct(b, 32);
+    return;
+  }
+  TrackModels::Coefficients& m = models.coefficients[plan.record.kind == format::kTrackQuaternions ? 1 : 0];
+  std::vector<uint16_t> ac_counts(plan.record.key_count);
+  for (const std::vector<int32_t>& sequence : plan.coefficients) {
+    std::vector<int32_t> q = sequence;  // the syntax takes a mutable row (it writes when decoding)
+    code_track_sequence(io, m, plan.record.key_count, plan.record.block_length, q.data(), ac_counts.data());
+  }
+}
+
+template <class Fn>
+uint64_t bytes_alone(Fn code) {
+  std::vector<uint8_t> bytes;
+  RangeEncoder rc(&bytes);
+  EncodeIO io{rc};
+  auto models = std::make_unique<TrackModels>();
+  code(io, *models);
+  rc.finish();
+  return bytes.size();
+}
+
+TrackPlan plan_values(const TrackInput& t) {
+  TrackPlan plan;
+  plan.record.kind = t.kind;
+  plan.record.groups = uint8_t(t.groups);
+  plan.record.component_count = t.components;
+  plan.record.key_count = t.key_count();
+  const uint32_t keys = t.key_count(), width = t.groups * t.components;
+  // Constant when one value per (group, component) is within step / 2 of every key: the first key's value for
+  // rotations (it is a unit quaternion), the mid-range otherwise.
+  bool constant = true;
+  std::vector<float> value(width);
+  for (uint32_t j = 0; j < width && constant; ++j) {
+    double lo = t.values[j], hi = t.values[j];
+    for (uint32_t k = 1; k < keys; ++k) {
+      lo = std::min(lo, double(t.values[size_t(k) * width + j]));
+      hi = std::max(hi, double(t.values[size_t(k) * width + j]));
+    }
+    value[j] = t.kind == format::kTrackQuaternions ? t.values[j] : float(0.5 * (lo + hi));
+    for (uint32_t k = 0; k < keys && constant; ++k)
+      constant = std::fabs(double(t.values[size_t(k) * width + j]) - double(value[j])) <= 0.5 * double(t.step);
+  }
+  if (constant) {
+    plan.record.coding = format::kValuesConstant;
+    for (float f : value) plan.raw_bits.push_back(bits_of(f));
+    return plan;
+  }
+  plan.record.coding = format::kValuesDct;
+  plan.record.step = t.step;
+  // The block length that gives the fewest bytes: short blocks follow sharp changes (STEP tracks, cuts),
+  // long ones concentrate smooth motion in a few bands.
+  uint64_t best = UINT64_MAX;
+  for (uint32_t length : {4u, 8u, 16u, 32u, 64u, 128u, 256u, keys}) {
+    if (length > keys && length != keys) continue;
+    if (length > format::kMaxTrackBlockLength) continue;
+    TrackPlan candidate = plan;
+    candidate.record.block_length = length;
+    for (uint32_t g = 0; g < t.groups; ++g)
+      for (uint32_t c = 0; c < t.components; ++c) candidate.coefficients.push_back(quantise_sequence(t, g, c, length));
+    const uint64_t bytes = bytes_alone([&](EncodeIO& io, TrackModels& m) { code_values(io, m, candidate); });
+    if (bytes < best) {
+      best = bytes;
+      plan.record.block_length = length;
+      plan.coefficients = std::move(candidate.coefficients);
+    }
+  }
+  return plan;
+}
+
+TrackPlan plan_track(const TrackInput& t) { return t.kind == format::kTrackTimes ? plan_times(t) : plan_values(t); }
+
+template <class IO>
+void code_plan(IO& io, TrackModels& models, const TrackPlan& plan) {
+  if (plan.record.kind == format::kTrackTimes)
+    code_times(io, models, plan);
+  else
+    code_values(io, models, plan);
+}
+
+std::vector<uint8_t> write_stream(const std::vector<TrackPlan>& plans, std::vector<uint64_t>* track_bits) {
+  std::vector<uint8_t> payload;
+  RangeEncoder rc(&payload);
+  EncodeIO io{rc};
+  auto models = std::make_unique<TrackModels>();
+  for (const TrackPlan& plan : plans) {
+    code_plan(io, *models, plan);
+    if (track_bits)
+      track_bits->push_back(8 * bytes_alone([&](EncodeIO& alone, TrackModels& m) { code_plan(alone, m, plan); }));
+  }
+  rc.finish();
+  TrackHeader h;
+  h.track_count = uint32_t(plans.size());
+  h.payload_size = uint32_t(payload.size());
+  h.payload_crc32 = crc32(payload.data(), payload.size());
+  std::vector<TrackHeader::Track> records;
+  for (const TrackPlan& p : plans) records.push_back(p.record);
+  std::vector<uint8_t> stream(h.payload_offset());
+  write_track_header(h, records.data(), stream.data());
+  stream.insert(stream.end(), payload.begin(), payload.end());
+  return stream;
+}
+
+std::vector<std::vector<float>> decode_stream(const std::vector<uint8_t>& stream) {
+  tdct_tracks_info info;
+  int r = tdct_read_tracks_info(stream.data(), stream.size(), &info);
+  std::vector<std::vector<float>> decoded(info.track_count);
+  std::vector<float*> outputs;
+  std::vector<size_t> sizes;
+  for (uint32_t i = 0; i < info.track_count && r == TDCT_OK; ++i) {
+    tdct_track_info t;
+    r = tdct_read_track_info(stream.data(), stream.size(), i, &t);
+    decoded[i].resize(t.value_count);
+    outputs.push_back(decoded[i].data());
+    sizes.push_back(decoded[i].size() * sizeof(float));
+  }
+  std::vector<uint8_t> scratch(info.scratch_size);
+  if (r == TDCT_OK)
+    r = tdct_decode_tracks(stream.data(), stream.size(), outputs.data(), sizes.data(), info.track_count, scratch.data(),
+                           scratch.size());
+  if (r != TDCT_OK)
+    throw std::logic_error(std::string("track encoder wrote a stream its decoder rejects: ") + tdct_result_string(r));
+  return decoded;
+}
+
+}  // namespace
+
+EncodedTracks encode_tracks(const std::vector<TrackInput>& tracks) {
+  if (tracks.empty() || tracks.size() > format::kMaxTracks) throw std::invalid_argument("track count out of range");
+  uint64_t values = 0;
+  std::vector<TrackPlan> plans;
+  for (size_t i = 0; i < tracks.size(); ++i) {
+    validate(tracks[i], i);
+    values += tracks[i].values.size();
+    plans.push_back(plan_track(tracks[i]));
+  }
+  if (values > format::kMaxTrackValues) throw std::invalid_argument("too many track values for one stream");
+  EncodedTracks out;
+  out.stream = write_stream(plans, &out.track_bits);
+  for (const TrackPlan& p : plans) out.records.push_back(p.record);
+  out.decoded = decode_stream(out.stream);
+  return out;
+}
+
+std::vector<float> reconstruct_track(const TrackInput& track, uint64_t* bits) {
+  EncodedTracks e = encode_tracks({track});
+  if (bits) *bits = e.track_bits[0];
+  return std::move(e.decoded[0]);
+}
+
+void make_quaternions_continuous(std::vector<float>& q) {
+  for (size_t k = 4; k + 4 <= q.size(); k += 4) {
+    const double dot = double(q[k]) * q[k - 4] + double(q[k + 1]) * q[k - 3] + double(q[k + 2]) * q[k - 2] +
+                       double(q[k + 3]) * q[k - 1];
+    if (dot < 0)
+      for (int i = 0; i < 4; ++i) q[k + i] = -q[k + i];
+  }
+}
+
+}  // namespace tdct
