@@ -49,6 +49,13 @@ compress options:
   --lod N                  N levels of detail (implies --no-draco): vertices reordered coarse to fine by
                            nested simplification; decompress --lod picks a level
   --lod-ratio R            triangles kept from one level to the next coarser (default 0.25)
+  --no-tracks              leave animation samplers (key times and values) uncompressed
+  --track-rotation DEG     cap on a rotation key's error in degrees (default 0.1)
+  --track-translation R    cap on a translation key's error, fraction of the scene's bbox diagonal (1e-4)
+  --track-scale X          cap on a scale key's error (default 1e-4)
+  --track-weights X        cap on a morph weight key's error (default 0.001)
+                           The caps are lowered together until the animated (skinned, morphed) vertices
+                           meet --target-error at the key times.
   --quiet                  no progress or summary
 
 exit codes: 0 ok, 1 usage, 2 invalid or unreadable input, 3 unsupported input, 4 output not written
@@ -91,6 +98,7 @@ CompressOptions parse_compress_options(const std::vector<std::string>& args, siz
       o.codec.step_mode = tdct::StepMode::TargetRmse;
       o.codec.target_rmse_percent = number(args, i, a);
       if (!(o.codec.target_rmse_percent > 0)) usage_error("--target-error must be positive");
+      o.tracks.target_vertex_rmse_percent = o.codec.target_rmse_percent;
     } else if (a == "--target-bpfv") {
       o.codec.step_mode = tdct::StepMode::TargetBpfv;
       o.codec.target_bpfv = number(args, i, a);
@@ -122,6 +130,16 @@ CompressOptions parse_compress_options(const std::vector<std::string>& args, siz
     } else if (a == "--lod-ratio") {
       o.lod_ratio = number(args, i, a);
       if (!(o.lod_ratio > 0 && o.lod_ratio < 1)) usage_error("--lod-ratio must be in (0, 1)");
+    } else if (a == "--no-tracks") {
+      o.tracks.enabled = false;
+    } else if (a == "--track-rotation" || a == "--track-translation" || a == "--track-scale" ||
+               a == "--track-weights") {
+      const double x = number(args, i, a);
+      if (!(x > 0)) usage_error(a + " must be positive");
+      (a == "--track-rotation"      ? o.tracks.rotation_degrees
+       : a == "--track-translation" ? o.tracks.translation_relative
+       : a == "--track-scale"       ? o.tracks.scale_absolute
+                                    : o.tracks.weights_absolute) = x;
     } else if (a == "--quiet") {
       *quiet = true;
     }
@@ -148,6 +166,20 @@ void print_summary(const CompressReport& r) {
                 p.mesh, p.primitive, p.vertices, p.frames, p.clusters, (unsigned long long)p.stream_bytes,
                 8.0 * double(p.stream_bytes) / n, (unsigned long long)p.draco_bytes, 100.0 * p.rmse / p.diagonal,
                 100.0 * p.max_error / p.diagonal, p.encode_seconds, p.note.c_str());
+  }
+  const tdct::gltf::TrackReport& t = r.tracks;
+  if (t.animations > 0) {
+    std::printf("animation tracks: %u animations, %u accessors (%u constant, %u uniform key times), %llu B -> "
+                "%llu B; worst key error: rotation %.4f deg, translation %.3g (%.2g of scene size %.4g), scale %.3g, "
+                "weights %.3g",
+                t.animations, t.tracks, t.constant_tracks, t.uniform_times, (unsigned long long)t.accessor_bytes,
+                (unsigned long long)t.stream_bytes, t.max_rotation_degrees, t.max_translation_error,
+                t.max_translation_error / t.scene_size, t.scene_size, t.max_scale_error, t.max_weight_error);
+    if (t.vertex_checked)
+      std::printf("; animated vertices rmse %.4f %% max %.4f %% of bbox diagonal (caps x %.3g)", t.vertex_rmse_percent,
+                  t.vertex_max_percent, t.alpha);
+    std::printf("\n");
+    if (t.skipped_accessors) std::printf("animation tracks: %u sampler accessors left as they are (shared or not a TRS/weights track)\n", t.skipped_accessors);
   }
   std::printf("input %llu B -> output %llu B, ratio %.2f:1", (unsigned long long)r.input_bytes,
               (unsigned long long)r.output_bytes, r.output_bytes ? double(r.input_bytes) / double(r.output_bytes) : 0.0);

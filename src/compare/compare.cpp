@@ -49,7 +49,8 @@ class ScratchDir {
 gltf::Document load_decoded(const std::string& path, uint64_t* bytes) {
   gltf::Document doc = gltf::load_input(path);
   *bytes = gltf::asset_size(path, doc);
-  if (gltf::any_primitive_uses(doc.json, gltf::kExtensionName) ||
+  if (gltf::extension_listed(doc.json, gltf::kExtensionName) ||
+      gltf::any_primitive_uses(doc.json, gltf::kExtensionName) ||
       gltf::any_primitive_uses(doc.json, gltf::kDracoExtensionName)) {
     if (decode_meshopt_buffer_views(doc) > 0)
       throw gltf::ConvertError(gltf::kExitUnsupported,

@@ -478,6 +478,8 @@ CompressReport compress_file(const std::string& input, const std::string& output
       throw ConvertError(kExitUnsupported, input + ": requires extension " + n +
                                                ", which gltf-tdct cannot safely rewrite");
   }
+  // Tracks first: their vertex-error check evaluates the animation on the input's own meshes.
+  report.tracks = compress_animation_tracks(doc, options.tracks, report.warnings);
   const std::vector<int> uses = accessor_use_counts(doc);
   const bool tty = options.progress && isatty(2);
   // Never create members the input lacks (a null "meshes" would make the output invalid).
@@ -523,8 +525,9 @@ CompressReport compress_file(const std::string& input, const std::string& output
     any |= r.compressed;
     any_draco |= r.draco_bytes > 0;
   }
-  if (!any) report.warnings.push_back("no primitive with morph targets could be compressed: output equals input");
-  if (any) {
+  if (!any && report.tracks.animations == 0)
+    report.warnings.push_back("no morph targets or animation tracks could be compressed: output equals input");
+  if (any || report.tracks.animations > 0) {
     add_extension_name(doc.json, "extensionsUsed", kExtensionName);
     add_extension_name(doc.json, "extensionsRequired", kExtensionName);
   }

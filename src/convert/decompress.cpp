@@ -214,6 +214,7 @@ uint32_t decode_extensions(Document& doc, const DecompressOptions& options) {
       drop_empty_extensions(prim);
     }
   }
+  decode_animation_tracks(doc);
   for (const char* list : {"extensionsUsed", "extensionsRequired"}) {
     remove_extension_name(doc.json, list, kExtensionName);
     remove_extension_name(doc.json, list, kDracoExtensionName);
@@ -281,6 +282,7 @@ std::string describe_file(const std::string& path) {
       }
       s << "\n";
     }
+  s << describe_animation_tracks(doc);
   s << "  total: TDCT motion " << motion_total << " B, Draco base " << draco_total << " B\n";
   return s.str();
 }

@@ -86,6 +86,12 @@ bool any_primitive_uses(const nlohmann::json& root, const std::string& name) {
   return false;
 }
 
+bool extension_listed(const nlohmann::json& root, const std::string& name) {
+  for (const auto& n : array_member(root, "extensionsUsed"))
+    if (n.is_string() && n.get<std::string>() == name) return true;
+  return false;
+}
+
 uint64_t file_size(const std::string& path) {
   std::error_code ec;
   auto s = std::filesystem::file_size(path, ec);

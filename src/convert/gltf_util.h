@@ -26,6 +26,8 @@ void add_extension_name(nlohmann::json& root, const char* list, const std::strin
 void remove_extension_name(nlohmann::json& root, const char* list, const std::string& name);
 // True if any mesh primitive still carries the extension.
 bool any_primitive_uses(const nlohmann::json& root, const std::string& name);
+// True if extensionsUsed lists the extension (it may sit on animations as well as on primitives).
+bool extension_listed(const nlohmann::json& root, const std::string& name);
 
 // Throws ConvertError (bad input) unless every accessor a primitive names (attributes, indices, targets) exists.
 void check_primitive_accessors(const Document& doc, const nlohmann::json& prim, const std::string& where);

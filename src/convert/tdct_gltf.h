@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "compress_tracks.h"
 #include "gltf/draco_codec.h"
 #include "tdct_encoder.h"
 
@@ -34,6 +35,7 @@ struct CompressOptions {
   uint32_t lod_levels = 1;
   double lod_ratio = 0.25;
   bool progress = false;  // print per-primitive progress to stderr
+  TrackOptions tracks;    // keyed animations: sampler inputs and outputs (issue 6)
 };
 
 struct PrimitiveReport {
@@ -49,6 +51,7 @@ struct PrimitiveReport {
 struct CompressReport {
   uint64_t input_bytes = 0, output_bytes = 0;
   std::vector<PrimitiveReport> primitives;
+  TrackReport tracks;
   std::vector<std::string> warnings;
 };
 

@@ -1,0 +1,639 @@
+#include "compress_tracks.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <cmath>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "gltf/accessor.h"
+#include "gltf_util.h"
+#include "scene_evaluator.h"
+#include "tdct_decoder.h"
+#include "tdct_gltf.h"
+#include "track_encoder.h"
+
+namespace tdct::gltf {
+namespace {
+
+using nlohmann::json;
+namespace format = tdct::format;
+
+enum class Path { Times, Translation, Rotation, Scale, Weights };
+
+// One accessor the codec takes, and how.
+struct Track {
+  int accessor = -1;
+  Path path = Path::Times;
+  bool cubic = false;
+  uint32_t keys = 0, components = 1;
+  bool keep_min_max = false;  // outputs keep min/max only if they had them; inputs always have them
+  double parent_scale = 1;    // translations: the largest world scale of a target node's parent at rest
+  std::vector<float> values;  // as coded: rotations sign-continuous
+  std::vector<float> original;
+  uint64_t input_bytes = 0;
+};
+
+struct AnimationTracks {
+  int animation = 0;
+  std::vector<Track> tracks;
+};
+
+int component_size(int component_type) {
+  switch (component_type) {
+    case 5120: case 5121: return 1;
+    case 5122: case 5123: return 2;
+    default: return 4;
+  }
+}
+
+Path path_of(const std::string& s) {
+  if (s == "translation") return Path::Translation;
+  if (s == "rotation") return Path::Rotation;
+  if (s == "scale") return Path::Scale;
+  if (s == "weights") return Path::Weights;
+  return Path::Times;  // not a path the codec takes
+}
+
+// World scale of each node's parent at rest (the largest column norm of the product of the ancestors' local
+// matrices): translations are in the parent's space, and exporters often scale a skeleton by 100 or 0.01.
+std::vector<double> parent_world_scales(const Document& doc) {
+  const json& nodes = array_member(doc.json, "nodes");
+  std::vector<int> parent(nodes.size(), -1);
+  for (size_t n = 0; n < nodes.size(); ++n)
+    for (const json& c : array_member(nodes[n], "children"))
+      if (c.is_number_integer() && c.get<long long>() >= 0 && size_t(c.get<long long>()) < nodes.size())
+        parent[size_t(c.get<long long>())] = int(n);
+  auto local_scale = [&](size_t n) {
+    const json& node = nodes[n];
+    double s = 1;
+    if (node.contains("matrix") && node["matrix"].is_array() && node["matrix"].size() == 16) {
+      s = 0;
+      for (int col = 0; col < 3; ++col) {
+        double c2 = 0;
+        for (int row = 0; row < 3; ++row) c2 += std::pow(node["matrix"][size_t(col * 4 + row)].get<double>(), 2);
+        s = std::max(s, std::sqrt(c2));
+      }
+    } else if (node.contains("scale") && node["scale"].is_array()) {
+      s = 0;
+      for (const json& v : node["scale"]) s = std::max(s, v.is_number() ? std::fabs(v.get<double>()) : 1.0);
+    }
+    return s;
+  };
+  std::vector<double> result(nodes.size(), 1.0);
+  for (size_t n = 0; n < nodes.size(); ++n) {
+    double s = 1;
+    size_t guard = 0;
+    for (int p = parent[n]; p >= 0 && guard < nodes.size(); p = parent[size_t(p)], ++guard) s *= local_scale(size_t(p));
+    result[n] = s > 0 ? s : 1.0;
+  }
+  return result;
+}
+
+// Every accessor each animation could have coded, with the reason others are left alone.
+std::vector<AnimationTracks> find_tracks(const Document& doc, uint32_t& skipped) {
+  const std::vector<double> parent_scale = parent_world_scales(doc);
+  const std::vector<int> uses = accessor_use_counts(doc);
+  const json& accessors = array_member(doc.json, "accessors");
+  std::vector<AnimationTracks> result;
+  const json& animations = array_member(doc.json, "animations");
+  for (size_t a = 0; a < animations.size(); ++a) {
+    const json& samplers = array_member(animations[a], "samplers");
+    // The path each sampler drives (a sampler driving two different paths, or a path we do not know, is left).
+    std::vector<std::set<std::string>> paths(samplers.size());
+    std::vector<double> largest_parent_scale(samplers.size(), 1.0);
+    for (const json& channel : array_member(animations[a], "channels")) {
+      const int s = channel.value("sampler", -1);
+      if (s < 0 || size_t(s) >= samplers.size()) continue;
+      const json& target = object_member(channel, "target");
+      paths[size_t(s)].insert(target.value("path", std::string("?")));
+      const int node = target.value("node", -1);
+      if (node >= 0 && size_t(node) < parent_scale.size())
+        largest_parent_scale[size_t(s)] = std::max(largest_parent_scale[size_t(s)], parent_scale[size_t(node)]);
+    }
+    struct Role {
+      int as_input = 0, as_output = 0;
+      Path path = Path::Times;
+      bool cubic = false, conflict = false;
+      uint32_t keys = 0;
+      double parent_scale = 1;
+    };
+    std::map<int, Role> roles;
+    for (size_t s = 0; s < samplers.size(); ++s) {
+      const int in = samplers[s].value("input", -1), out = samplers[s].value("output", -1);
+      if (in < 0 || out < 0 || size_t(in) >= accessors.size() || size_t(out) >= accessors.size()) continue;
+      const bool cubic = samplers[s].value("interpolation", std::string("LINEAR")) == "CUBICSPLINE";
+      const uint32_t keys = accessors[size_t(in)].value("count", 0u);
+      Role& ri = roles[in];
+      ri.as_input++;
+      if (ri.keys && ri.keys != keys) ri.conflict = true;
+      ri.keys = keys;
+      Role& ro = roles[out];
+      const Path p = paths[s].size() == 1 ? path_of(*paths[s].begin()) : Path::Times;
+      if (p == Path::Times || (ro.as_output && (ro.path != p || ro.cubic != cubic || ro.keys != keys))) ro.conflict = true;
+      ro.as_output++;
+      ro.parent_scale = std::max(ro.parent_scale, largest_parent_scale[s]);
+      ro.path = p;
+      ro.cubic = cubic;
+      ro.keys = keys;
+    }
+    AnimationTracks at;
+    at.animation = int(a);
+    for (const auto& [index, role] : roles) {
+      const json& acc = accessors[size_t(index)];
+      const bool has_data = acc.contains("bufferView") || acc.contains("sparse");
+      const std::string type = acc.value("type", std::string());
+      const uint32_t count = acc.value("count", 0u);
+      bool ok = has_data && !role.conflict && (role.as_input == 0 || role.as_output == 0) &&
+                role.as_input + role.as_output == uses[size_t(index)] && count > 0 &&
+                acc.value("componentType", 0) != 5125;
+      Track t;
+      t.accessor = index;
+      if (ok && role.as_input) {
+        t.path = Path::Times;
+        t.keys = count;
+        ok = type == "SCALAR" && acc.value("componentType", 0) == 5126;
+      } else if (ok) {
+        t.path = role.path;
+        t.cubic = role.cubic;
+        t.keys = role.keys;
+        const uint32_t groups = role.cubic ? 3 : 1;
+        if (t.path == Path::Weights) {
+          ok = type == "SCALAR" && t.keys > 0 && count % (t.keys * groups) == 0;
+          t.components = ok ? count / (t.keys * groups) : 1;
+        } else {
+          t.components = t.path == Path::Rotation ? 4 : 3;
+          ok = type == (t.path == Path::Rotation ? "VEC4" : "VEC3") && count == t.keys * groups;
+        }
+        t.keep_min_max = acc.contains("min") && acc.contains("max");
+        t.parent_scale = role.parent_scale;
+      }
+      if (!ok) {
+        ++skipped;
+        continue;
+      }
+      t.original = read_accessor_floats(doc, index);
+      bool finite = true;
+      for (float f : t.original) finite &= std::isfinite(f);
+      if (t.path == Path::Times)
+        for (size_t i = 1; i < t.original.size() && finite; ++i) finite = t.original[i] > t.original[i - 1];
+      if (!finite) {  // invalid glTF: not ours to repair
+        ++skipped;
+        continue;
+      }
+      t.values = t.original;
+      if (t.path == Path::Rotation && !t.cubic) make_quaternions_continuous(t.values);
+      t.input_bytes = uint64_t(count) * uint64_t(component_count(type)) * uint64_t(component_size(acc.value("componentType", 5126)));
+      at.tracks.push_back(std::move(t));
+    }
+    // An animation whose sampler times are all that is left gains nothing: keep it only if it has values.
+    bool any_values = false;
+    for (const Track& t : at.tracks) any_values |= t.path != Path::Times;
+    if (any_values) result.push_back(std::move(at));
+  }
+  return result;
+}
+
+TrackInput track_input(const Track& t, float step) {
+  TrackInput in;
+  in.kind = t.path == Path::Times ? format::kTrackTimes
+            : t.path == Path::Rotation ? format::kTrackQuaternions
+                                       : format::kTrackValues;
+  in.groups = t.cubic ? 3 : 1;
+  in.components = t.components;
+  in.values = t.values;
+  in.step = t.path == Path::Times ? 0.0f : step;
+  return in;
+}
+
+double angle_degrees(const float* a, const float* b) {
+  double dot = 0, na = 0, nb = 0;
+  for (int i = 0; i < 4; ++i) {
+    dot += double(a[i]) * b[i];
+    na += double(a[i]) * a[i];
+    nb += double(b[i]) * b[i];
+  }
+  const double c = std::min(1.0, std::fabs(dot) / std::sqrt(std::max(na * nb, 1e-300)));
+  return 2.0 * std::acos(c) * 180.0 / M_PI;
+}
+
+// A track's error in the unit of its cap: degrees for rotation values, absolute otherwise (rotation tangents
+// count in quaternion units against the cap's half angle in radians).
+double track_error(const Track& t, const std::vector<float>& decoded, double rotation_cap_degrees) {
+  double worst = 0;
+  const uint32_t groups = t.cubic ? 3 : 1;
+  if (t.path == Path::Rotation) {
+    const double tangent_scale = rotation_cap_degrees / (0.5 * rotation_cap_degrees * M_PI / 180.0);
+    for (uint32_t k = 0; k < t.keys; ++k)
+      for (uint32_t g = 0; g < groups; ++g) {
+        const size_t at = (size_t(k) * groups + g) * 4;
+        if (g == (t.cubic ? 1u : 0u)) {
+          worst = std::max(worst, angle_degrees(&t.values[at], &decoded[at]));
+        } else {
+          for (int i = 0; i < 4; ++i)
+            worst = std::max(worst, tangent_scale * std::fabs(double(t.values[at + i]) - decoded[at + i]));
+        }
+      }
+    return worst;
+  }
+  for (size_t i = 0; i < decoded.size(); ++i) worst = std::max(worst, std::fabs(double(t.values[i]) - decoded[i]));
+  return worst;
+}
+
+// The largest step whose decoded error stays within `cap` (doubling from a first guess, then halving, then
+// bisecting between the last pass and the first failure). Returns the decoded values at that step.
+std::vector<float> fit_step(const Track& t, double cap, double rotation_cap_degrees, float* chosen_step) {
+  if (t.path == Path::Times) {
+    *chosen_step = 0;
+    return reconstruct_track(track_input(t, 0));
+  }
+  const double guess = t.path == Path::Rotation ? 0.5 * cap * M_PI / 180.0 : cap;
+  auto passes = [&](double step, std::vector<float>& out) {
+    out = reconstruct_track(track_input(t, float(step)));
+    return track_error(t, out, rotation_cap_degrees) <= cap;
+  };
+  std::vector<float> best, trial;
+  double pass = 0, fail = 0;
+  if (passes(guess, trial)) {
+    pass = guess;
+    best = trial;
+    for (int i = 0; i < 4; ++i) {
+      if (!passes(pass * 2, trial)) {
+        fail = pass * 2;
+        break;
+      }
+      pass *= 2;
+      best = trial;
+    }
+  } else {
+    fail = guess;
+    for (int i = 0; i < 24 && pass == 0; ++i) {
+      const double step = fail / 2;
+      if (passes(step, trial)) {
+        pass = step;
+        best = trial;
+      } else {
+        fail = step;
+      }
+    }
+    if (pass == 0) {  // cannot happen for finite data: the error falls with the step
+      pass = fail / 2;
+      best = reconstruct_track(track_input(t, float(pass)));
+    }
+  }
+  for (int i = 0; i < 3 && fail > 0; ++i) {
+    const double step = std::sqrt(pass * fail);
+    if (passes(step, trial)) {
+      pass = step;
+      best = trial;
+    } else {
+      fail = step;
+    }
+  }
+  *chosen_step = float(pass);
+  return best;
+}
+
+// Writes decoded values into an accessor of a copy used for evaluation (or of the output on decompression).
+void replace_accessor_data(Document& doc, int accessor, const std::vector<float>& values, bool min_max) {
+  json& a = doc.json["accessors"][size_t(accessor)];
+  const int components = component_count(a.value("type", std::string("SCALAR")));
+  const size_t count = a.value("count", size_t(0));
+  make_dataless(a, count);
+  a["bufferView"] = add_buffer_view(doc, values.data(), values.size() * sizeof(float));
+  if (min_max) set_min_max(a, values.data(), count, components);
+}
+
+// The animated vertex error as `gltf-tdct compare` reports it (METRICS.md): per primitive instance, every
+// animation's key times in turn; rmse = mean over frames of the frame rmse, in % of the instance's frame-0 bbox
+// diagonal; the overall figure is the mean of those percentages weighted by V * F.
+struct VertexCheck {
+  struct Case {
+    scene::PrimitiveInstance instance;
+    std::vector<scene::Pose> poses;
+    std::vector<double> reference;  // vertex-major: (v * poses + f) * 3 + c
+    double diagonal = 0;
+  };
+  std::vector<Case> cases;
+  double scene_size = 0;  // bbox diagonal of every animated position
+
+  explicit VertexCheck(const Document& doc) {
+    const scene::SceneEvaluator e(doc);
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (const scene::PrimitiveInstance& p : e.instances()) {
+      Case c{p, {}, {}, 0};
+      for (size_t a = 0; a < e.animation_count(); ++a)
+        for (double t : e.driving_times(int(a), p)) c.poses.push_back(scene::Pose{int(a), t, -1});
+      if (c.poses.empty()) continue;  // not animated: no track moves it
+      c.reference = e.trajectories(p, c.poses);
+      const size_t F = c.poses.size();
+      double flo[3] = {INFINITY, INFINITY, INFINITY}, fhi[3] = {-INFINITY, -INFINITY, -INFINITY};
+      for (size_t i = 0; i < c.reference.size(); ++i) {
+        const size_t k = i % 3;
+        lo[k] = std::min(lo[k], c.reference[i]);
+        hi[k] = std::max(hi[k], c.reference[i]);
+        if ((i / 3) % F == 0) {
+          flo[k] = std::min(flo[k], c.reference[i]);
+          fhi[k] = std::max(fhi[k], c.reference[i]);
+        }
+      }
+      double d2 = 0;
+      for (int k = 0; k < 3; ++k) d2 += (fhi[k] - flo[k]) * (fhi[k] - flo[k]);
+      c.diagonal = std::sqrt(d2);
+      if (c.diagonal > 0) cases.push_back(std::move(c));
+    }
+    if (lo[0] <= hi[0])
+      scene_size = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                             (hi[2] - lo[2]) * (hi[2] - lo[2]));
+  }
+
+  // Overall rmse (weighted mean) and largest max error, % of the diagonals, of `candidate`.
+  void measure(const Document& candidate, double* rmse_percent, double* max_percent) const {
+    const scene::SceneEvaluator e(candidate);
+    double weighted = 0, weights = 0;
+    *max_percent = 0;
+    for (const Case& c : cases) {
+      const std::vector<double> got = e.trajectories(c.instance, c.poses);
+      const size_t F = c.poses.size(), V = got.size() / (3 * F);
+      std::vector<double> frame_squared(F, 0.0);
+      double worst = 0;
+      for (size_t v = 0; v < V; ++v)
+        for (size_t f = 0; f < F; ++f) {
+          const size_t at = (v * F + f) * 3;
+          double d2 = 0;
+          for (int k = 0; k < 3; ++k) d2 += (got[at + k] - c.reference[at + k]) * (got[at + k] - c.reference[at + k]);
+          frame_squared[f] += d2;
+          worst = std::max(worst, d2);
+        }
+      double rmse = 0;
+      for (double sq : frame_squared) rmse += std::sqrt(sq / double(V)) / double(F);
+      weighted += double(V * F) * 100.0 * rmse / c.diagonal;
+      if (std::getenv("TDCT_DEBUG_TRACKS")) std::fprintf(stderr, "node %d V %zu F %zu diag %g rmse %g%%\n", c.instance.node, V, F, c.diagonal, 100.0 * rmse / c.diagonal);
+      weights += double(V * F);
+      *max_percent = std::max(*max_percent, 100.0 * std::sqrt(worst) / c.diagonal);
+    }
+    *rmse_percent = weights > 0 ? weighted / weights : 0;
+  }
+};
+
+double cap_of(const Track& t, const TrackOptions& o, double scene_size) {
+  switch (t.path) {
+    case Path::Rotation: return o.rotation_degrees;
+    case Path::Translation: return o.translation_relative * scene_size / t.parent_scale;
+    case Path::Scale: return o.scale_absolute;
+    case Path::Weights: return o.weights_absolute;
+    default: return 0;
+  }
+}
+
+struct Fitted {
+  std::vector<std::vector<std::vector<float>>> decoded;  // [animation][track]
+  std::vector<std::vector<float>> steps;
+};
+
+Fitted fit_all(const std::vector<AnimationTracks>& all, const TrackOptions& o, double scene_size, double alpha) {
+  Fitted f;
+  for (const AnimationTracks& at : all) {
+    f.decoded.emplace_back();
+    f.steps.emplace_back();
+    for (const Track& t : at.tracks) {
+      float step = 0;
+      f.decoded.back().push_back(fit_step(t, alpha * cap_of(t, o, scene_size), alpha * o.rotation_degrees, &step));
+      f.steps.back().push_back(step);
+    }
+  }
+  return f;
+}
+
+Document with_decoded(const Document& doc, const std::vector<AnimationTracks>& all, const Fitted& f) {
+  Document copy = doc;
+  for (size_t a = 0; a < all.size(); ++a)
+    for (size_t i = 0; i < all[a].tracks.size(); ++i)
+      replace_accessor_data(copy, all[a].tracks[i].accessor, f.decoded[a][i], false);
+  return copy;
+}
+
+const uint8_t* view_bytes(const Document& doc, int view, size_t* size) {
+  const json& views = array_member(doc.json, "bufferViews");
+  if (view < 0 || size_t(view) >= views.size()) throw ConvertError(kExitBadInput, "bufferView out of range");
+  const json& v = views[size_t(view)];
+  const size_t buffer = v.value("buffer", size_t(0)), offset = v.value("byteOffset", size_t(0)),
+               length = v.value("byteLength", size_t(0));
+  if (buffer >= doc.buffers.size() || offset + length > doc.buffers[buffer].size() || offset + length < offset)
+    throw ConvertError(kExitBadInput, "bufferView " + std::to_string(view) + " exceeds its buffer");
+  *size = length;
+  return doc.buffers[buffer].data() + offset;
+}
+
+}  // namespace
+
+TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options, std::vector<std::string>& warnings) {
+  TrackReport report;
+  if (!options.enabled) return report;
+  std::vector<AnimationTracks> all = find_tracks(doc, report.skipped_accessors);
+  if (all.empty()) return report;
+
+  std::unique_ptr<VertexCheck> check;
+  try {
+    check = std::make_unique<VertexCheck>(doc);
+  } catch (const Error& e) {
+    warnings.push_back(std::string("animation tracks: vertex error not checked (") + e.what() + ")");
+  }
+  // Translation caps are relative to the scene: the animated vertices' extent, else the translations' own.
+  double scene_size = check ? check->scene_size : 0;
+  if (!(scene_size > 0)) {
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (const AnimationTracks& at : all)
+      for (const Track& t : at.tracks)
+        if (t.path == Path::Translation)
+          for (size_t i = 0; i < t.values.size(); ++i) {
+            lo[i % 3] = std::min(lo[i % 3], double(t.values[i]));
+            hi[i % 3] = std::max(hi[i % 3], double(t.values[i]));
+          }
+    scene_size = lo[0] <= hi[0] ? std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                                            (hi[2] - lo[2]) * (hi[2] - lo[2]))
+                                : 0;
+    if (!(scene_size > 0)) scene_size = 1;
+  }
+  report.scene_size = scene_size;
+
+  // alpha = 1 when the caps already meet the vertex target; else the largest alpha (bisected in log2) that does.
+  const bool vertex_target = check && !check->cases.empty() && options.target_vertex_rmse_percent > 0;
+  double alpha = 1;
+  Fitted fitted = fit_all(all, options, scene_size, alpha);
+  if (vertex_target) {
+    double rmse = 0, max = 0;
+    check->measure(with_decoded(doc, all, fitted), &rmse, &max);
+    if (rmse > options.target_vertex_rmse_percent) {
+      double lo = -12, hi = 0;  // log2 alpha: lo passes (assumed, checked below), hi fails
+      Fitted best;
+      bool found = false;
+      for (int i = 0; i < 7; ++i) {
+        const double mid = i == 0 ? lo : 0.5 * (lo + hi);
+        Fitted f = fit_all(all, options, scene_size, std::exp2(mid));
+        check->measure(with_decoded(doc, all, f), &rmse, &max);
+        if (rmse <= options.target_vertex_rmse_percent) {
+          lo = mid;
+          best = std::move(f);
+          found = true;
+        } else {
+          hi = mid;
+          if (i == 0) break;  // even 2^-12 of the caps misses: keep it and say so
+        }
+      }
+      alpha = std::exp2(lo);
+      if (found) {
+        fitted = std::move(best);
+      } else {
+        fitted = fit_all(all, options, scene_size, alpha);
+        warnings.push_back("animation tracks: the vertex target is not met even with caps scaled by 2^-12");
+      }
+    }
+  }
+  report.alpha = alpha;
+  if (check) {
+    check->measure(with_decoded(doc, all, fitted), &report.vertex_rmse_percent, &report.vertex_max_percent);
+    report.vertex_checked = !check->cases.empty();
+  }
+
+  // Write one stream per animation, and take the accessors' data away.
+  for (size_t a = 0; a < all.size(); ++a) {
+    std::vector<TrackInput> inputs;
+    for (size_t i = 0; i < all[a].tracks.size(); ++i) inputs.push_back(track_input(all[a].tracks[i], fitted.steps[a][i]));
+    EncodedTracks encoded = encode_tracks(inputs);
+    json accessor_list = json::array();
+    for (size_t i = 0; i < all[a].tracks.size(); ++i) {
+      const Track& t = all[a].tracks[i];
+      const std::vector<float>& d = encoded.decoded[i];
+      if (d != fitted.decoded[a][i]) throw std::logic_error("track stream decodes differently from its fit");
+      json& acc = doc.json["accessors"][size_t(t.accessor)];
+      const int components = component_count(acc.value("type", std::string("SCALAR")));
+      const size_t count = acc.value("count", size_t(0));
+      make_dataless(acc, count);
+      if (t.path == Path::Times || t.keep_min_max) set_min_max(acc, d.data(), count, components);
+      accessor_list.push_back(t.accessor);
+      report.accessor_bytes += t.input_bytes;
+      ++report.tracks;
+      if (encoded.records[i].kind == format::kTrackTimes) {
+        report.uniform_times += encoded.records[i].coding == format::kTimesUniform;
+        continue;
+      }
+      report.constant_tracks += encoded.records[i].coding == format::kValuesConstant;
+      const double e = track_error(t, d, options.rotation_degrees);
+      double& worst = t.path == Path::Rotation      ? report.max_rotation_degrees
+                      : t.path == Path::Translation ? report.max_translation_error
+                      : t.path == Path::Scale       ? report.max_scale_error
+                                                    : report.max_weight_error;
+      worst = std::max(worst, e);
+    }
+    json ext;
+    ext["bufferView"] = add_buffer_view(doc, encoded.stream.data(), encoded.stream.size());
+    ext["accessors"] = accessor_list;
+    doc.json["animations"][size_t(all[a].animation)]["extensions"][kExtensionName] = ext;
+    report.stream_bytes += encoded.stream.size();
+    ++report.animations;
+  }
+  return report;
+}
+
+uint32_t decode_animation_tracks(Document& doc) {
+  uint32_t decoded = 0;
+  if (!doc.json.contains("animations") || !doc.json["animations"].is_array()) return 0;
+  json& animations = doc.json["animations"];
+  const size_t accessor_count = array_member(doc.json, "accessors").size();
+  for (size_t a = 0; a < animations.size(); ++a) {
+    json& animation = animations[a];
+    if (!animation.is_object() || !animation.contains("extensions") || !animation["extensions"].is_object() ||
+        !animation["extensions"].contains(kExtensionName))
+      continue;
+    const std::string where = "animations[" + std::to_string(a) + "]";
+    const json ext = animation["extensions"][kExtensionName];
+    if (!ext.is_object() || !ext.contains("accessors") || !ext["accessors"].is_array() ||
+        !ext.contains("bufferView") || !ext["bufferView"].is_number_integer())
+      throw ConvertError(kExitBadInput, where + ": malformed " + kExtensionName);
+    size_t size = 0;
+    const uint8_t* bytes = view_bytes(doc, ext["bufferView"].get<int>(), &size);
+    tdct_tracks_info info;
+    int r = tdct_read_tracks_info(bytes, size, &info);
+    if (r != TDCT_OK) throw ConvertError(kExitBadInput, where + ": track stream: " + tdct_result_string(r));
+    if (info.track_count != ext["accessors"].size())
+      throw ConvertError(kExitBadInput, where + ": the track stream holds " + std::to_string(info.track_count) +
+                                            " tracks, the extension lists " + std::to_string(ext["accessors"].size()));
+    std::vector<std::vector<float>> values(info.track_count);
+    std::vector<float*> outputs;
+    std::vector<size_t> sizes;
+    std::vector<int> targets;
+    for (uint32_t i = 0; i < info.track_count; ++i) {
+      const json& index = ext["accessors"][i];
+      if (!index.is_number_integer() || index.get<long long>() < 0 || size_t(index.get<long long>()) >= accessor_count)
+        throw ConvertError(kExitBadInput, where + ": accessor index out of range");
+      const int accessor = index.get<int>();
+      const json& acc = doc.json["accessors"][size_t(accessor)];
+      tdct_track_info t;
+      r = tdct_read_track_info(bytes, size, i, &t);
+      if (r != TDCT_OK) throw ConvertError(kExitBadInput, where + ": track stream: " + tdct_result_string(r));
+      const uint64_t expected = uint64_t(acc.value("count", 0u)) * component_count(acc.value("type", std::string("SCALAR")));
+      if (t.value_count != expected)
+        throw ConvertError(kExitBadInput, where + ": track " + std::to_string(i) + " has " +
+                                              std::to_string(t.value_count) + " values, accessor " +
+                                              std::to_string(accessor) + " needs " + std::to_string(expected));
+      values[i].resize(t.value_count);
+      outputs.push_back(values[i].data());
+      sizes.push_back(values[i].size() * sizeof(float));
+      targets.push_back(accessor);
+    }
+    std::vector<uint8_t> scratch(info.scratch_size);
+    r = tdct_decode_tracks(bytes, size, outputs.data(), sizes.data(), info.track_count, scratch.data(), scratch.size());
+    if (r != TDCT_OK) throw ConvertError(kExitBadInput, where + ": track stream: " + tdct_result_string(r));
+    for (uint32_t i = 0; i < info.track_count; ++i) {
+      const json& acc = doc.json["accessors"][size_t(targets[i])];
+      replace_accessor_data(doc, targets[i], values[i], acc.contains("min") && acc.contains("max"));
+    }
+    animation["extensions"].erase(kExtensionName);
+    if (animation["extensions"].empty()) animation.erase("extensions");
+    ++decoded;
+  }
+  return decoded;
+}
+
+std::string describe_animation_tracks(const Document& doc) {
+  std::ostringstream s;
+  const json& animations = array_member(doc.json, "animations");
+  for (size_t a = 0; a < animations.size(); ++a) {
+    const json& ext = object_member(object_member(animations[a], "extensions"), kExtensionName);
+    if (ext.empty()) continue;
+    s << "  animations[" << a << "]";
+    if (animations[a].contains("name") && animations[a]["name"].is_string())
+      s << " \"" << animations[a]["name"].get<std::string>() << "\"";
+    size_t size = 0;
+    const uint8_t* bytes = view_bytes(doc, ext.value("bufferView", -1), &size);
+    tdct_tracks_info info;
+    int r = tdct_read_tracks_info(bytes, size, &info);
+    if (r != TDCT_OK) {
+      s << ": track stream unreadable: " << tdct_result_string(r) << "\n";
+      continue;
+    }
+    uint32_t times = 0, constant = 0, dct = 0;
+    uint64_t values = 0;
+    for (uint32_t i = 0; i < info.track_count; ++i) {
+      tdct_track_info t;
+      if (tdct_read_track_info(bytes, size, i, &t) != TDCT_OK) continue;
+      values += t.value_count;
+      if (t.kind == TDCT_TRACK_TIMES)
+        ++times;
+      else if (t.coding == format::kValuesConstant)
+        ++constant;
+      else
+        ++dct;
+    }
+    s << ": TDCT tracks v" << info.version_major << "." << info.version_minor << ", " << info.track_count
+      << " tracks (" << times << " key times, " << dct << " DCT, " << constant << " constant), " << values
+      << " floats in " << size << " B (" << 8.0 * double(size) / double(std::max<uint64_t>(values, 1))
+      << " bits per value)\n";
+  }
+  return s.str();
+}
+
+}  // namespace tdct::gltf

@@ -1,0 +1,51 @@
+// Keyed animations (issue 6): the sampler inputs and outputs of every animation coded as one keyed-track
+// stream per animation (EXT_tdct_compression on the animation object, since tinygltf 2.7 drops or misreads
+// sampler extensions), and decoded back into the original accessors.
+#pragma once
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "gltf/document.h"
+
+namespace tdct::gltf {
+
+// Error caps per path, and the error of the animated vertices they must also respect. Each track gets the
+// largest quantisation step that keeps its own error within alpha times its cap; alpha <= 1 is then lowered
+// until the skinned/morphed vertex positions stay within target_vertex_rmse_percent.
+struct TrackOptions {
+  bool enabled = true;
+  double rotation_degrees = 0.1;       // largest angle between a key's rotation and the original
+  double translation_relative = 1e-4;  // translation error as a fraction of the scene size (bbox diagonal)
+  double scale_absolute = 1e-4;        // error of a scale factor
+  double weights_absolute = 1e-3;      // error of a morph weight
+  // Animated vertex rmse at the key times as `gltf-tdct compare` reports it overall (per primitive, % of its
+  // frame-0 bbox diagonal, weighted by V * F; METRICS.md); 0 disables the vertex check (the caps alone apply).
+  double target_vertex_rmse_percent = 0.05;
+};
+
+struct TrackReport {
+  uint32_t animations = 0, tracks = 0, constant_tracks = 0, uniform_times = 0;
+  uint32_t skipped_accessors = 0;  // shared with something else, or of a form the codec does not take
+  uint64_t accessor_bytes = 0;     // bytes the coded accessors held in the input
+  uint64_t stream_bytes = 0;
+  double alpha = 1;       // the factor the caps were scaled by to meet the vertex target
+  double scene_size = 0;  // the diagonal translation errors are relative to
+  double max_rotation_degrees = 0, max_translation_error = 0, max_scale_error = 0, max_weight_error = 0;
+  double vertex_rmse_percent = 0, vertex_max_percent = 0;  // overall rmse, worst max (as compare reports them)
+  bool vertex_checked = false;
+};
+
+// Codes the tracks of `doc` in place: the coded accessors lose their data (bufferView), each animation with
+// coded tracks gets extensions.EXT_tdct_compression {bufferView, accessors}. The caller adds the extension
+// names and compacts the document. Warnings go to `warnings`.
+TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options, std::vector<std::string>& warnings);
+
+// Decodes every animation's EXT_tdct_compression into its accessors and removes it. Returns the number of
+// animations decoded; throws ConvertError on invalid or corrupt data.
+uint32_t decode_animation_tracks(Document& doc);
+
+// One line per animation with coded tracks, for `gltf-tdct info`.
+std::string describe_animation_tracks(const Document& doc);
+
+}  // namespace tdct::gltf
