@@ -249,9 +249,18 @@ std::vector<float> fit_step(const Track& t, double cap, double rotation_cap_degr
     *chosen_step = 0;
     return reconstruct_track(track_input(t, 0));
   }
+  // float32 itself cannot follow a cap below a few ulps of the values: floor it there.
+  double magnitude = 0;
+  for (float v : t.values) magnitude = std::max(magnitude, double(std::fabs(v)));
+  cap = std::max(cap, t.path == Path::Rotation ? 1e-4 : std::ldexp(std::max(magnitude, 1e-30), -20));
   const double guess = t.path == Path::Rotation ? 0.5 * cap * M_PI / 180.0 : cap;
   auto passes = [&](double step, std::vector<float>& out) {
-    out = reconstruct_track(track_input(t, float(step)));
+    try {
+      out = reconstruct_track(track_input(t, float(step)));
+    } catch (const std::invalid_argument&) {  // a step too fine for the format's coefficient range
+      out.clear();
+      return false;
+    }
     return track_error(t, out, rotation_cap_degrees) <= cap;
   };
   std::vector<float> best, trial;
@@ -278,8 +287,8 @@ std::vector<float> fit_step(const Track& t, double cap, double rotation_cap_degr
         fail = step;
       }
     }
-    if (pass == 0) {  // cannot happen for finite data: the error falls with the step
-      pass = fail / 2;
+    if (pass == 0) {  // the floor above makes this unreachable for finite data; keep the finest step tried
+      pass = fail;
       best = reconstruct_track(track_input(t, float(pass)));
     }
   }
@@ -521,7 +530,7 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options
         continue;
       }
       report.constant_tracks += encoded.records[i].coding == format::kValuesConstant;
-      const double e = track_error(t, d, options.rotation_degrees);
+      const double e = track_error(t, d, options.rotation_degrees) * (t.path == Path::Translation ? t.parent_scale : 1.0);
       double& worst = t.path == Path::Rotation      ? report.max_rotation_degrees
                       : t.path == Path::Translation ? report.max_translation_error
                       : t.path == Path::Scale       ? report.max_scale_error
@@ -565,15 +574,16 @@ uint32_t decode_animation_tracks(Document& doc) {
     std::vector<float*> outputs;
     std::vector<size_t> sizes;
     std::vector<int> targets;
+    std::vector<tdct_track_info> infos(info.track_count);
+    r = tdct_read_track_infos(bytes, size, infos.data(), info.track_count);
+    if (r != TDCT_OK) throw ConvertError(kExitBadInput, where + ": track stream: " + tdct_result_string(r));
     for (uint32_t i = 0; i < info.track_count; ++i) {
       const json& index = ext["accessors"][i];
       if (!index.is_number_integer() || index.get<long long>() < 0 || size_t(index.get<long long>()) >= accessor_count)
         throw ConvertError(kExitBadInput, where + ": accessor index out of range");
       const int accessor = index.get<int>();
       const json& acc = doc.json["accessors"][size_t(accessor)];
-      tdct_track_info t;
-      r = tdct_read_track_info(bytes, size, i, &t);
-      if (r != TDCT_OK) throw ConvertError(kExitBadInput, where + ": track stream: " + tdct_result_string(r));
+      const tdct_track_info& t = infos[i];
       const uint64_t expected = uint64_t(acc.value("count", 0u)) * component_count(acc.value("type", std::string("SCALAR")));
       if (t.value_count != expected)
         throw ConvertError(kExitBadInput, where + ": track " + std::to_string(i) + " has " +
@@ -617,9 +627,9 @@ std::string describe_animation_tracks(const Document& doc) {
     }
     uint32_t times = 0, constant = 0, dct = 0;
     uint64_t values = 0;
-    for (uint32_t i = 0; i < info.track_count; ++i) {
-      tdct_track_info t;
-      if (tdct_read_track_info(bytes, size, i, &t) != TDCT_OK) continue;
+    std::vector<tdct_track_info> infos(info.track_count);
+    tdct_read_track_infos(bytes, size, infos.data(), info.track_count);
+    for (const tdct_track_info& t : infos) {
       values += t.value_count;
       if (t.kind == TDCT_TRACK_TIMES)
         ++times;

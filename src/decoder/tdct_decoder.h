@@ -102,7 +102,8 @@ typedef struct tdct_tracks_info {
   uint32_t version_major;
   uint32_t version_minor;
   uint32_t track_count;
-  uint64_t stream_size;  /* bytes of the whole stream (header, records, payload) */
+  uint64_t stream_size;  /* bytes of the whole stream (header and payload) */
+  uint64_t value_count;  /* floats all tracks decode to */
   uint64_t scratch_size; /* bytes of scratch memory tdct_decode_tracks() needs */
 } tdct_tracks_info;
 
@@ -117,10 +118,10 @@ typedef struct tdct_track_info {
   uint64_t value_count; /* floats the track decodes to: key_count * groups * component_count */
 } tdct_track_info;
 
-/* Parses and validates the header and every track record (needs header and records, not the payload). */
+/* Parses and validates the header and the track descriptors (at the start of the payload). */
 int tdct_read_tracks_info(const void* stream, size_t stream_size, tdct_tracks_info* info);
-/* Describes track `track` (< track_count). */
-int tdct_read_track_info(const void* stream, size_t stream_size, uint32_t track, tdct_track_info* info);
+/* Describes every track: infos has room for count = track_count entries. */
+int tdct_read_track_infos(const void* stream, size_t stream_size, tdct_track_info* infos, uint32_t count);
 
 /* Decodes every track: outputs[i] receives track i's value_count floats (output_sizes[i] bytes available).
  * track_count must equal the stream's. Key times are checked to increase strictly, values to be finite. */

@@ -30,24 +30,23 @@ enum TrackCoding : uint8_t {
 };
 
 constexpr uint32_t kTrackHeaderBytes = 24;
-constexpr uint32_t kTrackRecordBytes = 16;
-constexpr uint32_t kMaxTracks = 1u << 16;
+constexpr uint32_t kMaxTracks = 1u << 14;
 constexpr uint32_t kMaxTrackComponents = 1024;  // weights of up to 1024 morph targets
 constexpr uint32_t kMaxTrackKeys = 1u << 20;
 constexpr uint32_t kMaxTrackBlockLength = 256;
 constexpr uint64_t kMaxTrackValues = uint64_t(1) << 28;  // sum over tracks of keys * groups * components
+// Quantisation steps lie on a grid: step code s = 4 e + m gives step = (1 + m / 4) * 2^e, exact in float32.
+constexpr int32_t kMinStepCode = -4 * 100;
+constexpr int32_t kMaxStepCode = 4 * 40 - 1;
 
-// Stream header (little-endian):
+// Stream header (little-endian), then one range-coded payload:
 //   0  magic "TDCT", u8 version_major, u8 version_minor, u8 stream_type = 1, u8 flags = 0
 //   8  u32 track_count T
-//  12  u32 payload_size: bytes of the range-coded payload that follows the track records
+//  12  u32 payload_size
 //  16  u32 crc32 of the payload
 //  20  u32 reserved (0)
-//  24  T track records:
-//        u8 kind, u8 coding, u8 groups (1, or 3 for CUBICSPLINE outputs), u8 reserved (0),
-//        u16 component_count, u16 block_length (DCT values only, else 0),
-//        u32 key_count, f32 step (DCT values only, else 0)
-//      then the payload: one range-coded bitstream holding the tracks in record order.
+//  24  payload: the T track descriptors (kind, coding, groups, components, keys, block length, step), then the
+//      T tracks' data, all in one range-coded bitstream.
 struct TrackHeader {
   uint8_t version_major = kVersionMajor;
   uint8_t version_minor = kVersionMinor;
@@ -61,21 +60,29 @@ struct TrackHeader {
     uint32_t component_count = 1;
     uint32_t block_length = 0;
     uint32_t key_count = 0;
-    float step = 0;
+    int32_t step_code = 0;  // DCT values only
     // Floats this track decodes to: key_count * groups * component_count (element-major, as glTF stores them).
     uint64_t value_count() const { return uint64_t(key_count) * groups * component_count; }
   };
-  uint64_t payload_offset() const { return kTrackHeaderBytes + uint64_t(track_count) * kTrackRecordBytes; }
+  uint64_t payload_offset() const { return kTrackHeaderBytes; }
 };
+
+// The step a step code stands for, computed exactly (multiplications by 2 and 0.5 of a 2-bit mantissa).
+inline float step_of_code(int32_t code) {
+  const int32_t e = code >= 0 ? code / 4 : -((-code + 3) / 4);  // floor(code / 4)
+  const int32_t m = code - 4 * e;
+  float step = 1.0f + 0.25f * float(m);
+  for (int32_t i = 0; i < e; ++i) step *= 2.0f;
+  for (int32_t i = 0; i > e; --i) step *= 0.5f;
+  return step;
+}
 
 }  // namespace format
 
-// Parses and validates the fixed header and the track records (`tracks` has room for header.track_count
-// records; pass null to read the fixed header only). Returns a tdct_result code.
-int parse_track_header(const uint8_t* stream, size_t size, format::TrackHeader& header,
-                       format::TrackHeader::Track* tracks);
-// Writes the fixed header and the records into `out` (payload_offset() bytes).
-void write_track_header(const format::TrackHeader& header, const format::TrackHeader::Track* tracks, uint8_t* out);
+// Parses and validates the fixed header. Returns a tdct_result code.
+int parse_track_header(const uint8_t* stream, size_t size, format::TrackHeader& header);
+// Writes the fixed header into `out` (kTrackHeaderBytes bytes).
+void write_track_header(const format::TrackHeader& header, uint8_t* out);
 
 // ---- Coding syntax shared by the encoder and the decoder ----------------------------------------------------
 
@@ -84,6 +91,12 @@ inline uint32_t float_order_key(uint32_t bits) { return (bits & 0x80000000u) ? ~
 inline uint32_t float_from_order_key(uint32_t key) { return (key & 0x80000000u) ? key ^ 0x80000000u : ~key; }
 
 struct TrackModels {
+  // Descriptors: each field is usually that of the previous track, which costs a fraction of a bit.
+  BitModel is_times, is_quaternion, cubic, dct, times_not_uniform, times_raw;
+  BitModel same_components, same_keys, same_block;
+  UIntModel components, keys, block;
+  SignedModel step_change;
+  BitModel same_uniform_times;  // kTimesUniform: start and interval as the previous uniform times track
   UIntModel first_delta;   // kTimesDelta: key_1 - key_0 - 1
   SignedModel delta_step;  // kTimesDelta: change of the key difference
   // kValuesDct, one set per value kind (values, quaternions).
@@ -96,6 +109,78 @@ struct TrackModels {
     UIntModel remainder[8];         // magnitude - 2
   } coefficients[2];
 };
+
+// What a descriptor is predicted from: the last key count, and the last value track's components, block length
+// and step code (zero before the first).
+struct DescriptorContext {
+  uint32_t component_count = 0, key_count = 0, block_length = 0;
+  int32_t step_code = 0;
+};
+
+// The descriptor of one track. The decoder checks every field against the format's limits.
+template <class IO>
+inline void code_track_descriptor(IO& io, TrackModels& m, DescriptorContext& ctx, format::TrackHeader::Track& t) {
+  using namespace format;
+  if (io.bit(m.is_times, t.kind == kTrackTimes)) {
+    t.kind = kTrackTimes;
+    t.groups = 1;
+    t.component_count = 1;
+    t.block_length = 0;
+    t.step_code = 0;
+    if (!io.bit(m.times_not_uniform, t.coding != kTimesUniform))
+      t.coding = kTimesUniform;
+    else
+      t.coding = io.bit(m.times_raw, t.coding == kTimesRaw) ? kTimesRaw : kTimesDelta;
+  } else {
+    t.kind = io.bit(m.is_quaternion, t.kind == kTrackQuaternions) ? kTrackQuaternions : kTrackValues;
+    t.groups = io.bit(m.cubic, t.groups == 3) ? 3 : 1;
+    if (t.kind == kTrackQuaternions) {
+      t.component_count = 4;
+    } else if (io.bit(m.same_components, t.component_count == ctx.component_count)) {
+      t.component_count = ctx.component_count;
+    } else {
+      uint32_t c = IO::kDecoding ? 0u : t.component_count - 1;
+      code_uint(io, m.components, c);
+      if (IO::kDecoding && c >= kMaxTrackComponents) io.failed = true;
+      t.component_count = c + 1;
+    }
+    t.coding = io.bit(m.dct, t.coding == kValuesDct) ? kValuesDct : kValuesConstant;
+  }
+  if (io.bit(m.same_keys, t.key_count == ctx.key_count)) {
+    t.key_count = ctx.key_count;
+  } else {
+    uint32_t k = IO::kDecoding ? 0u : t.key_count - 1;
+    code_uint(io, m.keys, k);
+    if (IO::kDecoding && k >= kMaxTrackKeys) io.failed = true;
+    t.key_count = k + 1;
+  }
+  if (t.kind != kTrackTimes && t.coding == kValuesDct) {
+    if (io.bit(m.same_block, t.block_length == ctx.block_length)) {
+      t.block_length = ctx.block_length;
+    } else {
+      uint32_t b = IO::kDecoding ? 0u : t.block_length - 1;
+      code_uint(io, m.block, b);
+      if (IO::kDecoding && b >= kMaxTrackBlockLength) io.failed = true;
+      t.block_length = b + 1;
+    }
+    int32_t change = IO::kDecoding ? 0 : t.step_code - ctx.step_code;
+    code_signed(io, m.step_change, change);
+    if (IO::kDecoding) {
+      const int64_t code = int64_t(ctx.step_code) + change;
+      if (code < kMinStepCode || code > kMaxStepCode) io.failed = true;
+      t.step_code = io.failed ? 0 : int32_t(code);
+    }
+    ctx.block_length = t.block_length;
+    ctx.step_code = t.step_code;
+  } else if (t.kind != kTrackTimes) {
+    t.block_length = 0;
+    t.step_code = 0;
+  }
+  if (IO::kDecoding && (t.key_count == 0 || t.component_count == 0 || (t.coding == kValuesDct && t.kind != kTrackTimes && t.block_length == 0)))
+    io.failed = true;  // a "same as before" flag with nothing before
+  if (t.kind != kTrackTimes) ctx.component_count = t.component_count;
+  ctx.key_count = t.key_count;
+}
 
 // Codes the quantised DCT coefficients of one sequence (one group and component of a track) of `keys` keys in
 // blocks of `block_length`: per block the DC change, the count m of AC bands up to the last nonzero one, and

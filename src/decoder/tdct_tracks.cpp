@@ -12,7 +12,6 @@ namespace {
 
 using format::TrackHeader;
 
-uint16_t read_u16(const uint8_t* p) { return uint16_t(p[0] | (p[1] << 8)); }
 uint32_t read_u32(const uint8_t* p) {
   return uint32_t(p[0]) | (uint32_t(p[1]) << 8) | (uint32_t(p[2]) << 16) | (uint32_t(p[3]) << 24);
 }
@@ -23,56 +22,22 @@ float float_of_bits(uint32_t bits) {
 }
 bool is_finite(float f) { return f - f == 0.0f; }
 
-void put_u16(uint8_t*& p, uint32_t v) {
-  *p++ = uint8_t(v);
-  *p++ = uint8_t(v >> 8);
-}
 void put_u32(uint8_t*& p, uint32_t v) {
   for (int i = 0; i < 4; ++i) *p++ = uint8_t(v >> (8 * i));
-}
-
-// Validates one record against the format's rules and limits.
-int parse_record(const uint8_t* r, TrackHeader::Track& t) {
-  t.kind = r[0];
-  t.coding = r[1];
-  t.groups = r[2];
-  if (r[3] != 0) return TDCT_ERROR_CORRUPT;
-  t.component_count = read_u16(r + 4);
-  t.block_length = read_u16(r + 6);
-  t.key_count = read_u32(r + 8);
-  t.step = float_of_bits(read_u32(r + 12));
-  if (t.key_count == 0 || t.key_count > format::kMaxTrackKeys) return TDCT_ERROR_CORRUPT;
-  if (t.kind == format::kTrackTimes) {
-    if (t.coding > format::kTimesRaw || t.groups != 1 || t.component_count != 1 || t.block_length != 0 ||
-        t.step != 0.0f)
-      return TDCT_ERROR_CORRUPT;
-    return TDCT_OK;
-  }
-  if (t.kind != format::kTrackValues && t.kind != format::kTrackQuaternions) return TDCT_ERROR_UNSUPPORTED;
-  if (t.groups != 1 && t.groups != 3) return TDCT_ERROR_CORRUPT;
-  if (t.component_count == 0 || t.component_count > format::kMaxTrackComponents) return TDCT_ERROR_CORRUPT;
-  if (t.kind == format::kTrackQuaternions && t.component_count != 4) return TDCT_ERROR_CORRUPT;
-  if (t.coding == format::kValuesConstant) {
-    if (t.block_length != 0 || t.step != 0.0f) return TDCT_ERROR_CORRUPT;
-  } else if (t.coding == format::kValuesDct) {
-    if (t.block_length == 0 || t.block_length > format::kMaxTrackBlockLength) return TDCT_ERROR_CORRUPT;
-    if (!(t.step > 0.0f) || !is_finite(t.step)) return TDCT_ERROR_CORRUPT;
-  } else {
-    return TDCT_ERROR_CORRUPT;
-  }
-  return TDCT_OK;
 }
 
 constexpr uint64_t kAlign = 64;
 uint64_t align_up(uint64_t x) { return (x + kAlign - 1) & ~(kAlign - 1); }
 
-// Scratch: the models, one sequence's coefficients and block counts, and the largest block's basis.
+// Scratch: the models, the descriptors, one sequence's coefficients and block counts, the largest block's basis.
 struct TrackScratch {
-  uint64_t models, coefficients, ac_counts, basis, total;
-  TrackScratch(uint64_t max_keys, uint64_t max_block) {
+  uint64_t models, tracks, coefficients, ac_counts, basis, total;
+  TrackScratch(uint64_t track_count, uint64_t max_keys, uint64_t max_block) {
     uint64_t at = 0;
     models = at;
     at = align_up(at + sizeof(TrackModels));
+    tracks = at;
+    at = align_up(at + track_count * sizeof(TrackHeader::Track));
     coefficients = at;
     at = align_up(at + max_keys * sizeof(int32_t));
     ac_counts = at;
@@ -82,25 +47,6 @@ struct TrackScratch {
     total = at + kAlign;
   }
 };
-
-// Reads every record; fills the largest sequence and block sizes. Returns a tdct_result code.
-int scan_records(const uint8_t* p, size_t size, const TrackHeader& h, uint64_t* max_keys, uint64_t* max_block) {
-  uint64_t values = 0;
-  *max_keys = 1;
-  *max_block = 1;
-  for (uint32_t i = 0; i < h.track_count; ++i) {
-    TrackHeader::Track t;
-    const uint64_t at = format::kTrackHeaderBytes + uint64_t(i) * format::kTrackRecordBytes;
-    if (at + format::kTrackRecordBytes > size) return TDCT_ERROR_TRUNCATED;
-    int r = parse_record(p + at, t);
-    if (r != TDCT_OK) return r;
-    values += t.value_count();
-    if (values > format::kMaxTrackValues) return TDCT_ERROR_LIMITS;
-    if (t.key_count > *max_keys) *max_keys = t.key_count;
-    if (t.block_length > *max_block) *max_block = t.block_length;
-  }
-  return TDCT_OK;
-}
 
 int parse_fixed_header(const uint8_t* p, size_t size, TrackHeader& h) {
   if (!p) return TDCT_ERROR_INVALID_ARGUMENT;
@@ -120,14 +66,58 @@ int parse_fixed_header(const uint8_t* p, size_t size, TrackHeader& h) {
   return TDCT_OK;
 }
 
+// What the descriptors say about the whole stream.
+struct DescriptorSummary {
+  uint64_t max_keys = 1, max_block = 1, values = 0;
+};
+
+// Reads the T descriptors at the start of the payload (within the bytes given) with `rc`, into `tracks` when
+// not null. Returns a tdct_result code.
+int read_descriptors(RangeDecoder& rc, TrackModels& models, const TrackHeader& h, TrackHeader::Track* tracks,
+                     DescriptorSummary& summary) {
+  DecodeIO io{rc};
+  DescriptorContext ctx;
+  for (uint32_t i = 0; i < h.track_count; ++i) {
+    TrackHeader::Track t;
+    code_track_descriptor(io, models, ctx, t);
+    if (rc.overrun()) return TDCT_ERROR_TRUNCATED;
+    if (io.failed) return TDCT_ERROR_CORRUPT;
+    summary.values += t.value_count();
+    if (summary.values > format::kMaxTrackValues) return TDCT_ERROR_LIMITS;
+    if (t.key_count > summary.max_keys) summary.max_keys = t.key_count;
+    if (t.block_length > summary.max_block) summary.max_block = t.block_length;
+    if (tracks) tracks[i] = t;
+  }
+  return TDCT_OK;
+}
+
+// Parses the header and the descriptors of a stream prefix that holds them (no scratch memory needed).
+int read_summary(const uint8_t* p, size_t size, TrackHeader& h, DescriptorSummary& summary) {
+  int r = parse_fixed_header(p, size, h);
+  if (r != TDCT_OK) return r;
+  const uint64_t available = size - format::kTrackHeaderBytes;
+  RangeDecoder rc(p + format::kTrackHeaderBytes, size_t(available < h.payload_size ? available : h.payload_size));
+  TrackModels models;
+  r = read_descriptors(rc, models, h, nullptr, summary);
+  if (r == TDCT_ERROR_TRUNCATED && available >= h.payload_size) r = TDCT_ERROR_CORRUPT;
+  return r;
+}
+
 class TrackDecoder {
  public:
   TrackDecoder(const uint8_t* payload, size_t size, uint8_t* scratch, const TrackScratch& layout)
       : rc_(payload, size), io_{rc_},
         models_(new (scratch + layout.models) TrackModels()),
+        tracks_(reinterpret_cast<TrackHeader::Track*>(scratch + layout.tracks)),
         q_(reinterpret_cast<int32_t*>(scratch + layout.coefficients)),
         ac_counts_(reinterpret_cast<uint16_t*>(scratch + layout.ac_counts)),
         basis_(reinterpret_cast<float*>(scratch + layout.basis)) {}
+
+  int read_descriptors(const TrackHeader& h, DescriptorSummary& summary) {
+    int r = tdct::read_descriptors(rc_, *models_, h, tracks_, summary);
+    return r == TDCT_ERROR_TRUNCATED ? TDCT_ERROR_CORRUPT : r;  // the payload is complete (its CRC matched)
+  }
+  const TrackHeader::Track& track(uint32_t i) const { return tracks_[i]; }
 
   int decode(const TrackHeader::Track& t, float* out) {
     if (t.kind == format::kTrackTimes) return decode_times(t, out);
@@ -152,7 +142,7 @@ class TrackDecoder {
             dct_basis(n, n, basis_);
             basis_length_ = n;
           }
-          reconstruct_track_block(q_ + start, n, ac_counts_[block], t.step, basis_, sequence + size_t(start) * width,
+          reconstruct_track_block(q_ + start, n, ac_counts_[block], format::step_of_code(t.step_code), basis_, sequence + size_t(start) * width,
                                   width);
         }
       }
@@ -169,8 +159,12 @@ class TrackDecoder {
  private:
   int decode_times(const TrackHeader::Track& t, float* out) {
     if (t.coding == format::kTimesUniform) {
-      const float start = float_of_bits(io_.direct(0, 32));
-      const float interval = float_of_bits(io_.direct(0, 32));
+      if (!have_uniform_ || !io_.bit(models_->same_uniform_times, 1)) {
+        uniform_start_ = float_of_bits(io_.direct(0, 32));
+        uniform_interval_ = float_of_bits(io_.direct(0, 32));
+        have_uniform_ = true;
+      }
+      const float start = uniform_start_, interval = uniform_interval_;
       for (uint32_t k = 0; k < t.key_count; ++k) out[k] = start + float(k) * interval;
     } else if (t.coding == format::kTimesDelta) {
       uint32_t key = io_.direct(0, 32);
@@ -204,6 +198,9 @@ class TrackDecoder {
   RangeDecoder rc_;
   DecodeIO io_;
   TrackModels* models_;
+  TrackHeader::Track* tracks_;
+  bool have_uniform_ = false;
+  float uniform_start_ = 0, uniform_interval_ = 0;
   int32_t* q_;
   uint16_t* ac_counts_;
   float* basis_;
@@ -212,18 +209,9 @@ class TrackDecoder {
 
 }  // namespace
 
-int parse_track_header(const uint8_t* p, size_t size, TrackHeader& h, TrackHeader::Track* tracks) {
-  int r = parse_fixed_header(p, size, h);
-  if (r != TDCT_OK || !tracks) return r;
-  uint64_t max_keys, max_block;
-  r = scan_records(p, size, h, &max_keys, &max_block);
-  if (r != TDCT_OK) return r;
-  for (uint32_t i = 0; i < h.track_count; ++i)
-    parse_record(p + format::kTrackHeaderBytes + size_t(i) * format::kTrackRecordBytes, tracks[i]);
-  return TDCT_OK;
-}
+int parse_track_header(const uint8_t* p, size_t size, TrackHeader& h) { return parse_fixed_header(p, size, h); }
 
-void write_track_header(const TrackHeader& h, const TrackHeader::Track* tracks, uint8_t* out) {
+void write_track_header(const TrackHeader& h, uint8_t* out) {
   uint8_t* p = out;
   std::memcpy(p, format::kMagic, 4);
   p += 4;
@@ -235,19 +223,6 @@ void write_track_header(const TrackHeader& h, const TrackHeader::Track* tracks, 
   put_u32(p, h.payload_size);
   put_u32(p, h.payload_crc32);
   put_u32(p, 0);
-  for (uint32_t i = 0; i < h.track_count; ++i) {
-    const TrackHeader::Track& t = tracks[i];
-    *p++ = t.kind;
-    *p++ = t.coding;
-    *p++ = t.groups;
-    *p++ = 0;
-    put_u16(p, t.component_count);
-    put_u16(p, t.block_length);
-    put_u32(p, t.key_count);
-    uint32_t bits;
-    std::memcpy(&bits, &t.step, 4);
-    put_u32(p, bits);
-  }
 }
 
 }  // namespace tdct
@@ -270,42 +245,48 @@ int tdct_stream_type(const void* stream, size_t stream_size) {
 int tdct_read_tracks_info(const void* stream, size_t stream_size, tdct_tracks_info* info) {
   if (!info) return TDCT_ERROR_INVALID_ARGUMENT;
   std::memset(info, 0, sizeof(*info));
-  const uint8_t* p = static_cast<const uint8_t*>(stream);
   TrackHeader h;
-  int r = tdct::parse_fixed_header(p, stream_size, h);
-  if (r != TDCT_OK) return r;
-  uint64_t max_keys, max_block;
-  r = tdct::scan_records(p, stream_size, h, &max_keys, &max_block);
+  tdct::DescriptorSummary summary;
+  int r = tdct::read_summary(static_cast<const uint8_t*>(stream), stream_size, h, summary);
   if (r != TDCT_OK) return r;
   info->version_major = h.version_major;
   info->version_minor = h.version_minor;
   info->track_count = h.track_count;
   info->stream_size = h.payload_offset() + h.payload_size;
-  info->scratch_size = tdct::TrackScratch(max_keys, max_block).total;
+  info->value_count = summary.values;
+  info->scratch_size = tdct::TrackScratch(h.track_count, summary.max_keys, summary.max_block).total;
   return TDCT_OK;
 }
 
-int tdct_read_track_info(const void* stream, size_t stream_size, uint32_t track, tdct_track_info* info) {
-  if (!info) return TDCT_ERROR_INVALID_ARGUMENT;
-  std::memset(info, 0, sizeof(*info));
+int tdct_read_track_infos(const void* stream, size_t stream_size, tdct_track_info* infos, uint32_t count) {
   const uint8_t* p = static_cast<const uint8_t*>(stream);
   TrackHeader h;
   int r = tdct::parse_fixed_header(p, stream_size, h);
   if (r != TDCT_OK) return r;
-  if (track >= h.track_count) return TDCT_ERROR_INVALID_ARGUMENT;
-  const uint64_t at = tdct::format::kTrackHeaderBytes + uint64_t(track) * tdct::format::kTrackRecordBytes;
-  if (at + tdct::format::kTrackRecordBytes > stream_size) return TDCT_ERROR_TRUNCATED;
-  TrackHeader::Track t;
-  r = tdct::parse_record(p + at, t);
-  if (r != TDCT_OK) return r;
-  info->kind = t.kind;
-  info->coding = t.coding;
-  info->groups = t.groups;
-  info->component_count = t.component_count;
-  info->block_length = t.block_length;
-  info->key_count = t.key_count;
-  info->step = t.step;
-  info->value_count = t.value_count();
+  if (!infos || count != h.track_count) return TDCT_ERROR_INVALID_ARGUMENT;
+  const uint64_t available = stream_size - tdct::format::kTrackHeaderBytes;
+  tdct::RangeDecoder rc(p + tdct::format::kTrackHeaderBytes, size_t(available < h.payload_size ? available : h.payload_size));
+  tdct::TrackModels models;
+  tdct::DecodeIO io{rc};
+  tdct::DescriptorContext ctx;
+  for (uint32_t i = 0; i < count; ++i) {
+    TrackHeader::Track t;
+    tdct::code_track_descriptor(io, models, ctx, t);
+    if (rc.overrun()) return available >= h.payload_size ? TDCT_ERROR_CORRUPT : TDCT_ERROR_TRUNCATED;
+    if (io.failed) return TDCT_ERROR_CORRUPT;
+    tdct_track_info& info = infos[i];
+    std::memset(&info, 0, sizeof(info));
+    info.kind = t.kind;
+    info.coding = t.coding;
+    info.groups = t.groups;
+    info.component_count = t.component_count;
+    info.block_length = t.block_length;
+    info.key_count = t.key_count;
+    info.step = t.kind != tdct::format::kTrackTimes && t.coding == tdct::format::kValuesDct
+                    ? tdct::format::step_of_code(t.step_code)
+                    : 0.0f;
+    info.value_count = t.value_count();
+  }
   return TDCT_OK;
 }
 
@@ -314,30 +295,27 @@ int tdct_decode_tracks(const void* stream, size_t stream_size, float* const* out
   const uint8_t* p = static_cast<const uint8_t*>(stream);
   if (!outputs || !output_sizes || !scratch) return TDCT_ERROR_INVALID_ARGUMENT;
   TrackHeader h;
-  int r = tdct::parse_fixed_header(p, stream_size, h);
+  tdct::DescriptorSummary summary;
+  int r = tdct::read_summary(p, stream_size, h, summary);
   if (r != TDCT_OK) return r;
   if (track_count != h.track_count) return TDCT_ERROR_INVALID_ARGUMENT;
-  uint64_t max_keys, max_block;
-  r = tdct::scan_records(p, stream_size, h, &max_keys, &max_block);
-  if (r != TDCT_OK) return r;
-  const tdct::TrackScratch layout(max_keys, max_block);
+  const tdct::TrackScratch layout(h.track_count, summary.max_keys, summary.max_block);
   if (scratch_size < layout.total) return TDCT_ERROR_BUFFER_TOO_SMALL;
-  for (uint32_t i = 0; i < h.track_count; ++i) {
-    TrackHeader::Track t;
-    tdct::parse_record(p + tdct::format::kTrackHeaderBytes + size_t(i) * tdct::format::kTrackRecordBytes, t);
-    if (!outputs[i]) return TDCT_ERROR_INVALID_ARGUMENT;
-    if (output_sizes[i] / sizeof(float) < t.value_count()) return TDCT_ERROR_BUFFER_TOO_SMALL;
-  }
   const uint64_t payload = h.payload_offset();
   if (payload + h.payload_size > stream_size) return TDCT_ERROR_TRUNCATED;
   if (tdct::crc32(p + payload, h.payload_size) != h.payload_crc32) return TDCT_ERROR_CORRUPT;
   uint8_t* aligned = reinterpret_cast<uint8_t*>(
       (reinterpret_cast<uintptr_t>(scratch) + tdct::kAlign - 1) & ~uintptr_t(tdct::kAlign - 1));
   tdct::TrackDecoder decoder(p + payload, h.payload_size, aligned, layout);
+  tdct::DescriptorSummary again;
+  r = decoder.read_descriptors(h, again);
+  if (r != TDCT_OK) return r;
   for (uint32_t i = 0; i < h.track_count; ++i) {
-    TrackHeader::Track t;
-    tdct::parse_record(p + tdct::format::kTrackHeaderBytes + size_t(i) * tdct::format::kTrackRecordBytes, t);
-    r = decoder.decode(t, outputs[i]);
+    if (!outputs[i]) return TDCT_ERROR_INVALID_ARGUMENT;
+    if (output_sizes[i] / sizeof(float) < decoder.track(i).value_count()) return TDCT_ERROR_BUFFER_TOO_SMALL;
+  }
+  for (uint32_t i = 0; i < h.track_count; ++i) {
+    r = decoder.decode(decoder.track(i), outputs[i]);
     if (r != TDCT_OK) return r;
   }
   return TDCT_OK;

@@ -93,12 +93,24 @@ TrackPlan plan_times(const TrackInput& t) {
   return plan;
 }
 
+// The previous uniform times track's start and interval, which the next one may repeat for a bit.
+struct UniformTimesContext {
+  bool have = false;
+  float start = 0, interval = 0;
+};
+
 template <class IO>
-void code_times(IO& io, TrackModels& models, const TrackPlan& plan) {
+void code_times(IO& io, TrackModels& models, const TrackPlan& plan, UniformTimesContext& uniform) {
   const uint32_t n = plan.record.key_count;
   if (plan.record.coding == format::kTimesUniform) {
-    io.direct(bits_of(plan.uniform_start), 32);
-    io.direct(bits_of(plan.uniform_interval), 32);
+    const bool same = uniform.have && bits_of(uniform.start) == bits_of(plan.uniform_start) &&
+                      bits_of(uniform.interval) == bits_of(plan.uniform_interval);
+    if (uniform.have) io.bit(models.same_uniform_times, same);
+    if (!same) {
+      io.direct(bits_of(plan.uniform_start), 32);
+      io.direct(bits_of(plan.uniform_interval), 32);
+      uniform = {true, plan.uniform_start, plan.uniform_interval};
+    }
   } else if (plan.record.coding == format::kTimesDelta) {
     io.direct(float_order_key(plan.raw_bits[0]), 32);
     int64_t previous_delta = 0;
@@ -170,7 +182,24 @@ uint64_t bytes_alone(Fn code) {
   return bytes.size();
 }
 
-TrackPlan plan_values(const TrackInput& t) {
+// The largest step of the format's grid not above `step`.
+int32_t step_code_at_most(float step) {
+  int32_t lo = format::kMinStepCode, hi = format::kMaxStepCode;
+  if (format::step_of_code(lo) > step) throw std::invalid_argument("track quantisation step too small");
+  while (lo < hi) {  // the largest code whose step is <= step
+    const int32_t mid = lo + (hi - lo + 1) / 2;
+    if (format::step_of_code(mid) <= step)
+      lo = mid;
+    else
+      hi = mid - 1;
+  }
+  return lo;
+}
+
+TrackPlan plan_values(const TrackInput& t_in) {
+  TrackInput t = t_in;
+  const int32_t step_code = step_code_at_most(t_in.step);
+  t.step = format::step_of_code(step_code);
   TrackPlan plan;
   plan.record.kind = t.kind;
   plan.record.groups = uint8_t(t.groups);
@@ -197,7 +226,7 @@ TrackPlan plan_values(const TrackInput& t) {
     return plan;
   }
   plan.record.coding = format::kValuesDct;
-  plan.record.step = t.step;
+  plan.record.step_code = step_code;
   // The block length that gives the fewest bytes: short blocks follow sharp changes (STEP tracks, cuts),
   // long ones concentrate smooth motion in a few bands.
   uint64_t best = UINT64_MAX;
@@ -208,7 +237,12 @@ TrackPlan plan_values(const TrackInput& t) {
     candidate.record.block_length = length;
     for (uint32_t g = 0; g < t.groups; ++g)
       for (uint32_t c = 0; c < t.components; ++c) candidate.coefficients.push_back(quantise_sequence(t, g, c, length));
-    const uint64_t bytes = bytes_alone([&](EncodeIO& io, TrackModels& m) { code_values(io, m, candidate); });
+    const uint64_t bytes = bytes_alone([&](EncodeIO& io, TrackModels& m) {
+      DescriptorContext ctx;
+      TrackHeader::Track record = candidate.record;
+      code_track_descriptor(io, m, ctx, record);
+      code_values(io, m, candidate);
+    });
     if (bytes < best) {
       best = bytes;
       plan.record.block_length = length;
@@ -221,9 +255,9 @@ TrackPlan plan_values(const TrackInput& t) {
 TrackPlan plan_track(const TrackInput& t) { return t.kind == format::kTrackTimes ? plan_times(t) : plan_values(t); }
 
 template <class IO>
-void code_plan(IO& io, TrackModels& models, const TrackPlan& plan) {
+void code_plan(IO& io, TrackModels& models, const TrackPlan& plan, UniformTimesContext& uniform) {
   if (plan.record.kind == format::kTrackTimes)
-    code_times(io, models, plan);
+    code_times(io, models, plan, uniform);
   else
     code_values(io, models, plan);
 }
@@ -233,20 +267,27 @@ std::vector<uint8_t> write_stream(const std::vector<TrackPlan>& plans, std::vect
   RangeEncoder rc(&payload);
   EncodeIO io{rc};
   auto models = std::make_unique<TrackModels>();
+  DescriptorContext ctx;
   for (const TrackPlan& plan : plans) {
-    code_plan(io, *models, plan);
+    TrackHeader::Track record = plan.record;
+    code_track_descriptor(io, *models, ctx, record);
+  }
+  UniformTimesContext uniform;
+  for (const TrackPlan& plan : plans) {
+    code_plan(io, *models, plan, uniform);
     if (track_bits)
-      track_bits->push_back(8 * bytes_alone([&](EncodeIO& alone, TrackModels& m) { code_plan(alone, m, plan); }));
+      track_bits->push_back(8 * bytes_alone([&](EncodeIO& alone, TrackModels& m) {
+        UniformTimesContext fresh;
+        code_plan(alone, m, plan, fresh);
+      }));
   }
   rc.finish();
   TrackHeader h;
   h.track_count = uint32_t(plans.size());
   h.payload_size = uint32_t(payload.size());
   h.payload_crc32 = crc32(payload.data(), payload.size());
-  std::vector<TrackHeader::Track> records;
-  for (const TrackPlan& p : plans) records.push_back(p.record);
   std::vector<uint8_t> stream(h.payload_offset());
-  write_track_header(h, records.data(), stream.data());
+  write_track_header(h, stream.data());
   stream.insert(stream.end(), payload.begin(), payload.end());
   return stream;
 }
@@ -257,10 +298,10 @@ std::vector<std::vector<float>> decode_stream(const std::vector<uint8_t>& stream
   std::vector<std::vector<float>> decoded(info.track_count);
   std::vector<float*> outputs;
   std::vector<size_t> sizes;
+  std::vector<tdct_track_info> infos(info.track_count);
+  if (r == TDCT_OK) r = tdct_read_track_infos(stream.data(), stream.size(), infos.data(), info.track_count);
   for (uint32_t i = 0; i < info.track_count && r == TDCT_OK; ++i) {
-    tdct_track_info t;
-    r = tdct_read_track_info(stream.data(), stream.size(), i, &t);
-    decoded[i].resize(t.value_count);
+    decoded[i].resize(infos[i].value_count);
     outputs.push_back(decoded[i].data());
     sizes.push_back(decoded[i].size() * sizeof(float));
   }

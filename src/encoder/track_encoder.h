@@ -15,8 +15,9 @@ struct TrackInput {
   uint32_t groups = 1;      // 3 for a CUBICSPLINE output: in-tangent, value, out-tangent per key
   uint32_t components = 1;  // floats per element
   std::vector<float> values;  // key_count * groups * components floats, as the glTF accessor stores them
-  // Values: the DCT quantisation step (> 0). A track whose values all lie within step / 2 of one value per
-  // component is coded as a constant.
+  // Values: the DCT quantisation step (> 0; the encoder uses the largest step of the format's grid not above it,
+  // see format::step_of_code). A track whose values all lie within step / 2 of one value per component is coded
+  // as a constant.
   float step = 0;
   uint32_t key_count() const { return uint32_t(values.size() / (size_t(groups) * components)); }
 };

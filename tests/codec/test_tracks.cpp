@@ -45,11 +45,11 @@ int decode(const std::vector<uint8_t>& s, size_t size, std::vector<std::vector<f
   out.assign(info.track_count, {});
   std::vector<float*> outputs;
   std::vector<size_t> sizes;
+  std::vector<tdct_track_info> infos(info.track_count);
+  r = tdct_read_track_infos(s.data(), size, infos.data(), info.track_count);
+  if (r != TDCT_OK) return r;
   for (uint32_t i = 0; i < info.track_count; ++i) {
-    tdct_track_info t;
-    r = tdct_read_track_info(s.data(), size, i, &t);
-    if (r != TDCT_OK) return r;
-    out[i].resize(t.value_count);
+    out[i].resize(infos[i].value_count);
     outputs.push_back(out[i].data());
     sizes.push_back(out[i].size() * 4);
   }
@@ -81,7 +81,7 @@ TEST(TrackTimes, UniformTimesAreStartPlusInterval) {
   EXPECT_EQ(e.decoded[0][0], t[0]);
   const double interval = 1.0 / 30.0;
   for (size_t i = 0; i < t.size(); ++i) EXPECT_LE(std::fabs(e.decoded[0][i] - t[i]), 1e-4 * interval) << i;
-  EXPECT_LT(e.stream.size(), 24u + 16u + 16u);
+  EXPECT_LT(e.stream.size(), 24u + 16u);
 }
 
 TEST(TrackTimes, NonUniformTimesAreLossless) {
@@ -141,6 +141,18 @@ TEST(TrackValues, FinerStepsCostMoreBitsAndGiveLessError) {
     previous_bits = bits;
     previous_error = error;
   }
+}
+
+TEST(TrackValues, StepGridIsExactAndMonotonic) {
+  for (int32_t code = format::kMinStepCode; code < format::kMaxStepCode; ++code) {
+    const float s = format::step_of_code(code), next = format::step_of_code(code + 1);
+    ASSERT_LT(s, next) << code;
+    const int32_t e = code >= 0 ? code / 4 : -((-code + 3) / 4);
+    ASSERT_EQ(double(s), std::ldexp(1.0 + 0.25 * (code - 4 * e), e)) << code;  // the exact grid value
+  }
+  EXPECT_EQ(format::step_of_code(0), 1.0f);
+  EXPECT_EQ(format::step_of_code(-1), 0.875f);
+  EXPECT_EQ(format::step_of_code(5), 2.5f);
 }
 
 TEST(TrackValues, ConstantAndNearConstantTracks) {
@@ -270,12 +282,12 @@ TEST(TrackSafety, BitFlipsNeverCrashAndCorruptPayloadsFailTheCrc) {
     for (auto& track : out)
       for (float f : track) ASSERT_TRUE(std::isfinite(f));
   }
-  EXPECT_GT(rejected, 1900);  // the records' step and counts are not covered by the CRC; most flips hit the payload
+  EXPECT_GT(rejected, 1950);  // only flips in the header's reserved-free fields can pass
 }
 
 TEST(TrackSafety, GarbagePayloadsWithValidCrcDecodeSafely) {
   auto e = tdct::encode_tracks(safety_tracks());
-  const size_t payload = 24 + 16 * 3;
+  const size_t payload = 24;
   std::mt19937 rng(5);
   std::vector<std::vector<float>> out;
   for (int trial = 0; trial < 500; ++trial) {
@@ -284,12 +296,14 @@ TEST(TrackSafety, GarbagePayloadsWithValidCrcDecodeSafely) {
     uint32_t crc = tdct::crc32(s.data() + payload, s.size() - payload);
     std::memcpy(s.data() + 16, &crc, 4);
     int r = decode(s, s.size(), out);
-    if (r == TDCT_OK)
-      for (auto& track : out)
-        for (size_t i = 0; i < track.size(); ++i) {
-          ASSERT_TRUE(std::isfinite(track[i]));
-          if (&track == &out[0] && i > 0) ASSERT_GT(track[i], track[i - 1]);
-        }
+    if (r != TDCT_OK) continue;
+    std::vector<tdct_track_info> infos(out.size());
+    ASSERT_EQ(tdct_read_track_infos(s.data(), s.size(), infos.data(), uint32_t(out.size())), TDCT_OK);
+    for (size_t t = 0; t < out.size(); ++t)
+      for (size_t i = 0; i < out[t].size(); ++i) {
+        ASSERT_TRUE(std::isfinite(out[t][i]));
+        if (infos[t].kind == TDCT_TRACK_TIMES && i > 0) ASSERT_GT(out[t][i], out[t][i - 1]);
+      }
   }
 }
 
@@ -305,13 +319,9 @@ TEST(TrackSafety, HeaderFieldsOutOfRange) {
   EXPECT_EQ(with(6, 7), TDCT_ERROR_UNSUPPORTED);   // stream_type
   EXPECT_EQ(with(7, 1), TDCT_ERROR_UNSUPPORTED);   // flags
   EXPECT_EQ(with(8, 0), TDCT_ERROR_CORRUPT);       // track_count 0 (3 -> 0)
-  const int many = with(8, 200);                   // more records than the stream holds
-  EXPECT_TRUE(many == TDCT_ERROR_TRUNCATED || many == TDCT_ERROR_CORRUPT) << many;
+  EXPECT_NE(with(8, 200), TDCT_OK);                // more descriptors than the payload holds
   EXPECT_EQ(with(20, 1), TDCT_ERROR_CORRUPT);      // reserved
-  EXPECT_EQ(with(24 + 0, 9), TDCT_ERROR_UNSUPPORTED);  // unknown kind
-  EXPECT_EQ(with(24 + 2, 2), TDCT_ERROR_CORRUPT);      // times with groups 2
-  EXPECT_EQ(with(24 + 16 + 2, 2), TDCT_ERROR_CORRUPT); // values with groups 2
-  EXPECT_EQ(with(24 + 32 + 4, 3), TDCT_ERROR_CORRUPT); // a quaternion track with 3 components
+  EXPECT_EQ(with(16, 0x5A), TDCT_ERROR_CORRUPT);   // crc32
   // Buffers too small, wrong track count.
   tdct_tracks_info info;
   ASSERT_EQ(tdct_read_tracks_info(good.data(), good.size(), &info), TDCT_OK);
@@ -323,6 +333,15 @@ TEST(TrackSafety, HeaderFieldsOutOfRange) {
             TDCT_ERROR_BUFFER_TOO_SMALL);
   EXPECT_EQ(tdct_decode_tracks(good.data(), good.size(), outputs, sizes, 2, scratch.data(), scratch.size()),
             TDCT_ERROR_INVALID_ARGUMENT);
+  tdct_track_info infos[3];
+  EXPECT_EQ(tdct_read_track_infos(good.data(), good.size(), infos, 2), TDCT_ERROR_INVALID_ARGUMENT);
+  ASSERT_EQ(tdct_read_track_infos(good.data(), good.size(), infos, 3), TDCT_OK);
+  EXPECT_EQ(infos[0].kind, uint32_t(TDCT_TRACK_TIMES));
+  EXPECT_EQ(infos[2].kind, uint32_t(TDCT_TRACK_QUATERNIONS));
+  EXPECT_EQ(infos[2].component_count, 4u);
+  EXPECT_EQ(infos[1].value_count, 120u);
+  EXPECT_GT(infos[1].step, 0.0f);
+  EXPECT_LE(infos[1].step, 1e-3f);
   EXPECT_EQ(tdct_decode_tracks(good.data(), good.size(), outputs, sizes, 3, scratch.data(), 16),
             TDCT_ERROR_BUFFER_TOO_SMALL);
 }
