@@ -46,8 +46,9 @@ compress options:
   --no-draco               keep the base mesh uncompressed (vertex order unchanged)
   --draco-static           also Draco-code the primitives without morph targets (static or skinned meshes);
                            by default they are kept exactly as they are
-  --lod N                  N levels of detail (implies --no-draco): vertices reordered coarse to fine by
-                           nested simplification; decompress --lod picks a level
+  --lod N                  N levels of detail by nested simplification (with or without Draco): shown to
+                           every loader as MSFT_lod nodes; the stream orders vertices coarse to fine so a
+                           level decodes alone; decompress --lod picks a level
   --lod-ratio R            triangles kept from one level to the next coarser (default 0.25)
   --quiet                  no progress or summary
 
@@ -118,7 +119,6 @@ CompressOptions parse_compress_options(const std::vector<std::string>& args, siz
       o.draco_static = true;
     } else if (a == "--lod") {
       o.lod_levels = count(args, i, a, 1, 16);
-      if (o.lod_levels > 1) o.use_draco = false;
     } else if (a == "--lod-ratio") {
       o.lod_ratio = number(args, i, a);
       if (!(o.lod_ratio > 0 && o.lod_ratio < 1)) usage_error("--lod-ratio must be in (0, 1)");

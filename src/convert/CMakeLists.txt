@@ -4,3 +4,5 @@ target_include_directories(tdct_convert PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 find_package(meshoptimizer CONFIG REQUIRED)
 target_link_libraries(tdct_convert PUBLIC tdct_gltf tdct_encoder tdct_decoder PRIVATE meshoptimizer::meshoptimizer)
 target_compile_options(tdct_convert PRIVATE ${TDCT_WARNINGS})
+# Levels of detail (issue 7): simplification, level order, MSFT_lod.
+target_sources(tdct_convert PRIVATE lod.cpp)

@@ -5,13 +5,12 @@
 
 #include <cmath>
 #include <cstdio>
-#include <meshoptimizer.h>
-
 #include <set>
 
 #include "gltf/accessor.h"
 #include "gltf/document.h"
 #include "gltf_util.h"
+#include "lod.h"
 #include "tdct_decoder.h"
 #include "tdct_format.h"
 #include "tdct_gltf.h"
@@ -70,56 +69,6 @@ std::string why_not_compressible(const json& prim, const std::vector<int>& uses)
 void require_finite(const std::vector<float>& v, const std::string& what) {
   for (float x : v)
     if (!std::isfinite(x)) throw ConvertError(kExitBadInput, what + " contains NaN or infinite values");
-}
-
-// Nested levels of detail by repeated simplification, and the vertex order that puts each level's vertices
-// first. Collapses are chosen on the most deformed key frame, so that regions that move (joints, bulges)
-// keep more detail than the rest pose alone would suggest.
-struct LodPlan {
-  std::vector<uint32_t> order;                     // new vertex -> input vertex
-  std::vector<uint32_t> vertex_counts;             // per level, coarse to fine
-  std::vector<std::vector<uint32_t>> level_indices;  // per level, coarse to fine, in the new numbering
-};
-
-LodPlan plan_levels_of_detail(const std::vector<uint32_t>& indices, const std::vector<float>& positions,
-                              uint32_t vertex_count, uint32_t levels, double ratio) {
-  std::vector<std::vector<uint32_t>> fine_to_coarse{indices};
-  while (fine_to_coarse.size() < levels) {
-    const std::vector<uint32_t>& finer = fine_to_coarse.back();
-    size_t target = size_t(double(finer.size() / 3) * ratio) * 3;
-    if (target < 3) break;
-    std::vector<uint32_t> coarser(finer.size());
-    size_t n = meshopt_simplify(coarser.data(), finer.data(), finer.size(), positions.data(), vertex_count,
-                                sizeof(float) * 3, target, 1.0f, 0, nullptr);
-    // Edge collapses stop at attribute seams; meshes made of many seams (split normals/UVs) only shrink
-    // with the sloppy simplifier, which also keeps a subset of the vertices.
-    if (n > target + target / 2)
-      n = meshopt_simplifySloppy(coarser.data(), finer.data(), finer.size(), positions.data(), vertex_count,
-                                 sizeof(float) * 3, target, 1.0f, nullptr);
-    if (n == 0 || n >= finer.size()) break;  // cannot simplify further
-    coarser.resize(n);
-    fine_to_coarse.push_back(std::move(coarser));
-  }
-  LodPlan plan;
-  std::vector<uint32_t> new_index(vertex_count, UINT32_MAX);
-  for (auto level = fine_to_coarse.rbegin(); level != fine_to_coarse.rend(); ++level) {
-    for (uint32_t v : *level)
-      if (new_index[v] == UINT32_MAX) {
-        new_index[v] = uint32_t(plan.order.size());
-        plan.order.push_back(v);
-      }
-    plan.vertex_counts.push_back(uint32_t(plan.order.size()));
-  }
-  for (uint32_t v = 0; v < vertex_count; ++v)  // unreferenced vertices last, outside every level
-    if (new_index[v] == UINT32_MAX) {
-      new_index[v] = uint32_t(plan.order.size());
-      plan.order.push_back(v);
-    }
-  for (auto level = fine_to_coarse.rbegin(); level != fine_to_coarse.rend(); ++level) {
-    plan.level_indices.emplace_back();
-    for (uint32_t v : *level) plan.level_indices.back().push_back(new_index[v]);
-  }
-  return plan;
 }
 
 // Replaces a primitive's base attributes and indices by a KHR_draco_mesh_compression stream: the accessors keep
@@ -255,34 +204,11 @@ class PrimitiveCompressor {
       decoded_base = draco_output.decoded_positions;
       DracoDecoded decoded = decode_draco(draco_output.bytes.data(), draco_output.bytes.size());
       for (auto& [name, id] : draco_output.attribute_ids) decoded_attributes[name] = decoded.attributes_by_id[id];
-    } else if (lod_) {
-      // Simplify on the most deformed key frame (largest mean squared displacement from the base).
-      std::vector<float> simplify_positions = base;
-      double largest = 0;
-      for (const auto& d : targets.position) {
-        double sum = 0;
-        for (float x : d) sum += double(x) * x;
-        if (sum > largest && !d.empty()) {
-          largest = sum;
-          for (size_t i = 0; i < base.size(); ++i) simplify_positions[i] = base[i] + d[i];
-        }
-      }
-      lod_plan_ = plan_levels_of_detail(indices, simplify_positions, input_vertices, options_.lod_levels,
-                                        options_.lod_ratio);
-      point_to_input = lod_plan_.order;
-      decoded_indices = lod_plan_.level_indices.back();
-      for (auto& [name, values] : base_attributes) {
-        const int c = components[name];
-        std::vector<float>& out = decoded_attributes[name];
-        out.resize(values.size());
-        for (size_t p = 0; p < point_to_input.size(); ++p)
-          for (int a = 0; a < c; ++a) out[p * c + a] = values[size_t(point_to_input[p]) * c + a];
-      }
-      decoded_base = decoded_attributes["POSITION"];
     } else {
       for (uint32_t i = 0; i < input_vertices; ++i) point_to_input.push_back(i);
       decoded_attributes = base_attributes;
     }
+    if (lod_) order_for_levels_of_detail(base, targets, point_to_input, decoded_indices, decoded_base, decoded_attributes);
     const uint32_t V = uint32_t(point_to_input.size());
     const uint32_t T = uint32_t(target_list.size()), F = T + 1;
     if (V == 0) throw ConvertError(kExitBadInput, where + ": the mesh has no referenced vertices");
@@ -335,6 +261,9 @@ class PrimitiveCompressor {
     } catch (const std::invalid_argument& e) {
       throw ConvertError(kExitBadInput, where + ": " + e.what());
     }
+    // The header flag, not covered by any CRC, tells loaders that the stream's vertices are the Draco points in
+    // level order (without Draco the base itself is in that order and the flag stays 0).
+    if (lod_ && draco_) encoded.stream[7] |= format::kFlagLevelOrder;
 
     // Error of every frame against the input (frame 0 carries the Draco quantisation error).
     double diag2 = 0;
@@ -378,36 +307,41 @@ class PrimitiveCompressor {
     }
     json lod_json;
     if (lod_) {
-      // The base attributes and indices in the new vertex order; a plain index accessor per coarser level.
-      for (const auto& a : attributes.items()) {
-        const size_t accessor = a.value().get<size_t>();
-        json& acc = doc_.json["accessors"][accessor];
-        const std::vector<float>& values = decoded_attributes[a.key()];
-        if (a.key().rfind("JOINTS_", 0) == 0) {
-          std::vector<uint16_t> joints(values.begin(), values.end());
-          make_dataless(acc, V, 5123);
-          acc["bufferView"] = add_buffer_view(doc_, joints.data(), joints.size() * 2);
-        } else {
-          make_dataless(acc, V);
-          acc["bufferView"] = add_buffer_view(doc_, values.data(), values.size() * sizeof(float));
-          if (a.key() == "POSITION") set_min_max(acc, values.data(), V, 3);
-        }
-      }
+      // A plain index accessor per coarser level, numbered like the primitive's accessors (stream order without
+      // Draco, where the base is rewritten in that order; the Draco-decoded order with Draco).
       std::vector<int> level_accessors;
       for (size_t l = 0; l + 1 < lod_plan_.level_indices.size(); ++l)
         level_accessors.push_back(add_index_accessor(doc_, lod_plan_.level_indices[l].data(), lod_plan_.level_indices[l].size()));
-      const int full = add_index_accessor(doc_, decoded_indices.data(), decoded_indices.size());
-      if (prim_.contains("indices")) {
-        // Keep the primitive's own accessor index (other JSON may name it); point it at the new data.
-        json& acc = doc_.json["accessors"][prim_["indices"].get<size_t>()];
-        acc = doc_.json["accessors"][size_t(full)];
-        doc_.json["accessors"].erase(size_t(full));  // the last accessor: erasing it renumbers nothing
+      if (draco_) {
         level_accessors.push_back(prim_["indices"].get<int>());
       } else {
-        prim_["indices"] = full;
-        level_accessors.push_back(full);
+        for (const auto& a : attributes.items()) {
+          const size_t accessor = a.value().get<size_t>();
+          json& acc = doc_.json["accessors"][accessor];
+          const std::vector<float>& values = decoded_attributes[a.key()];
+          if (a.key().rfind("JOINTS_", 0) == 0) {
+            std::vector<uint16_t> joints(values.begin(), values.end());
+            make_dataless(acc, V, 5123);
+            acc["bufferView"] = add_buffer_view(doc_, joints.data(), joints.size() * 2);
+          } else {
+            make_dataless(acc, V);
+            acc["bufferView"] = add_buffer_view(doc_, values.data(), values.size() * sizeof(float));
+            if (a.key() == "POSITION") set_min_max(acc, values.data(), V, 3);
+          }
+        }
+        const int full = add_index_accessor(doc_, decoded_indices.data(), decoded_indices.size());
+        if (prim_.contains("indices")) {
+          // Keep the primitive's own accessor index (other JSON may name it); point it at the new data.
+          json& acc = doc_.json["accessors"][prim_["indices"].get<size_t>()];
+          acc = doc_.json["accessors"][size_t(full)];
+          doc_.json["accessors"].erase(size_t(full));  // the last accessor: erasing it renumbers nothing
+          level_accessors.push_back(prim_["indices"].get<int>());
+        } else {
+          prim_["indices"] = full;
+          level_accessors.push_back(full);
+        }
       }
-      lod_json = {{"vertexCounts", lod_plan_.vertex_counts}, {"indices", level_accessors}};
+      lod_json = {{"vertexCounts", lod_plan_.order.vertex_counts}, {"indices", level_accessors}};
     }
     const size_t width = size_t(V) * 3;
     for (uint32_t f = 1; f < F; ++f) {
@@ -453,6 +387,51 @@ class PrimitiveCompressor {
     report_.note = std::to_string(T) + " targets, channels";
     for (auto& n : channel_names) report_.note += " " + n;
     return report_;
+  }
+
+  // Levels of detail of the mesh as the stream numbers it (the Draco-decoded mesh, or the input), simplified with
+  // the animation in mind; then every per-point array is put in level order, the stream's vertex order. Without
+  // Draco the base accessors are rewritten in that order, so the levels' indices are renumbered too; with Draco
+  // the accessors keep the Draco order, the levels keep its numbering and the stream says "level order" in its
+  // header (a loader recomputes the order from the levels' index accessors).
+  void order_for_levels_of_detail(const std::vector<float>& base, const TargetData& targets,
+                                  std::vector<uint32_t>& point_to_input, std::vector<uint32_t>& decoded_indices,
+                                  std::vector<float>& decoded_base,
+                                  std::map<std::string, std::vector<float>>& decoded_attributes) {
+    const uint32_t V = uint32_t(point_to_input.size());
+    MeshFrames frames;
+    frames.vertex_count = V;
+    frames.frame_count = uint32_t(targets.position.size()) + 1;
+    frames.positions.resize(size_t(frames.frame_count) * V * 3);
+    for (uint32_t f = 0; f < frames.frame_count; ++f)
+      for (uint32_t p = 0; p < V; ++p)
+        for (int a = 0; a < 3; ++a) {
+          const size_t i = size_t(point_to_input[p]) * 3 + a;
+          const bool moved = f > 0 && !targets.position[f - 1].empty();
+          frames.positions[(size_t(f) * V + p) * 3 + a] = moved ? base[i] + targets.position[f - 1][i] : base[i];
+        }
+    lod_plan_ = plan_levels_of_detail(decoded_indices, frames, options_.lod_levels, options_.lod_ratio);
+    if (lod_plan_.level_indices.size() < 2) {  // nothing coarser: a plain primitive
+      lod_ = false;
+      return;
+    }
+    const std::vector<uint32_t>& order = lod_plan_.order.order;
+    std::vector<uint32_t> stream_index(V);
+    for (uint32_t s = 0; s < V; ++s) stream_index[order[s]] = s;
+    auto permute = [&](auto& values) {
+      const size_t c = values.size() / V;
+      std::remove_reference_t<decltype(values)> out(values.size());
+      for (uint32_t s = 0; s < V; ++s)
+        for (size_t k = 0; k < c; ++k) out[s * c + k] = values[size_t(order[s]) * c + k];
+      values.swap(out);
+    };
+    permute(point_to_input);
+    permute(decoded_base);
+    for (auto& [name, values] : decoded_attributes) permute(values);
+    for (uint32_t& i : decoded_indices) i = stream_index[i];
+    if (!draco_)
+      for (auto& level : lod_plan_.level_indices)
+        for (uint32_t& i : level) i = stream_index[i];
   }
 
  private:
@@ -509,7 +488,7 @@ CompressReport compress_file(const std::string& input, const std::string& output
         continue;
       }
       const bool draco = options.use_draco && base_rewritable;
-      const bool lod = !options.use_draco && options.lod_levels > 1 && base_rewritable;
+      const bool lod = options.lod_levels > 1 && base_rewritable;
       if ((options.use_draco || options.lod_levels > 1) && !base_rewritable)
         report.warnings.push_back("meshes[" + std::to_string(m) + "].primitives[" + std::to_string(p) +
                                   "]: base attributes are shared with another primitive; base kept as it is (no Draco, no levels of detail)");
@@ -532,6 +511,7 @@ CompressReport compress_file(const std::string& input, const std::string& output
     add_extension_name(doc.json, "extensionsUsed", kDracoExtensionName);
     add_extension_name(doc.json, "extensionsRequired", kDracoExtensionName);
   }
+  add_msft_lod(doc);  // levels of detail (EXT_tdct_compression.lod) shown to every loader as MSFT_lod nodes
   compact(doc);
   save_output(doc, output, input);
   report.output_bytes = asset_size(output, load(output));

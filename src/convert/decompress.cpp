@@ -7,7 +7,9 @@
 #include "gltf/accessor.h"
 #include "gltf/document.h"
 #include "gltf_util.h"
+#include "lod.h"
 #include "tdct_decoder.h"
+#include "tdct_format.h"
 #include "tdct_gltf.h"
 
 namespace tdct::gltf {
@@ -77,15 +79,26 @@ void decode_draco_primitive(Document& doc, json& prim) {
   prim["extensions"].erase(kDracoExtensionName);
 }
 
-// Keeps the first n vertices of every base attribute and replaces the triangles by a level's.
-void truncate_to_level(Document& doc, json& prim, uint32_t n, const std::vector<uint32_t>& indices) {
-  for (uint32_t i : indices)
-    if (i >= n) throw ConvertError(kExitBadInput, "EXT_tdct_compression.lod: level index out of its vertex range");
+// Keeps the vertices order[0 .. n-1] of every base attribute, in that order, and replaces the triangles by a
+// level's (in base numbering, renumbered to the kept vertices).
+void truncate_to_level(Document& doc, json& prim, const std::vector<uint32_t>& order, uint32_t n,
+                       std::vector<uint32_t> indices) {
+  std::vector<uint32_t> kept_index(order.size(), UINT32_MAX);
+  for (uint32_t s = 0; s < n; ++s) kept_index[order[s]] = s;
+  for (uint32_t& i : indices) {
+    if (i >= kept_index.size() || kept_index[i] == UINT32_MAX)
+      throw ConvertError(kExitBadInput, "EXT_tdct_compression.lod: level index out of its vertex range");
+    i = kept_index[i];
+  }
   for (const auto& a : prim["attributes"].items()) {
     const size_t accessor = a.value().get<size_t>();
     const int components = component_count(doc.json["accessors"][accessor]["type"].get<std::string>());
-    std::vector<float> values = read_accessor_floats(doc, int(accessor));
-    values.resize(size_t(n) * components);
+    const std::vector<float> all = read_accessor_floats(doc, int(accessor));
+    if (all.size() != order.size() * components)
+      throw ConvertError(kExitBadInput, "EXT_tdct_compression.lod: attribute " + a.key() + " count differs from the stream");
+    std::vector<float> values(size_t(n) * components);
+    for (uint32_t s = 0; s < n; ++s)
+      for (int c = 0; c < components; ++c) values[size_t(s) * components + c] = all[size_t(order[s]) * components + c];
     if (a.key().rfind("JOINTS_", 0) == 0) {
       std::vector<uint16_t> joints(values.begin(), values.end());
       json& acc = doc.json["accessors"][accessor];
@@ -97,6 +110,47 @@ void truncate_to_level(Document& doc, json& prim, uint32_t n, const std::vector<
   }
   if (!prim.contains("indices")) throw ConvertError(kExitBadInput, "EXT_tdct_compression.lod: primitive has no indices");
   fill_indices(doc, prim["indices"].get<size_t>(), indices, n);
+}
+
+// The levels of detail of a primitive (EXT_tdct_compression.lod) and the stream's vertex order: the base order, or
+// with the header flag kFlagLevelOrder the level order recomputed from the levels' index accessors.
+struct PrimitiveLevels {
+  std::vector<uint32_t> vertex_counts;  // coarse to fine (empty without lod)
+  std::vector<int> accessors;           // index accessor per level
+  std::vector<uint32_t> order;          // stream vertex -> base vertex
+};
+
+PrimitiveLevels read_levels(const Document& doc, const json& prim, const json& ext, uint32_t V, bool level_order_stream) {
+  PrimitiveLevels out;
+  if (ext.contains("lod")) {
+    const json& counts = array_member(ext["lod"], "vertexCounts");
+    const json& levels = array_member(ext["lod"], "indices");
+    if (counts.empty() || counts.size() != levels.size())
+      throw ConvertError(kExitBadInput, "EXT_tdct_compression.lod: vertexCounts and indices differ in length");
+    for (size_t l = 0; l < counts.size(); ++l) {
+      if (!counts[l].is_number_unsigned() || counts[l].get<uint64_t>() == 0 || counts[l].get<uint64_t>() > V ||
+          (l > 0 && counts[l].get<uint64_t>() <= out.vertex_counts.back()) || !levels[l].is_number_integer() ||
+          levels[l].get<int64_t>() < 0 || size_t(levels[l].get<int64_t>()) >= array_member(doc.json, "accessors").size())
+        throw ConvertError(kExitBadInput, "EXT_tdct_compression.lod: invalid level " + std::to_string(l));
+      out.vertex_counts.push_back(counts[l].get<uint32_t>());
+      out.accessors.push_back(levels[l].get<int>());
+    }
+    if (out.vertex_counts.back() != V || !prim.contains("indices") || prim["indices"] != levels.back())
+      throw ConvertError(kExitBadInput, "EXT_tdct_compression.lod: the finest level is not the whole primitive");
+  }
+  if (!level_order_stream) {
+    for (uint32_t v = 0; v < V; ++v) out.order.push_back(v);
+    return out;
+  }
+  if (out.accessors.empty())
+    throw ConvertError(kExitBadInput, "EXT_tdct_compression: a level-order stream without lod");
+  std::vector<std::vector<uint32_t>> coarse;
+  for (size_t l = 0; l + 1 < out.accessors.size(); ++l) coarse.push_back(read_indices(doc, out.accessors[l]));
+  LevelOrder o = level_order(coarse, V);
+  if (o.vertex_counts != out.vertex_counts)
+    throw ConvertError(kExitBadInput, "EXT_tdct_compression.lod: vertexCounts do not match the levels' indices");
+  out.order = std::move(o.order);
+  return out;
 }
 
 int channel_type_of(const std::string& name) {
@@ -128,22 +182,15 @@ void decode_tdct_primitive(Document& doc, json& prim, const DecompressOptions& o
     seen[t.get<size_t>()] = 1;
   }
   const uint32_t V = info.vertex_count, F = info.frame_count;
-  // A coarser level of detail: its vertices are the first `n`, its triangles a level index accessor.
+  const PrimitiveLevels levels = read_levels(doc, prim, ext, V, (bytes[7] & format::kFlagLevelOrder) != 0);
+  // A coarser level of detail: its vertices are the first `n` of the stream, its triangles a level index accessor.
   uint32_t n = V;
   int level_indices = -1;
-  if (options.lod > 0 && ext.contains("lod")) {
-    const json& counts = array_member(ext["lod"], "vertexCounts");
-    const json& levels = array_member(ext["lod"], "indices");
-    if (counts.empty() || counts.size() != levels.size())
-      throw ConvertError(kExitBadInput, "EXT_tdct_compression.lod: vertexCounts and indices differ in length");
-    const size_t level = options.lod >= counts.size() ? 0 : counts.size() - 1 - options.lod;
-    if (!counts[level].is_number_unsigned() || counts[level].get<uint64_t>() == 0 || counts[level].get<uint64_t>() > V ||
-        !levels[level].is_number_integer())
-      throw ConvertError(kExitBadInput, "EXT_tdct_compression.lod: invalid level");
-    n = counts[level].get<uint32_t>();
-    level_indices = levels[level].get<int>();
-    if (level_indices < 0 || size_t(level_indices) >= array_member(doc.json, "accessors").size())
-      throw ConvertError(kExitBadInput, "EXT_tdct_compression.lod: a level names a missing accessor");
+  if (options.lod > 0 && !levels.vertex_counts.empty()) {
+    const size_t count = levels.vertex_counts.size();
+    const size_t level = options.lod >= count ? 0 : count - 1 - options.lod;
+    n = levels.vertex_counts[level];
+    level_indices = levels.accessors[level];
   }
   std::vector<std::vector<float>> base(info.channel_count), out(info.channel_count);
   std::vector<tdct_channel_buffers> io(info.channel_count);
@@ -156,9 +203,9 @@ void decode_tdct_primitive(Document& doc, json& prim, const DecompressOptions& o
     const int components = name == "TANGENT" ? 4 : 3;
     if (values.size() != size_t(V) * components)
       throw ConvertError(kExitBadInput, "EXT_tdct_compression: stream vertex count differs from the base " + name);
-    base[c].resize(size_t(V) * 3);
+    base[c].resize(size_t(V) * 3);  // in stream order
     for (uint32_t v = 0; v < V; ++v)
-      for (int a = 0; a < 3; ++a) base[c][v * 3 + a] = values[size_t(v) * components + a];
+      for (int a = 0; a < 3; ++a) base[c][v * 3 + a] = values[size_t(levels.order[v]) * components + a];
     out[c].resize(size_t(F - 1) * n * 3);
     io[c] = {};
     io[c].base = base[c].data();
@@ -176,16 +223,25 @@ void decode_tdct_primitive(Document& doc, json& prim, const DecompressOptions& o
     r = tdct_decode(bytes, size, &o, io.data(), info.channel_count, scratch.data(), scratch.size());
     if (r != TDCT_OK) throw ConvertError(kExitBadInput, std::string("EXT_tdct_compression stream: ") + tdct_result_string(r));
   }
+  // A level keeps its vertices in stream order; the full mesh goes back to the base order.
+  const bool scatter = n == V && levels.order.size() == V;
+  std::vector<float> base_order(scatter ? size_t(V) * 3 : 0);
   for (uint32_t f = 1; f < F; ++f) {
     json& target = prim["targets"][frame_targets[f - 1].get<size_t>()];
     for (uint32_t c = 0; c < info.channel_count; ++c) {
       const std::string name = channels[c].get<std::string>();
       if (!target.contains(name)) continue;
-      fill_accessor(doc, target[name].get<size_t>(), out[c].data() + size_t(f - 1) * n * 3, n, 3, name == "POSITION");
+      const float* values = out[c].data() + size_t(f - 1) * n * 3;
+      if (scatter) {
+        for (uint32_t s = 0; s < V; ++s)
+          for (int a = 0; a < 3; ++a) base_order[size_t(levels.order[s]) * 3 + a] = values[size_t(s) * 3 + a];
+        values = base_order.data();
+      }
+      fill_accessor(doc, target[name].get<size_t>(), values, n, 3, name == "POSITION");
       doc.json["accessors"][target[name].get<size_t>()]["type"] = "VEC3";
     }
   }
-  if (level_indices >= 0) truncate_to_level(doc, prim, n, read_indices(doc, level_indices));
+  if (level_indices >= 0) truncate_to_level(doc, prim, levels.order, n, read_indices(doc, level_indices));
   prim["extensions"].erase(kExtensionName);
 }
 
@@ -197,6 +253,7 @@ void drop_empty_extensions(json& prim) {
 
 uint32_t decode_extensions(Document& doc, const DecompressOptions& options) {
   uint32_t decoded = 0;
+  if (options.lod > 0) remove_msft_lod(doc);  // a single level: the other levels' nodes go
   json no_meshes = json::array();
   json& meshes = doc.json.contains("meshes") && doc.json["meshes"].is_array() ? doc.json["meshes"] : no_meshes;
   for (size_t m = 0; m < meshes.size(); ++m) {

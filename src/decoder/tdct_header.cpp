@@ -49,7 +49,7 @@ int parse_header(const uint8_t* p, size_t size, format::Header& h) {
   h.flags = p[7];
   if (h.version_major != format::kVersionMajor || h.stream_type != format::kStreamMeshMotion)
     return TDCT_ERROR_UNSUPPORTED;
-  if (h.flags != 0) return TDCT_ERROR_UNSUPPORTED;  // no flags are defined in version 1
+  if (h.flags & ~format::kKnownFlags) return TDCT_ERROR_UNSUPPORTED;  // reserved flags
   if (size < format::kHeaderBytes) return TDCT_ERROR_TRUNCATED;
   h.vertex_count = read_u32(p + 8);
   h.frame_count = read_u32(p + 12);

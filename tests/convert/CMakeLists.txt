@@ -10,3 +10,9 @@ gtest_discover_tests(test_convert DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1200)
 add_test(NAME validator_clean_outputs
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/validate_outputs.sh $<TARGET_FILE:gltf-tdct> ${CMAKE_SOURCE_DIR})
 set_tests_properties(validator_clean_outputs PROPERTIES TIMEOUT 1800)
+
+# Levels of detail (issue 7): MSFT_lod structure, level order with and without Draco, decompress --lod.
+add_executable(test_lod test_lod.cpp)
+target_link_libraries(test_lod PRIVATE tdct_convert GTest::gtest_main)
+target_compile_definitions(test_lod PRIVATE TDCT_SAMPLES_DIR="${CMAKE_SOURCE_DIR}/gltf_samples")
+gtest_discover_tests(test_lod DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
