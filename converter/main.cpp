@@ -12,6 +12,7 @@
 
 #include "compare.h"
 #include "gltf/morph_sequence_writer.h"
+#include "import_pc2.h"
 #include "tdct_gltf.h"
 
 namespace {
@@ -25,6 +26,10 @@ usage:
   gltf-tdct decompress IN OUT [--layers N] [--max-bytes N] [--lod N]
   gltf-tdct info FILE
   gltf-tdct import-obj DIR OUT.glb [--fps N] [compress options | --no-compress]
+  gltf-tdct import-pc2 FILE.pc2 BASE.obj OUT.glb [--fps N] [compress options | --no-compress]
+                                   a point cache (PC2) with the faces of BASE.obj (cache point i = the
+                                   i-th OBJ `v` line); sample i at (startFrame + i * sampleRate) / fps s
+                                   (default fps 24: PC2 counts frames of the scene's frame rate)
   gltf-tdct compare A B [--json]   position error of B against A (animated and key-frame form), sizes
 
 compress options:
@@ -50,6 +55,10 @@ compress options:
                            every loader as MSFT_lod nodes; the stream orders vertices coarse to fine so a
                            level decodes alone; decompress --lod picks a level
   --lod-ratio R            triangles kept from one level to the next coarser (default 0.25)
+  --bake-skin              first evaluate every skinned mesh at its animations' key times and replace it by
+                           morph-target key frames (one STEP weights channel per animation), which are then
+                           compressed; the skin is removed from the mesh node, the skeleton and its
+                           channels are kept
   --quiet                  no progress or summary
 
 exit codes: 0 ok, 1 usage, 2 invalid or unreadable input, 3 unsupported input, 4 output not written
@@ -122,6 +131,8 @@ CompressOptions parse_compress_options(const std::vector<std::string>& args, siz
     } else if (a == "--lod-ratio") {
       o.lod_ratio = number(args, i, a);
       if (!(o.lod_ratio > 0 && o.lod_ratio < 1)) usage_error("--lod-ratio must be in (0, 1)");
+    } else if (a == "--bake-skin") {
+      o.bake_skin = true;
     } else if (a == "--quiet") {
       *quiet = true;
     }
@@ -241,6 +252,30 @@ int import_obj(const std::vector<std::string>& args) {
   return kExitOk;
 }
 
+int import_pc2(const std::vector<std::string>& args) {
+  if (args.size() < 5) usage_error("import-pc2 needs FILE.pc2, BASE.obj and OUT");
+  ImportPc2Options options;
+  std::vector<std::string> rest(args.begin(), args.end());
+  for (size_t i = 5; i < rest.size(); ++i)
+    if (rest[i] == "--fps") {
+      options.fps = float(number(rest, i, "--fps"));
+      if (!(options.fps > 0)) usage_error("--fps must be positive");
+      rest.erase(rest.begin() + long(i) - 1, rest.begin() + long(i) + 1);
+      break;
+    }
+  bool quiet = false, no_compress = false;
+  options.compression = parse_compress_options(rest, 5, &quiet, &no_compress);
+  options.compress = !no_compress;
+  const ImportPc2Report report = import_pc2_file(args[2], args[3], args[4], options);
+  if (!quiet) {
+    std::printf("read %s: %u samples x %u points, %.4g..%.4g s at %g fps\n", args[2].c_str(), report.frames,
+                report.vertices, report.first_time, report.last_time, double(options.fps));
+    if (options.compress) print_summary(report.compression);
+    else std::printf("wrote %s\n", args[4].c_str());
+  }
+  return kExitOk;
+}
+
 int run(const std::vector<std::string>& args) {
   if (args.size() < 2 || args[1] == "--help" || args[1] == "-h" || args[1] == "help") {
     std::fputs(kUsage, args.size() < 2 ? stderr : stdout);
@@ -276,6 +311,7 @@ int run(const std::vector<std::string>& args) {
     return kExitOk;
   }
   if (command == "import-obj") return import_obj(args);
+  if (command == "import-pc2") return import_pc2(args);
   if (command == "compare") {
     if (args.size() < 4 || args.size() > 5 || (args.size() == 5 && args[4] != "--json"))
       usage_error("compare needs A and B, optionally --json");

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <set>
 
+#include "bake_skin.h"
 #include "gltf/accessor.h"
 #include "gltf/document.h"
 #include "gltf_util.h"
@@ -457,6 +458,8 @@ CompressReport compress_file(const std::string& input, const std::string& output
       throw ConvertError(kExitUnsupported, input + ": requires extension " + n +
                                                ", which gltf-tdct cannot safely rewrite");
   }
+  if (options.bake_skin)
+    for (std::string& w : bake_skins(doc).warnings) report.warnings.push_back(std::move(w));
   const std::vector<int> uses = accessor_use_counts(doc);
   const bool tty = options.progress && isatty(2);
   // Never create members the input lacks (a null "meshes" would make the output invalid).

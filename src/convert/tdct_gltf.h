@@ -34,6 +34,7 @@ struct CompressOptions {
   uint32_t lod_levels = 1;
   double lod_ratio = 0.25;
   bool progress = false;  // print per-primitive progress to stderr
+  bool bake_skin = false;  // first turn skinned meshes into morph-target key frames (bake_skin.h)
 };
 
 struct PrimitiveReport {

@@ -46,6 +46,24 @@ Matrix4 trs_matrix(const std::array<double, 3>& t, std::array<double, 4> q, cons
   return m;
 }
 
+// The inverse transpose of m's upper 3x3 (the cofactor matrix over the determinant); zeros when singular.
+std::array<double, 9> normal_matrix(const Matrix4& m) {
+  auto a = [&](int row, int col) { return m[size_t(col * 4 + row)]; };
+  std::array<double, 9> c{};  // column-major cofactors
+  for (int row = 0; row < 3; ++row)
+    for (int col = 0; col < 3; ++col) {
+      const int r1 = (row + 1) % 3, r2 = (row + 2) % 3, c1 = (col + 1) % 3, c2 = (col + 2) % 3;
+      c[size_t(col * 3 + row)] = a(r1, c1) * a(r2, c2) - a(r1, c2) * a(r2, c1);
+    }
+  const double det = a(0, 0) * c[0] + a(0, 1) * c[3] + a(0, 2) * c[6];
+  for (double& x : c) x = det != 0 ? x / det : 0;
+  return c;
+}
+
+void transform_normal(const std::array<double, 9>& m, const double n[3], double out[3]) {
+  for (int row = 0; row < 3; ++row) out[row] = m[size_t(row)] * n[0] + m[size_t(3 + row)] * n[1] + m[size_t(6 + row)] * n[2];
+}
+
 void transform_point(const Matrix4& m, const double p[3], double out[3]) {
   for (int row = 0; row < 3; ++row) out[row] = m[row] * p[0] + m[4 + row] * p[1] + m[8 + row] * p[2] + m[12 + row];
 }
@@ -82,6 +100,19 @@ SceneEvaluator::SceneEvaluator(const gltf::Document& doc) {
         p.targets.push_back(target.contains("POSITION") ? gltf::read_accessor_floats(doc, target["POSITION"].get<int>())
                                                         : std::vector<float>(vertices * 3, 0.0f));
         if (p.targets.back().size() != vertices * 3) throw Error("a morph target's POSITION count differs from the base");
+      }
+      // Normals are optional for every caller that only needs positions: an unusable NORMAL is ignored, not an error.
+      if (attributes.contains("NORMAL")) {
+        p.normals = gltf::read_accessor_floats(doc, attributes["NORMAL"].get<int>());
+        for (const json& target : member(prim, "targets")) {
+          p.normal_targets.push_back(target.contains("NORMAL") ? gltf::read_accessor_floats(doc, target["NORMAL"].get<int>())
+                                                               : std::vector<float>(vertices * 3, 0.0f));
+          if (p.normal_targets.back().size() != vertices * 3) p.normals.clear();
+        }
+        if (p.normals.size() != vertices * 3) {
+          p.normals.clear();
+          p.normal_targets.clear();
+        }
       }
       for (int set = 0; attributes.contains("JOINTS_" + std::to_string(set)); ++set) {
         const std::string index = std::to_string(set);
@@ -356,6 +387,63 @@ std::vector<double> SceneEvaluator::trajectories(const PrimitiveInstance& p, con
           transform_point(joint_matrices[joint], local, moved);
           for (int c = 0; c < 3; ++c) world[c] += w * moved[c];
         }
+    }
+  }
+  return out;
+}
+
+bool SceneEvaluator::has_normals(const PrimitiveInstance& p) const {
+  return !meshes_[size_t(p.mesh)][size_t(p.primitive)].normals.empty();
+}
+
+std::vector<Matrix4> SceneEvaluator::world_matrices(const Pose& pose) const { return pose_state(pose).world; }
+
+std::vector<double> SceneEvaluator::normal_trajectories(const PrimitiveInstance& p, const std::vector<Pose>& poses) const {
+  const Primitive& prim = meshes_[size_t(p.mesh)][size_t(p.primitive)];
+  if (prim.normals.empty()) return {};
+  const size_t V = prim.normals.size() / 3, F = poses.size();
+  const int skin = nodes_[size_t(p.node)].skin;
+  std::vector<double> out(V * F * 3);
+  std::vector<std::array<double, 9>> joint_normal_matrices;
+  for (size_t f = 0; f < F; ++f) {
+    const PoseState state = pose_state(poses[f]);
+    if (skin >= 0) {
+      const Skin& s = skins_[size_t(skin)];
+      joint_normal_matrices.resize(s.joints.size());
+      for (size_t j = 0; j < s.joints.size(); ++j)
+        joint_normal_matrices[j] = normal_matrix(multiply(state.world[size_t(s.joints[j])], s.inverse_bind[j]));
+    }
+    const std::array<double, 9> node_normal_matrix = normal_matrix(state.world[size_t(p.node)]);
+    const std::vector<double>& weights = state.weights[size_t(p.node)];
+    for (size_t v = 0; v < V; ++v) {
+      double local[3];
+      for (size_t c = 0; c < 3; ++c) {
+        const size_t i = v * 3 + c;
+        double x = prim.normals[i];
+        if (poses[f].keyframe > 0 && size_t(poses[f].keyframe) <= prim.normal_targets.size())
+          x += prim.normal_targets[size_t(poses[f].keyframe - 1)][i];
+        else if (poses[f].keyframe < 0)
+          for (size_t t = 0; t < prim.normal_targets.size() && t < weights.size(); ++t) x += weights[t] * prim.normal_targets[t][i];
+        local[c] = x;
+      }
+      double* world = &out[(v * F + f) * 3];
+      if (skin < 0 || prim.joints.empty()) {
+        transform_normal(node_normal_matrix, local, world);
+      } else {
+        world[0] = world[1] = world[2] = 0;
+        for (size_t set = 0; set < prim.joints.size(); ++set)
+          for (size_t k = 0; k < 4; ++k) {
+            const double w = prim.skin_weights[set][v * 4 + k];
+            if (w == 0) continue;
+            const size_t joint = size_t(prim.joints[set][v * 4 + k]);
+            if (joint >= joint_normal_matrices.size()) throw Error("a JOINTS value exceeds the skin's joint count");
+            double moved[3];
+            transform_normal(joint_normal_matrices[joint], local, moved);
+            for (int c = 0; c < 3; ++c) world[c] += w * moved[c];
+          }
+      }
+      const double length = std::sqrt(world[0] * world[0] + world[1] * world[1] + world[2] * world[2]);
+      for (int c = 0; c < 3; ++c) world[c] = length > 0 ? world[c] / length : (c == 2 ? 1.0 : 0.0);
     }
   }
   return out;

@@ -50,6 +50,15 @@ class SceneEvaluator {
   // World-space positions of `p` (vertex_count * 3) in every pose, vertex-major: out[(v * poses + f) * 3 + c].
   std::vector<double> trajectories(const PrimitiveInstance& p, const std::vector<Pose>& poses) const;
 
+  // True when `p` has a NORMAL attribute of its vertex count (else normal_trajectories() is empty).
+  bool has_normals(const PrimitiveInstance& p) const;
+  // World-space unit normals of `p` in every pose, laid out like trajectories(): base NORMAL plus the weighted
+  // NORMAL target deltas, then skinned with the weighted joint matrices' inverse transposes (sum_j w_j M_j^-T n,
+  // as the Khronos sample viewer does) or the node's world inverse transpose, then renormalised.
+  std::vector<double> normal_trajectories(const PrimitiveInstance& p, const std::vector<Pose>& poses) const;
+  // Every node's world matrix at `pose` (index = node).
+  std::vector<Matrix4> world_matrices(const Pose& pose) const;
+
  private:
   enum class Path { Translation, Rotation, Scale, Weights };
   enum class Interpolation { Linear, Step, CubicSpline };
@@ -75,6 +84,8 @@ class SceneEvaluator {
   struct Primitive {
     std::vector<float> positions;                // vertices * 3
     std::vector<std::vector<float>> targets;     // per target: vertices * 3 POSITION deltas (zeros if absent)
+    std::vector<float> normals;                  // vertices * 3, empty without a usable NORMAL
+    std::vector<std::vector<float>> normal_targets;  // per target: NORMAL deltas (zeros if absent)
     std::vector<std::vector<float>> joints, skin_weights;  // per JOINTS_n/WEIGHTS_n set: vertices * 4
   };
   struct Skin {

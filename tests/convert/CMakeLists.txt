@@ -11,6 +11,14 @@ add_test(NAME validator_clean_outputs
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/validate_outputs.sh $<TARGET_FILE:gltf-tdct> ${CMAKE_SOURCE_DIR})
 set_tests_properties(validator_clean_outputs PROPERTIES TIMEOUT 1800)
 
+# compress --bake-skin and import-pc2 (issue 6): exact bakes, corpus bounds, PC2 round trip and rejections.
+add_executable(test_bake_pc2 test_bake_pc2.cpp)
+target_link_libraries(test_bake_pc2 PRIVATE tdct_convert tdct_compare tdct_scene GTest::gtest_main)
+target_compile_definitions(test_bake_pc2 PRIVATE
+  TDCT_CORPUS_DIR="${CMAKE_SOURCE_DIR}/../shared/corpus" TDCT_CLI="$<TARGET_FILE:gltf-tdct>")
+add_dependencies(test_bake_pc2 gltf-tdct)
+gtest_discover_tests(test_bake_pc2 DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
 # Levels of detail (issue 7): MSFT_lod structure, level order with and without Draco, decompress --lod.
 add_executable(test_lod test_lod.cpp)
 target_link_libraries(test_lod PRIVATE tdct_convert GTest::gtest_main)
