@@ -1,6 +1,12 @@
 // The stream decoder behind the C API of tdct_decoder.h.
 #include "tdct_decoder.h"
 
+#include <cmath>
+#ifdef TDCT_TIMING
+#include <time.h>
+double tdct_timing[3];
+static double tdct_now() { timespec t; clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t); return double(t.tv_sec) + 1e-9 * double(t.tv_nsec); }
+#endif
 #include <cstring>
 #include <new>
 
@@ -14,9 +20,23 @@
 namespace tdct {
 namespace {
 
-constexpr uint32_t kChunkVertices = 256;  // vertices reconstructed together (keeps the spectra in L2)
+// Reconstruction works on chunks of kChunkVertices vertices: their coefficients (kLanes = 3 per vertex, the
+// same band side by side) are gathered, dequantised and stripped of all-zero bands once, then every frame of the
+// block is one accumulation over the remaining bands, kLanes lanes wide. Each lane's arithmetic is exactly the
+// spec's (acc starts at +0, bands in increasing order, one rounding per operation), so any chunking, lane width
+// or vectorisation gives the same floats. Skipping a band whose coefficients are all zero in the chunk is exact:
+// the skipped terms are basis * (0 * step) = +-0, and acc, which starts at +0 and can never become -0 (a sum is
+// -0 only if both operands are), is unchanged by adding +-0.
+constexpr uint32_t kChunkVertices = 16;
+constexpr uint32_t kLanes = kChunkVertices * 3;
 constexpr uint64_t kAlign = 64;
 constexpr uint64_t kMaxScratch = uint64_t(1) << 38;
+constexpr uint32_t kMaxJobs = 1024;
+// A job's workspace (TDCT_JOB_SCRATCH_BYTES(N) bytes): a chunk's dequantised bands (N x kLanes floats), their band
+// numbers (N), and the chunk's residuals for every frame of a block (N x kLanes floats), at these multiples of N.
+constexpr uint64_t kActiveOffset = kLanes * sizeof(float);
+constexpr uint64_t kResidualsOffset = kActiveOffset + sizeof(uint32_t);
+static_assert(kResidualsOffset + kLanes * sizeof(float) <= 512, "TDCT_JOB_SCRATCH_BYTES");
 
 struct Models {
   LabelModels labels;
@@ -24,32 +44,46 @@ struct Models {
   EndOfBlockModels end_of_block[format::kMaxChannels];
   CoefficientModels coefficients[format::kMaxChannels];
 };
+static_assert(sizeof(AffineMap) == 12 * sizeof(int32_t), "maps are dequantised in place of their coefficients");
 
 uint64_t align_up(uint64_t x) { return (x + kAlign - 1) & ~(kAlign - 1); }
 
+// Where the decoded coefficient rows live: in the scratch (the output is written only by a successful decode),
+// or in the output buffers, band c of block b in the slot of the block's frame c (the coefficients of a block fit
+// exactly in its frames; each vertex chunk is gathered before its frames are written).
+enum class Storage { kScratch, kOutput };
+
 // Byte offsets of every scratch array, from the header alone.
 struct ScratchLayout {
-  uint64_t models, labels, affine_q, maps, eob, coefficients, basis, accumulator, total;
+  uint64_t models, labels, maps, eob, coded, active, coefficients, basis, basis_last, cosines, jobs, job_bytes, total;
 
-  explicit ScratchLayout(const format::Header& h) {
+  ScratchLayout(const format::Header& h, Storage storage, uint32_t job_count) {
     const uint64_t v = h.vertex_count, t = h.coded_frames(), k = h.cluster_count, c = h.channel_count;
+    const uint64_t n = h.block_length, n_last = h.block_count() ? h.block_frames(h.block_count() - 1) : 0;
     uint64_t at = 0;
     models = at;
     at = align_up(at + sizeof(Models));
     labels = at;
     at = align_up(at + v * sizeof(uint16_t));
-    affine_q = at;
-    at = align_up(at + k * t * 12 * sizeof(int32_t));
-    maps = at;
+    maps = at;  // the quantised maps, then (in place) the dequantised ones
     at = align_up(at + k * t * sizeof(AffineMap));
     eob = at;
     at = align_up(at + c * h.block_count() * v * 3 * sizeof(uint16_t));
+    coded = at;
+    at = align_up(at + c * h.block_count() * sizeof(uint32_t));
+    active = at;
+    at = align_up(at + c * h.block_count() * sizeof(uint32_t));
     coefficients = at;
-    at = align_up(at + c * t * v * 3 * sizeof(float));
+    if (storage == Storage::kScratch) at = align_up(at + c * t * v * 3 * sizeof(float));
     basis = at;
-    at = align_up(at + uint64_t(h.block_length) * h.block_length * sizeof(float));
-    accumulator = at;
-    at = align_up(at + kChunkVertices * 3 * sizeof(float));
+    at = align_up(at + n * n * sizeof(float));
+    basis_last = at;
+    if (n_last != n) at = align_up(at + n_last * n_last * sizeof(float));
+    cosines = at;
+    at = align_up(at + 4 * n * sizeof(double));
+    job_bytes = TDCT_JOB_SCRATCH_BYTES(n);
+    jobs = at;
+    at += job_count * job_bytes;
     total = at + kAlign;  // room to align the caller's pointer
   }
 };
@@ -84,17 +118,71 @@ bool check_buffer(const float* data, size_t size, size_t vertex_stride, size_t f
   return last <= size;
 }
 
+// A channel's buffers with the defaults resolved.
+struct ChannelIO {
+  const uint8_t* base;
+  size_t base_stride;
+  uint8_t* out;
+  size_t vertex_stride, frame_stride;
+};
+
+// The validated arguments of one decode.
+struct Request {
+  uint32_t first_frame, frame_count, vertices, layers;
+  bool deltas;
+  ChannelIO io[format::kMaxChannels];
+};
+
+struct Range {
+  uint64_t begin, end;  // 64-bit even on 32-bit targets, so that no end wraps
+  bool overlaps(const Range& o) const { return begin < o.end && o.begin < end; }
+};
+
+// The coefficients can live in the outputs when the call writes every coded frame of every vertex, packed
+// vertices (so a frame slot holds one 3V row), and no channel's coefficient frames overlap another output or any
+// base (which reconstruction still reads).
+bool output_storage_possible(const format::Header& h, const Request& r) {
+  if (r.vertices != h.vertex_count || r.first_frame > 1 || r.first_frame + r.frame_count != h.frame_count)
+    return false;
+  const uint64_t row = uint64_t(h.vertex_count) * 12;
+  Range coefficients[format::kMaxChannels], outputs[format::kMaxChannels], bases[format::kMaxChannels];
+  for (uint32_t c = 0; c < h.channel_count; ++c) {
+    const ChannelIO& io = r.io[c];
+    if (io.vertex_stride != 12 || io.frame_stride < row) return false;
+    const uint64_t out = reinterpret_cast<uintptr_t>(io.out);
+    outputs[c] = {out, out + (r.frame_count - 1) * uint64_t(io.frame_stride) + row};
+    coefficients[c] = {out + (1 - r.first_frame) * uint64_t(io.frame_stride), outputs[c].end};
+    const uint64_t base = reinterpret_cast<uintptr_t>(io.base);
+    bases[c] = {base, base + (h.vertex_count - 1) * uint64_t(io.base_stride) + 12};
+  }
+  for (uint32_t c = 0; c < h.channel_count; ++c)
+    for (uint32_t d = 0; d < h.channel_count; ++d) {
+      if (coefficients[c].overlaps(bases[d])) return false;
+      if (c != d && coefficients[c].overlaps(outputs[d])) return false;
+    }
+  return true;
+}
+
+uint32_t chunk_count(uint32_t vertices) { return (vertices + kChunkVertices - 1) / kChunkVertices; }
+
+uint32_t effective_jobs(uint32_t requested, uint32_t vertices) {
+  uint32_t jobs = requested ? requested : 1;
+  if (jobs > kMaxJobs) jobs = kMaxJobs;
+  const uint32_t chunks = chunk_count(vertices);
+  return jobs < chunks ? jobs : (chunks ? chunks : 1);
+}
+
 class Decoder {
  public:
-  Decoder(const format::Header& h, uint8_t* scratch) : h_(h), layout_(h) {
+  Decoder(const format::Header& h, uint8_t* scratch, const ScratchLayout& layout, Storage storage, const Request& r)
+      : h_(h), r_(r), storage_(storage), layout_(layout), scratch_(scratch) {
     models_ = new (scratch + layout_.models) Models();
     labels_ = reinterpret_cast<uint16_t*>(scratch + layout_.labels);
-    affine_q_ = reinterpret_cast<int32_t*>(scratch + layout_.affine_q);
     maps_ = reinterpret_cast<AffineMap*>(scratch + layout_.maps);
     eob_ = reinterpret_cast<uint16_t*>(scratch + layout_.eob);
     coefficients_ = reinterpret_cast<float*>(scratch + layout_.coefficients);
-    basis_ = reinterpret_cast<float*>(scratch + layout_.basis);
-    accumulator_ = reinterpret_cast<float*>(scratch + layout_.accumulator);
+    active_ = reinterpret_cast<uint32_t*>(scratch + layout_.active);
+    coded_ = reinterpret_cast<uint32_t*>(scratch + layout_.coded);
   }
 
   int decode_layers(const uint8_t* payload, const LayerView* views, uint32_t layer_count) {
@@ -113,53 +201,91 @@ class Decoder {
     return TDCT_OK;
   }
 
-  void reconstruct(const tdct_channel_buffers* channels, uint32_t first_frame, uint32_t frame_count,
-                   uint32_t vertices, bool deltas) {
-    vertices_ = vertices;
+  // Serial work between entropy decoding and the reconstruction jobs: the maps, the active band counts, the bases.
+  void prepare() {
     prepare_maps();
+    uint32_t columns_full = 0, columns_last = 0;
+    const uint32_t blocks = h_.block_count();
+    for (uint32_t ch = 0; ch < h_.channel_count; ++ch)
+      for (uint32_t b = 0; b < blocks; ++b) {
+        uint32_t& columns = b + 1 == blocks && h_.block_frames(b) != h_.block_length ? columns_last : columns_full;
+        const uint32_t n = active_bands(ch, b);
+        active_[size_t(ch) * blocks + b] = n;
+        columns = n > columns ? n : columns;
+      }
+    columns_full_ = columns_full;
+    columns_last_ = columns_last;
+    double* cosines = reinterpret_cast<double*>(scratch_ + layout_.cosines);
+    if (columns_full) basis_table(h_.block_length, columns_full, cosines, basis_full());
+    if (columns_last) basis_table(h_.block_frames(blocks - 1), columns_last, cosines, basis_last());
+  }
+
+  // Job `job` of `jobs`: every channel and block of one contiguous range of vertex chunks.
+  void reconstruct(uint32_t job, uint32_t jobs) {
+    const uint32_t chunks = chunk_count(r_.vertices);
+    const uint32_t c0 = uint32_t(uint64_t(chunks) * job / jobs), c1 = uint32_t(uint64_t(chunks) * (job + 1) / jobs);
+    if (c0 >= c1) return;
+    const uint32_t v_begin = c0 * kChunkVertices;
+    const uint32_t v_end = c1 * kChunkVertices < r_.vertices ? c1 * kChunkVertices : r_.vertices;
+    uint8_t* workspace = scratch_ + layout_.jobs + uint64_t(job) * layout_.job_bytes;
+    const uint32_t last = r_.first_frame + r_.frame_count;
     for (uint32_t ch = 0; ch < h_.channel_count; ++ch) {
-      const tdct_channel_buffers& io = channels[ch];
-      Strides s{io.base_stride ? io.base_stride : 12, io.output_vertex_stride ? io.output_vertex_stride : 12, 0};
-      s.frame = io.output_frame_stride ? io.output_frame_stride : s.vertex * vertices_;
-      if (first_frame == 0) write_base_frame(io, s, deltas);
+      if (r_.first_frame == 0) write_base_frame(r_.io[ch], v_begin, v_end);
       for (uint32_t b = 0; b < h_.block_count(); ++b) {
-        uint32_t begin = 1 + b * h_.block_length, end = begin + h_.block_frames(b);
-        uint32_t lo = begin > first_frame ? begin : first_frame;
-        uint32_t hi = end < first_frame + frame_count ? end : first_frame + frame_count;
-        if (lo < hi) reconstruct_block(ch, b, io, s, lo, hi, first_frame, deltas);
+        const uint32_t begin = 1 + b * h_.block_length, end = begin + h_.block_frames(b);
+        const uint32_t lo = begin > r_.first_frame ? begin : r_.first_frame;
+        const uint32_t hi = end < last ? end : last;
+        if (lo >= hi) continue;
+        for (uint32_t v0 = v_begin; v0 < v_end; v0 += kChunkVertices) {
+          const uint32_t v1 = v0 + kChunkVertices < v_end ? v0 + kChunkVertices : v_end;
+          reconstruct_chunk(ch, b, v0, v1, lo, hi, workspace);
+        }
       }
     }
   }
 
  private:
-  struct Strides {
-    size_t base, vertex, frame;
-  };
-
   uint16_t* eob_of(uint32_t ch, uint32_t b) const {
     return eob_ + (size_t(ch) * h_.block_count() + b) * h_.vertex_count * 3;
   }
   float* row_of(uint32_t ch, uint32_t b, uint32_t band) const {
+    if (storage_ == Storage::kOutput) {
+      const ChannelIO& io = r_.io[ch];
+      return reinterpret_cast<float*>(io.out + (size_t(1) + size_t(b) * h_.block_length + band - r_.first_frame) *
+                                                   io.frame_stride);
+    }
     return coefficients_ + (size_t(ch) * h_.coded_frames() + size_t(b) * h_.block_length + band) *
                                h_.vertex_count * 3;
   }
+  float* basis_full() const { return reinterpret_cast<float*>(scratch_ + layout_.basis); }
+  float* basis_last() const { return reinterpret_cast<float*>(scratch_ + layout_.basis_last); }
 
   void decode_side_information(DecodeIO& io) {
+    int32_t* affine_q = reinterpret_cast<int32_t*>(scratch_ + layout_.maps);
     code_labels(io, models_->labels, h_.cluster_count, h_.vertex_count, labels_);
     int32_t identity[12];
     identity_quantized(h_.affine_step_log2, identity);
     if (!io.failed)
       code_affine_maps(io, models_->affine, h_.affine_predictor, h_.cluster_count, h_.coded_frames(), identity,
-                       affine_q_);
-    for (uint32_t ch = 0; ch < h_.channel_count && !io.failed; ++ch)
-      for (uint32_t b = 0; b < h_.block_count() && !io.failed; ++b)
-        code_end_of_block(io, models_->end_of_block[ch], h_.vertex_count, h_.block_frames(b), eob_of(ch, b));
+                       affine_q);
+    for (uint32_t ch = 0; ch < h_.channel_count; ++ch)
+      for (uint32_t b = 0; b < h_.block_count(); ++b) {
+        uint32_t n = 0;
+        if (!io.failed) {
+          code_end_of_block(io, models_->end_of_block[ch], h_.vertex_count, h_.block_frames(b), eob_of(ch, b));
+          const uint16_t* eob = eob_of(ch, b);
+          for (size_t i = 0; i < size_t(h_.vertex_count) * 3; ++i) n = eob[i] > n ? eob[i] : n;
+        }
+        coded_[size_t(ch) * h_.block_count() + b] = n;
+      }
   }
 
   void decode_band(DecodeIO& io, uint32_t band) {
     for (uint32_t ch = 0; ch < h_.channel_count; ++ch) {
       for (uint32_t b = 0; b < h_.block_count(); ++b) {
-        if (band >= h_.block_frames(b)) continue;
+        // Past every trajectory's end of block a row codes nothing and is zero (with coefficient prediction too:
+        // q(v) = q(v-1) + 0, q(-1) = 0); it is neither stored nor read (reconstruction stops at active_bands).
+        if (band >= coded_[size_t(ch) * h_.block_count() + b]) continue;
         float* row = row_of(ch, b, band);
         std::memset(row, 0, size_t(h_.vertex_count) * 3 * sizeof(float));
         code_band(io, models_->coefficients[ch], band, h_.vertex_count, eob_of(ch, b),
@@ -171,87 +297,255 @@ class Decoder {
     }
   }
 
+  // Dequantises every map in the place of its 12 quantised coefficients.
   void prepare_maps() {
+    uint8_t* at = scratch_ + layout_.maps;
     const size_t count = size_t(h_.cluster_count) * h_.coded_frames();
-    for (size_t i = 0; i < count; ++i)
-      maps_[i] = dequantize_affine(affine_q_ + i * 12, h_.affine_step_log2, h_.center, h_.scale);
-  }
-
-  void write_base_frame(const tdct_channel_buffers& io, const Strides& s, bool deltas) {
-    const uint8_t* base = reinterpret_cast<const uint8_t*>(io.base);
-    uint8_t* out = reinterpret_cast<uint8_t*>(io.output);
-    for (uint32_t v = 0; v < vertices_; ++v) {
-      float* o = reinterpret_cast<float*>(out + v * s.vertex);
-      if (deltas)
-        o[0] = o[1] = o[2] = 0.0f;
-      else
-        std::memcpy(o, base + v * s.base, 12);
+    for (size_t i = 0; i < count; ++i, at += sizeof(AffineMap)) {
+      int32_t q[12];
+      std::memcpy(q, at, sizeof(q));
+      const AffineMap m = dequantize_affine(q, h_.affine_step_log2, h_.center, h_.scale);
+      std::memcpy(at, &m, sizeof(m));
     }
   }
 
-  // Bands of (ch, b) that can be non-zero: min(decoded bands, largest end of block).
+  // dct_basis(n, columns) with each of the 4n distinct cosines evaluated once: reproducible_cos_pi(m, n) depends
+  // on m mod 4n only (it reduces m first), so the table gives the same doubles.
+  static void basis_table(uint32_t n, uint32_t columns, double* cosines, float* basis) {
+    for (uint32_t m = 0; m < 4 * n; ++m) cosines[m] = reproducible_cos_pi(m, n);
+    const double alpha0 = std::sqrt(1.0 / double(n));
+    const double alpha = std::sqrt(2.0 / double(n));
+    for (uint32_t f = 0; f < n; ++f)
+      for (uint32_t c = 0; c < columns; ++c) {
+        const double a = c == 0 ? alpha0 : alpha;
+        basis[size_t(f) * columns + c] = float(a * cosines[(uint64_t(2 * f + 1) * c) % (4 * uint64_t(n))]);
+      }
+  }
+
+  void write_base_frame(const ChannelIO& io, uint32_t v0, uint32_t v1) {
+    for (uint32_t v = v0; v < v1; ++v) {
+      float* o = reinterpret_cast<float*>(io.out + v * io.vertex_stride);
+      if (r_.deltas)
+        o[0] = o[1] = o[2] = 0.0f;
+      else
+        std::memcpy(o, io.base + v * io.base_stride, 12);
+    }
+  }
+
+  // Bands of (ch, b) that can be non-zero: min(decoded bands, largest end of block). With coefficient prediction
+  // a row past every trajectory's end of block is zero too (each q(v) = q(v-1) + 0 and q(-1) = 0).
   uint32_t active_bands(uint32_t ch, uint32_t b) const {
     const uint16_t* eob = eob_of(ch, b);
     uint32_t n = 0;
-    for (size_t i = 0; i < size_t(vertices_) * 3; ++i) n = eob[i] > n ? eob[i] : n;
+    for (size_t i = 0; i < size_t(r_.vertices) * 3; ++i) n = eob[i] > n ? eob[i] : n;
     return n < bands_decoded_ ? n : bands_decoded_;
   }
 
-  void reconstruct_block(uint32_t ch, uint32_t b, const tdct_channel_buffers& io, const Strides& s, uint32_t lo,
-                         uint32_t hi, uint32_t first_frame, bool deltas) {
-    const uint32_t n = h_.block_frames(b), bands = active_bands(ch, b);
-    const float step = h_.channels[ch].step;
-    const uint32_t predictor = h_.channels[ch].predictor;
-    for (uint32_t c = 0; c < bands; ++c) {
-      float* row = row_of(ch, b, c);
-      for (size_t i = 0; i < size_t(vertices_) * 3; ++i) row[i] = row[i] * step;
-    }
-    if (bands) dct_basis(n, bands, basis_);
-    const uint32_t block_start = 1 + b * h_.block_length;
-    const uint8_t* base = reinterpret_cast<const uint8_t*>(io.base);
-    uint8_t* out = reinterpret_cast<uint8_t*>(io.output);
-    for (uint32_t v0 = 0; v0 < vertices_; v0 += kChunkVertices) {
-      const uint32_t v1 = v0 + kChunkVertices < vertices_ ? v0 + kChunkVertices : vertices_;
-      const size_t width = size_t(v1 - v0) * 3;
-      for (uint32_t f = lo; f < hi; ++f) {
-        const uint32_t local = f - block_start;
-        float* acc = accumulator_;
-        for (size_t j = 0; j < width; ++j) acc[j] = 0.0f;
-        for (uint32_t c = 0; c < bands; ++c) {
-          const float w = basis_[size_t(local) * bands + c];
-          const float* row = row_of(ch, b, c) + size_t(v0) * 3;
-          for (size_t j = 0; j < width; ++j) acc[j] = acc[j] + w * row[j];
-        }
-        const AffineMap* frame_maps = maps_ + (f - 1);
-        for (uint32_t v = v0; v < v1; ++v) {
-          const float* x0 = reinterpret_cast<const float*>(base + v * s.base);
-          const AffineMap& m = frame_maps[size_t(labels_[v]) * h_.coded_frames()];
-          float p[3];
-          predict(predictor, m, h_.center, x0, p);
-          float* o = reinterpret_cast<float*>(out + (f - first_frame) * s.frame + v * s.vertex);
-          const float* r = acc + size_t(v - v0) * 3;
-          for (int a = 0; a < 3; ++a) {
-            float value = p[a] + r[a];
-            o[a] = deltas ? value - x0[a] : value;
+  // acc[f][j] = sum over k of basis[f][active[k]] * x[k][j], k increasing, acc starting at +0: the spec's sum for
+  // each lane. Two frames and 16 lanes at a time keep the partial sums in registers and load each x once per pair.
+  static void synthesise(const float* x, const uint32_t* active, uint32_t count, const float* basis,
+                         uint32_t columns, uint32_t frames, float* acc) {
+    constexpr uint32_t kGroup = 16;
+    uint32_t f = 0;
+    for (; f + 2 <= frames; f += 2) {
+      const float* w0 = basis + size_t(f) * columns;
+      const float* w1 = w0 + columns;
+      for (uint32_t g = 0; g < kLanes; g += kGroup) {
+        float s0[kGroup], s1[kGroup];
+        for (uint32_t j = 0; j < kGroup; ++j) s0[j] = s1[j] = 0.0f;
+        for (uint32_t k = 0; k < count; ++k) {
+          const float c0 = w0[active[k]], c1 = w1[active[k]];
+          const float* xk = x + size_t(k) * kLanes + g;
+          for (uint32_t j = 0; j < kGroup; ++j) {
+            s0[j] = s0[j] + c0 * xk[j];
+            s1[j] = s1[j] + c1 * xk[j];
           }
         }
+        std::memcpy(acc + size_t(f) * kLanes + g, s0, sizeof(s0));
+        std::memcpy(acc + size_t(f + 1) * kLanes + g, s1, sizeof(s1));
+      }
+    }
+    if (f < frames) {
+      const float* w0 = basis + size_t(f) * columns;
+      for (uint32_t g = 0; g < kLanes; g += kGroup) {
+        float s0[kGroup];
+        for (uint32_t j = 0; j < kGroup; ++j) s0[j] = 0.0f;
+        for (uint32_t k = 0; k < count; ++k) {
+          const float c0 = w0[active[k]];
+          const float* xk = x + size_t(k) * kLanes + g;
+          for (uint32_t j = 0; j < kGroup; ++j) s0[j] = s0[j] + c0 * xk[j];
+        }
+        std::memcpy(acc + size_t(f) * kLanes + g, s0, sizeof(s0));
       }
     }
   }
 
+  void reconstruct_chunk(uint32_t ch, uint32_t b, uint32_t v0, uint32_t v1, uint32_t lo, uint32_t hi,
+                         uint8_t* workspace) {
+    const uint32_t lanes = (v1 - v0) * 3;
+    const bool last_block = b + 1 == h_.block_count() && h_.block_frames(b) != h_.block_length;
+    const uint32_t columns = last_block ? columns_last_ : columns_full_;
+    const float* basis = last_block ? basis_last() : basis_full();
+    // Bands to gather: without coefficient prediction a lane is zero from its end of block on.
+    uint32_t bands = active_bands_cached(ch, b);
+    if (h_.channels[ch].coefficient_prediction != format::kCoefficientsFromPrevious) {
+      const uint16_t* eob = eob_of(ch, b) + size_t(v0) * 3;
+      uint32_t n = 0;
+      for (uint32_t j = 0; j < lanes; ++j) n = eob[j] > n ? eob[j] : n;
+      bands = n < bands ? n : bands;
+    }
+    float* x = reinterpret_cast<float*>(workspace);
+    uint32_t* active = reinterpret_cast<uint32_t*>(workspace + kActiveOffset * h_.block_length);
+    const float step = h_.channels[ch].step;
+    uint32_t count = 0;
+    for (uint32_t c = 0; c < bands; ++c) {
+      const float* row = row_of(ch, b, c) + size_t(v0) * 3;
+      float* xc = x + size_t(count) * kLanes;
+      uint32_t nonzero = 0;
+      for (uint32_t j = 0; j < lanes; ++j) {
+        const float q = row[j];
+        xc[j] = q * step;
+        nonzero |= q != 0.0f;
+      }
+      if (!nonzero) continue;
+      for (uint32_t j = lanes; j < kLanes; ++j) xc[j] = 0.0f;
+      active[count++] = c;
+    }
+
+    const ChannelIO& io = r_.io[ch];
+    const uint32_t predictor = h_.channels[ch].predictor;
+    // Frame-independent per-lane inputs: the base and, for the affine predictor, x0 - center.
+    float x0[kLanes], d[3][kLanes];
+    for (uint32_t j = 0; j < kLanes; ++j) x0[j] = 0.0f;
+    for (uint32_t v = v0; v < v1; ++v) std::memcpy(x0 + (v - v0) * 3, io.base + v * io.base_stride, 12);
+    // d[t][3 v + a] = (x0 - center)[t] of vertex v (the t-th term of every row a of the prediction).
+    for (uint32_t v = 0; v < kChunkVertices; ++v)
+      for (uint32_t t = 0; t < 3; ++t) {
+        const float centered = predictor == format::kPredictAffine ? x0[v * 3 + t] - h_.center[t] : x0[v * 3 + t];
+        for (uint32_t a = 0; a < 3; ++a) d[t][v * 3 + a] = centered;
+      }
+    const uint16_t first_label = labels_[v0];
+    bool one_label = true;
+    for (uint32_t v = v0 + 1; v < v1; ++v) one_label = one_label && labels_[v] == first_label;
+
+    const uint32_t block_start = 1 + b * h_.block_length;
+    const uint32_t t_count = h_.coded_frames();
+    float* residuals = reinterpret_cast<float*>(workspace + kResidualsOffset * h_.block_length);
+    synthesise(x, active, count, basis + size_t(lo - block_start) * columns, columns, hi - lo, residuals);
+    for (uint32_t f = lo; f < hi; ++f) {
+      const float* acc = residuals + size_t(f - lo) * kLanes;
+      // The prediction of every lane, in the spec's order of operations.
+      float p[kLanes];
+      if (predictor == format::kPredictNone) {
+        for (uint32_t j = 0; j < kLanes; ++j) p[j] = x0[j];
+      } else if (one_label) {
+        const AffineMap& m = maps_[size_t(first_label) * t_count + (f - 1)];
+        float l0[kLanes], l1[kLanes], l2[kLanes], off[kLanes];
+        for (uint32_t v = 0; v < kChunkVertices; ++v)
+          for (uint32_t a = 0; a < 3; ++a) {
+            l0[v * 3 + a] = m.linear[a * 3 + 0];
+            l1[v * 3 + a] = m.linear[a * 3 + 1];
+            l2[v * 3 + a] = m.linear[a * 3 + 2];
+            off[v * 3 + a] = m.offset[a];
+          }
+        if (predictor == format::kPredictAffine)
+          for (uint32_t j = 0; j < kLanes; ++j) p[j] = ((l0[j] * d[0][j] + l1[j] * d[1][j]) + l2[j] * d[2][j]) + off[j];
+        else
+          for (uint32_t j = 0; j < kLanes; ++j) p[j] = (l0[j] * d[0][j] + l1[j] * d[1][j]) + l2[j] * d[2][j];
+      } else {
+        for (uint32_t v = v0; v < v1; ++v)
+          predict(predictor, maps_[size_t(labels_[v]) * t_count + (f - 1)], h_.center, x0 + (v - v0) * 3,
+                  p + (v - v0) * 3);
+      }
+      uint8_t* out = io.out + size_t(f - r_.first_frame) * io.frame_stride + size_t(v0) * io.vertex_stride;
+      float value[kLanes];
+      if (r_.deltas)
+        for (uint32_t j = 0; j < kLanes; ++j) value[j] = (p[j] + acc[j]) - x0[j];
+      else
+        for (uint32_t j = 0; j < kLanes; ++j) value[j] = p[j] + acc[j];
+      if (io.vertex_stride == 12)
+        std::memcpy(out, value, size_t(lanes) * sizeof(float));
+      else
+        for (uint32_t v = 0; v < v1 - v0; ++v) std::memcpy(out + v * io.vertex_stride, value + v * 3, 12);
+    }
+  }
+
+  uint32_t active_bands_cached(uint32_t ch, uint32_t b) const {
+    return active_[size_t(ch) * h_.block_count() + b];
+  }
+
   const format::Header& h_;
-  ScratchLayout layout_;
+  const Request& r_;
+  Storage storage_;
+  const ScratchLayout& layout_;
+  uint8_t* scratch_;
   Models* models_;
   uint16_t* labels_;
-  int32_t* affine_q_;
   AffineMap* maps_;
   uint16_t* eob_;
   float* coefficients_;
-  float* basis_;
-  float* accumulator_;
+  uint32_t* active_ = nullptr;
+  uint32_t* coded_ = nullptr;  // per (channel, block): bands that hold a coded coefficient (the largest end of block)
+  uint32_t columns_full_ = 0, columns_last_ = 0;
   uint32_t bands_decoded_ = 0;
-  uint32_t vertices_ = 0;  // vertices reconstructed (a level-of-detail prefix, or all)
 };
+
+}  // namespace
+}  // namespace tdct
+
+namespace tdct {
+namespace {
+
+// Validates the arguments of a decode (the same checks, in the same order, for every entry point).
+int validate(const uint8_t* bytes, size_t stream_size, const tdct_decode_options* options,
+             const tdct_channel_buffers* channels, uint32_t channel_count, format::Header& h, Request& r,
+             LayerView* views) {
+  int result = parse_header(bytes, stream_size, h);
+  if (result != TDCT_OK) return result;
+  if (channel_count != h.channel_count) return TDCT_ERROR_INVALID_ARGUMENT;
+
+  tdct_decode_options opt = {};
+  if (options) opt = *options;
+  if (opt.first_frame >= h.frame_count) return TDCT_ERROR_INVALID_ARGUMENT;
+  if (opt.frame_count == 0) opt.frame_count = h.frame_count - opt.first_frame;
+  if (opt.frame_count > h.frame_count - opt.first_frame) return TDCT_ERROR_INVALID_ARGUMENT;
+  if (opt.vertex_count > h.vertex_count) return TDCT_ERROR_INVALID_ARGUMENT;
+  const uint32_t vertices = opt.vertex_count ? opt.vertex_count : h.vertex_count;
+
+  for (uint32_t c = 0; c < channel_count; ++c) {
+    const tdct_channel_buffers& io = channels[c];
+    size_t base_stride = io.base_stride ? io.base_stride : 12;
+    size_t vertex_stride = io.output_vertex_stride ? io.output_vertex_stride : 12;
+    size_t frame_stride = io.output_frame_stride ? io.output_frame_stride : vertex_stride * vertices;
+    if (!io.base || base_stride % 4 || base_stride < 12) return TDCT_ERROR_INVALID_ARGUMENT;
+    if (!check_buffer(io.output, io.output_size, vertex_stride, frame_stride, vertices, opt.frame_count))
+      return io.output && vertex_stride % 4 == 0 && frame_stride % 4 == 0 && vertex_stride >= 12
+                 ? TDCT_ERROR_BUFFER_TOO_SMALL
+                 : TDCT_ERROR_INVALID_ARGUMENT;
+    r.io[c] = {reinterpret_cast<const uint8_t*>(io.base), base_stride, reinterpret_cast<uint8_t*>(io.output),
+               vertex_stride, frame_stride};
+  }
+
+  uint32_t available = uint32_t(count_available_layers(h, stream_size, views, nullptr));
+  if (available == 0) return TDCT_ERROR_TRUNCATED;
+  if (opt.max_layers && opt.max_layers < available) available = opt.max_layers;
+  r.first_frame = opt.first_frame;
+  r.frame_count = opt.frame_count;
+  r.vertices = vertices;
+  r.layers = available;
+  r.deltas = opt.output_deltas != 0;
+  return TDCT_OK;
+}
+
+struct JobContext {
+  Decoder* decoder;
+  uint32_t jobs;
+};
+
+void run_job(void* context, uint32_t job) {
+  JobContext* c = static_cast<JobContext*>(context);
+  if (job < c->jobs) c->decoder->reconstruct(job, c->jobs);
+}
 
 }  // namespace
 }  // namespace tdct
@@ -277,58 +571,86 @@ extern "C" int tdct_read_info(const void* stream, size_t stream_size, tdct_strea
   info->layer_count = h.layer_count;
   info->layers_available = uint32_t(count_available_layers(h, stream_size, nullptr, info->layer_end_offset));
   for (uint32_t j = 0; j < h.layer_count; ++j) info->layer_end_band[j] = h.layer_end_band(j);
-  ScratchLayout layout(h);
+  ScratchLayout layout(h, Storage::kScratch, 1);
   if (layout.total > kMaxScratch) return TDCT_ERROR_LIMITS;
   info->scratch_size = layout.total;
+  return TDCT_OK;
+}
+
+extern "C" int tdct_decode_scratch_size(const void* stream, size_t stream_size, const tdct_decode_options* options,
+                                        const tdct_channel_buffers* channels, uint32_t channel_count,
+                                        uint32_t job_count, uint64_t* scratch_size) {
+  using namespace tdct;
+  if (!stream || !channels || !scratch_size) return TDCT_ERROR_INVALID_ARGUMENT;
+  format::Header h;
+  Request r;
+  LayerView views[format::kMaxLayers];
+  int result = validate(static_cast<const uint8_t*>(stream), stream_size, options, channels, channel_count, h, r,
+                        views);
+  if (result != TDCT_OK) return result;
+  const uint32_t jobs = effective_jobs(job_count, r.vertices);
+  const Storage storage = output_storage_possible(h, r) ? Storage::kOutput : Storage::kScratch;
+  ScratchLayout layout(h, storage, jobs);
+  if (layout.total > kMaxScratch) return TDCT_ERROR_LIMITS;
+  *scratch_size = layout.total;
+  return TDCT_OK;
+}
+
+extern "C" int tdct_decode_parallel(const void* stream, size_t stream_size, const tdct_decode_options* options,
+                                    const tdct_channel_buffers* channels, uint32_t channel_count, void* scratch,
+                                    size_t scratch_size, const tdct_parallel_options* parallel) {
+  using namespace tdct;
+  if (!stream || !channels || !scratch) return TDCT_ERROR_INVALID_ARGUMENT;
+  const uint8_t* bytes = static_cast<const uint8_t*>(stream);
+  format::Header h;
+  Request r;
+  LayerView views[format::kMaxLayers];
+  int result = validate(bytes, stream_size, options, channels, channel_count, h, r, views);
+  if (result != TDCT_OK) return result;
+
+  const uint32_t jobs = effective_jobs(parallel ? parallel->job_count : 1, r.vertices);
+  // The coefficients stay in the scratch when it is large enough for them, else in the outputs if they can be.
+  Storage storage = Storage::kScratch;
+  ScratchLayout layout(h, Storage::kScratch, jobs);
+  if (scratch_size < layout.total && output_storage_possible(h, r)) {
+    storage = Storage::kOutput;
+    layout = ScratchLayout(h, storage, jobs);
+  }
+  if (layout.total > kMaxScratch) return TDCT_ERROR_LIMITS;
+  if (scratch_size < layout.total) return TDCT_ERROR_BUFFER_TOO_SMALL;
+  uint8_t* aligned = reinterpret_cast<uint8_t*>((reinterpret_cast<uintptr_t>(scratch) + kAlign - 1) & ~uintptr_t(kAlign - 1));
+
+  Decoder decoder(h, aligned, layout, storage, r);
+#ifdef TDCT_TIMING
+  auto t0 = tdct_now();
+#endif
+  result = decoder.decode_layers(bytes + h.payload_offset(), views, r.layers);
+  if (result != TDCT_OK) return result;
+#ifdef TDCT_TIMING
+  auto t1 = tdct_now();
+#endif
+  decoder.prepare();
+#ifdef TDCT_TIMING
+  auto t2 = tdct_now();
+#endif
+  JobContext context{&decoder, jobs};
+  if (jobs > 1 && parallel && parallel->run_jobs)
+    parallel->run_jobs(parallel->user, run_job, &context, jobs);
+  else
+    for (uint32_t j = 0; j < jobs; ++j) run_job(&context, j);
+#ifdef TDCT_TIMING
+  auto t3 = tdct_now();
+  tdct_timing[0] = (t1 - t0);
+  tdct_timing[1] = (t2 - t1);
+  tdct_timing[2] = (t3 - t2);
+#endif
   return TDCT_OK;
 }
 
 extern "C" int tdct_decode(const void* stream, size_t stream_size, const tdct_decode_options* options,
                            const tdct_channel_buffers* channels, uint32_t channel_count, void* scratch,
                            size_t scratch_size) {
-  using namespace tdct;
-  if (!stream || !channels || !scratch) return TDCT_ERROR_INVALID_ARGUMENT;
-  const uint8_t* bytes = static_cast<const uint8_t*>(stream);
-  format::Header h;
-  int result = parse_header(bytes, stream_size, h);
-  if (result != TDCT_OK) return result;
-  if (channel_count != h.channel_count) return TDCT_ERROR_INVALID_ARGUMENT;
-
-  tdct_decode_options opt = {};
-  if (options) opt = *options;
-  if (opt.first_frame >= h.frame_count) return TDCT_ERROR_INVALID_ARGUMENT;
-  if (opt.frame_count == 0) opt.frame_count = h.frame_count - opt.first_frame;
-  if (opt.frame_count > h.frame_count - opt.first_frame) return TDCT_ERROR_INVALID_ARGUMENT;
-  if (opt.vertex_count > h.vertex_count) return TDCT_ERROR_INVALID_ARGUMENT;
-  const uint32_t vertices = opt.vertex_count ? opt.vertex_count : h.vertex_count;
-
-  for (uint32_t c = 0; c < channel_count; ++c) {
-    const tdct_channel_buffers& io = channels[c];
-    size_t base_stride = io.base_stride ? io.base_stride : 12;
-    size_t vertex_stride = io.output_vertex_stride ? io.output_vertex_stride : 12;
-    size_t frame_stride = io.output_frame_stride ? io.output_frame_stride : vertex_stride * vertices;
-    if (!io.base || base_stride % 4 || base_stride < 12) return TDCT_ERROR_INVALID_ARGUMENT;
-    if (!check_buffer(io.output, io.output_size, vertex_stride, frame_stride, vertices, opt.frame_count))
-      return io.output && vertex_stride % 4 == 0 && frame_stride % 4 == 0 && vertex_stride >= 12
-                 ? TDCT_ERROR_BUFFER_TOO_SMALL
-                 : TDCT_ERROR_INVALID_ARGUMENT;
-  }
-
-  LayerView views[format::kMaxLayers];
-  uint32_t available = uint32_t(count_available_layers(h, stream_size, views, nullptr));
-  if (available == 0) return TDCT_ERROR_TRUNCATED;
-  if (opt.max_layers && opt.max_layers < available) available = opt.max_layers;
-
-  ScratchLayout layout(h);
-  if (layout.total > kMaxScratch) return TDCT_ERROR_LIMITS;
-  if (scratch_size < layout.total) return TDCT_ERROR_BUFFER_TOO_SMALL;
-  uint8_t* aligned = reinterpret_cast<uint8_t*>((reinterpret_cast<uintptr_t>(scratch) + kAlign - 1) & ~uintptr_t(kAlign - 1));
-
-  Decoder decoder(h, aligned);
-  result = decoder.decode_layers(bytes + h.payload_offset(), views, available);
-  if (result != TDCT_OK) return result;
-  decoder.reconstruct(channels, opt.first_frame, opt.frame_count, vertices, opt.output_deltas != 0);
-  return TDCT_OK;
+  return tdct_decode_parallel(stream, stream_size, options, channels, channel_count, scratch, scratch_size, nullptr);
 }
 
 extern "C" const char* tdct_result_string(int result) {

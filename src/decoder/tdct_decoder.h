@@ -84,6 +84,48 @@ int tdct_decode(const void* stream, size_t stream_size, const tdct_decode_option
 
 const char* tdct_result_string(int result);
 
+/* ---- Multi-threaded decoding and the small-scratch (in-place) decode ---------------------------------------
+ *
+ * Entropy decoding is serial (every layer's contexts continue the previous layer's), but reconstruction -- the
+ * prediction and the inverse DCT of every vertex range -- splits into independent jobs. The library starts no
+ * threads: the caller runs the jobs, e.g. on its own thread pool. Every job count and every scratch layout gives
+ * output bit-identical to tdct_decode().
+ *
+ * Scratch: tdct_decode() and tdct_decode_parallel() accept either
+ *  - at least tdct_stream_info.scratch_size (plus TDCT_JOB_SCRATCH_BYTES(block_length) per job beyond the first):
+ *    the decoded coefficients are kept in the scratch and the output is written only by a successful decode; or
+ *  - less, down to what tdct_decode_scratch_size() returns for that call: when the call decodes every coded frame
+ *    of every vertex into outputs with a 12-byte vertex stride that overlap neither each other nor the bases, the
+ *    coefficients are kept in the output buffers themselves and scratch is O(V) (side information, end-of-block
+ *    counts, the DCT basis, one vertex chunk per job). On a failed decode the output contents are then
+ *    unspecified. */
+
+/* Runs job(job_context, i) for every i in [0, job_count), in any order, on any threads, and returns when all of
+ * them have finished. The jobs write disjoint memory and call nothing back. */
+typedef void (*tdct_job_function)(void* job_context, uint32_t job_index);
+typedef void (*tdct_run_jobs_function)(void* user, tdct_job_function job, void* job_context, uint32_t job_count);
+
+typedef struct tdct_parallel_options {
+  uint32_t job_count;              /* jobs the reconstruction is split into; 0 or 1: one */
+  tdct_run_jobs_function run_jobs; /* NULL: the decoder runs the jobs itself, one after another */
+  void* user;                      /* passed to run_jobs */
+} tdct_parallel_options;
+
+/* Bytes of scratch per job (one vertex chunk's spectra) for streams of this block length. */
+#define TDCT_JOB_SCRATCH_BYTES(block_length) ((uint64_t)(block_length) * 512u + 1024u)
+
+/* The smallest scratch that tdct_decode_parallel() with these arguments (and job_count jobs; 0 means 1) needs,
+ * in *scratch_size. The same validation as the decode, without decoding. */
+int tdct_decode_scratch_size(const void* stream, size_t stream_size, const tdct_decode_options* options,
+                             const tdct_channel_buffers* channels, uint32_t channel_count, uint32_t job_count,
+                             uint64_t* scratch_size);
+
+/* tdct_decode() with the reconstruction split into parallel->job_count jobs run by parallel->run_jobs.
+ * parallel may be NULL (one job). */
+int tdct_decode_parallel(const void* stream, size_t stream_size, const tdct_decode_options* options,
+                         const tdct_channel_buffers* channels, uint32_t channel_count, void* scratch,
+                         size_t scratch_size, const tdct_parallel_options* parallel);
+
 #ifdef __cplusplus
 }
 #endif

@@ -64,6 +64,7 @@ constexpr int kPositionBits = 14;
 struct Options {
   std::string corpus_dir = TDCT_BENCH_CORPUS_DIR;
   std::string out_path;
+  std::string save_dir;  // --save-streams: each sequence's stream, base and expected output, for profiling
   bool quick = false;
   int runs = 15;
   uint32_t vertices = 7061, frames = 201;
@@ -98,6 +99,7 @@ Options parse_options(int argc, char** argv) {
     else if (a == "--runs") { o.runs = int(count()); runs_given = true; }
     else if (a == "--corpus") o.corpus_dir = value();
     else if (a == "--out") o.out_path = value();
+    else if (a == "--save-streams") o.save_dir = value();
     else if (a == "--generated-vertices") o.vertices = count();
     else if (a == "--generated-frames") o.frames = count();
     else if (a == "--help" || a == "-h") usage(0);
@@ -261,6 +263,16 @@ Result run(const std::string& name, const MeshSequence& s, const Options& o) {
     return r;
   }
   r.layers = info.layer_count;
+  if (!o.save_dir.empty() && !encoded.decoded.empty()) {
+    const std::string tag = name.rfind("cow", 0) == 0 ? "cow" : "generated";
+    auto save = [&](const std::string& file, const void* data, size_t size) {
+      std::ofstream f(std::filesystem::path(o.save_dir) / (tag + file), std::ios::binary);
+      f.write(static_cast<const char*>(data), std::streamsize(size));
+    };
+    save(".tdct", encoded.stream.data(), encoded.stream.size());
+    save(".base.f32", s.frame(0), size_t(r.V) * 12);
+    save(".expected.f32", encoded.decoded[0].data(), encoded.decoded[0].size() * sizeof(float));
+  }
   r.scratch_bytes = info.scratch_size;
   std::vector<uint8_t> scratch(size_t(info.scratch_size));
   std::vector<float> ours(values, 0.0f);
