@@ -7,6 +7,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -204,7 +205,7 @@ void check_corpus_bake(const std::string& relative, double max_rmse_percent, dou
   save(baked, (dir / "baked.glb").string());
   const tdct::compare::CompareReport exact = tdct::compare::compare_files(file, (dir / "baked.glb").string());
   EXPECT_TRUE(exact.matched_by_primitive);
-  EXPECT_LT(exact.animated.overall.max_percent, 1e-3);  // float32 rounding only
+  EXPECT_LT(exact.animated.overall.max_percent, 1e-3) << "uncompressed bake";  // float32 rounding only
   EXPECT_EQ(exact.channels_dropped, 0u);
 
   CompressOptions options;
@@ -219,6 +220,9 @@ void check_corpus_bake(const std::string& relative, double max_rmse_percent, dou
   const tdct::compare::CompareReport cmp = tdct::compare::compare_files(file, (dir / "out.glb").string());
   EXPECT_LT(cmp.animated.overall.rmse_percent, max_rmse_percent);
   EXPECT_LT(cmp.animated.overall.max_percent, max_error_percent);
+  std::printf("%s: %llu -> %llu B, rmse %.4f %%, max %.4f %% of the bbox diagonal (uncompressed bake: max %.2g %%)\n",
+              relative.c_str(), (unsigned long long)cmp.bytes_a, (unsigned long long)cmp.bytes_b,
+              cmp.animated.overall.rmse_percent, cmp.animated.overall.max_percent, exact.animated.overall.max_percent);
   EXPECT_FALSE(cmp.keyframes_resampled);
   for (const auto& a : cmp.animations) EXPECT_GE(a.index_b, 0) << a.name;
   fs::remove_all(dir);
@@ -226,6 +230,10 @@ void check_corpus_bake(const std::string& relative, double max_rmse_percent, dou
 
 TEST(BakeSkin, FoxCompressesWithinBounds) { check_corpus_bake("Fox/Fox.glb", 0.1, 1.0); }
 TEST(BakeSkin, CesiumManCompressesWithinBounds) { check_corpus_bake("CesiumMan/CesiumMan.glb", 0.1, 1.0); }
+// Four skinned meshes, 14 animations (482 frames) and rigid morph-target meshes that stay as they are.
+TEST(BakeSkin, RobotExpressiveCompressesWithinBounds) {
+  check_corpus_bake("RobotExpressive/RobotExpressive.glb", 0.1, 3.0);
+}
 
 // ---- PC2
 

@@ -26,8 +26,15 @@ for dir in "$root/gltf_samples" "$root/../shared/corpus"; do
     # Also with the static and skinned meshes Draco-coded.
     "$tool" compress "$input" "$out/$name.static.tdct.glb" --draco-static --quiet || { echo "FAIL compress --draco-static $input"; status=1; continue; }
     "$tool" decompress "$out/$name.static.tdct.glb" "$out/$name.static.plain.glb" > /dev/null || { echo "FAIL decompress $input (static)"; status=1; continue; }
+    outputs=("$out/$name.tdct.glb" "$out/$name.plain.glb" "$out/$name.static.tdct.glb" "$out/$name.static.plain.glb")
+    # Skinned assets also with the skins baked into morph-target key frames (compress --bake-skin).
+    if grep -aq '"skins"' "$input"; then
+      "$tool" compress "$input" "$out/$name.bake.tdct.glb" --bake-skin --quiet || { echo "FAIL compress --bake-skin $input"; status=1; continue; }
+      "$tool" decompress "$out/$name.bake.tdct.glb" "$out/$name.bake.plain.glb" > /dev/null || { echo "FAIL decompress $input (baked)"; status=1; continue; }
+      outputs+=("$out/$name.bake.tdct.glb" "$out/$name.bake.plain.glb")
+    fi
     read -r in_e in_w <<< "$(counts "$input")"
-    for output in "$out/$name.tdct.glb" "$out/$name.plain.glb" "$out/$name.static.tdct.glb" "$out/$name.static.plain.glb"; do
+    for output in "${outputs[@]}"; do
       read -r e w <<< "$(counts "$output")"
       checked=$((checked + 1))
       if [ -z "$e" ] || [ "$e" -gt 0 ] || [ "$w" -gt "${in_w:-0}" ]; then
