@@ -162,22 +162,23 @@ BakeSkinResult bake_skins(Document& doc) {
     throw ConvertError(kExitBadInput, std::string("--bake-skin: ") + e.what());
   }
   const SceneEvaluator& eval = *evaluator;
-  json& nodes = root["nodes"];
+  const json& all_nodes = array_member(root, "nodes");  // never create members the input lacks
 
-  // Skinned mesh nodes of the default scene, in node order.
+  // Skinned mesh nodes of the default scene, in scene order (an instance's primitives are contiguous).
   std::vector<int> skinned;
   for (const PrimitiveInstance& p : eval.instances()) {
-    const json& node = nodes[size_t(p.node)];
+    const json& node = all_nodes[size_t(p.node)];
     if (node.contains("skin") && (skinned.empty() || skinned.back() != p.node)) skinned.push_back(p.node);
   }
-  for (size_t n = 0; n < array_member(root, "nodes").size(); ++n)
-    if (nodes[n].contains("skin") && nodes[n].contains("mesh") &&
+  for (size_t n = 0; n < all_nodes.size(); ++n)
+    if (all_nodes[n].contains("skin") && all_nodes[n].contains("mesh") &&
         std::find(skinned.begin(), skinned.end(), int(n)) == skinned.end())
       result.warnings.push_back("--bake-skin: nodes[" + std::to_string(n) + "] is skinned but not in the scene: left as it is");
   if (skinned.empty()) {
     result.warnings.push_back("--bake-skin: no skinned mesh in the scene");
     return result;
   }
+  json& nodes = root["nodes"];
 
   std::vector<int> detached;  // accessors the baked primitives, channels and skins no longer name
   for (int node_index : skinned) {

@@ -11,6 +11,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 
 #include "bake_skin.h"
 #include "compare.h"
@@ -191,6 +192,31 @@ TEST(BakeSkin, WithoutTheOptionSkinsAreKept) {
   const Document out = load((dir / "out.glb").string());
   EXPECT_TRUE(out.json["nodes"][0].contains("skin"));
   EXPECT_TRUE(out.json["meshes"][0]["primitives"][0]["attributes"].contains("JOINTS_0"));
+  fs::remove_all(dir);
+}
+
+TEST(BakeSkin, IsANoOpWithoutSkinsAndRefusesASharedSkinnedMesh) {
+  const std::string morph = corpus_file("AnimatedMorphCube/glTF/AnimatedMorphCube.gltf");
+  const std::string skin = corpus_file("SimpleSkin/SimpleSkin.gltf");
+  if (morph.empty() || skin.empty()) GTEST_SKIP() << "AnimatedMorphCube or SimpleSkin not found under " << TDCT_CORPUS_DIR;
+  const fs::path dir = scratch_dir("noop");
+  CompressOptions options;
+  compress_file(morph, (dir / "plain.glb").string(), options);
+  options.bake_skin = true;
+  const CompressReport report = compress_file(morph, (dir / "baked.glb").string(), options);
+  EXPECT_FALSE(report.warnings.empty());  // "no skinned mesh in the scene"
+  std::ifstream a(dir / "plain.glb", std::ios::binary), b(dir / "baked.glb", std::ios::binary);
+  EXPECT_EQ(std::string(std::istreambuf_iterator<char>(a), {}), std::string(std::istreambuf_iterator<char>(b), {}));
+
+  Document doc = load(skin);
+  doc.json["nodes"].push_back({{"mesh", 0}});  // a second node drawing the skinned mesh
+  doc.json["scenes"][0]["nodes"].push_back(doc.json["nodes"].size() - 1);
+  try {
+    bake_skins(doc);
+    ADD_FAILURE() << "accepted";
+  } catch (const ConvertError& e) {
+    EXPECT_EQ(e.code, kExitUnsupported) << e.what();
+  }
   fs::remove_all(dir);
 }
 
