@@ -18,7 +18,7 @@ enum StreamType : uint8_t {
 // Header flags of a mesh motion stream. kFlagLevelOrder: the stream's vertices are the primitive's base vertices
 // in level-of-detail order (EXT_tdct_compression.lod, "level order"), which the loader recomputes from the
 // levels' index accessors; the decoder itself only accepts the bit. Bit 0 and bits 2-7 are reserved (0).
-constexpr uint8_t kFlagLevelOrder = 0x02;
+constexpr uint8_t kFlagLevelOrder = 2;  // bit 1
 constexpr uint8_t kKnownFlags = kFlagLevelOrder;
 
 enum ChannelType : uint8_t { kChannelPosition = 0, kChannelNormal = 1, kChannelTangent = 2 };

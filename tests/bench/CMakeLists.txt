@@ -37,3 +37,14 @@ target_compile_definitions(tdct_bench_decode_vs_meshopt PRIVATE
 # encoder's reconstruction and its rmse target; meshopt: the int16 deltas exactly, every coordinate within step / 2).
 add_test(NAME bench_decode_vs_meshopt_quick COMMAND tdct_bench_decode_vs_meshopt --quick)
 set_tests_properties(bench_decode_vs_meshopt_quick PROPERTIES TIMEOUT 120)
+
+# Levels of detail (issue 7): per level of compress --lod 3 (Draco): V, triangles, decode time ratio, vertex and
+# surface error, cost of the level order, choice of collapses; writes tests/bench/results/lod.md and lod.svg.
+add_executable(tdct_bench_lod bench_lod.cpp)
+target_link_libraries(tdct_bench_lod PRIVATE tdct_convert tdct_encoder tdct_decoder tdct_gltf tdct_testgen)
+target_compile_options(tdct_bench_lod PRIVATE ${TDCT_WARNINGS})
+target_compile_definitions(tdct_bench_lod PRIVATE TDCT_BENCH_CORPUS_DIR="${CMAKE_SOURCE_DIR}/../shared/corpus"
+                           TDCT_BENCH_RESULTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/results")
+# Smoke run (small generated sequence, prints only): fails when a level does not decode or differs from the full decode.
+add_test(NAME bench_lod_quick COMMAND tdct_bench_lod --quick)
+set_tests_properties(bench_lod_quick PROPERTIES TIMEOUT 120)
