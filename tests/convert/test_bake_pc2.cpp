@@ -183,6 +183,26 @@ TEST(BakeSkin, SimpleSkinEqualsAnIndependentSkinningAtEveryKey) {
   fs::remove_all(dir);
 }
 
+// The skinned node's own transform is ignored by loaders while skinned and applies once baked: a node that is
+// also the skeleton's parent, translated, rotated and scaled, still shows the original world positions.
+TEST(BakeSkin, BakedVerticesLiveInTheSpaceOfTheMeshNode) {
+  const std::string file = corpus_file("SimpleSkin/SimpleSkin.gltf");
+  if (file.empty()) GTEST_SKIP() << "SimpleSkin.gltf not found under " << TDCT_CORPUS_DIR;
+  Document original = load(file);
+  original.json["nodes"][0]["translation"] = {1.5, -2, 3};
+  original.json["nodes"][0]["rotation"] = {0.2, 0.3, 0.1, std::sqrt(1 - 0.04 - 0.09 - 0.01)};
+  original.json["nodes"][0]["scale"] = {2, 0.5, 1.25};
+  Document baked = original;
+  bake_skins(baked);
+  const tdct::scene::SceneEvaluator a(original), b(baked);
+  std::vector<tdct::scene::Pose> poses;
+  for (double t : a.driving_times(0, a.instances()[0])) poses.push_back({0, t, -1});
+  ASSERT_FALSE(poses.empty());
+  const std::vector<double> pa = a.trajectories(a.instances()[0], poses), pb = b.trajectories(b.instances()[0], poses);
+  ASSERT_EQ(pa.size(), pb.size());
+  for (size_t i = 0; i < pa.size(); ++i) EXPECT_NEAR(pa[i], pb[i], 1e-5 * 4);
+}
+
 TEST(BakeSkin, WithoutTheOptionSkinsAreKept) {
   const std::string file = corpus_file("SimpleSkin/SimpleSkin.gltf");
   if (file.empty()) GTEST_SKIP() << "SimpleSkin.gltf not found under " << TDCT_CORPUS_DIR;
@@ -233,6 +253,22 @@ void check_corpus_bake(const std::string& relative, double max_rmse_percent, dou
   EXPECT_TRUE(exact.matched_by_primitive);
   EXPECT_LT(exact.animated.overall.max_percent, 1e-3) << "uncompressed bake";  // float32 rounding only
   EXPECT_EQ(exact.channels_dropped, 0u);
+  {  // Normals too: the skinned originals' (joint inverse transposes) against the baked ones (node inverse transpose).
+    const Document original = load(file);
+    const tdct::scene::SceneEvaluator a(original), b(baked);
+    for (size_t i = 0; i < a.instances().size(); ++i) {
+      const auto& instance = a.instances()[i];
+      if (!a.has_normals(instance)) continue;
+      std::vector<tdct::scene::Pose> poses;
+      for (size_t anim = 0; anim < a.animation_count(); ++anim)
+        for (double t : a.driving_times(int(anim), instance)) poses.push_back({int(anim), t, -1});
+      const std::vector<double> na = a.normal_trajectories(instance, poses), nb = b.normal_trajectories(b.instances()[i], poses);
+      ASSERT_EQ(na.size(), nb.size());
+      double worst = 0;
+      for (size_t k = 0; k < na.size(); ++k) worst = std::max(worst, std::abs(na[k] - nb[k]));
+      EXPECT_LT(worst, 1e-4) << "normals of instance " << i;
+    }
+  }
 
   CompressOptions options;
   options.bake_skin = true;
