@@ -60,6 +60,7 @@ struct Sequence {
 struct LevelRow {
   uint32_t vertices = 0, triangles = 0;
   double decode_seconds = 0, full_seconds = 0;  // medians, same run
+  double decode_min = 0, full_min = 0;          // fastest runs (least disturbed by other load)
   Distortion vertex_error;                      // the level's vertices vs the original
   tdct::gltf::SurfaceError surface;             // the full-resolution original vs the level's surface, %
 };
@@ -205,6 +206,8 @@ Result run(const MeshSequence& seq) {
     }
     row.decode_seconds = median(level_times[l]);
     row.full_seconds = median(full_times[l]);
+    row.decode_min = *std::min_element(level_times[l].begin(), level_times[l].end());
+    row.full_min = *std::min_element(full_times[l].begin(), full_times[l].end());
     // The level's vertices (the decode just above left them at output, vertex_count = n layout) vs the original.
     MeshSequence reference;
     reference.vertex_count = row.vertices;
@@ -341,14 +344,15 @@ int main(int argc, char** argv) {
       ok = false;
     }
     report.line();
-    report.line("| level | V | % of V | triangles | decode ms | full decode ms | decode ratio | vertex rmse % | vertex max % | surface rmse % | surface max % |");
-    report.line("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    report.line("| level | V | % of V | triangles | decode ms | full decode ms | decode ratio | ratio of fastest runs | vertex rmse % | vertex max % | surface rmse % | surface max % |");
+    report.line("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for (size_t l = 0; l < r.levels.size(); ++l) {
       const LevelRow& row = r.levels[l];
       const bool full = l + 1 == r.levels.size();
-      report.line(format_string("| %zu%s | %u | %.1f | %u | %.2f | %.2f | %.3f | %.4f | %.4f | %s | %s |", r.levels.size() - 1 - l,
+      report.line(format_string("| %zu%s | %u | %.1f | %u | %.2f | %.2f | %.3f | %.3f | %.4f | %.4f | %s | %s |", r.levels.size() - 1 - l,
                                 full ? " (full)" : "", row.vertices, 100.0 * row.vertices / r.draco_vertices, row.triangles,
                                 1e3 * row.decode_seconds, 1e3 * row.full_seconds, row.decode_seconds / row.full_seconds,
+                                row.decode_min / row.full_min,
                                 row.vertex_error.rmse_percent, row.vertex_error.max_error_percent,
                                 full ? "0" : format_string("%.4f", row.surface.rmse).c_str(),
                                 full ? "0" : format_string("%.4f", row.surface.max).c_str()));

@@ -33,6 +33,15 @@ for dir in "$root/gltf_samples" "$root/../shared/corpus"; do
       "$tool" decompress "$out/$name.bake.tdct.glb" "$out/$name.bake.plain.glb" > /dev/null || { echo "FAIL decompress $input (baked)"; status=1; continue; }
       outputs+=("$out/$name.bake.tdct.glb" "$out/$name.bake.plain.glb")
     fi
+    # Morph-target assets also with levels of detail (MSFT_lod nodes over shared accessors), with and without
+    # Draco, decoded in full and as one level.
+    if grep -aq '"targets"' "$input"; then
+      "$tool" compress "$input" "$out/$name.lod.tdct.glb" --lod 3 --quiet || { echo "FAIL compress --lod 3 $input"; status=1; continue; }
+      "$tool" decompress "$out/$name.lod.tdct.glb" "$out/$name.lod.plain.glb" > /dev/null || { echo "FAIL decompress $input (lod)"; status=1; continue; }
+      "$tool" decompress "$out/$name.lod.tdct.glb" "$out/$name.lod1.plain.glb" --lod 1 > /dev/null || { echo "FAIL decompress --lod 1 $input"; status=1; continue; }
+      "$tool" compress "$input" "$out/$name.lod.nodraco.tdct.glb" --lod 3 --no-draco --quiet || { echo "FAIL compress --lod 3 --no-draco $input"; status=1; continue; }
+      outputs+=("$out/$name.lod.tdct.glb" "$out/$name.lod.plain.glb" "$out/$name.lod1.plain.glb" "$out/$name.lod.nodraco.tdct.glb")
+    fi
     read -r in_e in_w <<< "$(counts "$input")"
     for output in "${outputs[@]}"; do
       read -r e w <<< "$(counts "$output")"
