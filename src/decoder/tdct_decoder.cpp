@@ -2,11 +2,6 @@
 #include "tdct_decoder.h"
 
 #include <cmath>
-#ifdef TDCT_TIMING
-#include <time.h>
-double tdct_timing[3];
-static double tdct_now() { timespec t; clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t); return double(t.tv_sec) + 1e-9 * double(t.tv_nsec); }
-#endif
 #include <cstring>
 #include <new>
 
@@ -44,7 +39,19 @@ struct Models {
   EndOfBlockModels end_of_block[format::kMaxChannels];
   CoefficientModels coefficients[format::kMaxChannels];
 };
-static_assert(sizeof(AffineMap) == 12 * sizeof(int32_t), "maps are dequantised in place of their coefficients");
+// A dequantised map laid out for prediction one vertex at a time: column t of L (rows 0..2, then a zero), and the
+// offset, each a 4-float word. Row r of p = L (x0 - c) + offset is lane r of ((col0 d0 + col1 d1) + col2 d2) +
+// offset: the spec's operations in the spec's order, three rows at once.
+struct ColumnMap {
+  float column[3][4];
+  float offset[4];
+};
+static_assert(sizeof(ColumnMap) >= 12 * sizeof(int32_t), "maps are dequantised in place of their coefficients");
+
+#if defined(__GNUC__) || defined(__clang__)
+typedef float Float4 __attribute__((vector_size(16)));
+#define TDCT_HAVE_FLOAT4 1
+#endif
 
 uint64_t align_up(uint64_t x) { return (x + kAlign - 1) & ~(kAlign - 1); }
 
@@ -66,7 +73,7 @@ struct ScratchLayout {
     labels = at;
     at = align_up(at + v * sizeof(uint16_t));
     maps = at;  // the quantised maps, then (in place) the dequantised ones
-    at = align_up(at + k * t * sizeof(AffineMap));
+    at = align_up(at + k * t * sizeof(ColumnMap));
     eob = at;
     at = align_up(at + c * h.block_count() * v * 3 * sizeof(uint16_t));
     coded = at;
@@ -178,7 +185,7 @@ class Decoder {
       : h_(h), r_(r), storage_(storage), layout_(layout), scratch_(scratch) {
     models_ = new (scratch + layout_.models) Models();
     labels_ = reinterpret_cast<uint16_t*>(scratch + layout_.labels);
-    maps_ = reinterpret_cast<AffineMap*>(scratch + layout_.maps);
+    maps_ = reinterpret_cast<ColumnMap*>(scratch + layout_.maps);
     eob_ = reinterpret_cast<uint16_t*>(scratch + layout_.eob);
     coefficients_ = reinterpret_cast<float*>(scratch + layout_.coefficients);
     active_ = reinterpret_cast<uint32_t*>(scratch + layout_.active);
@@ -297,15 +304,23 @@ class Decoder {
     }
   }
 
-  // Dequantises every map in the place of its 12 quantised coefficients.
+  // Dequantises every map in the place of its 12 quantised coefficients (packed at 48 bytes each; the larger
+  // ColumnMap records are written from the last one down, so none overwrites a map not yet read).
   void prepare_maps() {
-    uint8_t* at = scratch_ + layout_.maps;
+    uint8_t* maps = scratch_ + layout_.maps;
     const size_t count = size_t(h_.cluster_count) * h_.coded_frames();
-    for (size_t i = 0; i < count; ++i, at += sizeof(AffineMap)) {
+    for (size_t i = count; i-- > 0;) {
       int32_t q[12];
-      std::memcpy(q, at, sizeof(q));
+      std::memcpy(q, maps + i * sizeof(q), sizeof(q));
       const AffineMap m = dequantize_affine(q, h_.affine_step_log2, h_.center, h_.scale);
-      std::memcpy(at, &m, sizeof(m));
+      ColumnMap c;
+      for (int t = 0; t < 3; ++t) {
+        for (int r = 0; r < 3; ++r) c.column[t][r] = m.linear[r * 3 + t];
+        c.column[t][3] = 0.0f;
+        c.offset[t] = m.offset[t];
+      }
+      c.offset[3] = 0.0f;
+      std::memcpy(maps + i * sizeof(ColumnMap), &c, sizeof(c));
     }
   }
 
@@ -415,47 +430,87 @@ class Decoder {
     const ChannelIO& io = r_.io[ch];
     const uint32_t predictor = h_.channels[ch].predictor;
     // Frame-independent per-lane inputs: the base and, for the affine predictor, x0 - center.
-    float x0[kLanes], d[3][kLanes];
-    for (uint32_t j = 0; j < kLanes; ++j) x0[j] = 0.0f;
+    float x0[kLanes + 1], centered[kLanes + 1];  // + 1: the spare lane of the last vertex's 4-float word
+    for (uint32_t j = 0; j <= kLanes; ++j) x0[j] = centered[j] = 0.0f;
     for (uint32_t v = v0; v < v1; ++v) std::memcpy(x0 + (v - v0) * 3, io.base + v * io.base_stride, 12);
-    // d[t][3 v + a] = (x0 - center)[t] of vertex v (the t-th term of every row a of the prediction).
-    for (uint32_t v = 0; v < kChunkVertices; ++v)
-      for (uint32_t t = 0; t < 3; ++t) {
-        const float centered = predictor == format::kPredictAffine ? x0[v * 3 + t] - h_.center[t] : x0[v * 3 + t];
-        for (uint32_t a = 0; a < 3; ++a) d[t][v * 3 + a] = centered;
-      }
-    const uint16_t first_label = labels_[v0];
-    bool one_label = true;
-    for (uint32_t v = v0 + 1; v < v1; ++v) one_label = one_label && labels_[v] == first_label;
+    for (uint32_t j = 0; j < kLanes; ++j)
+      centered[j] = predictor == format::kPredictAffine ? x0[j] - h_.center[j % 3] : x0[j];
+    uint16_t labels[kChunkVertices];
+    for (uint32_t v = 0; v < kChunkVertices; ++v) labels[v] = labels_[v0 + v < v1 ? v0 + v : v0];
 
     const uint32_t block_start = 1 + b * h_.block_length;
     const uint32_t t_count = h_.coded_frames();
     float* residuals = reinterpret_cast<float*>(workspace + kResidualsOffset * h_.block_length);
     synthesise(x, active, count, basis + size_t(lo - block_start) * columns, columns, hi - lo, residuals);
+    const uint32_t vertices = v1 - v0;
+    bool one_label = true;
+    for (uint32_t v = 1; v < kChunkVertices; ++v) one_label = one_label && labels[v] == labels[0];
+    float dl[3][kLanes];  // dl[t][3 v + a] = centered[3 v + t]: term t of every row of vertex v
+    if (one_label)
+      for (uint32_t v = 0; v < kChunkVertices; ++v)
+        for (uint32_t t = 0; t < 3; ++t)
+          for (uint32_t a = 0; a < 3; ++a) dl[t][v * 3 + a] = centered[v * 3 + t];
     for (uint32_t f = lo; f < hi; ++f) {
       const float* acc = residuals + size_t(f - lo) * kLanes;
+      const ColumnMap* frame_maps = maps_ + (f - 1);
       // The prediction of every lane, in the spec's order of operations.
-      float p[kLanes];
+      float p[kLanes + 1];  // + 1: each vertex's 4-float word spills one lane into the next vertex's
       if (predictor == format::kPredictNone) {
         for (uint32_t j = 0; j < kLanes; ++j) p[j] = x0[j];
       } else if (one_label) {
-        const AffineMap& m = maps_[size_t(first_label) * t_count + (f - 1)];
+        // One map for the chunk: its coefficients broadcast to every vertex's lanes, 48 lanes at once.
+        const ColumnMap& m = frame_maps[size_t(labels[0]) * t_count];
         float l0[kLanes], l1[kLanes], l2[kLanes], off[kLanes];
         for (uint32_t v = 0; v < kChunkVertices; ++v)
           for (uint32_t a = 0; a < 3; ++a) {
-            l0[v * 3 + a] = m.linear[a * 3 + 0];
-            l1[v * 3 + a] = m.linear[a * 3 + 1];
-            l2[v * 3 + a] = m.linear[a * 3 + 2];
+            l0[v * 3 + a] = m.column[0][a];
+            l1[v * 3 + a] = m.column[1][a];
+            l2[v * 3 + a] = m.column[2][a];
             off[v * 3 + a] = m.offset[a];
           }
         if (predictor == format::kPredictAffine)
-          for (uint32_t j = 0; j < kLanes; ++j) p[j] = ((l0[j] * d[0][j] + l1[j] * d[1][j]) + l2[j] * d[2][j]) + off[j];
+          for (uint32_t j = 0; j < kLanes; ++j)
+            p[j] = ((l0[j] * dl[0][j] + l1[j] * dl[1][j]) + l2[j] * dl[2][j]) + off[j];
         else
-          for (uint32_t j = 0; j < kLanes; ++j) p[j] = (l0[j] * d[0][j] + l1[j] * d[1][j]) + l2[j] * d[2][j];
+          for (uint32_t j = 0; j < kLanes; ++j) p[j] = (l0[j] * dl[0][j] + l1[j] * dl[1][j]) + l2[j] * dl[2][j];
       } else {
-        for (uint32_t v = v0; v < v1; ++v)
-          predict(predictor, maps_[size_t(labels_[v]) * t_count + (f - 1)], h_.center, x0 + (v - v0) * 3,
-                  p + (v - v0) * 3);
+#ifdef TDCT_HAVE_FLOAT4
+        // A map per vertex: rows 0..2 at once in a 4-float word, finished and stored vertex by vertex (lane 3
+        // is spare; a packed vertex's 16-byte store is overwritten by the next vertex, the last stores 12).
+        uint8_t* out = io.out + size_t(f - r_.first_frame) * io.frame_stride + size_t(v0) * io.vertex_stride;
+        for (uint32_t v = 0; v < vertices; ++v) {
+          const ColumnMap& m = frame_maps[size_t(labels[v]) * t_count];
+          const float* dv = centered + v * 3;
+          Float4 c0, c1, c2, o, a, base;
+          std::memcpy(&c0, m.column[0], 16);
+          std::memcpy(&c1, m.column[1], 16);
+          std::memcpy(&c2, m.column[2], 16);
+          std::memcpy(&o, m.offset, 16);
+          const Float4 d0 = {dv[0], dv[0], dv[0], dv[0]}, d1 = {dv[1], dv[1], dv[1], dv[1]},
+                       d2 = {dv[2], dv[2], dv[2], dv[2]};
+          Float4 value = (c0 * d0 + c1 * d1) + c2 * d2;
+          if (predictor == format::kPredictAffine) value = value + o;
+          std::memcpy(&a, acc + v * 3, 16);
+          value = value + a;
+          if (r_.deltas) {
+            std::memcpy(&base, x0 + v * 3, 16);
+            value = value - base;
+          }
+          if (io.vertex_stride == 12 && v + 1 < vertices)
+            std::memcpy(out + v * 12, &value, 16);
+          else
+            std::memcpy(out + v * io.vertex_stride, &value, 12);
+        }
+        continue;
+#endif
+        for (uint32_t v = 0; v < kChunkVertices; ++v) {
+          const ColumnMap& m = frame_maps[size_t(labels[v]) * t_count];
+          const float* dv = centered + v * 3;
+          for (int a = 0; a < 3; ++a) {
+            const float r = (m.column[0][a] * dv[0] + m.column[1][a] * dv[1]) + m.column[2][a] * dv[2];
+            p[v * 3 + a] = predictor == format::kPredictAffine ? r + m.offset[a] : r;
+          }
+        }
       }
       uint8_t* out = io.out + size_t(f - r_.first_frame) * io.frame_stride + size_t(v0) * io.vertex_stride;
       float value[kLanes];
@@ -463,10 +518,12 @@ class Decoder {
         for (uint32_t j = 0; j < kLanes; ++j) value[j] = (p[j] + acc[j]) - x0[j];
       else
         for (uint32_t j = 0; j < kLanes; ++j) value[j] = p[j] + acc[j];
-      if (io.vertex_stride == 12)
-        std::memcpy(out, value, size_t(lanes) * sizeof(float));
+      if (io.vertex_stride == 12 && vertices == kChunkVertices)
+        std::memcpy(out, value, sizeof(value));  // a fixed size: inlined vector stores
+      else if (io.vertex_stride == 12)
+        std::memcpy(out, value, size_t(vertices) * 12);
       else
-        for (uint32_t v = 0; v < v1 - v0; ++v) std::memcpy(out + v * io.vertex_stride, value + v * 3, 12);
+        for (uint32_t v = 0; v < vertices; ++v) std::memcpy(out + v * io.vertex_stride, value + v * 3, 12);
     }
   }
 
@@ -481,7 +538,7 @@ class Decoder {
   uint8_t* scratch_;
   Models* models_;
   uint16_t* labels_;
-  AffineMap* maps_;
+  ColumnMap* maps_;
   uint16_t* eob_;
   float* coefficients_;
   uint32_t* active_ = nullptr;
@@ -621,29 +678,14 @@ extern "C" int tdct_decode_parallel(const void* stream, size_t stream_size, cons
   uint8_t* aligned = reinterpret_cast<uint8_t*>((reinterpret_cast<uintptr_t>(scratch) + kAlign - 1) & ~uintptr_t(kAlign - 1));
 
   Decoder decoder(h, aligned, layout, storage, r);
-#ifdef TDCT_TIMING
-  auto t0 = tdct_now();
-#endif
   result = decoder.decode_layers(bytes + h.payload_offset(), views, r.layers);
   if (result != TDCT_OK) return result;
-#ifdef TDCT_TIMING
-  auto t1 = tdct_now();
-#endif
   decoder.prepare();
-#ifdef TDCT_TIMING
-  auto t2 = tdct_now();
-#endif
   JobContext context{&decoder, jobs};
   if (jobs > 1 && parallel && parallel->run_jobs)
     parallel->run_jobs(parallel->user, run_job, &context, jobs);
   else
     for (uint32_t j = 0; j < jobs; ++j) run_job(&context, j);
-#ifdef TDCT_TIMING
-  auto t3 = tdct_now();
-  tdct_timing[0] = (t1 - t0);
-  tdct_timing[1] = (t2 - t1);
-  tdct_timing[2] = (t3 - t2);
-#endif
   return TDCT_OK;
 }
 

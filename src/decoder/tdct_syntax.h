@@ -222,6 +222,14 @@ template <class Value>
 inline uint32_t small_magnitude_of(Value q) {
   return q >= Value(2) || q <= Value(-2) ? 2u : (q != Value(0) ? 1u : 0u);
 }
+// The decoder's rows hold integers as floats (never NaN): |q| >= 2 and q != 0 read off the magnitude bits
+// (2.0f is 0x40000000, and the order of non-negative floats is that of their bits), without float compares.
+inline uint32_t small_magnitude_of(float q) {
+  uint32_t bits;
+  std::memcpy(&bits, &q, sizeof(bits));
+  bits &= 0x7FFFFFFFu;
+  return uint32_t(bits != 0) + uint32_t(bits >= 0x40000000u);
+}
 
 // With `predict`, what is coded is q(v) - q(v-1) (same band and axis, q(-1) = 0) and the end of block counts refer
 // to those differences. Contexts always come from the rows' q values. The encoder passes the differences in
@@ -230,7 +238,20 @@ template <class IO, class Value>
 inline void code_band(IO& io, CoefficientModels& m, uint32_t band, uint32_t vertex_count, const uint16_t* eob,
                       const Value* previous_row, Value* row, const int32_t* residual, bool predict) {
   const int bc = band_class(band);
-  for (uint32_t i = 0; i < vertex_count * 3; ++i) {
+  const uint32_t n = vertex_count * 3;
+  for (uint32_t i = 0; i < n; ++i) {
+    if (IO::kDecoding && eob[i] <= band) {
+      // The decoder handles a whole run of trajectories that end before this band at once: no symbols, each
+      // entry is its prediction (the encoder, which writes nothing here either, keeps the plain loop).
+      uint32_t end = i + 1;
+      while (end < n && eob[end] <= band) ++end;
+      if (predict)
+        for (uint32_t k = i; k < end; ++k) row[k] = k >= 3 ? row[k - 3] : Value(0);
+      else
+        for (uint32_t k = i; k < end; ++k) row[k] = Value(0);
+      i = end - 1;
+      continue;
+    }
     const Value prediction = predict && i >= 3 ? row[i - 3] : Value(0);
     if (eob[i] <= band) {
       if (IO::kDecoding) row[i] = prediction;
