@@ -143,7 +143,9 @@ std::vector<AnimationTracks> find_tracks(const Document& doc, uint32_t& skipped)
     at.animation = int(a);
     for (const auto& [index, role] : roles) {
       const json& acc = accessors[size_t(index)];
-      const bool has_data = acc.contains("bufferView") || acc.contains("sparse");
+      // Sparse outputs (e.g. the one-hot STEP weights of --bake-skin) already store only what changes; the
+      // transform would smear them.
+      const bool has_data = acc.contains("bufferView") && !acc.contains("sparse");
       const std::string type = acc.value("type", std::string());
       const uint32_t count = acc.value("count", 0u);
       bool ok = has_data && !role.conflict && (role.as_input == 0 || role.as_output == 0) &&

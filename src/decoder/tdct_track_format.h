@@ -21,7 +21,8 @@ enum TrackKind : uint8_t {
 
 enum TrackCoding : uint8_t {
   // Key times.
-  kTimesUniform = 0,   // t_i = start + float(i) * interval
+  kTimesUniform = 0,   // t_i = start + float(i) * interval, corrected by a coded residual in order-key units
+                       // (lossless: exporters' times are that up to an ulp or two)
   kTimesDelta = 1,     // lossless: differences of the times' order-preserving integer keys
   kTimesRaw = 2,       // lossless: the float32 bit patterns
   // Values.
@@ -97,6 +98,7 @@ struct TrackModels {
   UIntModel components, keys, block;
   SignedModel step_change;
   BitModel same_uniform_times;  // kTimesUniform: start and interval as the previous uniform times track
+  SignedModel uniform_residual; // kTimesUniform: key(t_i) - key(start + float(i) * interval)
   UIntModel first_delta;   // kTimesDelta: key_1 - key_0 - 1
   SignedModel delta_step;  // kTimesDelta: change of the key difference
   // kValuesDct, one set per value kind (values, quaternions).

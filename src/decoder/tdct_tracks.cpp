@@ -165,7 +165,17 @@ class TrackDecoder {
         have_uniform_ = true;
       }
       const float start = uniform_start_, interval = uniform_interval_;
-      for (uint32_t k = 0; k < t.key_count; ++k) out[k] = start + float(k) * interval;
+      for (uint32_t k = 0; k < t.key_count; ++k) {
+        const float predicted = start + float(k) * interval;
+        int32_t residual = 0;
+        code_signed(io_, models_->uniform_residual, residual);
+        if (io_.failed || !is_finite(predicted)) return TDCT_ERROR_CORRUPT;
+        uint32_t bits;
+        std::memcpy(&bits, &predicted, 4);
+        const int64_t key = int64_t(float_order_key(bits)) + residual;
+        if (key < 0 || key > int64_t(0xFFFFFFFFu)) return TDCT_ERROR_CORRUPT;
+        out[k] = float_of_bits(float_from_order_key(uint32_t(key)));
+      }
     } else if (t.coding == format::kTimesDelta) {
       uint32_t key = io_.direct(0, 32);
       out[0] = float_of_bits(float_from_order_key(key));

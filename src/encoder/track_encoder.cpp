@@ -27,6 +27,7 @@ uint32_t bits_of(float f) {
 struct TrackPlan {
   TrackHeader::Track record;
   float uniform_start = 0, uniform_interval = 0;
+  std::vector<int32_t> uniform_residuals;    // kTimesUniform: exact times minus the uniform prediction
   std::vector<uint32_t> raw_bits;            // kTimesRaw, kValuesConstant
   std::vector<std::vector<int32_t>> coefficients;  // kValuesDct: per (group, component), block after block
 };
@@ -60,15 +61,20 @@ TrackPlan plan_times(const TrackInput& t) {
   plan.record.key_count = t.key_count();
   const std::vector<float>& v = t.values;
   const uint32_t n = t.key_count();
-  // Uniform when start + i * interval (the decoder's float32 arithmetic) reproduces every time to within
-  // 1e-4 of the interval: exporters accumulate rounding, which is far below a frame and invisible.
+  // Uniform when start + i * interval (the decoder's float32 arithmetic) is within 1e-4 of the interval of every
+  // time; the residuals (in order-key units, usually 0 or +-1) keep it lossless. Lossless matters: a STEP sampler
+  // evaluated exactly at its key times would jump a whole key for a time moved by one ulp.
   const float start = v[0];
   const float interval = n > 1 ? float((double(v[n - 1]) - double(v[0])) / double(n - 1)) : 0.0f;
   bool uniform = n == 1 || interval > 0.0f;
   for (uint32_t i = 0; i < n && uniform; ++i) {
     const float r = start + float(i) * interval;
-    const float previous = i > 0 ? start + float(i - 1) * interval : 0.0f;
-    if (std::fabs(double(r) - double(v[i])) > 1e-4 * double(interval) || (i > 0 && !(r > previous))) uniform = false;
+    const int64_t residual = int64_t(float_order_key(bits_of(v[i]))) - int64_t(float_order_key(bits_of(r)));
+    if (!std::isfinite(r) || std::fabs(double(r) - double(v[i])) > 1e-4 * double(interval) ||
+        std::llabs(residual) > format::kMaxQuantized)
+      uniform = false;
+    else
+      plan.uniform_residuals.push_back(int32_t(residual));
   }
   if (uniform) {
     plan.record.coding = format::kTimesUniform;
@@ -76,6 +82,7 @@ TrackPlan plan_times(const TrackInput& t) {
     plan.uniform_interval = interval;
     return plan;
   }
+  plan.uniform_residuals.clear();
   // Lossless: differences of order keys, with the change of difference coded from key 2 on.
   bool delta_fits = true;
   int64_t previous_delta = 0;
@@ -111,6 +118,7 @@ void code_times(IO& io, TrackModels& models, const TrackPlan& plan, UniformTimes
       io.direct(bits_of(plan.uniform_interval), 32);
       uniform = {true, plan.uniform_start, plan.uniform_interval};
     }
+    for (int32_t r : plan.uniform_residuals) code_signed(io, models.uniform_residual, r);
   } else if (plan.record.coding == format::kTimesDelta) {
     io.direct(float_order_key(plan.raw_bits[0]), 32);
     int64_t previous_delta = 0;

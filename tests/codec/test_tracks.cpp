@@ -78,10 +78,8 @@ TEST(TrackTimes, UniformTimesAreStartPlusInterval) {
   for (int i = 0; i < 100; ++i) t.push_back(float(i) / 30.0f);
   auto e = tdct::encode_tracks({times(t)});
   EXPECT_EQ(e.records[0].coding, format::kTimesUniform);
-  EXPECT_EQ(e.decoded[0][0], t[0]);
-  const double interval = 1.0 / 30.0;
-  for (size_t i = 0; i < t.size(); ++i) EXPECT_LE(std::fabs(e.decoded[0][i] - t[i]), 1e-4 * interval) << i;
-  EXPECT_LT(e.stream.size(), 24u + 16u);
+  EXPECT_EQ(0, std::memcmp(e.decoded[0].data(), t.data(), t.size() * 4));  // lossless
+  EXPECT_LT(e.stream.size(), 24u + 16u + 100u / 4);  // a start, an interval and about 2 bits per key
 }
 
 TEST(TrackTimes, NonUniformTimesAreLossless) {

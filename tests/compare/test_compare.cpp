@@ -83,6 +83,7 @@ TEST(Compare, DracoReorderedCopyShowsOnlyTheValueError) {
   const MeshSequence sequence = small_animation();
   gltf::write_morph_sequence(sequence, dir.file("in.glb"));
   gltf::CompressOptions options;
+  options.tracks.enabled = false;  // the animation stays exact: only the vertex values and order change
   options.codec.step_mode = StepMode::Fixed;
   options.codec.step_relative = 1e-6;  // a tiny motion step: what remains is mostly Draco's 12-bit base
   const gltf::CompressReport compressed = gltf::compress_file(dir.file("in.glb"), dir.file("out.glb"), options);

@@ -1,5 +1,6 @@
 // compress -> decompress round trips on real assets: every frame within the error bound, everything the codec
 // does not touch unchanged, deterministic bytes, bad input rejected with a code and no output.
+#include <map>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -106,9 +107,41 @@ TEST(Convert, EveryAssetRoundTripsWithinItsBoundAndKeepsEverythingElse) {
     // Untouched parts are identical.
     for (const char* key : {"materials", "nodes", "scenes", "skins", "animations", "textures", "samplers", "asset"})
       EXPECT_EQ(original.json.value(key, json()), out.json.value(key, json())) << key;
-    for (const auto& anim : array_member(original.json, "animations"))
-      for (const auto& s : array_member(anim, "samplers"))
-        EXPECT_EQ(read_accessor_floats(original, s["output"].get<int>()), read_accessor_floats(out, s["output"].get<int>()));
+    // Sampler data went through the keyed-track codec: times exact or within 1e-4 of a key interval, rotations
+    // within the rotation cap, other values within a sanity bound (test_tracks_gltf checks the vertex error).
+    for (const auto& anim : array_member(original.json, "animations")) {
+      std::map<int, std::string> path_of_sampler;
+      for (const auto& c : array_member(anim, "channels"))
+        path_of_sampler[c.value("sampler", -1)] = c["target"].value("path", std::string());
+      for (size_t si = 0; si < array_member(anim, "samplers").size(); ++si) {
+        const json& s = anim["samplers"][si];
+        const auto ti = read_accessor_floats(original, s["input"].get<int>());
+        const auto td = read_accessor_floats(out, s["input"].get<int>());
+        ASSERT_EQ(ti.size(), td.size());
+        for (size_t k = 0; k < ti.size(); ++k)
+          EXPECT_LE(std::fabs(ti[k] - td[k]), 1e-4 * (ti.back() - ti.front() + 1e-3) / std::max<size_t>(ti.size() - 1, 1) + 1e-7);
+        const auto vo = read_accessor_floats(original, s["output"].get<int>());
+        const auto vd = read_accessor_floats(out, s["output"].get<int>());
+        ASSERT_EQ(vo.size(), vd.size());
+        const bool rotation = path_of_sampler[int(si)] == "rotation" && s.value("interpolation", std::string()) != "CUBICSPLINE";
+        double magnitude = 0;
+        for (float v : vo) magnitude = std::max(magnitude, double(std::fabs(v)));
+        for (size_t i = 0; i + (rotation ? 4 : 1) <= vo.size(); i += rotation ? 4 : 1) {
+          if (rotation) {
+            double dot = 0, no = 0, nd = 0;
+            for (int c = 0; c < 4; ++c) {
+              dot += double(vo[i + c]) * vd[i + c];
+              no += double(vo[i + c]) * vo[i + c];
+              nd += double(vd[i + c]) * vd[i + c];
+            }
+            const double degrees = 2 * std::acos(std::min(1.0, std::fabs(dot) / std::sqrt(no * nd))) * 180 / M_PI;
+            EXPECT_LE(degrees, options.tracks.rotation_degrees * 1.001 + 1e-3);
+          } else {
+            EXPECT_LE(std::fabs(double(vo[i]) - vd[i]), 1e-3 * std::max(1.0, magnitude));
+          }
+        }
+      }
+    }
     for (const PrimitiveReport& p : report.primitives) {
       if (!p.compressed) continue;
       const json& po = original.json["meshes"][p.mesh]["primitives"][p.primitive];

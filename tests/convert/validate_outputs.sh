@@ -26,8 +26,24 @@ for dir in "$root/gltf_samples" "$root/../shared/corpus"; do
     # Also with the static and skinned meshes Draco-coded.
     "$tool" compress "$input" "$out/$name.static.tdct.glb" --draco-static --quiet || { echo "FAIL compress --draco-static $input"; status=1; continue; }
     "$tool" decompress "$out/$name.static.tdct.glb" "$out/$name.static.plain.glb" > /dev/null || { echo "FAIL decompress $input (static)"; status=1; continue; }
+    outputs=("$out/$name.tdct.glb" "$out/$name.plain.glb" "$out/$name.static.tdct.glb" "$out/$name.static.plain.glb")
+    # Skinned assets also with the skins baked into morph-target key frames (compress --bake-skin).
+    if grep -aq '"skins"' "$input"; then
+      "$tool" compress "$input" "$out/$name.bake.tdct.glb" --bake-skin --quiet || { echo "FAIL compress --bake-skin $input"; status=1; continue; }
+      "$tool" decompress "$out/$name.bake.tdct.glb" "$out/$name.bake.plain.glb" > /dev/null || { echo "FAIL decompress $input (baked)"; status=1; continue; }
+      outputs+=("$out/$name.bake.tdct.glb" "$out/$name.bake.plain.glb")
+    fi
+    # Morph-target assets also with levels of detail (MSFT_lod nodes over shared accessors), with and without
+    # Draco, decoded in full and as one level.
+    if grep -aq '"targets"' "$input"; then
+      "$tool" compress "$input" "$out/$name.lod.tdct.glb" --lod 3 --quiet || { echo "FAIL compress --lod 3 $input"; status=1; continue; }
+      "$tool" decompress "$out/$name.lod.tdct.glb" "$out/$name.lod.plain.glb" > /dev/null || { echo "FAIL decompress $input (lod)"; status=1; continue; }
+      "$tool" decompress "$out/$name.lod.tdct.glb" "$out/$name.lod1.plain.glb" --lod 1 > /dev/null || { echo "FAIL decompress --lod 1 $input"; status=1; continue; }
+      "$tool" compress "$input" "$out/$name.lod.nodraco.tdct.glb" --lod 3 --no-draco --quiet || { echo "FAIL compress --lod 3 --no-draco $input"; status=1; continue; }
+      outputs+=("$out/$name.lod.tdct.glb" "$out/$name.lod.plain.glb" "$out/$name.lod1.plain.glb" "$out/$name.lod.nodraco.tdct.glb")
+    fi
     read -r in_e in_w <<< "$(counts "$input")"
-    for output in "$out/$name.tdct.glb" "$out/$name.plain.glb" "$out/$name.static.tdct.glb" "$out/$name.static.plain.glb"; do
+    for output in "${outputs[@]}"; do
       read -r e w <<< "$(counts "$output")"
       checked=$((checked + 1))
       if [ -z "$e" ] || [ "$e" -gt 0 ] || [ "$w" -gt "${in_w:-0}" ]; then

@@ -314,8 +314,58 @@ int channel_type_of(const std::string& name) {
   return -1;
 }
 
+// Keyed tracks: animations[i].extensions.EXT_tdct_compression names the sampler accessors its stream rebuilds.
+// The engine decodes them with tdct_decode_tracks() into storage it owns (here: new bufferViews of the same
+// document, standing in for the engine's accessor storage) before it reads any sampler.
+uint32_t decode_track_streams_raw(Document& doc) {
+  uint32_t streams = 0;
+  if (!doc.json.contains("animations")) return 0;
+  for (json& animation : doc.json["animations"]) {
+    const json& ext = member(member(animation, "extensions"), tdct::gltf::kExtensionName);
+    if (!ext.is_object()) continue;
+    size_t size = 0;
+    const uint8_t* bytes = buffer_view_bytes(doc, ext.value("bufferView", -1), &size);
+    tdct_tracks_info info;
+    int r = tdct_read_tracks_info(bytes, size, &info);
+    if (r != TDCT_OK) throw InputError(std::string("tdct_read_tracks_info: ") + tdct_result_string(r));
+    const json& accessors = member(ext, "accessors");
+    if (!accessors.is_array() || accessors.size() != info.track_count)
+      throw InputError("EXT_tdct_compression.accessors does not match the track stream");
+    std::vector<tdct_track_info> tracks(info.track_count);
+    r = tdct_read_track_infos(bytes, size, tracks.data(), info.track_count);
+    if (r != TDCT_OK) throw InputError(std::string("tdct_read_track_infos: ") + tdct_result_string(r));
+    std::vector<std::vector<float>> values(info.track_count);
+    std::vector<float*> outputs;
+    std::vector<size_t> sizes;
+    for (uint32_t i = 0; i < info.track_count; ++i) {
+      values[i].resize(size_t(tracks[i].value_count));
+      outputs.push_back(values[i].data());
+      sizes.push_back(values[i].size() * sizeof(float));
+    }
+    std::vector<uint8_t> scratch(size_t(info.scratch_size));
+    r = tdct_decode_tracks(bytes, size, outputs.data(), sizes.data(), info.track_count, scratch.data(), scratch.size());
+    if (r != TDCT_OK) throw InputError(std::string("tdct_decode_tracks: ") + tdct_result_string(r));
+    for (uint32_t i = 0; i < info.track_count; ++i) {
+      const int index = accessors[i].is_number_integer() ? accessors[i].get<int>() : -1;
+      if (index < 0 || size_t(index) >= member(doc.json, "accessors").size())
+        throw InputError("EXT_tdct_compression.accessors index out of range");
+      json& a = doc.json["accessors"][size_t(index)];
+      if (uint64_t(a.value("count", 0)) * tdct::gltf::component_count(a.value("type", std::string("SCALAR"))) !=
+          tracks[i].value_count)
+        throw InputError("a decoded track does not fit its accessor");
+      a["bufferView"] = tdct::gltf::add_buffer_view(doc, values[i].data(), sizes[i]);
+      a["componentType"] = 5126;
+    }
+    ++streams;
+  }
+  return streams;
+}
+
 std::vector<PrimitiveSummary> load_raw(const std::string& path, std::optional<double> time) {
-  const Document doc = tdct::gltf::load(path);  // JSON + buffers only: stands in for the engine's own parser
+  Document doc = tdct::gltf::load(path);  // JSON + buffers only: stands in for the engine's own parser
+  const uint32_t track_streams = decode_track_streams_raw(doc);
+  if (track_streams)
+    std::printf("%s: --raw decoded %u keyed-track stream(s) with tdct_decode_tracks()\n", path.c_str(), track_streams);
   std::vector<PrimitiveSummary> out;
   uint32_t streams = 0;
   const json& meshes = member(doc.json, "meshes");
