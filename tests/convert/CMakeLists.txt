@@ -24,3 +24,9 @@ add_executable(test_lod test_lod.cpp)
 target_link_libraries(test_lod PRIVATE tdct_convert GTest::gtest_main)
 target_compile_definitions(test_lod PRIVATE TDCT_SAMPLES_DIR="${CMAKE_SOURCE_DIR}/gltf_samples")
 gtest_discover_tests(test_lod DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# Keyed animations (issue 6): sampler tracks coded per animation, vertex error as compare measures it, damaged streams.
+add_executable(test_tracks_gltf test_tracks_gltf.cpp)
+target_link_libraries(test_tracks_gltf PRIVATE tdct_convert tdct_compare GTest::gtest_main)
+target_compile_definitions(test_tracks_gltf PRIVATE TDCT_CORPUS_DIR="${CMAKE_SOURCE_DIR}/../shared/corpus")
+gtest_discover_tests(test_tracks_gltf DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
