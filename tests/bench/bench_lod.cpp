@@ -174,7 +174,8 @@ Result run(const MeshSequence& seq) {
   }
   std::vector<uint8_t> scratch(size_t(info.scratch_size));
   std::vector<float> output(size_t(V) * seq.frame_count * 3);
-  auto decode = [&](uint32_t n) {
+  // Seconds per decode of the first n vertices, averaged over `repeat` back-to-back decodes; -1 on failure.
+  auto decode = [&](uint32_t n, int repeat = 1) {
     tdct_decode_options o = {};
     o.vertex_count = n;
     tdct_channel_buffers io = {};
@@ -182,18 +183,21 @@ Result run(const MeshSequence& seq) {
     io.output = output.data();
     io.output_size = size_t(n) * seq.frame_count * 3 * sizeof(float);
     const auto start = Clock::now();
-    const int result = tdct_decode(encoded.stream.data(), encoded.stream.size(), &o, &io, 1, scratch.data(), scratch.size());
-    const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
-    return result == TDCT_OK ? seconds : -1.0;
+    for (int k = 0; k < repeat; ++k)
+      if (tdct_decode(encoded.stream.data(), encoded.stream.size(), &o, &io, 1, scratch.data(), scratch.size()) != TDCT_OK)
+        return -1.0;
+    return std::chrono::duration<double>(Clock::now() - start).count() / repeat;
   };
+  // Short decodes are batched to at least 20 ms per timed sample, so that timer and scheduling noise stay small.
+  const int repeat = std::max(1, int(std::ceil(0.02 / std::max(1e-6, decode(V)))));
   // Timings first, round-robin over the levels and the full decode, so that load changes on a shared machine hit
   // every level alike.
   const size_t L = plan.level_indices.size();
   std::vector<std::vector<double>> level_times(L), full_times(L);
   for (int k = 0; k < kRuns; ++k)
     for (size_t l = 0; l < L; ++l) {
-      full_times[l].push_back(decode(V));
-      level_times[l].push_back(decode(plan.order.vertex_counts[l]));
+      full_times[l].push_back(decode(V, repeat));
+      level_times[l].push_back(decode(plan.order.vertex_counts[l], repeat));
     }
   for (size_t l = 0; l < L; ++l) {
     LevelRow row;
@@ -307,8 +311,10 @@ int main(int argc, char** argv) {
                             std::thread::hardware_concurrency(), cpu_model().c_str(), load_average().c_str()));
   report.line(format_string("Levels: `compress --lod %u --lod-ratio %.2f` with Draco (12-bit positions, edgebreaker valence), "
                             "default preset; the stream in level order (header flag kFlagLevelOrder).", kLevels, kRatio));
-  report.line("Decode: tdct_decode of every frame with vertex_count = the level's vertices, median of 15 runs, interleaved "
-              "with the full decode; ratio = level / full. Vertex rmse / max: the level's decoded vertices against the "
+  report.line("Decode: tdct_decode of every frame with vertex_count = the level's vertices, median of 15 timed samples "
+              "(each a batch of back-to-back decodes lasting at least 20 ms), interleaved with the full decode; ratio = "
+              "level / full; \"ratio of fastest runs\" divides the fastest samples (less sensitive to other load on the "
+              "machine). Vertex rmse / max: the level's decoded vertices against the "
               "same original vertices (METRICS.md, % of the frame-0 bbox diagonal, frame 0 included, so the Draco "
               "quantisation counts); a level's vertices are bit-identical to the full decode's (checked). Surface rmse / "
               "max: every full-resolution original vertex against the level's triangles (original positions), per "
@@ -390,6 +396,18 @@ int main(int argc, char** argv) {
     }
     results.push_back(std::move(r));
   }
+  report.line();
+  report.line("## Notes");
+  report.line();
+  report.line("- A level decodes at most a few tens of % faster than the full mesh, whatever its share of the vertices: "
+              "the range decoder still reads every vertex's symbols (labels, end-of-block counts and coefficients are "
+              "interleaved vertex by vertex in each band row), and only prediction and the inverse DCT are skipped for "
+              "the vertices past the level. A level that decodes in proportion to its size needs a level-major "
+              "syntax (a format change, not made).");
+  report.line("- The level order costs bytes where the Draco traversal's coherence mattered to the contexts (labels "
+              "`same_as_previous`, previous-vertex contexts); the levels' index accessors are stored raw.");
+  report.line("- Regenerate: `cmake --build build --target tdct_bench_lod && build/tests/bench/tdct_bench_lod` (writes "
+              "this file and lod.svg; `--corpus DIR` for another corpus location, `--quick` prints a small run).");
   if (!out.empty()) {
     const std::filesystem::path svg = std::filesystem::path(out).parent_path() / "lod.svg";
     std::ofstream(svg) << svg_plot(seqs, results);
