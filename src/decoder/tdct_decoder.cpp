@@ -646,8 +646,12 @@ extern "C" int tdct_decode_scratch_size(const void* stream, size_t stream_size, 
                         views);
   if (result != TDCT_OK) return result;
   const uint32_t jobs = effective_jobs(job_count, r.vertices);
-  const Storage storage = output_storage_possible(h, r) ? Storage::kOutput : Storage::kScratch;
-  ScratchLayout layout(h, storage, jobs);
+  // The smaller of the two layouts (keeping the coefficients in the scratch costs less on tiny streams).
+  ScratchLayout layout(h, Storage::kScratch, jobs);
+  if (output_storage_possible(h, r)) {
+    const ScratchLayout in_output(h, Storage::kOutput, jobs);
+    if (in_output.total < layout.total) layout = in_output;
+  }
   if (layout.total > kMaxScratch) return TDCT_ERROR_LIMITS;
   *scratch_size = layout.total;
   return TDCT_OK;

@@ -28,6 +28,13 @@ static void* read_file(const char* path, size_t* size) {
   return data;
 }
 
+/* A job runner as an engine would write one over its thread pool; here the jobs run backwards on this thread
+ * (their order must not matter). */
+static void run_jobs_backwards(void* user, tdct_job_function job, void* job_context, uint32_t job_count) {
+  ++*(int*)user;
+  while (job_count-- > 0) job(job_context, job_count);
+}
+
 static int fail(const char* what, int result) {
   fprintf(stderr, "consumer: %s: %s (%d)\n", what, tdct_result_string(result), result);
   return 1;
@@ -82,8 +89,32 @@ int main(int argc, char** argv) {
             expected_size);
     return 1;
   }
-  printf("consumer: %u vertices x %u frames decoded bit-exactly (%zu stream bytes, %llu scratch bytes)\n",
-         info.vertex_count, info.frame_count, stream_size, (unsigned long long)info.scratch_size);
+
+  /* The small scratch (coefficients kept in the output) and the reconstruction split into jobs. */
+  uint64_t small_size = 0;
+  r = tdct_decode_scratch_size(stream, stream_size, NULL, &channel, 1, 3, &small_size);
+  if (r != TDCT_OK) return fail("tdct_decode_scratch_size", r);
+  void* small = malloc((size_t)small_size);
+  if (!small) return 2;
+  memset(output, 0, output_size);
+  int runs = 0;
+  tdct_parallel_options parallel;
+  memset(&parallel, 0, sizeof parallel);
+  parallel.job_count = 3;
+  parallel.run_jobs = run_jobs_backwards;
+  parallel.user = &runs;
+  r = tdct_decode_parallel(stream, stream_size, NULL, &channel, 1, small, (size_t)small_size, &parallel);
+  if (r != TDCT_OK) return fail("tdct_decode_parallel", r);
+  if (runs != 1 || memcmp(expected, output, output_size) != 0) {
+    fprintf(stderr, "consumer: tdct_decode_parallel with %llu scratch bytes differs from %s\n",
+            (unsigned long long)small_size, argv[2]);
+    return 1;
+  }
+  printf("consumer: %u vertices x %u frames decoded bit-exactly (%zu stream bytes, %llu scratch bytes; %llu with "
+         "the coefficients in the output, 3 jobs)\n",
+         info.vertex_count, info.frame_count, stream_size, (unsigned long long)info.scratch_size,
+         (unsigned long long)small_size);
+  free(small);
   free(scratch);
   free(output);
   free(expected);

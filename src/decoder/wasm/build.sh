@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds the runtime decoder for WebAssembly with Debian's emscripten: a standalone, dependency-free
-# tdct_decoder.wasm (exports tdct_read_info, tdct_decode, tdct_result_string, malloc, free; one import,
+# tdct_decoder.wasm (exports tdct_read_info, tdct_decode, tdct_decode_scratch_size, tdct_decode_parallel,
+# tdct_result_string, malloc, free; one import,
 # env.emscripten_notify_memory_growth) loaded by tdct_decoder.js.
 #   src/decoder/wasm/build.sh [OUT_DIR]     (default: build-wasm/)
 # OUT_DIR receives tdct_decoder.wasm, tdct_decoder.js and tdct_decoder.d.ts: the files a web app ships.
@@ -16,7 +17,7 @@ emcc -fsyntax-only -I"$decoder" "$here/wasm_abi_check.c"  # the struct offsets t
 em++ -std=c++17 "${flags[@]}" -I"$decoder" \
   "$decoder/tdct_decoder.cpp" "$decoder/tdct_header.cpp" "$decoder/dct_basis.cpp" \
   --no-entry -sSTANDALONE_WASM=1 -sALLOW_MEMORY_GROWTH=1 -sFILESYSTEM=0 \
-  -sEXPORTED_FUNCTIONS=_tdct_read_info,_tdct_decode,_tdct_result_string,_malloc,_free \
+  -sEXPORTED_FUNCTIONS=_tdct_read_info,_tdct_decode,_tdct_decode_scratch_size,_tdct_decode_parallel,_tdct_result_string,_malloc,_free \
   -o "$out/tdct_decoder.wasm"
 cp "$here/tdct_decoder.js" "$here/tdct_decoder.d.ts" "$out/"
 echo "$out/tdct_decoder.wasm: $(stat -c %s "$out/tdct_decoder.wasm") bytes"

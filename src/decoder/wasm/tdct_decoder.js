@@ -163,9 +163,15 @@ export async function createTdctDecoder(source) {
         const optionsPtr = allocate(OPTIONS_SIZE);
         new Uint32Array(heap(), optionsPtr, 5)
           .set([firstFrame, frameCount, options.maxLayers ?? 0, options.outputDeltas ? 1 : 0, options.vertexCount ?? 0]);
-        const scratchPtr = allocate(info.scratchSize);
+        // The smallest scratch for this call: with every frame requested the coefficients are kept in the
+        // output buffers themselves, so the scratch is O(V) instead of the size of the output.
+        const sizePtr = allocate(8);
+        check(wasm.tdct_decode_scratch_size(streamPtr, bytes.byteLength, optionsPtr, channelsPtr, bases.length, 1,
+                                            sizePtr), 'tdct_decode_scratch_size');
+        const scratchSize = Number(new DataView(heap()).getBigUint64(sizePtr, true));
+        const scratchPtr = allocate(scratchSize);
         check(wasm.tdct_decode(streamPtr, bytes.byteLength, optionsPtr, channelsPtr, bases.length, scratchPtr,
-                               info.scratchSize), 'tdct_decode');
+                               scratchSize), 'tdct_decode');
         const results = outputs.map((p) => new Float32Array(heap().slice(p, p + outputBytes)));
         return Array.isArray(base) ? results : results[0];
       });

@@ -18,3 +18,4 @@ _Static_assert(offsetof(tdct_channel_buffers, output_frame_stride) == 20, "tdct_
 _Static_assert(sizeof(tdct_channel_buffers) == 24, "tdct_channel_buffers");
 _Static_assert(offsetof(tdct_decode_options, vertex_count) == 16, "tdct_decode_options");
 _Static_assert(sizeof(tdct_decode_options) == 20, "tdct_decode_options");
+_Static_assert(sizeof(tdct_parallel_options) == 12, "tdct_parallel_options");
