@@ -27,11 +27,16 @@ constexpr uint32_t kLanes = kChunkVertices * 3;
 constexpr uint64_t kAlign = 64;
 constexpr uint64_t kMaxScratch = uint64_t(1) << 38;
 constexpr uint32_t kMaxJobs = 1024;
-// A job's workspace (TDCT_JOB_SCRATCH_BYTES(N) bytes): a chunk's dequantised bands (N x kLanes floats), their band
-// numbers (N), and the chunk's residuals for every frame of a block (N x kLanes floats), at these multiples of N.
-constexpr uint64_t kActiveOffset = kLanes * sizeof(float);
-constexpr uint64_t kResidualsOffset = kActiveOffset + sizeof(uint32_t);
-static_assert(kResidualsOffset + kLanes * sizeof(float) <= 512, "TDCT_JOB_SCRATCH_BYTES");
+// A job's workspace (TDCT_JOB_SCRATCH_BYTES(N) bytes) holds, for each chunk of a group of up to kMaxGroup chunks,
+// its dequantised bands (N x kLanes floats) and their band numbers (N). A group's frames are written frame by
+// frame, so each frame's writes are one contiguous run of group x 192 bytes (few pages and write streams at once).
+constexpr uint64_t kChunkSpectrumBytes = kLanes * sizeof(float) + sizeof(uint32_t);  // per band
+constexpr uint32_t kMaxGroup = 16;
+
+uint32_t group_chunks(uint64_t job_bytes, uint32_t block_length) {
+  const uint64_t fit = job_bytes / (kChunkSpectrumBytes * block_length);
+  return fit < 1 ? 1 : fit > kMaxGroup ? kMaxGroup : uint32_t(fit);
+}
 
 struct Models {
   LabelModels labels;
@@ -179,6 +184,17 @@ uint32_t effective_jobs(uint32_t requested, uint32_t vertices) {
   return jobs < chunks ? jobs : (chunks ? chunks : 1);
 }
 
+// A gathered vertex chunk: its non-zero dequantised bands and the frame-independent prediction inputs.
+struct Chunk {
+  uint32_t v0, v1, count;
+  float* x;          // count x kLanes dequantised coefficients
+  uint32_t* active;  // their bands
+  float x0[kLanes + 1], centered[kLanes + 1];  // + 1: the spare lane of the last vertex's 4-float word
+  float dl[3][kLanes];                         // with one_label: dl[t][3 v + a] = centered[3 v + t]
+  uint16_t labels[kChunkVertices];
+  bool one_label;
+};
+
 class Decoder {
  public:
   Decoder(const format::Header& h, uint8_t* scratch, const ScratchLayout& layout, Storage storage, const Request& r)
@@ -243,9 +259,19 @@ class Decoder {
         const uint32_t lo = begin > r_.first_frame ? begin : r_.first_frame;
         const uint32_t hi = end < last ? end : last;
         if (lo >= hi) continue;
-        for (uint32_t v0 = v_begin; v0 < v_end; v0 += kChunkVertices) {
-          const uint32_t v1 = v0 + kChunkVertices < v_end ? v0 + kChunkVertices : v_end;
-          reconstruct_chunk(ch, b, v0, v1, lo, hi, workspace);
+        const uint32_t group = group_chunks(layout_.job_bytes, h_.block_length);
+        const uint64_t spectrum_floats = uint64_t(h_.block_length) * kLanes;
+        for (uint32_t g0 = v_begin; g0 < v_end; g0 += group * kChunkVertices) {
+          Chunk gathered[kMaxGroup];
+          uint32_t n = 0;
+          for (uint32_t v0 = g0; v0 < v_end && n < group; v0 += kChunkVertices, ++n) {
+            gathered[n].x = reinterpret_cast<float*>(workspace) + n * spectrum_floats;
+            gathered[n].active = reinterpret_cast<uint32_t*>(workspace + group * spectrum_floats * sizeof(float)) +
+                               size_t(n) * h_.block_length;
+            gather_chunk(ch, b, v0, v0 + kChunkVertices < v_end ? v0 + kChunkVertices : v_end, gathered[n]);
+          }
+          for (uint32_t f = lo; f < hi; f += 2)
+            for (uint32_t i = 0; i < n; ++i) emit_frames(ch, b, gathered[i], f, hi - f < 2 ? 1 : 2);
         }
       }
     }
@@ -395,12 +421,11 @@ class Decoder {
     }
   }
 
-  void reconstruct_chunk(uint32_t ch, uint32_t b, uint32_t v0, uint32_t v1, uint32_t lo, uint32_t hi,
-                         uint8_t* workspace) {
+  // Everything about a chunk of vertices [v0, v1) that does not depend on the frame.
+  void gather_chunk(uint32_t ch, uint32_t b, uint32_t v0, uint32_t v1, Chunk& k) {
+    k.v0 = v0;
+    k.v1 = v1;
     const uint32_t lanes = (v1 - v0) * 3;
-    const bool last_block = b + 1 == h_.block_count() && h_.block_frames(b) != h_.block_length;
-    const uint32_t columns = last_block ? columns_last_ : columns_full_;
-    const float* basis = last_block ? basis_last() : basis_full();
     // Bands to gather: without coefficient prediction a lane is zero from its end of block on.
     uint32_t bands = active_bands_cached(ch, b);
     if (h_.channels[ch].coefficient_prediction != format::kCoefficientsFromPrevious) {
@@ -409,8 +434,8 @@ class Decoder {
       for (uint32_t j = 0; j < lanes; ++j) n = eob[j] > n ? eob[j] : n;
       bands = n < bands ? n : bands;
     }
-    float* x = reinterpret_cast<float*>(workspace);
-    uint32_t* active = reinterpret_cast<uint32_t*>(workspace + kActiveOffset * h_.block_length);
+    float* x = k.x;
+    uint32_t* active = k.active;
     const float step = h_.channels[ch].step;
     uint32_t count = 0;
     for (uint32_t c = 0; c < bands; ++c) {
@@ -426,32 +451,50 @@ class Decoder {
       for (uint32_t j = lanes; j < kLanes; ++j) xc[j] = 0.0f;
       active[count++] = c;
     }
+    k.count = count;
 
     const ChannelIO& io = r_.io[ch];
     const uint32_t predictor = h_.channels[ch].predictor;
     // Frame-independent per-lane inputs: the base and, for the affine predictor, x0 - center.
-    float x0[kLanes + 1], centered[kLanes + 1];  // + 1: the spare lane of the last vertex's 4-float word
+    float* x0 = k.x0;
+    float* centered = k.centered;
     for (uint32_t j = 0; j <= kLanes; ++j) x0[j] = centered[j] = 0.0f;
     for (uint32_t v = v0; v < v1; ++v) std::memcpy(x0 + (v - v0) * 3, io.base + v * io.base_stride, 12);
     for (uint32_t j = 0; j < kLanes; ++j)
       centered[j] = predictor == format::kPredictAffine ? x0[j] - h_.center[j % 3] : x0[j];
-    uint16_t labels[kChunkVertices];
+    uint16_t* labels = k.labels;
     for (uint32_t v = 0; v < kChunkVertices; ++v) labels[v] = labels_[v0 + v < v1 ? v0 + v : v0];
 
-    const uint32_t block_start = 1 + b * h_.block_length;
-    const uint32_t t_count = h_.coded_frames();
-    float* residuals = reinterpret_cast<float*>(workspace + kResidualsOffset * h_.block_length);
-    synthesise(x, active, count, basis + size_t(lo - block_start) * columns, columns, hi - lo, residuals);
-    const uint32_t vertices = v1 - v0;
     bool one_label = true;
     for (uint32_t v = 1; v < kChunkVertices; ++v) one_label = one_label && labels[v] == labels[0];
-    float dl[3][kLanes];  // dl[t][3 v + a] = centered[3 v + t]: term t of every row of vertex v
+    k.one_label = one_label;
+    float (&dl)[3][kLanes] = k.dl;
     if (one_label)
       for (uint32_t v = 0; v < kChunkVertices; ++v)
         for (uint32_t t = 0; t < 3; ++t)
           for (uint32_t a = 0; a < 3; ++a) dl[t][v * 3 + a] = centered[v * 3 + t];
-    for (uint32_t f = lo; f < hi; ++f) {
-      const float* acc = residuals + size_t(f - lo) * kLanes;
+  }
+
+  // Frames [f, f + frames) (frames 1 or 2) of a gathered chunk.
+  void emit_frames(uint32_t ch, uint32_t b, const Chunk& k, uint32_t f0, uint32_t frames) {
+    const bool last_block = b + 1 == h_.block_count() && h_.block_frames(b) != h_.block_length;
+    const uint32_t columns = last_block ? columns_last_ : columns_full_;
+    const float* basis = last_block ? basis_last() : basis_full();
+    const ChannelIO& io = r_.io[ch];
+    const uint32_t predictor = h_.channels[ch].predictor;
+    const uint32_t v0 = k.v0, vertices = k.v1 - k.v0;
+    const float* x0 = k.x0;
+    const float* centered = k.centered;
+    const uint16_t* labels = k.labels;
+    const bool one_label = k.one_label;
+    const float (&dl)[3][kLanes] = k.dl;
+    const uint32_t block_start = 1 + b * h_.block_length;
+    const uint32_t t_count = h_.coded_frames();
+    float residuals[2 * kLanes + 1];  // + 1: the spare lane of the last vertex's 4-float word
+    residuals[2 * kLanes] = 0.0f;
+    synthesise(k.x, k.active, k.count, basis + size_t(f0 - block_start) * columns, columns, frames, residuals);
+    for (uint32_t f = f0; f < f0 + frames; ++f) {
+      const float* acc = residuals + size_t(f - f0) * kLanes;
       const ColumnMap* frame_maps = maps_ + (f - 1);
       // The prediction of every lane, in the spec's order of operations.
       float p[kLanes + 1];  // + 1: each vertex's 4-float word spills one lane into the next vertex's

@@ -112,7 +112,7 @@ typedef struct tdct_parallel_options {
 } tdct_parallel_options;
 
 /* Bytes of scratch per job (one vertex chunk's spectra) for streams of this block length. */
-#define TDCT_JOB_SCRATCH_BYTES(block_length) ((uint64_t)(block_length) * 512u + 1024u)
+#define TDCT_JOB_SCRATCH_BYTES(block_length) ((uint64_t)(block_length) * 512u + 131072u)
 
 /* The smallest scratch that tdct_decode_parallel() with these arguments (and job_count jobs; 0 means 1) needs,
  * in *scratch_size. The same validation as the decode, without decoding. */

@@ -245,9 +245,19 @@ inline void code_band(IO& io, CoefficientModels& m, uint32_t band, uint32_t vert
       // entry is its prediction (the encoder, which writes nothing here either, keeps the plain loop).
       uint32_t end = i + 1;
       while (end < n && eob[end] <= band) ++end;
-      if (predict)
-        for (uint32_t k = i; k < end; ++k) row[k] = k >= 3 ? row[k - 3] : Value(0);
-      else
+      if (predict) {
+        // row[k] = row[k - 3]: the run repeats the 3 entries before it; copied in doubling, non-overlapping
+        // pieces (row[k] = 0 for k < 3, which q(-1) = 0 gives).
+        uint32_t k = i;
+        for (; k < end && k < 3; ++k) row[k] = Value(0);
+        uint32_t period = 3;
+        while (k < end) {
+          const uint32_t count = end - k < period ? end - k : period;
+          std::memcpy(row + k, row + k - period, count * sizeof(Value));
+          k += count;
+          period += count;
+        }
+      } else
         for (uint32_t k = i; k < end; ++k) row[k] = Value(0);
       i = end - 1;
       continue;

@@ -7,9 +7,14 @@
 // the base both decoders are given as exact float positions (no Draco, no base quantization: only the motion
 // coding is compared; gltfpack would also quantize the base to 14 bits).
 //
-// Ours: tdct::encode (default preset, target rmse 0.05 % of the diagonal), then tdct_decode of all F frames into
-// float positions (frame 0 included, a copy of the base), one thread, scratch (info.scratch_size) and output
-// allocated outside the timed region.
+// Ours: tdct::encode (default preset, target rmse 0.05 % of the diagonal), then a decode of all F frames into
+// float positions (frame 0 included, a copy of the base), scratch and output allocated outside the timed region:
+//  - single thread: tdct_decode_parallel with one job and the small scratch of tdct_decode_scratch_size (the
+//    coefficients are kept in the output buffer);
+//  - multi-thread: the same with one job per hardware thread, run on std::threads by the bench's run_jobs (entropy
+//    decoding stays serial, reconstruction of vertex ranges runs in parallel);
+//  - the classic call, tdct_decode with info.scratch_size (coefficients in the scratch), one thread.
+// Peak decoder memory = output + the scratch of the call.
 //
 // meshopt, as gltfpack -cc writes morph targets: one quantization step for all axes, step = (largest extent of the
 // frame-0 bounding box) / (2^14 - 1) (gltfpack's default 14-bit position grid, -vp 14); each frame's deltas
@@ -31,6 +36,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <iostream>
 #include <limits>
@@ -205,6 +211,16 @@ bool decode_meshopt(const MeshoptEncoded& e, const float* base, uint32_t V, uint
 
 // ---------------------------------------------------------------------------------------------------------
 
+// The caller side of tdct_decode_parallel: job 0 on this thread, the others on new std::threads (an engine would
+// use its own pool; creating 1-2 threads costs tens of microseconds against milliseconds of decoding).
+void run_jobs_on_threads(void*, tdct_job_function job, void* context, uint32_t count) {
+  std::vector<std::thread> threads;
+  threads.reserve(count - 1);
+  for (uint32_t i = 1; i < count; ++i) threads.emplace_back(job, context, i);
+  job(context, 0);
+  for (std::thread& t : threads) t.join();
+}
+
 struct Result {
   std::string name;
   uint32_t V = 0, F = 0;
@@ -212,11 +228,12 @@ struct Result {
   bool ok = true;
   std::string failure;
   // ours
-  uint64_t tdct_bytes = 0, tdct_deflated = 0, scratch_bytes = 0;
+  uint64_t tdct_bytes = 0, tdct_deflated = 0, scratch_bytes = 0, small_scratch_bytes = 0, parallel_scratch_bytes = 0;
+  uint32_t threads = 1;
   uint32_t clusters = 0, layers = 0, block_length = 0;
   double encode_seconds = 0;
   Distortion tdct_error;
-  std::vector<double> tdct_seconds;
+  std::vector<double> tdct_seconds, tdct_classic_seconds, tdct_parallel_seconds;
   // meshopt
   MeshoptEncoded mo;
   Distortion mo_error;
@@ -280,6 +297,27 @@ Result run(const std::string& name, const MeshSequence& s, const Options& o) {
   io.base = s.frame(0);
   io.output = ours.data();
   io.output_size = ours.size() * sizeof(float);
+  r.threads = std::max(1u, std::thread::hardware_concurrency());
+  const uint8_t* stream = encoded.stream.data();
+  const size_t stream_size = encoded.stream.size();
+  if (tdct_decode_scratch_size(stream, stream_size, nullptr, &io, 1, 1, &r.small_scratch_bytes) != TDCT_OK ||
+      tdct_decode_scratch_size(stream, stream_size, nullptr, &io, 1, r.threads, &r.parallel_scratch_bytes) != TDCT_OK) {
+    fail(r, "tdct_decode_scratch_size failed");
+    return r;
+  }
+  std::vector<uint8_t> small_scratch(size_t(r.small_scratch_bytes)), parallel_scratch(size_t(r.parallel_scratch_bytes));
+  const tdct_parallel_options serial = {1, nullptr, nullptr};
+  const tdct_parallel_options threaded = {r.threads, run_jobs_on_threads, nullptr};
+  auto decode_single = [&] {
+    return tdct_decode_parallel(stream, stream_size, nullptr, &io, 1, small_scratch.data(), small_scratch.size(), &serial);
+  };
+  auto decode_threaded = [&] {
+    return tdct_decode_parallel(stream, stream_size, nullptr, &io, 1, parallel_scratch.data(), parallel_scratch.size(),
+                                &threaded);
+  };
+  auto decode_classic = [&] {
+    return tdct_decode(stream, stream_size, nullptr, &io, 1, scratch.data(), scratch.size());
+  };
 
   // meshopt: encode, buffers.
   r.mo = encode_meshopt(s, 0);
@@ -288,10 +326,16 @@ Result run(const std::string& name, const MeshSequence& s, const Options& o) {
   std::vector<float> theirs(values, 0.0f);
 
   // Warm-up and correctness (not timed).
-  int code = tdct_decode(encoded.stream.data(), encoded.stream.size(), nullptr, &io, 1, scratch.data(), scratch.size());
-  if (code != TDCT_OK) fail(r, std::string("tdct_decode: ") + tdct_result_string(code));
-  else if (encoded.decoded.empty() || encoded.decoded[0] != ours)
-    fail(r, "tdct_decode output differs from the encoder's reconstruction");
+  const std::pair<const char*, std::function<int()>> paths[] = {
+      {"tdct_decode", decode_classic}, {"single-thread small-scratch decode", decode_single},
+      {"multi-thread decode", decode_threaded}};
+  for (const auto& [what, decode] : paths) {
+    std::fill(ours.begin(), ours.end(), -1.0f);
+    const int code = decode();
+    if (code != TDCT_OK) fail(r, std::string(what) + ": " + tdct_result_string(code));
+    else if (encoded.decoded.empty() || encoded.decoded[0] != ours)
+      fail(r, std::string(what) + ": output differs from the encoder's reconstruction");
+  }
   if (!decode_meshopt(r.mo, s.frame(0), r.V, r.F, deltas.data(), theirs.data(), true, &r.mo.quantized))
     fail(r, "meshopt_decodeVertexBuffer failed or did not return the encoded int16 deltas");
   if (!r.ok) return r;
@@ -316,8 +360,14 @@ Result run(const std::string& name, const MeshSequence& s, const Options& o) {
   r.load_before = load_average();
   for (int i = 0; i < o.runs; ++i) {
     auto a = Clock::now();
-    tdct_decode(encoded.stream.data(), encoded.stream.size(), nullptr, &io, 1, scratch.data(), scratch.size());
+    decode_single();
     r.tdct_seconds.push_back(std::chrono::duration<double>(Clock::now() - a).count());
+    a = Clock::now();
+    decode_threaded();
+    r.tdct_parallel_seconds.push_back(std::chrono::duration<double>(Clock::now() - a).count());
+    a = Clock::now();
+    decode_classic();
+    r.tdct_classic_seconds.push_back(std::chrono::duration<double>(Clock::now() - a).count());
     a = Clock::now();
     decode_meshopt(r.mo, s.frame(0), r.V, r.F, deltas.data(), theirs.data(), true);
     r.mo_seconds.push_back(std::chrono::duration<double>(Clock::now() - a).count());
@@ -331,6 +381,9 @@ Result run(const std::string& name, const MeshSequence& s, const Options& o) {
   r.load_after = load_average();
   // The timed outputs are still right (a decoder that bails out early would look fast).
   if (encoded.decoded[0] != ours) fail(r, "timed tdct_decode output changed");
+  std::fill(ours.begin(), ours.end(), -1.0f);
+  decode_threaded();
+  if (encoded.decoded[0] != ours) fail(r, "timed multi-thread output changed");
   if (measure(s, theirs, r.diagonal).rmse_percent != r.mo_eq_error.rmse_percent) fail(r, "timed meshopt output changed");
   return r;
 }
@@ -338,7 +391,7 @@ Result run(const std::string& name, const MeshSequence& s, const Options& o) {
 void report_results(Report& rep, const std::vector<Result>& results, const Options& o) {
   rep.line("");
   rep.line("| sequence | V x F | codec | bytes | deflate -9 bytes | bpfv_motion | decode Mvf/s (median) | "
-           "TDCT speed / this row's | rmse % diag | max err % diag | decoder memory |");
+           "TDCT speed / this row's (1 thread; all threads) | rmse % diag | max err % diag | peak decoder memory |");
   rep.line("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---|");
   for (const Result& r : results) {
     if (!r.ok) {
@@ -347,27 +400,36 @@ void report_results(Report& rep, const std::vector<Result>& results, const Optio
     }
     const double vf = double(r.V) * r.F;
     const double output = double(r.V) * r.F * 12;
-    const double ours = vf / median(r.tdct_seconds), theirs = vf / median(r.mo_seconds),
+    const double ours = vf / median(r.tdct_seconds), parallel = vf / median(r.tdct_parallel_seconds),
+                 classic = vf / median(r.tdct_classic_seconds), theirs = vf / median(r.mo_seconds),
                  decode_only = vf / median(r.mo_decode_only_seconds);
-    rep.line(format_string("| %s | %u x %u | TDCT (default preset, target 0.05 %%; K = %u, block %u, %u layers) | %llu | %llu | "
-                 "%.3f | %.2f | 1 | %.4f | %.4f | output %.2f MB + scratch %.2f MB = %.2f MB (%.3fx output) |",
+    auto memory = [&](uint64_t scratch) {
+      return format_string("output %.2f MB + scratch %.3f MB = %.3fx output", output / 1e6, double(scratch) / 1e6,
+                           (output + double(scratch)) / output);
+    };
+    rep.line(format_string("| %s | %u x %u | TDCT (default preset, target 0.05 %%; K = %u, block %u, %u layers), 1 thread, "
+                 "small scratch | %llu | %llu | %.3f | %.2f | 1 | %.4f | %.4f | %s |",
                  r.name.c_str(), r.V, r.F, r.clusters, r.block_length, r.layers,
                  static_cast<unsigned long long>(r.tdct_bytes), static_cast<unsigned long long>(r.tdct_deflated),
                  8.0 * double(r.tdct_bytes) / vf, ours / 1e6, r.tdct_error.rmse_percent,
-                 r.tdct_error.max_error_percent, output / 1e6, double(r.scratch_bytes) / 1e6,
-                 (output + double(r.scratch_bytes)) / 1e6, (output + double(r.scratch_bytes)) / output));
+                 r.tdct_error.max_error_percent, memory(r.small_scratch_bytes).c_str()));
+    rep.line(format_string("| %s | %u x %u | TDCT, %u threads (tdct_decode_parallel, %u jobs) | | | | %.2f | %.2fx the 1-thread rate | same | same | %s |",
+                 r.name.c_str(), r.V, r.F, r.threads, r.threads, parallel / 1e6, parallel / ours,
+                 memory(r.parallel_scratch_bytes).c_str()));
+    rep.line(format_string("| %s | %u x %u | TDCT, tdct_decode with info.scratch_size, 1 thread | | | | %.2f | %.2fx the 1-thread rate | same | same | %s |",
+                 r.name.c_str(), r.V, r.F, classic / 1e6, classic / ours, memory(r.scratch_bytes).c_str()));
     rep.line(format_string("| %s | %u x %u | meshopt (int16 deltas, 14-bit grid, stride 8) + dequantize | %llu | %llu | %.3f | "
-                 "%.2f (decode only: %.2f) | **%.4f** | %.4f | %.4f | output %.2f MB + %.3f MB (one frame of int16) |",
+                 "%.2f (decode only: %.2f) | **%.4f**; **%.4f** | %.4f | %.4f | output %.2f MB + %.3f MB (one frame of int16) |",
                  r.name.c_str(), r.V, r.F, static_cast<unsigned long long>(r.mo.bytes),
                  static_cast<unsigned long long>(r.mo.deflated), 8.0 * double(r.mo.bytes) / vf, theirs / 1e6,
-                 decode_only / 1e6, ours / theirs, r.mo_error.rmse_percent, r.mo_error.max_error_percent, output / 1e6,
+                 decode_only / 1e6, ours / theirs, parallel / theirs, r.mo_error.rmse_percent, r.mo_error.max_error_percent, output / 1e6,
                  double(r.V) * 8 / 1e6));
     const double eq = vf / median(r.mo_eq_seconds);
     rep.line(format_string("| %s | %u x %u | meshopt, coarse grid for about our rmse (step %.3g = 0.1 %% diag) + dequantize | "
-                 "%llu | %llu | %.3f | %.2f | **%.4f** | %.4f | %.4f | as above |",
+                 "%llu | %llu | %.3f | %.2f | **%.4f**; **%.4f** | %.4f | %.4f | as above |",
                  r.name.c_str(), r.V, r.F, double(r.mo_eq.step), static_cast<unsigned long long>(r.mo_eq.bytes),
                  static_cast<unsigned long long>(r.mo_eq.deflated), 8.0 * double(r.mo_eq.bytes) / vf, eq / 1e6,
-                 ours / eq, r.mo_eq_error.rmse_percent, r.mo_eq_error.max_error_percent));
+                 ours / eq, parallel / eq, r.mo_eq_error.rmse_percent, r.mo_eq_error.max_error_percent));
   }
   rep.line("");
   for (const Result& r : results) {
@@ -377,10 +439,11 @@ void report_results(Report& rep, const std::vector<Result>& results, const Optio
       return format_string("min %.3f / median %.3f / max %.3f ms", 1e3 * v.front(), 1e3 * median(v), 1e3 * v.back());
     };
     rep.line(format_string("- %s: diagonal %.6g, meshopt step %.6g model units (%.5f %% of the diagonal); TDCT encode %.1f s; "
-                 "%d alternating runs, TDCT %s, meshopt+dequantize %s, meshopt decode only %s, coarse-grid meshopt+dequantize %s; load average %s before, "
+                 "%d alternating runs, TDCT 1 thread %s, TDCT %u threads %s, TDCT tdct_decode %s, meshopt+dequantize %s, meshopt decode only %s, coarse-grid meshopt+dequantize %s; load average %s before, "
                  "%s after.",
                  r.name.c_str(), r.diagonal, double(r.mo.step), 100.0 * r.mo.step / r.diagonal, r.encode_seconds,
-                 o.runs, spread(r.tdct_seconds).c_str(), spread(r.mo_seconds).c_str(),
+                 o.runs, spread(r.tdct_seconds).c_str(), r.threads, spread(r.tdct_parallel_seconds).c_str(),
+                 spread(r.tdct_classic_seconds).c_str(), spread(r.mo_seconds).c_str(),
                  spread(r.mo_decode_only_seconds).c_str(), spread(r.mo_eq_seconds).c_str(), r.load_before.c_str(), r.load_after.c_str()));
   }
 }
@@ -392,8 +455,8 @@ int main(int argc, char** argv) {
   Report rep;
   rep.line(std::string("# TDCT decode vs meshopt (tdct_bench_decode_vs_meshopt") + (o.quick ? " --quick" : "") + ")");
   rep.line("");
-  rep.line(format_string("Machine: %u hardware threads, CPU %s, load average at start %s. Both decoders single-threaded, "
-               "meshoptimizer %d.%d (Debian libmeshoptimizer-dev).",
+  rep.line(format_string("Machine: %u hardware threads, CPU %s, load average at start %s. meshopt single-threaded, TDCT "
+               "single- and multi-threaded, meshoptimizer %d.%d (Debian libmeshoptimizer-dev).",
                std::thread::hardware_concurrency(), cpu_model().c_str(), load_average().c_str(),
                MESHOPTIMIZER_VERSION / 1000, (MESHOPTIMIZER_VERSION % 1000) / 10));
   rep.line("");
@@ -407,8 +470,13 @@ int main(int argc, char** argv) {
            "stream / the sum of the meshopt buffers (no glTF container, no base mesh); deflate -9 = zlib level 9 of "
            "the same bytes (meshopt output is meant to be followed by gzip/Brotli). rmse = mean over frames of the "
            "per-frame vertex rmse against the original, % of the frame-0 bbox diagonal; max err = largest vertex "
-           "error. Decoder memory: what the caller allocates for one tdct_decode of all frames (output + "
-           "info.scratch_size) vs the output alone.");
+           "error. Peak decoder memory: what the caller allocates for one decode of all frames (output + the "
+           "scratch of that call: tdct_decode_scratch_size for the small-scratch calls, info.scratch_size for "
+           "tdct_decode's classic call) vs the output alone. TDCT rows: 1 thread = tdct_decode_parallel with one job "
+           "and the small scratch (coefficients kept in the output buffer); N threads = the same with N jobs on "
+           "std::threads (entropy decoding is serial, reconstruction is split by vertex ranges). Ratios to meshopt: "
+           "TDCT 1-thread rate / meshopt's, TDCT all-threads rate / meshopt's (meshopt single-threaded), in the same "
+           "run.");
 
   std::vector<std::pair<std::string, MeshSequence>> inputs;
   tdct::testgen::GeneratorOptions g;

@@ -114,7 +114,8 @@ void expect_all_paths_agree(const Encoded& e, const tdct_decode_options& options
       ASSERT_EQ(tdct_decode_scratch_size(stream.data(), stream.size(), &options, out.io.data(),
                                          uint32_t(out.io.size()), jobs, &need),
                 TDCT_OK);
-      EXPECT_LT(need, info.scratch_size) << "all frames, packed outputs: the coefficients live in the output";
+      EXPECT_LT(need, info.scratch_size + (jobs - 1) * TDCT_JOB_SCRATCH_BYTES(info.block_length))
+          << "all frames, packed outputs: the coefficients live in the output";
       std::vector<uint8_t> small(static_cast<size_t>(need));
       int calls = 0;
       tdct_parallel_options parallel = {jobs, runner == 0 ? nullptr : runner == 1 ? run_backwards : run_on_threads,
@@ -179,7 +180,8 @@ TEST(DecoderPaths, SmallScratchIsAboutTheSideInformation) {
   ASSERT_EQ(tdct_decode_scratch_size(stream.data(), stream.size(), nullptr, out.io.data(), 1, 1, &one), TDCT_OK);
   ASSERT_EQ(tdct_decode_scratch_size(stream.data(), stream.size(), nullptr, out.io.data(), 1, 4, &four), TDCT_OK);
   const double output = double(out.io[0].output_size);
-  EXPECT_LT(double(one), 0.1 * output);
+  // Beyond the one job's fixed-size workspace, under a tenth of the output (here: labels, maps, end-of-block counts).
+  EXPECT_LT(double(one - TDCT_JOB_SCRATCH_BYTES(info.block_length)), 0.1 * output);
   EXPECT_GT(double(info.scratch_size), output);
   EXPECT_EQ(four - one, 3 * TDCT_JOB_SCRATCH_BYTES(info.block_length));
 }
