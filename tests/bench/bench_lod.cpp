@@ -29,6 +29,7 @@
 #include "gltf/draco_codec.h"
 #include "gltf/morph_sequence_writer.h"
 #include "lod.h"
+#include "tdct_gltf.h"
 #include "tdct_decoder.h"
 #include "tdct_encoder.h"
 #include "testgen/animation_generator.h"
@@ -55,7 +56,31 @@ constexpr double kRatio = 0.25;
 struct Sequence {
   std::string name, description;
   MeshSequence mesh;
+  std::string path;  // the glb the product compresses
 };
+
+// The product itself: `gltf-tdct compress` with and without --lod 3, the bytes of each part of the output.
+struct ProductSizes {
+  uint64_t stream = 0, draco = 0, file = 0;
+  double rmse = 0;  // % of the diagonal (the output's stored quality)
+};
+
+ProductSizes compress_sizes(const std::string& path, uint32_t levels) {
+  tdct::gltf::CompressOptions options;
+  options.lod_levels = levels;
+  options.lod_ratio = kRatio;
+  const std::string out = (std::filesystem::temp_directory_path() / "tdct_bench_lod_out.glb").string();
+  const tdct::gltf::CompressReport report = tdct::gltf::compress_file(path, out, options);
+  std::filesystem::remove(out);
+  ProductSizes sizes;
+  sizes.file = report.output_bytes;
+  for (const auto& p : report.primitives) {
+    sizes.stream += p.stream_bytes;
+    sizes.draco += p.draco_bytes;
+    if (p.compressed && p.diagonal > 0) sizes.rmse = 100.0 * p.rmse / p.diagonal;
+  }
+  return sizes;
+}
 
 struct LevelRow {
   uint32_t vertices = 0, triangles = 0;
@@ -328,7 +353,8 @@ int main(int argc, char** argv) {
         report.line("\nskipping " + std::string(stem) + ": not found at " + path.string());
         continue;
       }
-      seqs.push_back({stem, std::string(stem) + ".glb", tdct::gltf::read_morph_sequence(tdct::gltf::load(path.string()), 0, 0)});
+      seqs.push_back({stem, std::string(stem) + ".glb", tdct::gltf::read_morph_sequence(tdct::gltf::load(path.string()), 0, 0),
+                      path.string()});
     }
   tdct::testgen::GeneratorOptions gen;
   gen.kind = tdct::testgen::Kind::ArticulatedLimbs;
@@ -337,7 +363,8 @@ int main(int argc, char** argv) {
   seqs.push_back({tdct::testgen::kind_name(gen.kind),
                   format_string("generated %s (target %u V x %u F, seed %llu)", tdct::testgen::kind_name(gen.kind),
                                 gen.target_vertices, gen.frames, static_cast<unsigned long long>(gen.seed)),
-                  tdct::testgen::generate(gen)});
+                  tdct::testgen::generate(gen), (std::filesystem::temp_directory_path() / "tdct_bench_lod_generated.glb").string()});
+  tdct::gltf::write_morph_sequence(seqs.back().mesh, seqs.back().path);
   std::vector<Result> results;
   bool ok = true;
   for (const Sequence& seq : seqs) {
@@ -364,7 +391,7 @@ int main(int argc, char** argv) {
                                 full ? "0" : format_string("%.4f", row.surface.max).c_str()));
     }
     report.line();
-    report.line(format_string("Cost of the level order: motion stream %llu B in level order vs %llu B in Draco order (%+.2f %%; "
+    report.line(format_string("Cost of the level order (this replay, POSITION-only Draco base): motion stream %llu B in level order vs %llu B in Draco order (%+.2f %%; "
                               "bpfv_motion %.3f vs %.3f); K %u vs %u, block %u vs %u; rmse %.4f %% vs %.4f %%. Draco base %llu B "
                               "either way; the levels' index accessors add %s.",
                               static_cast<unsigned long long>(r.stream_lod), static_cast<unsigned long long>(r.stream_plain),
@@ -378,6 +405,15 @@ int main(int argc, char** argv) {
                                 return format_string("%llu B raw (uint16/uint32 indices)", static_cast<unsigned long long>(bytes));
                               }()
                                   .c_str()));
+    const ProductSizes with = compress_sizes(seq.path, kLevels), without = compress_sizes(seq.path, 1);
+    report.line(format_string("The product (`gltf-tdct compress` of the glb, NORMAL in the Draco base too, with / without "
+                              "`--lod %u`): motion stream %llu / %llu B (%+.2f %%), Draco base %llu / %llu B, whole file "
+                              "%llu / %llu B (%+.2f %%), rmse %.4f / %.4f %%.",
+                              kLevels, static_cast<unsigned long long>(with.stream), static_cast<unsigned long long>(without.stream),
+                              100.0 * (double(with.stream) / double(without.stream) - 1), static_cast<unsigned long long>(with.draco),
+                              static_cast<unsigned long long>(without.draco), static_cast<unsigned long long>(with.file),
+                              static_cast<unsigned long long>(without.file), 100.0 * (double(with.file) / double(without.file) - 1),
+                              with.rmse, without.rmse));
     report.line();
     report.line("Choice of collapses (surface rmse / max of each coarse level, % of the diagonal; V of the level):");
     report.line();
@@ -396,6 +432,7 @@ int main(int argc, char** argv) {
     }
     results.push_back(std::move(r));
   }
+  if (!seqs.empty()) std::filesystem::remove(seqs.back().path);
   report.line();
   report.line("## Notes");
   report.line();
