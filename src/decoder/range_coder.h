@@ -102,6 +102,19 @@ class RangeDecoder {
     normalize();
     return b;
   }
+  // The same decision without a branch on its outcome, for bits the caller uses as data (signs, label bits):
+  // a nearly equiprobable bit costs a branch misprediction in bit(), none here. Same state and model updates.
+  int data_bit(BitModel& m) {
+    const uint32_t p = m.p;
+    const uint32_t bound = (range_ >> kProbBits) * p;
+    const uint32_t mask = 0u - uint32_t(code_ >= bound);
+    code_ -= bound & mask;
+    range_ = (bound & ~mask) | ((range_ - bound) & mask);
+    const uint32_t p1 = p - (p >> kAdaptShift), p0 = p + ((kProbOne - p) >> kAdaptShift);
+    m.p = uint16_t((p0 & ~mask) | (p1 & mask));
+    normalize();
+    return int(mask & 1u);
+  }
   uint32_t direct(int count) {
     uint32_t value = 0;
     for (int i = 0; i < count; ++i) {

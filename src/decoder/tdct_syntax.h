@@ -18,6 +18,7 @@ struct EncodeIO {
     rc.bit(m, b);
     return b;
   }
+  int data_bit(BitModel& m, int b) { return bit(m, b); }
   uint32_t direct(uint32_t value, int count) {
     rc.direct(value, count);
     return value;
@@ -29,6 +30,8 @@ struct DecodeIO {
   RangeDecoder& rc;
   bool failed = false;
   int bit(BitModel& m, int) { return rc.bit(m); }
+  // A bit used as data rather than for control flow (same decision, decoded without a branch on it).
+  int data_bit(BitModel& m, int) { return rc.data_bit(m); }
   uint32_t direct(uint32_t, int count) { return rc.direct(count); }
 };
 
@@ -69,7 +72,7 @@ inline void code_signed(IO& io, SignedModel& m, int32_t& value) {
     value = 0;
     return;
   }
-  int negative = io.bit(m.sign, value < 0);
+  int negative = io.data_bit(m.sign, value < 0);
   uint32_t magnitude_minus_one = IO::kDecoding ? 0u : uint32_t(value < 0 ? -int64_t(value) : value) - 1u;
   code_uint(io, m.magnitude, magnitude_minus_one);
   if (IO::kDecoding) {
@@ -107,7 +110,7 @@ inline void code_labels(IO& io, LabelModels& m, uint32_t cluster_count, uint32_t
     }
     uint32_t node = 1, label = 0;
     for (int b = tree_bits - 1; b >= 0; --b) {
-      int bit = io.bit(m.tree[node], IO::kDecoding ? 0 : (labels[v] >> b) & 1);
+      int bit = io.data_bit(m.tree[node], IO::kDecoding ? 0 : (labels[v] >> b) & 1);
       label = (label << 1) | uint32_t(bit);
       node = 2 * node + uint32_t(bit);
     }
@@ -275,7 +278,7 @@ inline void code_band(IO& io, CoefficientModels& m, uint32_t band, uint32_t vert
       if (IO::kDecoding) row[i] = prediction;
       continue;
     }
-    int negative = io.bit(m.sign[bc], q < 0);
+    int negative = io.data_bit(m.sign[bc], q < 0);
     uint32_t magnitude = uint32_t(q < 0 ? -int64_t(q) : q);
     uint32_t value = 1;
     if (io.bit(m.greater_than_1[bc][context], magnitude > 1)) {
