@@ -1,6 +1,7 @@
 // gltf-tdct decompress / info: decode KHR_draco_mesh_compression and EXT_tdct_compression primitives back into
 // plain accessors, or describe what a file holds.
 #include <cmath>
+#include <map>
 #include <cstring>
 #include <sstream>
 
@@ -300,11 +301,28 @@ std::string describe_file(const std::string& path) {
     << array_member(doc.json, "animations").size() << " animations\n";
   uint64_t motion_total = 0, draco_total = 0;
   const json& meshes = array_member(doc.json, "meshes");
+  // MSFT_lod level meshes share the POSITION accessor of the compressed primitive they draw a level of.
+  std::map<json, std::string> compressed_positions;
+  for (size_t m = 0; m < meshes.size(); ++m)
+    for (size_t p = 0; p < array_member(meshes[m], "primitives").size(); ++p) {
+      const json& prim = meshes[m]["primitives"][p];
+      if (object_member(prim, "extensions").contains(kExtensionName) && object_member(prim, "attributes").contains("POSITION"))
+        compressed_positions[prim["attributes"]["POSITION"]] = "meshes[" + std::to_string(m) + "].primitives[" + std::to_string(p) + "]";
+    }
   for (size_t m = 0; m < meshes.size(); ++m)
     for (size_t p = 0; p < array_member(meshes[m], "primitives").size(); ++p) {
       const json& prim = meshes[m]["primitives"][p];
       s << "  meshes[" << m << "].primitives[" << p << "]: ";
       const json exts = object_member(prim, "extensions");
+      const json& attributes = object_member(prim, "attributes");
+      if (!exts.contains(kExtensionName) && attributes.contains("POSITION") &&
+          compressed_positions.count(attributes["POSITION"]) && prim.contains("indices") &&
+          prim["indices"].is_number_unsigned() && prim["indices"].get<size_t>() < array_member(doc.json, "accessors").size()) {
+        const json& indices = array_member(doc.json, "accessors")[prim["indices"].get<size_t>()];
+        s << "a level of detail of " << compressed_positions[attributes["POSITION"]] << " (same accessors), "
+          << indices.value("count", size_t(0)) / 3 << " triangles\n";
+        continue;
+      }
       if (exts.contains(kDracoExtensionName)) {
         size_t size = 0;
         buffer_view_bytes(doc, exts[kDracoExtensionName].value("bufferView", -1), &size);
@@ -336,6 +354,9 @@ std::string describe_file(const std::string& path) {
           s << ", stored quality: rmse " << 100.0 * q.value("rmse", 0.0) / diag << " %, max "
             << 100.0 * q.value("maxError", 0.0) / diag << " % of the bbox diagonal";
       }
+      if (exts[kExtensionName].contains("lod"))
+        s << ", levels of detail V = " << array_member(exts[kExtensionName]["lod"], "vertexCounts").dump()
+          << ((bytes[7] & format::kFlagLevelOrder) ? " (stream in level order)" : "");
       s << "\n";
     }
   s << "  total: TDCT motion " << motion_total << " B, Draco base " << draco_total << " B\n";
