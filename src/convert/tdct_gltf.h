@@ -28,9 +28,9 @@ struct CompressOptions {
   bool use_draco = true;
   bool draco_static = false;  // also Draco-code primitives without morph targets (their base only)
   DracoSettings draco;
-  // Levels of detail (issue 7): with lod_levels > 1 (and no Draco, whose traversal would fix the vertex
-  // order) vertices are reordered coarse to fine by nested mesh simplification, each level keeping about
-  // lod_ratio of the next finer level's triangles; EXT_tdct_compression.lod lists the levels.
+  // Levels of detail (issue 7): with lod_levels > 1, nested mesh simplification (lod.h), each level keeping about
+  // lod_ratio of the next finer level's triangles; EXT_tdct_compression.lod lists the levels, MSFT_lod nodes show
+  // them to every loader, and the stream orders vertices coarse to fine (with Draco: the level-order flag).
   uint32_t lod_levels = 1;
   double lod_ratio = 0.25;
   bool progress = false;  // print per-primitive progress to stderr
