@@ -79,9 +79,10 @@ struct Options {
 [[noreturn]] void usage(int status) {
   std::fprintf(status ? stderr : stdout,
                "usage: tdct_bench_decode_vs_meshopt [--quick] [--runs N] [--corpus DIR] [--out FILE.md]\n"
-               "                                    [--generated-vertices N] [--generated-frames F]\n"
+               "                                    [--generated-vertices N] [--generated-frames F] [--save-streams DIR]\n"
                "  --quick   smoke run: a 1500 V x 40 F generated animation only, 5 runs; checks both decoders\n"
-               "  --runs N  timed runs per decoder (default 15, at least 11 outside --quick)\n");
+               "  --runs N  timed runs per decoder (default 15, at least 11 outside --quick)\n"
+               "  --save-streams DIR  writes each sequence's stream, base and expected output there (for profiling)\n");
   std::exit(status);
 }
 
