@@ -29,6 +29,7 @@
 #include "gltf/draco_codec.h"
 #include "gltf/morph_sequence_writer.h"
 #include "lod.h"
+#include "tdct_gltf.h"
 #include "tdct_decoder.h"
 #include "tdct_encoder.h"
 #include "testgen/animation_generator.h"
@@ -55,7 +56,31 @@ constexpr double kRatio = 0.25;
 struct Sequence {
   std::string name, description;
   MeshSequence mesh;
+  std::string path;  // the glb the product compresses
 };
+
+// The product itself: `gltf-tdct compress` with and without --lod 3, the bytes of each part of the output.
+struct ProductSizes {
+  uint64_t stream = 0, draco = 0, file = 0;
+  double rmse = 0;  // % of the diagonal (the output's stored quality)
+};
+
+ProductSizes compress_sizes(const std::string& path, uint32_t levels) {
+  tdct::gltf::CompressOptions options;
+  options.lod_levels = levels;
+  options.lod_ratio = kRatio;
+  const std::string out = (std::filesystem::temp_directory_path() / "tdct_bench_lod_out.glb").string();
+  const tdct::gltf::CompressReport report = tdct::gltf::compress_file(path, out, options);
+  std::filesystem::remove(out);
+  ProductSizes sizes;
+  sizes.file = report.output_bytes;
+  for (const auto& p : report.primitives) {
+    sizes.stream += p.stream_bytes;
+    sizes.draco += p.draco_bytes;
+    if (p.compressed && p.diagonal > 0) sizes.rmse = 100.0 * p.rmse / p.diagonal;
+  }
+  return sizes;
+}
 
 struct LevelRow {
   uint32_t vertices = 0, triangles = 0;
@@ -174,7 +199,8 @@ Result run(const MeshSequence& seq) {
   }
   std::vector<uint8_t> scratch(size_t(info.scratch_size));
   std::vector<float> output(size_t(V) * seq.frame_count * 3);
-  auto decode = [&](uint32_t n) {
+  // Seconds per decode of the first n vertices, averaged over `repeat` back-to-back decodes; -1 on failure.
+  auto decode = [&](uint32_t n, int repeat = 1) {
     tdct_decode_options o = {};
     o.vertex_count = n;
     tdct_channel_buffers io = {};
@@ -182,18 +208,21 @@ Result run(const MeshSequence& seq) {
     io.output = output.data();
     io.output_size = size_t(n) * seq.frame_count * 3 * sizeof(float);
     const auto start = Clock::now();
-    const int result = tdct_decode(encoded.stream.data(), encoded.stream.size(), &o, &io, 1, scratch.data(), scratch.size());
-    const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
-    return result == TDCT_OK ? seconds : -1.0;
+    for (int k = 0; k < repeat; ++k)
+      if (tdct_decode(encoded.stream.data(), encoded.stream.size(), &o, &io, 1, scratch.data(), scratch.size()) != TDCT_OK)
+        return -1.0;
+    return std::chrono::duration<double>(Clock::now() - start).count() / repeat;
   };
+  // Short decodes are batched to at least 20 ms per timed sample, so that timer and scheduling noise stay small.
+  const int repeat = std::max(1, int(std::ceil(0.02 / std::max(1e-6, decode(V)))));
   // Timings first, round-robin over the levels and the full decode, so that load changes on a shared machine hit
   // every level alike.
   const size_t L = plan.level_indices.size();
   std::vector<std::vector<double>> level_times(L), full_times(L);
   for (int k = 0; k < kRuns; ++k)
     for (size_t l = 0; l < L; ++l) {
-      full_times[l].push_back(decode(V));
-      level_times[l].push_back(decode(plan.order.vertex_counts[l]));
+      full_times[l].push_back(decode(V, repeat));
+      level_times[l].push_back(decode(plan.order.vertex_counts[l], repeat));
     }
   for (size_t l = 0; l < L; ++l) {
     LevelRow row;
@@ -307,8 +336,10 @@ int main(int argc, char** argv) {
                             std::thread::hardware_concurrency(), cpu_model().c_str(), load_average().c_str()));
   report.line(format_string("Levels: `compress --lod %u --lod-ratio %.2f` with Draco (12-bit positions, edgebreaker valence), "
                             "default preset; the stream in level order (header flag kFlagLevelOrder).", kLevels, kRatio));
-  report.line("Decode: tdct_decode of every frame with vertex_count = the level's vertices, median of 15 runs, interleaved "
-              "with the full decode; ratio = level / full. Vertex rmse / max: the level's decoded vertices against the "
+  report.line("Decode: tdct_decode of every frame with vertex_count = the level's vertices, median of 15 timed samples "
+              "(each a batch of back-to-back decodes lasting at least 20 ms), interleaved with the full decode; ratio = "
+              "level / full; \"ratio of fastest runs\" divides the fastest samples (less sensitive to other load on the "
+              "machine). Vertex rmse / max: the level's decoded vertices against the "
               "same original vertices (METRICS.md, % of the frame-0 bbox diagonal, frame 0 included, so the Draco "
               "quantisation counts); a level's vertices are bit-identical to the full decode's (checked). Surface rmse / "
               "max: every full-resolution original vertex against the level's triangles (original positions), per "
@@ -322,7 +353,8 @@ int main(int argc, char** argv) {
         report.line("\nskipping " + std::string(stem) + ": not found at " + path.string());
         continue;
       }
-      seqs.push_back({stem, std::string(stem) + ".glb", tdct::gltf::read_morph_sequence(tdct::gltf::load(path.string()), 0, 0)});
+      seqs.push_back({stem, std::string(stem) + ".glb", tdct::gltf::read_morph_sequence(tdct::gltf::load(path.string()), 0, 0),
+                      path.string()});
     }
   tdct::testgen::GeneratorOptions gen;
   gen.kind = tdct::testgen::Kind::ArticulatedLimbs;
@@ -331,7 +363,8 @@ int main(int argc, char** argv) {
   seqs.push_back({tdct::testgen::kind_name(gen.kind),
                   format_string("generated %s (target %u V x %u F, seed %llu)", tdct::testgen::kind_name(gen.kind),
                                 gen.target_vertices, gen.frames, static_cast<unsigned long long>(gen.seed)),
-                  tdct::testgen::generate(gen)});
+                  tdct::testgen::generate(gen), (std::filesystem::temp_directory_path() / "tdct_bench_lod_generated.glb").string()});
+  tdct::gltf::write_morph_sequence(seqs.back().mesh, seqs.back().path);
   std::vector<Result> results;
   bool ok = true;
   for (const Sequence& seq : seqs) {
@@ -358,7 +391,7 @@ int main(int argc, char** argv) {
                                 full ? "0" : format_string("%.4f", row.surface.max).c_str()));
     }
     report.line();
-    report.line(format_string("Cost of the level order: motion stream %llu B in level order vs %llu B in Draco order (%+.2f %%; "
+    report.line(format_string("Cost of the level order (this replay, POSITION-only Draco base): motion stream %llu B in level order vs %llu B in Draco order (%+.2f %%; "
                               "bpfv_motion %.3f vs %.3f); K %u vs %u, block %u vs %u; rmse %.4f %% vs %.4f %%. Draco base %llu B "
                               "either way; the levels' index accessors add %s.",
                               static_cast<unsigned long long>(r.stream_lod), static_cast<unsigned long long>(r.stream_plain),
@@ -372,6 +405,15 @@ int main(int argc, char** argv) {
                                 return format_string("%llu B raw (uint16/uint32 indices)", static_cast<unsigned long long>(bytes));
                               }()
                                   .c_str()));
+    const ProductSizes with = compress_sizes(seq.path, kLevels), without = compress_sizes(seq.path, 1);
+    report.line(format_string("The product (`gltf-tdct compress` of the glb, NORMAL in the Draco base too, with / without "
+                              "`--lod %u`): motion stream %llu / %llu B (%+.2f %%), Draco base %llu / %llu B, whole file "
+                              "%llu / %llu B (%+.2f %%), rmse %.4f / %.4f %%.",
+                              kLevels, static_cast<unsigned long long>(with.stream), static_cast<unsigned long long>(without.stream),
+                              100.0 * (double(with.stream) / double(without.stream) - 1), static_cast<unsigned long long>(with.draco),
+                              static_cast<unsigned long long>(without.draco), static_cast<unsigned long long>(with.file),
+                              static_cast<unsigned long long>(without.file), 100.0 * (double(with.file) / double(without.file) - 1),
+                              with.rmse, without.rmse));
     report.line();
     report.line("Choice of collapses (surface rmse / max of each coarse level, % of the diagonal; V of the level):");
     report.line();
@@ -390,6 +432,19 @@ int main(int argc, char** argv) {
     }
     results.push_back(std::move(r));
   }
+  if (!seqs.empty()) std::filesystem::remove(seqs.back().path);
+  report.line();
+  report.line("## Notes");
+  report.line();
+  report.line("- A level decodes at most a few tens of % faster than the full mesh, whatever its share of the vertices: "
+              "the range decoder still reads every vertex's symbols (labels, end-of-block counts and coefficients are "
+              "interleaved vertex by vertex in each band row), and only prediction and the inverse DCT are skipped for "
+              "the vertices past the level. A level that decodes in proportion to its size needs a level-major "
+              "syntax (a format change, not made).");
+  report.line("- The level order costs bytes where the Draco traversal's coherence mattered to the contexts (labels "
+              "`same_as_previous`, previous-vertex contexts); the levels' index accessors are stored raw.");
+  report.line("- Regenerate: `cmake --build build --target tdct_bench_lod && build/tests/bench/tdct_bench_lod` (writes "
+              "this file and lod.svg; `--corpus DIR` for another corpus location, `--quick` prints a small run).");
   if (!out.empty()) {
     const std::filesystem::path svg = std::filesystem::path(out).parent_path() / "lod.svg";
     std::ofstream(svg) << svg_plot(seqs, results);
