@@ -182,3 +182,180 @@ def decode(s, bases, J=None):
                 frames.append(fr)
         out.append(frames)
     return h, out
+
+
+# ---- Keyed-track stream (stream_type 1), from the spec's "Appendix: Keyed-track stream" ------------------------
+
+class TrackReject(Reject):
+    """A rejected track stream; `code` is the result the spec gives (TRUNCATED, CORRUPT, UNSUPPORTED, LIMITS)."""
+    def __init__(self, code, why):
+        Reject.__init__(self, '%s: %s' % (code, why)); self.code = code
+
+def f32_bits(x): return struct.unpack('<I', struct.pack('<f', x))[0]
+def bits_f32(b): return struct.unpack('<f', struct.pack('<I', b))[0]
+def okey(b): return (~b & 0xFFFFFFFF) if b & 0x80000000 else b | 0x80000000
+def from_okey(k): return k ^ 0x80000000 if k & 0x80000000 else ~k & 0xFFFFFFFF
+def finite(x): return not (math.isinf(x) or math.isnan(x))
+
+def step_of_code(s):
+    e = s // 4; m = s - 4 * e                               # floor division: s = 4 e + m, 0 <= m <= 3
+    return math.ldexp(1.0 + 0.25 * m, e)                    # exact in binary32
+
+def mclass(n): return min(7, n.bit_length())
+def bclass(band): return 0 if band == 0 else min(7, band.bit_length())
+def small(x): return 2 if abs(x) >= 2 else (1 if x else 0)
+
+TRACK_LIMITS = dict(tracks=1 << 14, components=1024, keys=1 << 20, block=256, values=1 << 28,
+                    min_step=-400, max_step=159)
+
+def decode_tracks(s):
+    """Returns (descriptors, [floats of track 0, floats of track 1, ...]) or raises TrackReject."""
+    import binascii
+    u32 = lambda o: struct.unpack_from('<I', s, o)[0]
+    L = TRACK_LIMITS
+    if len(s) < 8: raise TrackReject('TRUNCATED', 'header')
+    if s[:4] != b'TDCT' or s[4] != 1 or s[6] != 1 or s[7] != 0: raise TrackReject('UNSUPPORTED', 'header')
+    if len(s) < 24: raise TrackReject('TRUNCATED', 'header')
+    T, P, crc = u32(8), u32(12), u32(16)
+    if u32(20) != 0 or T == 0: raise TrackReject('CORRUPT', 'header')
+    if T > L['tracks']: raise TrackReject('LIMITS', 'track_count')
+    if 24 + P > len(s): raise TrackReject('TRUNCATED', 'payload')
+    payload = s[24:24 + P]
+    if binascii.crc32(payload) != crc: raise TrackReject('CORRUPT', 'crc')
+    rc = RC(payload)
+    bit = lambda: [2048]
+    M = {name: bit() for name in ('is_times', 'is_quaternion', 'cubic', 'dct', 'times_not_uniform', 'times_raw',
+                                  'same_components', 'same_keys', 'same_block', 'same_uniform_times')}
+    U = {name: uint_model() for name in ('components', 'keys', 'block', 'first_delta')}
+    S = {name: sint_model() for name in ('step_change', 'uniform_residual', 'delta_step')}
+    coef = [dict(dc=sint_model(), ac_count=[uint_model() for _ in range(8)],
+                 significant=[[2048] * 3 for _ in range(8)], sign=[2048] * 8,
+                 greater_than_1=[[2048] * 3 for _ in range(8)], remainder=[uint_model() for _ in range(8)])
+            for _ in range(2)]
+    b = lambda name: rc.bit(M[name], 0)
+
+    def corrupt(why): raise TrackReject('CORRUPT', why)
+    def sint_or_corrupt(model):
+        try: return sint(rc, model)
+        except TrackReject: raise
+        except Reject: corrupt('signed magnitude')
+
+    # Descriptors.
+    ctx = dict(components=0, keys=0, block=0, step=0)
+    tracks = []; total = 0
+    for i in range(T):
+        t = dict(groups=1, components=1, block=0, step=0); bad = False
+        if b('is_times'):
+            t['kind'] = 0
+            t['coding'] = 0 if not b('times_not_uniform') else (2 if b('times_raw') else 1)
+        else:
+            t['kind'] = 2 if b('is_quaternion') else 1
+            t['groups'] = 3 if b('cubic') else 1
+            if t['kind'] == 2: t['components'] = 4
+            elif b('same_components'): t['components'] = ctx['components']
+            else:
+                c = uint(rc, U['components']); bad |= c >= L['components']; t['components'] = c + 1
+            t['coding'] = 1 if b('dct') else 0
+        if b('same_keys'): t['keys'] = ctx['keys']
+        else:
+            k = uint(rc, U['keys']); bad |= k >= L['keys']; t['keys'] = k + 1
+        dct = t['kind'] != 0 and t['coding'] == 1
+        if dct:
+            if b('same_block'): t['block'] = ctx['block']
+            else:
+                n = uint(rc, U['block']); bad |= n >= L['block']; t['block'] = n + 1
+            try: change = sint(rc, S['step_change'])
+            except Reject: change = 0; bad = True
+            code = ctx['step'] + change
+            if not L['min_step'] <= code <= L['max_step']: bad = True; code = 0
+            t['step'] = 0 if bad else code
+            ctx['block'] = t['block']; ctx['step'] = t['step']
+        bad |= t['keys'] == 0 or t['components'] == 0 or (dct and t['block'] == 0)
+        if t['kind'] != 0: ctx['components'] = t['components']
+        ctx['keys'] = t['keys']
+        if rc.over: corrupt('descriptor overrun')
+        if bad: corrupt('descriptor')
+        total += t['keys'] * t['groups'] * t['components']
+        if total > L['values']: raise TrackReject('LIMITS', 'values')
+        tracks.append(t)
+
+    # Data.
+    uniform = None; out = []
+    for t in tracks:
+        K = t['keys']
+        if t['kind'] == 0:
+            v = [0.0] * K
+            if t['coding'] == 0:
+                if uniform is None or not b('same_uniform_times'):
+                    uniform = (bits_f32(rc.direct(32)), bits_f32(rc.direct(32)))
+                start, interval = uniform
+                for k in range(K):
+                    pred = f32(start + f32(float(k) * interval))
+                    r = sint_or_corrupt(S['uniform_residual'])
+                    if not finite(pred): corrupt('uniform prediction')
+                    key = okey(f32_bits(pred)) + r
+                    if not 0 <= key <= 0xFFFFFFFF: corrupt('uniform key')
+                    v[k] = bits_f32(from_okey(key))
+            elif t['coding'] == 1:
+                key = rc.direct(32); v[0] = bits_f32(from_okey(key)); delta = 0
+                for k in range(1, K):
+                    if k == 1: delta = uint(rc, U['first_delta']) + 1
+                    else: delta += sint_or_corrupt(S['delta_step'])
+                    if delta < 1 or key + delta > 0xFFFFFFFF: corrupt('delta key')
+                    key += delta; v[k] = bits_f32(from_okey(key))
+            else:
+                v = [bits_f32(rc.direct(32)) for _ in range(K)]
+            for k in range(K):
+                if not finite(v[k]) or (k > 0 and not v[k] > v[k - 1]): corrupt('times')
+        else:
+            W = t['groups'] * t['components']; v = [0.0] * (K * W)
+            if t['coding'] == 0:
+                for j in range(W):
+                    x = bits_f32(rc.direct(32))
+                    if not finite(x): corrupt('constant')
+                    for k in range(K): v[k * W + j] = x
+            else:
+                m = coef[1 if t['kind'] == 2 else 0]; N = t['block']; step = step_of_code(t['step'])
+                for j in range(W):                               # j = g * components + c
+                    q = [0] * K; counts = []; prev_dc = 0; prev_count = 0
+                    for start in range(0, K, N):
+                        n = min(N, K - start)
+                        dc = prev_dc + sint_or_corrupt(m['dc'])
+                        if abs(dc) > QMAX: corrupt('dc')
+                        q[start] = prev_dc = dc
+                        cnt = uint(rc, m['ac_count'][mclass(prev_count)])
+                        if cnt >= n: corrupt('ac count')
+                        counts.append(cnt); prev_count = cnt
+                        for band in range(1, cnt + 1):
+                            bc = bclass(band); cx = small(q[start + band - 1]) if band > 1 else 0
+                            nz = 1 if band == cnt else rc.bit(m['significant'][bc], cx)
+                            if not nz: continue
+                            neg = rc.bit(m['sign'], bc); mag = 1
+                            if rc.bit(m['greater_than_1'][bc], cx):
+                                rest = uint(rc, m['remainder'][bc])
+                                if rest > QMAX - 2: corrupt('remainder')
+                                mag = 2 + rest
+                            q[start + band] = -mag if neg else mag
+                    if rc.over: corrupt('overrun')
+                    for bi, start in enumerate(range(0, K, N)):
+                        n = min(N, K - start); a0 = math.sqrt(1.0 / n); a = math.sqrt(2.0 / n)
+                        cnt = counts[bi]
+                        X = [f32(f32(float(q[start + c])) * step) for c in range(cnt + 1)]
+                        for l in range(n):
+                            acc = 0.0
+                            for c in range(cnt + 1):
+                                w = f32((a0 if c == 0 else a) * cospi((2 * l + 1) * c, n))
+                                acc = f32(acc + f32(w * X[c]))
+                            v[(start + l) * W + j] = acc
+                if t['kind'] == 2:
+                    g = 1 if t['groups'] == 3 else 0
+                    for k in range(K):
+                        o = k * W + 4 * g; x = v[o:o + 4]
+                        s2 = f32(f32(f32(f32(x[0] * x[0]) + f32(x[1] * x[1])) + f32(x[2] * x[2])) + f32(x[3] * x[3]))
+                        if not (s2 > 0.0) or not (s2 < math.inf): v[o:o + 4] = [0.0, 0.0, 0.0, 1.0]
+                        else:
+                            r = f32(math.sqrt(s2)); v[o:o + 4] = [f32(y / r) for y in x]
+                if not all(finite(x) for x in v): corrupt('values')
+        if rc.over: corrupt('overrun')
+        out.append(v)
+    return tracks, out
