@@ -11,6 +11,12 @@
    extension's JSON-level conformance rules.
 4. An independent decoder written from the spec alone (reference_decoder.py) decodes the frozen golden stream of
    tests/codec/golden bit-exactly.
+5. Keyed-track streams (stream_type 1, tdct_track_format.h): the "Track stream header" table matches what
+   parse_track_header() reads and write_track_header() writes and kTrackHeaderBytes; every constant and enum value
+   of tdct_track_format.h is given in the spec; every context model of TrackModels is named in the spec's "Track
+   context models" table; the animation example JSON validates against the animation schema and follows the
+   listed-accessor rules; the reference decoder decodes golden_v1_0_tracks.tdct to golden_v1_0_tracks.f32 bit for
+   bit.
 
 Usage: check_spec.py <source root>. Standard library only.
 """
@@ -244,10 +250,10 @@ def spec_numbers(spec):
     for _, _, rows in tables(spec):
         for r in rows:
             if len(r) >= 2 and re.fullmatch(r"`k\w+`", r[0]):
-                m = re.match(r"\s*(\d+)", r[1])
+                m = re.match(r"\s*(-?\d+)", r[1])
                 if m:
                     found.setdefault(unquote(r[0]), set()).add(int(m.group(1)))
-    for m in re.finditer(r"`(k\w+)`\s*=\s*(\d+)", spec):
+    for m in re.finditer(r"`(k\w+)`\s*=\s*(-?\d+)", spec):
         found.setdefault(m.group(1), set()).add(int(m.group(2)))
     return found
 
@@ -261,14 +267,14 @@ def check_constants(spec, constants):
         check(False, "spec: %s is not a constant of the code" % name)
 
 
-def check_schema_file(schema, filename):
+def check_schema_file(schema, filename, required):
     check(schema.get("$schema") == "https://json-schema.org/draft/2020-12/schema", "schema: $schema is not draft 2020-12")
     check(schema.get("$id") == filename, "schema: $id %r is not the file name" % schema.get("$id"))
     check(schema.get("type") == "object" and "title" in schema, "schema: needs title and type object")
     check({"$ref": "glTFProperty.schema.json"} in schema.get("allOf", []), "schema: allOf glTFProperty.schema.json missing")
-    check(schema.get("required") == ["bufferView", "channels", "frameTargets"], "schema: wrong required list")
+    check(schema.get("required") == required, "schema %s: required is %r, expected %r" % (filename, schema.get("required"), required))
     for name, prop in schema.get("properties", {}).items():
-        check(name in ("extensions", "extras") or "description" in prop, "schema: property %s has no description" % name)
+        check(name in ("extensions", "extras") or "description" in prop, "schema %s: property %s has no description" % (filename, name))
 
 
 def check_example(spec, schema):
@@ -332,26 +338,219 @@ def check_golden_decode(root):
     check(got == expected, "reference decoder from the spec: golden stream decodes to different bits")
 
 
+# ---- Keyed-track streams (stream_type 1) -----------------------------------------------------------------------
+
+def track_header_code(tracks_cpp):
+    """(offsets read by parse_fixed_header(), (field, type) in the order write_track_header() writes them)."""
+    body = function_body(tracks_cpp, "int parse_fixed_header(")
+    read = {}
+    if "memcmp(p, format::kMagic, 4)" in body:
+        read["magic"] = (0, 4)
+    for m in re.finditer(r"h\.(\w+) = p\[(\d+)\];", body):
+        read[m.group(1)] = (int(m.group(2)), 1)
+    for m in re.finditer(r"p\[(\d+)\] != format::kStreamKeyedTracks", body):
+        read["stream_type"] = (int(m.group(1)), 1)
+    for m in re.finditer(r"p\[(\d+)\] != 0\)", body):
+        read["flags"] = (int(m.group(1)), 1)
+    for m in re.finditer(r"h\.(\w+) = read_u32\(p \+ (\d+)\);", body):
+        read[m.group(1)] = (int(m.group(2)), 4)
+    for m in re.finditer(r"read_u32\(p \+ (\d+)\) != 0", body):
+        read["reserved"] = (int(m.group(1)), 4)
+    written = []
+    body = function_body(tracks_cpp, "void write_track_header(")
+    for m in re.finditer(r"std::memcpy\(p, format::kMagic, 4\)|\*p\+\+ = ([^;]+);|put_u32\(p, ([^)]+)\);", body):
+        if m.group(0).startswith("std::memcpy"):
+            written.append(("magic", "u8[4]"))
+        elif m.group(1) is not None:
+            arg = m.group(1).strip()
+            name = {"format::kStreamKeyedTracks": "stream_type", "0": "flags"}.get(arg, arg.split(".")[-1])
+            written.append((name, "u8"))
+        else:
+            arg = m.group(2).strip()
+            written.append(("reserved" if arg == "0" else arg.split(".")[-1], "u32"))
+    return read, written
+
+
+def check_track_layout(spec, constants, tracks_cpp):
+    heading = "Track stream header"
+    table = layout_table(spec, heading)
+    if not check(table, "spec: no Offset | Size | Type | Field table under heading '%s'" % heading):
+        return
+    read, written = track_header_code(tracks_cpp)
+    check(len(read) >= 9, "tdct_tracks.cpp: only %d header fields found in parse_fixed_header(); has it changed?" % len(read))
+    offset = 0
+    for row_offset, size, typ, field in table:
+        check(row_offset == offset, "%s.%s: offset %d, expected %d (table not contiguous)" % (heading, field, row_offset, offset))
+        check(type_size(typ) == size, "%s.%s: type %s does not have size %d" % (heading, field, typ, size))
+        if check(field in read, "%s.%s: not read by parse_fixed_header()" % (heading, field)):
+            check(read[field] == (row_offset, size), "%s.%s: spec says offset %d size %d, parse_fixed_header() reads offset %d size %d"
+                  % ((heading, field, row_offset, size) + read[field]))
+        offset = row_offset + size
+    check(offset == constants["kTrackHeaderBytes"], "%s: table covers %d bytes, kTrackHeaderBytes = %d" % (heading, offset, constants["kTrackHeaderBytes"]))
+    missing = set(read) - {r[3] for r in table}
+    check(not missing, "%s: fields read by parse_fixed_header() missing from the spec: %s" % (heading, sorted(missing)))
+    check([(r[3], r[2]) for r in table] == written,
+          "%s: spec field order %s differs from write_track_header() order %s" % (heading, [(r[3], r[2]) for r in table], written))
+
+
+def track_model_names(format_h):
+    """The context model names of struct TrackModels (and of its Coefficients set)."""
+    body = function_body(format_h, "struct TrackModels {")
+    body = re.sub(r"//[^\n]*", "", body)
+    names = []
+    for m in re.finditer(r"\b(?:BitModel|UIntModel|SignedModel)\s+([^;]+);", body):
+        for decl in m.group(1).split(","):
+            names.append(re.sub(r"\[.*", "", decl).strip())
+    return names
+
+
+def check_track_models(spec, format_h):
+    names = track_model_names(format_h)
+    check(len(names) >= 20, "tdct_track_format.h: only %d TrackModels members found; has it changed?" % len(names))
+    table = None
+    for h, header, rows in tables(spec):
+        if h == "Track context models" and header[:1] == ["Models"]:
+            table = rows
+    if not check(table, "spec: no Models table under heading 'Track context models'"):
+        return
+    in_spec = set()
+    for r in table:
+        in_spec |= {re.sub(r"\[.*", "", n) for n in re.findall(r"`([\w\[\]]+)`", r[0])}
+    for name in names:
+        check(name in in_spec, "spec: context model %s of TrackModels is not in the Track context models table" % name)
+    for name in sorted(in_spec - set(names) - {"coef"}):
+        check(False, "spec: Track context models names %s, which TrackModels does not have" % name)
+
+
+def check_animation_example(spec, schema):
+    uses = 0
+    for block in re.findall(r"```json\n(.*?)```", spec, re.S):
+        doc = json.loads(block)
+        accessors = doc.get("accessors", [])
+        references = {}
+        for mesh in doc.get("meshes", []):
+            for prim in mesh.get("primitives", []):
+                for index in list(prim.get("attributes", {}).values()) + ([prim["indices"]] if "indices" in prim else []):
+                    references.setdefault(index, []).append(("mesh", None))
+                for target in prim.get("targets", []):
+                    for index in target.values():
+                        references.setdefault(index, []).append(("mesh", None))
+        for skin in doc.get("skins", []):
+            if "inverseBindMatrices" in skin:
+                references.setdefault(skin["inverseBindMatrices"], []).append(("skin", None))
+        for ai, anim in enumerate(doc.get("animations", [])):
+            for si, sampler in enumerate(anim.get("samplers", [])):
+                references.setdefault(sampler["input"], []).append(("input", (ai, si)))
+                references.setdefault(sampler["output"], []).append(("output", (ai, si)))
+        for ai, anim in enumerate(doc.get("animations", [])):
+            ext = anim.get("extensions", {}).get("EXT_tdct_compression")
+            if ext is None:
+                continue
+            uses += 1
+            where = "example animations[%d]" % ai
+            validate(ext, schema, where + ".extensions.EXT_tdct_compression")
+            for key in ("extensionsUsed", "extensionsRequired"):
+                check("EXT_tdct_compression" in doc.get(key, []), "example: %s lacks EXT_tdct_compression" % key)
+            listed = ext.get("accessors", [])
+            check(len(set(listed)) == len(listed), where + ": an accessor is listed twice")
+            samplers = anim.get("samplers", [])
+            paths = {}
+            for channel in anim.get("channels", []):
+                paths.setdefault(channel["sampler"], set()).add(channel["target"]["path"])
+            for index in listed:
+                acc = accessors[index]
+                refs = references.get(index, [])
+                roles = {r for r, _ in refs}
+                check(roles in ({"input"}, {"output"}) and all(w[0] == ai for _, w in refs),
+                      "%s: accessor %d is not only an input or only an output of this animation's samplers" % (where, index))
+                check(not {"bufferView", "byteOffset", "sparse", "normalized"} & set(acc), "%s: accessor %d has data" % (where, index))
+                check(acc.get("componentType") == 5126, "%s: accessor %d is not FLOAT" % (where, index))
+                if roles == {"input"}:
+                    check(acc.get("type") == "SCALAR" and "min" in acc and "max" in acc, "%s: input accessor %d is not SCALAR with min/max" % (where, index))
+                if roles == {"output"}:
+                    shapes = set()
+                    for _, (_, si) in refs:
+                        s = samplers[si]
+                        groups = 3 if s.get("interpolation") == "CUBICSPLINE" else 1
+                        path = paths.get(si, set())
+                        check(len(path) == 1, "%s: sampler %d drives %d paths" % (where, si, len(path)))
+                        shapes.add((groups, accessors[s["input"]]["count"], tuple(sorted(path))))
+                    check(len(shapes) == 1, "%s: the samplers of output accessor %d disagree" % (where, index))
+                    groups, keys, path = shapes.pop()
+                    expected = {("translation",): "VEC3", ("scale",): "VEC3", ("rotation",): "VEC4", ("weights",): "SCALAR"}.get(path)
+                    check(acc.get("type") == expected, "%s: output accessor %d has type %s, path %s needs %s" % (where, index, acc.get("type"), path, expected))
+                    if path != ("weights",):
+                        check(acc.get("count") == groups * keys, "%s: output accessor %d count is not groups * keys" % (where, index))
+                    else:
+                        check(acc.get("count", 0) % (groups * keys) == 0, "%s: weights accessor %d count is not a multiple of groups * keys" % (where, index))
+            view = doc.get("bufferViews", [])[ext["bufferView"]]
+            check("byteStride" not in view and "target" not in view, where + ": stream bufferView has byteStride/target")
+    check(uses > 0, "spec: no example uses EXT_tdct_compression on an animation")
+
+
+def check_golden_tracks(root):
+    import struct
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import reference_decoder as ref
+    golden = os.path.join(root, "tests", "codec", "golden")
+    with open(os.path.join(golden, "golden_v1_0_tracks.tdct"), "rb") as f:
+        stream = f.read()
+    with open(os.path.join(golden, "golden_v1_0_tracks.f32"), "rb") as f:
+        expected = f.read()
+    try:
+        _, out = ref.decode_tracks(stream)
+    except ref.Reject as e:
+        check(False, "reference decoder from the spec: golden track stream rejected (%s)" % e)
+        return
+    got = b"".join(struct.pack("<f", v) for track in out for v in track)
+    if not check(got == expected, "reference decoder from the spec: golden track stream decodes to different bits"):
+        n = min(len(got), len(expected)) // 4
+        first = next((i for i in range(n) if got[4 * i:4 * i + 4] != expected[4 * i:4 * i + 4]), n)
+        print("  first differing float: %d of %d (%d expected)" % (first, len(got) // 4, len(expected) // 4))
+    # A broken copy must be rejected: the CRC (one flipped payload bit), then the header.
+    broken = bytearray(stream)
+    broken[30] ^= 0x10
+    for data, code, what in ((bytes(broken), "CORRUPT", "a flipped payload bit"), (stream[:23], "TRUNCATED", "a 23-byte prefix"),
+                             (stream[:6] + b"\x00" + stream[7:], "UNSUPPORTED", "stream_type 0")):
+        try:
+            ref.decode_tracks(data)
+            check(False, "reference decoder: %s is not rejected" % what)
+        except ref.TrackReject as e:
+            check(e.code == code, "reference decoder: %s gives %s, the spec says %s" % (what, e.code, code))
+
+
 def main():
     root = sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path.dirname(__file__), "..", "..")
     spec_dir = os.path.join("extension_spec", "EXT_tdct_compression")
     schema_name = "mesh.primitive.EXT_tdct_compression.schema.json"
     spec = read(root, spec_dir, "README.md")
     schema = json.loads(read(root, spec_dir, "schema", schema_name))
+    animation_schema_name = "animation.EXT_tdct_compression.schema.json"
+    animation_schema = json.loads(read(root, spec_dir, "schema", animation_schema_name))
     constants = cpp_constants(read(root, "src", "decoder", "tdct_format.h"))
     coder = cpp_constants(read(root, "src", "decoder", "range_coder.h"))
     coder.update(cpp_constants(read(root, "src", "decoder", "tdct_syntax.h")))
 
     check(len(constants) >= 20, "tdct_format.h: only %d constants found; has its layout changed?" % len(constants))
+    track_format_h = read(root, "src", "decoder", "tdct_track_format.h")
+    track_constants = cpp_constants(track_format_h)
+    check(len(track_constants) >= 15, "tdct_track_format.h: only %d constants found; has its layout changed?" % len(track_constants))
+    check(not set(track_constants) & set(constants), "tdct_track_format.h redefines a constant of tdct_format.h")
     check_layouts(spec, constants, read(root, "src", "decoder", "tdct_header.cpp"))
-    check_constants(spec, dict(constants, **coder))
-    check_schema_file(schema, schema_name)
+    check_track_layout(spec, track_constants, read(root, "src", "decoder", "tdct_tracks.cpp"))
+    check_constants(spec, dict(constants, **coder, **track_constants))
+    check_track_models(spec, track_format_h)
+    check_schema_file(schema, schema_name, ["bufferView", "channels", "frameTargets"])
+    check_schema_file(animation_schema, animation_schema_name, ["bufferView", "accessors"])
     check_example(spec, schema)
+    check_animation_example(spec, animation_schema)
     check_golden_decode(root)
+    check_golden_tracks(root)
 
     for f in FAILURES:
         print("FAIL:", f)
-    print("%d constants, 3 record layouts, example JSON, golden decode from the spec: %s" % (len(constants) + len(coder), "FAILED" if FAILURES else "ok"))
+    print("%d constants, 4 record layouts, %d track models, 2 schemas and example JSON, golden mesh and track decodes from the spec: %s"
+          % (len(constants) + len(coder) + len(track_constants), len(track_model_names(track_format_h)), "FAILED" if FAILURES else "ok"))
     return 1 if FAILURES else 0
 
 
