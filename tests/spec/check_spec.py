@@ -488,25 +488,34 @@ def check_animation_example(spec, schema):
     check(uses > 0, "spec: no example uses EXT_tdct_compression on an animation")
 
 
-def check_golden_tracks(root):
+def decode_track_vector(directory, name, what):
+    """Decodes <name>.tdct with the reference decoder, compares with <name>.f32; returns the stream bytes."""
     import struct
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
     import reference_decoder as ref
-    golden = os.path.join(root, "tests", "codec", "golden")
-    with open(os.path.join(golden, "golden_v1_0_tracks.tdct"), "rb") as f:
+    with open(os.path.join(directory, name + ".tdct"), "rb") as f:
         stream = f.read()
-    with open(os.path.join(golden, "golden_v1_0_tracks.f32"), "rb") as f:
+    with open(os.path.join(directory, name + ".f32"), "rb") as f:
         expected = f.read()
     try:
         _, out = ref.decode_tracks(stream)
     except ref.Reject as e:
-        check(False, "reference decoder from the spec: golden track stream rejected (%s)" % e)
-        return
+        check(False, "reference decoder from the spec: %s rejected (%s)" % (what, e))
+        return stream
     got = b"".join(struct.pack("<f", v) for track in out for v in track)
-    if not check(got == expected, "reference decoder from the spec: golden track stream decodes to different bits"):
+    if not check(got == expected, "reference decoder from the spec: %s decodes to different bits" % what):
         n = min(len(got), len(expected)) // 4
         first = next((i for i in range(n) if got[4 * i:4 * i + 4] != expected[4 * i:4 * i + 4]), n)
-        print("  first differing float: %d of %d (%d expected)" % (first, len(got) // 4, len(expected) // 4))
+        print("  %s: first differing float: %d of %d (%d expected)" % (what, first, len(got) // 4, len(expected) // 4))
+    return stream
+
+
+def check_golden_tracks(root):
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import reference_decoder as ref
+    stream = decode_track_vector(os.path.join(root, "tests", "codec", "golden"), "golden_v1_0_tracks", "golden track stream")
+    # Block lengths other than 4, CUBICSPLINE quaternions, random coefficients (tests/spec/vectors/README.md).
+    decode_track_vector(os.path.join(root, "tests", "spec", "vectors"), "tracks_blocks", "tests/spec/vectors/tracks_blocks")
     # A broken copy must be rejected: the CRC (one flipped payload bit), then the header.
     broken = bytearray(stream)
     broken[30] ^= 0x10
