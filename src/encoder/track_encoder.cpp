@@ -243,6 +243,7 @@ TrackPlan plan_values(const TrackInput& t_in) {
     if (length > format::kMaxTrackBlockLength) continue;
     TrackPlan candidate = plan;
     candidate.record.block_length = length;
+    candidate.coefficients.clear();  // plan holds the best candidate so far
     for (uint32_t g = 0; g < t.groups; ++g)
       for (uint32_t c = 0; c < t.components; ++c) candidate.coefficients.push_back(quantise_sequence(t, g, c, length));
     const uint64_t bytes = bytes_alone([&](EncodeIO& io, TrackModels& m) {
