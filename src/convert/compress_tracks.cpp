@@ -549,11 +549,43 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options
   return report;
 }
 
+namespace {
+
+// The role an accessor plays in one animation, from its samplers and channels (the spec's rules 1, 2 and 4).
+struct ListedRole {
+  int inputs = 0, outputs = 0;
+  std::set<std::string> paths, interpolations;
+};
+
+std::map<int, ListedRole> sampler_roles(const json& animation) {
+  std::map<int, ListedRole> roles;
+  const json& samplers = array_member(animation, "samplers");
+  std::vector<std::set<std::string>> paths(samplers.size());
+  for (const json& c : array_member(animation, "channels")) {
+    const int s = c.value("sampler", -1);
+    if (s >= 0 && size_t(s) < samplers.size()) paths[size_t(s)].insert(object_member(c, "target").value("path", std::string()));
+  }
+  for (size_t s = 0; s < samplers.size(); ++s) {
+    const int in = samplers[s].value("input", -1), out = samplers[s].value("output", -1);
+    if (in >= 0) roles[in].inputs++;
+    if (out >= 0) {
+      ListedRole& r = roles[out];
+      r.outputs++;
+      r.paths.insert(paths[s].begin(), paths[s].end());
+      r.interpolations.insert(samplers[s].value("interpolation", std::string("LINEAR")));
+    }
+  }
+  return roles;
+}
+
+}  // namespace
+
 uint32_t decode_animation_tracks(Document& doc) {
   uint32_t decoded = 0;
   if (!doc.json.contains("animations") || !doc.json["animations"].is_array()) return 0;
   json& animations = doc.json["animations"];
   const size_t accessor_count = array_member(doc.json, "accessors").size();
+  const std::vector<int> uses = accessor_use_counts(doc);
   for (size_t a = 0; a < animations.size(); ++a) {
     json& animation = animations[a];
     if (!animation.is_object() || !animation.contains("extensions") || !animation["extensions"].is_object() ||
@@ -579,6 +611,8 @@ uint32_t decode_animation_tracks(Document& doc) {
     std::vector<tdct_track_info> infos(info.track_count);
     r = tdct_read_track_infos(bytes, size, infos.data(), info.track_count);
     if (r != TDCT_OK) throw ConvertError(kExitBadInput, where + ": track stream: " + tdct_result_string(r));
+    const std::map<int, ListedRole> roles = sampler_roles(animation);
+    std::set<int> listed;
     for (uint32_t i = 0; i < info.track_count; ++i) {
       const json& index = ext["accessors"][i];
       if (!index.is_number_integer() || index.get<long long>() < 0 || size_t(index.get<long long>()) >= accessor_count)
@@ -586,6 +620,22 @@ uint32_t decode_animation_tracks(Document& doc) {
       const int accessor = index.get<int>();
       const json& acc = doc.json["accessors"][size_t(accessor)];
       const tdct_track_info& t = infos[i];
+      const std::string which = where + ": accessor " + std::to_string(accessor) + " (track " + std::to_string(i) + ")";
+      // The spec's rules for listed accessors: each once, a sampler input or output of this animation only, no
+      // data of its own, and a track of its role's kind and groups.
+      if (!listed.insert(accessor).second) throw ConvertError(kExitBadInput, which + " is listed twice");
+      const auto role = roles.find(accessor);
+      if (role == roles.end() || (role->second.inputs > 0) == (role->second.outputs > 0) ||
+          role->second.inputs + role->second.outputs != uses[size_t(accessor)])
+        throw ConvertError(kExitBadInput, which + " is not a sampler input or output of this animation alone");
+      if (acc.contains("bufferView") || acc.contains("sparse"))
+        throw ConvertError(kExitBadInput, which + " has data of its own");
+      const ListedRole& rl = role->second;
+      const bool rotation = rl.paths.size() == 1 && *rl.paths.begin() == "rotation";
+      const uint32_t kind = rl.inputs ? TDCT_TRACK_TIMES : rotation ? TDCT_TRACK_QUATERNIONS : TDCT_TRACK_VALUES;
+      const uint32_t groups = rl.outputs && rl.interpolations.count("CUBICSPLINE") ? 3 : 1;
+      if (t.kind != kind || t.groups != groups || (rl.outputs && rl.interpolations.size() != 1))
+        throw ConvertError(kExitBadInput, which + ": the track's kind or groups do not match the accessor's role");
       const uint64_t expected = uint64_t(acc.value("count", 0u)) * component_count(acc.value("type", std::string("SCALAR")));
       if (t.value_count != expected)
         throw ConvertError(kExitBadInput, where + ": track " + std::to_string(i) + " has " +

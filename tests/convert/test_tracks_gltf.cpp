@@ -232,15 +232,16 @@ TEST(Tracks, DamagedStreamsAreRejectedWithoutOutput) {
   const Document good = load(out.string());
   const json& ext = good.json["animations"][0]["extensions"][kExtensionName];
   const size_t view = ext["bufferView"].get<size_t>();
-  auto expect_rejected = [&](Document doc, const char* what) {
+  auto expect_rejected = [&](Document doc, const char* what, bool names_the_animation = true) {
     const fs::path bad = dir / "bad.glb", plain = dir / "plain.glb";
+    fs::remove(plain);
     save(doc, bad.string());
     try {
       decompress_file(bad.string(), plain.string(), {});
       ADD_FAILURE() << what << ": accepted";
     } catch (const ConvertError& e) {
       EXPECT_EQ(e.code, kExitBadInput) << what;
-      EXPECT_NE(std::string(e.what()).find("animations[0]"), std::string::npos) << e.what();
+      if (names_the_animation) EXPECT_NE(std::string(e.what()).find("animations[0]"), std::string::npos) << e.what();
     }
     EXPECT_FALSE(fs::exists(plain)) << what;
   };
@@ -260,6 +261,24 @@ TEST(Tracks, DamagedStreamsAreRejectedWithoutOutput) {
     const size_t first = ext["accessors"][0].get<size_t>();
     doc.json["accessors"][first]["count"] = doc.json["accessors"][first]["count"].get<int>() + 1;
     expect_rejected(doc, "accessor count");
+  }
+  {  // Listed twice (the stream's track count unchanged: a time accessor replaces an output).
+    Document doc = good;
+    json& list = doc.json["animations"][0]["extensions"][kExtensionName]["accessors"];
+    list[1] = list[0];
+    expect_rejected(doc, "listed twice");
+  }
+  {  // A times track and an output swapped.
+    Document doc = good;
+    json& list = doc.json["animations"][0]["extensions"][kExtensionName]["accessors"];
+    std::swap(list[0], list[2]);
+    expect_rejected(doc, "swapped tracks");
+  }
+  {  // A listed accessor that still has data (rejected when loading or when decoding, whichever sees it first).
+    Document doc = good;
+    const size_t first = ext["accessors"][0].get<size_t>();
+    doc.json["accessors"][first]["bufferView"] = 0;
+    expect_rejected(doc, "accessor with a bufferView", false);
   }
   {  // Index out of range.
     Document doc = good;
