@@ -187,7 +187,7 @@ void print_summary(const CompressReport& r) {
                 (unsigned long long)t.stream_bytes, t.max_rotation_degrees, t.max_translation_error,
                 t.max_translation_error / t.scene_size, t.scene_size, t.max_scale_error, t.max_weight_error);
     if (t.vertex_checked)
-      std::printf("; animated vertices rmse %.4f %% max %.4f %% of bbox diagonal (caps x %.3g)", t.vertex_rmse_percent,
+      std::printf("; animated vertices rmse %.4f %% max %.4f %% of bbox diagonal (per-track displacement %.3g x target)", t.vertex_rmse_percent,
                   t.vertex_max_percent, t.alpha);
     std::printf("\n");
     if (t.skipped_accessors) std::printf("animation tracks: %u sampler accessors left as they are (shared or not a TRS/weights track)\n", t.skipped_accessors);

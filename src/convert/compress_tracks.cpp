@@ -31,6 +31,8 @@ struct Track {
   uint32_t keys = 0, components = 1;
   bool keep_min_max = false;  // outputs keep min/max only if they had them; inputs always have them
   double parent_scale = 1;    // translations: the largest world scale of a target node's parent at rest
+  std::set<int> nodes;        // outputs: the nodes the channels target
+  double reach = 0;           // vertex displacement (world units) per unit of this track's error; 0 = unknown
   std::vector<float> values;  // as coded: rotations sign-continuous
   std::vector<float> original;
   uint64_t input_bytes = 0;
@@ -104,14 +106,17 @@ std::vector<AnimationTracks> find_tracks(const Document& doc, uint32_t& skipped)
     // The path each sampler drives (a sampler driving two different paths, or a path we do not know, is left).
     std::vector<std::set<std::string>> paths(samplers.size());
     std::vector<double> largest_parent_scale(samplers.size(), 1.0);
+    std::vector<std::set<int>> target_nodes(samplers.size());
     for (const json& channel : array_member(animations[a], "channels")) {
       const int s = channel.value("sampler", -1);
       if (s < 0 || size_t(s) >= samplers.size()) continue;
       const json& target = object_member(channel, "target");
       paths[size_t(s)].insert(target.value("path", std::string("?")));
       const int node = target.value("node", -1);
-      if (node >= 0 && size_t(node) < parent_scale.size())
+      if (node >= 0 && size_t(node) < parent_scale.size()) {
         largest_parent_scale[size_t(s)] = std::max(largest_parent_scale[size_t(s)], parent_scale[size_t(node)]);
+        target_nodes[size_t(s)].insert(node);
+      }
     }
     struct Role {
       int as_input = 0, as_output = 0;
@@ -119,6 +124,7 @@ std::vector<AnimationTracks> find_tracks(const Document& doc, uint32_t& skipped)
       bool cubic = false, conflict = false;
       uint32_t keys = 0;
       double parent_scale = 1;
+      std::set<int> nodes;
     };
     std::map<int, Role> roles;
     for (size_t s = 0; s < samplers.size(); ++s) {
@@ -135,6 +141,7 @@ std::vector<AnimationTracks> find_tracks(const Document& doc, uint32_t& skipped)
       if (p == Path::Times || (ro.as_output && (ro.path != p || ro.cubic != cubic || ro.keys != keys))) ro.conflict = true;
       ro.as_output++;
       ro.parent_scale = std::max(ro.parent_scale, largest_parent_scale[s]);
+      ro.nodes.insert(target_nodes[s].begin(), target_nodes[s].end());
       ro.path = p;
       ro.cubic = cubic;
       ro.keys = keys;
@@ -171,6 +178,7 @@ std::vector<AnimationTracks> find_tracks(const Document& doc, uint32_t& skipped)
         }
         t.keep_min_max = acc.contains("min") && acc.contains("max");
         t.parent_scale = role.parent_scale;
+        t.nodes = role.nodes;
       }
       if (!ok) {
         ++skipped;
@@ -389,7 +397,8 @@ struct VertexCheck {
   }
 };
 
-double cap_of(const Track& t, const TrackOptions& o, double scene_size) {
+// The user's cap for a track, in the track's unit (degrees for rotations).
+double user_cap(const Track& t, const TrackOptions& o, double scene_size) {
   switch (t.path) {
     case Path::Rotation: return o.rotation_degrees;
     case Path::Translation: return o.translation_relative * scene_size / t.parent_scale;
@@ -399,19 +408,33 @@ double cap_of(const Track& t, const TrackOptions& o, double scene_size) {
   }
 }
 
+// The cap a track gets when the vertices may move by `displacement` (world units) from its error: error where it
+// shows. A hip rotation moves the whole body, a finger's a few vertices a short way; equal angles would waste
+// bits on the finger. Never above the user's cap (which also guards what the file's vertices cannot show, such as
+// objects an engine attaches to a bone).
+double cap_of(const Track& t, const TrackOptions& o, double scene_size, double displacement) {
+  const double cap = user_cap(t, o, scene_size);
+  if (!(displacement > 0) || !(t.reach > 0)) return cap;
+  double sensitive = displacement / t.reach;
+  if (t.path == Path::Rotation) sensitive *= 180.0 / M_PI;
+  return std::min(cap, sensitive);
+}
+
 struct Fitted {
   std::vector<std::vector<std::vector<float>>> decoded;  // [animation][track]
   std::vector<std::vector<float>> steps;
 };
 
-Fitted fit_all(const std::vector<AnimationTracks>& all, const TrackOptions& o, double scene_size, double alpha) {
+// Fits every track for the vertex displacement `displacement` (0: the user's caps alone).
+Fitted fit_all(const std::vector<AnimationTracks>& all, const TrackOptions& o, double scene_size, double displacement) {
   Fitted f;
   for (const AnimationTracks& at : all) {
     f.decoded.emplace_back();
     f.steps.emplace_back();
     for (const Track& t : at.tracks) {
       float step = 0;
-      f.decoded.back().push_back(fit_step(t, alpha * cap_of(t, o, scene_size), alpha * o.rotation_degrees, &step));
+      const double cap = cap_of(t, o, scene_size, displacement);
+      f.decoded.back().push_back(fit_step(t, cap, t.path == Path::Rotation ? cap : o.rotation_degrees, &step));
       f.steps.back().push_back(step);
     }
   }
@@ -470,38 +493,55 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options
   }
   report.scene_size = scene_size;
 
-  // alpha = 1 when the caps already meet the vertex target; else the largest alpha (bisected in log2) that does.
+  // Error where it shows: each track's reach (vertex displacement per unit of its error) at the rest pose.
+  if (check) {
+    const scene::SceneEvaluator e(doc);
+    const scene::SceneEvaluator::Reach r = e.reach(scene::Pose{});
+    for (AnimationTracks& at : all)
+      for (Track& t : at.tracks)
+        for (int n : t.nodes) {
+          if (n < 0 || size_t(n) >= r.lever.size()) continue;
+          const double lever = r.lever[size_t(n)];
+          const double reach = t.path == Path::Weights       ? r.morph_reach[size_t(n)]
+                               : t.path == Path::Translation ? (lever > 0 ? t.parent_scale : 0.0)
+                                                             : lever;  // rotation (per radian), scale
+          t.reach = std::max(t.reach, reach);
+        }
+  }
+  // The displacement each track may cause is alpha * target * scene size; alpha is the largest (bisected in log2
+  // over [2^-12, 2^8]) whose animated vertices meet the target. Without a target, the user's caps alone apply.
   const bool vertex_target = check && !check->cases.empty() && options.target_vertex_rmse_percent > 0;
-  double alpha = 1;
-  Fitted fitted = fit_all(all, options, scene_size, alpha);
+  const double unit = options.target_vertex_rmse_percent / 100.0 * scene_size;
+  double alpha = 0;
+  Fitted fitted = fit_all(all, options, scene_size, 0.0);
   if (vertex_target) {
     double rmse = 0, max = 0;
-    check->measure(with_decoded(doc, all, fitted), &rmse, &max);
-    if (rmse > options.target_vertex_rmse_percent) {
-      double lo = -12, hi = 0;  // log2 alpha: lo passes (assumed, checked below), hi fails
-      Fitted best;
-      bool found = false;
+    auto try_alpha = [&](double log2_alpha, Fitted& out) {
+      out = fit_all(all, options, scene_size, std::exp2(log2_alpha) * unit);
+      check->measure(with_decoded(doc, all, out), &rmse, &max);
+      return rmse <= options.target_vertex_rmse_percent;
+    };
+    double lo = -12, hi = 8;
+    Fitted f;
+    if (try_alpha(hi, f)) {  // the user's caps bind everywhere
+      lo = hi;
+      fitted = std::move(f);
+    } else if (!try_alpha(lo, f)) {
+      fitted = std::move(f);
+      warnings.push_back("animation tracks: the vertex target is not met even with 2^-12 of its displacement per track");
+    } else {
+      fitted = std::move(f);
       for (int i = 0; i < 7; ++i) {
-        const double mid = i == 0 ? lo : 0.5 * (lo + hi);
-        Fitted f = fit_all(all, options, scene_size, std::exp2(mid));
-        check->measure(with_decoded(doc, all, f), &rmse, &max);
-        if (rmse <= options.target_vertex_rmse_percent) {
+        const double mid = 0.5 * (lo + hi);
+        if (try_alpha(mid, f)) {
           lo = mid;
-          best = std::move(f);
-          found = true;
+          fitted = std::move(f);
         } else {
           hi = mid;
-          if (i == 0) break;  // even 2^-12 of the caps misses: keep it and say so
         }
       }
-      alpha = std::exp2(lo);
-      if (found) {
-        fitted = std::move(best);
-      } else {
-        fitted = fit_all(all, options, scene_size, alpha);
-        warnings.push_back("animation tracks: the vertex target is not met even with caps scaled by 2^-12");
-      }
     }
+    alpha = std::exp2(lo);
   }
   report.alpha = alpha;
   if (check) {

@@ -11,8 +11,10 @@
 namespace tdct::gltf {
 
 // Error caps per path, and the error of the animated vertices they must also respect. Each track gets the
-// largest quantisation step that keeps its own error within alpha times its cap; alpha <= 1 is then lowered
-// until the skinned/morphed vertex positions stay within target_vertex_rmse_percent.
+// largest quantisation step that keeps its own error within its cap: the smaller of the user's cap below and the
+// error that moves the vertices it drives by alpha * target * scene size (a hip rotation moves the whole body, a
+// finger's only a few vertices a short way). alpha is the largest whose skinned/morphed vertex positions stay
+// within target_vertex_rmse_percent.
 struct TrackOptions {
   bool enabled = true;
   double rotation_degrees = 0.1;       // largest angle between a key's rotation and the original
@@ -29,7 +31,7 @@ struct TrackReport {
   uint32_t skipped_accessors = 0;  // shared with something else, or of a form the codec does not take
   uint64_t accessor_bytes = 0;     // bytes the coded accessors held in the input
   uint64_t stream_bytes = 0;
-  double alpha = 1;       // the factor the caps were scaled by to meet the vertex target
+  double alpha = 0;       // each track's error may move vertices by alpha * target * scene size (0: caps only)
   double scene_size = 0;  // the diagonal translation errors are relative to
   double max_rotation_degrees = 0, max_translation_error = 0, max_scale_error = 0, max_weight_error = 0;
   double vertex_rmse_percent = 0, vertex_max_percent = 0;  // overall rmse, worst max (as compare reports them)

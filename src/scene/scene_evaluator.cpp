@@ -398,6 +398,51 @@ bool SceneEvaluator::has_normals(const PrimitiveInstance& p) const {
 
 std::vector<Matrix4> SceneEvaluator::world_matrices(const Pose& pose) const { return pose_state(pose).world; }
 
+SceneEvaluator::Reach SceneEvaluator::reach(const Pose& pose) const {
+  const PoseState state = pose_state(pose);
+  Reach r{std::vector<double>(nodes_.size(), 0.0), std::vector<double>(nodes_.size(), 0.0)};
+  std::vector<std::vector<int>> chains(nodes_.size());
+  for (size_t n = 0; n < nodes_.size(); ++n) chains[n] = node_and_ancestors(int(n));
+  auto reach_from = [&](const std::vector<int>& chain, const double* x) {
+    for (int n : chain) {
+      const Matrix4& m = state.world[size_t(n)];
+      const double d = std::sqrt((x[0] - m[12]) * (x[0] - m[12]) + (x[1] - m[13]) * (x[1] - m[13]) +
+                                 (x[2] - m[14]) * (x[2] - m[14]));
+      r.lever[size_t(n)] = std::max(r.lever[size_t(n)], d);
+    }
+  };
+  for (const PrimitiveInstance& p : instances_) {
+    const Primitive& prim = meshes_[size_t(p.mesh)][size_t(p.primitive)];
+    const std::vector<double> x = trajectories(p, {pose});
+    const size_t V = prim.positions.size() / 3;
+    const int skin = nodes_[size_t(p.node)].skin;
+    for (size_t v = 0; v < V; ++v) {
+      if (skin < 0 || prim.joints.empty()) {
+        reach_from(chains[size_t(p.node)], &x[v * 3]);
+        continue;
+      }
+      const Skin& s = skins_[size_t(skin)];
+      for (size_t set = 0; set < prim.joints.size(); ++set)
+        for (size_t k = 0; k < 4; ++k) {
+          const size_t joint = size_t(prim.joints[set][v * 4 + k]);
+          if (prim.skin_weights[set][v * 4 + k] == 0 || joint >= s.joints.size()) continue;
+          reach_from(chains[size_t(s.joints[joint])], &x[v * 3]);
+        }
+    }
+    // Morph targets: the longest displacement, scaled by the largest axis scale of the node's world matrix.
+    const Matrix4& m = state.world[size_t(p.node)];
+    double scale = 0;
+    for (int col = 0; col < 3; ++col)
+      scale = std::max(scale, std::sqrt(m[size_t(col * 4)] * m[size_t(col * 4)] + m[size_t(col * 4 + 1)] * m[size_t(col * 4 + 1)] +
+                                        m[size_t(col * 4 + 2)] * m[size_t(col * 4 + 2)]));
+    for (const std::vector<float>& t : prim.targets)
+      for (size_t i = 0; i + 3 <= t.size(); i += 3)
+        r.morph_reach[size_t(p.node)] =
+            std::max(r.morph_reach[size_t(p.node)], scale * std::sqrt(double(t[i]) * t[i] + double(t[i + 1]) * t[i + 1] + double(t[i + 2]) * t[i + 2]));
+  }
+  return r;
+}
+
 std::vector<double> SceneEvaluator::normal_trajectories(const PrimitiveInstance& p, const std::vector<Pose>& poses) const {
   const Primitive& prim = meshes_[size_t(p.mesh)][size_t(p.primitive)];
   if (prim.normals.empty()) return {};

@@ -59,6 +59,15 @@ class SceneEvaluator {
   // Every node's world matrix at `pose` (index = node).
   std::vector<Matrix4> world_matrices(const Pose& pose) const;
 
+  // How far each node's channels reach, at a pose: lever[n] is the largest distance from node n's world origin
+  // to a vertex n moves (skinned through a joint in n's subtree, or a mesh on n or below it), i.e. the vertex
+  // displacement per radian of rotation of n; morph_reach[n] is, for a node drawing a mesh with morph targets,
+  // the largest world-space length of a target displacement (the displacement per unit of weight).
+  struct Reach {
+    std::vector<double> lever, morph_reach;
+  };
+  Reach reach(const Pose& pose) const;
+
  private:
   enum class Path { Translation, Rotation, Scale, Weights };
   enum class Interpolation { Linear, Step, CubicSpline };

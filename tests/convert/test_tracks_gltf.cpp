@@ -58,7 +58,7 @@ void check_skinned_asset(const std::string& relative) {
   const TrackReport& t = report.tracks;
   ASSERT_GT(t.animations, 0u);
   EXPECT_LT(t.stream_bytes, t.accessor_bytes / 2) << "tracks must shrink";
-  EXPECT_LE(t.max_rotation_degrees, options.tracks.rotation_degrees * t.alpha * 1.0001);
+  EXPECT_LE(t.max_rotation_degrees, options.tracks.rotation_degrees * 1.0001);
   ASSERT_TRUE(t.vertex_checked);
   EXPECT_LE(t.vertex_rmse_percent, options.tracks.target_vertex_rmse_percent);
 
