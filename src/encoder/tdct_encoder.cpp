@@ -284,8 +284,9 @@ struct Measured {
 };
 
 // Decodes the stream with the runtime decoder, as a loader would, and measures the position error.
+// Decodes (the first max_layers layers of, 0 = all) the stream and measures the positions against the input.
 Measured decode_and_measure(const std::vector<uint8_t>& stream, const std::vector<const float*>& base_values,
-                            const MeshSequence& seq) {
+                            const MeshSequence& seq, uint32_t max_layers = 0) {
   const size_t width = size_t(seq.vertex_count) * 3;
   const uint32_t channels = uint32_t(base_values.size());
   Measured m;
@@ -300,8 +301,10 @@ Measured decode_and_measure(const std::vector<uint8_t>& stream, const std::vecto
     buffers[ch].output = m.decoded[ch].data();
     buffers[ch].output_size = m.decoded[ch].size() * sizeof(float);
   }
+  tdct_decode_options options = {};
+  options.max_layers = max_layers;
   if (status == TDCT_OK)
-    status = tdct_decode(stream.data(), stream.size(), nullptr, buffers.data(), channels, scratch.data(), scratch.size());
+    status = tdct_decode(stream.data(), stream.size(), &options, buffers.data(), channels, scratch.data(), scratch.size());
   if (status != TDCT_OK)
     throw std::logic_error(std::string("internal error: the encoder's stream does not decode: ") +
                            tdct_result_string(status));
@@ -702,6 +705,26 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
       }
     }
   } else {
+    stream = coder.build(chosen_step);
+    measured = decode_and_measure(stream, setup.channel_values, seq);
+  }
+
+  // Progressive prefixes must never look worse than shorter ones. The total squared error can only fall from one
+  // layer to the next, but the rmse (a mean over frames of per-frame rmse) can rise a little when a band moves
+  // error between frames: then that layer is merged into the previous one (one boundary fewer) and the stream
+  // rebuilt, until every layer boundary lowers the rmse.
+  for (uint32_t guard = 0; guard < format::kMaxLayers && chosen.h.layer_count > 1; ++guard) {
+    uint32_t rising = 0;
+    double previous = 0;
+    for (uint32_t j = 0; j < chosen.h.layer_count && !rising; ++j) {
+      const double r = j + 1 == chosen.h.layer_count ? measured.rmse
+                                                     : decode_and_measure(stream, setup.channel_values, seq, j + 1).rmse;
+      if (j > 0 && r > previous) rising = j;
+      previous = r;
+    }
+    if (!rising) break;
+    for (uint32_t k = rising; k + 1 < chosen.h.layer_count; ++k) chosen.h.layers[k] = chosen.h.layers[k + 1];
+    --chosen.h.layer_count;
     stream = coder.build(chosen_step);
     measured = decode_and_measure(stream, setup.channel_values, seq);
   }
