@@ -140,6 +140,29 @@ TEST(Codec, BlocksAndLayersDecodeConsistently) {
   }
 }
 
+// Progressive transmission: every layer boundary lowers the rmse (the mean over frames of the per-frame rmse,
+// METRICS.md), for every generated kind, with the default preset and the paper preset.
+TEST(Codec, RmseFallsAtEveryLayerBoundary) {
+  for (Kind kind : tdct::testgen::all_kinds()) {
+    auto seq = make(kind, 600, 90);
+    for (EncoderParams p : {tdct::default_preset(), tdct::paper_preset()}) {
+      auto r = encode(seq, p);
+      tdct_stream_info info;
+      ASSERT_EQ(tdct_read_info(r.stream.data(), r.stream.size(), &info), TDCT_OK);
+      double previous = INFINITY;
+      for (uint32_t layers = 1; layers <= info.layer_count; ++layers) {
+        std::vector<float> out;
+        ASSERT_EQ(tdct_test::decode_positions(r.stream, r.stream.size(), seq.frame(0), seq.vertex_count,
+                                              seq.frame_count, out, layers),
+                  TDCT_OK);
+        const double rmse = tdct_test::mean_rmse(seq, out);
+        EXPECT_LE(rmse, previous) << tdct::testgen::kind_name(kind) << ", " << layers << " layers";
+        previous = rmse;
+      }
+    }
+  }
+}
+
 TEST(Codec, FrameRangesDeltasAndStridesMatchTheFullDecode) {
   auto seq = make(Kind::ArticulatedLimbs, 300, 20);
   auto r = encode(seq, fixed_step(1e-4));
