@@ -47,6 +47,8 @@ compress options:
   --position-bits N        Draco base-mesh position quantisation (default 12)
   --normal-bits N          Draco normal quantisation (default 10)
   --texcoord-bits N        Draco texture-coordinate quantisation (default 12)
+  --weights-bits N         skin weights in a Draco base: 16 (unorm16, default), 8 (unorm8) or 0 (float, exact);
+                           each vertex's weights are rounded to sum exactly to one
   --normal-step X          quantiser step of normal/tangent residuals (unit vectors, default 0.0078)
   --no-draco               keep the base mesh uncompressed (vertex order unchanged)
   --draco-static           also Draco-code the primitives without morph targets (static or skinned meshes);
@@ -127,6 +129,11 @@ CompressOptions parse_compress_options(const std::vector<std::string>& args, siz
     else if (a == "--position-bits") o.draco.position_bits = int(count(args, i, a, 0, 30));
     else if (a == "--normal-bits") o.draco.normal_bits = int(count(args, i, a, 0, 30));
     else if (a == "--texcoord-bits") o.draco.texcoord_bits = int(count(args, i, a, 0, 30));
+    else if (a == "--weights-bits") {
+      o.draco.weights_bits = int(count(args, i, a, 0, 16));
+      if (o.draco.weights_bits != 0 && o.draco.weights_bits != 8 && o.draco.weights_bits != 16)
+        usage_error("--weights-bits must be 0 (float, exact), 8 or 16");
+    }
     else if (a == "--normal-step") {
       o.codec.normal_step = number(args, i, a);
       if (!(o.codec.normal_step > 0)) usage_error("--normal-step must be positive");

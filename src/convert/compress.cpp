@@ -84,7 +84,9 @@ void attach_draco_base(Document& doc, json& prim, const DracoOutput& draco) {
   for (const auto& a : prim["attributes"].items()) {
     json& acc = doc.json["accessors"][a.value().get<size_t>()];
     const bool joints = a.key().rfind("JOINTS_", 0) == 0;
-    make_dataless(acc, V, joints ? 5123 : 5126);
+    const bool weights = a.key().rfind("WEIGHTS_", 0) == 0;
+    make_dataless(acc, V, joints ? 5123 : weights ? draco.weights_component_type : 5126);
+    if (weights && draco.weights_component_type != 5126) acc["normalized"] = true;
     if (a.key() == "POSITION") set_min_max(acc, draco.decoded_positions.data(), V, 3);
   }
   const int index_type = V > 65535 ? 5125 : 5123;

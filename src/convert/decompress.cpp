@@ -67,11 +67,28 @@ void decode_draco_primitive(Document& doc, json& prim) {
     const size_t accessor = prim["attributes"][a.key()].get<size_t>();
     const int components = decoded.components_by_id[id];
     std::vector<float>& values = decoded.attributes_by_id[id];
+    json& acc = doc.json["accessors"][accessor];
+    const int weights_type = a.key().rfind("WEIGHTS_", 0) == 0 ? acc.value("componentType", 5126) : 5126;
     if (a.key().rfind("JOINTS_", 0) == 0) {
       std::vector<uint16_t> joints(values.begin(), values.end());
-      json& acc = doc.json["accessors"][accessor];
       make_dataless(acc, decoded.vertex_count, 5123);
       acc["bufferView"] = add_buffer_view(doc, joints.data(), joints.size() * 2);
+    } else if (weights_type == 5121 || weights_type == 5123) {
+      // unorm8 / unorm16 skin weights, coded as Draco integers: written back as the same normalized integers.
+      const double maximum = weights_type == 5121 ? 255.0 : 65535.0;
+      for (float v : values)
+        if (!(v >= 0 && v <= maximum && v == std::floor(v)))
+          throw ConvertError(kExitBadInput, "KHR_draco_mesh_compression: a skin weight is not a " +
+                                                std::string(weights_type == 5121 ? "unorm8" : "unorm16") + " integer");
+      make_dataless(acc, decoded.vertex_count, weights_type);
+      acc["normalized"] = true;
+      if (weights_type == 5121) {
+        std::vector<uint8_t> w(values.begin(), values.end());
+        acc["bufferView"] = add_buffer_view(doc, w.data(), w.size());
+      } else {
+        std::vector<uint16_t> w(values.begin(), values.end());
+        acc["bufferView"] = add_buffer_view(doc, w.data(), w.size() * 2);
+      }
     } else {
       fill_accessor(doc, accessor, values.data(), decoded.vertex_count, components, a.key() == "POSITION");
     }

@@ -1,5 +1,7 @@
 #include "gltf/draco_codec.h"
 
+#include <algorithm>
+#include <cmath>
 #include <memory>
 
 #include <draco/compression/config/compression_shared.h>
@@ -24,7 +26,7 @@ draco::GeometryAttribute::Type draco_type(const std::string& gltf_name) {
 }
 
 int quantization_bits(const std::string& gltf_name, const DracoSettings& settings) {
-  // Skin weights must still sum to one after decoding (glTF requires normalised weights): keep them exact.
+  // Skin weights are integers already (see skin_weight_integers) or, with weights_bits 0, exact floats.
   if (starts_with(gltf_name, "WEIGHTS_")) return 0;
   switch (draco_type(gltf_name)) {
     case draco::GeometryAttribute::POSITION: return settings.position_bits;
@@ -34,8 +36,53 @@ int quantization_bits(const std::string& gltf_name, const DracoSettings& setting
   }
 }
 
-// Joint indices must stay exact integers; everything else is float (quantized by Draco).
-bool is_integer_attribute(const std::string& gltf_name) { return starts_with(gltf_name, "JOINTS_"); }
+// Joint indices must stay exact integers; everything else is float (quantized by Draco), except skin weights
+// when weights_bits is set.
+bool is_integer_attribute(const std::string& gltf_name, const DracoSettings& settings) {
+  return starts_with(gltf_name, "JOINTS_") || (starts_with(gltf_name, "WEIGHTS_") && settings.weights_bits > 0);
+}
+
+// A vertex's weights as integers of `maximum` that sum exactly to it (largest remainder: the rounding errors,
+// at most one unit each, go to the weights that lost the most), so the normalized values still sum to one.
+std::vector<float> skin_weight_integers(const std::vector<float>& weights, int components, uint32_t maximum) {
+  std::vector<float> out(weights.size());
+  const size_t n = size_t(components);
+  for (size_t v = 0; v * n < weights.size(); ++v) {
+    const float* w = &weights[v * n];
+    double sum = 0;
+    for (size_t c = 0; c < n; ++c) sum += std::max(0.0f, w[c]);
+    if (!(sum > 0)) continue;  // all zero (an unused vertex): stays zero
+    uint32_t q[4] = {0, 0, 0, 0}, total = 0;
+    double remainder[4] = {0, 0, 0, 0};
+    for (size_t c = 0; c < n; ++c) {
+      const double exact = double(std::max(0.0f, w[c])) / sum * maximum;
+      q[c] = uint32_t(std::floor(exact));
+      remainder[c] = exact - q[c];
+      total += q[c];
+    }
+    while (total < maximum) {  // at most n - 1 rounds; ties to the lower component index (deterministic)
+      size_t best = 0;
+      for (size_t c = 1; c < n; ++c)
+        if (remainder[c] > remainder[best]) best = c;
+      ++q[best];
+      remainder[best] = -1;
+      ++total;
+    }
+    // A weight that was not zero stays at least one unit (taken from the largest): a joint must not end up used
+    // with weight zero (the validator's ACCESSOR_JOINTS_USED_ZERO_WEIGHT) because of rounding.
+    for (size_t c = 0; c < n; ++c) {
+      if (q[c] != 0 || !(w[c] > 0)) continue;
+      size_t largest = 0;
+      for (size_t k = 1; k < n; ++k)
+        if (q[k] > q[largest]) largest = k;
+      if (q[largest] <= 1) break;
+      --q[largest];
+      q[c] = 1;
+    }
+    for (size_t c = 0; c < n; ++c) out[v * n + c] = float(q[c]);
+  }
+  return out;
+}
 
 template <typename T>
 void set_values(draco::PointAttribute& attribute, const DracoInput::Attribute& source, uint32_t vertex_count) {
@@ -65,21 +112,32 @@ void check_input(const DracoInput& input) {
 }
 
 // One Draco point per input vertex, identity mapping, no deduplication (see the header).
-std::unique_ptr<draco::Mesh> build_mesh(const DracoInput& input, std::map<std::string, int>& attribute_index) {
+std::unique_ptr<draco::Mesh> build_mesh(const DracoInput& input, const DracoSettings& settings,
+                                        std::map<std::string, int>& attribute_index) {
   auto mesh = std::make_unique<draco::Mesh>();
   mesh->set_num_points(input.vertex_count);
   for (size_t i = 0; i < input.indices.size(); i += 3)
     mesh->AddFace({draco::PointIndex(input.indices[i]), draco::PointIndex(input.indices[i + 1]),
                    draco::PointIndex(input.indices[i + 2])});
-  for (const auto& source : input.attributes) {
-    const bool integer = is_integer_attribute(source.gltf_name);
-    const draco::DataType data_type = integer ? draco::DT_UINT16 : draco::DT_FLOAT32;
+  for (const auto& original : input.attributes) {
+    const bool weights = starts_with(original.gltf_name, "WEIGHTS_") && settings.weights_bits > 0;
+    DracoInput::Attribute quantized;
+    if (weights) {
+      quantized = original;
+      quantized.values = skin_weight_integers(original.values, original.components,
+                                              settings.weights_bits == 8 ? 255u : 65535u);
+    }
+    const DracoInput::Attribute& source = weights ? quantized : original;
+    const bool integer = is_integer_attribute(source.gltf_name, settings);
+    const draco::DataType data_type =
+        integer ? (weights && settings.weights_bits == 8 ? draco::DT_UINT8 : draco::DT_UINT16) : draco::DT_FLOAT32;
     draco::GeometryAttribute geometry;
     geometry.Init(draco_type(source.gltf_name), nullptr, uint8_t(source.components), data_type, false,
                   int64_t(draco::DataTypeLength(data_type)) * source.components, 0);
     const int id = mesh->AddAttribute(geometry, /*identity_mapping=*/true, input.vertex_count);
     if (id < 0) throw Error("encode_draco: Draco rejected attribute " + source.gltf_name);
-    if (integer) set_values<uint16_t>(*mesh->attribute(id), source, input.vertex_count);
+    if (integer && data_type == draco::DT_UINT8) set_values<uint8_t>(*mesh->attribute(id), source, input.vertex_count);
+    else if (integer) set_values<uint16_t>(*mesh->attribute(id), source, input.vertex_count);
     else set_values<float>(*mesh->attribute(id), source, input.vertex_count);
     attribute_index[source.gltf_name] = id;
   }
@@ -120,14 +178,16 @@ std::vector<uint32_t> triangle_list(const draco::Mesh& mesh) {
 DracoOutput encode_draco(const DracoInput& input, const DracoSettings& settings) {
   check_input(input);
   std::map<std::string, int> attribute_index;
-  const std::unique_ptr<draco::Mesh> mesh = build_mesh(input, attribute_index);
+  if (settings.weights_bits != 0 && settings.weights_bits != 8 && settings.weights_bits != 16)
+    throw Error("encode_draco: weights_bits must be 0, 8 or 16");
+  const std::unique_ptr<draco::Mesh> mesh = build_mesh(input, settings, attribute_index);
 
   draco::EncoderOptions options = draco::EncoderOptions::CreateDefaultOptions();
   options.SetSpeed(settings.encode_speed, settings.decode_speed);
   options.SetGlobalInt("edgebreaker_method", draco::MESH_EDGEBREAKER_VALENCE_ENCODING);
   for (const auto& [name, id] : attribute_index) {
     const int bits = quantization_bits(name, settings);
-    if (bits > 0 && !is_integer_attribute(name)) options.SetAttributeInt(id, "quantization_bits", bits);
+    if (bits > 0 && !is_integer_attribute(name, settings)) options.SetAttributeInt(id, "quantization_bits", bits);
   }
   // The encoder is used directly (not draco::Encoder) to reach its attribute encoding data below.
   draco::MeshEdgebreakerEncoder encoder;
@@ -137,6 +197,7 @@ DracoOutput encode_draco(const DracoInput& input, const DracoSettings& settings)
   if (!status.ok()) throw Error("Draco encoding failed: " + status.error_msg_string());
 
   DracoOutput out;
+  out.weights_component_type = weights_component_type(settings.weights_bits);
   out.bytes.assign(buffer.data(), buffer.data() + buffer.size());
   for (const auto& [name, id] : attribute_index) out.attribute_ids[name] = int(mesh->attribute(id)->unique_id());
 
@@ -160,6 +221,8 @@ DracoOutput encode_draco(const DracoInput& input, const DracoSettings& settings)
   }
   return out;
 }
+
+int weights_component_type(int weights_bits) { return weights_bits == 8 ? 5121 : weights_bits == 16 ? 5123 : 5126; }
 
 DracoDecoded decode_draco(const uint8_t* data, size_t size) {
   const std::unique_ptr<draco::Mesh> mesh = decode_mesh(data, size);

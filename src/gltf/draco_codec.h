@@ -27,7 +27,11 @@ struct DracoSettings {
   int position_bits = 12;
   int normal_bits = 10;
   int texcoord_bits = 12;
-  int generic_bits = 12;  // COLOR_n, TANGENT, WEIGHTS_n, _CUSTOM and the rest
+  int generic_bits = 12;  // COLOR_n, TANGENT, _CUSTOM and the rest
+  // Skin weights become unsigned normalized integers of 8 or 16 bits (glTF's unorm8 / unorm16 WEIGHTS_n), rounded
+  // so that every vertex's weights sum exactly to the maximum (glTF requires normalised weights), and are coded
+  // losslessly as Draco integers; 0 keeps them float32 and exact (large: Draco stores unquantised floats raw).
+  int weights_bits = 16;
   int encode_speed = 5;   // Draco speed, 0 (smallest) .. 10 (fastest)
   int decode_speed = 5;
 };
@@ -39,7 +43,11 @@ struct DracoOutput {
   std::vector<uint32_t> decoded_to_input;  // per decoded point: the input vertex it came from
   std::vector<uint32_t> decoded_indices;   // the decoded triangle list
   std::vector<float> decoded_positions;    // decoded_vertex_count * 3, exactly what a decoder yields
+  int weights_component_type = 5126;       // glTF componentType of WEIGHTS_n: 5121 / 5123 (normalized) or 5126
 };
+
+// The glTF componentType of WEIGHTS_n for a weights_bits setting (5121 unorm8, 5123 unorm16, 5126 float).
+int weights_component_type(int weights_bits);
 
 // Encodes with Edgebreaker in valence mode (Touma-Gotsman-like, forced), then decodes the bytes to
 // fill the decoded_* fields.

@@ -301,7 +301,7 @@ TEST(Convert, SampleOutputsAreFrozenAndStillDecode) {
 
 namespace {
 
-TEST(Convert, DracoStaticCodesMeshesWithoutTargetsAndKeepsSkinWeightsExact) {
+TEST(Convert, DracoStaticCodesMeshesWithoutTargetsAndKeepsSkinWeightsNormalised) {
   auto files = asset_files();
   auto it = std::find_if(files.begin(), files.end(), [](const std::string& f) { return f.find("Fox.glb") != std::string::npos; });
   if (it == files.end()) GTEST_SKIP() << "Fox.glb not found";
@@ -320,15 +320,45 @@ TEST(Convert, DracoStaticCodesMeshesWithoutTargetsAndKeepsSkinWeightsExact) {
   auto base_d = read_accessor_floats(plain, pd["attributes"]["POSITION"].get<int>());
   const double diag = diagonal(base_o);
   EXPECT_LT(100.0 * max_trajectory_error({base_o}, {base_d}) / diag, 0.02);  // 12-bit positions
-  // Every decoded vertex's weights sum to one exactly as in the input (they are coded losslessly).
+  // unorm16 weights (the default): each decoded vertex's integers sum exactly to 65535, and each weight is within
+  // one unit of the input's; a weight that was not zero stays non-zero. The decoded vertices are a permutation
+  // (Draco order) of the input's: match each by its nearest input position.
+  const json& wa = plain.json["accessors"][pd["attributes"]["WEIGHTS_0"].get<size_t>()];
+  EXPECT_EQ(wa["componentType"], 5123);
+  EXPECT_TRUE(wa.value("normalized", false));
   auto weights = read_accessor_floats(plain, pd["attributes"]["WEIGHTS_0"].get<int>());
   auto weights_o = read_accessor_floats(original, po["attributes"]["WEIGHTS_0"].get<int>());
-  std::multiset<std::vector<float>> in, out;
-  for (size_t v = 0; v + 4 <= weights_o.size(); v += 4) in.insert({weights_o.begin() + long(v), weights_o.begin() + long(v) + 4});
-  for (size_t v = 0; v + 4 <= weights.size(); v += 4) {
-    std::vector<float> w(weights.begin() + long(v), weights.begin() + long(v) + 4);
-    EXPECT_TRUE(in.count(w)) << "vertex " << v / 4 << " has weights the input does not";
+  ASSERT_EQ(weights.size(), weights_o.size());
+  for (size_t v = 0; v * 4 < weights.size(); ++v) {
+    long sum = 0;
+    for (int c = 0; c < 4; ++c) sum += std::lround(weights[v * 4 + c] * 65535.0);
+    EXPECT_EQ(sum, 65535) << "vertex " << v;
+    size_t nearest = 0;
+    double best = INFINITY;
+    for (size_t u = 0; u * 3 < base_o.size(); ++u) {
+      double d = 0;
+      for (int c = 0; c < 3; ++c) d += std::pow(double(base_o[u * 3 + c]) - base_d[v * 3 + c], 2);
+      if (d < best) best = d, nearest = u;
+    }
+    double total = 0;
+    for (int c = 0; c < 4; ++c) total += weights_o[nearest * 4 + c];
+    for (int c = 0; c < 4; ++c) {
+      const double expected = weights_o[nearest * 4 + c] / total;
+      EXPECT_NEAR(weights[v * 4 + c], expected, 2.0 / 65535) << "vertex " << v;
+      if (weights_o[nearest * 4 + c] > 0) EXPECT_GT(weights[v * 4 + c], 0.0f) << "vertex " << v;
+    }
   }
+  // --weights-bits 0 keeps them exact floats.
+  options.draco.weights_bits = 0;
+  compress_file(*it, (dir / "exact.glb").string(), options);
+  decompress_file((dir / "exact.glb").string(), (dir / "exact_plain.glb").string(), {});
+  Document exact = load((dir / "exact_plain.glb").string());
+  const json& pe = exact.json["meshes"][0]["primitives"][0];
+  auto weights_e = read_accessor_floats(exact, pe["attributes"]["WEIGHTS_0"].get<int>());
+  std::multiset<std::vector<float>> in;
+  for (size_t v = 0; v + 4 <= weights_o.size(); v += 4) in.insert({weights_o.begin() + long(v), weights_o.begin() + long(v) + 4});
+  for (size_t v = 0; v + 4 <= weights_e.size(); v += 4)
+    EXPECT_TRUE(in.count({weights_e.begin() + long(v), weights_e.begin() + long(v) + 4})) << "vertex " << v / 4;
   fs::remove_all(dir);
 }
 
