@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -58,7 +59,7 @@ compress options:
                            level decodes alone; decompress --lod picks a level
   --lod-ratio R            triangles kept from one level to the next coarser (default 0.25)
   --no-tracks              leave animation samplers (key times and values) uncompressed
-  --track-rotation DEG     cap on a rotation key's error in degrees (default 0.1)
+  --track-rotation DEG     cap on a rotation key's error in degrees (default 0.1 x target / 0.05)
   --track-translation R    cap on a translation key's error, fraction of the scene's bbox diagonal (1e-4)
   --track-scale X          cap on a scale key's error (default 1e-4)
   --track-weights X        cap on a morph weight key's error (default 0.001)
@@ -98,6 +99,7 @@ uint32_t count(const std::vector<std::string>& args, size_t& i, const std::strin
 CompressOptions parse_compress_options(const std::vector<std::string>& args, size_t start, bool* quiet,
                                        bool* no_compress) {
   CompressOptions o;
+  std::set<std::string> caps_given;  // --track-* options the user gave
   o.codec = tdct::default_preset();
   // The preset first, so that explicit options refine it whatever their order.
   for (size_t i = start; i + 1 < args.size(); ++i)
@@ -156,6 +158,7 @@ CompressOptions parse_compress_options(const std::vector<std::string>& args, siz
        : a == "--track-translation" ? o.tracks.translation_relative
        : a == "--track-scale"       ? o.tracks.scale_absolute
                                     : o.tracks.weights_absolute) = x;
+      caps_given.insert(a);
     } else if (a == "--bake-skin") {
       o.bake_skin = true;
     } else if (a == "--quiet") {
@@ -163,6 +166,15 @@ CompressOptions parse_compress_options(const std::vector<std::string>& args, siz
     }
     else if (a == "--no-compress" && no_compress) *no_compress = true;
     else usage_error("unknown option " + a);
+  }
+  // The track caps' defaults are for the default target: the ones not given follow --target-error.
+  if (o.codec.step_mode == tdct::StepMode::TargetRmse) {
+    const double scale = o.codec.target_rmse_percent / tdct::default_preset().target_rmse_percent;
+    const tdct::gltf::TrackOptions defaults;
+    if (!caps_given.count("--track-rotation")) o.tracks.rotation_degrees = defaults.rotation_degrees * scale;
+    if (!caps_given.count("--track-translation")) o.tracks.translation_relative = defaults.translation_relative * scale;
+    if (!caps_given.count("--track-scale")) o.tracks.scale_absolute = defaults.scale_absolute * scale;
+    if (!caps_given.count("--track-weights")) o.tracks.weights_absolute = defaults.weights_absolute * scale;
   }
   o.progress = !*quiet;
   return o;

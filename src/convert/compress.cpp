@@ -464,6 +464,13 @@ CompressReport compress_file(const std::string& input, const std::string& output
     for (std::string& w : bake_skins(doc).warnings) report.warnings.push_back(std::move(w));
   // Tracks first: their vertex-error check evaluates the animation on the input's own meshes.
   report.tracks = compress_animation_tracks(doc, options.tracks, report.warnings);
+  // The morph weights' error (at most morph_share of the target, see TrackOptions) and the motion stream's add up:
+  // the motion stream gets what is left, target * sqrt(1 - share^2), assuming the two are uncorrelated.
+  CompressOptions coding = options;
+  if (report.tracks.morph_vertex_rmse_percent > 0 && coding.codec.step_mode == StepMode::TargetRmse) {
+    const double share = std::min(0.9, options.tracks.morph_share);
+    coding.codec.target_rmse_percent *= std::sqrt(1.0 - share * share);
+  }
   const std::vector<int> uses = accessor_use_counts(doc);
   const bool tty = options.progress && isatty(2);
   // Never create members the input lacks (a null "meshes" would make the output invalid).
@@ -480,7 +487,7 @@ CompressReport compress_file(const std::string& input, const std::string& output
       ++done;
       if (reason == "no morph targets" && options.draco_static && options.use_draco && base_rewritable &&
           why_base_not_compressible(prim).empty()) {
-        report.primitives.push_back(compress_static_primitive(doc, int(m), int(p), options));
+        report.primitives.push_back(compress_static_primitive(doc, int(m), int(p), coding));
         continue;
       }
       if (!reason.empty()) {
@@ -500,7 +507,7 @@ CompressReport compress_file(const std::string& input, const std::string& output
         report.warnings.push_back("meshes[" + std::to_string(m) + "].primitives[" + std::to_string(p) +
                                   "]: base attributes are shared with another primitive; base kept as it is (no Draco, no levels of detail)");
       if (tty) std::fprintf(stderr, "\r[%zu/%zu] compressing meshes[%zu].primitives[%zu]...", done, total, m, p);
-      report.primitives.push_back(PrimitiveCompressor(doc, int(m), int(p), options, draco, lod).run());
+      report.primitives.push_back(PrimitiveCompressor(doc, int(m), int(p), coding, draco, lod).run());
     }
   }
   if (tty) std::fprintf(stderr, "\r%60s\r", "");

@@ -334,6 +334,7 @@ struct VertexCheck {
     std::vector<scene::Pose> poses;
     std::vector<double> reference;  // vertex-major: (v * poses + f) * 3 + c
     double diagonal = 0;
+    bool morph = false;  // the primitive has morph targets (the motion codec adds its own error)
   };
   std::vector<Case> cases;
   double scene_size = 0;  // bbox diagonal of every animated position
@@ -342,7 +343,7 @@ struct VertexCheck {
     const scene::SceneEvaluator e(doc);
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (const scene::PrimitiveInstance& p : e.instances()) {
-      Case c{p, {}, {}, 0};
+      Case c{p, {}, {}, 0, e.target_count(p) > 0};
       for (size_t a = 0; a < e.animation_count(); ++a)
         for (double t : e.driving_times(int(a), p)) c.poses.push_back(scene::Pose{int(a), t, -1});
       if (c.poses.empty()) continue;  // not animated: no track moves it
@@ -368,11 +369,13 @@ struct VertexCheck {
                              (hi[2] - lo[2]) * (hi[2] - lo[2]));
   }
 
-  // Overall rmse (weighted mean) and largest max error, % of the diagonals, of `candidate`.
-  void measure(const Document& candidate, double* rmse_percent, double* max_percent) const {
+  // Overall rmse (weighted mean) and largest max error, % of the diagonals, of `candidate`; the largest rmse of
+  // a primitive with morph targets.
+  void measure(const Document& candidate, double* rmse_percent, double* max_percent, double* morph_rmse_percent = nullptr) const {
     const scene::SceneEvaluator e(candidate);
     double weighted = 0, weights = 0;
     *max_percent = 0;
+    if (morph_rmse_percent) *morph_rmse_percent = 0;
     for (const Case& c : cases) {
       const std::vector<double> got = e.trajectories(c.instance, c.poses);
       const size_t F = c.poses.size(), V = got.size() / (3 * F);
@@ -389,7 +392,7 @@ struct VertexCheck {
       double rmse = 0;
       for (double sq : frame_squared) rmse += std::sqrt(sq / double(V)) / double(F);
       weighted += double(V * F) * 100.0 * rmse / c.diagonal;
-      if (std::getenv("TDCT_DEBUG_TRACKS")) std::fprintf(stderr, "node %d V %zu F %zu diag %g rmse %g%%\n", c.instance.node, V, F, c.diagonal, 100.0 * rmse / c.diagonal);
+      if (c.morph && morph_rmse_percent) *morph_rmse_percent = std::max(*morph_rmse_percent, 100.0 * rmse / c.diagonal);
       weights += double(V * F);
       *max_percent = std::max(*max_percent, 100.0 * std::sqrt(worst) / c.diagonal);
     }
@@ -515,11 +518,12 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options
   double alpha = 0;
   Fitted fitted = fit_all(all, options, scene_size, 0.0);
   if (vertex_target) {
-    double rmse = 0, max = 0;
+    double rmse = 0, max = 0, morph = 0;
     auto try_alpha = [&](double log2_alpha, Fitted& out) {
       out = fit_all(all, options, scene_size, std::exp2(log2_alpha) * unit);
-      check->measure(with_decoded(doc, all, out), &rmse, &max);
-      return rmse <= options.target_vertex_rmse_percent;
+      check->measure(with_decoded(doc, all, out), &rmse, &max, &morph);
+      return rmse <= options.target_vertex_rmse_percent &&
+             morph <= options.morph_share * options.target_vertex_rmse_percent;
     };
     double lo = -12, hi = 8;
     Fitted f;
@@ -545,7 +549,8 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options
   }
   report.alpha = alpha;
   if (check) {
-    check->measure(with_decoded(doc, all, fitted), &report.vertex_rmse_percent, &report.vertex_max_percent);
+    check->measure(with_decoded(doc, all, fitted), &report.vertex_rmse_percent, &report.vertex_max_percent,
+                   &report.morph_vertex_rmse_percent);
     report.vertex_checked = !check->cases.empty();
   }
 

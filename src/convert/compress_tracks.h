@@ -17,6 +17,8 @@ namespace tdct::gltf {
 // within target_vertex_rmse_percent.
 struct TrackOptions {
   bool enabled = true;
+  // The defaults below suit the default target (0.05 %); the CLI scales the caps the user did not give by
+  // target / 0.05, so that --target-error moves the whole quality, tracks included.
   double rotation_degrees = 0.1;       // largest angle between a key's rotation and the original
   double translation_relative = 1e-4;  // translation error as a fraction of the scene size (bbox diagonal)
   double scale_absolute = 1e-4;        // error of a scale factor
@@ -24,6 +26,10 @@ struct TrackOptions {
   // Animated vertex rmse at the key times as `gltf-tdct compare` reports it overall (per primitive, % of its
   // frame-0 bbox diagonal, weighted by V * F; METRICS.md); 0 disables the vertex check (the caps alone apply).
   double target_vertex_rmse_percent = 0.05;
+  // On primitives whose morph targets the motion codec also codes, the tracks (their weights) may use only this
+  // share of the target: the motion stream gets the rest (compress_file gives it target * sqrt(1 - share^2)), so
+  // the two errors together stay within the target.
+  double morph_share = 0.25;
 };
 
 struct TrackReport {
@@ -35,6 +41,7 @@ struct TrackReport {
   double scene_size = 0;  // the diagonal translation errors are relative to
   double max_rotation_degrees = 0, max_translation_error = 0, max_scale_error = 0, max_weight_error = 0;
   double vertex_rmse_percent = 0, vertex_max_percent = 0;  // overall rmse, worst max (as compare reports them)
+  double morph_vertex_rmse_percent = 0;  // the worst rmse on a primitive with morph targets
   bool vertex_checked = false;
 };
 
