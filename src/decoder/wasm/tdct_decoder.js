@@ -5,6 +5,8 @@
 //   const tdct = await createTdctDecoder();
 //   const info = tdct.readInfo(streamBytes);
 //   const frames = tdct.decode(streamBytes, basePositions);  // Float32Array, frame_count x vertex_count x 3
+//   // Keyed animation tracks (stream type 1, tdct.streamType(bytes) === TDCT_STREAM_KEYED_TRACKS):
+//   const { info, tracks, values } = tdct.decodeTracks(trackStreamBytes);  // values[i]: Float32Array of track i
 
 export const TDCT_OK = 0;
 export const TDCT_ERROR_INVALID_ARGUMENT = -1;
@@ -13,6 +15,12 @@ export const TDCT_ERROR_CORRUPT = -3;
 export const TDCT_ERROR_UNSUPPORTED = -4;
 export const TDCT_ERROR_BUFFER_TOO_SMALL = -5;
 export const TDCT_ERROR_LIMITS = -6;
+
+export const TDCT_STREAM_MESH_MOTION = 0;
+export const TDCT_STREAM_KEYED_TRACKS = 1;
+export const TDCT_TRACK_TIMES = 0;
+export const TDCT_TRACK_VALUES = 1;
+export const TDCT_TRACK_QUATERNIONS = 2;
 
 export class TdctError extends Error {
   constructor(code, message) {
@@ -31,6 +39,9 @@ const INFO_LAYER_END_OFFSET = 320;
 const INFO_SCRATCH_SIZE = 832;
 const CHANNEL_BUFFERS_SIZE = 24;
 const OPTIONS_SIZE = 20;
+const TRACKS_INFO_SIZE = 40;   // tdct_tracks_info: 3 x u32, padding, stream_size, value_count, scratch_size (u64)
+const TRACK_INFO_SIZE = 40;    // tdct_track_info: 6 x u32, f32 step, padding, u64 value_count
+const MAX_TRACKS = 1 << 14;    // the format's limit (tdct_track_format.h): bounds the descriptor array
 
 async function loadModule(source) {
   if (source instanceof WebAssembly.Module) return source;
@@ -116,6 +127,45 @@ export async function createTdctDecoder(source) {
     return info;
   };
 
+  const u64At = (p) => Number(new DataView(heap(), p, 8).getBigUint64(0, true));
+
+  // tdct_read_tracks_info and tdct_read_track_infos on a stream already in memory.
+  const readTracksAt = (streamPtr, streamSize, allocate) => {
+    const infoPtr = allocate(TRACKS_INFO_SIZE);
+    check(wasm.tdct_read_tracks_info(streamPtr, streamSize, infoPtr), 'tdct_read_tracks_info');
+    const u32 = new Uint32Array(heap(), infoPtr, 3);
+    const info = {
+      versionMajor: u32[0],
+      versionMinor: u32[1],
+      trackCount: u32[2],
+      streamSize: u64At(infoPtr + 16),
+      valueCount: u64At(infoPtr + 24),
+      scratchSize: u64At(infoPtr + 32),
+    };
+    // The decoder bounds the count already; checked again so that a wrapper/decoder mismatch cannot make the
+    // array below huge.
+    if (info.trackCount < 1 || info.trackCount > MAX_TRACKS)
+      throw new TdctError(TDCT_ERROR_LIMITS, `tdct_read_tracks_info: ${info.trackCount} tracks`);
+    const infosPtr = allocate(TRACK_INFO_SIZE * info.trackCount);
+    check(wasm.tdct_read_track_infos(streamPtr, streamSize, infosPtr, info.trackCount), 'tdct_read_track_infos');
+    const tracks = [];
+    for (let i = 0; i < info.trackCount; ++i) {
+      const p = infosPtr + TRACK_INFO_SIZE * i;
+      const t32 = new Uint32Array(heap(), p, 6);
+      tracks.push({
+        kind: t32[0],
+        coding: t32[1],
+        groups: t32[2],
+        componentCount: t32[3],
+        blockLength: t32[4],
+        keyCount: t32[5],
+        step: new Float32Array(heap(), p + 24, 1)[0],
+        valueCount: u64At(p + 32),
+      });
+    }
+    return { info, tracks };
+  };
+
   const asBytes = (stream) => {
     if (!ArrayBuffer.isView(stream) && !(stream instanceof ArrayBuffer))
       throw new TdctError(TDCT_ERROR_INVALID_ARGUMENT, 'the stream must be a Uint8Array or an ArrayBuffer');
@@ -174,6 +224,52 @@ export async function createTdctDecoder(source) {
                                scratchSize), 'tdct_decode');
         const results = outputs.map((p) => new Float32Array(heap().slice(p, p + outputBytes)));
         return Array.isArray(base) ? results : results[0];
+      });
+    },
+
+    // The stream type (TDCT_STREAM_MESH_MOTION or TDCT_STREAM_KEYED_TRACKS) of a stream of a known version.
+    // Needs only the first 8 bytes. Throws TdctError.
+    streamType(stream) {
+      const bytes = asBytes(stream);
+      const head = bytes.subarray(0, Math.min(bytes.byteLength, 8));
+      return withAllocations((allocate) => {
+        const type = wasm.tdct_stream_type(copyIn(allocate, head), bytes.byteLength < 8 ? bytes.byteLength : 8);
+        if (type < 0) throw new TdctError(type, `tdct_stream_type: ${resultString(type)}`);
+        return type;
+      });
+    },
+
+    // Keyed-track stream: parses and validates the header and the track descriptors (a prefix that holds them
+    // is enough). Returns { info: tdct_tracks_info, tracks: one tdct_track_info per track }; sizes are Numbers.
+    readTracksInfo(stream) {
+      const bytes = asBytes(stream);
+      return withAllocations((allocate) => readTracksAt(copyIn(allocate, bytes), bytes.byteLength, allocate));
+    },
+
+    // Keyed-track stream: decodes every track. Returns { info, tracks, values }, values[i] being track i's
+    // tracks[i].valueCount floats (element-major, as the glTF accessor it replaces stores them). The whole stream
+    // is needed (one CRC); a truncated one throws TDCT_ERROR_TRUNCATED.
+    decodeTracks(stream) {
+      const bytes = asBytes(stream);
+      return withAllocations((allocate) => {
+        const streamPtr = copyIn(allocate, bytes);
+        const { info, tracks } = readTracksAt(streamPtr, bytes.byteLength, allocate);
+        const count = info.trackCount;
+        // float* outputs[count] and size_t output_sizes[count]: 32-bit words in wasm32.
+        const outputsPtr = allocate(4 * count);
+        const sizesPtr = allocate(4 * count);
+        const outputs = tracks.map((t) => {
+          const size = t.valueCount * 4;
+          const p = allocate(size);  // throws for sizes wasm32 cannot hold
+          return [p, size];
+        });
+        new Uint32Array(heap(), outputsPtr, count).set(outputs.map(([p]) => p));
+        new Uint32Array(heap(), sizesPtr, count).set(outputs.map(([, size]) => size));
+        const scratchPtr = allocate(info.scratchSize);
+        check(wasm.tdct_decode_tracks(streamPtr, bytes.byteLength, outputsPtr, sizesPtr, count, scratchPtr,
+                                      info.scratchSize), 'tdct_decode_tracks');
+        const values = outputs.map(([p, size]) => new Float32Array(heap().slice(p, p + size)));
+        return { info, tracks, values };
       });
     },
 

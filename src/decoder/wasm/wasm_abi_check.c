@@ -19,3 +19,18 @@ _Static_assert(sizeof(tdct_channel_buffers) == 24, "tdct_channel_buffers");
 _Static_assert(offsetof(tdct_decode_options, vertex_count) == 16, "tdct_decode_options");
 _Static_assert(sizeof(tdct_decode_options) == 20, "tdct_decode_options");
 _Static_assert(sizeof(tdct_parallel_options) == 12, "tdct_parallel_options");
+/* Keyed-track streams: the 64-bit fields are 8-aligned, so padding follows track_count and step. */
+_Static_assert(offsetof(tdct_tracks_info, track_count) == 8, "tdct_tracks_info");
+_Static_assert(offsetof(tdct_tracks_info, stream_size) == 16, "tdct_tracks_info");
+_Static_assert(offsetof(tdct_tracks_info, value_count) == 24, "tdct_tracks_info");
+_Static_assert(offsetof(tdct_tracks_info, scratch_size) == 32, "tdct_tracks_info");
+_Static_assert(sizeof(tdct_tracks_info) == 40, "tdct_tracks_info");
+_Static_assert(offsetof(tdct_track_info, kind) == 0, "tdct_track_info");
+_Static_assert(offsetof(tdct_track_info, coding) == 4, "tdct_track_info");
+_Static_assert(offsetof(tdct_track_info, groups) == 8, "tdct_track_info");
+_Static_assert(offsetof(tdct_track_info, component_count) == 12, "tdct_track_info");
+_Static_assert(offsetof(tdct_track_info, block_length) == 16, "tdct_track_info");
+_Static_assert(offsetof(tdct_track_info, key_count) == 20, "tdct_track_info");
+_Static_assert(offsetof(tdct_track_info, step) == 24, "tdct_track_info");
+_Static_assert(offsetof(tdct_track_info, value_count) == 32, "tdct_track_info");
+_Static_assert(sizeof(tdct_track_info) == 40, "tdct_track_info");
