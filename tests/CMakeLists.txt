@@ -16,11 +16,13 @@ if(NOT TDCT_SANITIZE)
 endif()
 add_subdirectory(compare)
 
-# Stream corpora: every tests/fuzz/must_fail stream is rejected, every fuzzer seed decodes.
+# Stream corpora: every tests/fuzz/must_fail stream is rejected, every fuzzer seed (mesh motion and keyed-track
+# streams) decodes.
 add_executable(check_stream_corpus fuzz/check_stream_corpus.cpp)
 target_link_libraries(check_stream_corpus PRIVATE tdct_decoder)
 add_test(NAME stream_corpus COMMAND check_stream_corpus ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/must_fail
-                                    ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/stream)
+                                    ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/stream
+                                    ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/tracks)
 if(TDCT_FUZZ)
   add_subdirectory(fuzz)
 endif()

@@ -17,10 +17,13 @@ set(fuzz_flags -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefin
 add_executable(fuzz_stream_decoder fuzz_stream_decoder.cpp)
 target_link_libraries(fuzz_stream_decoder PRIVATE tdct_decoder)
 
+add_executable(fuzz_track_decoder fuzz_track_decoder.cpp)
+target_link_libraries(fuzz_track_decoder PRIVATE tdct_decoder)
+
 add_executable(fuzz_gltf_decompress fuzz_gltf_decompress.cpp)
 target_link_libraries(fuzz_gltf_decompress PRIVATE tdct_convert)
 
-foreach(fuzzer fuzz_stream_decoder fuzz_gltf_decompress)
+foreach(fuzzer fuzz_stream_decoder fuzz_track_decoder fuzz_gltf_decompress)
   target_compile_options(${fuzzer} PRIVATE ${fuzz_flags} ${TDCT_FP_FLAGS})
   target_link_options(${fuzzer} PRIVATE ${fuzz_flags})
 endforeach()
@@ -29,3 +32,9 @@ endforeach()
 add_executable(make_seed_corpus make_seed_corpus.cpp)
 target_link_libraries(make_seed_corpus PRIVATE tdct_encoder tdct_testgen)
 target_compile_options(make_seed_corpus PRIVATE ${TDCT_FP_FLAGS})
+
+# Writes the track fuzzer's seed corpus (corpus/tracks) and the track must-fail streams whose descriptors break
+# the format's limits (must_fail/tracks_*.tdct); the header-level track must-fail streams are make_must_fail.py's.
+add_executable(make_track_corpus make_track_corpus.cpp)
+target_link_libraries(make_track_corpus PRIVATE tdct_encoder tdct_decoder)
+target_compile_options(make_track_corpus PRIVATE ${TDCT_FP_FLAGS})

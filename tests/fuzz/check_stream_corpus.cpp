@@ -1,6 +1,7 @@
 // The stream corpora as a regular test: every file under must_fail/ is rejected with an error code, every file
-// under corpus/stream/ (the fuzzer's seeds: real encoder output) decodes.
-// Usage: check_stream_corpus MUST_FAIL_DIR MUST_DECODE_DIR
+// under corpus/stream/ and corpus/tracks/ (the fuzzers' seeds: real encoder output) decodes. Each file is
+// decoded as its stream type says (tdct_stream_type): mesh motion or keyed tracks.
+// Usage: check_stream_corpus MUST_FAIL_DIR MUST_DECODE_DIR...
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -28,10 +29,13 @@ int check_dir(const fs::path& dir, bool must_decode, int* count) {
   for (const auto& path : files) {
     std::vector<uint8_t> bytes = read_file(path);
     int result = TDCT_OK;
-    tdct_fuzz::Outcome outcome = tdct_fuzz::decode_stream(bytes.data(), bytes.size(), &result);
+    tdct_fuzz::Outcome outcome = tdct_fuzz::decode_any(bytes.data(), bytes.size(), &result);
     bool decoded = outcome == tdct_fuzz::Outcome::kDecoded;
     bool ok = must_decode ? decoded : !decoded && outcome != tdct_fuzz::Outcome::kTooLarge;
-    std::printf("%s %s: %s\n", ok ? "ok  " : "FAIL", path.filename().c_str(), tdct_result_string(result));
+    const int type = tdct_stream_type(bytes.data(), bytes.size());
+    std::printf("%s %s (%s): %s\n", ok ? "ok  " : "FAIL", path.filename().c_str(),
+                type == TDCT_STREAM_KEYED_TRACKS ? "tracks" : type == TDCT_STREAM_MESH_MOTION ? "mesh" : "?",
+                tdct_result_string(result));
     failures += !ok;
     ++*count;
   }
@@ -41,15 +45,24 @@ int check_dir(const fs::path& dir, bool must_decode, int* count) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc != 3) {
-    std::fprintf(stderr, "usage: %s MUST_FAIL_DIR MUST_DECODE_DIR\n", argv[0]);
+  if (argc < 3) {
+    std::fprintf(stderr, "usage: %s MUST_FAIL_DIR MUST_DECODE_DIR...\n", argv[0]);
     return 2;
   }
   int failing = 0, decoding = 0;
-  int failures = check_dir(argv[1], false, &failing) + check_dir(argv[2], true, &decoding);
-  if (failing == 0 || decoding == 0) {
-    std::fprintf(stderr, "empty corpus directory\n");
+  int failures = check_dir(argv[1], false, &failing);
+  if (failing == 0) {
+    std::fprintf(stderr, "empty corpus directory %s\n", argv[1]);
     return 1;
+  }
+  for (int i = 2; i < argc; ++i) {
+    int count = 0;
+    failures += check_dir(argv[i], true, &count);
+    if (count == 0) {
+      std::fprintf(stderr, "empty corpus directory %s\n", argv[i]);
+      return 1;
+    }
+    decoding += count;
   }
   std::printf("%d must-fail and %d must-decode streams, %d unexpected\n", failing, decoding, failures);
   return failures ? 1 : 0;

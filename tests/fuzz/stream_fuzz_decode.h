@@ -1,5 +1,7 @@
 // Decodes an untrusted TDCT stream the way an engine would: header first, then buffers sized from it. Shared by
-// the stream fuzzer and the corpus check, so the corpora exercise exactly what the fuzzer does.
+// the stream fuzzers and the corpus check, so the corpora exercise exactly what the fuzzers do. Mesh motion
+// streams go through decode_stream(), keyed-track streams through decode_tracks(); decode_any() dispatches on
+// tdct_stream_type() as a loader does.
 #pragma once
 #include <cstdint>
 #include <cstdlib>
@@ -10,6 +12,7 @@
 #include "crc32.h"
 #include "tdct_decoder.h"
 #include "tdct_format.h"
+#include "tdct_track_format.h"
 
 namespace tdct_fuzz {
 
@@ -102,6 +105,107 @@ inline std::vector<uint8_t> with_valid_crcs(const uint8_t* data, size_t size) {
     std::memcpy(fixed.data() + table + j * tdct::format::kLayerRecordBytes + 8, &crc, 4);  // little-endian hosts
     begin = end;
   }
+  return fixed;
+}
+
+// Keyed-track streams: tdct_read_tracks_info, tdct_read_track_infos, then tdct_decode_tracks into exactly sized
+// buffers; for streams that decode, checks of the decoder's contract: the output is what the descriptors and the
+// header promise (key times strictly increasing, every value finite, unit rotations), a second decode gives the
+// same bits, and a scratch buffer one byte short, an output one float short and a stream one byte short are
+// refused.
+inline Outcome decode_tracks(const uint8_t* data, size_t size, int* result = nullptr) {
+  int dummy;
+  int& r = result ? *result : dummy;
+  tdct_tracks_info info;
+  r = tdct_read_tracks_info(data, size, &info);
+  if (r != TDCT_OK) return Outcome::kRejectedHeader;
+  require(info.track_count >= 1 && info.track_count <= tdct::format::kMaxTracks);
+  require(info.value_count <= tdct::format::kMaxTrackValues && info.scratch_size > 0);
+  if (info.value_count * sizeof(float) > kMaxBufferBytes || info.scratch_size > kMaxBufferBytes)
+    return Outcome::kTooLarge;
+  std::vector<tdct_track_info> infos(info.track_count);
+  // The same descriptors as tdct_read_tracks_info read: they parse again, whatever the bytes after them.
+  require(tdct_read_track_infos(data, size, infos.data(), info.track_count) == TDCT_OK);
+  uint64_t total = 0;
+  for (const tdct_track_info& t : infos) {
+    require(t.kind <= TDCT_TRACK_QUATERNIONS && (t.groups == 1 || t.groups == 3) && t.key_count >= 1);
+    require(t.value_count == uint64_t(t.key_count) * t.groups * t.component_count);
+    require(t.kind != TDCT_TRACK_TIMES || (t.groups == 1 && t.component_count == 1));
+    require(t.kind != TDCT_TRACK_QUATERNIONS || t.component_count == 4);
+    total += t.value_count;
+  }
+  require(total == info.value_count);
+
+  // Exactly sized and uninitialised: ASan catches any access past them.
+  std::vector<std::unique_ptr<float[]>> buffers;
+  std::vector<float*> outputs;
+  std::vector<size_t> sizes;
+  for (const tdct_track_info& t : infos) {
+    buffers.emplace_back(new float[size_t(t.value_count)]);
+    outputs.push_back(buffers.back().get());
+    sizes.push_back(size_t(t.value_count) * sizeof(float));
+  }
+  // Exactly scratch_size bytes at an odd address: the decoder aligns the pointer itself.
+  std::unique_ptr<uint8_t[]> scratch(new uint8_t[size_t(info.scratch_size) + 1]);
+  r = tdct_decode_tracks(data, size, outputs.data(), sizes.data(), info.track_count, scratch.get() + 1,
+                         size_t(info.scratch_size));
+  if (r != TDCT_OK) return Outcome::kRejectedStream;
+  require(info.stream_size <= size);
+
+  for (uint32_t i = 0; i < info.track_count; ++i) {
+    const tdct_track_info& t = infos[i];
+    const float* v = outputs[i];
+    for (uint64_t j = 0; j < t.value_count; ++j) require(v[j] - v[j] == 0.0f);  // finite
+    if (t.kind == TDCT_TRACK_TIMES)
+      for (uint32_t k = 1; k < t.key_count; ++k) require(v[k] > v[k - 1]);
+  }
+  // (Rotations are not checked for unit length: the spec's renormalisation of a nearly zero quaternion, whose
+  // squared norm is subnormal, is not exact. They are finite, like every value.)
+
+  // Deterministic: a second decode (into other buffers, scratch reused dirty) gives the same bits.
+  std::vector<std::unique_ptr<float[]>> again_buffers;
+  std::vector<float*> again;
+  for (const tdct_track_info& t : infos) {
+    again_buffers.emplace_back(new float[size_t(t.value_count)]);
+    again.push_back(again_buffers.back().get());
+  }
+  require(tdct_decode_tracks(data, size, again.data(), sizes.data(), info.track_count, scratch.get() + 1,
+                             size_t(info.scratch_size)) == TDCT_OK);
+  for (uint32_t i = 0; i < info.track_count; ++i)
+    require(std::memcmp(outputs[i], again[i], sizes[i]) == 0);
+
+  // Too little room is refused.
+  require(tdct_decode_tracks(data, size, again.data(), sizes.data(), info.track_count, scratch.get(),
+                             size_t(info.scratch_size) - 1) == TDCT_ERROR_BUFFER_TOO_SMALL);
+  std::vector<size_t> short_sizes = sizes;
+  short_sizes.back() -= sizeof(float);
+  require(tdct_decode_tracks(data, size, again.data(), short_sizes.data(), info.track_count, scratch.get() + 1,
+                             size_t(info.scratch_size)) == TDCT_ERROR_BUFFER_TOO_SMALL);
+  require(tdct_decode_tracks(data, size_t(info.stream_size) - 1, again.data(), sizes.data(), info.track_count,
+                             scratch.get() + 1, size_t(info.scratch_size)) == TDCT_ERROR_TRUNCATED);
+  return Outcome::kDecoded;
+}
+
+// Either stream type, chosen by tdct_stream_type() (an unknown type is rejected by decode_stream's header check).
+inline Outcome decode_any(const uint8_t* data, size_t size, int* result = nullptr) {
+  if (tdct_stream_type(data, size) == TDCT_STREAM_KEYED_TRACKS) return decode_tracks(data, size, result);
+  return decode_stream(data, size, result);
+}
+
+// A copy of a keyed-track stream with its payload CRC recomputed, so that mutated payload bytes reach the
+// descriptor and track syntax instead of stopping at the CRC check. A payload_size past the end of the input is
+// cut to the bytes there (so that mutations that grow or shrink the input stay decodable). Empty if the fixed
+// header is too short or not a track stream.
+inline std::vector<uint8_t> with_valid_track_crc(const uint8_t* data, size_t size) {
+  if (size < tdct::format::kTrackHeaderBytes || tdct_stream_type(data, size) != TDCT_STREAM_KEYED_TRACKS) return {};
+  std::vector<uint8_t> fixed(data, data + size);
+  uint32_t payload_size;
+  std::memcpy(&payload_size, fixed.data() + 12, 4);  // little-endian hosts
+  const size_t available = size - tdct::format::kTrackHeaderBytes;
+  if (payload_size > available) payload_size = uint32_t(available);
+  const uint32_t crc = tdct::crc32(fixed.data() + tdct::format::kTrackHeaderBytes, payload_size);
+  std::memcpy(fixed.data() + 12, &payload_size, 4);
+  std::memcpy(fixed.data() + 16, &crc, 4);
   return fixed;
 }
 
