@@ -1,4 +1,5 @@
 // The keyed-track stream decoder (stream_type 1) behind the tdct_*tracks* functions of tdct_decoder.h.
+#include <cmath>
 #include <cstring>
 #include <new>
 
@@ -29,9 +30,11 @@ void put_u32(uint8_t*& p, uint32_t v) {
 constexpr uint64_t kAlign = 64;
 uint64_t align_up(uint64_t x) { return (x + kAlign - 1) & ~(kAlign - 1); }
 
-// Scratch: the models, the descriptors, one sequence's coefficients and block counts, the largest block's basis.
+// Scratch: the models, the descriptors, one sequence's coefficients and block counts, and two DCT bases of up
+// to the largest block length (the full blocks' and the last, shorter block's, so that a track's sequences do not
+// recompute them block after block) with the 4n cosines they are built from.
 struct TrackScratch {
-  uint64_t models, tracks, coefficients, ac_counts, basis, total;
+  uint64_t models, tracks, coefficients, ac_counts, basis, tail_basis, cosines, total;
   TrackScratch(uint64_t track_count, uint64_t max_keys, uint64_t max_block) {
     uint64_t at = 0;
     models = at;
@@ -44,9 +47,27 @@ struct TrackScratch {
     at = align_up(at + max_keys * sizeof(uint16_t));
     basis = at;
     at = align_up(at + max_block * max_block * sizeof(float));
+    tail_basis = at;
+    at = align_up(at + max_block * max_block * sizeof(float));
+    cosines = at;
+    at = align_up(at + 4 * max_block * sizeof(double));
     total = at + kAlign;
   }
 };
+
+// dct_basis(n, n) with each of the 4n distinct cosines evaluated once (as the mesh decoder does):
+// reproducible_cos_pi(m, n) depends on m mod 4n only (it reduces m first), so the table gives the same doubles
+// and the basis the same floats.
+void track_basis(uint32_t n, double* cosines, float* basis) {
+  for (uint32_t m = 0; m < 4 * n; ++m) cosines[m] = reproducible_cos_pi(m, n);
+  const double alpha0 = std::sqrt(1.0 / double(n));
+  const double alpha = std::sqrt(2.0 / double(n));
+  for (uint32_t f = 0; f < n; ++f)
+    for (uint32_t c = 0; c < n; ++c) {
+      const double a = c == 0 ? alpha0 : alpha;
+      basis[size_t(f) * n + c] = float(a * cosines[(uint64_t(2 * f + 1) * c) % (4 * uint64_t(n))]);
+    }
+}
 
 int parse_fixed_header(const uint8_t* p, size_t size, TrackHeader& h) {
   if (!p) return TDCT_ERROR_INVALID_ARGUMENT;
@@ -111,7 +132,8 @@ class TrackDecoder {
         tracks_(reinterpret_cast<TrackHeader::Track*>(scratch + layout.tracks)),
         q_(reinterpret_cast<int32_t*>(scratch + layout.coefficients)),
         ac_counts_(reinterpret_cast<uint16_t*>(scratch + layout.ac_counts)),
-        basis_(reinterpret_cast<float*>(scratch + layout.basis)) {}
+        basis_{reinterpret_cast<float*>(scratch + layout.basis), reinterpret_cast<float*>(scratch + layout.tail_basis)},
+        cosines_(reinterpret_cast<double*>(scratch + layout.cosines)) {}
 
   int read_descriptors(const TrackHeader& h, DescriptorSummary& summary) {
     int r = tdct::read_descriptors(rc_, *models_, h, tracks_, summary);
@@ -138,12 +160,15 @@ class TrackDecoder {
         float* sequence = out + size_t(g) * t.component_count + c;
         for (uint32_t start = 0, block = 0; start < t.key_count; start += t.block_length, ++block) {
           const uint32_t n = t.key_count - start < t.block_length ? t.key_count - start : t.block_length;
-          if (n != basis_length_) {
-            dct_basis(n, n, basis_);
-            basis_length_ = n;
+          // Slot 0 holds the full blocks' basis, slot 1 the last block's when it is shorter; each is rebuilt only
+          // when its length changes (a few times per track, not per block).
+          const int slot = n == t.block_length ? 0 : 1;
+          if (n != basis_length_[slot]) {
+            track_basis(n, cosines_, basis_[slot]);
+            basis_length_[slot] = n;
           }
-          reconstruct_track_block(q_ + start, n, ac_counts_[block], format::step_of_code(t.step_code), basis_, sequence + size_t(start) * width,
-                                  width);
+          reconstruct_track_block(q_ + start, n, ac_counts_[block], format::step_of_code(t.step_code), basis_[slot],
+                                  sequence + size_t(start) * width, width);
         }
       }
     }
@@ -213,8 +238,9 @@ class TrackDecoder {
   float uniform_start_ = 0, uniform_interval_ = 0;
   int32_t* q_;
   uint16_t* ac_counts_;
-  float* basis_;
-  uint32_t basis_length_ = 0;
+  float* basis_[2];
+  double* cosines_;
+  uint32_t basis_length_[2] = {0, 0};
 };
 
 }  // namespace

@@ -2,11 +2,14 @@
 // orthonormality, constants, rotations, CUBICSPLINE groups, untrusted streams and the frozen golden stream.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <memory>
 #include <random>
 
 #include "crc32.h"
@@ -342,6 +345,109 @@ TEST(TrackSafety, HeaderFieldsOutOfRange) {
   EXPECT_LE(infos[1].step, 1e-3f);
   EXPECT_EQ(tdct_decode_tracks(good.data(), good.size(), outputs, sizes, 3, scratch.data(), 16),
             TDCT_ERROR_BUFFER_TOO_SMALL);
+}
+
+// A one-track stream written with the shared syntax: a DCT-coded value track of `keys` keys, blocks of `block`,
+// `sequences` components whose coefficients are `q` (sequence after sequence), step code `step_code`.
+std::vector<uint8_t> dct_track_stream(uint32_t keys, uint32_t block, uint32_t components, int32_t step_code,
+                                      std::vector<int32_t> q) {
+  std::vector<uint8_t> payload;
+  tdct::RangeEncoder rc(&payload);
+  tdct::EncodeIO io{rc};
+  auto m = std::make_unique<tdct::TrackModels>();
+  tdct::DescriptorContext ctx;
+  format::TrackHeader::Track t;
+  t.kind = format::kTrackValues;
+  t.coding = format::kValuesDct;
+  t.component_count = components;
+  t.key_count = keys;
+  t.block_length = block;
+  t.step_code = step_code;
+  tdct::code_track_descriptor(io, *m, ctx, t);
+  std::vector<uint16_t> ac(keys);
+  for (uint32_t c = 0; c < components; ++c)
+    tdct::code_track_sequence(io, m->coefficients[0], keys, block, q.data() + size_t(c) * keys, ac.data());
+  rc.finish();
+  format::TrackHeader h;
+  h.track_count = 1;
+  h.payload_size = uint32_t(payload.size());
+  h.payload_crc32 = tdct::crc32(payload.data(), payload.size());
+  std::vector<uint8_t> stream(format::kTrackHeaderBytes);
+  tdct::write_track_header(h, stream.data());
+  stream.insert(stream.end(), payload.begin(), payload.end());
+  return stream;
+}
+
+// The decoder builds its bases from a table of the 4n cosines and keeps the full and the last block's basis
+// across sequences: every block length 1..256, with a shorter last block, decodes to exactly what
+// dct_basis() + reconstruct_track_block() (the spec's definition, as the encoder runs it) give.
+TEST(TrackValues, EveryBlockLengthDecodesLikeTheReferenceBasis) {
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int32_t> coefficient(-40, 40);
+  for (uint32_t block = 1; block <= format::kMaxTrackBlockLength; ++block) {
+    const uint32_t keys = block + block / 3 + 1, components = 2;
+    std::vector<int32_t> q(size_t(keys) * components);
+    for (int32_t& v : q) v = coefficient(rng);
+    for (uint32_t start = 0; start < keys; start += block)  // the last band of each block nonzero
+      for (uint32_t c = 0; c < components; ++c) {
+        const uint32_t n = std::min(block, keys - start);
+        if (q[size_t(c) * keys + start + n - 1] == 0) q[size_t(c) * keys + start + n - 1] = 1;
+      }
+    const int32_t step_code = -30;
+    std::vector<uint8_t> stream = dct_track_stream(keys, block, components, step_code, q);
+    std::vector<std::vector<float>> out;
+    ASSERT_EQ(decode(stream, stream.size(), out), TDCT_OK) << "block " << block;
+    std::vector<float> expected(size_t(keys) * components);
+    for (uint32_t c = 0; c < components; ++c)
+      for (uint32_t start = 0; start < keys; start += block) {
+        const uint32_t n = std::min(block, keys - start);
+        std::vector<float> basis(size_t(n) * n);
+        tdct::dct_basis(n, n, basis.data());
+        tdct::reconstruct_track_block(q.data() + size_t(c) * keys + start, n, n - 1, format::step_of_code(step_code),
+                                      basis.data(), expected.data() + size_t(start) * components + c, components);
+      }
+    ASSERT_EQ(out[0].size(), expected.size());
+    EXPECT_EQ(std::memcmp(out[0].data(), expected.data(), expected.size() * 4), 0) << "block " << block;
+  }
+}
+
+// A 61-byte stream of 3 x 1024 sequences of 257 keys in blocks of 256 (all coefficients zero) once rebuilt the
+// 256-point basis twice per sequence (5.8 s in a Release build); with the bases kept it takes milliseconds.
+TEST(TrackSafety, ShortLastBlocksDoNotRebuildTheBasisPerSequence) {
+  const uint32_t keys = 257, components = 1024;
+  std::vector<uint8_t> payload;
+  tdct::RangeEncoder rc(&payload);
+  tdct::EncodeIO io{rc};
+  auto m = std::make_unique<tdct::TrackModels>();
+  tdct::DescriptorContext ctx;
+  format::TrackHeader::Track t;
+  t.kind = format::kTrackValues;
+  t.coding = format::kValuesDct;
+  t.groups = 3;
+  t.component_count = components;
+  t.key_count = keys;
+  t.block_length = 256;
+  t.step_code = -40;
+  tdct::code_track_descriptor(io, *m, ctx, t);
+  std::vector<int32_t> q(keys, 0);
+  std::vector<uint16_t> ac(keys);
+  for (uint32_t i = 0; i < 3 * components; ++i)
+    tdct::code_track_sequence(io, m->coefficients[0], keys, 256, q.data(), ac.data());
+  rc.finish();
+  format::TrackHeader h;
+  h.track_count = 1;
+  h.payload_size = uint32_t(payload.size());
+  h.payload_crc32 = tdct::crc32(payload.data(), payload.size());
+  std::vector<uint8_t> stream(format::kTrackHeaderBytes);
+  tdct::write_track_header(h, stream.data());
+  stream.insert(stream.end(), payload.begin(), payload.end());
+  EXPECT_LT(stream.size(), 100u);
+  std::vector<std::vector<float>> out;
+  const auto start = std::chrono::steady_clock::now();
+  ASSERT_EQ(decode(stream, stream.size(), out), TDCT_OK);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_EQ(out[0].size(), size_t(3) * components * keys);
+  EXPECT_LT(seconds, 2.0);  // generous: sanitizer builds and busy machines; it was 5.8 s before (Release)
 }
 
 // The golden input avoids libm: polynomials and fixed rotations only.
