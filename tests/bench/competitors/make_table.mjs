@@ -7,7 +7,10 @@ import { readFileSync, writeFileSync } from 'node:fs';
 import { join, relative } from 'node:path';
 
 const [resultsPath, provenance, runPath, outDir, headlinePath, repo] = process.argv.slice(2);
-const allRows = readFileSync(resultsPath, 'utf8').trim().split('\n').map((line) => JSON.parse(line));
+const parsed = readFileSync(resultsPath, 'utf8').trim().split('\n').map((line) => JSON.parse(line));
+// "kind" rows: what asset_kind.mjs found in the input (morph=, other=, skin=, animations=)
+const kinds = new Map(parsed.filter((r) => r.tool === 'kind').map((r) => [r.asset, r.kind]));
+const allRows = parsed.filter((r) => r.tool !== 'kind');
 const run = runPath ? JSON.parse(readFileSync(runPath, 'utf8')) : { duplicates: [] };
 const rows = allRows.filter((r) => !r.failed);
 const assets = [...new Set(allRows.map((r) => r.asset))];
@@ -24,6 +27,13 @@ const msf = (m) => (m === null || m === undefined ? '-' : m >= 100 ? m.toFixed(0
 const times = (x) => (x === null || x === undefined || !isFinite(x) ? '-' : `${x >= 10 ? x.toFixed(0) : x.toFixed(2)}×`);
 const geomean = (xs) => (xs.length ? Math.exp(xs.reduce((s, x) => s + Math.log(x), 0) / xs.length) : null);
 const vpOf = (r) => /-vp (\d+)$/.exec(r.setting)?.[1];
+// our reference row (default preset, the flags every row of ours uses) and the paper preset's tool name
+const OURS = '--draco-static';
+const isDef = (r) => r.setting === OURS;
+const PAPER = 'gltf-tdct-paper';
+const hasMorph = (asset) => /morph=1/.test(kinds.get(asset) ?? '');
+const hasOther = (asset) => /other=1/.test(kinds.get(asset) ?? '');
+const bpfvFile = (r) => r.compare.animated.bpfvFile;
 
 function flags(r) {
   const f = r.compare.flags, out = [];
@@ -56,7 +66,40 @@ function oursAt(points, rmse, size, form = animated) {
 
 const ratio = (ours, theirs) => (ours ? `${ours.bound ? '≤ ' : ''}${(ours.bytes / theirs).toFixed(2)}` : 'n/a');
 const of = (asset, tool) => rows.filter((r) => r.asset === asset && r.tool === tool);
-const competitors = (asset) => rows.filter((r) => r.asset === asset && r.tool !== 'input' && r.tool !== 'gltf-tdct');
+const competitors = (asset) => rows.filter((r) => r.asset === asset && r.tool !== 'input' && r.tool !== 'gltf-tdct' && r.tool !== PAPER);
+
+// Our rmse / the paper preset's at equal bpfv_file: both curves reduced to their lower envelope (smallest rmse for
+// a given rate), log(rmse) interpolated linearly in log(bpfv) on each; the ratio is taken at every point of either
+// curve that lies in the bpfv range both cover, and the geometric mean of those ratios is the asset's figure.
+function rdEnvelope(points) {
+  const sorted = points.map((p) => ({ x: bpfvFile(p), y: animated(p).rmsePercent })).filter((p) => p.x > 0 && p.y > 0)
+    .sort((a, b) => a.x - b.x || a.y - b.y);
+  return sorted.filter((p, i) => sorted.slice(0, i).every((q) => q.y > p.y));
+}
+function rdAt(env, x) {
+  if (!env.length || x < env[0].x || x > env[env.length - 1].x) return null;
+  if (env.length === 1) return env[0].y;
+  for (let i = 0; i + 1 < env.length; ++i) {
+    const lo = env[i], hi = env[i + 1];
+    if (x < lo.x || x > hi.x) continue;
+    const s = (Math.log(x) - Math.log(lo.x)) / (Math.log(hi.x) - Math.log(lo.x));
+    return Math.exp(Math.log(lo.y) + s * (Math.log(hi.y) - Math.log(lo.y)));
+  }
+  return env[env.length - 1].y;
+}
+function paperRatio(asset) {
+  const a = rdEnvelope(of(asset, 'gltf-tdct')), b = rdEnvelope(of(asset, PAPER));
+  if (!a.length || !b.length) return null;
+  const lo = Math.max(a[0].x, b[0].x), hi = Math.min(a[a.length - 1].x, b[b.length - 1].x);
+  const xs = [...new Set([...a, ...b].map((p) => p.x).filter((x) => x >= lo && x <= hi))].sort((x, y) => x - y);
+  const ratios = xs.map((x) => rdAt(a, x) / rdAt(b, x));
+  return ratios.length ? { gm: geomean(ratios), min: Math.min(...ratios), max: Math.max(...ratios), n: ratios.length, lo, hi } : { gm: null, n: 0 };
+}
+const paperCell = (asset) => {
+  if (!hasMorph(asset)) return 'no morph targets';
+  const p = paperRatio(asset);
+  return p?.gm ? p.gm.toFixed(3) : 'n/a (no overlap)';
+};
 
 // Headline for one asset and one size measure: geometric mean over gltfpack's -vp points of our size at its
 // animated rmse / its size; points below our finest rmse are left out, points above our coarsest count with our
@@ -89,11 +132,12 @@ function logTicks(lo, hi) {
 }
 function rdPlot(asset) {
   const W = 720, H = 460, L = 78, R = 240, T = 40, B = 56;
-  const ours = of(asset, 'gltf-tdct').filter((r) => r.setting !== 'default');
+  const ours = of(asset, 'gltf-tdct').filter((r) => /--target-error/.test(r.setting));
+  const paper = of(asset, PAPER);
   const packs = of(asset, 'gltfpack').filter(vpOf).sort((a, b) => vpOf(a) - vpOf(b));
   const meshopt = of(asset, 'gltf-transform').filter((r) => r.setting === 'meshopt');
   const draco = of(asset, 'gltf-transform').filter((r) => r.setting === 'draco');
-  const all = [...ours, ...packs, ...meshopt, ...draco].filter((r) => animated(r).rmsePercent > 0);
+  const all = [...ours, ...paper, ...packs, ...meshopt, ...draco].filter((r) => animated(r).rmsePercent > 0);
   if (!all.length) return null;
   const xs = all.flatMap((r) => [bytes(r), gz(r)]), ys = all.map((r) => animated(r).rmsePercent);
   let [x0, x1] = [Math.min(...xs) / 1.15, Math.max(...xs) * 1.15], [y0, y1] = [Math.min(...ys) / 1.3, Math.max(...ys) * 1.3];
@@ -125,7 +169,9 @@ function rdPlot(asset) {
   };
   const series = [
     { label: 'gltf-tdct --target-error sweep', rs: ours.sort((a, b) => animated(b).rmsePercent - animated(a).rmsePercent), color: '#d62728', shape: 'circle', line: true,
-      tag: (r) => r.setting.replace('--target-error ', '') },
+      tag: (r) => r.setting.replace(OURS + ' ', '').replace('--target-error ', '').replace(' --position-bits ', ' pb') },
+    ...(paper.length ? [{ label: 'gltf-tdct --preset paper', rs: paper.sort((a, b) => animated(b).rmsePercent - animated(a).rmsePercent), color: '#ff7f0e', shape: 'square', line: true,
+      tag: (r) => /--step ([\d.]+)/.exec(r.setting)?.[1] ?? 'step /255' }] : []),
     { label: 'gltfpack -cc -af 0 -vp 10/12/14', rs: packs, color: '#1f77b4', shape: 'square', line: true, tag: (r) => `vp${vpOf(r)}` },
     { label: 'gltf-transform meshopt', rs: meshopt, color: '#2ca02c', shape: 'diamond', line: false },
     { label: 'gltf-transform draco', rs: draco, color: '#9467bd', shape: 'triangle', line: false },
@@ -153,7 +199,8 @@ function rdPlot(asset) {
   }
   s.push(`<text x="${W - R + 14}" y="${ly + 4}" font-size="11">filled, solid: raw bytes</text>`);
   s.push(`<text x="${W - R + 14}" y="${ly + 20}" font-size="11">hollow, dashed: gzip -9 bytes</text>`);
-  s.push(`<text x="${W - R + 14}" y="${ly + 36}" font-size="11">labels: --target-error % / -vp bits</text>`);
+  s.push(`<text x="${W - R + 14}" y="${ly + 36}" font-size="11">labels: --target-error % (pb: --position-bits),</text>`);
+  s.push(`<text x="${W - R + 14}" y="${ly + 52}" font-size="11">paper --step %, -vp bits; ours: ${esc(OURS)}</text>`);
   s.push('</svg>');
   const file = `rd_${asset.replace(/[^A-Za-z0-9_.-]/g, '_')}.svg`;
   writeFileSync(join(outDir, file), s.join('\n') + '\n');
@@ -162,10 +209,15 @@ function rdPlot(asset) {
 
 // ---------------------------------------------------------------- markdown
 const out = [];
-out.push('# Competitors on the morph-target corpus');
+out.push('# Competitors on the animated corpus (morph-target and skinned)');
 out.push('');
 out.push(`Generated by \`tests/bench/competitors/run_competitors.sh\` at ${provenance}, Node ${run.nodeVersion ?? '?'}. Tools: our`);
-out.push('`gltf-tdct compress` (default preset and a `--target-error` sweep), npm `gltfpack` 1.3.0 (the WebAssembly build, run');
+out.push('`gltf-tdct compress` with `--draco-static` on every run (static and skinned meshes Draco-coded too, as a user comparing');
+out.push('whole files would run it; on an asset whose primitives all have morph targets it writes the same bytes as without):');
+out.push('the default preset, a `--target-error` sweep, two points with a finer Draco base (`--position-bits 14` / `16`: with');
+out.push('the default 12 bits the base\'s own error, about 0.01 % of the diagonal, is a floor for skinned and static meshes), and');
+out.push('on assets with other than morph-target primitives also plain `compress` with no flags; our `--preset paper` (its default');
+out.push('step and `--step 0.2/0.05/0.01`) on assets with morph targets; npm `gltfpack` 1.3.0 (the WebAssembly build, run');
 out.push('by Node) with `-cc -af 0` (keeps every keyframe; default `-vp` is 14), `gltf-transform meshopt` and');
 out.push('`gltf-transform draco` (`@gltf-transform/cli` 4.5.1, default options).');
 out.push('Every output is measured by `gltf-tdct compare IN OUT --json` (docs METRICS.md): **animated** = positions as a');
@@ -181,9 +233,11 @@ out.push('key-frame-form rmse; n/a when X\'s rmse is below every point we produc
 out.push('');
 out.push('## Assets');
 out.push('');
-out.push('| asset | source |');
-out.push('|---|---|');
-for (const asset of assets) out.push(`| ${asset} | \`${shown(allRows.find((r) => r.asset === asset && r.tool === 'input')?.source ?? '?')}\` |`);
+out.push('| asset | source | content (asset_kind.mjs) | our flags | paper preset sweep |');
+out.push('|---|---|---|---|---|');
+for (const asset of assets) out.push(`| ${asset} | \`${shown(allRows.find((r) => r.asset === asset && r.tool === 'input')?.source ?? '?')}\` | ` +
+  `${kinds.get(asset) ?? '?'} | \`${OURS}\`${hasOther(asset) ? ' (and a no-flags row)' : ' (same bytes as without)'} | ` +
+  `${hasMorph(asset) ? 'yes' : 'no: no morph targets (the paper\'s codec is for vertex animations)'} |`);
 if (run.duplicates?.length) {
   out.push('');
   out.push('Also found, same content (file and external files) as an asset above, so measured once: ' +
@@ -203,7 +257,7 @@ out.push('|---|---:|---:|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|--
 for (const asset of assets) {
   const input = of(asset, 'input')[0];
   const ours = of(asset, 'gltf-tdct');
-  const def = ours.find((r) => r.setting === 'default');
+  const def = ours.find(isDef);
   if (!input || !def) continue;
   for (const g of competitors(asset)) {
     out.push(`| ${asset} | ${int(input.compare.a.bytes)} | ${int(bytes(def))} | ${pct(animated(def).rmsePercent)} | ` +
@@ -239,15 +293,15 @@ out.push(`start-up, module loading and decoder set-up (${startupMs} ms measured 
 out.push('differently, so the script also reports **read in-process** = `io.read()` alone with the decoders ready (median of');
 out.push('3 reads in one process; it includes glTF-Transform parsing the document, not only the meshopt/Draco decoder). No');
 out.push('in-process number exists for ours here: the "read / ours" column divides by our whole-command decode time, which');
-out.push('favours the competitor. Ratios are X / ours (above 1 = slower than ours); ours = the default preset.');
+out.push(`favours the competitor. Ratios are X / ours (above 1 = slower than ours); ours = the default preset (\`${OURS}\`).`);
 out.push('');
 out.push('| asset | tool | setting | encode ms | encode / ours | decode ms | decode / ours | read in-process ms | read / ours decode |');
 out.push('|---|---|---|---:|---:|---:|---:|---:|---:|');
 const speedRatios = new Map();
 for (const asset of assets) {
-  const def = of(asset, 'gltf-tdct').find((r) => r.setting === 'default');
+  const def = of(asset, 'gltf-tdct').find(isDef);
   if (!def) continue;
-  out.push(`| ${asset} | gltf-tdct | \`default\` | ${ms(def.encodeUs)} | 1 | ${ms(def.decodeUs)} | 1 | - | - |`);
+  out.push(`| ${asset} | gltf-tdct | \`${def.setting}\` | ${ms(def.encodeUs)} | 1 | ${ms(def.decodeUs)} | 1 | - | - |`);
   for (const g of competitors(asset)) {
     const read = g.decodeInProcess?.readMs;
     const e = g.encodeUs / def.encodeUs, d = g.decodeUs ? g.decodeUs / def.decodeUs : null, rd = read ? (read * 1000) / def.decodeUs : null;
@@ -289,32 +343,42 @@ for (const asset of assets) {
 
 // ---------------------------------------------------------------- headline (last)
 out.push('');
-out.push('## Headline: ours / gltfpack at equal or lower rmse');
+out.push('## Headline: ours / gltfpack at equal or lower rmse, and ours / paper preset at equal bpfv');
 out.push('');
 out.push('Per asset: for each gltfpack `-cc -af 0 -vp 10/12/14` point, our size at its animated rmse (log-linear in both');
 out.push('size and rmse along our sweep\'s envelope) divided by its size; the geometric mean over the points our curve covers.');
 out.push('A point above our coarsest rmse counts with our coarsest size (we are more accurate there, so the ratio is an');
 out.push('upper bound, "≤"); a point below our finest rmse is left out. Raw: file bytes; gzip: gzip -9 of both. Then the');
 out.push('geometric mean over the assets that have at least one point. Below 1 = we are smaller.');
+out.push('"ours / paper rmse": our animated rmse divided by the `--preset paper` rmse at equal bpfv_file (whole output file;');
+out.push('both curves reduced to their envelope, log(rmse) linear in log(bpfv) on each, the ratio taken at every point of');
+out.push('either curve inside the bpfv range both cover, geometric mean of those). Below 1 = we are more accurate at the same');
+out.push('size. Skinned assets without morph targets have no paper-preset analogue (the paper\'s codec is for vertex');
+out.push('animations; `--preset paper` leaves their tracks to the same track coder).');
 out.push('');
-out.push('| asset | ours / gltfpack (raw) | ours / gltfpack (gzip) | -vp points used | of which ≤ bounds | compare flags on gltfpack |');
-out.push('|---|---:|---:|---:|---:|---|');
+out.push('| asset | ours / gltfpack (raw) | ours / gltfpack (gzip) | -vp points used | of which ≤ bounds | compare flags on gltfpack | ours / paper rmse at equal bpfv | (min-max, points, bpfv range) |');
+out.push('|---|---:|---:|---:|---:|---|---:|---|');
 const hl = [];
-const gmRaw = [], gmGz = [];
+const gmRaw = [], gmGz = [], gmPaper = [];
 for (const asset of assets) {
   const raw = headline(asset, bytes), gzp = headline(asset, gz);
   if (raw.gm !== null) gmRaw.push(raw.gm);
   if (gzp.gm !== null) gmGz.push(gzp.gm);
+  const pr = hasMorph(asset) ? paperRatio(asset) : null;
+  if (pr?.gm) gmPaper.push(pr.gm);
+  const prDetail = pr?.gm ? `${pr.min.toFixed(2)}-${pr.max.toFixed(2)}, ${pr.n}, ${pr.lo.toFixed(3)}-${pr.hi.toFixed(3)}` : '';
   const f = raw.ratios.length || raw.uncovered ? [...raw.flags].join('; ') || 'none' : '-';
   const cell = (h) => (h.gm === null ? 'n/a' : `${h.bounds === h.ratios.length ? '≤ ' : ''}${h.gm.toFixed(3)}`);
-  out.push(`| ${asset} | ${cell(raw)} | ${cell(gzp)} | ${raw.ratios.length}/${raw.ratios.length + raw.uncovered} | ${raw.bounds} | ${f} |`);
-  hl.push(`  ${asset.padEnd(22)} raw ${cell(raw).padStart(8)}  gzip ${cell(gzp).padStart(8)}  (${raw.ratios.length}/${raw.ratios.length + raw.uncovered} -vp points, ${raw.bounds} bounds)${f !== 'none' && f !== '-' ? '  gltfpack: ' + f : ''}`);
+  out.push(`| ${asset} | ${cell(raw)} | ${cell(gzp)} | ${raw.ratios.length}/${raw.ratios.length + raw.uncovered} | ${raw.bounds} | ${f} | ${paperCell(asset)} | ${prDetail} |`);
+  hl.push(`  ${asset.padEnd(22)} raw ${cell(raw).padStart(8)}  gzip ${cell(gzp).padStart(8)}  (${raw.ratios.length}/${raw.ratios.length + raw.uncovered} -vp points, ${raw.bounds} bounds)` +
+    `  rmse/paper ${paperCell(asset)}${f !== 'none' && f !== '-' ? '  gltfpack: ' + f : ''}`);
 }
-const gR = geomean(gmRaw), gG = geomean(gmGz);
-out.push(`| **geometric mean** (${gmRaw.length} assets raw, ${gmGz.length} gzip) | **${gR?.toFixed(3) ?? 'n/a'}** | **${gG?.toFixed(3) ?? 'n/a'}** | | | |`);
+const gR = geomean(gmRaw), gG = geomean(gmGz), gP = geomean(gmPaper);
+out.push(`| **geometric mean** (${gmRaw.length} assets raw, ${gmGz.length} gzip, ${gmPaper.length} paper) | **${gR?.toFixed(3) ?? 'n/a'}** | **${gG?.toFixed(3) ?? 'n/a'}** | | | | **${gP?.toFixed(3) ?? 'n/a'}** | |`);
 out.push('');
 out.push(`**Headline: ours / gltfpack -cc -af 0 at equal or lower animated rmse = ${gR?.toFixed(3) ?? 'n/a'} raw, ${gG?.toFixed(3) ?? 'n/a'} gzip -9** ` +
-  `(geometric mean over ${gmRaw.length} assets).`);
+  `(geometric mean over ${gmRaw.length} assets); **our rmse / the paper preset's at equal bpfv = ${gP?.toFixed(3) ?? 'n/a'}** ` +
+  `(geometric mean over ${gmPaper.length} morph-target assets).`);
 console.log(out.join('\n'));
-if (headlinePath) writeFileSync(headlinePath, ['headline: ours / gltfpack -cc -af 0 at equal or lower animated rmse (geometric mean over -vp 10/12/14)',
-  ...hl, `  geometric mean over ${gmRaw.length} assets: raw ${gR?.toFixed(3) ?? 'n/a'}, gzip ${gG?.toFixed(3) ?? 'n/a'}`].join('\n') + '\n');
+if (headlinePath) writeFileSync(headlinePath, ['headline: ours / gltfpack -cc -af 0 at equal or lower animated rmse (geometric mean over -vp 10/12/14); ours / paper preset rmse at equal bpfv_file',
+  ...hl, `  geometric mean over ${gmRaw.length} assets: raw ${gR?.toFixed(3) ?? 'n/a'}, gzip ${gG?.toFixed(3) ?? 'n/a'}; rmse / paper over ${gmPaper.length} assets: ${gP?.toFixed(3) ?? 'n/a'}`].join('\n') + '\n');

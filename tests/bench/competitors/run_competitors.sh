@@ -1,14 +1,20 @@
 #!/bin/sh
-# Competitor measurements on the morph-target corpus: our `gltf-tdct compress` (default preset and a sweep of
-# --target-error), npm gltfpack 1.3.0 (`-cc -af 0`, keeping every keyframe, at its default and -vp 10/12/14),
-# `gltf-transform meshopt` and `gltf-transform draco`. Every output is measured with `gltf-tdct compare IN OUT
-# --json` (animated and key-frame form) and gzip -9 (zlib level 9), and every encode and decode is timed
-# (wall time, median of 3 runs, in this run):
+# Competitor measurements on every animated corpus asset (morph-target and skinned) and gltf_samples/: our
+# `gltf-tdct compress` (default preset and a sweep of --target-error, plus two points with a finer Draco base,
+# --position-bits 14 / 16, where the 12-bit base limits the rmse; all with --draco-static, so static and skinned
+# meshes are Draco-coded too, as a user comparing whole files with gltfpack would run it; on an asset with
+# morph-target primitives only it writes the same bytes as without; for an asset with other primitives, also
+# plain `compress` with no flags), our `--preset paper` at its default step and three --step values (assets with
+# morph targets only: the paper's codec is for vertex animations), npm gltfpack 1.3.0 (`-cc -af 0`, keeping every
+# keyframe, at its default and -vp 10/12/14), `gltf-transform meshopt` and `gltf-transform draco`. Every output is
+# measured with `gltf-tdct compare IN OUT --json` (animated and key-frame form) and gzip -9 (zlib level 9), and
+# every encode and decode is timed (wall time, median of 3 runs, in this run):
 #   encode  the command that wrote the output (gltf-tdct compress / gltfpack / gltf-transform meshopt|draco)
 #   decode  ours: `gltf-tdct decompress OUT DEC.glb`; the others: `node decode_gltf_transform.mjs OUT DEC.glb`
 #           (glTF-Transform reader + npm meshoptimizer / draco3dgltf decoders, writes a .glb without
 #           EXT_meshopt_compression / KHR_draco_mesh_compression), which also reports its in-process read time.
-# make_table.mjs writes the markdown table, rd_<asset>.svg plots beside it, and the headline (printed last).
+# make_table.mjs writes the markdown table, rd_<asset>.svg plots beside it, and the headline (printed last):
+# ours / gltfpack size at equal or lower rmse, and our rmse / the paper preset's at equal bpfv_file.
 #
 # usage: run_competitors.sh GLTF_TDCT [OUT.md] [WORK_DIR] [EXTRA_PATHS...]
 #   GLTF_TDCT    the built converter, e.g. build/converter/gltf-tdct (copy it first if others rebuild)
@@ -34,6 +40,12 @@ decoder=$here/decode_gltf_transform.mjs
 [ -d "$corpus" ] || { echo "no corpus at $corpus" >&2; exit 1; }
 
 target_errors="0.2 0.1 0.05 0.02 0.01 0.005"
+# finer Draco base positions: with 12 bits the base's own error (about 0.01 % of the diagonal, carried by every
+# frame of a skinned or static mesh) stops the rmse from falling below it
+fine_base_points="0.005:14 0.002:16"
+# paper preset: its default step ((max - min) / 255 of the coefficients) and these fixed steps, % of the diagonal
+paper_steps="0.2 0.05 0.01"
+ours=--draco-static
 
 rm -rf "$work"
 mkdir -p "$work/dec"
@@ -63,7 +75,8 @@ add_asset() {
 }
 for asset in AnimatedMorphCube/glTF/AnimatedMorphCube.gltf AnimatedMorphSphere/glTF/AnimatedMorphSphere.gltf \
   MorphPrimitivesTest/glTF/MorphPrimitivesTest.gltf MorphStressTest/glTF/MorphStressTest.gltf \
-  SimpleMorph/glTF/SimpleMorph.gltf RobotExpressive/RobotExpressive.glb classic/cow.glb classic/horse-gallop.glb; do
+  SimpleMorph/glTF/SimpleMorph.gltf RobotExpressive/RobotExpressive.glb Fox/Fox.glb CesiumMan/CesiumMan.glb \
+  SimpleSkin/SimpleSkin.gltf classic/cow.glb classic/horse-gallop.glb; do
   add_asset "$corpus/$asset"
 done
 for f in "$repo"/gltf_samples/*/*.gltf; do add_asset "$f"; done
@@ -107,7 +120,7 @@ measure() {
   dec=$work/dec/$(basename "$5" | sed 's/\.[^.]*$//').glb
   if [ "$2" = input ]; then
     decode='"decodeUs":null'
-  elif [ "$2" = gltf-tdct ]; then
+  elif [ "$2" = gltf-tdct ] || [ "$2" = gltf-tdct-paper ]; then
     us=$(timed3 /dev/null "$tdct" decompress "$5" "$dec") && decode="\"decodeUs\":$us" || decode='"decodeUs":null,"decodeFailed":true'
   else
     if us=$(timed3 "$dec.json" node "$decoder" "$5" "$dec"); then
@@ -140,11 +153,30 @@ while IFS='	' read -r name in; do
   echo "== $name ($in)" >&2
   echo "== $name" >> "$log"
   measure "$name" input - "$in" "$in"
-  encode "$name" gltf-tdct default "$in" "$work/$name.tdct.glb" "$tdct" compress "$in" "$work/$name.tdct.glb" --quiet
+  kind=$(node "$here/asset_kind.mjs" "$in")
+  row "$name" kind - "\"kind\":\"$kind\""
+  encode "$name" gltf-tdct "$ours" "$in" "$work/$name.tdct.glb" "$tdct" compress "$in" "$work/$name.tdct.glb" --quiet $ours
+  case $kind in *other=1*)
+    encode "$name" gltf-tdct "(no flags)" "$in" "$work/$name.tdct-plain.glb" \
+      "$tdct" compress "$in" "$work/$name.tdct-plain.glb" --quiet ;;
+  esac
   for e in $target_errors; do
-    encode "$name" gltf-tdct "--target-error $e" "$in" "$work/$name.tdct-$e.glb" \
-      "$tdct" compress "$in" "$work/$name.tdct-$e.glb" --quiet --target-error "$e"
+    encode "$name" gltf-tdct "$ours --target-error $e" "$in" "$work/$name.tdct-$e.glb" \
+      "$tdct" compress "$in" "$work/$name.tdct-$e.glb" --quiet $ours --target-error "$e"
   done
+  for p in $fine_base_points; do
+    e=${p%:*} b=${p#*:}
+    encode "$name" gltf-tdct "$ours --target-error $e --position-bits $b" "$in" "$work/$name.tdct-$e-pb$b.glb" \
+      "$tdct" compress "$in" "$work/$name.tdct-$e-pb$b.glb" --quiet $ours --target-error "$e" --position-bits "$b"
+  done
+  case $kind in *morph=1*)
+    encode "$name" gltf-tdct-paper "$ours --preset paper" "$in" "$work/$name.paper.glb" \
+      "$tdct" compress "$in" "$work/$name.paper.glb" --quiet $ours --preset paper
+    for st in $paper_steps; do
+      encode "$name" gltf-tdct-paper "$ours --preset paper --step $st" "$in" "$work/$name.paper-$st.glb" \
+        "$tdct" compress "$in" "$work/$name.paper-$st.glb" --quiet $ours --preset paper --step "$st"
+    done ;;
+  esac
   encode "$name" gltfpack "-cc -af 0" "$in" "$work/$name.gltfpack.glb" \
     "$gltfpack" -i "$in" -o "$work/$name.gltfpack.glb" -cc -af 0
   for vp in 10 12 14; do
