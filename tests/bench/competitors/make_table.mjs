@@ -70,7 +70,8 @@ const competitors = (asset) => rows.filter((r) => r.asset === asset && r.tool !=
 
 // Our rmse / the paper preset's at equal bpfv_file: both curves reduced to their lower envelope (smallest rmse for
 // a given rate), log(rmse) interpolated linearly in log(bpfv) on each; the ratio is taken at every point of either
-// curve that lies in the bpfv range both cover, and the geometric mean of those ratios is the asset's figure.
+// curve that lies in the bpfv range both cover, and at a paper point above our largest bpfv with our finest point
+// (fewer bytes and that rmse: an upper bound, counted as such); the geometric mean of those ratios is the figure.
 function rdEnvelope(points) {
   const sorted = points.map((p) => ({ x: bpfvFile(p), y: animated(p).rmsePercent })).filter((p) => p.x > 0 && p.y > 0)
     .sort((a, b) => a.x - b.x || a.y - b.y);
@@ -90,15 +91,26 @@ function rdAt(env, x) {
 function paperRatio(asset) {
   const a = rdEnvelope(of(asset, 'gltf-tdct')), b = rdEnvelope(of(asset, PAPER));
   if (!a.length || !b.length) return null;
-  const lo = Math.max(a[0].x, b[0].x), hi = Math.min(a[a.length - 1].x, b[b.length - 1].x);
-  const xs = [...new Set([...a, ...b].map((p) => p.x).filter((x) => x >= lo && x <= hi))].sort((x, y) => x - y);
-  const ratios = xs.map((x) => rdAt(a, x) / rdAt(b, x));
-  return ratios.length ? { gm: geomean(ratios), min: Math.min(...ratios), max: Math.max(...ratios), n: ratios.length, lo, hi } : { gm: null, n: 0 };
+  const at = new Map();  // bpfv -> { r: ratio, bound }
+  for (const p of b) {
+    const y = rdAt(a, p.x);
+    if (y !== null) at.set(p.x, { r: y / p.y, bound: false });
+    else if (p.x > a[a.length - 1].x) at.set(p.x, { r: a[a.length - 1].y / p.y, bound: true });
+  }
+  for (const q of a) {
+    const y = rdAt(b, q.x);
+    if (y !== null && !at.has(q.x)) at.set(q.x, { r: q.y / y, bound: false });
+  }
+  const used = [...at.values()];
+  if (!used.length) return { gm: null, n: 0 };
+  const ratios = used.map((u) => u.r);
+  return { gm: geomean(ratios), min: Math.min(...ratios), max: Math.max(...ratios), n: used.length,
+    bounds: used.filter((u) => u.bound).length, lo: Math.min(...at.keys()), hi: Math.max(...at.keys()) };
 }
 const paperCell = (asset) => {
   if (!hasMorph(asset)) return 'no morph targets';
   const p = paperRatio(asset);
-  return p?.gm ? p.gm.toFixed(3) : 'n/a (no overlap)';
+  return p?.gm ? `${p.bounds === p.n ? '≤ ' : ''}${p.gm.toFixed(3)}` : 'n/a (no overlap)';
 };
 
 // Headline for one asset and one size measure: geometric mean over gltfpack's -vp points of our size at its
@@ -352,33 +364,36 @@ out.push('upper bound, "≤"); a point below our finest rmse is left out. Raw: f
 out.push('geometric mean over the assets that have at least one point. Below 1 = we are smaller.');
 out.push('"ours / paper rmse": our animated rmse divided by the `--preset paper` rmse at equal bpfv_file (whole output file;');
 out.push('both curves reduced to their envelope, log(rmse) linear in log(bpfv) on each, the ratio taken at every point of');
-out.push('either curve inside the bpfv range both cover, geometric mean of those). Below 1 = we are more accurate at the same');
+out.push('either curve inside the bpfv range both cover, geometric mean of those; a paper point above our largest bpfv counts');
+out.push('with our finest point, which is smaller and at least that accurate: "≤" when every ratio used is such a bound; n/a');
+out.push('when the paper curve lies below our smallest bpfv). Below 1 = we are more accurate at the same');
 out.push('size. Skinned assets without morph targets have no paper-preset analogue (the paper\'s codec is for vertex');
 out.push('animations; `--preset paper` leaves their tracks to the same track coder).');
 out.push('');
 out.push('| asset | ours / gltfpack (raw) | ours / gltfpack (gzip) | -vp points used | of which ≤ bounds | compare flags on gltfpack | ours / paper rmse at equal bpfv | (min-max, points, bpfv range) |');
 out.push('|---|---:|---:|---:|---:|---|---:|---|');
 const hl = [];
-const gmRaw = [], gmGz = [], gmPaper = [];
+const gmRaw = [], gmGz = [], gmPaper = [], gmPaperInterp = [];
 for (const asset of assets) {
   const raw = headline(asset, bytes), gzp = headline(asset, gz);
   if (raw.gm !== null) gmRaw.push(raw.gm);
   if (gzp.gm !== null) gmGz.push(gzp.gm);
   const pr = hasMorph(asset) ? paperRatio(asset) : null;
   if (pr?.gm) gmPaper.push(pr.gm);
-  const prDetail = pr?.gm ? `${pr.min.toFixed(2)}-${pr.max.toFixed(2)}, ${pr.n}, ${pr.lo.toFixed(3)}-${pr.hi.toFixed(3)}` : '';
+  if (pr?.gm && pr.bounds < pr.n) gmPaperInterp.push(pr.gm);
+  const prDetail = pr?.gm ? `${pr.min.toFixed(2)}-${pr.max.toFixed(2)}, ${pr.n} points (${pr.bounds} ≤ bounds), bpfv ${+pr.lo.toPrecision(4)}-${+pr.hi.toPrecision(4)}` : '';
   const f = raw.ratios.length || raw.uncovered ? [...raw.flags].join('; ') || 'none' : '-';
   const cell = (h) => (h.gm === null ? 'n/a' : `${h.bounds === h.ratios.length ? '≤ ' : ''}${h.gm.toFixed(3)}`);
   out.push(`| ${asset} | ${cell(raw)} | ${cell(gzp)} | ${raw.ratios.length}/${raw.ratios.length + raw.uncovered} | ${raw.bounds} | ${f} | ${paperCell(asset)} | ${prDetail} |`);
   hl.push(`  ${asset.padEnd(22)} raw ${cell(raw).padStart(8)}  gzip ${cell(gzp).padStart(8)}  (${raw.ratios.length}/${raw.ratios.length + raw.uncovered} -vp points, ${raw.bounds} bounds)` +
     `  rmse/paper ${paperCell(asset)}${f !== 'none' && f !== '-' ? '  gltfpack: ' + f : ''}`);
 }
-const gR = geomean(gmRaw), gG = geomean(gmGz), gP = geomean(gmPaper);
-out.push(`| **geometric mean** (${gmRaw.length} assets raw, ${gmGz.length} gzip, ${gmPaper.length} paper) | **${gR?.toFixed(3) ?? 'n/a'}** | **${gG?.toFixed(3) ?? 'n/a'}** | | | | **${gP?.toFixed(3) ?? 'n/a'}** | |`);
+const gR = geomean(gmRaw), gG = geomean(gmGz), gP = geomean(gmPaper), gPI = geomean(gmPaperInterp);
+out.push(`| **geometric mean** (${gmRaw.length} assets raw, ${gmGz.length} gzip, ${gmPaper.length} paper) | **${gR?.toFixed(3) ?? 'n/a'}** | **${gG?.toFixed(3) ?? 'n/a'}** | | | | **${gP?.toFixed(3) ?? 'n/a'}** | ${gmPaperInterp.length} assets not only ≤ bounds: ${gPI?.toFixed(3) ?? 'n/a'} |`);
 out.push('');
 out.push(`**Headline: ours / gltfpack -cc -af 0 at equal or lower animated rmse = ${gR?.toFixed(3) ?? 'n/a'} raw, ${gG?.toFixed(3) ?? 'n/a'} gzip -9** ` +
   `(geometric mean over ${gmRaw.length} assets); **our rmse / the paper preset's at equal bpfv = ${gP?.toFixed(3) ?? 'n/a'}** ` +
-  `(geometric mean over ${gmPaper.length} morph-target assets).`);
+  `(geometric mean over ${gmPaper.length} morph-target assets; ${gPI?.toFixed(3) ?? 'n/a'} over the ${gmPaperInterp.length} whose figure is not only ≤ bounds).`);
 console.log(out.join('\n'));
 if (headlinePath) writeFileSync(headlinePath, ['headline: ours / gltfpack -cc -af 0 at equal or lower animated rmse (geometric mean over -vp 10/12/14); ours / paper preset rmse at equal bpfv_file',
-  ...hl, `  geometric mean over ${gmRaw.length} assets: raw ${gR?.toFixed(3) ?? 'n/a'}, gzip ${gG?.toFixed(3) ?? 'n/a'}; rmse / paper over ${gmPaper.length} assets: ${gP?.toFixed(3) ?? 'n/a'}`].join('\n') + '\n');
+  ...hl, `  geometric mean over ${gmRaw.length} assets: raw ${gR?.toFixed(3) ?? 'n/a'}, gzip ${gG?.toFixed(3) ?? 'n/a'}; rmse / paper over ${gmPaper.length} assets: ${gP?.toFixed(3) ?? 'n/a'} (${gPI?.toFixed(3) ?? 'n/a'} over the ${gmPaperInterp.length} not only ≤ bounds)`].join('\n') + '\n');
