@@ -378,7 +378,16 @@ std::string describe_file(const std::string& path) {
       s << "\n";
     }
   s << describe_animation_tracks(doc);
-  s << "  total: TDCT motion " << motion_total << " B, Draco base " << draco_total << " B\n";
+  uint64_t tracks_total = 0;
+  for (const json& animation : array_member(doc.json, "animations")) {
+    const json& ext = object_member(object_member(animation, "extensions"), kExtensionName);
+    size_t size = 0;
+    if (!ext.empty() && ext.contains("bufferView") && ext["bufferView"].is_number_integer()) {
+      buffer_view_bytes(doc, ext["bufferView"].get<int>(), &size);
+      tracks_total += size;
+    }
+  }
+  s << "  total: TDCT tracks " << tracks_total << " B, TDCT motion " << motion_total << " B, Draco base " << draco_total << " B\n";
   return s.str();
 }
 
