@@ -219,43 +219,6 @@ void print_summary(const CompressReport& r) {
   std::printf("\n");
 }
 
-// Reads the vertices and triangles of one OBJ file (v and f lines; polygons are fanned).
-tdct::MeshSequence read_obj(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw ConvertError(kExitBadInput, path + ": cannot open");
-  tdct::MeshSequence m;
-  std::string line;
-  size_t number_line = 0;
-  while (std::getline(in, line)) {
-    ++number_line;
-    std::istringstream s(line);
-    std::string tag;
-    s >> tag;
-    if (tag == "v") {
-      float x, y, z;
-      if (!(s >> x >> y >> z) || !std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z))
-        throw ConvertError(kExitBadInput, path + ":" + std::to_string(number_line) + ": bad vertex");
-      m.positions.insert(m.positions.end(), {x, y, z});
-    } else if (tag == "f") {
-      std::vector<uint32_t> face;
-      std::string corner;
-      while (s >> corner) {
-        long index = std::strtol(corner.c_str(), nullptr, 10);
-        long vertices = long(m.positions.size() / 3);
-        if (index < 0) index = vertices + index + 1;
-        if (index < 1) throw ConvertError(kExitBadInput, path + ":" + std::to_string(number_line) + ": bad face");
-        face.push_back(uint32_t(index - 1));
-      }
-      for (size_t k = 2; k < face.size(); ++k) m.triangles.insert(m.triangles.end(), {face[0], face[k - 1], face[k]});
-    }
-  }
-  m.vertex_count = uint32_t(m.positions.size() / 3);
-  m.frame_count = 1;
-  for (uint32_t i : m.triangles)
-    if (i >= m.vertex_count) throw ConvertError(kExitBadInput, path + ": face index out of range");
-  return m;
-}
-
 int import_obj(const std::vector<std::string>& args) {
   if (args.size() < 4) usage_error("import-obj needs DIR and OUT");
   std::vector<std::string> files;
@@ -273,10 +236,10 @@ int import_obj(const std::vector<std::string>& args) {
       rest.erase(rest.begin() + long(i) - 1, rest.begin() + long(i) + 1);
       break;
     }
-  tdct::MeshSequence seq = read_obj(files[0]);
+  tdct::MeshSequence seq = tdct::gltf::read_obj_mesh(files[0]);
   seq.frame_count = uint32_t(files.size());
   for (size_t f = 1; f < files.size(); ++f) {
-    tdct::MeshSequence frame = read_obj(files[f]);
+    tdct::MeshSequence frame = tdct::gltf::read_obj_mesh(files[f]);
     if (frame.vertex_count != seq.vertex_count || frame.triangles != seq.triangles)
       throw ConvertError(kExitBadInput, files[f] + ": connectivity differs from " + files[0]);
     seq.positions.insert(seq.positions.end(), frame.positions.begin(), frame.positions.end());
