@@ -35,7 +35,8 @@ target_compile_definitions(tdct_bench_decode_vs_meshopt PRIVATE
                            TDCT_BENCH_CORPUS_DIR="${CMAKE_SOURCE_DIR}/../shared/corpus")
 # Smoke run (1500 V x 40 F): both decoders must reproduce their inputs within their quantization error (ours: the
 # encoder's reconstruction and its rmse target; meshopt: the int16 deltas exactly, every coordinate within step / 2).
-add_test(NAME bench_decode_vs_meshopt_quick COMMAND tdct_bench_decode_vs_meshopt --quick)
+add_test(NAME bench_decode_vs_meshopt_quick COMMAND tdct_bench_decode_vs_meshopt --quick
+         --input ${CMAKE_SOURCE_DIR}/gltf_samples/AnimatedMorphCube/AnimatedMorphCube.gltf)
 set_tests_properties(bench_decode_vs_meshopt_quick PROPERTIES TIMEOUT 120)
 
 # Levels of detail (issue 7): per level of compress --lod 3 (Draco): V, triangles, decode time ratio, vertex and

@@ -29,6 +29,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdarg>
@@ -71,6 +72,7 @@ struct Options {
   std::string corpus_dir = TDCT_BENCH_CORPUS_DIR;
   std::string out_path;
   std::string save_dir;  // --save-streams: each sequence's stream, base and expected output, for profiling
+  std::vector<std::string> input_files;  // --input: the user's own glTF files, every morph-target primitive
   bool quick = false;
   int runs = 15;
   uint32_t vertices = 7061, frames = 201;
@@ -80,6 +82,9 @@ struct Options {
   std::fprintf(status ? stderr : stdout,
                "usage: tdct_bench_decode_vs_meshopt [--quick] [--runs N] [--corpus DIR] [--out FILE.md]\n"
                "                                    [--generated-vertices N] [--generated-frames F] [--save-streams DIR]\n"
+               "                                    [--input FILE.glb|gltf ...]\n"
+               "  --input FILE  also bench every triangle primitive with POSITION morph targets of FILE (repeatable):\n"
+               "            frame 0 = the base, frame f = the base + target f-1, as the built-in inputs\n"
                "  --quick   smoke run: a 1500 V x 40 F generated animation only, 5 runs; checks both decoders\n"
                "  --runs N  timed runs per decoder (default 15, at least 11 outside --quick)\n"
                "  --save-streams DIR  writes each sequence's stream, base and expected output there (for profiling)\n");
@@ -107,6 +112,7 @@ Options parse_options(int argc, char** argv) {
     else if (a == "--corpus") o.corpus_dir = value();
     else if (a == "--out") o.out_path = value();
     else if (a == "--save-streams") o.save_dir = value();
+    else if (a == "--input") o.input_files.push_back(value());
     else if (a == "--generated-vertices") o.vertices = count();
     else if (a == "--generated-frames") o.frames = count();
     else if (a == "--help" || a == "-h") usage(0);
@@ -282,7 +288,9 @@ Result run(const std::string& name, const MeshSequence& s, const Options& o) {
   }
   r.layers = info.layer_count;
   if (!o.save_dir.empty() && !encoded.decoded.empty()) {
-    const std::string tag = name.rfind("cow", 0) == 0 ? "cow" : "generated";
+    std::string tag = name.rfind("cow", 0) == 0 ? "cow" : name.rfind("generated", 0) == 0 ? "generated" : name;
+    for (char& c : tag)
+      if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
     auto save = [&](const std::string& file, const void* data, size_t size) {
       std::ofstream f(std::filesystem::path(o.save_dir) / (tag + file), std::ios::binary);
       f.write(static_cast<const char*>(data), std::streamsize(size));
@@ -503,6 +511,34 @@ int main(int argc, char** argv) {
     } else {
       rep.line("");
       rep.line("skipping Cow: not found at " + cow.string());
+    }
+  }
+
+  for (const std::string& file : o.input_files) {
+    try {
+      const tdct::gltf::Document doc = tdct::gltf::load(file);
+      size_t found = 0;
+      const auto& meshes = doc.json.value("meshes", nlohmann::json::array());
+      for (size_t m = 0; m < meshes.size(); ++m) {
+        const auto& primitives = meshes[m].value("primitives", nlohmann::json::array());
+        for (size_t p = 0; p < primitives.size(); ++p) {
+          const auto& prim = primitives[p];
+          if (prim.value("mode", 4) != 4 || !prim.contains("targets") || prim["targets"].empty() ||
+              !prim["targets"][0].contains("POSITION"))
+            continue;
+          const std::string name = std::filesystem::path(file).filename().string() +
+                                   format_string(" meshes[%zu].primitives[%zu]", m, p);
+          inputs.emplace_back(name, tdct::gltf::read_morph_sequence(doc, int(m), int(p)));
+          ++found;
+        }
+      }
+      if (found == 0) {
+        std::fprintf(stderr, "%s: no triangle primitive with POSITION morph targets\n", file.c_str());
+        return 2;
+      }
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "cannot read %s: %s\n", file.c_str(), e.what());
+      return 2;
     }
   }
 
