@@ -30,3 +30,6 @@ endif()
 # The WebAssembly decoder (needs emscripten; skipped without it).
 add_subdirectory(wasm)
 add_subdirectory(examples)
+
+# The web package (src/web): decoder module, three.js plugin in a real browser, glTF-Transform extension.
+add_subdirectory(web)

@@ -1,0 +1,18 @@
+# The web package (src/web, npm `gltf-tdct`): its committed decoder.js is what emscripten builds from src/decoder
+# (needs emcc), its node tests (decoder module, glTF-Transform extension, npm pack consumer), and the real-browser
+# tests (Debian chromium through playwright-core, tests/web/browser). The npm packages come from
+# tests/web/install.sh (.ci/install-deps); without them the tests that need them fail with a message saying so.
+find_program(TDCT_WEB_NODE node)
+find_program(TDCT_WEB_EMCC emcc)
+if(NOT TDCT_WEB_NODE)
+  message(STATUS "node not found: the web package tests are skipped")
+  return()
+endif()
+set(web_src ${CMAKE_SOURCE_DIR}/src/web)
+if(TDCT_WEB_EMCC)
+  add_test(NAME web_decoder_reproducible
+           COMMAND bash ${web_src}/build-decoder.sh --check ${CMAKE_CURRENT_BINARY_DIR}/decoder_build)
+  set_tests_properties(web_decoder_reproducible PROPERTIES TIMEOUT 300)
+endif()
+add_test(NAME web_decoder_node COMMAND ${TDCT_WEB_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/node/decoder.test.mjs)
+set_tests_properties(web_decoder_node PROPERTIES TIMEOUT 120)
