@@ -16,3 +16,8 @@ if(TDCT_WEB_EMCC)
 endif()
 add_test(NAME web_decoder_node COMMAND ${TDCT_WEB_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/node/decoder.test.mjs)
 set_tests_properties(web_decoder_node PROPERTIES TIMEOUT 120)
+# The browser tests need the converter (they compress and decompress the samples themselves).
+add_test(NAME web_browser
+         COMMAND ${TDCT_WEB_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/run.mjs $<TARGET_FILE:gltf-tdct>
+                 ${CMAKE_CURRENT_BINARY_DIR}/browser_work)
+set_tests_properties(web_browser PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)

@@ -1,0 +1,70 @@
+// A static file server for the browser tests and the bench: serves directories under URL prefixes, on 127.0.0.1
+// and a free port, with HTTP Range requests (progressive loading) and no caching.
+import { createServer } from 'node:http';
+import { open, stat } from 'node:fs/promises';
+import { extname, join, normalize, sep } from 'node:path';
+
+const TYPES = {
+  '.html': 'text/html', '.js': 'text/javascript', '.mjs': 'text/javascript', '.json': 'application/json',
+  '.wasm': 'application/wasm', '.glb': 'model/gltf-binary', '.gltf': 'model/gltf+json', '.bin': 'application/octet-stream',
+  '.png': 'image/png', '.jpg': 'image/jpeg', '.jpeg': 'image/jpeg', '.css': 'text/css', '.ktx2': 'image/ktx2',
+};
+
+/** mounts: { '/': rootDir, '/out/': otherDir }. Resolves with { url, close() } once listening. */
+export function startServer(mounts) {
+  const prefixes = Object.keys(mounts).sort((a, b) => b.length - a.length);
+  const server = createServer(async (req, res) => {
+    try {
+      const path = decodeURIComponent(new URL(req.url, 'http://x').pathname);
+      const prefix = prefixes.find((p) => path.startsWith(p));
+      const dir = prefix && normalize(mounts[prefix] + sep);
+      const file = prefix && normalize(join(dir, path.slice(prefix.length)));
+      if (!file || !file.startsWith(dir)) {  // nothing outside the mounted directories
+        res.writeHead(403).end();
+        return;
+      }
+      const info = await stat(file).catch(() => null);
+      if (!info?.isFile()) {
+        res.writeHead(404).end('not found');
+        return;
+      }
+      let begin = 0, end = info.size - 1, status = 200;
+      const range = /^bytes=(\d*)-(\d*)$/.exec(req.headers.range ?? '');
+      if (range) {
+        begin = range[1] ? Number(range[1]) : Math.max(0, info.size - Number(range[2]));
+        end = range[1] && range[2] ? Math.min(Number(range[2]), info.size - 1) : info.size - 1;
+        if (begin > end || begin >= info.size) {
+          res.writeHead(416, { 'Content-Range': `bytes */${info.size}` }).end();
+          return;
+        }
+        status = 206;
+      }
+      const headers = {
+        'Content-Type': TYPES[extname(file).toLowerCase()] ?? 'application/octet-stream',
+        'Content-Length': end - begin + 1, 'Accept-Ranges': 'bytes', 'Cache-Control': 'no-store',
+      };
+      if (status === 206) headers['Content-Range'] = `bytes ${begin}-${end}/${info.size}`;
+      const handle = await open(file);
+      const body = Buffer.alloc(end - begin + 1);
+      await handle.read(body, 0, body.length, begin);
+      await handle.close();
+      res.writeHead(status, headers).end(req.method === 'HEAD' ? undefined : body);
+    } catch (e) {
+      res.writeHead(500).end(String(e));
+    }
+  });
+  return new Promise((resolve, reject) => {
+    server.once('error', reject);
+    server.listen(0, '127.0.0.1', () => resolve({
+      url: `http://127.0.0.1:${server.address().port}`,
+      close: () => new Promise((r) => { server.closeAllConnections?.(); server.close(() => r()); }),
+    }));
+  });
+}
+
+// Standalone: node server.mjs DIR: serves DIR (e.g. the repository, for the viewer) on 127.0.0.1.
+if (import.meta.url === `file://${process.argv[1]}`) {
+  const dir = process.argv[2] ?? '.';
+  const s = await startServer({ '/': dir });
+  console.log(`serving ${dir} at ${s.url}/`);
+}
