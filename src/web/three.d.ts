@@ -31,10 +31,20 @@ export interface TDCTPrimitiveState {
   layerByteOffsets: number[];
   layerCount: number;
   layersDecoded: number;
+  /** Stream bytes the last decode was given, and how long it took (ms). */
+  bytes: number;
+  decodeMs: number;
+}
+
+export interface TDCTTracksState {
+  animation: number;
+  bytes: number;
+  decodeMs: number;
 }
 
 export interface TDCTState {
   primitives: TDCTPrimitiveState[];
+  tracks: TDCTTracksState[];
   /** Re-decodes every primitive from new stream bytes (longer prefixes), in place. */
   refine(streamBytes: (bufferView: number) => Uint8Array | null): void;
 }

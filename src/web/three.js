@@ -19,6 +19,7 @@ export { TDCTLoadError };
 const COMPONENTS = { SCALAR: 1, VEC2: 2, VEC3: 3, VEC4: 4, MAT2: 4, MAT3: 9, MAT4: 16 };
 const ATTRIBUTE = { POSITION: 'position', NORMAL: 'normal', TANGENT: 'tangent' };
 const states = new WeakMap();  // parser -> the plugin's record of what it decoded (getTDCTState)
+const now = () => globalThis.performance?.now() ?? Date.now();
 
 /** What the plugin decoded for a loaded glTF (or undefined when it carried no EXT_tdct_compression). */
 export function getTDCTState(gltf) {
@@ -50,6 +51,10 @@ export class TDCTLoaderPlugin {
     const parser = this.parser;
     const json = parser.json;
     if (!(json.extensionsUsed ?? []).includes(EXTENSION_NAME)) return null;
+    // What was decoded, for getTDCTState(gltf): per primitive and per animation, with decode times.
+    const state = { primitives: [], tracks: [], refine: (streamBytes) => this._refine(state, streamBytes) };
+    this.state = state;
+    states.set(parser, state);
     // Sampler accessors have no data of their own: loadAccessor is wrapped (GLTFLoader has no accessor hook) so
     // that the animations are built from the decoded tracks.
     const animationOf = new Map();
@@ -68,7 +73,12 @@ export class TDCTLoaderPlugin {
           uses ??= accessorUseCounts(json);
           const ext = json.animations[a].extensions[EXTENSION_NAME];
           decoded.set(a, Promise.all([TDCTDecoder.ready, parser.getDependency('bufferView', ext.bufferView)])
-            .then(([, buffer]) => decodeAnimationTracks(json, a, new Uint8Array(buffer), uses)));
+            .then(([, buffer]) => {
+              const start = now();
+              const values = decodeAnimationTracks(json, a, new Uint8Array(buffer), uses);
+              this.state.tracks.push({ animation: a, bytes: buffer.byteLength, decodeMs: now() - start });
+              return values;
+            }));
         }
         return decoded.get(a).then((values) => {
           const def = json.accessors[index];
@@ -85,8 +95,7 @@ export class TDCTLoaderPlugin {
     const compressed = compressedPrimitives(json);
     if (compressed.length === 0) return;
     await TDCTDecoder.ready;
-    const state = { primitives: [], refine: (streamBytes) => this._refine(state, streamBytes) };
-    states.set(parser, state);
+    const state = this.state;
     // Only meshes that the loaded scenes use were built; a mesh no node instantiates is not decoded.
     const used = new Set();
     for (const [object, ref] of parser.associations) if (object.isMesh && ref.meshes !== undefined) used.add(ref.meshes);
@@ -138,21 +147,24 @@ export class TDCTLoaderPlugin {
       itemSizes, order: levels.order, vertexCounts: levels.vertexCounts,
       levelIndices: levels.vertexCounts.length ? levelIndices : [],
       layerByteOffsets: c.ext.layerByteOffsets ?? read.info.layerEndOffset, layerCount: read.info.layerCount,
-      layersDecoded: 0,
+      layersDecoded: 0, decodeMs: 0, bytes: 0,
     };
   }
 
   // Decodes the complete layers in `bytes` into the primitive's morph attributes (in place). A prefix without a
   // complete layer leaves them as they are (zero before the first decode).
   _decode(record, bytes) {
+    record.bytes = bytes.byteLength;
     if (TDCTDecoder.readInfo(bytes).layersAvailable === 0) {
       if (!this.options.streamBytes) {
         throw new TDCTLoadError(`${EXTENSION_NAME}: ${record.where}: stream: layer 0 is truncated`);
       }
       return;
     }
+    const start = now();
     const { targets, layersDecoded } =
       decodePrimitiveTargets(record.where, record.read, bytes, record.bases, record.itemSizes, record.order);
+    record.decodeMs = now() - start;
     const morph = record.geometry.morphAttributes;
     targets.forEach((target, t) => {
       for (const [name, values] of Object.entries(target)) {

@@ -177,6 +177,39 @@ try {
               `${r.updates[0]?.total} bytes (coarser: ${r.firstDiffersFromFull}), final values bit-exact` +
               (r.problemCount ? `\n     ${r.problems.join('\n     ')}` : ''));
   }
+  // The viewer: a ?url= load (progressive), its stats against the file's own JSON, the LOD switch, a screenshot.
+  const viewerFile = files.find((x) => x.label === 'RobotExpressive lod') ?? files.find((x) => x.label === 'AnimatedMorphSphere lod');
+  {
+    const viewer = await browser.newPage({ viewport: { width: 1100, height: 640 } });
+    viewer.on('pageerror', (e) => pageErrors.push(`viewer: ${e}`));
+    viewer.setDefaultTimeout(60e3);
+    await viewer.goto(`${server.url}${root}/src/web/viewer/index.html?url=${encodeURIComponent(`${work}/${viewerFile.name}`)}`);
+    await viewer.waitForFunction(() => ['loaded', 'error'].includes(document.body.dataset.state), null, { timeout: 60e3 });
+    const stats = await withTimeout(viewer.evaluate(() => ({ state: document.body.dataset.state,
+      error: document.getElementById('error').textContent, ...window.viewerStats })), 10e3, 'viewer stats');
+    const { json, bytes } = readGlb(viewerFile.path);
+    const motionBytes = json.meshes.flatMap((m) => m.primitives).map((p) => p.extensions?.EXT_tdct_compression?.bufferView)
+      .filter((v) => v !== undefined).reduce((a, v) => a + json.bufferViews[v].byteLength, 0);
+    const layers = Math.max(...json.meshes.flatMap((m) => m.primitives)
+      .map((p) => p.extensions?.EXT_tdct_compression?.layerByteOffsets?.length ?? 0));
+    const sum = Object.values(stats.parts ?? {}).reduce((a, b) => a + b, 0);
+    check(stats.state === 'loaded' && sum === bytes.length && stats.parts.motion === motionBytes && stats.parts.json > 0 &&
+          stats.parts.dracoBase > 0 && stats.decodeMs > 0 && stats.primitives.length > 0 &&
+          stats.primitives.every((p) => p.layersDecoded === p.layerCount) && stats.layersArrived.length === layers &&
+          stats.layersArrived.at(-1).bytes === bytes.length && stats.lodLevels >= 2,
+          `viewer ${viewerFile.label}: ${stats.state} ${stats.error}; parts ${JSON.stringify(stats.parts)} sum ${sum} of ${bytes.length} B; ` +
+          `decode ${stats.decodeMs?.toFixed(1)} ms; ${stats.layersArrived.length} of ${layers} layers arrived; ${stats.lodLevels} LOD levels`);
+    await viewer.selectOption('#lod', String(stats.lodLevels - 1));
+    check(await viewer.evaluate(() => window.viewerStats.lod) === stats.lodLevels - 1, 'viewer: the LOD switch selects the coarsest level');
+    await viewer.selectOption('#lod', '0');
+    await viewer.waitForTimeout(1500);  // a moment of animation
+    const shot = join(work, 'viewer.png');
+    await viewer.screenshot({ path: shot, timeout: 30e3 });
+    if (process.env.TDCT_VIEWER_SCREENSHOT) writeFileSync(process.env.TDCT_VIEWER_SCREENSHOT, readFileSync(shot));
+    check(readFileSync(shot).length > 10000, `viewer screenshot ${shot}`);
+    await viewer.close();
+  }
+
   const unexpected = pageErrors.filter((e) => !/EXT_tdct_compression|Failed to load resource/.test(e));
   check(unexpected.length === 0, `no unexpected page errors${unexpected.length ? `: ${unexpected.slice(0, 5).join(' | ')}` : ''}`);
 } finally {
