@@ -16,7 +16,7 @@ export declare class TDCTLoaderPlugin implements GLTFLoaderPlugin {
   readonly name: 'EXT_tdct_compression';
   readonly parser: GLTFParser;
   beforeRoot(): Promise<void> | null;
-  afterRoot(result: GLTF): Promise<void>;
+  loadMesh(meshIndex: number): Promise<unknown> | null;
 }
 
 export interface TDCTPrimitiveState {

@@ -89,26 +89,24 @@ export class TDCTLoaderPlugin {
     return TDCTDecoder.ready;
   }
 
-  async afterRoot() {
+  // Decodes a mesh's compressed primitives as part of loading the mesh, so that a bad stream rejects the mesh and
+  // with it the load (onError), in every three.js release (an afterRoot rejection is lost in some older ones).
+  loadMesh(meshIndex) {
     const parser = this.parser;
     const json = parser.json;
-    const compressed = compressedPrimitives(json);
-    if (compressed.length === 0) return;
-    await TDCTDecoder.ready;
-    const state = this.state;
-    // Only meshes that the loaded scenes use were built; a mesh no node instantiates is not decoded.
-    const used = new Set();
-    for (const [object, ref] of parser.associations) if (object.isMesh && ref.meshes !== undefined) used.add(ref.meshes);
-    for (const c of compressed) {
-      if (!used.has(c.mesh)) continue;
-      checkPrimitiveAccessors(json, c.def, c.where);
-      const group = await parser.getDependency('mesh', c.mesh);
-      const mesh = json.meshes[c.mesh].primitives.length === 1 ? group : group.children[c.primitive];
-      if (!mesh?.geometry) throw new TDCTLoadError(`${EXTENSION_NAME}: ${c.where}: no geometry was built`);
-      const record = await this._preparePrimitive(c, mesh.geometry);
-      state.primitives.push(record);
-      this._decode(record, await this._streamBytes(c.ext.bufferView));
-    }
+    const compressed = compressedPrimitives(json).filter((c) => c.mesh === meshIndex);
+    if (compressed.length === 0 || !this.state) return null;  // not in extensionsUsed: not ours to decode
+    return Promise.all([parser.loadMesh(meshIndex), TDCTDecoder.ready]).then(async ([group]) => {
+      for (const c of compressed) {
+        checkPrimitiveAccessors(json, c.def, c.where);
+        const mesh = json.meshes[meshIndex].primitives.length === 1 ? group : group.children[c.primitive];
+        if (!mesh?.geometry) throw new TDCTLoadError(`${EXTENSION_NAME}: ${c.where}: no geometry was built`);
+        const record = await this._preparePrimitive(c, mesh.geometry);
+        this.state.primitives.push(record);
+        this._decode(record, await this._streamBytes(c.ext.bufferView));
+      }
+      return group;
+    });
   }
 
   async _streamBytes(bufferView) {

@@ -6,8 +6,7 @@ import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 import { DRACOLoader } from 'three/addons/loaders/DRACOLoader.js';
 import { TDCTLoaderPlugin, getTDCTState, loadTDCTProgressive } from 'gltf-tdct/three';
 
-const draco = new DRACOLoader()
-  .setDecoderPath(new URL('../../../src/web/node_modules/three/examples/jsm/libs/draco/', import.meta.url).href);
+const draco = new DRACOLoader().setDecoderPath(`${window.THREE_BASE}examples/jsm/libs/draco/`);
 const tdctLoader = () => new GLTFLoader().setDRACOLoader(draco).register((parser) => new TDCTLoaderPlugin(parser));
 const plainLoader = () => new GLTFLoader();
 

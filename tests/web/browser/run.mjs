@@ -6,7 +6,7 @@
 // one frame renders without WebGL errors; damaged streams reach the load's error callback without a page crash;
 // a progressive (HTTP Range) load ends with the full values. Without ../shared/corpus the corpus part is skipped
 // (a failure when CI is set).
-//   node tests/web/browser/run.mjs CONVERTER WORK_DIR
+//   node tests/web/browser/run.mjs CONVERTER WORK_DIR      (TDCT_THREE_DIR=.../node_modules/three: another three)
 import assert from 'node:assert/strict';
 import { execFileSync } from 'node:child_process';
 import { existsSync, mkdirSync, readFileSync, realpathSync, rmSync, writeFileSync, mkdtempSync } from 'node:fs';
@@ -103,6 +103,9 @@ const tracksView = (json) => json.animations?.find((a) => a.extensions?.EXT_tdct
 // inputs, relative to the work dir) resolve; only these directories are served.
 const mounts = { [`${root}/`]: root, [`${work}/`]: work };
 if (existsSync(corpusDir)) mounts[`${realpathSync(corpusDir)}/`] = realpathSync(corpusDir);
+// TDCT_THREE_DIR: another copy of the three npm package to run the tests with (default: src/web's pinned one).
+const threeDir = process.env.TDCT_THREE_DIR ? realpathSync(process.env.TDCT_THREE_DIR) : null;
+if (threeDir) mounts[`${threeDir}/`] = threeDir;
 const server = await startServer(mounts);
 const profile = mkdtempSync(join(tmpdir(), 'tdct-chromium-'));
 const browser = await withTimeout(chromium.launchPersistentContext(profile, {
@@ -113,6 +116,14 @@ const browser = await withTimeout(chromium.launchPersistentContext(profile, {
   timeout: 60e3,
 }), 90e3, 'chromium launch');
 let failures = 0, passes = 0;
+// Runs one check's steps; a timeout or exception fails that check and the run goes on.
+const attempt = async (what, fn) => {
+  try {
+    await fn();
+  } catch (e) {
+    check(false, `${what}: ${e.message}`);
+  }
+};
 const check = (ok, what) => {
   if (ok) ++passes;
   else ++failures;
@@ -124,7 +135,8 @@ try {
   const pageErrors = [];
   page.on('pageerror', (e) => pageErrors.push(String(e)));
   page.on('console', (m) => { if (m.type() === 'error') pageErrors.push(m.text()); });
-  await page.goto(`${server.url}${root}/tests/web/browser/harness.html`);
+  await page.goto(`${server.url}${root}/tests/web/browser/harness.html${threeDir ? `?three=${encodeURIComponent(`${threeDir}/`)}` : ''}`);
+  console.log(`three ${await page.evaluate(async () => (await import('three')).REVISION)}`);
   await page.waitForFunction(() => window.harnessReady === true, null, { timeout: 30e3 });
   const call = (fn, args, what) => withTimeout(page.evaluate(([f, a]) => window.harness[f](...a), [fn, args]), 60e3, what);
 
@@ -152,16 +164,20 @@ try {
   for (const [file, pick, label] of [[withMotion, motionView, 'bad-motion'], [withTracks, tracksView, 'bad-tracks']]) {
     if (!file) continue;
     const name = damaged(file, pick, label);
-    const r = await call('loadExpectingError', [`${work}/${name}`], name);
-    check(!r.loaded && /EXT_tdct_compression/.test(r.message), `${name}: the load fails: ${r.message}`);
+    await attempt(name, async () => {
+      const r = await call('loadExpectingError', [`${work}/${name}`], name);
+      check(!r.loaded && /EXT_tdct_compression/.test(r.message), `${name}: the load fails: ${r.message}`);
+    });
   }
   const truncated = files.find((f) => f.label === 'AnimatedMorphCube default');
   {
     const { bytes } = readGlb(truncated.path);
     const name = truncated.name.replace('.glb', '.truncated.glb');
     writeFileSync(join(work, name), bytes.subarray(0, bytes.length - 40));
-    const r = await call('loadExpectingError', [`${work}/${name}`], name);
-    check(!r.loaded, `${name}: a truncated file fails: ${r.message}`);
+    await attempt(name, async () => {
+      const r = await call('loadExpectingError', [`${work}/${name}`], name);
+      check(!r.loaded, `${name}: a truncated file fails: ${r.message}`);
+    });
   }
   check(await withTimeout(page.evaluate(() => 6 * 7), 10e3, 'page alive') === 42, 'the page survived the damaged files');
 
@@ -169,6 +185,7 @@ try {
   for (const label of ['AnimatedMorphSphere default', 'cow default', 'MorphStressTest lod']) {
     const f = files.find((x) => x.label === label);
     if (!f) continue;
+    await attempt(`progressive ${label}`, async () => {
     const r = await call('progressive', [`${work}/${f.name}`, `${work}/${f.plain}`], `progressive ${label}`);
     const layers = r.updates[0]?.layers ?? 0;
     const ok = r.problemCount === 0 && r.updates.length === layers && layers > 1 && r.updates[0].bytes < r.updates[0].total &&
@@ -176,6 +193,7 @@ try {
     check(ok, `progressive ${label}: ${r.updates.length} updates over ${layers} layers, first at ${r.updates[0]?.bytes} of ` +
               `${r.updates[0]?.total} bytes (coarser: ${r.firstDiffersFromFull}), final values bit-exact` +
               (r.problemCount ? `\n     ${r.problems.join('\n     ')}` : ''));
+    });
   }
   // The viewer: a ?url= load (progressive), its stats against the file's own JSON, the LOD switch, a screenshot.
   const viewerFile = files.find((x) => x.label === 'RobotExpressive lod') ?? files.find((x) => x.label === 'AnimatedMorphSphere lod');
@@ -210,7 +228,10 @@ try {
     await viewer.close();
   }
 
-  const unexpected = pageErrors.filter((e) => !/EXT_tdct_compression|Failed to load resource/.test(e));
+  // Expected: the damaged files' errors; older three.js releases log an error for the animation channels that
+  // target MSFT_lod level nodes, which are outside every scene (the same for the decompressed files).
+  const unexpected = pageErrors.filter((e) =>
+    !/EXT_tdct_compression|Failed to load resource|PropertyBinding: Trying to update node for track: .*_LOD\d/.test(e));
   check(unexpected.length === 0, `no unexpected page errors${unexpected.length ? `: ${unexpected.slice(0, 5).join(' | ')}` : ''}`);
 } finally {
   await browser.close().catch(() => {});

@@ -3,6 +3,7 @@
 import { createServer } from 'node:http';
 import { open, stat } from 'node:fs/promises';
 import { extname, join, normalize, sep } from 'node:path';
+import { gzipSync } from 'node:zlib';
 
 const TYPES = {
   '.html': 'text/html', '.js': 'text/javascript', '.mjs': 'text/javascript', '.json': 'application/json',
@@ -10,8 +11,13 @@ const TYPES = {
   '.png': 'image/png', '.jpg': 'image/jpeg', '.jpeg': 'image/jpeg', '.css': 'text/css', '.ktx2': 'image/ktx2',
 };
 
-/** mounts: { '/': rootDir, '/out/': otherDir }. Resolves with { url, close() } once listening. */
-export function startServer(mounts) {
+/**
+ * mounts: { '/': rootDir, '/out/': otherDir }. options.gzip: answer whole-file requests that accept it with
+ * Content-Encoding: gzip (level 9, compressed once per file and kept), as a web server serving glTF would.
+ * Resolves with { url, close() } once listening.
+ */
+export function startServer(mounts, options = {}) {
+  const gzipped = new Map();
   const prefixes = Object.keys(mounts).sort((a, b) => b.length - a.length);
   const server = createServer(async (req, res) => {
     try {
@@ -45,9 +51,16 @@ export function startServer(mounts) {
       };
       if (status === 206) headers['Content-Range'] = `bytes ${begin}-${end}/${info.size}`;
       const handle = await open(file);
-      const body = Buffer.alloc(end - begin + 1);
+      let body = Buffer.alloc(end - begin + 1);
       await handle.read(body, 0, body.length, begin);
       await handle.close();
+      if (options.gzip && status === 200 && /\bgzip\b/.test(req.headers['accept-encoding'] ?? '')) {
+        const key = `${file}:${info.mtimeMs}`;
+        if (!gzipped.has(key)) gzipped.set(key, gzipSync(body, { level: 9 }));
+        body = gzipped.get(key);
+        headers['Content-Encoding'] = 'gzip';
+        headers['Content-Length'] = body.length;
+      }
       res.writeHead(status, headers).end(req.method === 'HEAD' ? undefined : body);
     } catch (e) {
       res.writeHead(500).end(String(e));
