@@ -20,7 +20,7 @@ set_tests_properties(web_decoder_node PROPERTIES TIMEOUT 120)
 add_test(NAME web_browser
          COMMAND ${TDCT_WEB_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/run.mjs $<TARGET_FILE:gltf-tdct>
                  ${CMAKE_CURRENT_BINARY_DIR}/browser_work)
-set_tests_properties(web_browser PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
+set_tests_properties(web_browser PROPERTIES TIMEOUT 600)
 add_test(NAME web_gltf_transform COMMAND ${TDCT_WEB_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/node/gltf-transform.test.mjs)
 set_tests_properties(web_gltf_transform PROPERTIES TIMEOUT 300 ENVIRONMENT "TDCT_CONVERTER=$<TARGET_FILE:gltf-tdct>")
 add_test(NAME web_npm_consumer COMMAND ${TDCT_WEB_NODE} --test --test-concurrency=1 ${CMAKE_CURRENT_SOURCE_DIR}/node/consumer.test.mjs)

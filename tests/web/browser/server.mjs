@@ -2,7 +2,7 @@
 // and a free port, with HTTP Range requests (progressive loading) and no caching.
 import { createServer } from 'node:http';
 import { open, stat } from 'node:fs/promises';
-import { extname, join, normalize, sep } from 'node:path';
+import { extname, join, normalize, resolve, sep } from 'node:path';
 import { gzipSync } from 'node:zlib';
 
 const TYPES = {
@@ -12,7 +12,7 @@ const TYPES = {
 };
 
 /**
- * mounts: { '/': rootDir, '/out/': otherDir }. options.gzip: answer whole-file requests that accept it with
+ * mounts: { '/': rootDir, '/out/': otherDir }. options.port: the port (default: a free one). options.gzip: answer whole-file requests that accept it with
  * Content-Encoding: gzip (level 9, compressed once per file and kept), as a web server serving glTF would.
  * Resolves with { url, close() } once listening.
  */
@@ -23,7 +23,7 @@ export function startServer(mounts, options = {}) {
     try {
       const path = decodeURIComponent(new URL(req.url, 'http://x').pathname);
       const prefix = prefixes.find((p) => path.startsWith(p));
-      const dir = prefix && normalize(mounts[prefix] + sep);
+      const dir = prefix && normalize(resolve(mounts[prefix]) + sep);
       const file = prefix && normalize(join(dir, path.slice(prefix.length)));
       if (!file || !file.startsWith(dir)) {  // nothing outside the mounted directories
         res.writeHead(403).end();
@@ -68,16 +68,17 @@ export function startServer(mounts, options = {}) {
   });
   return new Promise((resolve, reject) => {
     server.once('error', reject);
-    server.listen(0, '127.0.0.1', () => resolve({
+    server.listen(options.port ?? 0, '127.0.0.1', () => resolve({
       url: `http://127.0.0.1:${server.address().port}`,
       close: () => new Promise((r) => { server.closeAllConnections?.(); server.close(() => r()); }),
     }));
   });
 }
 
-// Standalone: node server.mjs DIR: serves DIR (e.g. the repository, for the viewer) on 127.0.0.1.
+// Standalone: node server.mjs [DIR] [PORT]: serves DIR (default .) on 127.0.0.1:PORT (default 8080), e.g. the
+// repository for the viewer (src/web/viewer/index.html); Range requests give the viewer its progressive loads.
 if (import.meta.url === `file://${process.argv[1]}`) {
   const dir = process.argv[2] ?? '.';
-  const s = await startServer({ '/': dir });
+  const s = await startServer({ '/': dir }, { port: Number(process.argv[3] ?? 8080) });
   console.log(`serving ${dir} at ${s.url}/`);
 }
