@@ -24,9 +24,6 @@ const fail = (where, what, cause) => {
 };
 const isIndex = (v, size) => Number.isInteger(v) && v >= 0 && v < size;
 
-/** Resolves once the shared wasm decoder is instantiated. */
-export const decoderReady = () => TDCTDecoder.ready;
-
 /**
  * The stream vertex order of a primitive (stream vertex s is base vertex order[s]) and its levels of detail.
  * `coarseIndices(l)` returns the index array of level l < L - 1 (the level's accessor `ext.lod.indices[l]`).

@@ -107,6 +107,33 @@ function renderFrame(gltf) {
 }
 
 window.harness = {
+  // gltf-tdct/decoder in a module worker: decodes the golden stream there; the result is compared with the native
+  // decoder's output (tests/codec/golden).
+  async decodeInWorker() {
+    const decoderUrl = new URL('../../../src/web/decoder.js', import.meta.url).href;
+    const golden = new URL('../../codec/golden/', import.meta.url).href;
+    const source = `import { TDCTDecoder } from '${decoderUrl}';
+      self.onmessage = async ({ data }) => {
+        try {
+          await TDCTDecoder.ready;
+          postMessage({ out: TDCTDecoder.decode(new Uint8Array(data.stream), new Float32Array(data.base)) });
+        } catch (e) { postMessage({ error: String(e) }); }
+      };`;
+    const worker = new Worker(URL.createObjectURL(new Blob([source], { type: 'text/javascript' })), { type: 'module' });
+    const [stream, expected] = await Promise.all(['golden_v1_0_grid.tdct', 'golden_v1_0_grid.f32']
+      .map(async (f) => (await fetch(golden + f)).arrayBuffer()));
+    const base = new Float32Array(36 * 3);
+    for (let y = 0; y < 6; ++y)
+      for (let x = 0; x < 6; ++x) base.set([Math.fround(x / 5), Math.fround(y / 5), 0], 3 * (y * 6 + x));
+    const reply = await new Promise((resolve) => {
+      worker.onmessage = (e) => resolve(e.data);
+      worker.onerror = (e) => resolve({ error: String(e.message ?? e) });
+      worker.postMessage({ stream, base: base.buffer });
+    });
+    worker.terminate();
+    if (reply.error) return { error: reply.error };
+    return { floats: reply.out.length, equal: sameBits(reply.out, new Float32Array(expected)) };
+  },
   async compare(url, plainUrl, render) {
     const [gltf, plain] = await Promise.all([tdctLoader().loadAsync(url), plainLoader().loadAsync(plainUrl)]);
     const result = diff(snapshot(gltf), snapshot(plain));

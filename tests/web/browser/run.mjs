@@ -140,6 +140,12 @@ try {
   await page.waitForFunction(() => window.harnessReady === true, null, { timeout: 30e3 });
   const call = (fn, args, what) => withTimeout(page.evaluate(([f, a]) => window.harness[f](...a), [fn, args]), 60e3, what);
 
+  await attempt('decoder in a worker', async () => {
+    const r = await call('decodeInWorker', [], 'decoder in a worker');
+    check(r.equal === true, `gltf-tdct/decoder in a module worker: ${r.floats} floats of the golden stream ` +
+                            `bit-exact with the native decoder ${r.error ?? ''}`);
+  });
+
   for (const f of files) {
     const url = `${work}/${f.name}`, plain = `${work}/${f.plain}`;
     try {
