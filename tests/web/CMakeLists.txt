@@ -25,3 +25,5 @@ add_test(NAME web_gltf_transform COMMAND ${TDCT_WEB_NODE} --test ${CMAKE_CURRENT
 set_tests_properties(web_gltf_transform PROPERTIES TIMEOUT 300 ENVIRONMENT "TDCT_CONVERTER=$<TARGET_FILE:gltf-tdct>")
 add_test(NAME web_npm_consumer COMMAND ${TDCT_WEB_NODE} --test --test-concurrency=1 ${CMAKE_CURRENT_SOURCE_DIR}/node/consumer.test.mjs)
 set_tests_properties(web_npm_consumer PROPERTIES TIMEOUT 300)
+add_test(NAME web_extension_checks COMMAND ${TDCT_WEB_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/node/extension-checks.test.mjs)
+set_tests_properties(web_extension_checks PROPERTIES TIMEOUT 120 ENVIRONMENT "TDCT_CONVERTER=$<TARGET_FILE:gltf-tdct>")

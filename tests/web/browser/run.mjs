@@ -231,6 +231,22 @@ try {
     await viewer.screenshot({ path: shot, timeout: 30e3 });
     if (process.env.TDCT_VIEWER_SCREENSHOT) writeFileSync(process.env.TDCT_VIEWER_SCREENSHOT, readFileSync(shot));
     check(readFileSync(shot).length > 10000, `viewer screenshot ${shot}`);
+    // Opening files (what a drop does): a .gltf with its .bin, and a GLB.
+    execFileSync(converter, ['compress', join(root, 'gltf_samples/AnimatedMorphCube/AnimatedMorphCube.gltf'),
+                             join(work, 'cube-files.gltf'), '--quiet']);
+    for (const paths of [[join(work, 'cube-files.gltf'), join(work, 'cube-files.bin')], [join(work, 'AnimatedMorphSphere.lod.glb')]]) {
+      await viewer.setInputFiles('#file', paths);
+      await viewer.waitForFunction((name) => window.viewerStats?.name === name && ['loaded', 'error'].includes(document.body.dataset.state),
+                                   basename(paths[0]), { timeout: 60e3 });
+      const s2 = await viewer.evaluate(() => ({ state: document.body.dataset.state, error: document.getElementById('error').textContent,
+                                               ...window.viewerStats }));
+      const size = readFileSync(paths[0]).length;
+      const bufferBytes = paths.length > 1 ? readFileSync(paths[1]).length : 0;
+      const sum = Object.values(s2.parts ?? {}).reduce((a, b) => a + b, 0);
+      check(s2.state === 'loaded' && s2.primitives.length > 0 && s2.parts.motion > 0 &&
+            (paths.length > 1 ? s2.parts.json === size && sum <= size + bufferBytes : sum === size),
+            `viewer, opened ${paths.map((p) => basename(p)).join(' + ')}: ${s2.state} ${s2.error}; parts ${JSON.stringify(s2.parts)}`);
+    }
     await viewer.close();
   }
 
