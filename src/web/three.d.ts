@@ -1,5 +1,5 @@
 // Types of gltf-tdct/three.
-import type { BufferAttribute, BufferGeometry } from 'three';
+import type { BufferAttribute, BufferGeometry, Group, Mesh, SkinnedMesh } from 'three';
 import type { GLTF, GLTFLoader, GLTFLoaderPlugin, GLTFParser } from 'three/examples/jsm/loaders/GLTFLoader.js';
 
 /** A load failure caused by EXT_tdct_compression data; the message names the glTF object. */
@@ -16,7 +16,8 @@ export declare class TDCTLoaderPlugin implements GLTFLoaderPlugin {
   readonly name: 'EXT_tdct_compression';
   readonly parser: GLTFParser;
   beforeRoot(): Promise<void> | null;
-  loadMesh(meshIndex: number): Promise<unknown> | null;
+  /** Loads a mesh with compressed primitives (the parser's own loadMesh), then fills their morph targets. */
+  loadMesh(meshIndex: number): Promise<Group | Mesh | SkinnedMesh> | null;
 }
 
 export interface TDCTPrimitiveState {

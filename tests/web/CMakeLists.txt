@@ -27,3 +27,6 @@ add_test(NAME web_npm_consumer COMMAND ${TDCT_WEB_NODE} --test --test-concurrenc
 set_tests_properties(web_npm_consumer PROPERTIES TIMEOUT 300)
 add_test(NAME web_extension_checks COMMAND ${TDCT_WEB_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/node/extension-checks.test.mjs)
 set_tests_properties(web_extension_checks PROPERTIES TIMEOUT 120 ENVIRONMENT "TDCT_CONVERTER=$<TARGET_FILE:gltf-tdct>")
+# The package's .d.ts files type-check against what a TypeScript user writes (typescript, @types/three pinned).
+add_test(NAME web_types COMMAND ${TDCT_WEB_NODE} ${web_src}/node_modules/typescript/bin/tsc -p ${CMAKE_CURRENT_SOURCE_DIR}/types)
+set_tests_properties(web_types PROPERTIES TIMEOUT 180)

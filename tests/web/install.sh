@@ -1,6 +1,6 @@
 #!/bin/sh
 # Installs the web package's pinned development dependencies (three, @gltf-transform/core and extensions,
-# draco3dgltf, playwright-core: src/web/package-lock.json) into src/web/node_modules. playwright-core drives
+# draco3dgltf, playwright-core, typescript and @types/three: src/web/package-lock.json) into src/web/node_modules. playwright-core drives
 # Debian's /usr/bin/chromium (apt package chromium, .ci/install-deps); it never downloads a browser.
 set -eu
 cd "$(dirname "$0")/../../src/web"
