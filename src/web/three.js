@@ -153,7 +153,13 @@ export class TDCTLoaderPlugin {
   // complete layer leaves them as they are (zero before the first decode).
   _decode(record, bytes) {
     record.bytes = bytes.byteLength;
-    if (TDCTDecoder.readInfo(bytes).layersAvailable === 0) {
+    let available;
+    try {
+      available = TDCTDecoder.readInfo(bytes).layersAvailable;
+    } catch (e) {
+      throw new TDCTLoadError(`${EXTENSION_NAME}: ${record.where}: stream: ${e.message}`, e);
+    }
+    if (available === 0) {
       if (!this.options.streamBytes) {
         throw new TDCTLoadError(`${EXTENSION_NAME}: ${record.where}: stream: layer 0 is truncated`);
       }
@@ -177,8 +183,12 @@ export class TDCTLoaderPlugin {
     record.layersDecoded = layersDecoded;
   }
 
+  // Streams that streamBytes does not give (null) were complete at the first decode and stay as they are.
   _refine(state, streamBytes) {
-    for (const record of state.primitives) this._decode(record, streamBytes(record.bufferView));
+    for (const record of state.primitives) {
+      const bytes = streamBytes(record.bufferView);
+      if (bytes) this._decode(record, bytes);
+    }
   }
 }
 

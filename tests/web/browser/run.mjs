@@ -188,7 +188,7 @@ try {
   check(await withTimeout(page.evaluate(() => 6 * 7), 10e3, 'page alive') === 42, 'the page survived the damaged files');
 
   // Progressive loading over HTTP Range requests.
-  for (const label of ['AnimatedMorphSphere default', 'cow default', 'MorphStressTest lod']) {
+  for (const label of ['AnimatedMorphSphere default', 'cow default', 'MorphStressTest lod', 'RobotExpressive default']) {
     const f = files.find((x) => x.label === label);
     if (!f) continue;
     await attempt(`progressive ${label}`, async () => {
