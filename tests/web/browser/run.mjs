@@ -201,6 +201,15 @@ try {
               (r.problemCount ? `\n     ${r.problems.join('\n     ')}` : ''));
     });
   }
+  // A server without Range support: the progressive load falls back to one ordinary load.
+  await attempt('progressive without Range', async () => {
+    const f = files.find((x) => x.label === 'AnimatedMorphSphere default');
+    const r = await call('progressive', [`${work}/${f.name}?norange`, `${work}/${f.plain}`], 'progressive without Range');
+    check(r.problemCount === 0 && r.updates.length === 1 && r.updates[0].bytes === r.updates[0].total,
+          `progressive ${f.label} from a server without Range: ${r.updates.length} update, values bit-exact` +
+          (r.problemCount ? `\n     ${r.problems.join('\n     ')}` : ''));
+  });
+
   // The viewer: a ?url= load (progressive), its stats against the file's own JSON, the LOD switch, a screenshot.
   const viewerFile = files.find((x) => x.label === 'RobotExpressive lod') ?? files.find((x) => x.label === 'AnimatedMorphSphere lod');
   {

@@ -21,7 +21,8 @@ export function startServer(mounts, options = {}) {
   const prefixes = Object.keys(mounts).sort((a, b) => b.length - a.length);
   const server = createServer(async (req, res) => {
     try {
-      const path = decodeURIComponent(new URL(req.url, 'http://x').pathname);
+      const requestUrl = new URL(req.url, 'http://x');
+      const path = decodeURIComponent(requestUrl.pathname);
       const prefix = prefixes.find((p) => path.startsWith(p));
       const dir = prefix && normalize(resolve(mounts[prefix]) + sep);
       const file = prefix && normalize(join(dir, path.slice(prefix.length)));
@@ -35,7 +36,8 @@ export function startServer(mounts, options = {}) {
         return;
       }
       let begin = 0, end = info.size - 1, status = 200;
-      const range = /^bytes=(\d*)-(\d*)$/.exec(req.headers.range ?? '');
+      // ?norange: answer as a server without Range support would (the whole file, HTTP 200).
+      const range = requestUrl.searchParams.has('norange') ? null : /^bytes=(\d*)-(\d*)$/.exec(req.headers.range ?? '');
       if (range) {
         begin = range[1] ? Number(range[1]) : Math.max(0, info.size - Number(range[2]));
         end = range[1] && range[2] ? Math.min(Number(range[2]), info.size - 1) : info.size - 1;
