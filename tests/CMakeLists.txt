@@ -23,6 +23,13 @@ target_link_libraries(check_stream_corpus PRIVATE tdct_decoder)
 add_test(NAME stream_corpus COMMAND check_stream_corpus ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/must_fail
                                     ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/stream
                                     ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/tracks)
+# Malformed glTF files (tests/fuzz/must_fail_gltf, written by make_must_fail_gltf.py): compress, decompress, info
+# and compare each refuse every one with its exit code and a message naming the object, write nothing and leave
+# the input untouched.
+add_test(NAME must_fail_gltf
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/check_must_fail_gltf.sh $<TARGET_FILE:gltf-tdct>
+          ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/must_fail_gltf)
+set_tests_properties(must_fail_gltf PROPERTIES TIMEOUT 300)
 if(TDCT_FUZZ)
   add_subdirectory(fuzz)
 endif()

@@ -84,12 +84,22 @@ std::vector<double> parent_world_scales(const Document& doc) {
     }
     return s;
   };
-  std::vector<double> result(nodes.size(), 1.0);
+  // Parents before children (the loader validated the hierarchy is a forest), so each node's product is its
+  // parent's times one factor: linear however deep the hierarchy.
+  std::vector<std::vector<size_t>> children(nodes.size());
+  std::vector<size_t> order;
   for (size_t n = 0; n < nodes.size(); ++n) {
-    double s = 1;
-    size_t guard = 0;
-    for (int p = parent[n]; p >= 0 && guard < nodes.size(); p = parent[size_t(p)], ++guard) s *= local_scale(size_t(p));
-    result[n] = s > 0 ? s : 1.0;
+    if (parent[n] >= 0) children[size_t(parent[n])].push_back(n);
+    else order.push_back(n);
+  }
+  for (size_t i = 0; i < order.size(); ++i)
+    for (size_t c : children[order[i]]) order.push_back(c);
+  std::vector<double> product(nodes.size(), 1.0), result(nodes.size(), 1.0);
+  for (size_t n : order) {
+    if (parent[n] < 0) continue;
+    const size_t p = size_t(parent[n]);
+    product[n] = product[p] * local_scale(p);
+    result[n] = product[n] > 0 ? product[n] : 1.0;
   }
   return result;
 }

@@ -597,8 +597,10 @@ std::vector<std::pair<uint32_t, uint32_t>> search_space(const Setup& s, const En
   if (params.auto_tune && s.T > 1) {
     for (uint32_t b : {32u, 16u})
       if (b < s.T && b != params.block_length) blocks.push_back(b);
+    // Other K need the segmentation features, which make_setup() only computes when the configured K > 1.
     for (uint32_t k : {K / 4, K / 2, K * 2})
-      if (k >= 2 && k <= std::min<uint32_t>(format::kMaxClusters, s.V / 8) && k != K) clusters.push_back(k);
+      if (k >= 2 && s.dimension > 0 && k <= std::min<uint32_t>(format::kMaxClusters, s.V / 8) && k != K)
+        clusters.push_back(k);
   }
   std::vector<std::pair<uint32_t, uint32_t>> space;
   for (uint32_t b : blocks) space.push_back({K, b});

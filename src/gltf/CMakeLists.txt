@@ -6,6 +6,7 @@ find_package(nlohmann_json CONFIG REQUIRED)
 add_library(tdct_gltf
   document.cpp
   accessor.cpp
+  validate.cpp
   draco_codec.cpp
   morph_sequence_writer.cpp)
 target_include_directories(tdct_gltf PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)

@@ -250,10 +250,18 @@ int component_count(const std::string& type) {
 
 void validate_accessor(const Document& doc, int accessor) {
   const ResolvedAccessor r = resolve(doc, accessor);
+  const std::string where = item_name("accessors", uint64_t(accessor));
   try {
     for (uint64_t i = 0; i < r.sparse_count; ++i) sparse_index(r, i);
   } catch (const Error& e) {
-    throw Error(item_name("accessors", uint64_t(accessor)) + ": " + e.what());
+    throw Error(where + ": " + e.what());
+  }
+  // glTF 2.0 3.6.2.3: sparse indices increase strictly.
+  for (uint64_t i = 1; i < r.sparse_count; ++i) {
+    const uint32_t previous = sparse_index(r, i - 1), index = sparse_index(r, i);
+    if (index <= previous)
+      throw Error(where + ".sparse: index " + std::to_string(i) + " (" + std::to_string(index) +
+                  ") is not greater than index " + std::to_string(i - 1) + " (" + std::to_string(previous) + ")");
   }
 }
 

@@ -15,6 +15,7 @@
 
 #include "gltf/accessor.h"
 #include "gltf/json_util.h"
+#include "gltf/validate.h"
 
 namespace tdct::gltf {
 namespace {
@@ -72,14 +73,21 @@ Container split_glb(const uint8_t* data, size_t size) {
     if (length > size - offset)
       throw Error("GLB chunk " + std::to_string(chunk) + " length " + std::to_string(length) +
                   " runs past the end of the file");
+    // glTF 2.0 4.4.3: chunks start and end on 4-byte boundaries; JSON first, an optional BIN second, then any
+    // other chunk types, which are ignored.
+    if (length % 4 != 0)
+      throw Error("GLB chunk " + std::to_string(chunk) + " length " + std::to_string(length) + " is not a multiple of 4");
     if (chunk == 0) {
       if (type != kChunkJson) throw Error("GLB first chunk is not JSON");
       c.json = data + offset;
       c.json_size = length;
-    } else if (chunk == 1 && type == kChunkBin) {
+    } else if (type == kChunkJson) {
+      throw Error("GLB chunk " + std::to_string(chunk) + " is a second JSON chunk");
+    } else if (type == kChunkBin) {
+      if (chunk != 1) throw Error("GLB chunk " + std::to_string(chunk) + " is a BIN chunk; only chunk 1 may be BIN");
       c.bin = data + offset;
       c.bin_size = length;
-    }  // other chunks are allowed and ignored (glTF 2.0 4.4.3.1)
+    }
     offset += length;
   }
   if (!c.json) throw Error("GLB has no JSON chunk");
@@ -179,8 +187,54 @@ void rebase_image_uris(json& root, const std::string& from_dir, const fs::path& 
   }
 }
 
+ReadPolicy& policy_storage() {
+  static ReadPolicy policy;
+  return policy;
+}
+
+// True when `path` is `dir` or lies below it (both already canonical).
+bool is_inside(const fs::path& path, const fs::path& dir) {
+  auto p = path.begin();
+  for (auto d = dir.begin(); d != dir.end(); ++d, ++p) {
+    if (d->empty()) continue;  // a trailing separator
+    if (p == path.end() || *p != *d) return false;
+  }
+  return true;
+}
+
+// The file an external URI names, after the read policy: relative paths only, and inside the root if one is set
+// (resolved with symlinks followed, so a link inside the root that points out of it is refused too).
+fs::path resolve_external_uri(const std::string& base_dir, const std::string& uri, const std::string& where) {
+  const std::string decoded = percent_decode(uri);
+  // A URI scheme is letters (RFC 3986 allows more, but then it is no path of ours either) before the first ':'.
+  const size_t colon = uri.find(':');
+  std::string scheme = colon == std::string::npos ? "" : uri.substr(0, colon);
+  if (!std::all_of(scheme.begin(), scheme.end(), [](char ch) { return std::isalpha(uint8_t(ch)) != 0; })) scheme.clear();
+  std::transform(scheme.begin(), scheme.end(), scheme.begin(), [](char ch) { return char(std::tolower(uint8_t(ch))); });
+  if (scheme == "file") throw Error(where + ": file: URI " + uri + " is refused (external buffers must be relative paths)");
+  if (scheme.size() > 1) throw Error(where + ": URI " + uri + " is not supported (only data: URIs and relative paths)");
+  if (scheme.size() == 1 || (!decoded.empty() && (decoded[0] == '/' || decoded[0] == '\\')))
+    throw Error(where + ": absolute path " + uri + " is refused (external buffers must be relative paths)");
+  if (decoded.find('\0') != std::string::npos) throw Error(where + ": uri contains a NUL character");
+  const fs::path path = fs::path(base_dir) / decoded;
+  const ReadPolicy& policy = policy_storage();
+  if (!policy.root.empty()) {
+    std::error_code ec;
+    const fs::path root = fs::canonical(policy.root, ec);
+    if (ec) throw Error("--root " + policy.root + ": " + ec.message());
+    const fs::path resolved = fs::weakly_canonical(fs::absolute(path), ec);
+    if (ec) throw Error(where + ": cannot resolve " + uri + ": " + ec.message());
+    if (!is_inside(resolved, root))
+      throw Error(where + ": " + uri + " resolves to " + resolved.string() + ", outside --root " + root.string());
+    return resolved;
+  }
+  return path;
+}
+
 std::vector<uint8_t> read_external_buffer(const fs::path& path, uint64_t byte_length) {
   std::error_code ec;
+  if (!fs::is_regular_file(path, ec))
+    throw Error("external buffer " + path.string() + (fs::exists(path, ec) ? " is not a regular file" : " does not exist"));
   const uintmax_t file_size = fs::file_size(path, ec);
   if (ec) throw Error("cannot open external buffer " + path.string() + ": " + ec.message());
   if (file_size < byte_length)
@@ -246,10 +300,8 @@ void load_buffers(Document& doc, const Container& container) {
           throw Error(where + ": data URI holds " + std::to_string(bytes.size()) +
                       " bytes, byteLength is " + std::to_string(byte_length));
         bytes.resize(size_t(byte_length));
-      } else if (!is_relative_uri(text)) {
-        throw Error(where + ": remote URI " + text + " is not supported");
       } else {
-        bytes = read_external_buffer(fs::path(doc.base_dir) / percent_decode(text), byte_length);
+        bytes = read_external_buffer(resolve_external_uri(doc.base_dir, text, where), byte_length);
       }
     }
     doc.buffers.push_back(std::move(bytes));
@@ -271,6 +323,12 @@ void validate_buffer_views(const Document& doc) {
     if (offset > doc.buffers[buffer].size() || length > doc.buffers[buffer].size() - offset)
       throw Error(where + ": range " + std::to_string(offset) + "+" + std::to_string(length) +
                   " exceeds buffer " + std::to_string(buffer));
+    // glTF 2.0 5.11: byteStride is 4..252 and a multiple of 4 (vertex attribute alignment).
+    if (view.contains("byteStride")) {
+      const uint64_t stride = get_uint(view, "byteStride", where);
+      if (stride < 4 || stride > 252 || stride % 4 != 0)
+        throw Error(where + ": byteStride " + std::to_string(stride) + " is not a multiple of 4 in [4, 252]");
+    }
   }
 }
 
@@ -357,6 +415,8 @@ Document parse(const uint8_t* data, size_t size, const std::string& base_dir, co
       container.json = data;
       container.json_size = size;
     }
+    if (json_nesting_depth(container.json, container.json_size) > kMaxJsonDepth)
+      throw Error("the JSON nests objects and arrays deeper than " + std::to_string(kMaxJsonDepth) + " levels");
     try {
       doc.json = json::parse(container.json, container.json + container.json_size);
     } catch (const json::exception& e) {
@@ -370,6 +430,7 @@ Document parse(const uint8_t* data, size_t size, const std::string& base_dir, co
       if (!accessors->is_array()) throw Error("\"accessors\" is not an array");
       for (size_t i = 0; i < accessors->size(); ++i) validate_accessor(doc, int(i));
     }
+    validate_document(doc);
     return doc;
   } catch (const Error& e) {
     throw Error(source_name + ": " + e.what());
@@ -377,6 +438,9 @@ Document parse(const uint8_t* data, size_t size, const std::string& base_dir, co
     throw Error(source_name + ": " + e.what());
   }
 }
+
+void set_read_policy(const ReadPolicy& policy) { policy_storage() = policy; }
+const ReadPolicy& read_policy() { return policy_storage(); }
 
 Document load(const std::string& path) {
   std::error_code ec;

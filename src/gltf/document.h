@@ -25,8 +25,21 @@ struct Document {
   bool was_glb = false;
 };
 
+// Where external buffer URIs may be read from. By default a URI must be a relative path (resolved against the
+// file's folder; absolute paths and file: URLs are refused). With `root` set, the resolved file (symlinks
+// followed) must also lie inside `root`: a conversion service sets it to the upload's folder so a hostile
+// `../../etc/passwd` cannot be read and embedded in the output. Only regular files are ever read.
+struct ReadPolicy {
+  std::string root;  // empty: no confinement beyond "relative paths only"
+};
+
+// The process-wide policy every load()/parse() applies (the CLI sets it once from --root, before any work).
+void set_read_policy(const ReadPolicy& policy);
+const ReadPolicy& read_policy();
+
 // Loads a .glb or .gltf (base64 data URIs, external files relative to the file, the GLB BIN chunk).
-// Validates the container, buffers, bufferViews and accessor ranges; throws Error on any problem.
+// Validates the container, buffers, bufferViews and accessor ranges, then the whole document
+// (validate.h: hierarchy, scenes, meshes, skins, animations, asset.version); throws Error on any problem.
 Document load(const std::string& path);
 
 // Same as load() on bytes already in memory. `source_name` only appears in error messages;

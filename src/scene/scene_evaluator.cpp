@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <functional>
 
 #include "gltf/accessor.h"
 
@@ -211,14 +210,28 @@ SceneEvaluator::SceneEvaluator(const gltf::Document& doc) {
     for (size_t i = 0; i < nodes_.size(); ++i)
       if (nodes_[i].parent < 0) roots.push_back(int(i));
   }
-  std::function<void(int)> visit = [&](int n) {
+  // Depth-first, children in order, with an explicit stack: hierarchies may be arbitrarily deep.
+  std::vector<int> stack(roots.rbegin(), roots.rend());
+  while (!stack.empty()) {
+    const int n = stack.back();
+    stack.pop_back();
     if (n < 0 || size_t(n) >= nodes_.size()) throw Error("a scene refers to a node that does not exist");
     if (nodes_[size_t(n)].mesh >= 0)
       for (size_t p = 0; p < meshes_[size_t(nodes_[size_t(n)].mesh)].size(); ++p)
         instances_.push_back({n, nodes_[size_t(n)].mesh, int(p)});
-    for (const json& child : member(nodes[size_t(n)], "children")) visit(child.get<int>());
-  };
-  for (int n : roots) visit(n);
+    const json& children = member(nodes[size_t(n)], "children");
+    for (auto child = children.rbegin(); child != children.rend(); ++child) stack.push_back(child->get<int>());
+  }
+
+  // Parents before children, so world matrices are one pass (no recursion); a cycle leaves nodes unordered.
+  std::vector<std::vector<int>> children_of(nodes_.size());
+  for (size_t n = 0; n < nodes_.size(); ++n)
+    if (nodes_[n].parent >= 0) children_of[size_t(nodes_[n].parent)].push_back(int(n));
+  for (size_t n = 0; n < nodes_.size(); ++n)
+    if (nodes_[n].parent < 0) parents_first_.push_back(int(n));
+  for (size_t i = 0; i < parents_first_.size(); ++i)
+    for (int c : children_of[size_t(parents_first_[i])]) parents_first_.push_back(c);
+  if (parents_first_.size() != nodes_.size()) throw Error("the node hierarchy has a cycle");
 }
 
 size_t SceneEvaluator::vertex_count(const PrimitiveInstance& p) const {
@@ -237,12 +250,6 @@ std::vector<double> SceneEvaluator::keyframe_times(int animation) const {
   return times;
 }
 
-std::vector<int> SceneEvaluator::node_and_ancestors(int node) const {
-  std::vector<int> chain;
-  for (int n = node; n >= 0; n = nodes_[size_t(n)].parent) chain.push_back(n);
-  return chain;
-}
-
 void SceneEvaluator::add_channel_times(const Animation& animation, int node, bool with_weights,
                                        std::vector<double>& times) const {
   for (const Channel& c : animation.channels)
@@ -255,14 +262,20 @@ std::vector<double> SceneEvaluator::driving_times(int animation, const Primitive
   add_channel_times(a, p.node, true, times);
   const int skin = nodes_[size_t(p.node)].skin;
   std::vector<int> movers;  // nodes whose transform moves the vertices
+  std::vector<char> seen(nodes_.size(), 0);
+  // Each walk up stops at a node already collected: linear in the nodes however many joints share ancestors.
+  auto add_with_ancestors = [&](int node) {
+    for (int n = node; n >= 0 && !seen[size_t(n)]; n = nodes_[size_t(n)].parent) {
+      seen[size_t(n)] = 1;
+      movers.push_back(n);
+    }
+  };
   if (skin >= 0) {
-    for (int joint : skins_[size_t(skin)].joints)
-      for (int n : node_and_ancestors(joint)) movers.push_back(n);
+    for (int joint : skins_[size_t(skin)].joints) add_with_ancestors(joint);
   } else {
-    movers = node_and_ancestors(p.node);
+    add_with_ancestors(p.node);
   }
   std::sort(movers.begin(), movers.end());
-  movers.erase(std::unique(movers.begin(), movers.end()), movers.end());
   for (int n : movers)
     if (n != p.node || skin >= 0) add_channel_times(a, n, false, times);
   std::sort(times.begin(), times.end());
@@ -330,17 +343,11 @@ SceneEvaluator::PoseState SceneEvaluator::pose_state(const Pose& pose) const {
     }
   PoseState state;
   state.world.resize(nodes.size());
-  std::vector<char> done(nodes.size(), 0);
-  std::function<const Matrix4&(size_t)> world = [&](size_t n) -> const Matrix4& {
-    if (!done[n]) {
-      const Node& node = nodes[n];
-      const Matrix4 local = node.has_matrix ? node.matrix : trs_matrix(node.translation, node.rotation, node.scale);
-      state.world[n] = node.parent >= 0 ? multiply(world(size_t(node.parent)), local) : local;
-      done[n] = 1;
-    }
-    return state.world[n];
-  };
-  for (size_t n = 0; n < nodes.size(); ++n) world(n);
+  for (int index : parents_first_) {
+    const Node& node = nodes[size_t(index)];
+    const Matrix4 local = node.has_matrix ? node.matrix : trs_matrix(node.translation, node.rotation, node.scale);
+    state.world[size_t(index)] = node.parent >= 0 ? multiply(state.world[size_t(node.parent)], local) : local;
+  }
   for (Node& node : nodes) state.weights.push_back(std::move(node.weights));
   return state;
 }
@@ -401,10 +408,9 @@ std::vector<Matrix4> SceneEvaluator::world_matrices(const Pose& pose) const { re
 SceneEvaluator::Reach SceneEvaluator::reach(const Pose& pose) const {
   const PoseState state = pose_state(pose);
   Reach r{std::vector<double>(nodes_.size(), 0.0), std::vector<double>(nodes_.size(), 0.0)};
-  std::vector<std::vector<int>> chains(nodes_.size());
-  for (size_t n = 0; n < nodes_.size(); ++n) chains[n] = node_and_ancestors(int(n));
-  auto reach_from = [&](const std::vector<int>& chain, const double* x) {
-    for (int n : chain) {
+  // Walks up from `node` (no per-node ancestor lists: those are quadratic in a deep hierarchy's size).
+  auto reach_from = [&](int node, const double* x) {
+    for (int n = node; n >= 0; n = nodes_[size_t(n)].parent) {
       const Matrix4& m = state.world[size_t(n)];
       const double d = std::sqrt((x[0] - m[12]) * (x[0] - m[12]) + (x[1] - m[13]) * (x[1] - m[13]) +
                                  (x[2] - m[14]) * (x[2] - m[14]));
@@ -418,7 +424,7 @@ SceneEvaluator::Reach SceneEvaluator::reach(const Pose& pose) const {
     const int skin = nodes_[size_t(p.node)].skin;
     for (size_t v = 0; v < V; ++v) {
       if (skin < 0 || prim.joints.empty()) {
-        reach_from(chains[size_t(p.node)], &x[v * 3]);
+        reach_from(p.node, &x[v * 3]);
         continue;
       }
       const Skin& s = skins_[size_t(skin)];
@@ -426,7 +432,7 @@ SceneEvaluator::Reach SceneEvaluator::reach(const Pose& pose) const {
         for (size_t k = 0; k < 4; ++k) {
           const size_t joint = size_t(prim.joints[set][v * 4 + k]);
           if (prim.skin_weights[set][v * 4 + k] == 0 || joint >= s.joints.size()) continue;
-          reach_from(chains[size_t(s.joints[joint])], &x[v * 3]);
+          reach_from(s.joints[joint], &x[v * 3]);
         }
     }
     // Morph targets: the longest displacement, scaled by the largest axis scale of the node's world matrix.

@@ -109,13 +109,13 @@ class SceneEvaluator {
 
   PoseState pose_state(const Pose& pose) const;
   void add_channel_times(const Animation& animation, int node, bool with_weights, std::vector<double>& times) const;
-  std::vector<int> node_and_ancestors(int node) const;
 
   std::vector<Node> nodes_;
   std::vector<std::vector<Primitive>> meshes_;
   std::vector<Skin> skins_;
   std::vector<Animation> animations_;
   std::vector<PrimitiveInstance> instances_;
+  std::vector<int> parents_first_;  // every node, each after its parent (world matrices in one pass)
 };
 
 }  // namespace tdct::scene

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "../corpus_skip.h"
 #include "testgen/animation_generator.h"
 #include "compare.h"
 #include "gltf/document.h"
@@ -55,7 +56,7 @@ void expect_exact(const FormComparison& form, const std::string& label) {
 
 TEST(Compare, EveryCorpusFileAgainstItselfHasExactlyZeroError) {
   const fs::path corpus = TDCT_CORPUS_DIR;
-  if (!fs::is_directory(corpus)) GTEST_SKIP() << "corpus absent: " << corpus;
+  if (!fs::is_directory(corpus)) TDCT_SKIP_WITHOUT_CORPUS("corpus absent: " << corpus);
   const char* files[] = {"AnimatedMorphCube/glTF/AnimatedMorphCube.gltf", "AnimatedMorphSphere/glTF/AnimatedMorphSphere.gltf",
                          "MorphPrimitivesTest/glTF/MorphPrimitivesTest.gltf", "MorphStressTest/glTF/MorphStressTest.gltf",
                          "SimpleMorph/glTF/SimpleMorph.gltf", "SimpleSkin/SimpleSkin.gltf", "CesiumMan/CesiumMan.glb",

@@ -30,3 +30,9 @@ add_executable(test_tracks_gltf test_tracks_gltf.cpp)
 target_link_libraries(test_tracks_gltf PRIVATE tdct_convert tdct_compare GTest::gtest_main)
 target_compile_definitions(test_tracks_gltf PRIVATE TDCT_CORPUS_DIR="${CMAKE_SOURCE_DIR}/../shared/corpus")
 gtest_discover_tests(test_tracks_gltf DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# Every numeric option at the edges of its documented range (issue 15): the bounds work, values outside are refused
+# with a message; options anywhere; the K used; the --json report.
+add_test(NAME option_ranges
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_option_ranges.sh $<TARGET_FILE:gltf-tdct> ${CMAKE_SOURCE_DIR})
+set_tests_properties(option_ranges PROPERTIES TIMEOUT 300)

@@ -13,6 +13,7 @@
 #include <fstream>
 #include <iterator>
 
+#include "../corpus_skip.h"
 #include "bake_skin.h"
 #include "compare.h"
 #include "gltf/accessor.h"
@@ -126,7 +127,7 @@ std::vector<double> skin_at_key(const Document& doc, int skinned_node, int anima
 
 TEST(BakeSkin, SimpleSkinEqualsAnIndependentSkinningAtEveryKey) {
   const std::string file = corpus_file("SimpleSkin/SimpleSkin.gltf");
-  if (file.empty()) GTEST_SKIP() << "SimpleSkin.gltf not found under " << TDCT_CORPUS_DIR;
+  if (file.empty()) TDCT_SKIP_WITHOUT_CORPUS("SimpleSkin.gltf not found under " << TDCT_CORPUS_DIR);
   const Document original = load(file);
   Document baked = original;
   const BakeSkinResult result = bake_skins(baked);
@@ -187,7 +188,7 @@ TEST(BakeSkin, SimpleSkinEqualsAnIndependentSkinningAtEveryKey) {
 // also the skeleton's parent, translated, rotated and scaled, still shows the original world positions.
 TEST(BakeSkin, BakedVerticesLiveInTheSpaceOfTheMeshNode) {
   const std::string file = corpus_file("SimpleSkin/SimpleSkin.gltf");
-  if (file.empty()) GTEST_SKIP() << "SimpleSkin.gltf not found under " << TDCT_CORPUS_DIR;
+  if (file.empty()) TDCT_SKIP_WITHOUT_CORPUS("SimpleSkin.gltf not found under " << TDCT_CORPUS_DIR);
   Document original = load(file);
   original.json["nodes"][0]["translation"] = {1.5, -2, 3};
   original.json["nodes"][0]["rotation"] = {0.2, 0.3, 0.1, std::sqrt(1 - 0.04 - 0.09 - 0.01)};
@@ -205,7 +206,7 @@ TEST(BakeSkin, BakedVerticesLiveInTheSpaceOfTheMeshNode) {
 
 TEST(BakeSkin, WithoutTheOptionSkinsAreKept) {
   const std::string file = corpus_file("SimpleSkin/SimpleSkin.gltf");
-  if (file.empty()) GTEST_SKIP() << "SimpleSkin.gltf not found under " << TDCT_CORPUS_DIR;
+  if (file.empty()) TDCT_SKIP_WITHOUT_CORPUS("SimpleSkin.gltf not found under " << TDCT_CORPUS_DIR);
   const fs::path dir = scratch_dir("keep");
   CompressOptions options;
   compress_file(file, (dir / "out.glb").string(), options);
@@ -218,7 +219,8 @@ TEST(BakeSkin, WithoutTheOptionSkinsAreKept) {
 TEST(BakeSkin, IsANoOpWithoutSkinsAndRefusesASharedSkinnedMesh) {
   const std::string morph = corpus_file("AnimatedMorphCube/glTF/AnimatedMorphCube.gltf");
   const std::string skin = corpus_file("SimpleSkin/SimpleSkin.gltf");
-  if (morph.empty() || skin.empty()) GTEST_SKIP() << "AnimatedMorphCube or SimpleSkin not found under " << TDCT_CORPUS_DIR;
+  if (morph.empty() || skin.empty())
+    TDCT_SKIP_WITHOUT_CORPUS("AnimatedMorphCube or SimpleSkin not found under " << TDCT_CORPUS_DIR);
   const fs::path dir = scratch_dir("noop");
   CompressOptions options;
   compress_file(morph, (dir / "plain.glb").string(), options);
@@ -244,7 +246,7 @@ TEST(BakeSkin, IsANoOpWithoutSkinsAndRefusesASharedSkinnedMesh) {
 // times, stays close to the skinned original; the uncompressed bake is exact to float precision.
 void check_corpus_bake(const std::string& relative, double max_rmse_percent, double max_error_percent) {
   const std::string file = corpus_file(relative);
-  if (file.empty()) GTEST_SKIP() << relative << " not found under " << TDCT_CORPUS_DIR;
+  if (file.empty()) TDCT_SKIP_WITHOUT_CORPUS(relative << " not found under " << TDCT_CORPUS_DIR);
   const fs::path dir = scratch_dir(fs::path(relative).stem().string());
   Document baked = load(file);
   bake_skins(baked);

@@ -9,6 +9,7 @@
 #include <iterator>
 #include <set>
 
+#include "../corpus_skip.h"
 #include "gltf/accessor.h"
 #include "gltf/document.h"
 #include "gltf_util.h"
@@ -91,7 +92,7 @@ double max_trajectory_error(const std::vector<std::vector<float>>& original, con
 
 TEST(Convert, EveryAssetRoundTripsWithinItsBoundAndKeepsEverythingElse) {
   auto files = asset_files();
-  if (files.empty()) GTEST_SKIP() << "no assets: neither " << TDCT_CORPUS_DIR << " nor " << TDCT_SAMPLES_DIR;
+  if (files.empty()) TDCT_SKIP_WITHOUT_CORPUS("no assets: neither " << TDCT_CORPUS_DIR << " nor " << TDCT_SAMPLES_DIR);
   fs::path dir = scratch_dir();
   for (const std::string& file : files) {
     SCOPED_TRACE(file);
@@ -163,7 +164,7 @@ TEST(Convert, EveryAssetRoundTripsWithinItsBoundAndKeepsEverythingElse) {
 TEST(Convert, OutputIsDeterministicAndNoDracoKeepsTheVertexOrder) {
   auto files = asset_files();
   auto it = std::find_if(files.begin(), files.end(), [](const std::string& f) { return f.find("AnimatedMorphCube") != std::string::npos; });
-  if (it == files.end()) GTEST_SKIP() << "AnimatedMorphCube not found";
+  if (it == files.end()) TDCT_SKIP_WITHOUT_CORPUS("AnimatedMorphCube not found");
   fs::path dir = scratch_dir();
   CompressOptions options;
   compress_file(*it, (dir / "a.glb").string(), options);
@@ -236,7 +237,7 @@ namespace {
 TEST(Convert, LevelsOfDetailArePrefixesOfTheFullAnimation) {
   auto files = asset_files();
   auto it = std::find_if(files.begin(), files.end(), [](const std::string& f) { return f.find("AnimatedMorphSphere") != std::string::npos; });
-  if (it == files.end()) GTEST_SKIP() << "AnimatedMorphSphere not found";
+  if (it == files.end()) TDCT_SKIP_WITHOUT_CORPUS("AnimatedMorphSphere not found");
   fs::path dir = scratch_dir();
   CompressOptions options;
   options.use_draco = false;
@@ -304,7 +305,7 @@ namespace {
 TEST(Convert, DracoStaticCodesMeshesWithoutTargetsAndKeepsSkinWeightsNormalised) {
   auto files = asset_files();
   auto it = std::find_if(files.begin(), files.end(), [](const std::string& f) { return f.find("Fox.glb") != std::string::npos; });
-  if (it == files.end()) GTEST_SKIP() << "Fox.glb not found";
+  if (it == files.end()) TDCT_SKIP_WITHOUT_CORPUS("Fox.glb not found under " << TDCT_CORPUS_DIR);
   fs::path dir = scratch_dir();
   CompressOptions options;
   options.draco_static = true;

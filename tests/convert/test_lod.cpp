@@ -6,6 +6,7 @@
 
 #include <filesystem>
 
+#include "../corpus_skip.h"
 #include "gltf/accessor.h"
 #include "gltf/document.h"
 #include "gltf_util.h"
@@ -61,7 +62,7 @@ std::vector<uint32_t> stream_order(const Document& compressed, const Document& p
 class Lod : public ::testing::TestWithParam<bool> {  // parameter: Draco base mesh
  protected:
   void SetUp() override {
-    if (!fs::exists(kSphere)) GTEST_SKIP() << kSphere << " not found";
+    if (!fs::exists(kSphere)) TDCT_SKIP_WITHOUT_CORPUS(kSphere << " not found");
     dir_ = scratch_dir();
     CompressOptions options;
     options.use_draco = GetParam();

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <map>
 
+#include "../corpus_skip.h"
 #include "compare.h"
 #include "gltf/accessor.h"
 #include "gltf/document.h"
@@ -50,7 +51,7 @@ double rotation_degrees(const float* a, const float* b) {
 // Compresses a skinned corpus asset with the default options, checks the file, decompresses it and compares.
 void check_skinned_asset(const std::string& relative) {
   const std::string file = corpus_file(relative);
-  if (file.empty()) GTEST_SKIP() << relative << " not found under " << TDCT_CORPUS_DIR << " (../shared/corpus)";
+  if (file.empty()) TDCT_SKIP_WITHOUT_CORPUS(relative << " not found under " << TDCT_CORPUS_DIR << " (../shared/corpus)");
   const fs::path dir = scratch_dir(fs::path(relative).stem().string());
   const fs::path out = dir / "out.glb", plain = dir / "plain.glb", again = dir / "again.glb";
   CompressOptions options;

@@ -18,7 +18,12 @@ counts() {  # prints "errors warnings" for one file
 status=0
 checked=0
 for dir in "$root/gltf_samples" "$root/../shared/corpus"; do
-  [ -d "$dir" ] || { echo "skipping $dir: not found"; continue; }
+  if [ ! -d "$dir" ]; then
+    # CI must not pass silently without the shared corpus.
+    if [ -n "${CI:-}" ]; then echo "FAIL: $dir not found and CI is set (the shared corpus is required)"; status=1; continue; fi
+    echo "skipping $dir: not found"
+    continue
+  fi
   while IFS= read -r input; do
     name=$(basename "$input"); name=${name%.*}
     "$tool" compress "$input" "$out/$name.tdct.glb" --quiet || { echo "FAIL compress $input"; status=1; continue; }

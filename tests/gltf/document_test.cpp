@@ -3,6 +3,7 @@
 #include <cstring>
 #include <fstream>
 
+#include "../corpus_skip.h"
 #include "gltf/accessor.h"
 #include "gltf/document.h"
 #include "test_util.h"
@@ -52,7 +53,7 @@ std::string read_bytes(const std::string& path) {
 
 TEST(Document, CorpusSurvivesGlbAndGltfRoundTrips) {
   const auto files = testing::corpus_files();
-  if (files.empty()) GTEST_SKIP() << "shared corpus not found at " << testing::corpus_dir();
+  if (files.empty()) TDCT_SKIP_WITHOUT_CORPUS("shared corpus not found at " << testing::corpus_dir());
   for (const auto& file : files) {
     SCOPED_TRACE(file.string());
     const Document original = load(file.string());

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 
+#include "../corpus_skip.h"
 #include "draco_meshes.h"
 #include "test_util.h"
 #include "gltf/accessor.h"
@@ -133,7 +134,7 @@ TEST(Draco, DecodedVertexCountFollowsTheMeshConstruction) {
 // Real meshes: every indexed triangle primitive of the corpus, with POSITION, NORMAL, TEXCOORD_0.
 TEST(Draco, CorpusPrimitivesMapToTheirInputVertices) {
   const auto files = testing::corpus_files();
-  if (files.empty()) GTEST_SKIP() << "shared corpus not found at " << testing::corpus_dir();
+  if (files.empty()) TDCT_SKIP_WITHOUT_CORPUS("shared corpus not found at " << testing::corpus_dir());
   const DracoSettings settings;
   for (const auto& file : files) {
     const Document doc = load(file.string());

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "../corpus_skip.h"
 #include "gltf/accessor.h"
 #include "gltf/morph_sequence_writer.h"
 #include "test_util.h"
@@ -97,7 +98,7 @@ TEST(MorphSequence, InconsistentSequencesAreRejected) {
 // the same frames.
 TEST(MorphSequence, ClassicCowReadsAndRewritesInTheSameForm) {
   const std::string cow_path = (testing::corpus_dir() / "classic" / "cow.glb").string();
-  if (!std::filesystem::exists(cow_path)) GTEST_SKIP() << "corpus file not found: " << cow_path;
+  if (!std::filesystem::exists(cow_path)) TDCT_SKIP_WITHOUT_CORPUS("corpus file not found: " << cow_path);
   const Document cow = load(cow_path);
   const tdct::MeshSequence sequence = read_morph_sequence(cow, 0, 0);
   EXPECT_EQ(2904u, sequence.vertex_count);
