@@ -302,6 +302,7 @@ void load_buffers(Document& doc, const Container& container) {
         bytes.resize(size_t(byte_length));
       } else {
         bytes = read_external_buffer(resolve_external_uri(doc.base_dir, text, where), byte_length);
+        doc.source_bytes += bytes.size();
       }
     }
     doc.buffers.push_back(std::move(bytes));
@@ -407,6 +408,7 @@ Document parse(const uint8_t* data, size_t size, const std::string& base_dir, co
   try {
     Document doc;
     doc.base_dir = base_dir;
+    doc.source_bytes = size;
     Container container;
     doc.was_glb = size >= 4 && read_u32(data) == kGlbMagic;
     if (doc.was_glb) {

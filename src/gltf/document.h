@@ -23,14 +23,22 @@ struct Document {
   std::vector<std::vector<uint8_t>> buffers;  // buffers[i] holds json["buffers"][i]'s bytes
   std::string base_dir;                       // directory that relative URIs resolve against
   bool was_glb = false;
+  uint64_t source_bytes = 0;                  // bytes actually read: the file plus its external buffers
 };
 
 // Where external buffer URIs may be read from. By default a URI must be a relative path (resolved against the
 // file's folder; absolute paths and file: URLs are refused). With `root` set, the resolved file (symlinks
 // followed) must also lie inside `root`: a conversion service sets it to the upload's folder so a hostile
 // `../../etc/passwd` cannot be read and embedded in the output. Only regular files are ever read.
+//
+// Accessors without a bufferView are zeros (or come from an extension's stream) and cost memory the file does not
+// hold: their total size may be at most max(unbacked_floor_bytes, unbacked_bytes_per_source_byte x the bytes
+// read), so memory stays linear in the real input size. Our own outputs need up to ~35x (a TDCT stream at a few
+// bits per vertex and frame stands for 96); the default leaves room for streams 30 times smaller still.
 struct ReadPolicy {
   std::string root;  // empty: no confinement beyond "relative paths only"
+  uint64_t unbacked_bytes_per_source_byte = 1024;
+  uint64_t unbacked_floor_bytes = uint64_t(64) << 20;
 };
 
 // The process-wide policy every load()/parse() applies (the CLI sets it once from --root, before any work).

@@ -63,6 +63,7 @@ class Validator {
   void run() {
     check_asset();
     collect_accessors();
+    check_unbacked_budget();
     check_accessor_alignment();
     count("meshes", meshes_);
     count("skins", skins_);
@@ -126,6 +127,30 @@ class Validator {
       f.type = a.at("type").get<std::string>();
       f.component_type = a.at("componentType").get<int>();
       f.has_data = a.contains("sparse") || (a.contains("bufferView") && !meshopt_compressed(a["bufferView"]));
+    }
+  }
+
+  // Accessors without bufferView cost memory the file does not hold: bound their total by the bytes read
+  // (ReadPolicy), so a few hundred bytes of JSON cannot claim gigabytes.
+  void check_unbacked_budget() {
+    const json& accessors = array_field(root_, "accessors", "");
+    const ReadPolicy& policy = read_policy();
+    const uint64_t budget = std::max(policy.unbacked_floor_bytes,
+                                     doc_.source_bytes > UINT64_MAX / std::max<uint64_t>(1, policy.unbacked_bytes_per_source_byte)
+                                         ? UINT64_MAX
+                                         : doc_.source_bytes * policy.unbacked_bytes_per_source_byte);
+    uint64_t total = 0;
+    for (size_t i = 0; i < accessors.size(); ++i) {
+      if (accessors[i].contains("bufferView")) continue;
+      const AccessorFacts& f = accessors_[i];
+      const uint64_t component = f.component_type == kFloat || f.component_type == kUnsignedInt ? 4
+                                 : f.component_type >= 5122 ? 2 : 1;
+      // validate_accessor() capped each count at 1 GiB of data, so this sum cannot overflow.
+      total += f.count * uint64_t(component_count(f.type)) * component;
+      if (total > budget)
+        throw Error(item_name("accessors", i) + ": accessors without bufferView claim " + std::to_string(total) +
+                    " bytes in total, more than the " + std::to_string(budget) + " allowed for a " +
+                    std::to_string(doc_.source_bytes) + "-byte input");
     }
   }
 

@@ -7,3 +7,11 @@ target_link_libraries(test_codec PRIVATE tdct_encoder tdct_decoder tdct_testgen 
 target_compile_options(test_codec PRIVATE ${TDCT_FP_FLAGS})
 gtest_discover_tests(test_codec DISCOVERY_TIMEOUT 60)
 target_compile_definitions(test_codec PRIVATE TDCT_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden")
+
+# The same golden streams decoded by several threads at once, with job-parallel reconstruction (issue 15); decoder
+# only, so .ci/run's ThreadSanitizer build of it is cheap.
+find_package(Threads REQUIRED)
+add_executable(test_decode_threads test_decode_threads.cpp)
+target_link_libraries(test_decode_threads PRIVATE tdct_decoder Threads::Threads)
+target_compile_options(test_decode_threads PRIVATE ${TDCT_FP_FLAGS} ${TDCT_WARNINGS})
+add_test(NAME decode_threads COMMAND test_decode_threads ${CMAKE_CURRENT_SOURCE_DIR}/golden)

@@ -221,6 +221,9 @@ def main():
     case("accessor_type", "unknown accessor type \"VEC5\"", lambda d, b: d["accessors"][6].update(type="VEC5"))
     case("accessor_unbacked_huge", "accessors[6]: count 4000000000 without bufferView is implausibly large",
          lambda d, b: d["accessors"][6].update(count=4000000000) or d["accessors"][6].pop("bufferView"))
+    case("accessor_unbacked_budget", "accessors[8]: accessors without bufferView claim 72000000 bytes in total, more "
+         "than the 67108864 allowed for a", lambda d, b: d["accessors"].append(
+             {"count": 6000000, "type": "VEC3", "componentType": 5126}))
     case("bufferview_stride_small", "accessors[0]: byteStride 8 does not fit the element",
          lambda d, b: d["bufferViews"][0].update(byteStride=8))
     case("bufferview_stride_unaligned", "bufferViews[0]: byteStride 14 is not a multiple of 4 in [4, 252]",
