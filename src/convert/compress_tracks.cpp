@@ -196,10 +196,13 @@ std::vector<AnimationTracks> find_tracks(const Document& doc, uint32_t& skipped)
       }
       t.original = read_accessor_floats(doc, index);
       bool finite = true;
-      for (float f : t.original) finite &= std::isfinite(f);
+      // Values beyond what the coarsest step of the format can code (2^30 steps of ~2^40) are left as they are;
+      // no real animation comes near (a fuzzer found 7e22 morph weights).
+      constexpr double kLargestCodable = 1e15;
+      for (float f : t.original) finite &= std::isfinite(f) && std::fabs(f) <= kLargestCodable;
       if (t.path == Path::Times)
         for (size_t i = 1; i < t.original.size() && finite; ++i) finite = t.original[i] > t.original[i - 1];
-      if (!finite) {  // invalid glTF: not ours to repair
+      if (!finite) {  // invalid glTF (not ours to repair) or out of the codec's range
         ++skipped;
         continue;
       }
@@ -307,9 +310,17 @@ std::vector<float> fit_step(const Track& t, double cap, double rotation_cap_degr
         fail = step;
       }
     }
-    if (pass == 0) {  // the floor above makes this unreachable for finite data; keep the finest step tried
-      pass = fail;
-      best = reconstruct_track(track_input(t, float(pass)));
+    if (pass == 0) {
+      // No step met the cap (values spanning ~40 binary orders, as a fuzzer found, defeat the floor above): keep
+      // the finest step the format's coefficient range can code, doubling up from the finest one tried.
+      for (double step = fail; pass == 0; step *= 2) {
+        try {
+          best = reconstruct_track(track_input(t, float(step)));
+          pass = step;
+        } catch (const std::invalid_argument&) {
+          if (!(step < 1e30)) throw;  // finite float data always codes below this step
+        }
+      }
     }
   }
   for (int i = 0; i < 3 && fail > 0; ++i) {

@@ -36,3 +36,8 @@ gtest_discover_tests(test_tracks_gltf DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60
 add_test(NAME option_ranges
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_option_ranges.sh $<TARGET_FILE:gltf-tdct> ${CMAKE_SOURCE_DIR})
 set_tests_properties(option_ranges PROPERTIES TIMEOUT 300)
+
+# Odd but valid input (issue 15): a 100,000-node chain round trips, a skin over a 20,000-joint chain evaluates.
+add_executable(test_hostile test_hostile.cpp)
+target_link_libraries(test_hostile PRIVATE tdct_convert tdct_scene GTest::gtest_main)
+gtest_discover_tests(test_hostile DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

@@ -23,7 +23,11 @@ target_link_libraries(fuzz_track_decoder PRIVATE tdct_decoder)
 add_executable(fuzz_gltf_decompress fuzz_gltf_decompress.cpp)
 target_link_libraries(fuzz_gltf_decompress PRIVATE tdct_convert)
 
-foreach(fuzzer fuzz_stream_decoder fuzz_track_decoder fuzz_gltf_decompress)
+# The compress path (issue 15): glTF JSON + binary with structure-aware mutations.
+add_executable(fuzz_gltf_compress fuzz_gltf_compress.cpp)
+target_link_libraries(fuzz_gltf_compress PRIVATE tdct_convert)
+
+foreach(fuzzer fuzz_stream_decoder fuzz_track_decoder fuzz_gltf_decompress fuzz_gltf_compress)
   target_compile_options(${fuzzer} PRIVATE ${fuzz_flags} ${TDCT_FP_FLAGS})
   target_link_options(${fuzzer} PRIVATE ${fuzz_flags})
 endforeach()
