@@ -33,7 +33,8 @@ struct Document {
 //
 // Accessors without a bufferView are zeros (or come from an extension's stream) and cost memory the file does not
 // hold: their total size may be at most max(unbacked_floor_bytes, unbacked_bytes_per_source_byte x the bytes
-// read), so memory stays linear in the real input size. Our own outputs need up to ~35x (a TDCT stream at a few
+// read), and so may the sum of the accessors the meshes reference, counted once per reference (many morph
+// targets naming one accessor), so memory stays linear in the real input size. Our own outputs need up to ~35x (a TDCT stream at a few
 // bits per vertex and frame stands for 96); the default leaves room for streams 30 times smaller still.
 struct ReadPolicy {
   std::string root;  // empty: no confinement beyond "relative paths only"

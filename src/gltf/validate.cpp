@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -71,6 +73,7 @@ class Validator {
     check_nodes();
     check_scenes();
     check_meshes();
+    check_reference_budget();
     check_skins();
     check_animations();
   }
@@ -130,27 +133,54 @@ class Validator {
     }
   }
 
+  // What the ReadPolicy allows data the file does not hold to cost, for this input.
+  uint64_t budget() const {
+    const ReadPolicy& policy = read_policy();
+    const uint64_t ratio = std::max<uint64_t>(1, policy.unbacked_bytes_per_source_byte);
+    return std::max(policy.unbacked_floor_bytes,
+                    doc_.source_bytes > UINT64_MAX / ratio ? UINT64_MAX : doc_.source_bytes * ratio);
+  }
+
+  static uint64_t bytes_of(const AccessorFacts& f) {
+    const uint64_t component = f.component_type == kFloat || f.component_type == kUnsignedInt ? 4
+                               : f.component_type >= 5122 ? 2 : 1;
+    return f.count * uint64_t(component_count(f.type)) * component;  // counts are capped: no overflow
+  }
+
   // Accessors without bufferView cost memory the file does not hold: bound their total by the bytes read
   // (ReadPolicy), so a few hundred bytes of JSON cannot claim gigabytes.
   void check_unbacked_budget() {
     const json& accessors = array_field(root_, "accessors", "");
-    const ReadPolicy& policy = read_policy();
-    const uint64_t budget = std::max(policy.unbacked_floor_bytes,
-                                     doc_.source_bytes > UINT64_MAX / std::max<uint64_t>(1, policy.unbacked_bytes_per_source_byte)
-                                         ? UINT64_MAX
-                                         : doc_.source_bytes * policy.unbacked_bytes_per_source_byte);
+    const uint64_t allowed = budget();
     uint64_t total = 0;
     for (size_t i = 0; i < accessors.size(); ++i) {
       if (accessors[i].contains("bufferView")) continue;
-      const AccessorFacts& f = accessors_[i];
-      const uint64_t component = f.component_type == kFloat || f.component_type == kUnsignedInt ? 4
-                                 : f.component_type >= 5122 ? 2 : 1;
       // validate_accessor() capped each count at 1 GiB of data, so this sum cannot overflow.
-      total += f.count * uint64_t(component_count(f.type)) * component;
-      if (total > budget)
+      total += bytes_of(accessors_[i]);
+      if (total > allowed)
         throw Error(item_name("accessors", i) + ": accessors without bufferView claim " + std::to_string(total) +
-                    " bytes in total, more than the " + std::to_string(budget) + " allowed for a " +
+                    " bytes in total, more than the " + std::to_string(allowed) + " allowed for a " +
                     std::to_string(doc_.source_bytes) + "-byte input");
+    }
+  }
+
+  // Meshes read their accessors once per reference (a morph target is a frame the encoder holds in memory): many
+  // references to one accessor amplify it without costing file bytes, so their total has the same bound.
+  void check_reference_budget() {
+    const json& meshes = array_field(root_, "meshes", "");
+    const uint64_t allowed = budget();
+    uint64_t total = 0;
+    for (size_t m = 0; m < meshes.size(); ++m) {
+      const json& primitives = meshes[m]["primitives"];
+      for (size_t p = 0; p < primitives.size(); ++p) {
+        for (const auto& a : primitives[p]["attributes"].items()) total += bytes_of(accessors_[a.value().get<size_t>()]);
+        for (const json& target : array_field(primitives[p], "targets", ""))
+          for (const auto& a : target.items()) total += bytes_of(accessors_[a.value().get<size_t>()]);
+        if (total > allowed)
+          throw Error(item_name("meshes", m) + ".primitives[" + std::to_string(p) + "]: the meshes' accessor references "
+                      "add up to " + std::to_string(total) + " bytes, more than the " + std::to_string(allowed) +
+                      " allowed for a " + std::to_string(doc_.source_bytes) + "-byte input");
+      }
     }
   }
 
@@ -327,11 +357,19 @@ class Validator {
         throw Error(where + ".indices: accessors[" + std::to_string(index) +
                     "] is not a SCALAR of unsigned byte, short or int");
       if (f.has_data && !first.empty()) {
-        const std::vector<uint32_t> values = read_indices(doc_, int(index));
-        for (size_t k = 0; k < values.size(); ++k)
-          if (values[k] >= vertices)
-            throw Error(where + ".indices: accessors[" + std::to_string(index) + "] value " + std::to_string(k) + " is " +
-                        std::to_string(values[k]) + ", the primitive has " + std::to_string(vertices) + " vertices");
+        // The largest index once per accessor: primitives sharing one would otherwise re-read it each time.
+        auto known = max_index_.find(index);
+        if (known == max_index_.end()) {
+          const std::vector<uint32_t> values = read_indices(doc_, int(index));
+          size_t at = 0;
+          for (size_t k = 1; k < values.size(); ++k)
+            if (values[k] > values[at]) at = k;
+          known = max_index_.emplace(index, std::make_pair(values[at], at)).first;
+        }
+        const auto [largest, at] = known->second;
+        if (largest >= vertices)
+          throw Error(where + ".indices: accessors[" + std::to_string(index) + "] value " + std::to_string(at) + " is " +
+                      std::to_string(largest) + ", the primitive has " + std::to_string(vertices) + " vertices");
       }
     }
     const json& targets = array_field(prim, "targets", where);
@@ -388,12 +426,25 @@ class Validator {
           if (a.key().rfind("JOINTS_", 0) != 0) continue;
           const uint64_t index = a.value().get<uint64_t>();
           if (!accessors_[index].has_data) continue;
-          const std::vector<float> values = read_accessor_floats(doc_, int(index));
-          for (size_t k = 0; k < values.size(); ++k)
-            if (!(values[k] >= 0 && values[k] < float(skin_joints_[skin])))
-              throw Error(item_name("meshes", mesh) + ".primitives[" + std::to_string(p) + "].attributes." + a.key() +
-                          ": joint " + describe_number(values[k]) + " does not exist in skins[" + std::to_string(skin) +
-                          "] (" + std::to_string(skin_joints_[skin]) + " joints), used by nodes[" + std::to_string(i) + "]");
+          // The largest (or a non-finite or negative) joint value once per accessor: many nodes may draw one mesh.
+          auto known = max_joint_.find(index);
+          if (known == max_joint_.end()) {
+            const std::vector<float> values = read_accessor_floats(doc_, int(index));
+            float worst = 0;
+            for (float v : values)
+              if (!(v >= 0 && std::isfinite(v))) {
+                worst = v;
+                break;
+              } else if (v > worst) {
+                worst = v;
+              }
+            known = max_joint_.emplace(index, worst).first;
+          }
+          const float worst = known->second;
+          if (!(worst >= 0 && worst < float(skin_joints_[skin])))
+            throw Error(item_name("meshes", mesh) + ".primitives[" + std::to_string(p) + "].attributes." + a.key() +
+                        ": joint " + describe_number(worst) + " does not exist in skins[" + std::to_string(skin) +
+                        "] (" + std::to_string(skin_joints_[skin]) + " joints), used by nodes[" + std::to_string(i) + "]");
         }
     }
   }
@@ -473,7 +524,8 @@ class Validator {
     if (input.type != "SCALAR" || input.component_type != kFloat)
       throw Error(where + ".input: accessors[" + std::to_string(input_index) + "] is not a float SCALAR");
     if (interpolation == 2 && input.count < 2) throw Error(where + ": CUBICSPLINE needs at least 2 keys");
-    if (!input.has_data) return interpolation;
+    // Once per accessor: samplers often share their key times.
+    if (!input.has_data || !checked_times_.insert(input_index).second) return interpolation;
     const std::vector<float> times = read_accessor_floats(doc_, int(input_index));
     for (size_t k = 0; k < times.size(); ++k) {
       if (!std::isfinite(times[k]) || times[k] < 0)
@@ -492,6 +544,9 @@ class Validator {
   std::vector<AccessorFacts> accessors_;
   std::vector<int64_t> parent_;
   std::vector<size_t> mesh_targets_, skin_joints_;
+  std::map<uint64_t, std::pair<uint32_t, size_t>> max_index_;  // index accessor -> (largest value, its position)
+  std::map<uint64_t, float> max_joint_;                         // JOINTS_n accessor -> largest or invalid value
+  std::set<uint64_t> checked_times_;                            // sampler input accessors already checked
   uint64_t meshes_ = 0, skins_ = 0, cameras_ = 0;
 };
 

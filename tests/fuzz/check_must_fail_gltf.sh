@@ -39,7 +39,7 @@ run() {
 }
 
 valid="$dir/valid/base.gltf"
-for base in "$dir/valid/base.gltf" "$dir/valid/base.glb"; do
+for base in "$dir"/valid/*; do
   run "$base compress" 0 "" "$base" "$work/base.tdct.glb" -- "$cli" compress "$base" "$work/base.tdct.glb" --quiet
   run "$base decompress" 0 "" "$work/base.tdct.glb" "" -- "$cli" decompress "$work/base.tdct.glb" "$work/base.plain.glb"
   run "$base compare" 0 "" "$base" "" -- "$cli" compare "$base" "$work/base.tdct.glb"

@@ -171,6 +171,26 @@ def main():
          set_path(["skins", 0, "joints"], [0, 1, 2]))
     case("skin_inverse_bind_type", "skins[0].inverseBindMatrices: accessors[6] is not a float MAT4",
          set_path(["skins", 0, "inverseBindMatrices"], 6))
+    global skinned_joints
+
+    def skinned_joints(joint_values):
+        def mutate(doc, data):
+            while len(data) % 4:
+                data.append(0)
+            doc["bufferViews"].append({"buffer": 0, "byteOffset": len(data), "byteLength": 12})
+            data += bytes(joint_values)
+            doc["bufferViews"].append({"buffer": 0, "byteOffset": len(data), "byteLength": 48})
+            data += floats([1, 0, 0, 0] * 3)
+            n = len(doc["bufferViews"])
+            doc["accessors"].append({"bufferView": n - 2, "count": 3, "type": "VEC4", "componentType": 5121})
+            doc["accessors"].append({"bufferView": n - 1, "count": 3, "type": "VEC4", "componentType": 5126})
+            attributes = doc["meshes"][0]["primitives"][0]["attributes"]
+            attributes["JOINTS_0"] = len(doc["accessors"]) - 2
+            attributes["WEIGHTS_0"] = len(doc["accessors"]) - 1
+            doc["nodes"][0]["skin"] = 0
+        return mutate
+    case("skin_joint_value_out_of_range", "meshes[0].primitives[0].attributes.JOINTS_0: joint 5 does not exist in "
+         "skins[0] (2 joints), used by nodes[0]", skinned_joints([0, 0, 0, 0, 1, 0, 0, 0, 5, 0, 0, 0]))
     case("skin_skeleton_missing", "skins[0].skeleton: nodes[5] does not exist", set_path(["skins", 0, "skeleton"], 5))
     # Animation samplers: output counts for every interpolation, key times.
     case("sampler_weights_count", "animations[0].samplers[0]: output has 5 values, 2 targets x 3 keys need 6 (LINEAR",
@@ -224,6 +244,13 @@ def main():
     case("accessor_unbacked_budget", "accessors[8]: accessors without bufferView claim 72000000 bytes in total, more "
          "than the 67108864 allowed for a", lambda d, b: d["accessors"].append(
              {"count": 6000000, "type": "VEC3", "componentType": 5126}))
+    def amplified(doc, data):
+        doc["accessors"].append({"count": 5000000, "type": "VEC3", "componentType": 5126})  # 60 MB of zeros
+        doc["meshes"][0]["primitives"][0]["targets"] = [{"POSITION": 8}, {"POSITION": 8}]
+        doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = 8
+        doc["meshes"][0]["primitives"][0].pop("indices")
+    case("mesh_reference_budget", "meshes[0].primitives[0]: the meshes' accessor references add up to 180000000 bytes, "
+         "more than the 67108864 allowed", amplified)
     case("bufferview_stride_small", "accessors[0]: byteStride 8 does not fit the element",
          lambda d, b: d["bufferViews"][0].update(byteStride=8))
     case("bufferview_stride_unaligned", "bufferViews[0]: byteStride 14 is not a multiple of 4 in [4, 252]",
@@ -311,6 +338,10 @@ def main():
         f.write(embed(doc, data))
     with open(os.path.join(OUT, "valid", "base.glb"), "wb") as f:
         f.write(good)
+    doc, data = base_document()
+    skinned_joints([0, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0])(doc, data)
+    with open(os.path.join(OUT, "valid", "skinned.gltf"), "wb") as f:
+        f.write(embed(doc, data))
     print("wrote %d cases to %s" % (len(CASES), OUT))
 
 
