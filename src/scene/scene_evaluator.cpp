@@ -408,33 +408,75 @@ std::vector<Matrix4> SceneEvaluator::world_matrices(const Pose& pose) const { re
 SceneEvaluator::Reach SceneEvaluator::reach(const Pose& pose) const {
   const PoseState state = pose_state(pose);
   Reach r{std::vector<double>(nodes_.size(), 0.0), std::vector<double>(nodes_.size(), 0.0)};
-  // Walks up from `node` (no per-node ancestor lists: those are quadratic in a deep hierarchy's size).
-  auto reach_from = [&](int node, const double* x) {
-    for (int n = node; n >= 0; n = nodes_[size_t(n)].parent) {
-      const Matrix4& m = state.world[size_t(n)];
-      const double d = std::sqrt((x[0] - m[12]) * (x[0] - m[12]) + (x[1] - m[13]) * (x[1] - m[13]) +
-                                 (x[2] - m[14]) * (x[2] - m[14]));
-      r.lever[size_t(n)] = std::max(r.lever[size_t(n)], d);
+  // Every vertex extends the lever of each ancestor of the node that moves it (its mesh node, or each joint that
+  // weighs on it). Walking up per vertex costs vertices x depth; past kExactSteps (only hostile hierarchies get
+  // there) each node's lever is bounded instead by the farthest corner of the box of the vertices its subtree
+  // moves: linear, and an over-estimate, so track caps get tighter and the vertex error never larger.
+  constexpr uint64_t kExactSteps = uint64_t(1) << 26;
+  std::vector<uint64_t> depth(nodes_.size(), 1);
+  for (int n : parents_first_)
+    if (nodes_[size_t(n)].parent >= 0) depth[size_t(n)] = depth[size_t(nodes_[size_t(n)].parent)] + 1;
+  std::vector<std::vector<double>> positions(instances_.size());
+  for (size_t i = 0; i < instances_.size(); ++i) positions[i] = trajectories(instances_[i], {pose});
+  // Calls visit(node, x) for every (moving node, vertex position) pair.
+  auto for_each_mover = [&](auto&& visit) {
+    for (size_t i = 0; i < instances_.size(); ++i) {
+      const PrimitiveInstance& p = instances_[i];
+      const Primitive& prim = meshes_[size_t(p.mesh)][size_t(p.primitive)];
+      const size_t V = prim.positions.size() / 3;
+      const int skin = nodes_[size_t(p.node)].skin;
+      for (size_t v = 0; v < V; ++v) {
+        const double* x = &positions[i][v * 3];
+        if (skin < 0 || prim.joints.empty()) {
+          visit(p.node, x);
+          continue;
+        }
+        const Skin& s = skins_[size_t(skin)];
+        for (size_t set = 0; set < prim.joints.size(); ++set)
+          for (size_t k = 0; k < 4; ++k) {
+            const size_t joint = size_t(prim.joints[set][v * 4 + k]);
+            if (prim.skin_weights[set][v * 4 + k] == 0 || joint >= s.joints.size()) continue;
+            visit(s.joints[joint], x);
+          }
+      }
     }
   };
+  uint64_t steps = 0;
+  for_each_mover([&](int node, const double*) { steps += depth[size_t(node)]; });
+  auto distance_to_origin = [&](size_t n, const double* x) {
+    const Matrix4& m = state.world[n];
+    return std::sqrt((x[0] - m[12]) * (x[0] - m[12]) + (x[1] - m[13]) * (x[1] - m[13]) + (x[2] - m[14]) * (x[2] - m[14]));
+  };
+  if (steps <= kExactSteps) {
+    for_each_mover([&](int node, const double* x) {
+      for (int n = node; n >= 0; n = nodes_[size_t(n)].parent)
+        r.lever[size_t(n)] = std::max(r.lever[size_t(n)], distance_to_origin(size_t(n), x));
+    });
+  } else {
+    std::vector<std::array<double, 6>> box(nodes_.size(), {INFINITY, INFINITY, INFINITY, -INFINITY, -INFINITY, -INFINITY});
+    auto extend = [&](std::array<double, 6>& b, const double* lo, const double* hi) {
+      for (int c = 0; c < 3; ++c) {
+        b[size_t(c)] = std::min(b[size_t(c)], lo[c]);
+        b[size_t(c + 3)] = std::max(b[size_t(c + 3)], hi[c]);
+      }
+    };
+    for_each_mover([&](int node, const double* x) { extend(box[size_t(node)], x, x); });
+    for (auto n = parents_first_.rbegin(); n != parents_first_.rend(); ++n)  // children before parents
+      if (nodes_[size_t(*n)].parent >= 0)
+        extend(box[size_t(nodes_[size_t(*n)].parent)], box[size_t(*n)].data(), box[size_t(*n)].data() + 3);
+    for (size_t n = 0; n < nodes_.size(); ++n) {
+      if (!(box[n][0] <= box[n][3])) continue;  // moves no vertex
+      const Matrix4& m = state.world[n];
+      double far[3];
+      for (int c = 0; c < 3; ++c)
+        far[c] = std::fabs(box[n][size_t(c)] - m[size_t(12 + c)]) > std::fabs(box[n][size_t(c + 3)] - m[size_t(12 + c)])
+                     ? box[n][size_t(c)]
+                     : box[n][size_t(c + 3)];
+      r.lever[n] = distance_to_origin(n, far);
+    }
+  }
   for (const PrimitiveInstance& p : instances_) {
     const Primitive& prim = meshes_[size_t(p.mesh)][size_t(p.primitive)];
-    const std::vector<double> x = trajectories(p, {pose});
-    const size_t V = prim.positions.size() / 3;
-    const int skin = nodes_[size_t(p.node)].skin;
-    for (size_t v = 0; v < V; ++v) {
-      if (skin < 0 || prim.joints.empty()) {
-        reach_from(p.node, &x[v * 3]);
-        continue;
-      }
-      const Skin& s = skins_[size_t(skin)];
-      for (size_t set = 0; set < prim.joints.size(); ++set)
-        for (size_t k = 0; k < 4; ++k) {
-          const size_t joint = size_t(prim.joints[set][v * 4 + k]);
-          if (prim.skin_weights[set][v * 4 + k] == 0 || joint >= s.joints.size()) continue;
-          reach_from(s.joints[joint], &x[v * 3]);
-        }
-    }
     // Morph targets: the longest displacement, scaled by the largest axis scale of the node's world matrix.
     const Matrix4& m = state.world[size_t(p.node)];
     double scale = 0;

@@ -4,6 +4,7 @@
 // The malformed counterparts are tests/fuzz/must_fail_gltf.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -115,6 +116,36 @@ TEST(Hostile, SkinOverATwentyThousandJointChainEvaluates) {
   // The root's lever reaches the farthest skinned vertex: (1 + 2 kStep, 0, 0) from the root's origin (kStep, 0, 0).
   const scene::SceneEvaluator::Reach reach = evaluator.reach(scene::Pose{});
   EXPECT_NEAR(reach.lever[0], 1.0 + kStep, 1e-12);
+}
+
+TEST(Hostile, LeversOfADeepChainOverAThousandVerticesAreBoundedLinearly) {
+  // 1,000 vertices under 100,000 ancestors: the exact per-vertex walk would take 1e8 steps, so reach() bounds
+  // each lever by its subtree's vertex box. The bound is never below the exact lever, and at most the box's
+  // diagonal above it.
+  const size_t depth = 100000, vertices = 1000;
+  Document doc = chain_document(depth, false);
+  std::vector<float> positions(vertices * 3), zeros(vertices * 3, 0.0f);
+  for (size_t v = 0; v < vertices; ++v) {
+    positions[v * 3] = float(v % 10);
+    positions[v * 3 + 1] = float(v / 10 % 10);
+    positions[v * 3 + 2] = float(v / 100);
+  }
+  json& primitive = doc.json["meshes"][0]["primitives"][0];
+  primitive["attributes"]["POSITION"] = add_float_accessor(doc, positions.data(), vertices, "VEC3", true, true);
+  primitive["targets"][0]["POSITION"] = add_float_accessor(doc, zeros.data(), vertices, "VEC3", true, true);
+  const scene::SceneEvaluator evaluator(doc);
+  const scene::SceneEvaluator::Reach reach = evaluator.reach(scene::Pose{});
+  const std::vector<scene::Matrix4> world = evaluator.world_matrices(scene::Pose{});
+  const std::vector<double> x = evaluator.trajectories(evaluator.instances()[0], {scene::Pose{}});
+  const double diagonal = std::sqrt(3.0 * 81.0);
+  for (size_t n : {size_t(0), depth / 2, depth - 1}) {
+    double exact = 0;
+    for (size_t v = 0; v < vertices; ++v)
+      exact = std::max(exact, std::sqrt(std::pow(x[v * 3] - world[n][12], 2) + std::pow(x[v * 3 + 1] - world[n][13], 2) +
+                                        std::pow(x[v * 3 + 2] - world[n][14], 2)));
+    EXPECT_GE(reach.lever[n], exact - 1e-9) << "nodes[" << n << "]";
+    EXPECT_LE(reach.lever[n], exact + diagonal) << "nodes[" << n << "]";
+  }
 }
 
 }  // namespace
