@@ -98,8 +98,9 @@ class Validator {
     if (asset->contains("minVersion")) {
       if (!parse_version(*asset, "minVersion", &major, &minor)) throw Error("asset.minVersion is not \"major.minor\"");
       if (major != 2 || minor > 0)
-        throw Error("asset.minVersion \"" + (*asset)["minVersion"].get<std::string>() +
-                    "\" is newer than the supported glTF 2.0");
+        throw Error("asset.minVersion \"" + (*asset)["minVersion"].get<std::string>() + "\" " +
+                    (major > 2 || (major == 2 && minor > 0) ? "is newer than the supported glTF 2.0"
+                                                              : "is not a glTF 2.x version"));
     }
   }
 
