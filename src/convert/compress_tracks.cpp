@@ -84,12 +84,22 @@ std::vector<double> parent_world_scales(const Document& doc) {
     }
     return s;
   };
-  std::vector<double> result(nodes.size(), 1.0);
+  // Parents before children (the loader validated the hierarchy is a forest), so each node's product is its
+  // parent's times one factor: linear however deep the hierarchy.
+  std::vector<std::vector<size_t>> children(nodes.size());
+  std::vector<size_t> order;
   for (size_t n = 0; n < nodes.size(); ++n) {
-    double s = 1;
-    size_t guard = 0;
-    for (int p = parent[n]; p >= 0 && guard < nodes.size(); p = parent[size_t(p)], ++guard) s *= local_scale(size_t(p));
-    result[n] = s > 0 ? s : 1.0;
+    if (parent[n] >= 0) children[size_t(parent[n])].push_back(n);
+    else order.push_back(n);
+  }
+  for (size_t i = 0; i < order.size(); ++i)
+    for (size_t c : children[order[i]]) order.push_back(c);
+  std::vector<double> product(nodes.size(), 1.0), result(nodes.size(), 1.0);
+  for (size_t n : order) {
+    if (parent[n] < 0) continue;
+    const size_t p = size_t(parent[n]);
+    product[n] = product[p] * local_scale(p);
+    result[n] = product[n] > 0 ? product[n] : 1.0;
   }
   return result;
 }
@@ -186,10 +196,13 @@ std::vector<AnimationTracks> find_tracks(const Document& doc, uint32_t& skipped)
       }
       t.original = read_accessor_floats(doc, index);
       bool finite = true;
-      for (float f : t.original) finite &= std::isfinite(f);
+      // Values beyond what the coarsest step of the format can code (2^30 steps of ~2^40) are left as they are;
+      // no real animation comes near (a fuzzer found 7e22 morph weights).
+      constexpr double kLargestCodable = 1e15;
+      for (float f : t.original) finite &= std::isfinite(f) && std::fabs(f) <= kLargestCodable;
       if (t.path == Path::Times)
         for (size_t i = 1; i < t.original.size() && finite; ++i) finite = t.original[i] > t.original[i - 1];
-      if (!finite) {  // invalid glTF: not ours to repair
+      if (!finite) {  // invalid glTF (not ours to repair) or out of the codec's range
         ++skipped;
         continue;
       }
@@ -297,9 +310,17 @@ std::vector<float> fit_step(const Track& t, double cap, double rotation_cap_degr
         fail = step;
       }
     }
-    if (pass == 0) {  // the floor above makes this unreachable for finite data; keep the finest step tried
-      pass = fail;
-      best = reconstruct_track(track_input(t, float(pass)));
+    if (pass == 0) {
+      // No step met the cap (values spanning ~40 binary orders, as a fuzzer found, defeat the floor above): keep
+      // the finest step the format's coefficient range can code, doubling up from the finest one tried.
+      for (double step = fail; pass == 0; step *= 2) {
+        try {
+          best = reconstruct_track(track_input(t, float(step)));
+          pass = step;
+        } catch (const std::invalid_argument&) {
+          if (!(step < 1e30)) throw;  // finite float data always codes below this step
+        }
+      }
     }
   }
   for (int i = 0; i < 3 && fail > 0; ++i) {
