@@ -1,3 +1,6 @@
 # Plain data types shared by the encoder, the glTF layer and the tools (header-only).
 add_library(tdct_common INTERFACE)
 target_include_directories(tdct_common INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/..)
+# parallel.h runs std::threads.
+find_package(Threads REQUIRED)
+target_link_libraries(tdct_common INTERFACE Threads::Threads)

@@ -4,10 +4,12 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cmath>
+#include <functional>
 #include <map>
 #include <set>
 #include <sstream>
 
+#include "common/parallel.h"
 #include "gltf/accessor.h"
 #include "gltf_util.h"
 #include "scene_evaluator.h"
@@ -36,6 +38,9 @@ struct Track {
   std::vector<float> values;  // as coded: rotations sign-continuous
   std::vector<float> original;
   uint64_t input_bytes = 0;
+  // What the decoder reconstructs at each step code tried (empty: the step is too fine for the format). The
+  // stream depends on the step's code alone, and the vertex-target bisection refits every track many times.
+  std::map<int32_t, std::vector<float>> reconstructed;
 };
 
 struct AnimationTracks {
@@ -254,7 +259,7 @@ double track_error(const Track& t, const std::vector<float>& decoded, double rot
 
 // The largest step whose decoded error stays within `cap` (doubling from a first guess, then halving, then
 // bisecting between the last pass and the first failure). Returns the decoded values at that step.
-std::vector<float> fit_step(const Track& t, double cap, double rotation_cap_degrees, float* chosen_step) {
+std::vector<float> fit_step(Track& t, double cap, double rotation_cap_degrees, float* chosen_step) {
   if (t.path == Path::Times) {
     *chosen_step = 0;
     return reconstruct_track(track_input(t, 0));
@@ -265,13 +270,25 @@ std::vector<float> fit_step(const Track& t, double cap, double rotation_cap_degr
   cap = std::max(cap, t.path == Path::Rotation ? 1e-4 : std::ldexp(std::max(magnitude, 1e-30), -20));
   const double guess = t.path == Path::Rotation ? 0.5 * cap * M_PI / 180.0 : cap;
   auto passes = [&](double step, std::vector<float>& out) {
+    int32_t code = 0;
     try {
-      out = reconstruct_track(track_input(t, float(step)));
-    } catch (const std::invalid_argument&) {  // a step too fine for the format's coefficient range
+      code = track_step_code(float(step));
+    } catch (const std::invalid_argument&) {  // below the format's finest step
       out.clear();
       return false;
     }
-    return track_error(t, out, rotation_cap_degrees) <= cap;
+    auto known = t.reconstructed.find(code);
+    if (known == t.reconstructed.end()) {
+      std::vector<float> decoded;
+      try {
+        decoded = reconstruct_track(track_input(t, float(step)));
+      } catch (const std::invalid_argument&) {  // a step too fine for the format's coefficient range
+        decoded.clear();
+      }
+      known = t.reconstructed.emplace(code, std::move(decoded)).first;
+    }
+    out = known->second;
+    return !out.empty() && track_error(t, out, rotation_cap_degrees) <= cap;
   };
   std::vector<float> best, trial;
   double pass = 0, fail = 0;
@@ -328,6 +345,8 @@ void replace_accessor_data(Document& doc, int accessor, const std::vector<float>
 // The animated vertex error as `gltf-tdct compare` reports it (METRICS.md): per primitive instance, every
 // animation's key times in turn; rmse = mean over frames of the frame rmse, in % of the instance's frame-0 bbox
 // diagonal; the overall figure is the mean of those percentages weighted by V * F.
+struct Fitted;
+
 struct VertexCheck {
   struct Case {
     scene::PrimitiveInstance instance;
@@ -336,11 +355,13 @@ struct VertexCheck {
     double diagonal = 0;
     bool morph = false;  // the primitive has morph targets (the motion codec adds its own error)
   };
+  // The input's scene; measure() replaces the coded tracks' data in it (every coded track, every time).
+  scene::SceneEvaluator evaluator;
   std::vector<Case> cases;
   double scene_size = 0;  // bbox diagonal of every animated position
 
-  explicit VertexCheck(const Document& doc) {
-    const scene::SceneEvaluator e(doc);
+  explicit VertexCheck(const Document& doc) : evaluator(doc) {
+    const scene::SceneEvaluator& e = evaluator;
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (const scene::PrimitiveInstance& p : e.instances()) {
       Case c{p, {}, {}, 0, e.target_count(p) > 0};
@@ -369,35 +390,10 @@ struct VertexCheck {
                              (hi[2] - lo[2]) * (hi[2] - lo[2]));
   }
 
-  // Overall rmse (weighted mean) and largest max error, % of the diagonals, of `candidate`; the largest rmse of
-  // a primitive with morph targets.
-  void measure(const Document& candidate, double* rmse_percent, double* max_percent, double* morph_rmse_percent = nullptr) const {
-    const scene::SceneEvaluator e(candidate);
-    double weighted = 0, weights = 0;
-    *max_percent = 0;
-    if (morph_rmse_percent) *morph_rmse_percent = 0;
-    for (const Case& c : cases) {
-      const std::vector<double> got = e.trajectories(c.instance, c.poses);
-      const size_t F = c.poses.size(), V = got.size() / (3 * F);
-      std::vector<double> frame_squared(F, 0.0);
-      double worst = 0;
-      for (size_t v = 0; v < V; ++v)
-        for (size_t f = 0; f < F; ++f) {
-          const size_t at = (v * F + f) * 3;
-          double d2 = 0;
-          for (int k = 0; k < 3; ++k) d2 += (got[at + k] - c.reference[at + k]) * (got[at + k] - c.reference[at + k]);
-          frame_squared[f] += d2;
-          worst = std::max(worst, d2);
-        }
-      double rmse = 0;
-      for (double sq : frame_squared) rmse += std::sqrt(sq / double(V)) / double(F);
-      weighted += double(V * F) * 100.0 * rmse / c.diagonal;
-      if (c.morph && morph_rmse_percent) *morph_rmse_percent = std::max(*morph_rmse_percent, 100.0 * rmse / c.diagonal);
-      weights += double(V * F);
-      *max_percent = std::max(*max_percent, 100.0 * std::sqrt(worst) / c.diagonal);
-    }
-    *rmse_percent = weights > 0 ? weighted / weights : 0;
-  }
+  // Overall rmse (weighted mean) and largest max error, % of the diagonals, with the tracks decoded as in
+  // `fitted`; the largest rmse of a primitive with morph targets.
+  void measure(const std::vector<AnimationTracks>& all, const Fitted& fitted, double* rmse_percent, double* max_percent,
+               double* morph_rmse_percent = nullptr);
 };
 
 // The user's cap for a track, in the track's unit (degrees for rotations).
@@ -428,28 +424,56 @@ struct Fitted {
   std::vector<std::vector<float>> steps;
 };
 
-// Fits every track for the vertex displacement `displacement` (0: the user's caps alone).
-Fitted fit_all(const std::vector<AnimationTracks>& all, const TrackOptions& o, double scene_size, double displacement) {
+// Fits every track for the vertex displacement `displacement` (0: the user's caps alone). Tracks are fitted on
+// the threads of parallel.h, each on its own; the result does not depend on their number.
+Fitted fit_all(std::vector<AnimationTracks>& all, const TrackOptions& o, double scene_size, double displacement) {
   Fitted f;
-  for (const AnimationTracks& at : all) {
-    f.decoded.emplace_back();
-    f.steps.emplace_back();
-    for (const Track& t : at.tracks) {
-      float step = 0;
-      const double cap = cap_of(t, o, scene_size, displacement);
-      f.decoded.back().push_back(fit_step(t, cap, t.path == Path::Rotation ? cap : o.rotation_degrees, &step));
-      f.steps.back().push_back(step);
-    }
+  std::vector<std::function<void()>> tasks;
+  f.decoded.resize(all.size());
+  f.steps.resize(all.size());
+  for (size_t a = 0; a < all.size(); ++a) {
+    f.decoded[a].resize(all[a].tracks.size());
+    f.steps[a].resize(all[a].tracks.size());
+    for (size_t i = 0; i < all[a].tracks.size(); ++i)
+      tasks.emplace_back([&, a, i] {
+        Track& t = all[a].tracks[i];
+        const double cap = cap_of(t, o, scene_size, displacement);
+        f.decoded[a][i] = fit_step(t, cap, t.path == Path::Rotation ? cap : o.rotation_degrees, &f.steps[a][i]);
+      });
   }
+  parallel_invoke(tasks);
   return f;
 }
 
-Document with_decoded(const Document& doc, const std::vector<AnimationTracks>& all, const Fitted& f) {
-  Document copy = doc;
+void VertexCheck::measure(const std::vector<AnimationTracks>& all, const Fitted& fitted, double* rmse_percent,
+                          double* max_percent, double* morph_rmse_percent) {
   for (size_t a = 0; a < all.size(); ++a)
     for (size_t i = 0; i < all[a].tracks.size(); ++i)
-      replace_accessor_data(copy, all[a].tracks[i].accessor, f.decoded[a][i], false);
-  return copy;
+      evaluator.replace_accessor_values(all[a].tracks[i].accessor, fitted.decoded[a][i]);
+  double weighted = 0, weights = 0;
+  *max_percent = 0;
+  if (morph_rmse_percent) *morph_rmse_percent = 0;
+  for (const Case& c : cases) {
+    const std::vector<double> got = evaluator.trajectories(c.instance, c.poses);
+    const size_t F = c.poses.size(), V = got.size() / (3 * F);
+    std::vector<double> frame_squared(F, 0.0);
+    double worst = 0;
+    for (size_t v = 0; v < V; ++v)
+      for (size_t f = 0; f < F; ++f) {
+        const size_t at = (v * F + f) * 3;
+        double d2 = 0;
+        for (int k = 0; k < 3; ++k) d2 += (got[at + k] - c.reference[at + k]) * (got[at + k] - c.reference[at + k]);
+        frame_squared[f] += d2;
+        worst = std::max(worst, d2);
+      }
+    double rmse = 0;
+    for (double sq : frame_squared) rmse += std::sqrt(sq / double(V)) / double(F);
+    weighted += double(V * F) * 100.0 * rmse / c.diagonal;
+    if (c.morph && morph_rmse_percent) *morph_rmse_percent = std::max(*morph_rmse_percent, 100.0 * rmse / c.diagonal);
+    weights += double(V * F);
+    *max_percent = std::max(*max_percent, 100.0 * std::sqrt(worst) / c.diagonal);
+  }
+  *rmse_percent = weights > 0 ? weighted / weights : 0;
 }
 
 const uint8_t* view_bytes(const Document& doc, int view, size_t* size) {
@@ -498,8 +522,7 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options
 
   // Error where it shows: each track's reach (vertex displacement per unit of its error) at the rest pose.
   if (check) {
-    const scene::SceneEvaluator e(doc);
-    const scene::SceneEvaluator::Reach r = e.reach(scene::Pose{});
+    const scene::SceneEvaluator::Reach r = check->evaluator.reach(scene::Pose{});
     for (AnimationTracks& at : all)
       for (Track& t : at.tracks)
         for (int n : t.nodes) {
@@ -521,7 +544,7 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options
     double rmse = 0, max = 0, morph = 0;
     auto try_alpha = [&](double log2_alpha, Fitted& out) {
       out = fit_all(all, options, scene_size, std::exp2(log2_alpha) * unit);
-      check->measure(with_decoded(doc, all, out), &rmse, &max, &morph);
+      check->measure(all, out, &rmse, &max, &morph);
       return rmse <= options.target_vertex_rmse_percent &&
              morph <= options.morph_share * options.target_vertex_rmse_percent;
     };
@@ -549,7 +572,7 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options
   }
   report.alpha = alpha;
   if (check) {
-    check->measure(with_decoded(doc, all, fitted), &report.vertex_rmse_percent, &report.vertex_max_percent,
+    check->measure(all, fitted, &report.vertex_rmse_percent, &report.vertex_max_percent,
                    &report.morph_vertex_rmse_percent);
     report.vertex_checked = !check->cases.empty();
   }

@@ -57,7 +57,26 @@ double reproducible_cos_pi(uint64_t m, uint32_t n) {
   return negate ? -value : value;
 }
 
+void dct_basis_with_scratch(uint32_t n, uint32_t columns, double* cosines, float* basis) {
+  for (uint32_t m = 0; m < 4 * n; ++m) cosines[m] = reproducible_cos_pi(m, n);
+  const double alpha0 = std::sqrt(1.0 / double(n));
+  const double alpha = std::sqrt(2.0 / double(n));
+  const uint64_t period = 4 * uint64_t(n);
+  for (uint32_t f = 0; f < n; ++f) {
+    // (2f + 1) c mod 4n, stepped by 2f + 1 per column (no division per entry).
+    const uint64_t stride = (2 * uint64_t(f) + 1) % period;
+    uint64_t m = 0;
+    for (uint32_t c = 0; c < columns; ++c) {
+      const double a = c == 0 ? alpha0 : alpha;
+      basis[size_t(f) * columns + c] = float(a * cosines[m]);
+      m += stride;
+      if (m >= period) m -= period;
+    }
+  }
+}
+
 void dct_basis(uint32_t n, uint32_t columns, float* basis) {
+  // Direct evaluation, no scratch: the decoder objects allocate nothing (see dct_basis_with_scratch for speed).
   const double alpha0 = std::sqrt(1.0 / double(n));
   const double alpha = std::sqrt(2.0 / double(n));
   for (uint32_t f = 0; f < n; ++f) {

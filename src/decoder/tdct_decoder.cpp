@@ -350,17 +350,9 @@ class Decoder {
     }
   }
 
-  // dct_basis(n, columns) with each of the 4n distinct cosines evaluated once: reproducible_cos_pi(m, n) depends
-  // on m mod 4n only (it reduces m first), so the table gives the same doubles.
+  // dct_basis(n, columns) on the decoder's scratch (the cosine table lives there too).
   static void basis_table(uint32_t n, uint32_t columns, double* cosines, float* basis) {
-    for (uint32_t m = 0; m < 4 * n; ++m) cosines[m] = reproducible_cos_pi(m, n);
-    const double alpha0 = std::sqrt(1.0 / double(n));
-    const double alpha = std::sqrt(2.0 / double(n));
-    for (uint32_t f = 0; f < n; ++f)
-      for (uint32_t c = 0; c < columns; ++c) {
-        const double a = c == 0 ? alpha0 : alpha;
-        basis[size_t(f) * columns + c] = float(a * cosines[(uint64_t(2 * f + 1) * c) % (4 * uint64_t(n))]);
-      }
+    dct_basis_with_scratch(n, columns, cosines, basis);
   }
 
   void write_base_frame(const ChannelIO& io, uint32_t v0, uint32_t v1) {

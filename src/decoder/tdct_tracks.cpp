@@ -55,19 +55,8 @@ struct TrackScratch {
   }
 };
 
-// dct_basis(n, n) with each of the 4n distinct cosines evaluated once (as the mesh decoder does):
-// reproducible_cos_pi(m, n) depends on m mod 4n only (it reduces m first), so the table gives the same doubles
-// and the basis the same floats.
-void track_basis(uint32_t n, double* cosines, float* basis) {
-  for (uint32_t m = 0; m < 4 * n; ++m) cosines[m] = reproducible_cos_pi(m, n);
-  const double alpha0 = std::sqrt(1.0 / double(n));
-  const double alpha = std::sqrt(2.0 / double(n));
-  for (uint32_t f = 0; f < n; ++f)
-    for (uint32_t c = 0; c < n; ++c) {
-      const double a = c == 0 ? alpha0 : alpha;
-      basis[size_t(f) * n + c] = float(a * cosines[(uint64_t(2 * f + 1) * c) % (4 * uint64_t(n))]);
-    }
-}
+// dct_basis(n, n) on the decoder's scratch (the cosine table lives there too).
+void track_basis(uint32_t n, double* cosines, float* basis) { dct_basis_with_scratch(n, n, cosines, basis); }
 
 int parse_fixed_header(const uint8_t* p, size_t size, TrackHeader& h) {
   if (!p) return TDCT_ERROR_INVALID_ARGUMENT;

@@ -138,24 +138,39 @@ void code_times(IO& io, TrackModels& models, const TrackPlan& plan, UniformTimes
   }
 }
 
+// DCT bases by length, built once per plan (a track's components and candidate block lengths share them).
+class BasisCache {
+ public:
+  const float* get(uint32_t n) {
+    for (auto& [length, basis] : bases_)
+      if (length == n) return basis.data();
+    std::vector<float> basis(size_t(n) * n);
+    cosines_.resize(4 * size_t(n));
+    dct_basis_with_scratch(n, n, cosines_.data(), basis.data());
+    bases_.emplace_back(n, std::move(basis));
+    return bases_.back().second.data();
+  }
+
+ private:
+  std::vector<std::pair<uint32_t, std::vector<float>>> bases_;
+  std::vector<double> cosines_;
+};
+
 // Forward orthonormal DCT-II of each block (double precision, on the decoder's float basis) and rounding to
 // the nearest multiple of the step.
-std::vector<int32_t> quantise_sequence(const TrackInput& t, uint32_t group, uint32_t component, uint32_t block_length) {
+std::vector<int32_t> quantise_sequence(const TrackInput& t, uint32_t group, uint32_t component, uint32_t block_length,
+                                       BasisCache& bases) {
   const uint32_t keys = t.key_count(), width = t.groups * t.components;
   std::vector<int32_t> q(keys);
-  std::vector<float> basis;
-  uint32_t basis_length = 0;
+  std::vector<double> x;
   for (uint32_t start = 0; start < keys; start += block_length) {
     const uint32_t n = std::min(block_length, keys - start);
-    if (n != basis_length) {
-      basis.resize(size_t(n) * n);
-      dct_basis(n, n, basis.data());
-      basis_length = n;
-    }
+    const float* basis = bases.get(n);
+    x.resize(n);
+    for (uint32_t f = 0; f < n; ++f) x[f] = double(t.values[size_t(start + f) * width + group * t.components + component]);
     for (uint32_t band = 0; band < n; ++band) {
       double c = 0;
-      for (uint32_t f = 0; f < n; ++f)
-        c += double(basis[size_t(f) * n + band]) * double(t.values[size_t(start + f) * width + group * t.components + component]);
+      for (uint32_t f = 0; f < n; ++f) c += double(basis[size_t(f) * n + band]) * x[f];
       const double scaled = std::round(c / double(t.step));
       if (std::fabs(scaled) > double(format::kMaxQuantized))
         throw std::invalid_argument("track quantisation step too small for its values");
@@ -238,6 +253,7 @@ TrackPlan plan_values(const TrackInput& t_in) {
   // The block length that gives the fewest bytes: short blocks follow sharp changes (STEP tracks, cuts),
   // long ones concentrate smooth motion in a few bands.
   uint64_t best = UINT64_MAX;
+  BasisCache bases;
   for (uint32_t length : {4u, 8u, 16u, 32u, 64u, 128u, 256u, keys}) {
     if (length > keys && length != keys) continue;
     if (length > format::kMaxTrackBlockLength) continue;
@@ -245,7 +261,7 @@ TrackPlan plan_values(const TrackInput& t_in) {
     candidate.record.block_length = length;
     candidate.coefficients.clear();  // plan holds the best candidate so far
     for (uint32_t g = 0; g < t.groups; ++g)
-      for (uint32_t c = 0; c < t.components; ++c) candidate.coefficients.push_back(quantise_sequence(t, g, c, length));
+      for (uint32_t c = 0; c < t.components; ++c) candidate.coefficients.push_back(quantise_sequence(t, g, c, length, bases));
     const uint64_t bytes = bytes_alone([&](EncodeIO& io, TrackModels& m) {
       DescriptorContext ctx;
       TrackHeader::Track record = candidate.record;
@@ -341,6 +357,8 @@ EncodedTracks encode_tracks(const std::vector<TrackInput>& tracks) {
   out.decoded = decode_stream(out.stream);
   return out;
 }
+
+int32_t track_step_code(float step) { return step_code_at_most(step); }
 
 std::vector<float> reconstruct_track(const TrackInput& track, uint64_t* bits) {
   EncodedTracks e = encode_tracks({track});

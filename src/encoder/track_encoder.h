@@ -37,6 +37,10 @@ EncodedTracks encode_tracks(const std::vector<TrackInput>& tracks);
 // step search uses it to measure the error before it writes the stream.
 std::vector<float> reconstruct_track(const TrackInput& track, uint64_t* bits = nullptr);
 
+// The step code (format::step_of_code) the encoder uses for a requested step: the largest whose step is not
+// above `step`. Two steps of one code give the same stream. Throws std::invalid_argument below the finest code.
+int32_t track_step_code(float step);
+
 // Rotation key values made sign-continuous: q_k is negated when dot(q_k, q_{k-1}) < 0, which leaves every
 // rotation (and the shortest-path interpolation of LINEAR and STEP samplers) unchanged and keeps the signal
 // smooth for the transform. Not for CUBICSPLINE, whose tangents interpolate the stored signs.

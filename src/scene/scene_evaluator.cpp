@@ -4,6 +4,7 @@
 #include <cmath>
 #include <functional>
 
+#include "common/parallel.h"
 #include "gltf/accessor.h"
 
 namespace tdct::scene {
@@ -114,6 +115,11 @@ SceneEvaluator::SceneEvaluator(const gltf::Document& doc) {
           p.normal_targets.clear();
         }
       }
+      auto all_finite = [](const std::vector<float>& v) {
+        return std::all_of(v.begin(), v.end(), [](float x) { return std::isfinite(x); });
+      };
+      for (const std::vector<float>& t : p.targets) p.target_finite.push_back(all_finite(t));
+      for (const std::vector<float>& t : p.normal_targets) p.normal_target_finite.push_back(all_finite(t));
       for (int set = 0; attributes.contains("JOINTS_" + std::to_string(set)); ++set) {
         const std::string index = std::to_string(set);
         if (!attributes.contains("WEIGHTS_" + index)) break;
@@ -192,8 +198,10 @@ SceneEvaluator::SceneEvaluator(const gltf::Document& doc) {
       channel.interpolation = interpolation == "STEP"          ? Interpolation::Step
                               : interpolation == "CUBICSPLINE" ? Interpolation::CubicSpline
                                                                : Interpolation::Linear;
-      channel.times = gltf::read_accessor_floats(doc, sampler.at("input").get<int>());
-      channel.values = gltf::read_accessor_floats(doc, sampler.at("output").get<int>());
+      channel.input_accessor = sampler.at("input").get<int>();
+      channel.output_accessor = sampler.at("output").get<int>();
+      channel.times = gltf::read_accessor_floats(doc, channel.input_accessor);
+      channel.values = gltf::read_accessor_floats(doc, channel.output_accessor);
       const size_t per_key = channel.interpolation == Interpolation::CubicSpline ? 3 : 1;
       if (channel.times.empty() || channel.values.size() % (channel.times.size() * per_key) != 0)
         throw Error("an animation sampler's output does not match its input count");
@@ -345,50 +353,86 @@ SceneEvaluator::PoseState SceneEvaluator::pose_state(const Pose& pose) const {
   return state;
 }
 
+bool SceneEvaluator::replace_accessor_values(int accessor, const std::vector<float>& values) {
+  bool found = false;
+  for (Animation& a : animations_)
+    for (Channel& c : a.channels) {
+      for (auto [index, data] : {std::pair{c.input_accessor, &c.times}, std::pair{c.output_accessor, &c.values}}) {
+        if (index != accessor) continue;
+        if (data->size() != values.size())
+          throw Error("accessor " + std::to_string(accessor) + ": " + std::to_string(values.size()) +
+                      " replacement values for " + std::to_string(data->size()));
+        *data = values;
+        found = true;
+      }
+    }
+  return found;
+}
+
+namespace {
+
+// out[i] = base[i] + the weighted deltas (morph targets in order, each added in double as the glTF formula
+// reads), or + the one delta of a key-frame pose. A target of zero weight with finite deltas adds +-0: skipping
+// it can change at most the sign of a zero coordinate, which compares equal (and squares to the same error).
+void morph(const std::vector<float>& base, const std::vector<std::vector<float>>& deltas,
+           const std::vector<char>& finite, const std::vector<double>& weights, int keyframe, double* out) {
+  const size_t n = base.size();
+  for (size_t i = 0; i < n; ++i) out[i] = base[i];
+  if (keyframe > 0 && size_t(keyframe) <= deltas.size()) {
+    const float* d = deltas[size_t(keyframe - 1)].data();
+    for (size_t i = 0; i < n; ++i) out[i] += d[i];
+  } else if (keyframe < 0) {
+    for (size_t t = 0; t < deltas.size() && t < weights.size(); ++t) {
+      const double w = weights[t];
+      if (w == 0 && finite[t]) continue;
+      const float* d = deltas[t].data();
+      for (size_t i = 0; i < n; ++i) out[i] += w * d[i];
+    }
+  }
+}
+
+}  // namespace
+
 std::vector<double> SceneEvaluator::trajectories(const PrimitiveInstance& p, const std::vector<Pose>& poses) const {
   const Primitive& prim = meshes_[size_t(p.mesh)][size_t(p.primitive)];
   const size_t V = prim.positions.size() / 3, F = poses.size();
   const int skin = nodes_[size_t(p.node)].skin;
   std::vector<double> out(V * F * 3);
-  std::vector<Matrix4> joint_matrices;
-  for (size_t f = 0; f < F; ++f) {
-    const PoseState state = pose_state(poses[f]);
-    if (skin >= 0) {
-      const Skin& s = skins_[size_t(skin)];
-      joint_matrices.resize(s.joints.size());
-      for (size_t j = 0; j < s.joints.size(); ++j)
-        joint_matrices[j] = multiply(state.world[size_t(s.joints[j])], s.inverse_bind[j]);
-    }
-    const std::vector<double>& weights = state.weights[size_t(p.node)];
-    for (size_t v = 0; v < V; ++v) {
-      double local[3];
-      for (size_t c = 0; c < 3; ++c) {
-        const size_t i = v * 3 + c;
-        double x = prim.positions[i];
-        if (poses[f].keyframe > 0 && size_t(poses[f].keyframe) <= prim.targets.size())
-          x += prim.targets[size_t(poses[f].keyframe - 1)][i];
-        else if (poses[f].keyframe < 0)
-          for (size_t t = 0; t < prim.targets.size() && t < weights.size(); ++t) x += weights[t] * prim.targets[t][i];
-        local[c] = x;
+  // Poses in parallel: each output value depends on its pose alone.
+  parallel_for(F, 1, [&](size_t f_begin, size_t f_end) {
+    std::vector<Matrix4> joint_matrices;
+    std::vector<double> local(V * 3);
+    for (size_t f = f_begin; f < f_end; ++f) {
+      const PoseState state = pose_state(poses[f]);
+      if (skin >= 0) {
+        const Skin& s = skins_[size_t(skin)];
+        joint_matrices.resize(s.joints.size());
+        for (size_t j = 0; j < s.joints.size(); ++j)
+          joint_matrices[j] = multiply(state.world[size_t(s.joints[j])], s.inverse_bind[j]);
       }
-      double* world = &out[(v * F + f) * 3];
-      if (skin < 0 || prim.joints.empty()) {
-        transform_point(state.world[size_t(p.node)], local, world);
-        continue;
-      }
-      world[0] = world[1] = world[2] = 0;
-      for (size_t set = 0; set < prim.joints.size(); ++set)
-        for (size_t k = 0; k < 4; ++k) {
-          const double w = prim.skin_weights[set][v * 4 + k];
-          if (w == 0) continue;
-          const size_t joint = size_t(prim.joints[set][v * 4 + k]);
-          if (joint >= joint_matrices.size()) throw Error("a JOINTS value exceeds the skin's joint count");
-          double moved[3];
-          transform_point(joint_matrices[joint], local, moved);
-          for (int c = 0; c < 3; ++c) world[c] += w * moved[c];
+      morph(prim.positions, prim.targets, prim.target_finite, state.weights[size_t(p.node)], poses[f].keyframe,
+            local.data());
+      for (size_t v = 0; v < V; ++v) {
+        const double* x = &local[v * 3];
+        double* world = &out[(v * F + f) * 3];
+        if (skin < 0 || prim.joints.empty()) {
+          transform_point(state.world[size_t(p.node)], x, world);
+          continue;
         }
+        world[0] = world[1] = world[2] = 0;
+        for (size_t set = 0; set < prim.joints.size(); ++set)
+          for (size_t k = 0; k < 4; ++k) {
+            const double w = prim.skin_weights[set][v * 4 + k];
+            if (w == 0) continue;
+            const size_t joint = size_t(prim.joints[set][v * 4 + k]);
+            if (joint >= joint_matrices.size()) throw Error("a JOINTS value exceeds the skin's joint count");
+            double moved[3];
+            transform_point(joint_matrices[joint], x, moved);
+            for (int c = 0; c < 3; ++c) world[c] += w * moved[c];
+          }
+      }
     }
-  }
+  });
   return out;
 }
 
@@ -449,48 +493,43 @@ std::vector<double> SceneEvaluator::normal_trajectories(const PrimitiveInstance&
   const size_t V = prim.normals.size() / 3, F = poses.size();
   const int skin = nodes_[size_t(p.node)].skin;
   std::vector<double> out(V * F * 3);
-  std::vector<std::array<double, 9>> joint_normal_matrices;
-  for (size_t f = 0; f < F; ++f) {
-    const PoseState state = pose_state(poses[f]);
-    if (skin >= 0) {
-      const Skin& s = skins_[size_t(skin)];
-      joint_normal_matrices.resize(s.joints.size());
-      for (size_t j = 0; j < s.joints.size(); ++j)
-        joint_normal_matrices[j] = normal_matrix(multiply(state.world[size_t(s.joints[j])], s.inverse_bind[j]));
-    }
-    const std::array<double, 9> node_normal_matrix = normal_matrix(state.world[size_t(p.node)]);
-    const std::vector<double>& weights = state.weights[size_t(p.node)];
-    for (size_t v = 0; v < V; ++v) {
-      double local[3];
-      for (size_t c = 0; c < 3; ++c) {
-        const size_t i = v * 3 + c;
-        double x = prim.normals[i];
-        if (poses[f].keyframe > 0 && size_t(poses[f].keyframe) <= prim.normal_targets.size())
-          x += prim.normal_targets[size_t(poses[f].keyframe - 1)][i];
-        else if (poses[f].keyframe < 0)
-          for (size_t t = 0; t < prim.normal_targets.size() && t < weights.size(); ++t) x += weights[t] * prim.normal_targets[t][i];
-        local[c] = x;
+  parallel_for(F, 1, [&](size_t f_begin, size_t f_end) {
+    std::vector<std::array<double, 9>> joint_normal_matrices;
+    std::vector<double> local(V * 3);
+    for (size_t f = f_begin; f < f_end; ++f) {
+      const PoseState state = pose_state(poses[f]);
+      if (skin >= 0) {
+        const Skin& s = skins_[size_t(skin)];
+        joint_normal_matrices.resize(s.joints.size());
+        for (size_t j = 0; j < s.joints.size(); ++j)
+          joint_normal_matrices[j] = normal_matrix(multiply(state.world[size_t(s.joints[j])], s.inverse_bind[j]));
       }
-      double* world = &out[(v * F + f) * 3];
-      if (skin < 0 || prim.joints.empty()) {
-        transform_normal(node_normal_matrix, local, world);
-      } else {
-        world[0] = world[1] = world[2] = 0;
-        for (size_t set = 0; set < prim.joints.size(); ++set)
-          for (size_t k = 0; k < 4; ++k) {
-            const double w = prim.skin_weights[set][v * 4 + k];
-            if (w == 0) continue;
-            const size_t joint = size_t(prim.joints[set][v * 4 + k]);
-            if (joint >= joint_normal_matrices.size()) throw Error("a JOINTS value exceeds the skin's joint count");
-            double moved[3];
-            transform_normal(joint_normal_matrices[joint], local, moved);
-            for (int c = 0; c < 3; ++c) world[c] += w * moved[c];
-          }
+      const std::array<double, 9> node_normal_matrix = normal_matrix(state.world[size_t(p.node)]);
+      morph(prim.normals, prim.normal_targets, prim.normal_target_finite, state.weights[size_t(p.node)],
+            poses[f].keyframe, local.data());
+      for (size_t v = 0; v < V; ++v) {
+        const double* x = &local[v * 3];
+        double* world = &out[(v * F + f) * 3];
+        if (skin < 0 || prim.joints.empty()) {
+          transform_normal(node_normal_matrix, x, world);
+        } else {
+          world[0] = world[1] = world[2] = 0;
+          for (size_t set = 0; set < prim.joints.size(); ++set)
+            for (size_t k = 0; k < 4; ++k) {
+              const double w = prim.skin_weights[set][v * 4 + k];
+              if (w == 0) continue;
+              const size_t joint = size_t(prim.joints[set][v * 4 + k]);
+              if (joint >= joint_normal_matrices.size()) throw Error("a JOINTS value exceeds the skin's joint count");
+              double moved[3];
+              transform_normal(joint_normal_matrices[joint], x, moved);
+              for (int c = 0; c < 3; ++c) world[c] += w * moved[c];
+            }
+        }
+        const double length = std::sqrt(world[0] * world[0] + world[1] * world[1] + world[2] * world[2]);
+        for (int c = 0; c < 3; ++c) world[c] = length > 0 ? world[c] / length : (c == 2 ? 1.0 : 0.0);
       }
-      const double length = std::sqrt(world[0] * world[0] + world[1] * world[1] + world[2] * world[2]);
-      for (int c = 0; c < 3; ++c) world[c] = length > 0 ? world[c] / length : (c == 2 ? 1.0 : 0.0);
     }
-  }
+  });
   return out;
 }
 

@@ -48,7 +48,13 @@ class SceneEvaluator {
   std::vector<double> driving_times(int animation, const PrimitiveInstance& p) const;
 
   // World-space positions of `p` (vertex_count * 3) in every pose, vertex-major: out[(v * poses + f) * 3 + c].
+  // Poses are evaluated on the threads of parallel.h; each value is computed the same way whatever their number.
   std::vector<double> trajectories(const PrimitiveInstance& p, const std::vector<Pose>& poses) const;
+
+  // Evaluates as if sampler accessor `accessor` (an input or output of some channel) held `values` as floats:
+  // the converter's track error control measures candidate decodings without copying and rereading the document.
+  // Returns false if no channel reads the accessor; throws gltf::Error if the value count differs from its data.
+  bool replace_accessor_values(int accessor, const std::vector<float>& values);
 
   // True when `p` has a NORMAL attribute of its vertex count (else normal_trajectories() is empty).
   bool has_normals(const PrimitiveInstance& p) const;
@@ -77,6 +83,7 @@ class SceneEvaluator {
     Interpolation interpolation = Interpolation::Linear;
     std::vector<float> times, values;
     size_t components = 0;  // floats per key (per value, tangents excluded)
+    int input_accessor = -1, output_accessor = -1;
   };
   struct Animation {
     std::string name;
@@ -93,6 +100,9 @@ class SceneEvaluator {
   struct Primitive {
     std::vector<float> positions;                // vertices * 3
     std::vector<std::vector<float>> targets;     // per target: vertices * 3 POSITION deltas (zeros if absent)
+    // Per target: every POSITION delta is finite, so a zero weight adds exactly nothing (0 * delta = 0) and
+    // the target can be skipped (one-hot key-frame weights touch one target per pose, not all of them).
+    std::vector<char> target_finite, normal_target_finite;
     std::vector<float> normals;                  // vertices * 3, empty without a usable NORMAL
     std::vector<std::vector<float>> normal_targets;  // per target: NORMAL deltas (zeros if absent)
     std::vector<std::vector<float>> joints, skin_weights;  // per JOINTS_n/WEIGHTS_n set: vertices * 4

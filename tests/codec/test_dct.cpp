@@ -62,4 +62,25 @@ TEST(DctBasis, FirstColumnsAreAPrefixOfTheFullBasis) {
     for (uint32_t c = 0; c < columns; ++c) EXPECT_EQ(part[f * columns + c], full[f * n + c]);
 }
 
+// The decoders' and the encoder caches' table form must give the direct evaluation's floats bit for bit.
+TEST(DctBasis, ScratchTableFormIsBitIdentical) {
+  for (uint32_t n = 1; n <= 300; n += (n < 40 ? 1 : 17)) {
+    for (uint32_t columns : {n, (n + 1) / 2, 1u}) {
+      std::vector<float> direct(size_t(n) * columns), table(size_t(n) * columns);
+      std::vector<double> cosines(4 * size_t(n));
+      tdct::dct_basis(n, columns, direct.data());
+      tdct::dct_basis_with_scratch(n, columns, cosines.data(), table.data());
+      for (size_t i = 0; i < direct.size(); ++i)
+        ASSERT_EQ(direct[i], table[i]) << "n=" << n << " columns=" << columns << " entry " << i;
+    }
+  }
+  for (uint32_t n : {1024u, 4096u}) {
+    std::vector<float> direct(size_t(n) * 9), table(size_t(n) * 9);
+    std::vector<double> cosines(4 * size_t(n));
+    tdct::dct_basis(n, 9, direct.data());
+    tdct::dct_basis_with_scratch(n, 9, cosines.data(), table.data());
+    EXPECT_EQ(direct, table) << "n=" << n;
+  }
+}
+
 }  // namespace
