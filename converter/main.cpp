@@ -70,6 +70,7 @@ compress options:
                            compressed; the skin is removed from the mesh node, the skeleton and its
                            channels are kept
   --quiet                  no progress or summary
+  -j, --threads N          worker threads (default 0 = every core); the output is the same for every N
 
 exit codes: 0 ok, 1 usage, 2 invalid or unreadable input, 3 unsupported input, 4 output not written
 )";
@@ -163,6 +164,8 @@ CompressOptions parse_compress_options(const std::vector<std::string>& args, siz
       o.bake_skin = true;
     } else if (a == "--quiet") {
       *quiet = true;
+    } else if (a == "-j" || a == "--threads") {
+      o.threads = count(args, i, a, 0, 1024);
     }
     else if (a == "--no-compress" && no_compress) *no_compress = true;
     else usage_error("unknown option " + a);

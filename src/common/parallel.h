@@ -29,6 +29,18 @@ inline bool& in_worker() {
 // 0 = every hardware thread (the default).
 inline void set_thread_count(unsigned threads) { parallel_detail::configured() = threads; }
 
+// Sets the thread count for a scope (a library call's option) and restores the previous one.
+class ScopedThreadCount {
+ public:
+  explicit ScopedThreadCount(unsigned threads) : previous_(parallel_detail::configured().exchange(threads)) {}
+  ~ScopedThreadCount() { parallel_detail::configured() = previous_; }
+  ScopedThreadCount(const ScopedThreadCount&) = delete;
+  ScopedThreadCount& operator=(const ScopedThreadCount&) = delete;
+
+ private:
+  unsigned previous_;
+};
+
 // The threads a parallel call may use from here (1 inside a worker).
 inline unsigned thread_count() {
   if (parallel_detail::in_worker()) return 1;

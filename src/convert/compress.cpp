@@ -3,11 +3,13 @@
 // everything else in the file is kept as it is.
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <set>
 
 #include "bake_skin.h"
+#include "common/parallel.h"
 #include "gltf/accessor.h"
 #include "gltf/document.h"
 #include "gltf_util.h"
@@ -28,6 +30,10 @@ bool extension_is_safe_to_pass_through(const std::string& name) {
   for (const char* p : prefixes)
     if (name.rfind(p, 0) == 0) return true;
   return name == kDracoExtensionName;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
 struct TargetData {
@@ -160,6 +166,7 @@ class PrimitiveCompressor {
   PrimitiveReport run() {
     const std::string where =
         "meshes[" + std::to_string(report_.mesh) + "].primitives[" + std::to_string(report_.primitive) + "]";
+    auto stage_start = std::chrono::steady_clock::now();
     json& attributes = prim_["attributes"];
     BaseMesh base_mesh = read_base_mesh(doc_, prim_, where);
     const std::vector<float>& base = base_mesh.attributes["POSITION"];
@@ -212,6 +219,8 @@ class PrimitiveCompressor {
       decoded_attributes = base_attributes;
     }
     if (lod_) order_for_levels_of_detail(base, targets, point_to_input, decoded_indices, decoded_base, decoded_attributes);
+    report_.stages.draco = seconds_since(stage_start);
+    stage_start = std::chrono::steady_clock::now();
     const uint32_t V = uint32_t(point_to_input.size());
     const uint32_t T = uint32_t(target_list.size()), F = T + 1;
     if (V == 0) throw ConvertError(kExitBadInput, where + ": the mesh has no referenced vertices");
@@ -255,6 +264,7 @@ class PrimitiveCompressor {
     if (has_normals) add_direction("NORMAL", format::kChannelNormal, targets.normal);
     if (has_tangents) add_direction("TANGENT", format::kChannelTangent, targets.tangent);
 
+    report_.stages.sequence = seconds_since(stage_start);
     EncoderInput input;
     input.positions = &seq;
     for (auto& d : directions) input.directions.push_back(&d);
@@ -267,6 +277,8 @@ class PrimitiveCompressor {
     // The header flag, not covered by any CRC, tells loaders that the stream's vertices are the Draco points in
     // level order (without Draco the base itself is in that order and the flag stays 0).
     if (lod_ && draco_) encoded.stream[7] |= format::kFlagLevelOrder;
+    report_.stages.encoder = encoded.stats.stage_seconds;
+    stage_start = std::chrono::steady_clock::now();
 
     // Error of every frame against the input (frame 0 carries the Draco quantisation error).
     double diag2 = 0;
@@ -387,6 +399,7 @@ class PrimitiveCompressor {
     report_.rmse = rmse_sum / F;
     report_.max_error = max_error;
     report_.encode_seconds = encoded.stats.encode_seconds;
+    report_.stages.measure = seconds_since(stage_start);
     report_.note = std::to_string(T) + " targets, channels";
     for (auto& n : channel_names) report_.note += " " + n;
     return report_;
@@ -451,8 +464,11 @@ class PrimitiveCompressor {
 
 CompressReport compress_file(const std::string& input, const std::string& output, const CompressOptions& options) {
   CompressReport report;
+  const ScopedThreadCount threads(options.threads);
+  auto stage_start = std::chrono::steady_clock::now();
   Document doc = load_input(input);
   report.input_bytes = asset_size(input, doc);
+  report.stages.load = seconds_since(stage_start);
   for (const auto& name : array_member(doc.json, "extensionsRequired")) {
     std::string n = name.is_string() ? name.get<std::string>() : "?";
     if (n == kExtensionName) throw ConvertError(kExitUnsupported, input + ": already compressed with " + n);
@@ -463,7 +479,9 @@ CompressReport compress_file(const std::string& input, const std::string& output
   if (options.bake_skin)
     for (std::string& w : bake_skins(doc).warnings) report.warnings.push_back(std::move(w));
   // Tracks first: their vertex-error check evaluates the animation on the input's own meshes.
+  stage_start = std::chrono::steady_clock::now();
   report.tracks = compress_animation_tracks(doc, options.tracks, report.warnings);
+  report.stages.tracks = seconds_since(stage_start);
   // The morph weights' error (at most morph_share of the target, see TrackOptions) and the motion stream's add up:
   // the motion stream gets what is left, target * sqrt(1 - share^2), assuming the two are uncorrelated.
   CompressOptions coding = options;
@@ -511,6 +529,8 @@ CompressReport compress_file(const std::string& input, const std::string& output
     }
   }
   if (tty) std::fprintf(stderr, "\r%60s\r", "");
+  for (const PrimitiveReport& r : report.primitives) report.stages.add(r.stages);
+  stage_start = std::chrono::steady_clock::now();
   bool any = false, any_draco = false;
   for (auto& r : report.primitives) {
     any |= r.compressed;
@@ -530,6 +550,7 @@ CompressReport compress_file(const std::string& input, const std::string& output
   compact(doc);
   save_output(doc, output, input);
   report.output_bytes = asset_size(output, load(output));
+  report.stages.write = seconds_since(stage_start);
   return report;
 }
 

@@ -34,9 +34,28 @@ struct CompressOptions {
   // them to every loader, and the stream orders vertices coarse to fine (with Draco: the level-order flag).
   uint32_t lod_levels = 1;
   double lod_ratio = 0.25;
+  unsigned threads = 0;   // worker threads while compressing (parallel.h); 0 = every core. Same bytes for any N.
   bool progress = false;  // print per-primitive progress to stderr
   bool bake_skin = false;  // first turn skinned meshes into morph-target key frames (bake_skin.h)
   TrackOptions tracks;    // keyed animations: sampler inputs and outputs (issue 6)
+};
+
+// Wall time of the stages of compress_file (seconds); a primitive's own stages in its PrimitiveReport, their
+// sum plus the file-level ones in CompressReport.
+struct CompressStages {
+  double load = 0;      // reading and parsing the input
+  double tracks = 0;    // keyed-track coding with its vertex-error control
+  double draco = 0;     // reading the primitive, Draco encode and decode of its base, level-of-detail order
+  double sequence = 0;  // frames in decoded point order
+  EncoderStats::StageSeconds encoder;
+  double measure = 0;   // the decoded frames' error against the input, and the rewritten JSON
+  double write = 0;     // compaction, writing the output and measuring its size
+  void add(const CompressStages& o) {
+    load += o.load, tracks += o.tracks, draco += o.draco, sequence += o.sequence, measure += o.measure, write += o.write;
+    encoder.features += o.encoder.features, encoder.segmentation += o.encoder.segmentation;
+    encoder.prediction += o.encoder.prediction, encoder.search += o.encoder.search;
+    encoder.rate_control += o.encoder.rate_control, encoder.measure += o.encoder.measure;
+  }
 };
 
 struct PrimitiveReport {
@@ -47,10 +66,12 @@ struct PrimitiveReport {
   uint64_t stream_bytes = 0, draco_bytes = 0;
   double diagonal = 0, rmse = 0, max_error = 0;  // positions over all frames vs the input, model units
   double encode_seconds = 0;
+  CompressStages stages;
 };
 
 struct CompressReport {
   uint64_t input_bytes = 0, output_bytes = 0;
+  CompressStages stages;
   std::vector<PrimitiveReport> primitives;
   TrackReport tracks;
   std::vector<std::string> warnings;

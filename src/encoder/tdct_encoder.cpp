@@ -62,6 +62,19 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// Adds the wall time of its scope to a stage counter.
+class StageTimer {
+ public:
+  explicit StageTimer(double& seconds) : seconds_(seconds), start_(Clock::now()) {}
+  ~StageTimer() { seconds_ += std::chrono::duration<double>(Clock::now() - start_).count(); }
+  StageTimer(const StageTimer&) = delete;
+  StageTimer& operator=(const StageTimer&) = delete;
+
+ private:
+  double& seconds_;
+  Clock::time_point start_;
+};
+
 void require(bool condition, const std::string& message) {
   if (!condition) throw std::invalid_argument(message);
 }
@@ -610,8 +623,13 @@ std::vector<std::pair<uint32_t, uint32_t>> search_space(const Setup& s, const En
 
 EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
   const auto start = Clock::now();
-  validate(input, params);
-  const Setup setup = make_setup(input, params);
+  EncoderStats::StageSeconds times;
+  Setup setup;
+  {
+    StageTimer timer(times.features);
+    validate(input, params);
+    setup = make_setup(input, params);
+  }
   const MeshSequence& seq = *input.positions;
   const uint32_t K = setup.T == 0 ? 1 : std::min(params.clusters, setup.V);
   const double min_step = double(setup.scale) * 1e-7;
@@ -620,10 +638,19 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
 
   // Choose K and the block length: compare stream sizes at the step the spectral bound gives for the target
   // (the same error bound for every candidate), first over block lengths at the configured K, then over K.
-  std::vector<uint32_t> labels = segment(setup, params, K);
-  Candidate best = make_candidate(setup, params, labels, K, params.block_length);
+  auto segment_timed = [&](uint32_t k) {
+    StageTimer timer(times.segmentation);
+    return segment(setup, params, k);
+  };
+  auto candidate_timed = [&](const std::vector<uint32_t>& l, uint32_t k, uint32_t block) {
+    StageTimer timer(times.prediction);
+    return make_candidate(setup, params, l, k, block);
+  };
+  std::vector<uint32_t> labels = segment_timed(K);
+  Candidate best = candidate_timed(labels, K, params.block_length);
   if (searching) {
     auto size_of = [&](Candidate& c) {
+      StageTimer timer(times.search);
       CandidateCoder coder(c, params, min_step);
       return coder.build(step_for_error(c, setup, params.rounding, target_rms)).size();
     };
@@ -631,8 +658,8 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     uint32_t best_block = params.block_length;
     for (auto [k, block] : search_space(setup, params, K)) {
       if (k == K && block == params.block_length) continue;
-      std::vector<uint32_t> trial_labels = k == K ? labels : segment(setup, params, k);
-      Candidate c = make_candidate(setup, params, trial_labels, k, k == K ? block : best_block);
+      std::vector<uint32_t> trial_labels = k == K ? labels : segment_timed(k);
+      Candidate c = candidate_timed(trial_labels, k, k == K ? block : best_block);
       size_t size = size_of(c);
       if (size < best_size) {
         best_size = size;
@@ -641,6 +668,12 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
       }
     }
   }
+  const auto rate_start = Clock::now();
+  auto decode_and_measure = [&](const std::vector<uint8_t>& stream, const std::vector<const float*>& base_values,
+                                const MeshSequence& sequence, uint32_t max_layers = 0) {
+    StageTimer timer(times.measure);
+    return tdct::decode_and_measure(stream, base_values, sequence, max_layers);
+  };
   Candidate& chosen = best;
   CandidateCoder coder(chosen, params, min_step);
 
@@ -757,6 +790,8 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
   st.max_error_percent = setup.diagonal > 0 ? 100.0 * st.max_error / setup.diagonal : 0;
   result.stream = std::move(stream);
   st.encode_seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  times.rate_control = std::chrono::duration<double>(Clock::now() - rate_start).count();
+  st.stage_seconds = times;
   return result;
 }
 

@@ -81,6 +81,15 @@ struct EncoderStats {
   double rmse = 0, rmse_percent = 0, max_error = 0, max_error_percent = 0;
   double diagonal = 0;
   double encode_seconds = 0;
+  // Wall time of each stage of encode() (they add up to about encode_seconds).
+  struct StageSeconds {
+    double features = 0;      // validation, normalisation, adjacency, per-vertex k-ring affine fits
+    double segmentation = 0;  // k-means and refinement, for every K tried
+    double prediction = 0;    // cluster maps, closed-loop residuals and their DCT, for every candidate
+    double search = 0;        // each candidate's step bound and stream size (choice of K and block length)
+    double rate_control = 0;  // the final step: bound, coefficient prediction, secant steps, layer merging
+    double measure = 0;       // decoding with the runtime decoder and measuring the error (within rate control)
+  } stage_seconds;
 };
 
 struct EncodeResult {

@@ -48,3 +48,16 @@ target_compile_definitions(tdct_bench_lod PRIVATE TDCT_BENCH_CORPUS_DIR="${CMAKE
 # Smoke run (small generated sequence, prints only): fails when a level does not decode or differs from the full decode.
 add_test(NAME bench_lod_quick COMMAND tdct_bench_lod --quick)
 set_tests_properties(bench_lod_quick PROPERTIES TIMEOUT 120)
+
+# Encode speed (issue 14): gltf-tdct compress end to end (as a process) and per stage (CompressReport::stages),
+# one thread and all, next to gltfpack -cc -af 0 in the same run; writes tests/bench/results/encode.md with --out.
+add_executable(tdct_bench_encode bench_encode.cpp)
+target_link_libraries(tdct_bench_encode PRIVATE tdct_convert tdct_gltf tdct_testgen)
+target_compile_options(tdct_bench_encode PRIVATE ${TDCT_WARNINGS})
+add_dependencies(tdct_bench_encode gltf-tdct)
+target_compile_definitions(tdct_bench_encode PRIVATE TDCT_BENCH_CORPUS_DIR="${CMAKE_SOURCE_DIR}/../shared/corpus"
+                           TDCT_BENCH_CLI="$<TARGET_FILE:gltf-tdct>"
+                           TDCT_BENCH_GLTFPACK="${CMAKE_CURRENT_SOURCE_DIR}/competitors/node_modules/.bin/gltfpack")
+# Smoke run (1500 V x 40 F, one run, no gltfpack): fails when a compress fails or -j 1 writes other bytes.
+add_test(NAME bench_encode_quick COMMAND tdct_bench_encode --quick --work ${CMAKE_CURRENT_BINARY_DIR}/bench_encode_quick)
+set_tests_properties(bench_encode_quick PROPERTIES TIMEOUT 120)
