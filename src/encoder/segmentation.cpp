@@ -21,7 +21,9 @@ struct SplitMix64 {
   double uniform() { return double(next() >> 11) * (1.0 / 9007199254740992.0); }
 };
 
-// Squared distance with eight independent partial sums: vectorisable without reassociating anything.
+// Squared distance with eight independent partial sums: vectorisable without reassociating anything (the AVX2
+// clone keeps the eight sums in one register; same floats).
+__attribute__((target_clones("avx2", "default")))
 float squared_distance(const float* a, const float* b, size_t n) {
   float lane[8] = {0, 0, 0, 0, 0, 0, 0, 0};
   size_t i = 0;

@@ -4,8 +4,14 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <functional>
+#include <mutex>
 #include <stdexcept>
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
+#include "common/parallel.h"
 #include "crc32.h"
 #include "dct_basis.h"
 #include "segmentation.h"
@@ -66,7 +72,12 @@ using Clock = std::chrono::steady_clock;
 class StageTimer {
  public:
   explicit StageTimer(double& seconds) : seconds_(seconds), start_(Clock::now()) {}
-  ~StageTimer() { seconds_ += std::chrono::duration<double>(Clock::now() - start_).count(); }
+  ~StageTimer() {
+    const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
+    static std::mutex mutex;  // stages timed on several threads add up
+    std::lock_guard<std::mutex> lock(mutex);
+    seconds_ += elapsed;
+  }
   StageTimer(const StageTimer&) = delete;
   StageTimer& operator=(const StageTimer&) = delete;
 
@@ -278,19 +289,6 @@ bool quantize(const Spectra& s, const format::Header& h, float step, double roun
   return predicted == predict;
 }
 
-// Total squared reconstruction error of a quantiser step, from the spectra (the basis is orthonormal).
-double squared_error(const Spectra& s, double step, double rounding) {
-  const double inverse = 1.0 / step;
-  double total = 0;
-  for (double c : s.coefficients) {
-    double magnitude = double(int64_t(std::min(std::fabs(c) * inverse + rounding, double(format::kMaxQuantized))));
-    double e = std::fabs(c) - magnitude * step;
-    total += e * e;
-  }
-  return total;
-}
-
-
 struct Measured {
   std::vector<std::vector<float>> decoded;
   double rmse = 0, max_error = 0;
@@ -454,7 +452,26 @@ struct Candidate {
   std::vector<int32_t> affine_q;
   std::vector<Spectra> spectra;
   size_t affine_bytes = 0;
+  double bound_step = -1;  // step_for_error() at the target, once computed (< 0: not yet)
 };
+
+// One tile of columns of the forward DCT of a block: out[band * stride + i] = sum over l < n, in order from +0,
+// of basis[l * n + band] * in[l * stride + i], for i < count <= kDctTile. The AVX2 clone performs the same
+// IEEE operations four columns at a time (no contraction: TDCT_FP_FLAGS), so both give the same doubles.
+constexpr size_t kDctTile = 64;
+__attribute__((target_clones("avx2", "default")))
+void dct_tile(const float* basis, uint32_t n, const double* in, size_t stride, size_t count, double* out) {
+  double sum[kDctTile];
+  for (uint32_t band = 0; band < n; ++band) {
+    std::fill(sum, sum + kDctTile, 0.0);
+    for (uint32_t l = 0; l < n; ++l) {
+      const double w = basis[size_t(l) * n + band];
+      const double* e = in + size_t(l) * stride;
+      for (size_t i = 0; i < count; ++i) sum[i] += w * e[i];
+    }
+    std::copy(sum, sum + count, out + size_t(band) * stride);
+  }
+}
 
 Candidate make_candidate(const Setup& s, const EncoderParams& params, const std::vector<uint32_t>& labels, uint32_t K,
                          uint32_t block_length) {
@@ -501,41 +518,118 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
 
   // Closed-loop residuals against the dequantised maps, and their temporal DCT spectra (section 2.3).
   c.spectra.resize(h.channel_count);
-  std::vector<AffineMap> frame_maps(K);
   std::vector<double> residual(size_t(T) * width);
-  std::vector<float> basis;
+  std::vector<std::pair<uint32_t, std::vector<float>>> bases;  // by block length
+  auto basis_of = [&](uint32_t n) -> const float* {
+    for (auto& [length, basis] : bases)
+      if (length == n) return basis.data();
+    std::vector<float> basis(size_t(n) * n);
+    std::vector<double> cosines(4 * size_t(n));
+    dct_basis_with_scratch(n, n, cosines.data(), basis.data());
+    bases.emplace_back(n, std::move(basis));
+    return bases.back().second.data();
+  };
   for (uint32_t ch = 0; ch < h.channel_count; ++ch) {
     Spectra& sp = c.spectra[ch];
     sp.type = s.channel_types[ch];
     sp.predictor = ch == 0 ? format::kPredictAffine : format::kPredictLinear;
     const float* values = s.channel_values[ch];
-    for (uint32_t f = 1; f <= T; ++f) {
-      for (uint32_t k = 0; k < K; ++k)
-        frame_maps[k] = dequantize_affine(&c.affine_q[(size_t(k) * T + (f - 1)) * 12], h.affine_step_log2, h.center, h.scale);
-      for (uint32_t v = 0; v < V; ++v) {
-        float p[3];
-        predict(sp.predictor, frame_maps[labels[v]], h.center, values + size_t(v) * 3, p);
-        for (int a = 0; a < 3; ++a)
-          residual[size_t(f - 1) * width + v * 3 + a] = double(values[(size_t(f) * V + v) * 3 + a]) - double(p[a]);
+    // Frames on threads: a residual depends on its own frame only.
+    parallel_for(T, 4, [&](size_t f_begin, size_t f_end) {
+      std::vector<AffineMap> frame_maps(K);
+      for (uint32_t f = uint32_t(f_begin) + 1; f <= f_end; ++f) {
+        for (uint32_t k = 0; k < K; ++k)
+          frame_maps[k] = dequantize_affine(&c.affine_q[(size_t(k) * T + (f - 1)) * 12], h.affine_step_log2, h.center, h.scale);
+        for (uint32_t v = 0; v < V; ++v) {
+          float p[3];
+          predict(sp.predictor, frame_maps[labels[v]], h.center, values + size_t(v) * 3, p);
+          for (int a = 0; a < 3; ++a)
+            residual[size_t(f - 1) * width + v * 3 + a] = double(values[(size_t(f) * V + v) * 3 + a]) - double(p[a]);
+        }
       }
-    }
+    });
     sp.coefficients.assign(size_t(T) * width, 0.0);
     for (uint32_t b = 0; b < h.block_count(); ++b) {
       const uint32_t n = h.block_frames(b);
-      basis.resize(size_t(n) * n);
-      dct_basis(n, n, basis.data());
+      const float* basis = basis_of(n);
       const size_t first = size_t(b) * h.block_length;
-      for (uint32_t band = 0; band < n; ++band) {
-        double* row = &sp.coefficients[(first + band) * width];
-        for (uint32_t l = 0; l < n; ++l) {
-          const double w = basis[size_t(l) * n + band];
-          const double* e = &residual[(first + l) * width];
-          for (size_t i = 0; i < width; ++i) row[i] += w * e[i];
+      // coefficient[band][i] = sum over l, in order from +0, of basis[l][band] * residual[l][i]. Computed on
+      // tiles of columns (the residual tile stays in cache across bands) and tiles on threads: each sum keeps its
+      // order, so the doubles are the same as column by column.
+      parallel_for((width + kDctTile - 1) / kDctTile, 1, [&](size_t t_begin, size_t t_end) {
+        for (size_t t = t_begin; t < t_end; ++t) {
+          const size_t i0 = t * kDctTile;
+          dct_tile(basis, n, &residual[first * width + i0], width, std::min(kDctTile, width - i0),
+                   &sp.coefficients[first * width + i0]);
         }
-      }
+      });
     }
   }
   return c;
+}
+
+// Total squared reconstruction error of quantiser steps, from the spectra (the basis is orthonormal), several
+// steps in one pass: each total is accumulated over the coefficients in order, as one step at a time would.
+// (The magnitude is below 2^30, so truncating through int32 equals truncating through int64; unlike the
+// latter it vectorises on baseline x86-64.)
+// Eight steps per pass. Every lane performs, per coefficient in order, the same IEEE operations as the
+// one-step loop (|c| * (1 / step) + rounding, clamp, truncate, |c| - magnitude * step, += e * e; no
+// contraction), so the totals are the same doubles on every path. The magnitude is below 2^30, so truncating
+// through int32 equals truncating through int64.
+constexpr int kStepLanes = 8;
+static_assert(format::kMaxQuantized < (int64_t(1) << 31), "magnitudes fit int32");
+
+void squared_errors_scalar(const double* coefficients, size_t n, const double* step, double rounding, double* total) {
+  for (int k = 0; k < kStepLanes; ++k) {
+    const double inverse = 1.0 / step[k];
+    double sum = 0;
+    for (size_t i = 0; i < n; ++i) {
+      const double a = std::fabs(coefficients[i]);
+      const double magnitude = double(int64_t(std::min(a * inverse + rounding, double(format::kMaxQuantized))));
+      const double e = a - magnitude * step[k];
+      sum += e * e;
+    }
+    total[k] = sum;
+  }
+}
+
+#if defined(__x86_64__)
+// min_pd(x, limit) = x < limit ? x : limit, std::min(x, limit) = limit < x ? limit : x: equal for finite x.
+__attribute__((target("avx2"))) void squared_errors_avx2(const double* coefficients, size_t n, const double* step,
+                                                          double rounding, double* total) {
+  const __m256d one = _mm256_set1_pd(1.0), r = _mm256_set1_pd(rounding), limit = _mm256_set1_pd(double(format::kMaxQuantized));
+  const __m256d step0 = _mm256_loadu_pd(step), step1 = _mm256_loadu_pd(step + 4);
+  const __m256d inv0 = _mm256_div_pd(one, step0), inv1 = _mm256_div_pd(one, step1);
+  __m256d sum0 = _mm256_setzero_pd(), sum1 = _mm256_setzero_pd();
+  // The largest inverse (finest step) gives the largest |c| * inverse (rounding is monotonic): below 1 there,
+  // every lane quantises to 0 and adds (|c| - 0 * step)^2 = |c| * |c|, the same double.
+  double largest_inverse = 0;
+  for (int k = 0; k < kStepLanes; ++k) largest_inverse = std::max(largest_inverse, 1.0 / step[k]);
+  for (size_t i = 0; i < n; ++i) {
+    const double magnitude = std::fabs(coefficients[i]);
+    if (magnitude * largest_inverse + rounding < 1.0) {
+      const __m256d square = _mm256_set1_pd(magnitude * magnitude);
+      sum0 = _mm256_add_pd(sum0, square);
+      sum1 = _mm256_add_pd(sum1, square);
+      continue;
+    }
+    const __m256d a = _mm256_set1_pd(magnitude);
+    const __m256d m0 = _mm256_cvtepi32_pd(_mm256_cvttpd_epi32(_mm256_min_pd(_mm256_add_pd(_mm256_mul_pd(a, inv0), r), limit)));
+    const __m256d m1 = _mm256_cvtepi32_pd(_mm256_cvttpd_epi32(_mm256_min_pd(_mm256_add_pd(_mm256_mul_pd(a, inv1), r), limit)));
+    const __m256d e0 = _mm256_sub_pd(a, _mm256_mul_pd(m0, step0)), e1 = _mm256_sub_pd(a, _mm256_mul_pd(m1, step1));
+    sum0 = _mm256_add_pd(sum0, _mm256_mul_pd(e0, e0));
+    sum1 = _mm256_add_pd(sum1, _mm256_mul_pd(e1, e1));
+  }
+  _mm256_storeu_pd(total, sum0);
+  _mm256_storeu_pd(total + 4, sum1);
+}
+#endif
+
+void squared_errors(const std::vector<double>& coefficients, const double* step, double rounding, double* total) {
+#if defined(__x86_64__)
+  if (__builtin_cpu_supports("avx2")) return squared_errors_avx2(coefficients.data(), coefficients.size(), step, rounding, total);
+#endif
+  squared_errors_scalar(coefficients.data(), coefficients.size(), step, rounding, total);
 }
 
 // Largest position step whose total squared error stays within V * F * target^2 (bisection in log space).
@@ -544,9 +638,30 @@ double step_for_error(const Candidate& c, const Setup& s, double rounding, doubl
   const double min_step = double(s.scale) * 1e-7;
   const double budget = double(s.V) * s.F * target_rms * target_rms;
   double a = std::log(min_step), b = std::log(double(s.scale));
-  for (int it = 0; it < 24; ++it) {  // the bracket spans 16 nats: 24 halvings leave 1e-6 relative
-    double mid = 0.5 * (a + b);
-    if (squared_error(c.spectra[0], std::exp(mid), rounding) <= budget) a = mid; else b = mid;
+  // 24 halvings (the bracket spans 16 nats: 1e-6 relative), three per pass over the coefficients: the pass
+  // evaluates every midpoint the next three halvings may need (the 7 nodes of a depth-3 tree), computed by the
+  // same formula from the same bounds as one halving at a time, so the result is the same.
+  for (int pass = 0; pass < 8; ++pass) {
+    double node_a[8], node_b[8], mids[7];
+    // Node 0 is the current bracket; node i has children 2i + 1 (the lower half kept) and 2i + 2.
+    node_a[0] = a;
+    node_b[0] = b;
+    for (int i = 0; i < 7; ++i) {
+      mids[i] = 0.5 * (node_a[i] + node_b[i]);
+      if (2 * i + 2 < 7) {
+        node_a[2 * i + 1] = node_a[i], node_b[2 * i + 1] = mids[i];  // error above budget: b = mid
+        node_a[2 * i + 2] = mids[i], node_b[2 * i + 2] = node_b[i];  // within budget: a = mid
+      }
+    }
+    double steps[kStepLanes], totals[kStepLanes];
+    for (int i = 0; i < 7; ++i) steps[i] = std::exp(mids[i]);
+    steps[7] = steps[0];  // lane 8 unused
+    squared_errors(c.spectra[0].coefficients, steps, rounding, totals);
+    for (int i = 0, depth = 0; depth < 3; ++depth) {
+      const bool within = totals[i] <= budget;
+      if (within) a = mids[i]; else b = mids[i];
+      i = 2 * i + (within ? 2 : 1);
+    }
   }
   return std::exp(a);
 }
@@ -638,6 +753,8 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
 
   // Choose K and the block length: compare stream sizes at the step the spectral bound gives for the target
   // (the same error bound for every candidate), first over block lengths at the configured K, then over K.
+  // Independent work runs as tasks on the threads (stage times then add up the threads' time); the choices are
+  // made afterwards in the candidates' order, as one at a time would make them.
   auto segment_timed = [&](uint32_t k) {
     StageTimer timer(times.segmentation);
     return segment(setup, params, k);
@@ -646,27 +763,62 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     StageTimer timer(times.prediction);
     return make_candidate(setup, params, l, k, block);
   };
-  std::vector<uint32_t> labels = segment_timed(K);
-  Candidate best = candidate_timed(labels, K, params.block_length);
-  if (searching) {
-    auto size_of = [&](Candidate& c) {
-      StageTimer timer(times.search);
-      CandidateCoder coder(c, params, min_step);
-      return coder.build(step_for_error(c, setup, params.rounding, target_rms)).size();
-    };
-    size_t best_size = size_of(best);
-    uint32_t best_block = params.block_length;
-    for (auto [k, block] : search_space(setup, params, K)) {
-      if (k == K && block == params.block_length) continue;
-      std::vector<uint32_t> trial_labels = k == K ? labels : segment_timed(k);
-      Candidate c = candidate_timed(trial_labels, k, k == K ? block : best_block);
-      size_t size = size_of(c);
-      if (size < best_size) {
-        best_size = size;
-        if (k == K) best_block = block;
-        best = std::move(c);
-      }
+  auto size_of = [&](Candidate& c) {
+    StageTimer timer(times.search);
+    c.bound_step = step_for_error(c, setup, params.rounding, target_rms);
+    CandidateCoder coder(c, params, min_step);
+    return coder.build(c.bound_step).size();
+  };
+  std::vector<uint32_t> labels;
+  Candidate best;
+  if (!searching) {
+    labels = segment_timed(K);
+    best = candidate_timed(labels, K, params.block_length);
+  } else {
+    const std::vector<std::pair<uint32_t, uint32_t>> space = search_space(setup, params, K);
+    std::vector<uint32_t> cluster_counts{K}, blocks{params.block_length};
+    for (auto [k, block] : space) {
+      if (k != K) cluster_counts.push_back(k);
+      else if (block != params.block_length) blocks.push_back(block);
     }
+    // Every segmentation (it does not depend on the block length).
+    std::vector<std::vector<uint32_t>> segmentations(cluster_counts.size());
+    std::vector<std::function<void()>> tasks;
+    for (size_t i = 0; i < cluster_counts.size(); ++i)
+      tasks.emplace_back([&, i] { segmentations[i] = segment_timed(cluster_counts[i]); });
+    parallel_invoke(tasks);
+    labels = segmentations[0];
+    // The block lengths at K.
+    std::vector<Candidate> at_k(blocks.size());
+    std::vector<size_t> sizes(blocks.size());
+    tasks.clear();
+    for (size_t i = 0; i < blocks.size(); ++i)
+      tasks.emplace_back([&, i] {
+        at_k[i] = candidate_timed(labels, K, blocks[i]);
+        sizes[i] = size_of(at_k[i]);
+      });
+    parallel_invoke(tasks);
+    size_t chosen_block = 0;
+    for (size_t i = 1; i < blocks.size(); ++i)
+      if (sizes[i] < sizes[chosen_block]) chosen_block = i;
+    best = std::move(at_k[chosen_block]);
+    size_t best_size = sizes[chosen_block];
+    at_k.clear();
+    // The other cluster counts at that block length.
+    std::vector<Candidate> others(cluster_counts.size());
+    sizes.assign(cluster_counts.size(), 0);
+    tasks.clear();
+    for (size_t i = 1; i < cluster_counts.size(); ++i)
+      tasks.emplace_back([&, i] {
+        others[i] = candidate_timed(segmentations[i], cluster_counts[i], blocks[chosen_block]);
+        sizes[i] = size_of(others[i]);
+      });
+    parallel_invoke(tasks);
+    for (size_t i = 1; i < cluster_counts.size(); ++i)
+      if (sizes[i] < best_size) {
+        best_size = sizes[i];
+        best = std::move(others[i]);
+      }
   }
   const auto rate_start = Clock::now();
   auto decode_and_measure = [&](const std::vector<uint8_t>& stream, const std::vector<const float*>& base_values,
@@ -690,7 +842,9 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
       break;
     }
     case StepMode::Fixed: step = params.step_relative * setup.scale; break;
-    case StepMode::TargetRmse: step = step_for_error(chosen, setup, params.rounding, target_rms); break;
+    case StepMode::TargetRmse:
+      step = chosen.bound_step >= 0 ? chosen.bound_step : step_for_error(chosen, setup, params.rounding, target_rms);
+      break;
     case StepMode::TargetBpfv: break;  // below, it needs the coder
   }
   step = std::max(step, min_step);
