@@ -27,6 +27,9 @@ struct BitModel {
 class RangeEncoder {
  public:
   explicit RangeEncoder(std::vector<uint8_t>* out) : out_(out) {}
+  // Continues into another vector (a copy of this encoder's output so far): the encoder resumes from a saved
+  // state, e.g. a stream prefix that several encodings share.
+  void rebind(std::vector<uint8_t>* out) { out_ = out; }
 
   void bit(BitModel& m, int b) {
     uint32_t bound = (range_ >> kProbBits) * m.p;

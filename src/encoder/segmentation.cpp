@@ -1,10 +1,12 @@
 #include "segmentation.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 
 #include "affine_fit.h"
+#include "common/parallel.h"
 
 namespace tdct {
 namespace {
@@ -102,52 +104,55 @@ std::vector<float> vertex_motion_features(const MeshSequence& seq, const Adjacen
     const float* frame = seq.frame(frames[i]);
     for (uint32_t v = 0; v < V; ++v) normalise(norm, frame + size_t(v) * 3, &trajectories[(size_t(v) * T + i) * 3]);
   }
-  std::vector<uint32_t> stamp(V, 0), ring;
-  std::vector<double> accumulated(T * 12);
   if (fit_error) fit_error->assign(V, 0.0);
-  for (uint32_t v = 0; v < V; ++v) {
-    k_ring(adjacency, v, rings, stamp, v + 1, ring);
-    AffineNormalMatrix normal;
-    for (uint32_t u : ring) {
-      double d[3];
-      normalise(norm, seq.frame(0) + size_t(u) * 3, d);
-      normal.add(d);
-    }
-    AffineSolver solver(normal);
-    // A_f = sum_u y_{f,u} (P [d_u; 1])^T + identity term: accumulate rank-one updates per neighbour.
-    std::fill(accumulated.begin(), accumulated.end(), 0.0);
-    for (uint32_t u : ring) {
-      double d[3];
-      normalise(norm, seq.frame(0) + size_t(u) * 3, d);
-      Eigen::Vector4d p = solver.inverse() * Eigen::Vector4d(d[0], d[1], d[2], 1.0);
-      const double* y = &trajectories[size_t(u) * T * 3];
-      for (size_t i = 0; i < T; ++i) {
-        double* a = &accumulated[i * 12];
-        for (int r = 0; r < 3; ++r)
-          for (int c = 0; c < 4; ++c) a[r * 4 + c] += y[i * 3 + r] * p[c];
-      }
-    }
-    float* out = &features[size_t(v) * dimension];
-    for (size_t i = 0; i < T; ++i)
-      for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 4; ++c)
-          out[i * 12 + r * 4 + c] = float(accumulated[i * 12 + r * 4 + c] + solver.identity_term()(r, c));
-    if (fit_error) {
-      double sum = 0;
+  // Vertices on threads: each one's fit reads only the input.
+  parallel_for(V, 64, [&](size_t v_begin, size_t v_end) {
+    std::vector<uint32_t> stamp(V, 0), ring;
+    std::vector<double> accumulated(T * 12);
+    for (uint32_t v = uint32_t(v_begin); v < v_end; ++v) {
+      k_ring(adjacency, v, rings, stamp, v + 1, ring);
+      AffineNormalMatrix normal;
       for (uint32_t u : ring) {
         double d[3];
         normalise(norm, seq.frame(0) + size_t(u) * 3, d);
-        const double* y = &trajectories[size_t(u) * T * 3];
-        for (size_t i = 0; i < T; ++i)
-          for (int r = 0; r < 3; ++r) {
-            const float* a = out + i * 12 + r * 4;
-            double e = a[0] * d[0] + a[1] * d[1] + a[2] * d[2] + a[3] - y[i * 3 + r];
-            sum += e * e;
-          }
+        normal.add(d);
       }
-      (*fit_error)[v] = sum / (double(ring.size()) * double(T));
+      AffineSolver solver(normal);
+      // A_f = sum_u y_{f,u} (P [d_u; 1])^T + identity term: accumulate rank-one updates per neighbour.
+      std::fill(accumulated.begin(), accumulated.end(), 0.0);
+      for (uint32_t u : ring) {
+        double d[3];
+        normalise(norm, seq.frame(0) + size_t(u) * 3, d);
+        Eigen::Vector4d p = solver.inverse() * Eigen::Vector4d(d[0], d[1], d[2], 1.0);
+        const double* y = &trajectories[size_t(u) * T * 3];
+        for (size_t i = 0; i < T; ++i) {
+          double* a = &accumulated[i * 12];
+          for (int r = 0; r < 3; ++r)
+            for (int c = 0; c < 4; ++c) a[r * 4 + c] += y[i * 3 + r] * p[c];
+        }
+      }
+      float* out = &features[size_t(v) * dimension];
+      for (size_t i = 0; i < T; ++i)
+        for (int r = 0; r < 3; ++r)
+          for (int c = 0; c < 4; ++c)
+            out[i * 12 + r * 4 + c] = float(accumulated[i * 12 + r * 4 + c] + solver.identity_term()(r, c));
+      if (fit_error) {
+        double sum = 0;
+        for (uint32_t u : ring) {
+          double d[3];
+          normalise(norm, seq.frame(0) + size_t(u) * 3, d);
+          const double* y = &trajectories[size_t(u) * T * 3];
+          for (size_t i = 0; i < T; ++i)
+            for (int r = 0; r < 3; ++r) {
+              const float* a = out + i * 12 + r * 4;
+              double e = a[0] * d[0] + a[1] * d[1] + a[2] * d[2] + a[3] - y[i * 3 + r];
+              sum += e * e;
+            }
+        }
+        (*fit_error)[v] = sum / (double(ring.size()) * double(T));
+      }
     }
-  }
+  });
   return features;
 }
 
@@ -166,9 +171,13 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
   auto seed_center = [&](uint32_t j, size_t pick) {
     std::copy(x + pick * d, x + (pick + 1) * d, centers.begin() + size_t(j) * d);
   };
+  // Loops over the points run on threads (each point's value depends on it alone); sums over the points stay
+  // serial, in order.
   size_t pick = size_t(rng.next() % n);
   seed_center(0, pick);
-  for (size_t i = 0; i < n; ++i) nearest[i] = squared_distance(x + i * d, x + pick * d, d);
+  parallel_for(n, 256, [&](size_t b, size_t e) {
+    for (size_t i = b; i < e; ++i) nearest[i] = squared_distance(x + i * d, x + pick * d, d);
+  });
   for (uint32_t j = 1; j < k; ++j) {
     double total = 0;
     for (double v : nearest) total += v;
@@ -188,11 +197,11 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
           break;
         }
       }
+      parallel_for(n, 256, [&](size_t b, size_t e) {
+        for (size_t i = b; i < e; ++i) candidate[i] = std::min(nearest[i], double(squared_distance(x + i * d, x + c * d, d)));
+      });
       double potential = 0;
-      for (size_t i = 0; i < n; ++i) {
-        candidate[i] = std::min(nearest[i], double(squared_distance(x + i * d, x + c * d, d)));
-        potential += candidate[i];
-      }
+      for (size_t i = 0; i < n; ++i) potential += candidate[i];
       if (potential < best_potential) {
         best_potential = potential;
         best_pick = c;
@@ -203,17 +212,19 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
     seed_center(j, pick);
     nearest.swap(best_candidate);
   }
-  for (size_t i = 0; i < n; ++i) {
-    double best = std::numeric_limits<double>::infinity();
-    for (uint32_t j = 0; j < k; ++j) {
-      double dist = squared_distance(x + i * d, &centers[size_t(j) * d], d);
-      if (dist < best) {
-        best = dist;
-        labels[i] = j;
+  parallel_for(n, 64, [&](size_t b, size_t e) {
+    for (size_t i = b; i < e; ++i) {
+      double best = std::numeric_limits<double>::infinity();
+      for (uint32_t j = 0; j < k; ++j) {
+        double dist = squared_distance(x + i * d, &centers[size_t(j) * d], d);
+        if (dist < best) {
+          best = dist;
+          labels[i] = j;
+        }
       }
+      nearest[i] = best;
     }
-    nearest[i] = best;
-  }
+  });
 
   // Hamerly: upper bound to the own center, lower bound to the second closest.
   std::vector<double> upper(n), lower(n, 0.0);
@@ -225,12 +236,15 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
     // Recompute the centers as their members' means (empty clusters keep their center).
     std::fill(sums.begin(), sums.end(), 0.0);
     std::fill(members.begin(), members.end(), 0u);
-    for (size_t i = 0; i < n; ++i) {
-      double* s = &sums[size_t(labels[i]) * d];
-      const float* p = x + i * d;
-      for (size_t t = 0; t < d; ++t) s[t] += p[t];
-      members[labels[i]]++;
-    }
+    for (size_t i = 0; i < n; ++i) members[labels[i]]++;
+    // Dimensions on threads: each sum still adds its points in order.
+    parallel_for(d, 16, [&](size_t t_begin, size_t t_end) {
+      for (size_t i = 0; i < n; ++i) {
+        double* s = &sums[size_t(labels[i]) * d];
+        const float* p = x + i * d;
+        for (size_t t = t_begin; t < t_end; ++t) s[t] += p[t];
+      }
+    });
     previous = centers;
     double max_move = 0;
     for (uint32_t j = 0; j < k; ++j) {
@@ -243,35 +257,41 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
       upper[i] += movement[labels[i]];
       lower[i] -= max_move;
     }
-    for (uint32_t j = 0; j < k; ++j) {
-      double best = std::numeric_limits<double>::infinity();
-      for (uint32_t l = 0; l < k; ++l)
-        if (l != j) best = std::min(best, double(squared_distance(&centers[size_t(j) * d], &centers[size_t(l) * d], d)));
-      half_gap[j] = 0.5 * std::sqrt(best);
-    }
-    size_t changed = 0;
-    for (size_t i = 0; i < n; ++i) {
-      double bound = std::max(half_gap[labels[i]], lower[i]);
-      if (upper[i] <= bound) continue;
-      upper[i] = std::sqrt(double(squared_distance(x + i * d, &centers[size_t(labels[i]) * d], d)));
-      if (upper[i] <= bound) continue;
-      double best = std::numeric_limits<double>::infinity(), second = best;
-      uint32_t best_label = labels[i];
-      for (uint32_t j = 0; j < k; ++j) {
-        double dist = std::sqrt(double(squared_distance(x + i * d, &centers[size_t(j) * d], d)));
-        if (dist < best || (dist == best && j < best_label)) {
-          second = best;
-          best = dist;
-          best_label = j;
-        } else if (dist < second) {
-          second = dist;
-        }
+    parallel_for(k, 4, [&](size_t j_begin, size_t j_end) {
+      for (size_t j = j_begin; j < j_end; ++j) {
+        double best = std::numeric_limits<double>::infinity();
+        for (uint32_t l = 0; l < k; ++l)
+          if (l != j) best = std::min(best, double(squared_distance(&centers[j * d], &centers[size_t(l) * d], d)));
+        half_gap[j] = 0.5 * std::sqrt(best);
       }
-      if (best_label != labels[i]) ++changed;
-      labels[i] = best_label;
-      upper[i] = best;
-      lower[i] = second;
-    }
+    });
+    std::atomic<size_t> changed{0};
+    parallel_for(n, 256, [&](size_t b, size_t e) {
+      size_t changed_here = 0;
+      for (size_t i = b; i < e; ++i) {
+        double bound = std::max(half_gap[labels[i]], lower[i]);
+        if (upper[i] <= bound) continue;
+        upper[i] = std::sqrt(double(squared_distance(x + i * d, &centers[size_t(labels[i]) * d], d)));
+        if (upper[i] <= bound) continue;
+        double best = std::numeric_limits<double>::infinity(), second = best;
+        uint32_t best_label = labels[i];
+        for (uint32_t j = 0; j < k; ++j) {
+          double dist = std::sqrt(double(squared_distance(x + i * d, &centers[size_t(j) * d], d)));
+          if (dist < best || (dist == best && j < best_label)) {
+            second = best;
+            best = dist;
+            best_label = j;
+          } else if (dist < second) {
+            second = dist;
+          }
+        }
+        if (best_label != labels[i]) ++changed_here;
+        labels[i] = best_label;
+        upper[i] = best;
+        lower[i] = second;
+      }
+      changed += changed_here;
+    });
     if (changed == 0 && iteration > 0) break;
   }
   return labels;
@@ -290,29 +310,32 @@ std::vector<double> fit_cluster_maps(const MeshSequence& seq, const std::vector<
   solvers.reserve(k);
   for (uint32_t c = 0; c < k; ++c) solvers.emplace_back(normals[c]);
   std::vector<double> maps(size_t(k) * T * 12);
-  std::vector<Affine34> rhs(k);
-  for (uint32_t f = 1; f <= T; ++f) {
-    for (auto& b : rhs) b.setZero();
-    const float* frame = seq.frame(f);
-    for (uint32_t v = 0; v < V; ++v) {
-      double y[3];
-      normalise(norm, frame + size_t(v) * 3, y);
-      const double* d = &base[size_t(v) * 3];
-      Affine34& b = rhs[labels[v]];
-      for (int r = 0; r < 3; ++r) {
-        b(r, 0) += y[r] * d[0];
-        b(r, 1) += y[r] * d[1];
-        b(r, 2) += y[r] * d[2];
-        b(r, 3) += y[r];
+  // Frames on threads: each frame's maps depend on that frame alone.
+  parallel_for(T, 4, [&](size_t f_begin, size_t f_end) {
+    std::vector<Affine34> rhs(k);
+    for (uint32_t f = uint32_t(f_begin) + 1; f <= f_end; ++f) {
+      for (auto& b : rhs) b.setZero();
+      const float* frame = seq.frame(f);
+      for (uint32_t v = 0; v < V; ++v) {
+        double y[3];
+        normalise(norm, frame + size_t(v) * 3, y);
+        const double* d = &base[size_t(v) * 3];
+        Affine34& b = rhs[labels[v]];
+        for (int r = 0; r < 3; ++r) {
+          b(r, 0) += y[r] * d[0];
+          b(r, 1) += y[r] * d[1];
+          b(r, 2) += y[r] * d[2];
+          b(r, 3) += y[r];
+        }
+      }
+      for (uint32_t c = 0; c < k; ++c) {
+        Affine34 h = solvers[c].solve(rhs[c]);
+        double* out = &maps[(size_t(c) * T + (f - 1)) * 12];
+        for (int r = 0; r < 3; ++r)
+          for (int col = 0; col < 4; ++col) out[r * 4 + col] = h(r, col);
       }
     }
-    for (uint32_t c = 0; c < k; ++c) {
-      Affine34 h = solvers[c].solve(rhs[c]);
-      double* out = &maps[(size_t(c) * T + (f - 1)) * 12];
-      for (int r = 0; r < 3; ++r)
-        for (int col = 0; col < 4; ++col) out[r * 4 + col] = h(r, col);
-    }
-  }
+  });
   return maps;
 }
 
@@ -320,44 +343,49 @@ void refine_clusters(const MeshSequence& seq, const Adjacency& adjacency, uint32
                      uint32_t iterations, bool global_first_round, std::vector<uint32_t>& labels) {
   const uint32_t V = seq.vertex_count, T = seq.frame_count - 1;
   if (T == 0 || k <= 1) return;
-  std::vector<uint32_t> candidates;
   for (uint32_t it = 0; it < iterations; ++it) {
     std::vector<double> maps = fit_cluster_maps(seq, labels, k, norm);
     std::vector<uint32_t> next = labels;
-    size_t changed = 0;
-    for (uint32_t v = 0; v < V; ++v) {
-      candidates.assign(1, labels[v]);
-      if (it == 0 && global_first_round)
-        for (uint32_t c = 0; c < k; ++c)
-          if (c != labels[v]) candidates.push_back(c);
-      for (uint32_t e = adjacency.offsets[v]; e < adjacency.offsets[v + 1]; ++e) {
-        uint32_t c = labels[adjacency.neighbours[e]];
-        if (std::find(candidates.begin(), candidates.end(), c) == candidates.end()) candidates.push_back(c);
-      }
-      if (candidates.size() == 1) continue;
-      double d[3];
-      normalise(norm, seq.frame(0) + size_t(v) * 3, d);
-      double best = std::numeric_limits<double>::infinity();
-      uint32_t best_label = labels[v];
-      for (uint32_t c : candidates) {
-        double cost = 0;
-        const double* m = &maps[size_t(c) * T * 12];
-        for (uint32_t f = 1; f <= T && cost < best; ++f, m += 12) {
-          double y[3];
-          normalise(norm, seq.frame(f) + size_t(v) * 3, y);
-          for (int r = 0; r < 3; ++r) {
-            double e = m[r * 4] * d[0] + m[r * 4 + 1] * d[1] + m[r * 4 + 2] * d[2] + m[r * 4 + 3] - y[r];
-            cost += e * e;
+    std::atomic<size_t> changed{0};
+    // Vertices on threads: each one's new label depends on the old labels and the maps only.
+    parallel_for(V, 64, [&](size_t v_begin, size_t v_end) {
+      std::vector<uint32_t> candidates;
+      size_t changed_here = 0;
+      for (uint32_t v = uint32_t(v_begin); v < v_end; ++v) {
+        candidates.assign(1, labels[v]);
+        if (it == 0 && global_first_round)
+          for (uint32_t c = 0; c < k; ++c)
+            if (c != labels[v]) candidates.push_back(c);
+        for (uint32_t e = adjacency.offsets[v]; e < adjacency.offsets[v + 1]; ++e) {
+          uint32_t c = labels[adjacency.neighbours[e]];
+          if (std::find(candidates.begin(), candidates.end(), c) == candidates.end()) candidates.push_back(c);
+        }
+        if (candidates.size() == 1) continue;
+        double d[3];
+        normalise(norm, seq.frame(0) + size_t(v) * 3, d);
+        double best = std::numeric_limits<double>::infinity();
+        uint32_t best_label = labels[v];
+        for (uint32_t c : candidates) {
+          double cost = 0;
+          const double* m = &maps[size_t(c) * T * 12];
+          for (uint32_t f = 1; f <= T && cost < best; ++f, m += 12) {
+            double y[3];
+            normalise(norm, seq.frame(f) + size_t(v) * 3, y);
+            for (int r = 0; r < 3; ++r) {
+              double e = m[r * 4] * d[0] + m[r * 4 + 1] * d[1] + m[r * 4 + 2] * d[2] + m[r * 4 + 3] - y[r];
+              cost += e * e;
+            }
+          }
+          if (cost < best) {
+            best = cost;
+            best_label = c;
           }
         }
-        if (cost < best) {
-          best = cost;
-          best_label = c;
-        }
+        if (best_label != labels[v]) ++changed_here;
+        next[v] = best_label;
       }
-      if (best_label != labels[v]) ++changed;
-      next[v] = best_label;
-    }
+      changed += changed_here;
+    });
     labels.swap(next);
     if (changed == 0) break;
   }

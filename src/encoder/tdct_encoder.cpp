@@ -138,13 +138,22 @@ struct Quantized {
   std::vector<uint16_t> eob;      // blocks x 3V, of the coded values
 };
 
+// Layer 0 starts with the labels and the affine maps, which do not change while a candidate's step and
+// coefficient coding are tried: their coded bytes and the range coder's state after them, reused by each build.
+struct LayerZeroPrefix {
+  bool valid = false;
+  std::vector<uint8_t> bytes;
+  RangeEncoder coder{nullptr};
+};
+
 class StreamBuilder {
  public:
   StreamBuilder(const format::Header& header, const std::vector<uint16_t>& labels, const std::vector<int32_t>& affine_q)
       : h_(header), labels_(labels), affine_q_(affine_q) {}
 
   // Writes the whole stream; `channels` holds the quantised spectra of every channel.
-  std::vector<uint8_t> build(format::Header& header, const std::vector<Quantized>& channels) const {
+  std::vector<uint8_t> build(format::Header& header, const std::vector<Quantized>& channels,
+                             LayerZeroPrefix* prefix = nullptr) const {
     LabelModels label_models;
     AffineModels affine_models;
     std::vector<EndOfBlockModels> eob_models(h_.channel_count);
@@ -155,9 +164,20 @@ class StreamBuilder {
       RangeEncoder rc(&layers[j]);
       EncodeIO io{rc};
       if (j == 0) {
-        std::vector<uint16_t> labels = labels_;
-        code_labels(io, label_models, h_.cluster_count, h_.vertex_count, labels.data());
-        code_affine(io, affine_models);
+        if (prefix && prefix->valid) {
+          layers[0] = prefix->bytes;
+          rc = prefix->coder;
+          rc.rebind(&layers[0]);
+        } else {
+          std::vector<uint16_t> labels = labels_;
+          code_labels(io, label_models, h_.cluster_count, h_.vertex_count, labels.data());
+          code_affine(io, affine_models);
+          if (prefix) {
+            prefix->bytes = layers[0];
+            prefix->coder = rc;
+            prefix->valid = true;
+          }
+        }
         for (uint32_t ch = 0; ch < h_.channel_count; ++ch)
           for (uint32_t b = 0; b < h_.block_count(); ++b) {
             std::vector<uint16_t> eob(channels[ch].eob.begin() + b * width, channels[ch].eob.begin() + (b + 1) * width);
@@ -252,14 +272,16 @@ bool quantize(const Spectra& s, const format::Header& h, float step, double roun
   q.residual.clear();
   q.eob.assign(size_t(h.block_count()) * width, 0);
   const double inverse = 1.0 / double(step);
-  for (size_t i = 0; i < s.coefficients.size(); ++i) {
-    double x = s.coefficients[i] * inverse;
-    // floor() of a non-negative value below 2^62 by truncation: inline, where std::floor is a libm call
-    // on baseline x86-64.
-    double magnitude = std::min(std::fabs(x) + rounding, double(format::kMaxQuantized));
-    magnitude = double(int64_t(magnitude));
-    q.rows[i] = int32_t(x < 0 ? -magnitude : magnitude);
-  }
+  parallel_for(s.coefficients.size(), 1 << 14, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) {
+      double x = s.coefficients[i] * inverse;
+      // floor() of a non-negative value below 2^62 by truncation: inline, where std::floor is a libm call
+      // on baseline x86-64.
+      double magnitude = std::min(std::fabs(x) + rounding, double(format::kMaxQuantized));
+      magnitude = double(int64_t(magnitude));
+      q.rows[i] = int32_t(x < 0 ? -magnitude : magnitude);
+    }
+  });
   bool predicted = false;
   if (predict) {
     q.residual = q.rows;
@@ -304,7 +326,11 @@ Measured decode_and_measure(const std::vector<uint8_t>& stream, const std::vecto
   m.decoded.assign(channels, std::vector<float>(size_t(seq.frame_count) * width));
   tdct_stream_info info;
   int status = tdct_read_info(stream.data(), stream.size(), &info);
-  std::vector<uint8_t> scratch(status == TDCT_OK ? size_t(info.scratch_size) : 0);
+  // Reconstruction split into jobs on the threads (the decoder's output is the same for any job count).
+  const uint32_t jobs = std::max(1u, std::min(thread_count(), seq.vertex_count / 1024));
+  const size_t scratch_size =
+      status == TDCT_OK ? size_t(info.scratch_size + (jobs - 1) * TDCT_JOB_SCRATCH_BYTES(info.block_length)) : 0;
+  std::vector<uint8_t> scratch(scratch_size);
   std::vector<tdct_channel_buffers> buffers(channels);
   for (uint32_t ch = 0; ch < channels; ++ch) {
     buffers[ch] = {};
@@ -314,8 +340,16 @@ Measured decode_and_measure(const std::vector<uint8_t>& stream, const std::vecto
   }
   tdct_decode_options options = {};
   options.max_layers = max_layers;
+  tdct_parallel_options parallel = {};
+  parallel.job_count = jobs;
+  parallel.run_jobs = [](void*, tdct_job_function job, void* context, uint32_t count) {
+    std::vector<std::function<void()>> tasks;
+    for (uint32_t i = 0; i < count; ++i) tasks.emplace_back([=] { job(context, i); });
+    parallel_invoke(tasks);
+  };
   if (status == TDCT_OK)
-    status = tdct_decode(stream.data(), stream.size(), &options, buffers.data(), channels, scratch.data(), scratch.size());
+    status = tdct_decode_parallel(stream.data(), stream.size(), &options, buffers.data(), channels, scratch.data(),
+                                  scratch.size(), &parallel);
   if (status != TDCT_OK)
     throw std::logic_error(std::string("internal error: the encoder's stream does not decode: ") +
                            tdct_result_string(status));
@@ -681,7 +715,8 @@ class CandidateCoder {
   std::vector<uint8_t> build(double step) {
     c_.h.channels[0].step = float(std::max(step, min_step_));
     quantize_channel(0);
-    return StreamBuilder(c_.h, c_.labels16, c_.affine_q).build(written_, quantized_);
+    built_step_ = step;
+    return StreamBuilder(c_.h, c_.labels16, c_.affine_q).build(written_, quantized_, &prefix_);
   }
   // Per channel, keeps coefficient prediction from the previous vertex where it makes the stream smaller.
   void choose_coefficient_prediction(double step) {
@@ -699,6 +734,7 @@ class CandidateCoder {
     }
   }
   const format::Header& written() const { return written_; }
+  double built_step() const { return built_step_; }
   const std::vector<Quantized>& quantized() const { return quantized_; }
 
  private:
@@ -716,6 +752,8 @@ class CandidateCoder {
   double min_step_;
   std::vector<Quantized> quantized_;
   format::Header written_;
+  double built_step_ = -1;
+  LayerZeroPrefix prefix_;
 };
 
 // The codec choices to try: the configured ones, or a small search over K and the block length.
@@ -916,8 +954,10 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     measured = decode_and_measure(stream, setup.channel_values, seq);
   }
 
-  // Rebuild the chosen stream so that the header and quantised spectra below describe it (same bytes).
-  if (coder.build(chosen_step) != stream) throw std::logic_error("internal error: encoding is not repeatable");
+  // The coder's header and quantised spectra must describe the chosen stream: rebuild it if the last build was
+  // another step (the bytes must come out the same).
+  if (coder.built_step() != chosen_step && coder.build(chosen_step) != stream)
+    throw std::logic_error("internal error: encoding is not repeatable");
   const format::Header& written = coder.written();
 
   EncodeResult result;
