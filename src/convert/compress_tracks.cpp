@@ -424,8 +424,8 @@ struct Fitted {
   std::vector<std::vector<float>> steps;
 };
 
-// Fits every track for the vertex displacement `displacement` (0: the user's caps alone). Tracks are fitted on
-// the threads of parallel.h, each on its own; the result does not depend on their number.
+// Fits every track for the vertex displacement `displacement` (0: the user's caps alone). Each track's fit
+// depends on that track alone, so the result does not depend on the threads.
 Fitted fit_all(std::vector<AnimationTracks>& all, const TrackOptions& o, double scene_size, double displacement) {
   Fitted f;
   std::vector<std::function<void()>> tasks;
@@ -441,7 +441,12 @@ Fitted fit_all(std::vector<AnimationTracks>& all, const TrackOptions& o, double 
         f.decoded[a][i] = fit_step(t, cap, t.path == Path::Rotation ? cap : o.rotation_degrees, &f.steps[a][i]);
       });
   }
-  parallel_invoke(tasks);
+  // Few tracks (a morph animation: times and one weights track): one after the other, each using the threads
+  // inside (its block lengths); many (a skeleton): the tracks themselves on the threads.
+  if (tasks.size() > thread_count())
+    parallel_invoke(tasks);
+  else
+    for (const std::function<void()>& task : tasks) task();
   return f;
 }
 
@@ -539,7 +544,8 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options
   const bool vertex_target = check && !check->cases.empty() && options.target_vertex_rmse_percent > 0;
   const double unit = options.target_vertex_rmse_percent / 100.0 * scene_size;
   double alpha = 0;
-  Fitted fitted = fit_all(all, options, scene_size, 0.0);
+  Fitted fitted;  // with a vertex target, the bisection below fits them
+  if (!vertex_target) fitted = fit_all(all, options, scene_size, 0.0);
   if (vertex_target) {
     double rmse = 0, max = 0, morph = 0;
     auto try_alpha = [&](double log2_alpha, Fitted& out) {

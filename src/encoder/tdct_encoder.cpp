@@ -939,14 +939,15 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
   // error between frames: then that layer is merged into the previous one (one boundary fewer) and the stream
   // rebuilt, until every layer boundary lowers the rmse.
   for (uint32_t guard = 0; guard < format::kMaxLayers && chosen.h.layer_count > 1; ++guard) {
+    // Every prefix's rmse (decodes on the threads), then the first rise in layer order.
+    std::vector<double> prefix_rmse(chosen.h.layer_count, measured.rmse);
+    std::vector<std::function<void()>> decodes;
+    for (uint32_t j = 0; j + 1 < chosen.h.layer_count; ++j)
+      decodes.emplace_back([&, j] { prefix_rmse[j] = decode_and_measure(stream, setup.channel_values, seq, j + 1).rmse; });
+    parallel_invoke(decodes);
     uint32_t rising = 0;
-    double previous = 0;
-    for (uint32_t j = 0; j < chosen.h.layer_count && !rising; ++j) {
-      const double r = j + 1 == chosen.h.layer_count ? measured.rmse
-                                                     : decode_and_measure(stream, setup.channel_values, seq, j + 1).rmse;
-      if (j > 0 && r > previous) rising = j;
-      previous = r;
-    }
+    for (uint32_t j = 1; j < chosen.h.layer_count && !rising; ++j)
+      if (prefix_rmse[j] > prefix_rmse[j - 1]) rising = j;
     if (!rising) break;
     for (uint32_t k = rising; k + 1 < chosen.h.layer_count; ++k) chosen.h.layers[k] = chosen.h.layers[k + 1];
     --chosen.h.layer_count;

@@ -4,9 +4,11 @@
 #include <cmath>
 #include <memory>
 #include <cstring>
+#include <functional>
 #include <stdexcept>
 #include <string>
 
+#include "common/parallel.h"
 #include "crc32.h"
 #include "dct_basis.h"
 #include "range_coder.h"
@@ -252,28 +254,39 @@ TrackPlan plan_values(const TrackInput& t_in) {
   plan.record.step_code = step_code;
   // The block length that gives the fewest bytes: short blocks follow sharp changes (STEP tracks, cuts),
   // long ones concentrate smooth motion in a few bands.
-  uint64_t best = UINT64_MAX;
-  BasisCache bases;
+  // Lengths tried on the threads (each with its own bases), chosen in order: the first of the fewest bytes.
+  std::vector<uint32_t> lengths;
   for (uint32_t length : {4u, 8u, 16u, 32u, 64u, 128u, 256u, keys}) {
     if (length > keys && length != keys) continue;
     if (length > format::kMaxTrackBlockLength) continue;
-    TrackPlan candidate = plan;
-    candidate.record.block_length = length;
-    candidate.coefficients.clear();  // plan holds the best candidate so far
-    for (uint32_t g = 0; g < t.groups; ++g)
-      for (uint32_t c = 0; c < t.components; ++c) candidate.coefficients.push_back(quantise_sequence(t, g, c, length, bases));
-    const uint64_t bytes = bytes_alone([&](EncodeIO& io, TrackModels& m) {
-      DescriptorContext ctx;
-      TrackHeader::Track record = candidate.record;
-      code_track_descriptor(io, m, ctx, record);
-      code_values(io, m, candidate);
-    });
-    if (bytes < best) {
-      best = bytes;
-      plan.record.block_length = length;
-      plan.coefficients = std::move(candidate.coefficients);
-    }
+    lengths.push_back(length);
   }
+  std::vector<TrackPlan> candidates(lengths.size(), plan);
+  std::vector<uint64_t> sizes(lengths.size());
+  std::vector<std::function<void()>> tasks;
+  for (size_t i = 0; i < lengths.size(); ++i)
+    tasks.emplace_back([&, i] {
+      TrackPlan& candidate = candidates[i];
+      BasisCache bases;
+      candidate.record.block_length = lengths[i];
+      for (uint32_t g = 0; g < t.groups; ++g)
+        for (uint32_t c = 0; c < t.components; ++c)
+          candidate.coefficients.push_back(quantise_sequence(t, g, c, lengths[i], bases));
+      sizes[i] = bytes_alone([&](EncodeIO& io, TrackModels& m) {
+        DescriptorContext ctx;
+        TrackHeader::Track record = candidate.record;
+        code_track_descriptor(io, m, ctx, record);
+        code_values(io, m, candidate);
+      });
+    });
+  parallel_invoke(tasks);
+  uint64_t best = UINT64_MAX;
+  for (size_t i = 0; i < lengths.size(); ++i)
+    if (sizes[i] < best) {
+      best = sizes[i];
+      plan.record.block_length = lengths[i];
+      plan.coefficients = std::move(candidates[i].coefficients);
+    }
   return plan;
 }
 

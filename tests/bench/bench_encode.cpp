@@ -50,13 +50,17 @@ struct Options {
   std::string out;
   int runs = 5;
   bool quick = false;
+  bool stages_only = false;  // no processes: the in-process stage table alone
+  unsigned threads = 0;      // in-process thread count (0 = every core)
   uint32_t vertices = 7061, frames = 201;
 };
 
 [[noreturn]] void usage(const std::string& message) {
   std::fprintf(stderr,
                "%s\nusage: tdct_bench_encode [--tdct BIN] [--baseline OLD_BIN] [--gltfpack BIN] [--runs N] [--corpus DIR]\n"
-               "                         [--work DIR] [--out FILE.md] [--quick]\n"
+               "                         [--work DIR] [--out FILE.md] [--quick] [--stages-only] [--threads N]\n"
+               "  --stages-only  skip the process runs (end to end, -j 1, baseline, gltfpack): stages only\n"
+               "  --threads N    threads of the in-process stage runs (default 0 = every core)\n"
                "  --quick  smoke run: a 1500 V x 40 F generated animation only, 1 run, no gltfpack\n",
                message.c_str());
   std::exit(2);
@@ -133,6 +137,8 @@ int main(int argc, char** argv) {
     else if (a == "--out") o.out = value();
     else if (a == "--runs") o.runs = std::max(1, std::atoi(value().c_str()));
     else if (a == "--quick") o.quick = true;
+    else if (a == "--stages-only") o.stages_only = true;
+    else if (a == "--threads") o.threads = unsigned(std::atoi(value().c_str()));
     else usage("unknown option " + a);
   }
   if (o.quick) {
@@ -188,7 +194,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> stage_names;
   for (const Input& in : inputs) {
     double gltfpack_seconds = -1;
-    if (have_gltfpack) {
+    if (have_gltfpack && !o.stages_only) {
       const std::string out = (std::filesystem::path(o.work) / "gltfpack.glb").string();
       gltfpack_seconds = timed({o.gltfpack, "-cc", "-af", "0", "-i", in.path, "-o", out}, o.runs);
     }
@@ -197,25 +203,29 @@ int main(int argc, char** argv) {
       const std::string out1 = (std::filesystem::path(o.work) / (std::string("out_j1_") + preset + ".glb")).string();
       const std::string out_base = (std::filesystem::path(o.work) / (std::string("out_base_") + preset + ".glb")).string();
       std::vector<std::string> cmd{o.tdct, "compress", in.path, out, "--preset", preset, "--quiet"};
-      const double all = timed(cmd, o.runs);
+      double all = 0, one = 0;
       std::vector<std::string> cmd1 = cmd;
       cmd1[3] = out1;
       cmd1.insert(cmd1.end(), {"-j", "1"});
-      const double one = timed(cmd1, o.runs);
+      if (!o.stages_only) {
+        all = timed(cmd, o.runs);
+        one = timed(cmd1, o.runs);
+      }
       double base = -1;
       bool base_equal = false;
-      if (!o.baseline.empty()) {
+      if (!o.baseline.empty() && !o.stages_only) {
         // The baseline may predate options after the positional arguments and -j.
         base = timed({o.baseline, "compress", in.path, out_base, "--preset", preset, "--quiet"}, o.runs);
         base_equal = base >= 0 && file_bytes(out_base) == file_bytes(out);
         ok &= base_equal;
       }
-      const bool same = all >= 0 && one >= 0 && file_bytes(out) == file_bytes(out1);
+      const bool same = o.stages_only || (all >= 0 && one >= 0 && file_bytes(out) == file_bytes(out1));
       ok &= same && all >= 0 && one >= 0;
 
       // Stages, in process.
       tdct::gltf::CompressOptions options;
       tdct::preset_by_name(preset, &options.codec);
+      options.threads = o.threads;
       std::vector<tdct::gltf::CompressReport> reports;
       double vf = 0;
       try {
