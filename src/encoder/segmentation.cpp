@@ -168,9 +168,16 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
   // straddles two motions) and then merges two true clusters.
   const int trials = 2 + int(std::log(double(k)));
   std::vector<double> nearest(n, std::numeric_limits<double>::infinity()), candidate(n), best_candidate(n);
+  // The center each point is nearest to (the one whose distance is nearest[i]), for the pruning below.
+  std::vector<uint32_t> owner(n, 0), candidate_owner(n), best_owner(n);
   auto seed_center = [&](uint32_t j, size_t pick) {
     std::copy(x + pick * d, x + (pick + 1) * d, centers.begin() + size_t(j) * d);
   };
+  // Pruning by the triangle inequality, which changes no result: |x_i - y| >= |y - c_o| - |x_i - c_o| for the
+  // point's nearest center c_o, so when |y - c_o| exceeds twice |x_i - c_o| (by 0.1 %, far above the rounding of
+  // float distances, ~1e-5 relative), y is farther from x_i than c_o and its distance is not needed: the min
+  // (or the strict less-than of the assignment) would keep c_o's anyway.
+  constexpr double kPruneFactor = 2.002;
   // Loops over the points run on threads (each point's value depends on it alone); sums over the points stay
   // serial, in order.
   size_t pick = size_t(rng.next() % n);
@@ -178,6 +185,7 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
   parallel_for(n, 256, [&](size_t b, size_t e) {
     for (size_t i = b; i < e; ++i) nearest[i] = squared_distance(x + i * d, x + pick * d, d);
   });
+  std::vector<double> to_center(k);  // from the trial point to each center so far
   for (uint32_t j = 1; j < k; ++j) {
     double total = 0;
     for (double v : nearest) total += v;
@@ -197,8 +205,18 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
           break;
         }
       }
+      for (uint32_t q = 0; q < j; ++q) to_center[q] = std::sqrt(double(squared_distance(x + c * d, &centers[size_t(q) * d], d)));
       parallel_for(n, 256, [&](size_t b, size_t e) {
-        for (size_t i = b; i < e; ++i) candidate[i] = std::min(nearest[i], double(squared_distance(x + i * d, x + c * d, d)));
+        for (size_t i = b; i < e; ++i) {
+          if (to_center[owner[i]] > kPruneFactor * std::sqrt(nearest[i])) {
+            candidate[i] = nearest[i];
+            candidate_owner[i] = owner[i];
+            continue;
+          }
+          const double distance = squared_distance(x + i * d, x + c * d, d);
+          candidate[i] = std::min(nearest[i], distance);
+          candidate_owner[i] = distance < nearest[i] ? j : owner[i];
+        }
       });
       double potential = 0;
       for (size_t i = 0; i < n; ++i) potential += candidate[i];
@@ -206,17 +224,34 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
         best_potential = potential;
         best_pick = c;
         best_candidate.swap(candidate);
+        best_owner.swap(candidate_owner);
       }
     }
     pick = best_pick;
     seed_center(j, pick);
     nearest.swap(best_candidate);
+    owner.swap(best_owner);
   }
+  // Every point to its nearest center (the first of equals). nearest[i] is already its distance to owner[i]
+  // (the center is a copy of the seeding point, the same floats); centers pruned as above are strictly farther.
+  std::vector<double> between(size_t(k) * k);
+  parallel_for(k, 4, [&](size_t b, size_t e) {
+    for (size_t p = b; p < e; ++p)
+      for (uint32_t q = 0; q < k; ++q)
+        between[p * k + q] = std::sqrt(double(squared_distance(&centers[p * d], &centers[size_t(q) * d], d)));
+  });
   parallel_for(n, 64, [&](size_t b, size_t e) {
     for (size_t i = b; i < e; ++i) {
       double best = std::numeric_limits<double>::infinity();
+      const double reach = kPruneFactor * std::sqrt(nearest[i]);
       for (uint32_t j = 0; j < k; ++j) {
-        double dist = squared_distance(x + i * d, &centers[size_t(j) * d], d);
+        double dist;
+        if (j == owner[i])
+          dist = nearest[i];
+        else if (between[size_t(owner[i]) * k + j] > reach)
+          continue;
+        else
+          dist = squared_distance(x + i * d, &centers[size_t(j) * d], d);
         if (dist < best) {
           best = dist;
           labels[i] = j;

@@ -635,21 +635,12 @@ __attribute__((target("avx2"))) void squared_errors_avx2(const double* coefficie
   const __m256d step0 = _mm256_loadu_pd(step), step1 = _mm256_loadu_pd(step + 4);
   const __m256d inv0 = _mm256_div_pd(one, step0), inv1 = _mm256_div_pd(one, step1);
   __m256d sum0 = _mm256_setzero_pd(), sum1 = _mm256_setzero_pd();
-  // The largest inverse (finest step) gives the largest |c| * inverse (rounding is monotonic): below 1 there,
-  // every lane quantises to 0 and adds (|c| - 0 * step)^2 = |c| * |c|, the same double.
-  double largest_inverse = 0;
-  for (int k = 0; k < kStepLanes; ++k) largest_inverse = std::max(largest_inverse, 1.0 / step[k]);
   for (size_t i = 0; i < n; ++i) {
     const double magnitude = std::fabs(coefficients[i]);
-    if (magnitude * largest_inverse + rounding < 1.0) {
-      const __m256d square = _mm256_set1_pd(magnitude * magnitude);
-      sum0 = _mm256_add_pd(sum0, square);
-      sum1 = _mm256_add_pd(sum1, square);
-      continue;
-    }
     const __m256d a = _mm256_set1_pd(magnitude);
-    const __m256d m0 = _mm256_cvtepi32_pd(_mm256_cvttpd_epi32(_mm256_min_pd(_mm256_add_pd(_mm256_mul_pd(a, inv0), r), limit)));
-    const __m256d m1 = _mm256_cvtepi32_pd(_mm256_cvttpd_epi32(_mm256_min_pd(_mm256_add_pd(_mm256_mul_pd(a, inv1), r), limit)));
+    // Truncation of a non-negative value below 2^31: the same double as through an integer.
+    const __m256d m0 = _mm256_round_pd(_mm256_min_pd(_mm256_add_pd(_mm256_mul_pd(a, inv0), r), limit), _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC);
+    const __m256d m1 = _mm256_round_pd(_mm256_min_pd(_mm256_add_pd(_mm256_mul_pd(a, inv1), r), limit), _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC);
     const __m256d e0 = _mm256_sub_pd(a, _mm256_mul_pd(m0, step0)), e1 = _mm256_sub_pd(a, _mm256_mul_pd(m1, step1));
     sum0 = _mm256_add_pd(sum0, _mm256_mul_pd(e0, e0));
     sum1 = _mm256_add_pd(sum1, _mm256_mul_pd(e1, e1));
