@@ -332,15 +332,24 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
   return labels;
 }
 
-std::vector<double> fit_cluster_maps(const MeshSequence& seq, const std::vector<uint32_t>& labels, uint32_t k,
-                                     const Normalisation& norm) {
-  const uint32_t V = seq.vertex_count, T = seq.frame_count - 1;
+NormalisedFrames NormalisedFrames::of(const MeshSequence& seq, const Normalisation& norm) {
+  NormalisedFrames n;
+  n.vertex_count = seq.vertex_count;
+  n.frame_count = seq.frame_count;
+  n.positions.resize(size_t(seq.frame_count) * seq.vertex_count * 3);
+  parallel_for(seq.frame_count, 4, [&](size_t f_begin, size_t f_end) {
+    for (size_t f = f_begin; f < f_end; ++f)
+      for (uint32_t v = 0; v < seq.vertex_count; ++v)
+        normalise(norm, seq.frame(uint32_t(f)) + size_t(v) * 3, &n.positions[(f * seq.vertex_count + v) * 3]);
+  });
+  return n;
+}
+
+std::vector<double> fit_cluster_maps(const NormalisedFrames& frames, const std::vector<uint32_t>& labels, uint32_t k) {
+  const uint32_t V = frames.vertex_count, T = frames.frame_count - 1;
   std::vector<AffineNormalMatrix> normals(k);
-  std::vector<double> base(size_t(V) * 3);
-  for (uint32_t v = 0; v < V; ++v) {
-    normalise(norm, seq.frame(0) + size_t(v) * 3, &base[size_t(v) * 3]);
-    normals[labels[v]].add(&base[size_t(v) * 3]);
-  }
+  const double* base = frames.frame(0);
+  for (uint32_t v = 0; v < V; ++v) normals[labels[v]].add(&base[size_t(v) * 3]);
   std::vector<AffineSolver> solvers;
   solvers.reserve(k);
   for (uint32_t c = 0; c < k; ++c) solvers.emplace_back(normals[c]);
@@ -350,10 +359,9 @@ std::vector<double> fit_cluster_maps(const MeshSequence& seq, const std::vector<
     std::vector<Affine34> rhs(k);
     for (uint32_t f = uint32_t(f_begin) + 1; f <= f_end; ++f) {
       for (auto& b : rhs) b.setZero();
-      const float* frame = seq.frame(f);
+      const double* frame = frames.frame(f);
       for (uint32_t v = 0; v < V; ++v) {
-        double y[3];
-        normalise(norm, frame + size_t(v) * 3, y);
+        const double* y = frame + size_t(v) * 3;
         const double* d = &base[size_t(v) * 3];
         Affine34& b = rhs[labels[v]];
         for (int r = 0; r < 3; ++r) {
@@ -374,17 +382,18 @@ std::vector<double> fit_cluster_maps(const MeshSequence& seq, const std::vector<
   return maps;
 }
 
-void refine_clusters(const MeshSequence& seq, const Adjacency& adjacency, uint32_t k, const Normalisation& norm,
-                     uint32_t iterations, bool global_first_round, std::vector<uint32_t>& labels) {
-  const uint32_t V = seq.vertex_count, T = seq.frame_count - 1;
+void refine_clusters(const NormalisedFrames& frames, const Adjacency& adjacency, uint32_t k, uint32_t iterations,
+                     bool global_first_round, std::vector<uint32_t>& labels) {
+  const uint32_t V = frames.vertex_count, T = frames.frame_count - 1;
   if (T == 0 || k <= 1) return;
   for (uint32_t it = 0; it < iterations; ++it) {
-    std::vector<double> maps = fit_cluster_maps(seq, labels, k, norm);
+    std::vector<double> maps = fit_cluster_maps(frames, labels, k);
     std::vector<uint32_t> next = labels;
     std::atomic<size_t> changed{0};
     // Vertices on threads: each one's new label depends on the old labels and the maps only.
     parallel_for(V, 64, [&](size_t v_begin, size_t v_end) {
       std::vector<uint32_t> candidates;
+      std::vector<double> trajectory(size_t(T) * 3);  // the vertex's frames 1..T, contiguous
       size_t changed_here = 0;
       for (uint32_t v = uint32_t(v_begin); v < v_end; ++v) {
         candidates.assign(1, labels[v]);
@@ -396,16 +405,16 @@ void refine_clusters(const MeshSequence& seq, const Adjacency& adjacency, uint32
           if (std::find(candidates.begin(), candidates.end(), c) == candidates.end()) candidates.push_back(c);
         }
         if (candidates.size() == 1) continue;
-        double d[3];
-        normalise(norm, seq.frame(0) + size_t(v) * 3, d);
+        const double* d = frames.frame(0) + size_t(v) * 3;
+        for (uint32_t f = 1; f <= T; ++f)
+          std::copy_n(frames.frame(f) + size_t(v) * 3, 3, &trajectory[size_t(f - 1) * 3]);
         double best = std::numeric_limits<double>::infinity();
         uint32_t best_label = labels[v];
         for (uint32_t c : candidates) {
           double cost = 0;
           const double* m = &maps[size_t(c) * T * 12];
-          for (uint32_t f = 1; f <= T && cost < best; ++f, m += 12) {
-            double y[3];
-            normalise(norm, seq.frame(f) + size_t(v) * 3, y);
+          const double* y = trajectory.data();
+          for (uint32_t f = 1; f <= T && cost < best; ++f, m += 12, y += 3) {
             for (int r = 0; r < 3; ++r) {
               double e = m[r * 4] * d[0] + m[r * 4 + 1] * d[1] + m[r * 4 + 2] * d[2] + m[r * 4 + 3] - y[r];
               cost += e * e;

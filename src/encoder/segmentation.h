@@ -27,6 +27,14 @@ struct Normalisation {
   double scale = 1;
 };
 
+// A sequence in normalised coordinates, frame-major F x V x 3: computed once, read by every cluster fit.
+struct NormalisedFrames {
+  uint32_t vertex_count = 0, frame_count = 0;
+  std::vector<double> positions;
+  const double* frame(uint32_t f) const { return positions.data() + size_t(f) * vertex_count * 3; }
+  static NormalisedFrames of(const MeshSequence& sequence, const Normalisation& norm);
+};
+
 // The per-vertex feature vectors alpha^v of the paper (12 affine coefficients per frame), for the frames
 // listed in `frames` (1..F-1, possibly subsampled to bound memory). Row-major V x (12 * frames.size()).
 // When fit_error is given it receives each vertex's mean squared fit residual over its neighbourhood: large
@@ -43,13 +51,12 @@ std::vector<uint32_t> kmeans(const float* points, size_t count, size_t dimension
 
 // Least-squares cluster maps (eq. 2) in normalised coordinates, unquantised: K x (F-1) x 12 doubles
 // (row-major [L | t] per frame, frames 1..F-1).
-std::vector<double> fit_cluster_maps(const MeshSequence& sequence, const std::vector<uint32_t>& labels,
-                                     uint32_t k, const Normalisation& norm);
+std::vector<double> fit_cluster_maps(const NormalisedFrames& frames, const std::vector<uint32_t>& labels, uint32_t k);
 
 // Re-assigns every vertex to the cluster, among its own and its neighbours' (or among all clusters in the
 // first round when global_first_round is set), whose maps predict its trajectory best, then refits;
 // `iterations` rounds. Lowers the prediction error the residual coder pays for.
-void refine_clusters(const MeshSequence& sequence, const Adjacency& adjacency, uint32_t k, const Normalisation& norm,
-                     uint32_t iterations, bool global_first_round, std::vector<uint32_t>& labels);
+void refine_clusters(const NormalisedFrames& frames, const Adjacency& adjacency, uint32_t k, uint32_t iterations,
+                     bool global_first_round, std::vector<uint32_t>& labels);
 
 }  // namespace tdct

@@ -7,13 +7,11 @@
 #include <functional>
 #include <mutex>
 #include <stdexcept>
-#if defined(__x86_64__)
-#include <immintrin.h>
-#endif
 
 #include "common/parallel.h"
 #include "crc32.h"
 #include "dct_basis.h"
+#include "quantisation_error.h"
 #include "segmentation.h"
 #include "tdct_decoder.h"
 #include "tdct_format.h"
@@ -382,6 +380,7 @@ struct Setup {
   float center[3] = {0, 0, 0};
   float scale = 1;
   Normalisation norm;
+  NormalisedFrames normalised;  // the sequence in normalised coordinates, for the cluster fits
   Adjacency adjacency;
   std::vector<const float*> channel_values;  // per channel, F x V x 3
   std::vector<uint8_t> channel_types;
@@ -415,6 +414,7 @@ Setup make_setup(const EncoderInput& input, const EncoderParams& params) {
   for (int a = 0; a < 3; ++a) s.norm.center[a] = s.center[a];
   s.norm.scale = s.scale;
   s.adjacency = Adjacency::from_triangles(s.V, seq.triangles);
+  s.normalised = NormalisedFrames::of(seq, s.norm);
   s.channel_values.push_back(seq.positions.data());
   s.channel_types.push_back(format::kChannelPosition);
   for (const DirectionSequence* d : input.directions) {
@@ -474,7 +474,7 @@ std::vector<uint32_t> segment(const Setup& s, const EncoderParams& params, uint3
   } else {
     labels = kmeans(s.features.data(), V, dimension, K, params.kmeans_iterations, params.seed);
   }
-  refine_clusters(*s.seq, s.adjacency, K, s.norm, params.refine_iterations, params.robust_segmentation, labels);
+  refine_clusters(s.normalised, s.adjacency, K, params.refine_iterations, params.robust_segmentation, labels);
   return labels;
 }
 
@@ -530,7 +530,7 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
   // Piecewise affine prediction (section 2.2), quantised maps.
   c.affine_q.assign(size_t(K) * T * 12, 0);
   if (T > 0) {
-    std::vector<double> maps = fit_cluster_maps(*s.seq, labels, K, s.norm);
+    std::vector<double> maps = fit_cluster_maps(s.normalised, labels, K);
     const double inverse_step = std::ldexp(1.0, int(h.affine_step_log2));
     for (size_t i = 0; i < maps.size(); ++i) {
       double q = std::nearbyint(maps[i] * inverse_step);
@@ -602,93 +602,11 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
   return c;
 }
 
-// Total squared reconstruction error of quantiser steps, from the spectra (the basis is orthonormal), several
-// steps in one pass: each total is accumulated over the coefficients in order, as one step at a time would.
-// (The magnitude is below 2^30, so truncating through int32 equals truncating through int64; unlike the
-// latter it vectorises on baseline x86-64.)
-// Eight steps per pass. Every lane performs, per coefficient in order, the same IEEE operations as the
-// one-step loop (|c| * (1 / step) + rounding, clamp, truncate, |c| - magnitude * step, += e * e; no
-// contraction), so the totals are the same doubles on every path. The magnitude is below 2^30, so truncating
-// through int32 equals truncating through int64.
-constexpr int kStepLanes = 8;
-static_assert(format::kMaxQuantized < (int64_t(1) << 31), "magnitudes fit int32");
-
-void squared_errors_scalar(const double* coefficients, size_t n, const double* step, double rounding, double* total) {
-  for (int k = 0; k < kStepLanes; ++k) {
-    const double inverse = 1.0 / step[k];
-    double sum = 0;
-    for (size_t i = 0; i < n; ++i) {
-      const double a = std::fabs(coefficients[i]);
-      const double magnitude = double(int64_t(std::min(a * inverse + rounding, double(format::kMaxQuantized))));
-      const double e = a - magnitude * step[k];
-      sum += e * e;
-    }
-    total[k] = sum;
-  }
-}
-
-#if defined(__x86_64__)
-// min_pd(x, limit) = x < limit ? x : limit, std::min(x, limit) = limit < x ? limit : x: equal for finite x.
-__attribute__((target("avx2"))) void squared_errors_avx2(const double* coefficients, size_t n, const double* step,
-                                                          double rounding, double* total) {
-  const __m256d one = _mm256_set1_pd(1.0), r = _mm256_set1_pd(rounding), limit = _mm256_set1_pd(double(format::kMaxQuantized));
-  const __m256d step0 = _mm256_loadu_pd(step), step1 = _mm256_loadu_pd(step + 4);
-  const __m256d inv0 = _mm256_div_pd(one, step0), inv1 = _mm256_div_pd(one, step1);
-  __m256d sum0 = _mm256_setzero_pd(), sum1 = _mm256_setzero_pd();
-  for (size_t i = 0; i < n; ++i) {
-    const double magnitude = std::fabs(coefficients[i]);
-    const __m256d a = _mm256_set1_pd(magnitude);
-    // Truncation of a non-negative value below 2^31: the same double as through an integer.
-    const __m256d m0 = _mm256_round_pd(_mm256_min_pd(_mm256_add_pd(_mm256_mul_pd(a, inv0), r), limit), _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC);
-    const __m256d m1 = _mm256_round_pd(_mm256_min_pd(_mm256_add_pd(_mm256_mul_pd(a, inv1), r), limit), _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC);
-    const __m256d e0 = _mm256_sub_pd(a, _mm256_mul_pd(m0, step0)), e1 = _mm256_sub_pd(a, _mm256_mul_pd(m1, step1));
-    sum0 = _mm256_add_pd(sum0, _mm256_mul_pd(e0, e0));
-    sum1 = _mm256_add_pd(sum1, _mm256_mul_pd(e1, e1));
-  }
-  _mm256_storeu_pd(total, sum0);
-  _mm256_storeu_pd(total + 4, sum1);
-}
-#endif
-
-void squared_errors(const std::vector<double>& coefficients, const double* step, double rounding, double* total) {
-#if defined(__x86_64__)
-  if (__builtin_cpu_supports("avx2")) return squared_errors_avx2(coefficients.data(), coefficients.size(), step, rounding, total);
-#endif
-  squared_errors_scalar(coefficients.data(), coefficients.size(), step, rounding, total);
-}
-
-// Largest position step whose total squared error stays within V * F * target^2 (bisection in log space).
-// By Jensen's inequality this bounds the mean per-frame rmse from above.
+// Largest position step whose total squared error stays within V * F * target^2 (bisection in log space, see
+// quantisation_error.h). By Jensen's inequality this bounds the mean per-frame rmse from above.
 double step_for_error(const Candidate& c, const Setup& s, double rounding, double target_rms) {
-  const double min_step = double(s.scale) * 1e-7;
   const double budget = double(s.V) * s.F * target_rms * target_rms;
-  double a = std::log(min_step), b = std::log(double(s.scale));
-  // 24 halvings (the bracket spans 16 nats: 1e-6 relative), three per pass over the coefficients: the pass
-  // evaluates every midpoint the next three halvings may need (the 7 nodes of a depth-3 tree), computed by the
-  // same formula from the same bounds as one halving at a time, so the result is the same.
-  for (int pass = 0; pass < 8; ++pass) {
-    double node_a[8], node_b[8], mids[7];
-    // Node 0 is the current bracket; node i has children 2i + 1 (the lower half kept) and 2i + 2.
-    node_a[0] = a;
-    node_b[0] = b;
-    for (int i = 0; i < 7; ++i) {
-      mids[i] = 0.5 * (node_a[i] + node_b[i]);
-      if (2 * i + 2 < 7) {
-        node_a[2 * i + 1] = node_a[i], node_b[2 * i + 1] = mids[i];  // error above budget: b = mid
-        node_a[2 * i + 2] = mids[i], node_b[2 * i + 2] = node_b[i];  // within budget: a = mid
-      }
-    }
-    double steps[kStepLanes], totals[kStepLanes];
-    for (int i = 0; i < 7; ++i) steps[i] = std::exp(mids[i]);
-    steps[7] = steps[0];  // lane 8 unused
-    squared_errors(c.spectra[0].coefficients, steps, rounding, totals);
-    for (int i = 0, depth = 0; depth < 3; ++depth) {
-      const bool within = totals[i] <= budget;
-      if (within) a = mids[i]; else b = mids[i];
-      i = 2 * i + (within ? 2 : 1);
-    }
-  }
-  return std::exp(a);
+  return largest_step_within(c.spectra[0].coefficients, double(s.scale) * 1e-7, double(s.scale), rounding, budget);
 }
 
 class CandidateCoder {

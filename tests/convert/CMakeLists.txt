@@ -1,7 +1,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 add_executable(test_convert test_convert.cpp)
-target_link_libraries(test_convert PRIVATE tdct_convert GTest::gtest_main)
+target_link_libraries(test_convert PRIVATE tdct_convert tdct_testgen GTest::gtest_main)
 target_compile_definitions(test_convert PRIVATE
   TDCT_CORPUS_DIR="${CMAKE_SOURCE_DIR}/../shared/corpus" TDCT_SAMPLES_DIR="${CMAKE_SOURCE_DIR}/gltf_samples")
 gtest_discover_tests(test_convert DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1200)

@@ -11,7 +11,9 @@
 
 #include "gltf/accessor.h"
 #include "gltf/document.h"
+#include "gltf/morph_sequence_writer.h"
 #include "gltf_util.h"
+#include "testgen/animation_generator.h"
 #include <unistd.h>
 #include "tdct_gltf.h"
 
@@ -183,6 +185,44 @@ TEST(Convert, OutputIsDeterministicAndNoDracoKeepsTheVertexOrder) {
   for (size_t f = 0; f < fo.size(); ++f)
     for (size_t i = 0; i < fo[f].size(); ++i) worst = std::max(worst, std::fabs(double(fo[f][i]) - fd[f][i]));
   EXPECT_LT(100.0 * worst / diag, 0.5);
+  fs::remove_all(dir);
+}
+
+// -j N: the encoder, the track coder and the scene evaluation split their work over threads; the bytes must not
+// depend on how many. A generated morph animation (default and paper presets), and a skinned corpus asset (its
+// keyed tracks and vertex-error control) when the corpus is present.
+TEST(Convert, BytesDoNotDependOnTheThreadCount) {
+  fs::path dir = scratch_dir();
+  tdct::testgen::GeneratorOptions g;
+  g.kind = tdct::testgen::Kind::ArticulatedLimbs;
+  g.target_vertices = 1200;
+  g.frames = 30;
+  const std::string generated = (dir / "generated.glb").string();
+  write_morph_sequence(tdct::testgen::generate(g), generated);
+  std::vector<std::string> inputs{generated};
+  auto files = asset_files();
+  auto fox = std::find_if(files.begin(), files.end(), [](const std::string& f) { return f.find("Fox") != std::string::npos; });
+  if (fox != files.end()) inputs.push_back(*fox);
+  auto bytes = [](const fs::path& p) {
+    std::ifstream f(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(f), {});
+  };
+  for (const std::string& input : inputs)
+    for (const char* preset : {"default", "paper"}) {
+      CompressOptions options;
+      ASSERT_TRUE(tdct::preset_by_name(preset, &options.codec));
+      options.draco_static = true;
+      std::string first;
+      for (unsigned threads : {1u, 2u, 3u}) {
+        options.threads = threads;
+        const fs::path out = dir / ("j" + std::to_string(threads) + ".glb");
+        compress_file(input, out.string(), options);
+        if (threads == 1)
+          first = bytes(out);
+        else
+          EXPECT_EQ(bytes(out), first) << input << " " << preset << " with " << threads << " threads";
+      }
+    }
   fs::remove_all(dir);
 }
 
