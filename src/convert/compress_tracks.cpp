@@ -422,6 +422,9 @@ double cap_of(const Track& t, const TrackOptions& o, double scene_size, double d
 struct Fitted {
   std::vector<std::vector<std::vector<float>>> decoded;  // [animation][track]
   std::vector<std::vector<float>> steps;
+  // VertexCheck::measure()'s results for these decodings, once measured.
+  bool measured = false;
+  double rmse_percent = 0, max_percent = 0, morph_rmse_percent = 0;
 };
 
 // Fits every track for the vertex displacement `displacement` (0: the user's caps alone). Each track's fit
@@ -452,6 +455,12 @@ Fitted fit_all(std::vector<AnimationTracks>& all, const TrackOptions& o, double 
 
 void VertexCheck::measure(const std::vector<AnimationTracks>& all, const Fitted& fitted, double* rmse_percent,
                           double* max_percent, double* morph_rmse_percent) {
+  if (fitted.measured) {  // the same decodings give the same figures
+    *rmse_percent = fitted.rmse_percent;
+    *max_percent = fitted.max_percent;
+    if (morph_rmse_percent) *morph_rmse_percent = fitted.morph_rmse_percent;
+    return;
+  }
   for (size_t a = 0; a < all.size(); ++a)
     for (size_t i = 0; i < all[a].tracks.size(); ++i)
       evaluator.replace_accessor_values(all[a].tracks[i].accessor, fitted.decoded[a][i]);
@@ -551,6 +560,8 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options
     auto try_alpha = [&](double log2_alpha, Fitted& out) {
       out = fit_all(all, options, scene_size, std::exp2(log2_alpha) * unit);
       check->measure(all, out, &rmse, &max, &morph);
+      out.measured = true;
+      out.rmse_percent = rmse, out.max_percent = max, out.morph_rmse_percent = morph;
       return rmse <= options.target_vertex_rmse_percent &&
              morph <= options.morph_share * options.target_vertex_rmse_percent;
     };

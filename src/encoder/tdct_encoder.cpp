@@ -351,19 +351,28 @@ Measured decode_and_measure(const std::vector<uint8_t>& stream, const std::vecto
   if (status != TDCT_OK)
     throw std::logic_error(std::string("internal error: the encoder's stream does not decode: ") +
                            tdct_result_string(status));
+  // Frames on threads (each frame's sum in vertex order), then the mean over frames in frame order.
+  std::vector<double> frame_rmse(seq.frame_count), frame_max(seq.frame_count);
+  parallel_for(seq.frame_count, 8, [&](size_t f_begin, size_t f_end) {
+    for (size_t f = f_begin; f < f_end; ++f) {
+      double sum = 0, worst = 0;
+      for (size_t i = 0; i < width; i += 3) {
+        double e2 = 0;
+        for (int a = 0; a < 3; ++a) {
+          double e = double(m.decoded[0][f * width + i + a]) - double(seq.positions[f * width + i + a]);
+          e2 += e * e;
+        }
+        sum += e2;
+        worst = std::max(worst, std::sqrt(e2));
+      }
+      frame_rmse[f] = std::sqrt(sum / seq.vertex_count);
+      frame_max[f] = worst;
+    }
+  });
   double rmse_sum = 0;
   for (uint32_t f = 0; f < seq.frame_count; ++f) {
-    double sum = 0;
-    for (size_t i = 0; i < width; i += 3) {
-      double e2 = 0;
-      for (int a = 0; a < 3; ++a) {
-        double e = double(m.decoded[0][f * width + i + a]) - double(seq.positions[f * width + i + a]);
-        e2 += e * e;
-      }
-      sum += e2;
-      m.max_error = std::max(m.max_error, std::sqrt(e2));
-    }
-    rmse_sum += std::sqrt(sum / seq.vertex_count);
+    rmse_sum += frame_rmse[f];
+    m.max_error = std::max(m.max_error, frame_max[f]);
   }
   m.rmse = rmse_sum / seq.frame_count;
   return m;
@@ -729,10 +738,13 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
       else if (block != params.block_length) blocks.push_back(block);
     }
     // Every segmentation (it does not depend on the block length).
+    // Largest K first (it costs most), so that the threads finish together; results stay in their slots.
+    std::vector<size_t> by_cost(cluster_counts.size());
+    for (size_t i = 0; i < by_cost.size(); ++i) by_cost[i] = i;
+    std::stable_sort(by_cost.begin(), by_cost.end(), [&](size_t a, size_t b) { return cluster_counts[a] > cluster_counts[b]; });
     std::vector<std::vector<uint32_t>> segmentations(cluster_counts.size());
     std::vector<std::function<void()>> tasks;
-    for (size_t i = 0; i < cluster_counts.size(); ++i)
-      tasks.emplace_back([&, i] { segmentations[i] = segment_timed(cluster_counts[i]); });
+    for (size_t i : by_cost) tasks.emplace_back([&, i] { segmentations[i] = segment_timed(cluster_counts[i]); });
     parallel_invoke(tasks);
     labels = segmentations[0];
     // The block lengths at K.
@@ -755,11 +767,12 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     std::vector<Candidate> others(cluster_counts.size());
     sizes.assign(cluster_counts.size(), 0);
     tasks.clear();
-    for (size_t i = 1; i < cluster_counts.size(); ++i)
-      tasks.emplace_back([&, i] {
-        others[i] = candidate_timed(segmentations[i], cluster_counts[i], blocks[chosen_block]);
-        sizes[i] = size_of(others[i]);
-      });
+    for (size_t i : by_cost)
+      if (i > 0)
+        tasks.emplace_back([&, i] {
+          others[i] = candidate_timed(segmentations[i], cluster_counts[i], blocks[chosen_block]);
+          sizes[i] = size_of(others[i]);
+        });
     parallel_invoke(tasks);
     for (size_t i = 1; i < cluster_counts.size(); ++i)
       if (sizes[i] < best_size) {
