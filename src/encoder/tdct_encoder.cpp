@@ -1,12 +1,16 @@
 #include "tdct_encoder.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstring>
 #include <functional>
 #include <mutex>
 #include <stdexcept>
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 #include "common/parallel.h"
 #include "crc32.h"
@@ -282,20 +286,24 @@ bool quantize(const Spectra& s, const format::Header& h, float step, double roun
   });
   bool predicted = false;
   if (predict) {
-    q.residual = q.rows;
-    predicted = true;
-    for (size_t r = 0; r < q.rows.size() / width && predicted; ++r) {
-      const int32_t* row = &q.rows[r * width];
-      int32_t* out = &q.residual[r * width];
-      for (size_t i = 3; i < width; ++i) {
-        int64_t d = int64_t(row[i]) - row[i - 3];
-        if (d > format::kMaxQuantized || d < -format::kMaxQuantized) {
-          predicted = false;
-          break;
+    q.residual.resize(q.rows.size());
+    std::atomic<bool> in_range{true};
+    parallel_for(q.rows.size() / width, 8, [&](size_t r_begin, size_t r_end) {
+      for (size_t r = r_begin; r < r_end && in_range; ++r) {
+        const int32_t* row = &q.rows[r * width];
+        int32_t* out = &q.residual[r * width];
+        for (size_t i = 0; i < 3 && i < width; ++i) out[i] = row[i];
+        for (size_t i = 3; i < width; ++i) {
+          int64_t d = int64_t(row[i]) - row[i - 3];
+          if (d > format::kMaxQuantized || d < -format::kMaxQuantized) {
+            in_range = false;
+            break;
+          }
+          out[i] = int32_t(d);
         }
-        out[i] = int32_t(d);
       }
-    }
+    });
+    predicted = in_range;
     if (!predicted) q.residual.clear();
   }
   const std::vector<int32_t>& coded = predicted ? q.residual : q.rows;
@@ -499,11 +507,73 @@ struct Candidate {
 };
 
 // One tile of columns of the forward DCT of a block: out[band * stride + i] = sum over l < n, in order from +0,
-// of basis[l * n + band] * in[l * stride + i], for i < count <= kDctTile. The AVX2 clone performs the same
-// IEEE operations four columns at a time (no contraction: TDCT_FP_FLAGS), so both give the same doubles.
+// of basis[l * n + band] * in[l * stride + i], for i < count <= kDctTile. The AVX2 path performs the same
+// IEEE operations four columns per register (no contraction: TDCT_FP_FLAGS), so both give the same doubles.
 constexpr size_t kDctTile = 64;
-__attribute__((target_clones("avx2", "default")))
-void dct_tile(const float* basis, uint32_t n, const double* in, size_t stride, size_t count, double* out) {
+#if defined(__x86_64__)
+// Sixteen columns of two bands at a time in eight registers (mul, then add: the same operations per element;
+// eight independent sums keep both FP ports busy).
+__attribute__((target("avx2"))) void dct_tile_avx2(const float* basis, uint32_t n, const double* in, size_t stride,
+                                                    size_t count, double* out) {
+  size_t i0 = 0;
+  for (; i0 + 16 <= count; i0 += 16) {
+    uint32_t band = 0;
+    for (; band + 2 <= n; band += 2) {
+      __m256d a0 = _mm256_setzero_pd(), a1 = _mm256_setzero_pd(), a2 = _mm256_setzero_pd(), a3 = _mm256_setzero_pd();
+      __m256d b0 = _mm256_setzero_pd(), b1 = _mm256_setzero_pd(), b2 = _mm256_setzero_pd(), b3 = _mm256_setzero_pd();
+      for (uint32_t l = 0; l < n; ++l) {
+        const __m256d wa = _mm256_set1_pd(double(basis[size_t(l) * n + band]));
+        const __m256d wb = _mm256_set1_pd(double(basis[size_t(l) * n + band + 1]));
+        const double* e = in + size_t(l) * stride + i0;
+        const __m256d e0 = _mm256_loadu_pd(e), e1 = _mm256_loadu_pd(e + 4), e2 = _mm256_loadu_pd(e + 8),
+                      e3 = _mm256_loadu_pd(e + 12);
+        a0 = _mm256_add_pd(a0, _mm256_mul_pd(wa, e0));
+        a1 = _mm256_add_pd(a1, _mm256_mul_pd(wa, e1));
+        a2 = _mm256_add_pd(a2, _mm256_mul_pd(wa, e2));
+        a3 = _mm256_add_pd(a3, _mm256_mul_pd(wa, e3));
+        b0 = _mm256_add_pd(b0, _mm256_mul_pd(wb, e0));
+        b1 = _mm256_add_pd(b1, _mm256_mul_pd(wb, e1));
+        b2 = _mm256_add_pd(b2, _mm256_mul_pd(wb, e2));
+        b3 = _mm256_add_pd(b3, _mm256_mul_pd(wb, e3));
+      }
+      double* o = out + size_t(band) * stride + i0;
+      _mm256_storeu_pd(o, a0);
+      _mm256_storeu_pd(o + 4, a1);
+      _mm256_storeu_pd(o + 8, a2);
+      _mm256_storeu_pd(o + 12, a3);
+      o += stride;
+      _mm256_storeu_pd(o, b0);
+      _mm256_storeu_pd(o + 4, b1);
+      _mm256_storeu_pd(o + 8, b2);
+      _mm256_storeu_pd(o + 12, b3);
+    }
+    for (; band < n; ++band) {
+      __m256d s0 = _mm256_setzero_pd(), s1 = _mm256_setzero_pd(), s2 = _mm256_setzero_pd(), s3 = _mm256_setzero_pd();
+      for (uint32_t l = 0; l < n; ++l) {
+        const __m256d w = _mm256_set1_pd(double(basis[size_t(l) * n + band]));
+        const double* e = in + size_t(l) * stride + i0;
+        s0 = _mm256_add_pd(s0, _mm256_mul_pd(w, _mm256_loadu_pd(e)));
+        s1 = _mm256_add_pd(s1, _mm256_mul_pd(w, _mm256_loadu_pd(e + 4)));
+        s2 = _mm256_add_pd(s2, _mm256_mul_pd(w, _mm256_loadu_pd(e + 8)));
+        s3 = _mm256_add_pd(s3, _mm256_mul_pd(w, _mm256_loadu_pd(e + 12)));
+      }
+      double* o = out + size_t(band) * stride + i0;
+      _mm256_storeu_pd(o, s0);
+      _mm256_storeu_pd(o + 4, s1);
+      _mm256_storeu_pd(o + 8, s2);
+      _mm256_storeu_pd(o + 12, s3);
+    }
+  }
+  for (; i0 < count; ++i0)  // the last columns one by one
+    for (uint32_t band = 0; band < n; ++band) {
+      double sum = 0;
+      for (uint32_t l = 0; l < n; ++l) sum += double(basis[size_t(l) * n + band]) * in[size_t(l) * stride + i0];
+      out[size_t(band) * stride + i0] = sum;
+    }
+}
+#endif
+
+void dct_tile_portable(const float* basis, uint32_t n, const double* in, size_t stride, size_t count, double* out) {
   double sum[kDctTile];
   for (uint32_t band = 0; band < n; ++band) {
     std::fill(sum, sum + kDctTile, 0.0);
@@ -514,6 +584,13 @@ void dct_tile(const float* basis, uint32_t n, const double* in, size_t stride, s
     }
     std::copy(sum, sum + count, out + size_t(band) * stride);
   }
+}
+
+void dct_tile(const float* basis, uint32_t n, const double* in, size_t stride, size_t count, double* out) {
+#if defined(__x86_64__)
+  if (__builtin_cpu_supports("avx2")) return dct_tile_avx2(basis, n, in, stride, count, out);
+#endif
+  dct_tile_portable(basis, n, in, stride, count, out);
 }
 
 Candidate make_candidate(const Setup& s, const EncoderParams& params, const std::vector<uint32_t>& labels, uint32_t K,
