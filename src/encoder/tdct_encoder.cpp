@@ -504,6 +504,7 @@ struct Candidate {
   std::vector<Spectra> spectra;
   size_t affine_bytes = 0;
   double bound_step = -1;  // step_for_error() at the target, once computed (< 0: not yet)
+  size_t bound_size = 0;   // the stream size there, unpredicted coefficients (the search's measure)
 };
 
 // One tile of columns of the forward DCT of a block: out[band * stride + i] = sum over l < n, in order from +0,
@@ -626,10 +627,16 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
       c.affine_q[i] = int32_t(q);
     }
   }
+  // The affine predictor that codes smallest (each coded on the threads, chosen in order).
   StreamBuilder builder(h, c.labels16, c.affine_q);
+  std::vector<size_t> predictor_bytes(format::kAffineExtrapolate + 1, SIZE_MAX);
+  std::vector<std::function<void()>> trials;
+  for (uint32_t predictor = format::kAffineFromIdentity; predictor <= format::kAffineExtrapolate; ++predictor)
+    trials.emplace_back([&, predictor] { predictor_bytes[predictor] = builder.affine_bytes(predictor); });
+  parallel_invoke(trials);
   c.affine_bytes = SIZE_MAX;
   for (uint32_t predictor = format::kAffineFromIdentity; predictor <= format::kAffineExtrapolate; ++predictor) {
-    size_t bytes = builder.affine_bytes(predictor);
+    const size_t bytes = predictor_bytes[predictor];
     if (bytes < c.affine_bytes) {
       c.affine_bytes = bytes;
       h.affine_predictor = predictor;
@@ -714,8 +721,9 @@ class CandidateCoder {
     return StreamBuilder(c_.h, c_.labels16, c_.affine_q).build(written_, quantized_, &prefix_);
   }
   // Per channel, keeps coefficient prediction from the previous vertex where it makes the stream smaller.
-  void choose_coefficient_prediction(double step) {
-    size_t best = build(step).size();
+  // `known_size` (0: unknown) is the size of build(step) in the coder's initial state, if already measured.
+  void choose_coefficient_prediction(double step, size_t known_size = 0) {
+    size_t best = known_size ? known_size : build(step).size();
     for (uint32_t ch = 0; ch < c_.h.channel_count; ++ch) {
       c_.h.channels[ch].coefficient_prediction = format::kCoefficientsFromPrevious;
       if (!quantize_channel(ch)) continue;
@@ -800,7 +808,8 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     StageTimer timer(times.search);
     c.bound_step = step_for_error(c, setup, params.rounding, target_rms);
     CandidateCoder coder(c, params, min_step);
-    return coder.build(c.bound_step).size();
+    c.bound_size = coder.build(c.bound_step).size();
+    return c.bound_size;
   };
   std::vector<uint32_t> labels;
   Candidate best;
@@ -885,10 +894,13 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     case StepMode::TargetBpfv: break;  // below, it needs the coder
   }
   step = std::max(step, min_step);
-  if (params.coefficient_prediction)
-    coder.choose_coefficient_prediction(params.step_mode == StepMode::TargetBpfv
-                                            ? step_for_error(chosen, setup, params.rounding, target_rms)
-                                            : step);
+  if (params.coefficient_prediction) {
+    const double prediction_step = params.step_mode == StepMode::TargetBpfv
+                                       ? step_for_error(chosen, setup, params.rounding, target_rms)
+                                       : step;
+    // The search coded this candidate at its bound step in the same initial state: its size is known.
+    coder.choose_coefficient_prediction(prediction_step, prediction_step == chosen.bound_step ? chosen.bound_size : 0);
+  }
 
   std::vector<uint8_t> stream;
   Measured measured;
