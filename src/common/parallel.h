@@ -144,10 +144,12 @@ inline void parallel_invoke(const std::vector<std::function<void()>>& tasks) {
 }
 
 // fn(begin, end) over contiguous chunks of [0, n) of at least `grain` elements, on up to thread_count() threads.
+// Four chunks per thread: on a busy machine a thread that starts late leaves its share to the others.
 template <class Fn>
 void parallel_for(size_t n, size_t grain, Fn fn) {
   if (n == 0) return;
-  const size_t chunks = std::min<size_t>(thread_count(), std::max<size_t>(1, n / std::max<size_t>(grain, 1)));
+  const size_t threads = thread_count();
+  const size_t chunks = threads <= 1 ? 1 : std::min<size_t>(4 * threads, std::max<size_t>(1, n / std::max<size_t>(grain, 1)));
   if (chunks <= 1) {
     fn(size_t(0), n);
     return;
