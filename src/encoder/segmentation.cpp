@@ -264,7 +264,7 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
   // Hamerly: upper bound to the own center, lower bound to the second closest.
   std::vector<double> upper(n), lower(n, 0.0);
   for (size_t i = 0; i < n; ++i) upper[i] = std::sqrt(nearest[i]);
-  std::vector<double> sums(size_t(k) * d), movement(k), half_gap(k);
+  std::vector<double> sums(size_t(k) * d), movement(k), half_gap(k), center_distance(size_t(k) * k);
   std::vector<uint32_t> members(k);
   std::vector<float> previous(centers.size());
   for (uint32_t iteration = 0; iteration < max_iterations; ++iteration) {
@@ -295,8 +295,11 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
     parallel_for(k, 4, [&](size_t j_begin, size_t j_end) {
       for (size_t j = j_begin; j < j_end; ++j) {
         double best = std::numeric_limits<double>::infinity();
-        for (uint32_t l = 0; l < k; ++l)
-          if (l != j) best = std::min(best, double(squared_distance(&centers[j * d], &centers[size_t(l) * d], d)));
+        for (uint32_t l = 0; l < k; ++l) {
+          const double squared = l == j ? 0.0 : double(squared_distance(&centers[j * d], &centers[size_t(l) * d], d));
+          if (l != j) best = std::min(best, squared);
+          center_distance[j * k + l] = std::sqrt(squared);
+        }
         half_gap[j] = 0.5 * std::sqrt(best);
       }
     });
@@ -310,8 +313,13 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
         if (upper[i] <= bound) continue;
         double best = std::numeric_limits<double>::infinity(), second = best;
         uint32_t best_label = labels[i];
+        const double* from_own = &center_distance[size_t(labels[i]) * k];
         for (uint32_t j = 0; j < k; ++j) {
-          double dist = std::sqrt(double(squared_distance(x + i * d, &centers[size_t(j) * d], d)));
+          // |x_i - c_j| >= |c_own - c_j| - |x_i - c_own|: a center provably farther than the second nearest so
+          // far (margins far above float rounding) would change neither best nor second; skip its distance.
+          if (from_own[j] * (1 - 1e-4) - upper[i] * (1 + 1e-4) > second * (1 + 1e-3)) continue;
+          const double dist = j == labels[i] ? upper[i]  // just computed, the same value
+                                             : std::sqrt(double(squared_distance(x + i * d, &centers[size_t(j) * d], d)));
           if (dist < best || (dist == best && j < best_label)) {
             second = best;
             best = dist;
