@@ -594,8 +594,10 @@ void dct_tile(const float* basis, uint32_t n, const double* in, size_t stride, s
   dct_tile_portable(basis, n, in, stride, count, out);
 }
 
+// `maps`, when given, are fit_cluster_maps() of these labels (candidates that differ only in block length share
+// them).
 Candidate make_candidate(const Setup& s, const EncoderParams& params, const std::vector<uint32_t>& labels, uint32_t K,
-                         uint32_t block_length) {
+                         uint32_t block_length, const std::vector<double>* maps_of_labels = nullptr) {
   const uint32_t V = s.V, T = s.T;
   const size_t width = s.width;
   Candidate c;
@@ -617,7 +619,7 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
   // Piecewise affine prediction (section 2.2), quantised maps.
   c.affine_q.assign(size_t(K) * T * 12, 0);
   if (T > 0) {
-    std::vector<double> maps = fit_cluster_maps(s.normalised, labels, K);
+    const std::vector<double> maps = maps_of_labels ? *maps_of_labels : fit_cluster_maps(s.normalised, labels, K);
     const double inverse_step = std::ldexp(1.0, int(h.affine_step_log2));
     for (size_t i = 0; i < maps.size(); ++i) {
       double q = std::nearbyint(maps[i] * inverse_step);
@@ -800,9 +802,10 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     StageTimer timer(times.segmentation);
     return segment(setup, params, k);
   };
-  auto candidate_timed = [&](const std::vector<uint32_t>& l, uint32_t k, uint32_t block) {
+  auto candidate_timed = [&](const std::vector<uint32_t>& l, uint32_t k, uint32_t block,
+                             const std::vector<double>* maps = nullptr) {
     StageTimer timer(times.prediction);
-    return make_candidate(setup, params, l, k, block);
+    return make_candidate(setup, params, l, k, block, maps);
   };
   auto size_of = [&](Candidate& c) {
     StageTimer timer(times.search);
@@ -833,13 +836,18 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     for (size_t i : by_cost) tasks.emplace_back([&, i] { segmentations[i] = segment_timed(cluster_counts[i]); });
     parallel_invoke(tasks);
     labels = segmentations[0];
-    // The block lengths at K.
+    // The block lengths at K (one set of cluster maps for all).
+    std::vector<double> maps_at_k;
+    {
+      StageTimer timer(times.prediction);
+      maps_at_k = fit_cluster_maps(setup.normalised, labels, K);
+    }
     std::vector<Candidate> at_k(blocks.size());
     std::vector<size_t> sizes(blocks.size());
     tasks.clear();
     for (size_t i = 0; i < blocks.size(); ++i)
       tasks.emplace_back([&, i] {
-        at_k[i] = candidate_timed(labels, K, blocks[i]);
+        at_k[i] = candidate_timed(labels, K, blocks[i], &maps_at_k);
         sizes[i] = size_of(at_k[i]);
       });
     parallel_invoke(tasks);
