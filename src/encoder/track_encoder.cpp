@@ -354,7 +354,10 @@ std::vector<std::vector<float>> decode_stream(const std::vector<uint8_t>& stream
 
 }  // namespace
 
-EncodedTracks encode_tracks(const std::vector<TrackInput>& tracks) {
+namespace {
+
+// encode_tracks(), with the per-track bit estimates (a second coding of every track) only when wanted.
+EncodedTracks encode(const std::vector<TrackInput>& tracks, bool with_track_bits) {
   if (tracks.empty() || tracks.size() > format::kMaxTracks) throw std::invalid_argument("track count out of range");
   uint64_t values = 0;
   std::vector<TrackPlan> plans;
@@ -365,16 +368,20 @@ EncodedTracks encode_tracks(const std::vector<TrackInput>& tracks) {
   }
   if (values > format::kMaxTrackValues) throw std::invalid_argument("too many track values for one stream");
   EncodedTracks out;
-  out.stream = write_stream(plans, &out.track_bits);
+  out.stream = write_stream(plans, with_track_bits ? &out.track_bits : nullptr);
   for (const TrackPlan& p : plans) out.records.push_back(p.record);
   out.decoded = decode_stream(out.stream);
   return out;
 }
 
+}  // namespace
+
+EncodedTracks encode_tracks(const std::vector<TrackInput>& tracks) { return encode(tracks, true); }
+
 int32_t track_step_code(float step) { return step_code_at_most(step); }
 
 std::vector<float> reconstruct_track(const TrackInput& track, uint64_t* bits) {
-  EncodedTracks e = encode_tracks({track});
+  EncodedTracks e = encode({track}, bits != nullptr);
   if (bits) *bits = e.track_bits[0];
   return std::move(e.decoded[0]);
 }
