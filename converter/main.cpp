@@ -74,6 +74,8 @@ compress options (numbers outside the range given are refused):
                            morph-target key frames (one STEP weights channel per animation), which are then
                            compressed; the skin is removed from the mesh node, the skeleton and its
                            channels are kept
+  -j, --threads N          worker threads in [0, 1024] (default 0 = every core); the output is the same for
+                           every N
   --quiet                  no progress or summary (warnings and errors still go to stderr)
   --json                   the summary as one JSON object on stdout: sizes per primitive and in total, bpfv,
                            rmse and max error, K used, time, peak memory (getrusage), warnings
@@ -100,7 +102,7 @@ const OptionTable kCompressOptions = {
     {"--normal-step", true},  {"--no-draco", false},     {"--draco-static", false},    {"--lod", true},
     {"--lod-ratio", true},    {"--no-tracks", false},    {"--track-rotation", true},   {"--track-translation", true},
     {"--track-scale", true},  {"--track-weights", true}, {"--bake-skin", false},       {"--quiet", false},
-    {"--json", false},        {"--root", true}};
+    {"--json", false},        {"--root", true},          {"-j", true},                 {"--threads", true}};
 
 OptionTable with(OptionTable table, const OptionTable& more) {
   table.insert(more.begin(), more.end());
@@ -255,6 +257,8 @@ CompressOptions parse_compress_options(const CommandLine& line, OutputMode* mode
       mode->quiet = true;
     } else if (a == "--json") {
       mode->json = true;
+    } else if (a == "-j" || a == "--threads") {
+      o.threads = uint32_t(integer_value(a, value, 0, 1024));
     } else {
       usage_error("unknown option " + a);
     }

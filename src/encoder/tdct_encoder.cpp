@@ -1,13 +1,21 @@
 #include "tdct_encoder.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <functional>
+#include <mutex>
 #include <stdexcept>
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
+#include "common/parallel.h"
 #include "crc32.h"
 #include "dct_basis.h"
+#include "quantisation_error.h"
 #include "segmentation.h"
 #include "tdct_decoder.h"
 #include "tdct_format.h"
@@ -62,6 +70,24 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// Adds the wall time of its scope to a stage counter.
+class StageTimer {
+ public:
+  explicit StageTimer(double& seconds) : seconds_(seconds), start_(Clock::now()) {}
+  ~StageTimer() {
+    const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
+    static std::mutex mutex;  // stages timed on several threads add up
+    std::lock_guard<std::mutex> lock(mutex);
+    seconds_ += elapsed;
+  }
+  StageTimer(const StageTimer&) = delete;
+  StageTimer& operator=(const StageTimer&) = delete;
+
+ private:
+  double& seconds_;
+  Clock::time_point start_;
+};
+
 void require(bool condition, const std::string& message) {
   if (!condition) throw std::invalid_argument(message);
 }
@@ -114,13 +140,22 @@ struct Quantized {
   std::vector<uint16_t> eob;      // blocks x 3V, of the coded values
 };
 
+// Layer 0 starts with the labels and the affine maps, which do not change while a candidate's step and
+// coefficient coding are tried: their coded bytes and the range coder's state after them, reused by each build.
+struct LayerZeroPrefix {
+  bool valid = false;
+  std::vector<uint8_t> bytes;
+  RangeEncoder coder{nullptr};
+};
+
 class StreamBuilder {
  public:
   StreamBuilder(const format::Header& header, const std::vector<uint16_t>& labels, const std::vector<int32_t>& affine_q)
       : h_(header), labels_(labels), affine_q_(affine_q) {}
 
   // Writes the whole stream; `channels` holds the quantised spectra of every channel.
-  std::vector<uint8_t> build(format::Header& header, const std::vector<Quantized>& channels) const {
+  std::vector<uint8_t> build(format::Header& header, const std::vector<Quantized>& channels,
+                             LayerZeroPrefix* prefix = nullptr) const {
     LabelModels label_models;
     AffineModels affine_models;
     std::vector<EndOfBlockModels> eob_models(h_.channel_count);
@@ -131,9 +166,20 @@ class StreamBuilder {
       RangeEncoder rc(&layers[j]);
       EncodeIO io{rc};
       if (j == 0) {
-        std::vector<uint16_t> labels = labels_;
-        code_labels(io, label_models, h_.cluster_count, h_.vertex_count, labels.data());
-        code_affine(io, affine_models);
+        if (prefix && prefix->valid) {
+          layers[0] = prefix->bytes;
+          rc = prefix->coder;
+          rc.rebind(&layers[0]);
+        } else {
+          std::vector<uint16_t> labels = labels_;
+          code_labels(io, label_models, h_.cluster_count, h_.vertex_count, labels.data());
+          code_affine(io, affine_models);
+          if (prefix) {
+            prefix->bytes = layers[0];
+            prefix->coder = rc;
+            prefix->valid = true;
+          }
+        }
         for (uint32_t ch = 0; ch < h_.channel_count; ++ch)
           for (uint32_t b = 0; b < h_.block_count(); ++b) {
             std::vector<uint16_t> eob(channels[ch].eob.begin() + b * width, channels[ch].eob.begin() + (b + 1) * width);
@@ -228,30 +274,36 @@ bool quantize(const Spectra& s, const format::Header& h, float step, double roun
   q.residual.clear();
   q.eob.assign(size_t(h.block_count()) * width, 0);
   const double inverse = 1.0 / double(step);
-  for (size_t i = 0; i < s.coefficients.size(); ++i) {
-    double x = s.coefficients[i] * inverse;
-    // floor() of a non-negative value below 2^62 by truncation: inline, where std::floor is a libm call
-    // on baseline x86-64.
-    double magnitude = std::min(std::fabs(x) + rounding, double(format::kMaxQuantized));
-    magnitude = double(int64_t(magnitude));
-    q.rows[i] = int32_t(x < 0 ? -magnitude : magnitude);
-  }
+  parallel_for(s.coefficients.size(), 1 << 14, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) {
+      double x = s.coefficients[i] * inverse;
+      // floor() of a non-negative value below 2^62 by truncation: inline, where std::floor is a libm call
+      // on baseline x86-64.
+      double magnitude = std::min(std::fabs(x) + rounding, double(format::kMaxQuantized));
+      magnitude = double(int64_t(magnitude));
+      q.rows[i] = int32_t(x < 0 ? -magnitude : magnitude);
+    }
+  });
   bool predicted = false;
   if (predict) {
-    q.residual = q.rows;
-    predicted = true;
-    for (size_t r = 0; r < q.rows.size() / width && predicted; ++r) {
-      const int32_t* row = &q.rows[r * width];
-      int32_t* out = &q.residual[r * width];
-      for (size_t i = 3; i < width; ++i) {
-        int64_t d = int64_t(row[i]) - row[i - 3];
-        if (d > format::kMaxQuantized || d < -format::kMaxQuantized) {
-          predicted = false;
-          break;
+    q.residual.resize(q.rows.size());
+    std::atomic<bool> in_range{true};
+    parallel_for(q.rows.size() / width, 8, [&](size_t r_begin, size_t r_end) {
+      for (size_t r = r_begin; r < r_end && in_range; ++r) {
+        const int32_t* row = &q.rows[r * width];
+        int32_t* out = &q.residual[r * width];
+        for (size_t i = 0; i < 3 && i < width; ++i) out[i] = row[i];
+        for (size_t i = 3; i < width; ++i) {
+          int64_t d = int64_t(row[i]) - row[i - 3];
+          if (d > format::kMaxQuantized || d < -format::kMaxQuantized) {
+            in_range = false;
+            break;
+          }
+          out[i] = int32_t(d);
         }
-        out[i] = int32_t(d);
       }
-    }
+    });
+    predicted = in_range;
     if (!predicted) q.residual.clear();
   }
   const std::vector<int32_t>& coded = predicted ? q.residual : q.rows;
@@ -264,19 +316,6 @@ bool quantize(const Spectra& s, const format::Header& h, float step, double roun
     }
   return predicted == predict;
 }
-
-// Total squared reconstruction error of a quantiser step, from the spectra (the basis is orthonormal).
-double squared_error(const Spectra& s, double step, double rounding) {
-  const double inverse = 1.0 / step;
-  double total = 0;
-  for (double c : s.coefficients) {
-    double magnitude = double(int64_t(std::min(std::fabs(c) * inverse + rounding, double(format::kMaxQuantized))));
-    double e = std::fabs(c) - magnitude * step;
-    total += e * e;
-  }
-  return total;
-}
-
 
 struct Measured {
   std::vector<std::vector<float>> decoded;
@@ -293,7 +332,11 @@ Measured decode_and_measure(const std::vector<uint8_t>& stream, const std::vecto
   m.decoded.assign(channels, std::vector<float>(size_t(seq.frame_count) * width));
   tdct_stream_info info;
   int status = tdct_read_info(stream.data(), stream.size(), &info);
-  std::vector<uint8_t> scratch(status == TDCT_OK ? size_t(info.scratch_size) : 0);
+  // Reconstruction split into jobs on the threads (the decoder's output is the same for any job count).
+  const uint32_t jobs = std::max(1u, std::min(thread_count(), seq.vertex_count / 1024));
+  const size_t scratch_size =
+      status == TDCT_OK ? size_t(info.scratch_size + (jobs - 1) * TDCT_JOB_SCRATCH_BYTES(info.block_length)) : 0;
+  std::vector<uint8_t> scratch(scratch_size);
   std::vector<tdct_channel_buffers> buffers(channels);
   for (uint32_t ch = 0; ch < channels; ++ch) {
     buffers[ch] = {};
@@ -303,24 +346,41 @@ Measured decode_and_measure(const std::vector<uint8_t>& stream, const std::vecto
   }
   tdct_decode_options options = {};
   options.max_layers = max_layers;
+  tdct_parallel_options parallel = {};
+  parallel.job_count = jobs;
+  parallel.run_jobs = [](void*, tdct_job_function job, void* context, uint32_t count) {
+    std::vector<std::function<void()>> tasks;
+    for (uint32_t i = 0; i < count; ++i) tasks.emplace_back([=] { job(context, i); });
+    parallel_invoke(tasks);
+  };
   if (status == TDCT_OK)
-    status = tdct_decode(stream.data(), stream.size(), &options, buffers.data(), channels, scratch.data(), scratch.size());
+    status = tdct_decode_parallel(stream.data(), stream.size(), &options, buffers.data(), channels, scratch.data(),
+                                  scratch.size(), &parallel);
   if (status != TDCT_OK)
     throw std::logic_error(std::string("internal error: the encoder's stream does not decode: ") +
                            tdct_result_string(status));
+  // Frames on threads (each frame's sum in vertex order), then the mean over frames in frame order.
+  std::vector<double> frame_rmse(seq.frame_count), frame_max(seq.frame_count);
+  parallel_for(seq.frame_count, 8, [&](size_t f_begin, size_t f_end) {
+    for (size_t f = f_begin; f < f_end; ++f) {
+      double sum = 0, worst = 0;
+      for (size_t i = 0; i < width; i += 3) {
+        double e2 = 0;
+        for (int a = 0; a < 3; ++a) {
+          double e = double(m.decoded[0][f * width + i + a]) - double(seq.positions[f * width + i + a]);
+          e2 += e * e;
+        }
+        sum += e2;
+        worst = std::max(worst, std::sqrt(e2));
+      }
+      frame_rmse[f] = std::sqrt(sum / seq.vertex_count);
+      frame_max[f] = worst;
+    }
+  });
   double rmse_sum = 0;
   for (uint32_t f = 0; f < seq.frame_count; ++f) {
-    double sum = 0;
-    for (size_t i = 0; i < width; i += 3) {
-      double e2 = 0;
-      for (int a = 0; a < 3; ++a) {
-        double e = double(m.decoded[0][f * width + i + a]) - double(seq.positions[f * width + i + a]);
-        e2 += e * e;
-      }
-      sum += e2;
-      m.max_error = std::max(m.max_error, std::sqrt(e2));
-    }
-    rmse_sum += std::sqrt(sum / seq.vertex_count);
+    rmse_sum += frame_rmse[f];
+    m.max_error = std::max(m.max_error, frame_max[f]);
   }
   m.rmse = rmse_sum / seq.frame_count;
   return m;
@@ -337,6 +397,7 @@ struct Setup {
   float center[3] = {0, 0, 0};
   float scale = 1;
   Normalisation norm;
+  NormalisedFrames normalised;  // the sequence in normalised coordinates, for the cluster fits
   Adjacency adjacency;
   std::vector<const float*> channel_values;  // per channel, F x V x 3
   std::vector<uint8_t> channel_types;
@@ -370,6 +431,7 @@ Setup make_setup(const EncoderInput& input, const EncoderParams& params) {
   for (int a = 0; a < 3; ++a) s.norm.center[a] = s.center[a];
   s.norm.scale = s.scale;
   s.adjacency = Adjacency::from_triangles(s.V, seq.triangles);
+  s.normalised = NormalisedFrames::of(seq, s.norm);
   s.channel_values.push_back(seq.positions.data());
   s.channel_types.push_back(format::kChannelPosition);
   for (const DirectionSequence* d : input.directions) {
@@ -429,7 +491,7 @@ std::vector<uint32_t> segment(const Setup& s, const EncoderParams& params, uint3
   } else {
     labels = kmeans(s.features.data(), V, dimension, K, params.kmeans_iterations, params.seed);
   }
-  refine_clusters(*s.seq, s.adjacency, K, s.norm, params.refine_iterations, params.robust_segmentation, labels);
+  refine_clusters(s.normalised, s.adjacency, K, params.refine_iterations, params.robust_segmentation, labels);
   return labels;
 }
 
@@ -441,10 +503,101 @@ struct Candidate {
   std::vector<int32_t> affine_q;
   std::vector<Spectra> spectra;
   size_t affine_bytes = 0;
+  double bound_step = -1;  // step_for_error() at the target, once computed (< 0: not yet)
+  size_t bound_size = 0;   // the stream size there, unpredicted coefficients (the search's measure)
 };
 
+// One tile of columns of the forward DCT of a block: out[band * stride + i] = sum over l < n, in order from +0,
+// of basis[l * n + band] * in[l * stride + i], for i < count <= kDctTile. The AVX2 path performs the same
+// IEEE operations four columns per register (no contraction: TDCT_FP_FLAGS), so both give the same doubles.
+constexpr size_t kDctTile = 64;
+#if defined(__x86_64__)
+// Sixteen columns of two bands at a time in eight registers (mul, then add: the same operations per element;
+// eight independent sums keep both FP ports busy).
+__attribute__((target("avx2"))) void dct_tile_avx2(const float* basis, uint32_t n, const double* in, size_t stride,
+                                                    size_t count, double* out) {
+  size_t i0 = 0;
+  for (; i0 + 16 <= count; i0 += 16) {
+    uint32_t band = 0;
+    for (; band + 2 <= n; band += 2) {
+      __m256d a0 = _mm256_setzero_pd(), a1 = _mm256_setzero_pd(), a2 = _mm256_setzero_pd(), a3 = _mm256_setzero_pd();
+      __m256d b0 = _mm256_setzero_pd(), b1 = _mm256_setzero_pd(), b2 = _mm256_setzero_pd(), b3 = _mm256_setzero_pd();
+      for (uint32_t l = 0; l < n; ++l) {
+        const __m256d wa = _mm256_set1_pd(double(basis[size_t(l) * n + band]));
+        const __m256d wb = _mm256_set1_pd(double(basis[size_t(l) * n + band + 1]));
+        const double* e = in + size_t(l) * stride + i0;
+        const __m256d e0 = _mm256_loadu_pd(e), e1 = _mm256_loadu_pd(e + 4), e2 = _mm256_loadu_pd(e + 8),
+                      e3 = _mm256_loadu_pd(e + 12);
+        a0 = _mm256_add_pd(a0, _mm256_mul_pd(wa, e0));
+        a1 = _mm256_add_pd(a1, _mm256_mul_pd(wa, e1));
+        a2 = _mm256_add_pd(a2, _mm256_mul_pd(wa, e2));
+        a3 = _mm256_add_pd(a3, _mm256_mul_pd(wa, e3));
+        b0 = _mm256_add_pd(b0, _mm256_mul_pd(wb, e0));
+        b1 = _mm256_add_pd(b1, _mm256_mul_pd(wb, e1));
+        b2 = _mm256_add_pd(b2, _mm256_mul_pd(wb, e2));
+        b3 = _mm256_add_pd(b3, _mm256_mul_pd(wb, e3));
+      }
+      double* o = out + size_t(band) * stride + i0;
+      _mm256_storeu_pd(o, a0);
+      _mm256_storeu_pd(o + 4, a1);
+      _mm256_storeu_pd(o + 8, a2);
+      _mm256_storeu_pd(o + 12, a3);
+      o += stride;
+      _mm256_storeu_pd(o, b0);
+      _mm256_storeu_pd(o + 4, b1);
+      _mm256_storeu_pd(o + 8, b2);
+      _mm256_storeu_pd(o + 12, b3);
+    }
+    for (; band < n; ++band) {
+      __m256d s0 = _mm256_setzero_pd(), s1 = _mm256_setzero_pd(), s2 = _mm256_setzero_pd(), s3 = _mm256_setzero_pd();
+      for (uint32_t l = 0; l < n; ++l) {
+        const __m256d w = _mm256_set1_pd(double(basis[size_t(l) * n + band]));
+        const double* e = in + size_t(l) * stride + i0;
+        s0 = _mm256_add_pd(s0, _mm256_mul_pd(w, _mm256_loadu_pd(e)));
+        s1 = _mm256_add_pd(s1, _mm256_mul_pd(w, _mm256_loadu_pd(e + 4)));
+        s2 = _mm256_add_pd(s2, _mm256_mul_pd(w, _mm256_loadu_pd(e + 8)));
+        s3 = _mm256_add_pd(s3, _mm256_mul_pd(w, _mm256_loadu_pd(e + 12)));
+      }
+      double* o = out + size_t(band) * stride + i0;
+      _mm256_storeu_pd(o, s0);
+      _mm256_storeu_pd(o + 4, s1);
+      _mm256_storeu_pd(o + 8, s2);
+      _mm256_storeu_pd(o + 12, s3);
+    }
+  }
+  for (; i0 < count; ++i0)  // the last columns one by one
+    for (uint32_t band = 0; band < n; ++band) {
+      double sum = 0;
+      for (uint32_t l = 0; l < n; ++l) sum += double(basis[size_t(l) * n + band]) * in[size_t(l) * stride + i0];
+      out[size_t(band) * stride + i0] = sum;
+    }
+}
+#endif
+
+void dct_tile_portable(const float* basis, uint32_t n, const double* in, size_t stride, size_t count, double* out) {
+  double sum[kDctTile];
+  for (uint32_t band = 0; band < n; ++band) {
+    std::fill(sum, sum + kDctTile, 0.0);
+    for (uint32_t l = 0; l < n; ++l) {
+      const double w = basis[size_t(l) * n + band];
+      const double* e = in + size_t(l) * stride;
+      for (size_t i = 0; i < count; ++i) sum[i] += w * e[i];
+    }
+    std::copy(sum, sum + count, out + size_t(band) * stride);
+  }
+}
+
+void dct_tile(const float* basis, uint32_t n, const double* in, size_t stride, size_t count, double* out) {
+#if defined(__x86_64__)
+  if (__builtin_cpu_supports("avx2")) return dct_tile_avx2(basis, n, in, stride, count, out);
+#endif
+  dct_tile_portable(basis, n, in, stride, count, out);
+}
+
+// `maps`, when given, are fit_cluster_maps() of these labels (candidates that differ only in block length share
+// them).
 Candidate make_candidate(const Setup& s, const EncoderParams& params, const std::vector<uint32_t>& labels, uint32_t K,
-                         uint32_t block_length) {
+                         uint32_t block_length, const std::vector<double>* maps_of_labels = nullptr) {
   const uint32_t V = s.V, T = s.T;
   const size_t width = s.width;
   Candidate c;
@@ -466,7 +619,7 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
   // Piecewise affine prediction (section 2.2), quantised maps.
   c.affine_q.assign(size_t(K) * T * 12, 0);
   if (T > 0) {
-    std::vector<double> maps = fit_cluster_maps(*s.seq, labels, K, s.norm);
+    const std::vector<double> maps = maps_of_labels ? *maps_of_labels : fit_cluster_maps(s.normalised, labels, K);
     const double inverse_step = std::ldexp(1.0, int(h.affine_step_log2));
     for (size_t i = 0; i < maps.size(); ++i) {
       double q = std::nearbyint(maps[i] * inverse_step);
@@ -476,10 +629,16 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
       c.affine_q[i] = int32_t(q);
     }
   }
+  // The affine predictor that codes smallest (each coded on the threads, chosen in order).
   StreamBuilder builder(h, c.labels16, c.affine_q);
+  std::vector<size_t> predictor_bytes(format::kAffineExtrapolate + 1, SIZE_MAX);
+  std::vector<std::function<void()>> trials;
+  for (uint32_t predictor = format::kAffineFromIdentity; predictor <= format::kAffineExtrapolate; ++predictor)
+    trials.emplace_back([&, predictor] { predictor_bytes[predictor] = builder.affine_bytes(predictor); });
+  parallel_invoke(trials);
   c.affine_bytes = SIZE_MAX;
   for (uint32_t predictor = format::kAffineFromIdentity; predictor <= format::kAffineExtrapolate; ++predictor) {
-    size_t bytes = builder.affine_bytes(predictor);
+    const size_t bytes = predictor_bytes[predictor];
     if (bytes < c.affine_bytes) {
       c.affine_bytes = bytes;
       h.affine_predictor = predictor;
@@ -488,54 +647,61 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
 
   // Closed-loop residuals against the dequantised maps, and their temporal DCT spectra (section 2.3).
   c.spectra.resize(h.channel_count);
-  std::vector<AffineMap> frame_maps(K);
   std::vector<double> residual(size_t(T) * width);
-  std::vector<float> basis;
+  std::vector<std::pair<uint32_t, std::vector<float>>> bases;  // by block length
+  auto basis_of = [&](uint32_t n) -> const float* {
+    for (auto& [length, basis] : bases)
+      if (length == n) return basis.data();
+    std::vector<float> basis(size_t(n) * n);
+    std::vector<double> cosines(4 * size_t(n));
+    dct_basis_with_scratch(n, n, cosines.data(), basis.data());
+    bases.emplace_back(n, std::move(basis));
+    return bases.back().second.data();
+  };
   for (uint32_t ch = 0; ch < h.channel_count; ++ch) {
     Spectra& sp = c.spectra[ch];
     sp.type = s.channel_types[ch];
     sp.predictor = ch == 0 ? format::kPredictAffine : format::kPredictLinear;
     const float* values = s.channel_values[ch];
-    for (uint32_t f = 1; f <= T; ++f) {
-      for (uint32_t k = 0; k < K; ++k)
-        frame_maps[k] = dequantize_affine(&c.affine_q[(size_t(k) * T + (f - 1)) * 12], h.affine_step_log2, h.center, h.scale);
-      for (uint32_t v = 0; v < V; ++v) {
-        float p[3];
-        predict(sp.predictor, frame_maps[labels[v]], h.center, values + size_t(v) * 3, p);
-        for (int a = 0; a < 3; ++a)
-          residual[size_t(f - 1) * width + v * 3 + a] = double(values[(size_t(f) * V + v) * 3 + a]) - double(p[a]);
+    // Frames on threads: a residual depends on its own frame only.
+    parallel_for(T, 4, [&](size_t f_begin, size_t f_end) {
+      std::vector<AffineMap> frame_maps(K);
+      for (uint32_t f = uint32_t(f_begin) + 1; f <= f_end; ++f) {
+        for (uint32_t k = 0; k < K; ++k)
+          frame_maps[k] = dequantize_affine(&c.affine_q[(size_t(k) * T + (f - 1)) * 12], h.affine_step_log2, h.center, h.scale);
+        for (uint32_t v = 0; v < V; ++v) {
+          float p[3];
+          predict(sp.predictor, frame_maps[labels[v]], h.center, values + size_t(v) * 3, p);
+          for (int a = 0; a < 3; ++a)
+            residual[size_t(f - 1) * width + v * 3 + a] = double(values[(size_t(f) * V + v) * 3 + a]) - double(p[a]);
+        }
       }
-    }
+    });
     sp.coefficients.assign(size_t(T) * width, 0.0);
     for (uint32_t b = 0; b < h.block_count(); ++b) {
       const uint32_t n = h.block_frames(b);
-      basis.resize(size_t(n) * n);
-      dct_basis(n, n, basis.data());
+      const float* basis = basis_of(n);
       const size_t first = size_t(b) * h.block_length;
-      for (uint32_t band = 0; band < n; ++band) {
-        double* row = &sp.coefficients[(first + band) * width];
-        for (uint32_t l = 0; l < n; ++l) {
-          const double w = basis[size_t(l) * n + band];
-          const double* e = &residual[(first + l) * width];
-          for (size_t i = 0; i < width; ++i) row[i] += w * e[i];
+      // coefficient[band][i] = sum over l, in order from +0, of basis[l][band] * residual[l][i]. Computed on
+      // tiles of columns (the residual tile stays in cache across bands) and tiles on threads: each sum keeps its
+      // order, so the doubles are the same as column by column.
+      parallel_for((width + kDctTile - 1) / kDctTile, 1, [&](size_t t_begin, size_t t_end) {
+        for (size_t t = t_begin; t < t_end; ++t) {
+          const size_t i0 = t * kDctTile;
+          dct_tile(basis, n, &residual[first * width + i0], width, std::min(kDctTile, width - i0),
+                   &sp.coefficients[first * width + i0]);
         }
-      }
+      });
     }
   }
   return c;
 }
 
-// Largest position step whose total squared error stays within V * F * target^2 (bisection in log space).
-// By Jensen's inequality this bounds the mean per-frame rmse from above.
+// Largest position step whose total squared error stays within V * F * target^2 (bisection in log space, see
+// quantisation_error.h). By Jensen's inequality this bounds the mean per-frame rmse from above.
 double step_for_error(const Candidate& c, const Setup& s, double rounding, double target_rms) {
-  const double min_step = double(s.scale) * 1e-7;
   const double budget = double(s.V) * s.F * target_rms * target_rms;
-  double a = std::log(min_step), b = std::log(double(s.scale));
-  for (int it = 0; it < 24; ++it) {  // the bracket spans 16 nats: 24 halvings leave 1e-6 relative
-    double mid = 0.5 * (a + b);
-    if (squared_error(c.spectra[0], std::exp(mid), rounding) <= budget) a = mid; else b = mid;
-  }
-  return std::exp(a);
+  return largest_step_within(c.spectra[0].coefficients, double(s.scale) * 1e-7, double(s.scale), rounding, budget);
 }
 
 class CandidateCoder {
@@ -553,11 +719,13 @@ class CandidateCoder {
   std::vector<uint8_t> build(double step) {
     c_.h.channels[0].step = float(std::max(step, min_step_));
     quantize_channel(0);
-    return StreamBuilder(c_.h, c_.labels16, c_.affine_q).build(written_, quantized_);
+    built_step_ = step;
+    return StreamBuilder(c_.h, c_.labels16, c_.affine_q).build(written_, quantized_, &prefix_);
   }
   // Per channel, keeps coefficient prediction from the previous vertex where it makes the stream smaller.
-  void choose_coefficient_prediction(double step) {
-    size_t best = build(step).size();
+  // `known_size` (0: unknown) is the size of build(step) in the coder's initial state, if already measured.
+  void choose_coefficient_prediction(double step, size_t known_size = 0) {
+    size_t best = known_size ? known_size : build(step).size();
     for (uint32_t ch = 0; ch < c_.h.channel_count; ++ch) {
       c_.h.channels[ch].coefficient_prediction = format::kCoefficientsFromPrevious;
       if (!quantize_channel(ch)) continue;
@@ -571,6 +739,7 @@ class CandidateCoder {
     }
   }
   const format::Header& written() const { return written_; }
+  double built_step() const { return built_step_; }
   const std::vector<Quantized>& quantized() const { return quantized_; }
 
  private:
@@ -588,6 +757,8 @@ class CandidateCoder {
   double min_step_;
   std::vector<Quantized> quantized_;
   format::Header written_;
+  double built_step_ = -1;
+  LayerZeroPrefix prefix_;
 };
 
 // The codec choices to try: the configured ones, or a small search over K and the block length.
@@ -612,8 +783,13 @@ std::vector<std::pair<uint32_t, uint32_t>> search_space(const Setup& s, const En
 
 EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
   const auto start = Clock::now();
-  validate(input, params);
-  const Setup setup = make_setup(input, params);
+  EncoderStats::StageSeconds times;
+  Setup setup;
+  {
+    StageTimer timer(times.features);
+    validate(input, params);
+    setup = make_setup(input, params);
+  }
   const MeshSequence& seq = *input.positions;
   const uint32_t K = setup.T == 0 ? 1 : std::min(params.clusters, setup.V);
   const double min_step = double(setup.scale) * 1e-7;
@@ -622,27 +798,90 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
 
   // Choose K and the block length: compare stream sizes at the step the spectral bound gives for the target
   // (the same error bound for every candidate), first over block lengths at the configured K, then over K.
-  std::vector<uint32_t> labels = segment(setup, params, K);
-  Candidate best = make_candidate(setup, params, labels, K, params.block_length);
-  if (searching) {
-    auto size_of = [&](Candidate& c) {
-      CandidateCoder coder(c, params, min_step);
-      return coder.build(step_for_error(c, setup, params.rounding, target_rms)).size();
-    };
-    size_t best_size = size_of(best);
-    uint32_t best_block = params.block_length;
-    for (auto [k, block] : search_space(setup, params, K)) {
-      if (k == K && block == params.block_length) continue;
-      std::vector<uint32_t> trial_labels = k == K ? labels : segment(setup, params, k);
-      Candidate c = make_candidate(setup, params, trial_labels, k, k == K ? block : best_block);
-      size_t size = size_of(c);
-      if (size < best_size) {
-        best_size = size;
-        if (k == K) best_block = block;
-        best = std::move(c);
-      }
+  // Independent work runs as tasks on the threads (stage times then add up the threads' time); the choices are
+  // made afterwards in the candidates' order, as one at a time would make them.
+  auto segment_timed = [&](uint32_t k) {
+    StageTimer timer(times.segmentation);
+    return segment(setup, params, k);
+  };
+  auto candidate_timed = [&](const std::vector<uint32_t>& l, uint32_t k, uint32_t block,
+                             const std::vector<double>* maps = nullptr) {
+    StageTimer timer(times.prediction);
+    return make_candidate(setup, params, l, k, block, maps);
+  };
+  auto size_of = [&](Candidate& c) {
+    StageTimer timer(times.search);
+    c.bound_step = step_for_error(c, setup, params.rounding, target_rms);
+    CandidateCoder coder(c, params, min_step);
+    c.bound_size = coder.build(c.bound_step).size();
+    return c.bound_size;
+  };
+  std::vector<uint32_t> labels;
+  Candidate best;
+  if (!searching) {
+    labels = segment_timed(K);
+    best = candidate_timed(labels, K, params.block_length);
+  } else {
+    const std::vector<std::pair<uint32_t, uint32_t>> space = search_space(setup, params, K);
+    std::vector<uint32_t> cluster_counts{K}, blocks{params.block_length};
+    for (auto [k, block] : space) {
+      if (k != K) cluster_counts.push_back(k);
+      else if (block != params.block_length) blocks.push_back(block);
     }
+    // Every segmentation (it does not depend on the block length).
+    // Largest K first (it costs most), so that the threads finish together; results stay in their slots.
+    std::vector<size_t> by_cost(cluster_counts.size());
+    for (size_t i = 0; i < by_cost.size(); ++i) by_cost[i] = i;
+    std::stable_sort(by_cost.begin(), by_cost.end(), [&](size_t a, size_t b) { return cluster_counts[a] > cluster_counts[b]; });
+    std::vector<std::vector<uint32_t>> segmentations(cluster_counts.size());
+    std::vector<std::function<void()>> tasks;
+    for (size_t i : by_cost) tasks.emplace_back([&, i] { segmentations[i] = segment_timed(cluster_counts[i]); });
+    parallel_invoke(tasks);
+    labels = segmentations[0];
+    // The block lengths at K (one set of cluster maps for all).
+    std::vector<double> maps_at_k;
+    {
+      StageTimer timer(times.prediction);
+      maps_at_k = fit_cluster_maps(setup.normalised, labels, K);
+    }
+    std::vector<Candidate> at_k(blocks.size());
+    std::vector<size_t> sizes(blocks.size());
+    tasks.clear();
+    for (size_t i = 0; i < blocks.size(); ++i)
+      tasks.emplace_back([&, i] {
+        at_k[i] = candidate_timed(labels, K, blocks[i], &maps_at_k);
+        sizes[i] = size_of(at_k[i]);
+      });
+    parallel_invoke(tasks);
+    size_t chosen_block = 0;
+    for (size_t i = 1; i < blocks.size(); ++i)
+      if (sizes[i] < sizes[chosen_block]) chosen_block = i;
+    best = std::move(at_k[chosen_block]);
+    size_t best_size = sizes[chosen_block];
+    at_k.clear();
+    // The other cluster counts at that block length.
+    std::vector<Candidate> others(cluster_counts.size());
+    sizes.assign(cluster_counts.size(), 0);
+    tasks.clear();
+    for (size_t i : by_cost)
+      if (i > 0)
+        tasks.emplace_back([&, i] {
+          others[i] = candidate_timed(segmentations[i], cluster_counts[i], blocks[chosen_block]);
+          sizes[i] = size_of(others[i]);
+        });
+    parallel_invoke(tasks);
+    for (size_t i = 1; i < cluster_counts.size(); ++i)
+      if (sizes[i] < best_size) {
+        best_size = sizes[i];
+        best = std::move(others[i]);
+      }
   }
+  const auto rate_start = Clock::now();
+  auto decode_and_measure = [&](const std::vector<uint8_t>& stream, const std::vector<const float*>& base_values,
+                                const MeshSequence& sequence, uint32_t max_layers = 0) {
+    StageTimer timer(times.measure);
+    return tdct::decode_and_measure(stream, base_values, sequence, max_layers);
+  };
   Candidate& chosen = best;
   CandidateCoder coder(chosen, params, min_step);
 
@@ -659,14 +898,19 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
       break;
     }
     case StepMode::Fixed: step = params.step_relative * setup.scale; break;
-    case StepMode::TargetRmse: step = step_for_error(chosen, setup, params.rounding, target_rms); break;
+    case StepMode::TargetRmse:
+      step = chosen.bound_step >= 0 ? chosen.bound_step : step_for_error(chosen, setup, params.rounding, target_rms);
+      break;
     case StepMode::TargetBpfv: break;  // below, it needs the coder
   }
   step = std::max(step, min_step);
-  if (params.coefficient_prediction)
-    coder.choose_coefficient_prediction(params.step_mode == StepMode::TargetBpfv
-                                            ? step_for_error(chosen, setup, params.rounding, target_rms)
-                                            : step);
+  if (params.coefficient_prediction) {
+    const double prediction_step = params.step_mode == StepMode::TargetBpfv
+                                       ? step_for_error(chosen, setup, params.rounding, target_rms)
+                                       : step;
+    // The search coded this candidate at its bound step in the same initial state: its size is known.
+    coder.choose_coefficient_prediction(prediction_step, prediction_step == chosen.bound_step ? chosen.bound_size : 0);
+  }
 
   std::vector<uint8_t> stream;
   Measured measured;
@@ -716,14 +960,15 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
   // error between frames: then that layer is merged into the previous one (one boundary fewer) and the stream
   // rebuilt, until every layer boundary lowers the rmse.
   for (uint32_t guard = 0; guard < format::kMaxLayers && chosen.h.layer_count > 1; ++guard) {
+    // Every prefix's rmse (decodes on the threads), then the first rise in layer order.
+    std::vector<double> prefix_rmse(chosen.h.layer_count, measured.rmse);
+    std::vector<std::function<void()>> decodes;
+    for (uint32_t j = 0; j + 1 < chosen.h.layer_count; ++j)
+      decodes.emplace_back([&, j] { prefix_rmse[j] = decode_and_measure(stream, setup.channel_values, seq, j + 1).rmse; });
+    parallel_invoke(decodes);
     uint32_t rising = 0;
-    double previous = 0;
-    for (uint32_t j = 0; j < chosen.h.layer_count && !rising; ++j) {
-      const double r = j + 1 == chosen.h.layer_count ? measured.rmse
-                                                     : decode_and_measure(stream, setup.channel_values, seq, j + 1).rmse;
-      if (j > 0 && r > previous) rising = j;
-      previous = r;
-    }
+    for (uint32_t j = 1; j < chosen.h.layer_count && !rising; ++j)
+      if (prefix_rmse[j] > prefix_rmse[j - 1]) rising = j;
     if (!rising) break;
     for (uint32_t k = rising; k + 1 < chosen.h.layer_count; ++k) chosen.h.layers[k] = chosen.h.layers[k + 1];
     --chosen.h.layer_count;
@@ -731,8 +976,10 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     measured = decode_and_measure(stream, setup.channel_values, seq);
   }
 
-  // Rebuild the chosen stream so that the header and quantised spectra below describe it (same bytes).
-  if (coder.build(chosen_step) != stream) throw std::logic_error("internal error: encoding is not repeatable");
+  // The coder's header and quantised spectra must describe the chosen stream: rebuild it if the last build was
+  // another step (the bytes must come out the same).
+  if (coder.built_step() != chosen_step && coder.build(chosen_step) != stream)
+    throw std::logic_error("internal error: encoding is not repeatable");
   const format::Header& written = coder.written();
 
   EncodeResult result;
@@ -759,6 +1006,8 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
   st.max_error_percent = setup.diagonal > 0 ? 100.0 * st.max_error / setup.diagonal : 0;
   result.stream = std::move(stream);
   st.encode_seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  times.rate_control = std::chrono::duration<double>(Clock::now() - rate_start).count();
+  st.stage_seconds = times;
   return result;
 }
 
