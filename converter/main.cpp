@@ -45,15 +45,22 @@ compress options:
   --block-length N         temporal DCT length in frames, 0 = whole sequence (default: searched among whole,
                            32, 16; paper: whole); disables the search
   --layers N               progressive layers at most (default 16)
-  --position-bits N        Draco base-mesh position quantisation (default 12)
-  --normal-bits N          Draco normal quantisation (default 10)
-  --texcoord-bits N        Draco texture-coordinate quantisation (default 12)
-  --weights-bits N         skin weights in a Draco base: 16 (unorm16, default), 8 (unorm8) or 0 (float, exact);
-                           each vertex's weights are rounded to sum exactly to one
+  --position-bits N        Draco position quantisation (default: from --target-error: the fewest bits whose
+                           rounding keeps the vertex rmse within 0.71 x the target on static and skinned
+                           meshes, whose keyed tracks get the other 0.71; on morph-target bases at least 12)
+  --normal-bits N          Draco normal and tangent quantisation (default: a step of 0.75 degree x target /
+                           0.05, 8 bits at the default target)
+  --texcoord-bits N        Draco texture-coordinate quantisation (default: half a texel of the largest texture
+                           the material samples, 1024 texels when it has none)
+  --weights-bits N         skin weights in a Draco base: 8 (unorm8, default), 16 (unorm16, the default below a
+                           0.02 target) or 0 (float, exact); each vertex's weights sum exactly to one
   --normal-step X          quantiser step of normal/tangent residuals (unit vectors, default 0.0078)
   --no-draco               keep the base mesh uncompressed (vertex order unchanged)
-  --draco-static           also Draco-code the primitives without morph targets (static or skinned meshes);
-                           by default they are kept exactly as they are
+  --keep-static            keep the primitives without morph targets (static or skinned meshes) exactly as
+                           they are; by default their base is Draco-coded too (--draco-static, still accepted)
+                           A primitive or animation whose coded form would not make the file smaller is kept as
+                           it was, and a file that would come out larger than its input is written as the input
+                           (not with --lod or --bake-skin, which add data on purpose).
   --lod N                  N levels of detail by nested simplification (with or without Draco): shown to
                            every loader as MSFT_lod nodes; the stream orders vertices coarse to fine so a
                            level decodes alone; decompress --lod picks a level
@@ -129,7 +136,7 @@ CompressOptions parse_compress_options(const std::vector<std::string>& args, siz
     }
     else if (a == "--layers") o.codec.max_layers = count(args, i, a, 1, 64);
     else if (a == "--position-bits") o.draco.position_bits = int(count(args, i, a, 0, 30));
-    else if (a == "--normal-bits") o.draco.normal_bits = int(count(args, i, a, 0, 30));
+    else if (a == "--normal-bits") o.draco.normal_bits = o.draco.tangent_bits = int(count(args, i, a, 0, 30));
     else if (a == "--texcoord-bits") o.draco.texcoord_bits = int(count(args, i, a, 0, 30));
     else if (a == "--weights-bits") {
       o.draco.weights_bits = int(count(args, i, a, 0, 16));
@@ -143,6 +150,8 @@ CompressOptions parse_compress_options(const std::vector<std::string>& args, siz
       o.use_draco = false;
     } else if (a == "--draco-static") {
       o.draco_static = true;
+    } else if (a == "--keep-static") {
+      o.draco_static = false;
     } else if (a == "--lod") {
       o.lod_levels = count(args, i, a, 1, 16);
     } else if (a == "--lod-ratio") {

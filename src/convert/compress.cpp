@@ -3,13 +3,20 @@
 // everything else in the file is kept as it is.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cctype>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <iterator>
 #include <set>
 
 #include "bake_skin.h"
 #include "gltf/accessor.h"
 #include "gltf/document.h"
+#include "gltf/json_number.h"
 #include "gltf_util.h"
 #include "lod.h"
 #include "tdct_decoder.h"
@@ -98,6 +105,10 @@ void attach_draco_base(Document& doc, json& prim, const DracoOutput& draco) {
   }
 }
 
+// Static and skinned meshes: the share of the vertex-error target their Draco base may use; the keyed tracks that
+// move them get the rest, sqrt(1 - share^2) of it (the two errors are independent, so their squares add).
+constexpr double kStaticPositionShare = 0.7071067811865476;
+
 // Reads a primitive's base attributes (all of them, as floats) and its triangle list.
 struct BaseMesh {
   uint32_t vertex_count = 0;
@@ -125,6 +136,166 @@ BaseMesh read_base_mesh(const Document& doc, const json& prim, const std::string
   return base;
 }
 
+// ---- Draco bits from the error budget (issue 16) ----
+
+// Width and height of a PNG or JPEG image from its header (0, 0 when the format is not recognised).
+std::pair<uint32_t, uint32_t> image_size(const uint8_t* p, size_t n) {
+  auto be16 = [&](size_t i) { return uint32_t(p[i]) << 8 | p[i + 1]; };
+  auto be32 = [&](size_t i) { return be16(i) << 16 | be16(i + 2); };
+  static const uint8_t kPng[8] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
+  if (n >= 24 && std::equal(kPng, kPng + 8, p)) return {be32(16), be32(20)};
+  if (n < 4 || p[0] != 0xFF || p[1] != 0xD8) return {0, 0};
+  for (size_t i = 2; i + 9 < n;) {  // JPEG: walk the segments to the first start-of-frame
+    if (p[i] != 0xFF) return {0, 0};
+    const uint8_t marker = p[i + 1];
+    if (marker == 0xFF) { ++i; continue; }
+    if (marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC)
+      return {be16(i + 7), be16(i + 5)};
+    if (marker == 0x01 || (marker >= 0xD0 && marker <= 0xD9)) { i += 2; continue; }
+    i += 2 + be16(i + 2);
+  }
+  return {0, 0};
+}
+
+// The largest side, in texels, of an image of the document (0 when unknown: remote, KTX2, WebP...).
+uint32_t image_largest_side(const Document& doc, size_t image) {
+  const json& images = array_member(doc.json, "images");
+  if (image >= images.size() || !images[image].is_object()) return 0;
+  const json& img = images[image];
+  std::vector<uint8_t> head;
+  if (img.contains("bufferView") && img["bufferView"].is_number_unsigned()) {
+    const json& views = array_member(doc.json, "bufferViews");
+    const size_t v = img["bufferView"].get<size_t>();
+    if (v >= views.size()) return 0;
+    const size_t buffer = views[v].value("buffer", size_t(0)), offset = views[v].value("byteOffset", size_t(0));
+    const size_t length = views[v].value("byteLength", size_t(0));
+    if (buffer >= doc.buffers.size() || offset + length > doc.buffers[buffer].size()) return 0;
+    head.assign(doc.buffers[buffer].begin() + long(offset), doc.buffers[buffer].begin() + long(offset + length));
+  } else if (img.contains("uri") && img["uri"].is_string()) {
+    const std::string uri = img["uri"].get<std::string>();
+    if (uri.rfind("data:", 0) == 0) {
+      const size_t comma = uri.find(',');
+      if (comma == std::string::npos) return 0;
+      uint32_t bits = 0;
+      int count = 0;
+      for (size_t i = comma + 1; i < uri.size() && head.size() < 65536; ++i) {
+        const char c = uri[i];
+        const int v = c >= 'A' && c <= 'Z' ? c - 'A' : c >= 'a' && c <= 'z' ? c - 'a' + 26
+                    : c >= '0' && c <= '9' ? c - '0' + 52 : c == '+' ? 62 : c == '/' ? 63 : -1;
+        if (v < 0) break;
+        bits = bits << 6 | uint32_t(v);
+        if ((count += 6) >= 8) head.push_back(uint8_t(bits >> (count -= 8)));
+      }
+    } else if (uri.find("://") == std::string::npos) {
+      std::string path;
+      for (size_t i = 0; i < uri.size(); ++i) {  // percent-decoding, as the loader does
+        if (uri[i] == '%' && i + 2 < uri.size() && std::isxdigit(uint8_t(uri[i + 1])) && std::isxdigit(uint8_t(uri[i + 2]))) {
+          path += char(std::stoi(uri.substr(i + 1, 2), nullptr, 16));
+          i += 2;
+        } else {
+          path += uri[i];
+        }
+      }
+      std::ifstream in(std::filesystem::path(doc.base_dir) / path, std::ios::binary);
+      head.resize(65536);
+      in.read(reinterpret_cast<char*>(head.data()), std::streamsize(head.size()));
+      head.resize(size_t(std::max<std::streamsize>(0, in.gcount())));
+    }
+  }
+  const auto [w, h] = image_size(head.data(), head.size());
+  return std::max(w, h);
+}
+
+// The largest texture (in texels per side) that the primitive's material samples with TEXCOORD_n, any n; 0 when
+// it samples none or their sizes are unknown. Texture references are objects with an "index" under a key ending
+// in "Texture" (core and extension materials alike).
+uint32_t largest_texture_side(const Document& doc, const json& prim) {
+  const json& materials = array_member(doc.json, "materials");
+  if (!prim.contains("material") || !prim["material"].is_number_unsigned() || prim["material"].get<size_t>() >= materials.size())
+    return 0;
+  const json& textures = array_member(doc.json, "textures");
+  uint32_t largest = 0;
+  std::function<void(const json&)> visit = [&](const json& node) {
+    if (!node.is_object()) return;
+    for (auto it = node.begin(); it != node.end(); ++it) {
+      const std::string& key = it.key();
+      const json& value = it.value();
+      const bool texture_ref = key.size() >= 7 && key.compare(key.size() - 7, 7, "Texture") == 0 && value.is_object() &&
+                               value.contains("index") && value["index"].is_number_unsigned();
+      if (texture_ref) {
+        const size_t t = value["index"].get<size_t>();
+        if (t >= textures.size() || !textures[t].is_object()) continue;
+        std::vector<size_t> sources;  // the core source and any extension's (KHR_texture_basisu, EXT_texture_webp)
+        if (textures[t].contains("source") && textures[t]["source"].is_number_unsigned()) sources.push_back(textures[t]["source"].get<size_t>());
+        for (const auto& e : object_member(textures[t], "extensions").items())
+          if (e.value().is_object() && e.value().contains("source") && e.value()["source"].is_number_unsigned())
+            sources.push_back(e.value()["source"].get<size_t>());
+        for (size_t source : sources) largest = std::max(largest, image_largest_side(doc, source));
+      } else {
+        visit(value);
+      }
+    }
+  };
+  visit(materials[prim["material"].get<size_t>()]);
+  return largest;
+}
+
+// The error budget of a primitive's Draco base, resolving every count left at kBitsFromBudget:
+// - positions: Draco rounds each coordinate to a grid of (2^b - 1) steps over the largest extent of the bounding
+//   box, so the vertex rmse is step / 2; b is the fewest bits keeping that within `position_share` of the target
+//   (% of the bbox diagonal);
+// - normals and tangents: the angle of a quantisation step, 0.75 degree at the default target and proportional to
+//   it (8 bits at the default);
+// - texture coordinates: half a texel at the size of the largest texture the material samples (1024 when there is
+//   none or its size is unknown), over the coordinates' largest extent;
+// - skin weights: unorm8, unorm16 below a 0.02 % target (their rounding moves vertices near joints).
+DracoSettings draco_bits_from_budget(const Document& doc, const json& prim, const BaseMesh& base,
+                                     const CompressOptions& options, double position_share) {
+  DracoSettings s = options.draco;
+  const double target = options.codec.step_mode == StepMode::TargetRmse ? options.codec.target_rmse_percent
+                                                                         : default_preset().target_rmse_percent;
+  auto extent = [&](const std::string& name, double* diagonal) {
+    const auto it = base.attributes.find(name);
+    if (it == base.attributes.end() || base.vertex_count == 0) return 0.0;
+    const int c = base.components.at(name);
+    double largest = 0, d2 = 0;
+    for (int k = 0; k < c; ++k) {
+      float lo = it->second[size_t(k)], hi = lo;
+      for (uint32_t v = 0; v < base.vertex_count; ++v) {
+        lo = std::min(lo, it->second[size_t(v) * size_t(c) + size_t(k)]);
+        hi = std::max(hi, it->second[size_t(v) * size_t(c) + size_t(k)]);
+      }
+      largest = std::max(largest, double(hi) - lo);
+      d2 += (double(hi) - lo) * (double(hi) - lo);
+    }
+    if (diagonal) *diagonal = std::sqrt(d2);
+    return largest;
+  };
+  auto bits_for_steps = [](double steps, int lo, int hi) {  // fewest b with 2^b - 1 >= steps
+    return std::clamp(int(std::ceil(std::log2(std::max(1.0, steps) + 1))), lo, hi);
+  };
+  if (s.position_bits == kBitsFromBudget) {
+    double diagonal = 0;
+    const double range = extent("POSITION", &diagonal);
+    const double rmse = position_share * target / 100.0 * diagonal;  // allowed vertex rmse, model units
+    s.position_bits = range > 0 && rmse > 0 ? bits_for_steps(range / (2 * rmse), 8, 24) : 12;
+  }
+  const double angle_degrees = 0.75 * target / default_preset().target_rmse_percent;
+  const int direction_bits = bits_for_steps(180.0 / angle_degrees, 6, 16);
+  if (s.normal_bits == kBitsFromBudget) s.normal_bits = direction_bits;
+  if (s.tangent_bits == kBitsFromBudget) s.tangent_bits = direction_bits;
+  if (s.texcoord_bits == kBitsFromBudget) {
+    double range = 0;
+    for (const auto& [name, values] : base.attributes)
+      if (name.rfind("TEXCOORD_", 0) == 0) range = std::max(range, extent(name, nullptr));
+    uint32_t texels = largest_texture_side(doc, prim);
+    if (texels == 0) texels = 1024;
+    s.texcoord_bits = range > 0 ? bits_for_steps(2.0 * texels * range, 8, 20) : 12;
+  }
+  if (s.weights_bits == kBitsFromBudget) s.weights_bits = target >= 0.02 ? 8 : 16;
+  return s;
+}
+
 // A primitive without morph targets: only its base goes through Draco (compress --draco-static).
 PrimitiveReport compress_static_primitive(Document& doc, int mesh, int primitive, const CompressOptions& options) {
   json& prim = doc.json["meshes"][mesh]["primitives"][primitive];
@@ -141,7 +312,10 @@ PrimitiveReport compress_static_primitive(Document& doc, int mesh, int primitive
   in.vertex_count = base.vertex_count;
   in.indices = base.indices;
   for (auto& [name, values] : base.attributes) in.attributes.push_back({name, base.components[name], values});
-  DracoOutput draco = encode_draco(in, options.draco);
+  // The base's error shows in every frame of a static or skinned mesh: it gets its share of the target.
+  DracoSettings settings = draco_bits_from_budget(doc, prim, base, options, kStaticPositionShare);
+  settings.connect_seams = true;  // no morph targets: the vertex order is free
+  DracoOutput draco = encode_draco(in, settings);
   attach_draco_base(doc, prim, draco);
   report.draco_bytes = draco.bytes.size();
   report.vertices = draco.decoded_vertex_count;
@@ -201,7 +375,11 @@ class PrimitiveCompressor {
       in.vertex_count = input_vertices;
       in.indices = indices;
       for (auto& [name, values] : base_attributes) in.attributes.push_back({name, components[name], values});
-      draco_output = encode_draco(in, options_.draco);
+      // The base's error shows only in frame 0 (the motion stream codes the other frames from the input): the whole
+      // target, and no coarser than 12 bits, the precision the motion codec was tuned with.
+      DracoSettings settings = draco_bits_from_budget(doc_, prim_, base_mesh, options_, 1.0);
+      if (options_.draco.position_bits == kBitsFromBudget) settings.position_bits = std::max(12, settings.position_bits);
+      draco_output = encode_draco(in, settings);
       point_to_input = draco_output.decoded_to_input;
       decoded_indices = draco_output.decoded_indices;
       decoded_base = draco_output.decoded_positions;
@@ -362,7 +540,8 @@ class PrimitiveCompressor {
         const float* value = encoded.decoded[ch].data() + size_t(f) * width;
         const float* base_value = encoded.decoded[ch].data();
         for (size_t i = 0; i < width; ++i) delta[i] = value[i] - base_value[i];
-        set_min_max(acc, delta.data(), V, 3);
+        // glTF requires min/max on POSITION targets only; on NORMAL/TANGENT deltas they would only cost JSON.
+        if (channel_names[ch] == "POSITION") set_min_max(acc, delta.data(), V, 3);
       }
     }
     json ext;
@@ -373,7 +552,9 @@ class PrimitiveCompressor {
     tdct_read_info(encoded.stream.data(), encoded.stream.size(), &info);
     std::vector<uint64_t> layer_ends(info.layer_end_offset, info.layer_end_offset + info.layer_count);
     ext["layerByteOffsets"] = layer_ends;
-    ext["quality"] = {{"rmse", rmse_sum / F}, {"maxError", max_error}, {"bboxDiagonal", std::sqrt(diag2)}};
+    // Reported figures, not data: 6 significant digits say enough.
+    ext["quality"] = {{"rmse", round_significant(rmse_sum / F, 6)}, {"maxError", round_significant(max_error, 6)},
+                      {"bboxDiagonal", round_significant(std::sqrt(diag2), 6)}};
     if (lod_) ext["lod"] = lod_json;
     prim_["extensions"][kExtensionName] = ext;
 
@@ -447,6 +628,54 @@ class PrimitiveCompressor {
   PrimitiveReport report_;
 };
 
+// The whole-file rule: when the compressed output came out larger than the input (JSON overhead on a tiny file,
+// say), it is replaced by the input's own content: the input's bytes when both are .glb and nothing relative to
+// the input's folder would break, else the input document saved in the output's form; if even that is larger than
+// the compressed file, the compressed file stays.
+void write_input_instead(const std::string& input, const std::string& output, const Document& compressed,
+                         CompressReport& report) {
+  namespace fs = std::filesystem;
+  const uint64_t compressed_bytes = report.output_bytes;
+  const Document original = load_input(input);
+  auto is_glb = [](const std::string& path) {
+    std::string ext = fs::path(path).extension().string();
+    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+    return ext == ".glb";
+  };
+  bool relative_uris = false;
+  for (const char* list : {"buffers", "images"})
+    for (const auto& item : array_member(original.json, list))
+      relative_uris |= item.contains("uri") && item["uri"].is_string() && item["uri"].get<std::string>().rfind("data:", 0) != 0;
+  std::error_code ec;
+  const bool same_folder = fs::equivalent(fs::absolute(input).parent_path(), fs::absolute(output).parent_path(), ec);
+  if (is_glb(input) && is_glb(output) && (!relative_uris || same_folder)) {
+    std::ifstream in(input, std::ios::binary);
+    const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (!in.good() && !in.eof()) throw ConvertError(kExitBadInput, input + ": cannot read");
+    try {
+      save_bytes(bytes, output, input);
+    } catch (const Error& e) {
+      throw ConvertError(kExitOutputFailed, e.what());
+    }
+  } else {
+    save_output(original, output, input);
+  }
+  report.output_bytes = asset_size(output, load(output));
+  if (report.output_bytes > compressed_bytes) {  // the input re-saved is larger still: keep the compressed file
+    save_output(compressed, output, input);
+    report.output_bytes = asset_size(output, load(output));
+    report.warnings.push_back("the output (" + std::to_string(report.output_bytes) + " B) is larger than the input (" +
+                              std::to_string(report.input_bytes) + " B), and the input re-saved as " +
+                              fs::path(output).extension().string() + " would be larger still");
+    return;
+  }
+  report.primitives.clear();
+  report.tracks = TrackReport{};
+  report.warnings.push_back("the compressed file (" + std::to_string(compressed_bytes) +
+                            " B) would be larger than the input (" + std::to_string(report.input_bytes) +
+                            " B): wrote the input's content unchanged (" + std::to_string(report.output_bytes) + " B)");
+}
+
 }  // namespace
 
 CompressReport compress_file(const std::string& input, const std::string& output, const CompressOptions& options) {
@@ -462,8 +691,15 @@ CompressReport compress_file(const std::string& input, const std::string& output
   }
   if (options.bake_skin)
     for (std::string& w : bake_skins(doc).warnings) report.warnings.push_back(std::move(w));
-  // Tracks first: their vertex-error check evaluates the animation on the input's own meshes.
-  report.tracks = compress_animation_tracks(doc, options.tracks, report.warnings);
+  // Tracks first: their vertex-error check evaluates the animation on the input's own meshes. When static and
+  // skinned bases are Draco-coded too, their error and the tracks' share the target (kStaticPositionShare).
+  TrackOptions track_options = options.tracks;
+  bool static_meshes = false;  // primitives without morph targets, which Draco will code
+  for (const auto& mesh : array_member(doc.json, "meshes"))
+    for (const auto& prim : array_member(mesh, "primitives")) static_meshes |= array_member(prim, "targets").empty();
+  if (static_meshes && options.draco_static && options.use_draco && options.draco.position_bits == kBitsFromBudget)
+    track_options.target_vertex_rmse_percent *= std::sqrt(1.0 - kStaticPositionShare * kStaticPositionShare);
+  report.tracks = compress_animation_tracks(doc, track_options, report.warnings);
   // The morph weights' error (at most morph_share of the target, see TrackOptions) and the motion stream's add up:
   // the motion stream gets what is left, target * sqrt(1 - share^2), assuming the two are uncorrelated.
   CompressOptions coding = options;
@@ -478,6 +714,37 @@ CompressReport compress_file(const std::string& input, const std::string& output
   json& meshes = doc.json.contains("meshes") && doc.json["meshes"].is_array() ? doc.json["meshes"] : no_meshes;
   size_t total = 0, done = 0;
   for (auto& mesh : meshes) total += array_member(mesh, "primitives").size();
+  // Never larger: a primitive whose coded form does not make the file smaller is put back as it was (levels of
+  // detail add data on purpose and are exempt). `file_bytes` follows the document as primitives are committed.
+  const bool never_larger = options.lod_levels <= 1;
+  uint64_t file_bytes = never_larger ? estimated_file_bytes(doc) : 0;
+  auto code_or_keep = [&](size_t m, size_t p, auto&& code) {
+    const std::string where = "meshes[" + std::to_string(m) + "].primitives[" + std::to_string(p) + "]";
+    if (!never_larger) return code();
+    DocumentCheckpoint checkpoint(doc, "/meshes/" + std::to_string(m) + "/primitives/" + std::to_string(p));
+    PrimitiveReport coded = code();
+    // The extension names the primitive needs are part of its cost (the first one coded pays for them).
+    const json& extensions = object_member(doc.json["meshes"][m]["primitives"][p], "extensions");
+    for (const char* name : {kExtensionName, kDracoExtensionName})
+      if (extensions.contains(name)) {
+        add_extension_name(doc.json, "extensionsUsed", name);
+        add_extension_name(doc.json, "extensionsRequired", name);
+      }
+    const uint64_t after = estimated_file_bytes(doc);
+    if (after < file_bytes) {
+      file_bytes = after;
+      return coded;
+    }
+    checkpoint.restore(doc);
+    PrimitiveReport kept;
+    kept.mesh = int(m);
+    kept.primitive = int(p);
+    kept.note = "kept as it was: coding it (" + std::to_string(coded.draco_bytes + coded.stream_bytes) +
+                " B of Draco and motion data) would make the file " + std::to_string(after - file_bytes) +
+                " B larger";
+    report.warnings.push_back(where + " " + kept.note);
+    return kept;
+  };
   for (size_t m = 0; m < meshes.size(); ++m) {
     for (size_t p = 0; p < array_member(meshes[m], "primitives").size(); ++p) {
       const json& prim = meshes[m]["primitives"][p];
@@ -487,7 +754,8 @@ CompressReport compress_file(const std::string& input, const std::string& output
       ++done;
       if (reason == "no morph targets" && options.draco_static && options.use_draco && base_rewritable &&
           why_base_not_compressible(prim).empty()) {
-        report.primitives.push_back(compress_static_primitive(doc, int(m), int(p), coding));
+        report.primitives.push_back(
+            code_or_keep(m, p, [&] { return compress_static_primitive(doc, int(m), int(p), coding); }));
         continue;
       }
       if (!reason.empty()) {
@@ -507,7 +775,8 @@ CompressReport compress_file(const std::string& input, const std::string& output
         report.warnings.push_back("meshes[" + std::to_string(m) + "].primitives[" + std::to_string(p) +
                                   "]: base attributes are shared with another primitive; base kept as it is (no Draco, no levels of detail)");
       if (tty) std::fprintf(stderr, "\r[%zu/%zu] compressing meshes[%zu].primitives[%zu]...", done, total, m, p);
-      report.primitives.push_back(PrimitiveCompressor(doc, int(m), int(p), coding, draco, lod).run());
+      report.primitives.push_back(
+          code_or_keep(m, p, [&] { return PrimitiveCompressor(doc, int(m), int(p), coding, draco, lod).run(); }));
     }
   }
   if (tty) std::fprintf(stderr, "\r%60s\r", "");
@@ -517,7 +786,7 @@ CompressReport compress_file(const std::string& input, const std::string& output
     any_draco |= r.draco_bytes > 0;
   }
   if (!any && report.tracks.animations == 0)
-    report.warnings.push_back("no morph targets or animation tracks could be compressed: output equals input");
+    report.warnings.push_back("nothing was coded (no morph targets or animation tracks that coding makes smaller): the output holds the input's content");
   if (any || report.tracks.animations > 0) {
     add_extension_name(doc.json, "extensionsUsed", kExtensionName);
     add_extension_name(doc.json, "extensionsRequired", kExtensionName);
@@ -530,6 +799,9 @@ CompressReport compress_file(const std::string& input, const std::string& output
   compact(doc);
   save_output(doc, output, input);
   report.output_bytes = asset_size(output, load(output));
+  // --bake-skin replaces skins by key frames on purpose; the result is compared with the baked form, not the input.
+  if (never_larger && !options.bake_skin && report.output_bytes > report.input_bytes)
+    write_input_instead(input, output, doc, report);
   return report;
 }
 

@@ -29,7 +29,6 @@ struct Track {
   Path path = Path::Times;
   bool cubic = false;
   uint32_t keys = 0, components = 1;
-  bool keep_min_max = false;  // outputs keep min/max only if they had them; inputs always have them
   double parent_scale = 1;    // translations: the largest world scale of a target node's parent at rest
   std::set<int> nodes;        // outputs: the nodes the channels target
   double reach = 0;           // vertex displacement (world units) per unit of this track's error; 0 = unknown
@@ -176,7 +175,6 @@ std::vector<AnimationTracks> find_tracks(const Document& doc, uint32_t& skipped)
           t.components = t.path == Path::Rotation ? 4 : 3;
           ok = type == (t.path == Path::Rotation ? "VEC4" : "VEC3") && count == t.keys * groups;
         }
-        t.keep_min_max = acc.contains("min") && acc.contains("max");
         t.parent_scale = role.parent_scale;
         t.nodes = role.nodes;
       }
@@ -554,8 +552,12 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options
     report.vertex_checked = !check->cases.empty();
   }
 
-  // Write one stream per animation, and take the accessors' data away.
+  // Write one stream per animation, and take the accessors' data away; an animation whose stream does not make the
+  // file smaller is put back as it was (its keys stay exact, so the vertex error measured above only falls).
+  uint64_t file_bytes = estimated_file_bytes(doc);
   for (size_t a = 0; a < all.size(); ++a) {
+    const DocumentCheckpoint checkpoint(doc, "/animations/" + std::to_string(all[a].animation));
+    const TrackReport report_before = report;
     std::vector<TrackInput> inputs;
     for (size_t i = 0; i < all[a].tracks.size(); ++i) inputs.push_back(track_input(all[a].tracks[i], fitted.steps[a][i]));
     EncodedTracks encoded = encode_tracks(inputs);
@@ -568,7 +570,8 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options
       const int components = component_count(acc.value("type", std::string("SCALAR")));
       const size_t count = acc.value("count", size_t(0));
       make_dataless(acc, count);
-      if (t.path == Path::Times || t.keep_min_max) set_min_max(acc, d.data(), count, components);
+      // Sampler inputs must have min/max; on outputs they are optional and only cost JSON.
+      if (t.path == Path::Times) set_min_max(acc, d.data(), count, components);
       accessor_list.push_back(t.accessor);
       report.accessor_bytes += t.input_bytes;
       ++report.tracks;
@@ -590,6 +593,19 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options
     doc.json["animations"][size_t(all[a].animation)]["extensions"][kExtensionName] = ext;
     report.stream_bytes += encoded.stream.size();
     ++report.animations;
+    add_extension_name(doc.json, "extensionsUsed", kExtensionName);  // the first coded animation pays for them
+    add_extension_name(doc.json, "extensionsRequired", kExtensionName);
+    const uint64_t after = estimated_file_bytes(doc);
+    if (after < file_bytes) {
+      file_bytes = after;
+      continue;
+    }
+    checkpoint.restore(doc);
+    report = report_before;
+    ++report.kept_animations;
+    warnings.push_back("animations[" + std::to_string(all[a].animation) + "] kept as it was: its " +
+                       std::to_string(encoded.stream.size()) + " B track stream would make the file " +
+                       std::to_string(after - file_bytes) + " B larger");
   }
   return report;
 }

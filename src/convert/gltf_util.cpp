@@ -1,5 +1,7 @@
 #include "gltf_util.h"
 
+#include "gltf/accessor.h"
+#include "gltf/json_number.h"
 #include "tdct_gltf.h"
 
 #include <algorithm>
@@ -62,8 +64,8 @@ void set_min_max(nlohmann::json& a, const float* data, size_t count, int compone
       lo[c] = std::min(lo[c], data[i * components + c]);
       hi[c] = std::max(hi[c], data[i * components + c]);
     }
-  a["min"] = lo;
-  a["max"] = hi;
+  a["min"] = float_array_json(lo.data(), lo.size());
+  a["max"] = float_array_json(hi.data(), hi.size());
 }
 
 void add_extension_name(nlohmann::json& root, const char* list, const std::string& name) {
@@ -128,6 +130,90 @@ void save_output(const Document& doc, const std::string& output, const std::stri
   } catch (const Error& e) {
     throw ConvertError(kExitOutputFailed, e.what());
   }
+}
+
+namespace {
+
+void collect_buffer_view_references(const nlohmann::json& node, std::vector<bool>& used) {
+  if (node.is_object()) {
+    for (auto it = node.begin(); it != node.end(); ++it) {
+      // Indices we assign are signed JSON integers, parsed ones unsigned: take both.
+      if (it.key() == "bufferView" && it.value().is_number_integer() && it.value().get<int64_t>() >= 0 &&
+          it.value().get<uint64_t>() < used.size())
+        used[it.value().get<size_t>()] = true;
+      else
+        collect_buffer_view_references(it.value(), used);
+    }
+  } else if (node.is_array()) {
+    for (const auto& child : node) collect_buffer_view_references(child, used);
+  }
+}
+
+}  // namespace
+
+uint64_t estimated_file_bytes(const Document& doc) {
+  const nlohmann::json& views = array_member(doc.json, "bufferViews");
+  // Views that something other than an accessor's own data refers to (images, sparse parts, extension streams)
+  // count whole; a view only accessors read counts the bytes those accessors span, so that an accessor which
+  // loses its data frees its bytes even when it shares the view (exporters often pack many into one view).
+  std::vector<bool> whole(views.size(), false);
+  std::vector<uint64_t> spans(views.size(), 0);
+  for (auto it = doc.json.begin(); it != doc.json.end(); ++it)
+    if (it.key() != "accessors") collect_buffer_view_references(it.value(), whole);
+  for (const auto& acc : array_member(doc.json, "accessors")) {
+    if (!acc.is_object()) continue;
+    if (acc.contains("sparse")) collect_buffer_view_references(acc["sparse"], whole);
+    const auto view = acc.find("bufferView");
+    if (view == acc.end() || !view->is_number_integer() || view->get<int64_t>() < 0 || view->get<uint64_t>() >= views.size())
+      continue;
+    const int component_type = acc.value("componentType", 5126);
+    const uint64_t component_bytes = component_type == 5120 || component_type == 5121 ? 1
+                                     : component_type == 5122 || component_type == 5123 ? 2 : 4;
+    int components = 1;
+    try {
+      components = component_count(acc.value("type", std::string("SCALAR")));
+    } catch (const Error&) {
+    }
+    const uint64_t element = component_bytes * uint64_t(components);
+    const uint64_t stride = views[view->get<size_t>()].value("byteStride", element);
+    const uint64_t count = acc.value("count", uint64_t(0));
+    spans[view->get<size_t>()] += count ? (count - 1) * stride + element : 0;
+  }
+  uint64_t json_bytes = dump_json(doc.json).size(), bin_bytes = 0;
+  for (size_t i = 0; i < views.size(); ++i) {
+    const uint64_t length = views[i].value("byteLength", uint64_t(0));
+    const uint64_t used = whole[i] ? length : std::min(length, spans[i]);
+    if (used == 0) {
+      json_bytes -= std::min<uint64_t>(json_bytes, dump_json(views[i]).size() + 1);  // compact() drops it
+      continue;
+    }
+    bin_bytes += (used + 3) / 4 * 4;
+  }
+  return 12 + 8 + (json_bytes + 3) / 4 * 4 + (bin_bytes ? 8 + bin_bytes : 0);
+}
+
+namespace {
+const char* const kRewrittenMembers[] = {"accessors", "bufferViews", "buffers", "extensionsUsed", "extensionsRequired"};
+}
+
+DocumentCheckpoint::DocumentCheckpoint(const Document& doc, const std::string& object)
+    : pointer_(object), object_(doc.json.at(pointer_)) {
+  for (const char* name : kRewrittenMembers) {
+    const bool has = doc.json.contains(name);
+    had_member_.push_back(has);
+    members_.emplace_back(name, has ? doc.json[name] : nlohmann::json());
+  }
+  for (const auto& b : doc.buffers) buffer_sizes_.push_back(b.size());
+}
+
+void DocumentCheckpoint::restore(Document& doc) const {
+  doc.json.at(pointer_) = object_;  // assigns in place: references to the object stay valid
+  for (size_t i = 0; i < members_.size(); ++i) {
+    if (had_member_[i]) doc.json[members_[i].first] = members_[i].second;
+    else doc.json.erase(members_[i].first);
+  }
+  doc.buffers.resize(buffer_sizes_.size());
+  for (size_t i = 0; i < buffer_sizes_.size(); ++i) doc.buffers[i].resize(buffer_sizes_[i]);
 }
 
 uint64_t asset_size(const std::string& path, const Document& doc) {

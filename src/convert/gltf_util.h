@@ -19,7 +19,7 @@ std::vector<int> accessor_use_counts(const Document& doc);
 // or normalized; FLOAT unless another component type is given.
 void make_dataless(nlohmann::json& accessor, size_t count, int component_type = 5126);
 
-// Exact per-component min/max of float data.
+// Exact per-component min/max of float data, printed in the shortest form that reads back as the same float32.
 void set_min_max(nlohmann::json& accessor, const float* data, size_t count, int components);
 
 void add_extension_name(nlohmann::json& root, const char* list, const std::string& name);
@@ -33,6 +33,29 @@ bool extension_listed(const nlohmann::json& root, const std::string& name);
 void check_primitive_accessors(const Document& doc, const nlohmann::json& prim, const std::string& where);
 
 uint64_t file_size(const std::string& path);
+
+// About the bytes of the .glb that compact() and save() would write for `doc`: the JSON text without the
+// bufferViews nothing refers to, the GLB headers, and the data: whole views for what is not an accessor's own
+// data, and for views only accessors read the bytes those accessors span (4-byte aligned). Exact when every
+// accessor has its own view; with packed views it counts what an accessor frees when it loses its data. For
+// deciding whether a rewrite makes the file smaller before committing to it.
+uint64_t estimated_file_bytes(const Document& doc);
+
+// The parts of a document that compressing one primitive or one animation rewrites (its own JSON object, the
+// accessors, bufferViews, buffers, extensionsUsed/Required and buffer data, which only grows by appending), so that the rewrite can be undone
+// when it does not make the file smaller. `object` is a JSON pointer ("/meshes/0/primitives/1").
+class DocumentCheckpoint {
+ public:
+  DocumentCheckpoint(const Document& doc, const std::string& object);
+  void restore(Document& doc) const;
+
+ private:
+  nlohmann::json::json_pointer pointer_;
+  nlohmann::json object_;
+  std::vector<std::pair<std::string, nlohmann::json>> members_;  // top-level members, null when absent
+  std::vector<bool> had_member_;
+  std::vector<size_t> buffer_sizes_;
+};
 
 // load() and save() with their errors mapped to the CLI's exit codes (ConvertError); save never
 // overwrites `input`.

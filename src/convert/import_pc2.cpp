@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "gltf/json_number.h"
 #include "gltf/morph_sequence_writer.h"
 #include "gltf_util.h"
 #include "tdct_format.h"
@@ -166,8 +167,8 @@ ImportPc2Report import_pc2_file(const std::string& pc2, const std::string& obj, 
     if (accessor["count"].get<size_t>() != times.size() || offset + times.size() * 4 > buffer.size())
       throw ConvertError(kExitOutputFailed, "internal: unexpected key-frame writer layout");
     std::memcpy(buffer.data() + offset, times.data(), times.size() * 4);
-    accessor["min"] = {times.front()};
-    accessor["max"] = {times.back()};
+    accessor["min"] = float_array_json(&times.front(), 1);
+    accessor["max"] = float_array_json(&times.back(), 1);
   }
 
   ImportPc2Report report;

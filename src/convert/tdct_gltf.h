@@ -27,8 +27,11 @@ struct ConvertError : std::runtime_error {
 struct CompressOptions {
   EncoderParams codec = default_preset();
   bool use_draco = true;
-  bool draco_static = false;  // also Draco-code primitives without morph targets (their base only)
-  DracoSettings draco;
+  bool draco_static = true;  // also Draco-code primitives without morph targets (their base only)
+  // Draco quantisation. The counts left at kBitsFromBudget are chosen per primitive from the error budget
+  // (draco_bits_from_budget() in compress.cpp): positions by vertex error, normals and tangents by angle, texture
+  // coordinates by texel at the size of the textures they sample, skin weights at 8 bits unless the target is fine.
+  DracoSettings draco = DracoSettings::from_budget();
   // Levels of detail (issue 7): with lod_levels > 1, nested mesh simplification (lod.h), each level keeping about
   // lod_ratio of the next finer level's triangles; EXT_tdct_compression.lod lists the levels, MSFT_lod nodes show
   // them to every loader, and the stream orders vertices coarse to fine (with Draco: the level-order flag).

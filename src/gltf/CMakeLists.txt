@@ -5,6 +5,7 @@ find_package(nlohmann_json CONFIG REQUIRED)
 
 add_library(tdct_gltf
   document.cpp
+  json_number.cpp
   accessor.cpp
   draco_codec.cpp
   morph_sequence_writer.cpp)

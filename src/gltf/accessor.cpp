@@ -1,4 +1,5 @@
 #include "gltf/accessor.h"
+#include "gltf/json_number.h"
 
 #include <algorithm>
 #include <cmath>
@@ -290,10 +291,9 @@ int add_float_accessor(Document& doc, const float* data, size_t count, const cha
       lo[i % components] = std::min(lo[i % components], data[i]);
       hi[i % components] = std::max(hi[i % components], data[i]);
     }
-    // float -> double is exact and nlohmann prints doubles round-trip exact, so min/max read back
-    // as exactly the float32 values present.
-    acc["min"] = std::vector<double>(lo.begin(), lo.end());
-    acc["max"] = std::vector<double>(hi.begin(), hi.end());
+    // Shortest decimals that read back as exactly the float32 values present.
+    acc["min"] = float_array_json(lo.data(), lo.size());
+    acc["max"] = float_array_json(hi.data(), hi.size());
   }
   return append_accessor(doc, std::move(acc));
 }

@@ -14,6 +14,7 @@
 #include <string_view>
 
 #include "gltf/accessor.h"
+#include "gltf/json_number.h"
 #include "gltf/json_util.h"
 
 namespace tdct::gltf {
@@ -427,7 +428,7 @@ void merge_buffers(Document& doc) {
 std::vector<uint8_t> to_glb_bytes(const Document& source) {
   Document doc = source;
   merge_buffers(doc);
-  const std::string text = doc.json.dump();
+  const std::string text = dump_json(doc.json);
   std::vector<uint8_t> json_chunk(text.begin(), text.end());
   pad_to_4(json_chunk, ' ');
   std::vector<uint8_t> bin_chunk = doc.buffers.empty() ? std::vector<uint8_t>() : std::move(doc.buffers[0]);
@@ -476,7 +477,12 @@ void save(const Document& source, const std::string& path, const SaveOptions& op
       buffer["uri"] = percent_encode(bin_name);
     }
   }
-  write_file_atomically(out_path, doc.json.dump(2));
+  write_file_atomically(out_path, dump_json(doc.json, 2));
+}
+
+void save_bytes(const std::vector<uint8_t>& bytes, const std::string& path, const std::string& input_path) {
+  if (same_file(fs::path(path), input_path)) throw Error(path + ": refusing to overwrite the input file");
+  write_file_atomically(fs::path(path), as_chars(bytes));
 }
 
 int add_buffer_view(Document& doc, const void* data, size_t bytes) {

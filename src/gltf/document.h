@@ -48,6 +48,9 @@ struct SaveOptions {
 // rename); on failure the temp file is removed and Error is thrown.
 void save(const Document& doc, const std::string& path, const SaveOptions& options = {});
 
+// Writes `bytes` to `path` atomically, as save() does (and, like it, never over `input_path`).
+void save_bytes(const std::vector<uint8_t>& bytes, const std::string& path, const std::string& input_path);
+
 // The .glb bytes save() would write for `doc`.
 std::vector<uint8_t> to_glb_bytes(const Document& doc);
 

@@ -32,7 +32,7 @@ int quantization_bits(const std::string& gltf_name, const DracoSettings& setting
     case draco::GeometryAttribute::POSITION: return settings.position_bits;
     case draco::GeometryAttribute::NORMAL: return settings.normal_bits;
     case draco::GeometryAttribute::TEX_COORD: return settings.texcoord_bits;
-    default: return settings.generic_bits;
+    default: return gltf_name == "TANGENT" ? settings.tangent_bits : settings.generic_bits;
   }
 }
 
@@ -180,7 +180,14 @@ DracoOutput encode_draco(const DracoInput& input, const DracoSettings& settings)
   std::map<std::string, int> attribute_index;
   if (settings.weights_bits != 0 && settings.weights_bits != 8 && settings.weights_bits != 16)
     throw Error("encode_draco: weights_bits must be 0, 8 or 16");
+  for (int bits : {settings.position_bits, settings.normal_bits, settings.texcoord_bits, settings.tangent_bits,
+                   settings.generic_bits})
+    if (bits < 0 || bits > 30) throw Error("encode_draco: quantization bits must be resolved to 0..30");
   const std::unique_ptr<draco::Mesh> mesh = build_mesh(input, settings, attribute_index);
+  if (settings.connect_seams) {
+    if (!mesh->DeduplicateAttributeValues()) throw Error("encode_draco: Draco could not merge attribute values");
+    mesh->DeduplicatePointIds();
+  }
 
   draco::EncoderOptions options = draco::EncoderOptions::CreateDefaultOptions();
   options.SetSpeed(settings.encode_speed, settings.decode_speed);
@@ -209,6 +216,7 @@ DracoOutput encode_draco(const DracoInput& input, const DracoSettings& settings)
   if (!position) throw Error("Draco round trip lost the POSITION attribute");
   out.decoded_positions = point_values(*position, out.decoded_vertex_count);
 
+  if (settings.connect_seams) return out;  // merged points: no per-point map to the input
   // Decoded position value k was encoded from corner encoded_attribute_value_index_to_corner_map[k]
   // of the encoder's corner table; that corner's point is the input vertex.
   const auto& value_to_corner =

@@ -21,26 +21,43 @@ struct DracoInput {
   std::vector<Attribute> attributes;  // must contain POSITION with 3 components
 };
 
+// A bit count `compress` chooses per primitive from the error budget (see CompressOptions); encode_draco() itself
+// needs every count resolved.
+constexpr int kBitsFromBudget = -1;
+
 // Quantization bits per attribute kind; 0 keeps that kind lossless (unquantized float). JOINTS_n
 // attributes are always coded as lossless uint16.
 struct DracoSettings {
   int position_bits = 12;
   int normal_bits = 10;
   int texcoord_bits = 12;
-  int generic_bits = 12;  // COLOR_n, TANGENT, _CUSTOM and the rest
+  int tangent_bits = 12;  // TANGENT (a generic attribute to Draco)
+  int generic_bits = 12;  // COLOR_n, _CUSTOM and the rest
   // Skin weights become unsigned normalized integers of 8 or 16 bits (glTF's unorm8 / unorm16 WEIGHTS_n), rounded
   // so that every vertex's weights sum exactly to the maximum (glTF requires normalised weights), and are coded
   // losslessly as Draco integers; 0 keeps them float32 and exact (large: Draco stores unquantised floats raw).
   int weights_bits = 16;
+  // For meshes without morph targets (nothing else indexes their vertices): equal attribute values and equal
+  // vertices are merged first, so Edgebreaker connects the surface across normal and texture seams and through
+  // flat-shaded (unwelded) faces, and predicts across them. The decoded vertex count and order then follow the
+  // merged mesh and decoded_to_input is left empty.
+  bool connect_seams = false;
   int encode_speed = 5;   // Draco speed, 0 (smallest) .. 10 (fastest)
   int decode_speed = 5;
+
+  // Position, normal, tangent, texture-coordinate and weight bits left to the error budget.
+  static DracoSettings from_budget() {
+    DracoSettings s;
+    s.position_bits = s.normal_bits = s.tangent_bits = s.texcoord_bits = s.weights_bits = kBitsFromBudget;
+    return s;
+  }
 };
 
 struct DracoOutput {
   std::vector<uint8_t> bytes;
   std::map<std::string, int> attribute_ids;  // glTF name -> Draco unique id (the extension's "attributes")
   uint32_t decoded_vertex_count = 0;
-  std::vector<uint32_t> decoded_to_input;  // per decoded point: the input vertex it came from
+  std::vector<uint32_t> decoded_to_input;  // per decoded point: the input vertex it came from (not with connect_seams)
   std::vector<uint32_t> decoded_indices;   // the decoded triangle list
   std::vector<float> decoded_positions;    // decoded_vertex_count * 3, exactly what a decoder yields
   int weights_component_type = 5126;       // glTF componentType of WEIGHTS_n: 5121 / 5123 (normalized) or 5126

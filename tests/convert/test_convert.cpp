@@ -290,7 +290,12 @@ TEST(Convert, SampleOutputsAreFrozenAndStillDecode) {
     std::ifstream a(frozen, std::ios::binary), b(dir / "again.glb", std::ios::binary);
     EXPECT_EQ(std::string(std::istreambuf_iterator<char>(a), {}), std::string(std::istreambuf_iterator<char>(b), {}));
     DecompressReport back = decompress_file(frozen.string(), (dir / "plain.glb").string(), {});
-    EXPECT_GT(back.primitives_decoded, 0u);
+    // A sample too small to gain from coding (SimpleMorph, one triangle) is frozen as its input's content.
+    const Document frozen_doc = load(frozen.string());
+    if (extension_listed(frozen_doc.json, kExtensionName))
+      EXPECT_GT(back.primitives_decoded, 0u);
+    else
+      EXPECT_EQ(frozen_doc.json["meshes"], load(source.string()).json["meshes"]);
     ++checked;
   }
   EXPECT_EQ(checked, 3u);
@@ -308,6 +313,8 @@ TEST(Convert, DracoStaticCodesMeshesWithoutTargetsAndKeepsSkinWeightsNormalised)
   fs::path dir = scratch_dir();
   CompressOptions options;
   options.draco_static = true;
+  options.draco.position_bits = 12;  // explicit bits override the error budget
+  options.draco.weights_bits = 16;
   CompressReport report = compress_file(*it, (dir / "fox.glb").string(), options);
   EXPECT_LT(report.output_bytes, report.input_bytes);
   Document compressed = load((dir / "fox.glb").string());
@@ -320,7 +327,7 @@ TEST(Convert, DracoStaticCodesMeshesWithoutTargetsAndKeepsSkinWeightsNormalised)
   auto base_d = read_accessor_floats(plain, pd["attributes"]["POSITION"].get<int>());
   const double diag = diagonal(base_o);
   EXPECT_LT(100.0 * max_trajectory_error({base_o}, {base_d}) / diag, 0.02);  // 12-bit positions
-  // unorm16 weights (the default): each decoded vertex's integers sum exactly to 65535, and each weight is within
+  // unorm16 weights: each decoded vertex's integers sum exactly to 65535, and each weight is within
   // one unit of the input's; a weight that was not zero stays non-zero. The decoded vertices are a permutation
   // (Draco order) of the input's: match each by its nearest input position.
   const json& wa = plain.json["accessors"][pd["attributes"]["WEIGHTS_0"].get<size_t>()];
@@ -328,7 +335,8 @@ TEST(Convert, DracoStaticCodesMeshesWithoutTargetsAndKeepsSkinWeightsNormalised)
   EXPECT_TRUE(wa.value("normalized", false));
   auto weights = read_accessor_floats(plain, pd["attributes"]["WEIGHTS_0"].get<int>());
   auto weights_o = read_accessor_floats(original, po["attributes"]["WEIGHTS_0"].get<int>());
-  ASSERT_EQ(weights.size(), weights_o.size());
+  // Without morph targets equal vertices are merged (connect_seams): fewer, but each is one of the input's.
+  ASSERT_LE(weights.size(), weights_o.size());
   for (size_t v = 0; v * 4 < weights.size(); ++v) {
     long sum = 0;
     for (int c = 0; c < 4; ++c) sum += std::lround(weights[v * 4 + c] * 65535.0);

@@ -65,10 +65,13 @@ void check_skinned_asset(const std::string& relative) {
   // What compare measures on the file agrees with the encoder's own vertex check (same definition) when the
   // meshes are untouched and only the tracks differ; morph-target meshes add their own codec error.
   const tdct::compare::CompareReport cmp = tdct::compare::compare_files(file, out.string());
-  bool meshes_coded = false;
-  for (const PrimitiveReport& p : report.primitives) meshes_coded |= p.compressed;
-  if (!meshes_coded) {
+  // With the static and skinned bases Draco-coded (the default) the two errors share the target.
+  bool meshes_coded = false, bases_coded = false;
+  for (const PrimitiveReport& p : report.primitives) meshes_coded |= p.compressed, bases_coded |= p.draco_bytes > 0;
+  if (!meshes_coded && !bases_coded) {
     EXPECT_NEAR(cmp.animated.overall.rmse_percent, t.vertex_rmse_percent, 1e-6 + 1e-3 * t.vertex_rmse_percent);
+    EXPECT_LE(cmp.animated.overall.rmse_percent, options.tracks.target_vertex_rmse_percent * 1.001);
+  } else if (!meshes_coded) {
     EXPECT_LE(cmp.animated.overall.rmse_percent, options.tracks.target_vertex_rmse_percent * 1.001);
   } else {
     EXPECT_LE(cmp.animated.overall.rmse_percent, 2 * options.tracks.target_vertex_rmse_percent);

@@ -5,6 +5,7 @@ add_executable(test_gltf
   document_test.cpp
   accessor_test.cpp
   draco_codec_test.cpp
+  json_number_test.cpp
   morph_sequence_test.cpp)
 target_link_libraries(test_gltf PRIVATE tdct_gltf GTest::gtest GTest::gtest_main)
 target_compile_options(test_gltf PRIVATE ${TDCT_WARNINGS})

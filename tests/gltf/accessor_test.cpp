@@ -3,6 +3,7 @@
 #include <cstring>
 
 #include "gltf/accessor.h"
+#include "gltf/json_number.h"
 #include "test_util.h"
 
 namespace tdct::gltf {
@@ -112,9 +113,11 @@ TEST(Accessor, AddedFloatAccessorsCarryExactMinMax) {
   const std::vector<float> expected_min = {0.1f, -2.7f, -1e-7f}, expected_max = {0.3f, 5.5f, 1e-7f};
   for (int k = 0; k < 3; ++k) {
     EXPECT_EQ(expected_min[k], float(acc["min"][k].get<double>()));
-    EXPECT_EQ(double(expected_min[k]), acc["min"][k].get<double>());
-    EXPECT_EQ(double(expected_max[k]), acc["max"][k].get<double>());
+    EXPECT_EQ(expected_max[k], float(acc["max"][k].get<double>()));
   }
+  // Printed in the shortest form that reads back as the same float32, not as the widened double.
+  EXPECT_EQ(dump_json(doc.json["accessors"][with_view]["min"]), "[0.1,-2.7,-1e-07]");
+  EXPECT_EQ(dump_json(doc.json["accessors"][with_view]["max"]), "[0.3,5.5,1e-07]");
   EXPECT_EQ(data, read_accessor_floats(doc, with_view));
   EXPECT_FALSE(reparsed["accessors"][without_view].contains("bufferView"));
   EXPECT_EQ(reparsed["accessors"][with_view]["min"], reparsed["accessors"][without_view]["min"]);

@@ -1,0 +1,391 @@
+// Whole files (issue 16): compress never writes a file larger than its input, a primitive or an animation whose
+// coded form would not make the file smaller is left as it was, and the JSON's floats are printed shortest.
+#include <gtest/gtest.h>
+
+#include <charconv>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <unistd.h>
+
+#include "gltf/accessor.h"
+#include "gltf/document.h"
+#include "gltf/json_number.h"
+#include "gltf_util.h"
+#include "tdct_gltf.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace tdct::gltf;
+using nlohmann::json;
+
+fs::path scratch_dir() {
+  fs::path d = fs::temp_directory_path() / ("tdct_whole_test_" + std::to_string(::getpid()));
+  fs::create_directories(d);
+  return d;
+}
+
+std::vector<uint8_t> file_bytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+int add_floats(Document& doc, const std::vector<float>& values, const char* type, bool minmax) {
+  return add_float_accessor(doc, values.data(), values.size() / size_t(component_count(type)), type, true, minmax);
+}
+
+// The issue's first tiny file: one triangle with two POSITION morph targets and a weights animation of 3 keys.
+Document triangle_with_two_targets() {
+  Document doc;
+  doc.json["asset"] = {{"version", "2.0"}, {"generator", "hand-made"}};
+  const int position = add_floats(doc, {0, 0, 0, 1, 0, 0, 0, 1, 0}, "VEC3", true);
+  const int t1 = add_floats(doc, {0, 0, 0, 0, 0, 0, 0, 0, 1}, "VEC3", true);
+  const int t2 = add_floats(doc, {0, 0, 0, 0, 0.5f, 0, 0, 0, 0}, "VEC3", true);
+  const uint32_t indices[3] = {0, 1, 2};
+  const int index = add_index_accessor(doc, indices, 3);
+  const int times = add_floats(doc, {0, 1, 2}, "SCALAR", true);
+  const int weights = add_floats(doc, {0, 0, 1, 0, 0, 1}, "SCALAR", false);
+  doc.json["meshes"] = json::array({{{"name", "tri"},
+                                     {"primitives", json::array({{{"attributes", {{"POSITION", position}}},
+                                                                  {"indices", index},
+                                                                  {"targets", json::array({{{"POSITION", t1}}, {{"POSITION", t2}}})}}})},
+                                     {"weights", {0, 0}}}});
+  doc.json["nodes"] = json::array({{{"mesh", 0}}});
+  doc.json["scenes"] = json::array({{{"nodes", {0}}}});
+  doc.json["scene"] = 0;
+  doc.json["animations"] = json::array({{{"channels", json::array({{{"sampler", 0}, {"target", {{"node", 0}, {"path", "weights"}}}}})},
+                                         {"samplers", json::array({{{"input", times}, {"output", weights}}})}}});
+  return doc;
+}
+
+// The issue's second tiny file: a textured quad (POSITION, NORMAL, TEXCOORD_0, an embedded 1x1 PNG) that spins.
+Document textured_quad() {
+  Document doc;
+  doc.json["asset"] = {{"version", "2.0"}};
+  const int position = add_floats(doc, {-1, -1, 0, 1, -1, 0, 1, 1, 0, -1, 1, 0}, "VEC3", true);
+  const int normal = add_floats(doc, {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1}, "VEC3", false);
+  const int uv = add_floats(doc, {0, 1, 1, 1, 1, 0, 0, 0}, "VEC2", false);
+  const uint32_t indices[6] = {0, 1, 2, 0, 2, 3};
+  const int index = add_index_accessor(doc, indices, 6);
+  static const uint8_t kPng[] = {0x89, 0x50, 0x4E, 0x47, 0x0D, 0x0A, 0x1A, 0x0A, 0x00, 0x00, 0x00, 0x0D, 0x49, 0x48,
+                                 0x44, 0x52, 0x00, 0x00, 0x00, 0x01, 0x00, 0x00, 0x00, 0x01, 0x08, 0x06, 0x00, 0x00,
+                                 0x00, 0x1F, 0x15, 0xC4, 0x89, 0x00, 0x00, 0x00, 0x0D, 0x49, 0x44, 0x41, 0x54, 0x78,
+                                 0x9C, 0x63, 0xF8, 0xCF, 0xC0, 0xF0, 0x1F, 0x00, 0x05, 0x00, 0x01, 0xFF, 0x89, 0x99,
+                                 0x3D, 0x1D, 0x00, 0x00, 0x00, 0x00, 0x49, 0x45, 0x4E, 0x44, 0xAE, 0x42, 0x60, 0x82};
+  const int image_view = add_buffer_view(doc, kPng, sizeof(kPng));
+  doc.json["images"] = json::array({{{"bufferView", image_view}, {"mimeType", "image/png"}}});
+  doc.json["samplers"] = json::array({json::object()});
+  doc.json["textures"] = json::array({{{"source", 0}, {"sampler", 0}}});
+  doc.json["materials"] = json::array({{{"name", "painted"}, {"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}}}}});
+  doc.json["meshes"] = json::array({{{"primitives", json::array({{{"attributes", {{"POSITION", position}, {"NORMAL", normal}, {"TEXCOORD_0", uv}}},
+                                                                  {"indices", index},
+                                                                  {"material", 0}}})}}});
+  const int times = add_floats(doc, {0, 0.5f, 1}, "SCALAR", true);
+  const int rotations = add_floats(doc, {0, 0, 0, 1, 0, 0, 0.70710677f, 0.70710677f, 0, 0, 1, 0}, "VEC4", false);
+  doc.json["nodes"] = json::array({{{"mesh", 0}, {"name", "quad"}, {"extras", {{"note", "kept"}}}}});
+  doc.json["scenes"] = json::array({{{"nodes", {0}}}});
+  doc.json["animations"] = json::array({{{"channels", json::array({{{"sampler", 0}, {"target", {{"node", 0}, {"path", "rotation"}}}}})},
+                                         {"samplers", json::array({{{"input", times}, {"output", rotations}}})}}});
+  return doc;
+}
+
+// Adds a 40 x 40 grid (1600 vertices) with 8 wave targets, worth coding, as the last mesh of `doc`, and a node
+// (after those of triangle_with_two_targets()) that shows it.
+void add_wave_grid(Document& doc) {
+  const int n = 40;
+  std::vector<float> grid;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) grid.insert(grid.end(), {float(x) / n, float(y) / n, 0});
+  std::vector<uint32_t> tris;
+  for (int y = 0; y + 1 < n; ++y)
+    for (int x = 0; x + 1 < n; ++x) {
+      const uint32_t a = uint32_t(y * n + x), b = a + 1, c = a + uint32_t(n), d = c + 1;
+      tris.insert(tris.end(), {a, b, d, a, d, c});
+    }
+  json targets = json::array();
+  for (int t = 0; t < 8; ++t) {
+    std::vector<float> delta;
+    for (int v = 0; v < n * n; ++v) delta.insert(delta.end(), {0, 0, 0.05f * std::sin(0.3f * float(v % n) + 0.7f * float(t))});
+    targets.push_back({{"POSITION", add_floats(doc, delta, "VEC3", true)}});
+  }
+  const int grid_position = add_floats(doc, grid, "VEC3", true);
+  const int grid_index = add_index_accessor(doc, tris.data(), tris.size());
+  doc.json["meshes"].push_back({{"name", "grid"},
+                                {"primitives", json::array({{{"attributes", {{"POSITION", grid_position}}},
+                                                             {"indices", grid_index},
+                                                             {"targets", targets}}})},
+                                {"weights", std::vector<int>(8, 0)}});
+  doc.json["nodes"].push_back({{"mesh", doc.json["meshes"].size() - 1}});
+  doc.json["scenes"][0]["nodes"].push_back(doc.json["nodes"].size() - 1);
+}
+
+// A tiny file whose coded primitives and animations would be larger keeps them as they were: the output is the
+// input's content (the same bytes, .glb to .glb) and the report says what was kept and why. From a .gltf with an
+// external .bin to a .glb, the input document is written as .glb, no larger than the input.
+void expect_input_kept(const Document& doc, const std::string& name) {
+  const fs::path dir = scratch_dir();
+  const fs::path in = dir / (name + ".glb"), out = dir / (name + ".out.glb");
+  save(doc, in.string());
+  CompressReport report = compress_file(in.string(), out.string(), {});
+  EXPECT_LE(report.output_bytes, report.input_bytes) << name;
+  EXPECT_EQ(report.output_bytes, fs::file_size(out)) << name;
+  EXPECT_EQ(file_bytes(out), file_bytes(in)) << name << ": the input's bytes were expected";
+  bool said_so = false;
+  std::string warnings;
+  for (const auto& w : report.warnings) said_so |= w.find("kept as it was") != std::string::npos, warnings += w + "\n";
+  EXPECT_TRUE(said_so) << name << "\n" << warnings;
+  const fs::path gltf = dir / (name + ".gltf");
+  save(doc, gltf.string());
+  CompressReport from_gltf = compress_file(gltf.string(), (dir / (name + ".from_gltf.glb")).string(), {});
+  EXPECT_LE(from_gltf.output_bytes, from_gltf.input_bytes) << name;
+  const Document back = load((dir / (name + ".from_gltf.glb")).string());
+  EXPECT_EQ(back.json["meshes"], doc.json["meshes"]) << name;
+  fs::remove_all(dir);
+}
+
+TEST(WholeFile, TinyMorphFileIsNeverLarger) { expect_input_kept(triangle_with_two_targets(), "triangle"); }
+
+TEST(WholeFile, TinyTexturedFileIsNeverLarger) { expect_input_kept(textured_quad(), "quad"); }
+
+// The .glb of `doc` with its JSON text replaced by `text` (padded to 4 bytes), as another writer would make it.
+std::vector<uint8_t> glb_with_json_text(const Document& doc, std::string text) {
+  const std::vector<uint8_t> glb = to_glb_bytes(doc);
+  uint32_t json_length;
+  std::memcpy(&json_length, glb.data() + 12, 4);
+  while (text.size() % 4) text += ' ';
+  std::vector<uint8_t> out(glb.begin(), glb.begin() + 20);
+  out.insert(out.end(), text.begin(), text.end());
+  out.insert(out.end(), glb.begin() + 20 + json_length, glb.end());
+  const uint32_t total = uint32_t(out.size()), length = uint32_t(text.size());
+  std::memcpy(out.data() + 8, &total, 4);
+  std::memcpy(out.data() + 12, &length, 4);
+  return out;
+}
+
+// The last resort: when the coded file as a whole comes out larger than the input although each coded part was
+// smaller (here the input writes numbers more tersely than any JSON printer that keeps them floating-point: 1e2
+// for 100.0), compress writes the input's bytes and says so.
+TEST(WholeFile, FileThatWouldGrowIsWrittenAsTheInput) {
+  Document doc;
+  doc.json["asset"] = {{"version", "2.0"}};
+  add_wave_grid(doc);  // coding it saves about 190 kB; printing the pad as 100.0 costs 200 kB more
+  doc.json["nodes"] = json::array({{{"mesh", 0}, {"extras", {{"pad", "PAD"}}}}});
+  doc.json["scenes"] = json::array({{{"nodes", {0}}}});
+  std::string text = dump_json(doc.json), pad = "[1e2";
+  for (int i = 0; i < 100000; ++i) pad += ",1e2";
+  text.replace(text.find("\"PAD\""), 5, pad + "]");
+  const fs::path dir = scratch_dir();
+  const fs::path in = dir / "terse.glb", out = dir / "terse.out.glb";
+  save_bytes(glb_with_json_text(doc, text), in.string(), "");
+  CompressReport report = compress_file(in.string(), out.string(), {});
+  EXPECT_EQ(file_bytes(out), file_bytes(in));
+  EXPECT_EQ(report.output_bytes, report.input_bytes);
+  EXPECT_TRUE(report.primitives.empty());
+  bool said_so = false;
+  for (const auto& w : report.warnings) said_so |= w.find("wrote the input's content unchanged") != std::string::npos;
+  EXPECT_TRUE(said_so);
+  fs::remove_all(dir);
+}
+
+// In a file where coding pays overall, a primitive and an animation whose own coded form would not make the file
+// smaller are put back exactly as they were, while the rest is coded.
+TEST(WholeFile, PrimitiveAndAnimationThatWouldGrowAreKeptAsTheyWere) {
+  Document doc = triangle_with_two_targets();  // and beside it the grid
+  add_wave_grid(doc);
+  const Document original = doc;
+  const fs::path dir = scratch_dir();
+  save(doc, (dir / "two.glb").string());
+  CompressReport report = compress_file((dir / "two.glb").string(), (dir / "two.out.glb").string(), {});
+  EXPECT_LT(report.output_bytes, report.input_bytes);
+  const Document out = load((dir / "two.out.glb").string());
+  // The grid is coded, the triangle is exactly as it was (same JSON, same data).
+  EXPECT_TRUE(out.json["meshes"][1]["primitives"][0]["extensions"].contains(kExtensionName));
+  const json& tri = out.json["meshes"][0]["primitives"][0];
+  EXPECT_FALSE(tri.contains("extensions"));
+  EXPECT_EQ(tri, original.json["meshes"][0]["primitives"][0]);
+  EXPECT_EQ(read_accessor_floats(out, tri["attributes"]["POSITION"].get<int>()),
+            read_accessor_floats(original, 0));
+  for (int t = 0; t < 2; ++t)
+    EXPECT_EQ(read_accessor_floats(out, tri["targets"][t]["POSITION"].get<int>()),
+              read_accessor_floats(original, original.json["meshes"][0]["primitives"][0]["targets"][t]["POSITION"].get<int>()));
+  // The 3-key weights animation is not worth a stream either.
+  EXPECT_FALSE(out.json["animations"][0].contains("extensions"));
+  EXPECT_EQ(read_accessor_floats(out, out.json["animations"][0]["samplers"][0]["output"].get<int>()),
+            read_accessor_floats(original, original.json["animations"][0]["samplers"][0]["output"].get<int>()));
+  int kept_notes = 0;
+  for (const auto& w : report.warnings) kept_notes += w.find("kept as it was") != std::string::npos;
+  EXPECT_EQ(kept_notes, 2);
+  EXPECT_EQ(report.tracks.kept_animations, 1u);
+  fs::remove_all(dir);
+}
+
+// Every min/max our output carries is printed in the shortest form that reads back as the same float32 (no
+// 17-digit widened doubles), and the base's min/max are its exact extremes.
+TEST(WholeFile, MinMaxAreShortestAndExact) {
+  Document doc = triangle_with_two_targets();
+  add_wave_grid(doc);  // x / 40 and y / 40: 0.025f widened to double is 0.025000000372529030
+  const fs::path dir = scratch_dir();
+  save(doc, (dir / "in.glb").string());
+  CompressOptions options;
+  options.use_draco = false;  // exact base positions: their min/max are known
+  compress_file((dir / "in.glb").string(), (dir / "out.gltf").string(), options);
+  std::ifstream text_in(dir / "out.gltf");
+  const std::string text((std::istreambuf_iterator<char>(text_in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text.find("0.97500002384185791"), std::string::npos);
+  const Document out = load((dir / "out.gltf").string());
+  ASSERT_TRUE(out.json["meshes"][1]["primitives"][0]["extensions"].contains(kExtensionName));
+  size_t checked = 0;
+  for (const auto& acc : out.json["accessors"]) {
+    if (!acc.contains("min")) continue;
+    for (const char* key : {"min", "max"})
+      for (const auto& v : acc[key]) {
+        const float f = v.get<float>();
+        char shortest[64];
+        const auto end = std::to_chars(shortest, shortest + sizeof(shortest), f).ptr;
+        EXPECT_LE(dump_json(v).size(), size_t(end - shortest)) << dump_json(v);
+        ++checked;
+      }
+  }
+  EXPECT_GT(checked, 8u * 6);  // the 8 targets' and the base's at least
+  const json& base = out.json["accessors"][out.json["meshes"][1]["primitives"][0]["attributes"]["POSITION"].get<size_t>()];
+  EXPECT_EQ(dump_json(base["min"]), "[0,0,0]");
+  EXPECT_EQ(dump_json(base["max"]), "[0.975,0.975,0]");
+  fs::remove_all(dir);
+}
+
+// A static textured sheet (a 40 x 40 grid bent into a wave, analytic normals, UVs over [0, 1]) whose material
+// samples an image of `texels` x `texels` (only its PNG header: compress reads no pixels).
+Document textured_sheet(uint32_t texels) {
+  Document doc;
+  doc.json["asset"] = {{"version", "2.0"}};
+  const int n = 40;
+  std::vector<float> position, normal, uv;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) {
+      const float u = float(x) / (n - 1), v = float(y) / (n - 1);
+      position.insert(position.end(), {u, v, 0.1f * std::sin(6.0f * u)});
+      const float dz = 0.6f * std::cos(6.0f * u), length = std::sqrt(1 + dz * dz);
+      normal.insert(normal.end(), {-dz / length, 0, 1 / length});
+      uv.insert(uv.end(), {u, 1 - v});
+    }
+  std::vector<uint32_t> tris;
+  for (int y = 0; y + 1 < n; ++y)
+    for (int x = 0; x + 1 < n; ++x) {
+      const uint32_t a = uint32_t(y * n + x), b = a + 1, c = a + uint32_t(n), d = c + 1;
+      tris.insert(tris.end(), {a, b, d, a, d, c});
+    }
+  const int p = add_floats(doc, position, "VEC3", true), nm = add_floats(doc, normal, "VEC3", false);
+  const int t = add_floats(doc, uv, "VEC2", false), i = add_index_accessor(doc, tris.data(), tris.size());
+  uint8_t png[33] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A, 0, 0, 0, 13, 'I', 'H', 'D', 'R'};
+  for (int k = 0; k < 4; ++k) png[16 + k] = png[20 + k] = uint8_t(texels >> (24 - 8 * k));
+  doc.json["images"] = json::array({{{"bufferView", add_buffer_view(doc, png, sizeof(png))}, {"mimeType", "image/png"}}});
+  doc.json["textures"] = json::array({{{"source", 0}}});
+  doc.json["materials"] = json::array({{{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}}}}});
+  doc.json["meshes"] = json::array({{{"primitives", json::array({{{"attributes", {{"POSITION", p}, {"NORMAL", nm}, {"TEXCOORD_0", t}}},
+                                                                  {"indices", i}, {"material", 0}}})}}});
+  doc.json["nodes"] = json::array({{{"mesh", 0}}});
+  doc.json["scenes"] = json::array({{{"nodes", {0}}}});
+  return doc;
+}
+
+struct SheetErrors {
+  double position_rmse_percent = 0, uv_max = 0, normal_max_degrees = 0;
+};
+
+// Compresses the sheet with `options` and measures its decoded base against the input, vertex by vertex (the
+// decoded vertices are matched by position: the grid's spacing is far above the quantisation error).
+SheetErrors sheet_errors(uint32_t texels, const CompressOptions& options) {
+  const fs::path dir = scratch_dir();
+  const Document doc = textured_sheet(texels);
+  save(doc, (dir / "sheet.glb").string());
+  compress_file((dir / "sheet.glb").string(), (dir / "sheet.out.glb").string(), options);
+  const Document coded = load((dir / "sheet.out.glb").string());
+  EXPECT_TRUE(coded.json["meshes"][0]["primitives"][0]["extensions"].contains(kDracoExtensionName));
+  decompress_file((dir / "sheet.out.glb").string(), (dir / "sheet.plain.glb").string(), {});
+  const Document plain = load((dir / "sheet.plain.glb").string());
+  const json& a = plain.json["meshes"][0]["primitives"][0]["attributes"];
+  const auto p = read_accessor_floats(plain, a["POSITION"].get<int>()), n = read_accessor_floats(plain, a["NORMAL"].get<int>());
+  const auto t = read_accessor_floats(plain, a["TEXCOORD_0"].get<int>());
+  const auto p0 = read_accessor_floats(doc, 0), n0 = read_accessor_floats(doc, 1), t0 = read_accessor_floats(doc, 2);
+  SheetErrors e;
+  double sum = 0;
+  for (size_t v = 0; v * 3 < p.size(); ++v) {
+    size_t best = 0;
+    double best_d = INFINITY;
+    for (size_t u = 0; u * 3 < p0.size(); ++u) {
+      double d = 0;
+      for (int k = 0; k < 3; ++k) d += std::pow(double(p[v * 3 + k]) - p0[u * 3 + k], 2);
+      if (d < best_d) best_d = d, best = u;
+    }
+    sum += best_d;
+    e.uv_max = std::max({e.uv_max, std::fabs(double(t[v * 2]) - t0[best * 2]), std::fabs(double(t[v * 2 + 1]) - t0[best * 2 + 1])});
+    double dot = 0;
+    for (int k = 0; k < 3; ++k) dot += double(n[v * 3 + k]) * n0[best * 3 + k];
+    e.normal_max_degrees = std::max(e.normal_max_degrees, std::acos(std::min(1.0, dot)) * 180 / M_PI);
+  }
+  const double diagonal = std::sqrt(1 + 1 + 0.2 * 0.2);
+  e.position_rmse_percent = 100 * std::sqrt(sum / double(p.size() / 3)) / diagonal;
+  fs::remove_all(dir);
+  return e;
+}
+
+// Whole file by default: a static mesh is Draco-coded with precisions from the error budget. Positions keep the
+// vertex rmse within 0.71 of the target, UVs within half a texel of the texture the material samples (a quarter
+// texel of rounding error), normals within a step of 0.75 degree x target / 0.05; explicit bits override.
+TEST(WholeFile, StaticMeshPrecisionsFollowTheErrorBudget) {
+  const CompressOptions defaults;
+  const SheetErrors fine_texture = sheet_errors(4096, defaults), coarse_texture = sheet_errors(64, defaults);
+  EXPECT_LE(fine_texture.position_rmse_percent, 0.7072 * defaults.codec.target_rmse_percent);
+  EXPECT_LE(fine_texture.uv_max, 1.0 / (4 * 4096) * 1.001);
+  EXPECT_LE(coarse_texture.uv_max, 1.0 / (4 * 64) * 1.001);
+  EXPECT_GT(coarse_texture.uv_max, 4 * fine_texture.uv_max);  // fewer bits for the smaller texture
+  EXPECT_LT(fine_texture.normal_max_degrees, 0.75);
+  EXPECT_GT(fine_texture.normal_max_degrees, 0.05);  // 8 bits, not the 10 of before
+  CompressOptions tight = defaults;
+  tight.codec.target_rmse_percent = 0.005;  // a finer target: more position and normal bits
+  const SheetErrors finer = sheet_errors(4096, tight);
+  EXPECT_LE(finer.position_rmse_percent, 0.7072 * 0.005);
+  EXPECT_LT(finer.normal_max_degrees, fine_texture.normal_max_degrees / 4);
+  CompressOptions explicit_bits = defaults;
+  explicit_bits.draco.position_bits = 8;
+  explicit_bits.draco.texcoord_bits = 16;
+  const SheetErrors given = sheet_errors(64, explicit_bits);
+  EXPECT_GT(given.position_rmse_percent, 2 * fine_texture.position_rmse_percent);
+  EXPECT_LT(given.uv_max, coarse_texture.uv_max / 100);
+  // --keep-static leaves it as it was.
+  CompressOptions keep = defaults;
+  keep.draco_static = false;
+  const fs::path dir = scratch_dir();
+  save(textured_sheet(64), (dir / "sheet.glb").string());
+  compress_file((dir / "sheet.glb").string(), (dir / "kept.glb").string(), keep);
+  EXPECT_EQ(file_bytes(dir / "kept.glb"), file_bytes(dir / "sheet.glb"));
+  fs::remove_all(dir);
+}
+
+// Skin weights are unorm8 at the default target and unorm16 below 0.02 %.
+TEST(WholeFile, SkinWeightsAreEightBitsUnlessTheTargetIsFine) {
+  const fs::path fox = fs::path(TDCT_CORPUS_DIR) / "Fox" / "Fox.glb";
+  if (!fs::exists(fox)) {
+    if (std::getenv("CI")) FAIL() << "corpus missing: " << fox;
+    GTEST_SKIP() << "corpus missing: " << fox;
+  }
+  const fs::path dir = scratch_dir();
+  CompressOptions options;
+  compress_file(fox.string(), (dir / "fox.glb").string(), options);
+  options.codec.target_rmse_percent = 0.01;
+  options.tracks.target_vertex_rmse_percent = 0.01;
+  compress_file(fox.string(), (dir / "fox_fine.glb").string(), options);
+  for (auto [file, type] : {std::pair<const char*, int>{"fox.glb", 5121}, {"fox_fine.glb", 5123}}) {
+    const Document doc = load((dir / file).string());
+    const json& prim = doc.json["meshes"][0]["primitives"][0];
+    EXPECT_TRUE(prim["extensions"].contains(kDracoExtensionName)) << file;
+    EXPECT_EQ(doc.json["accessors"][prim["attributes"]["WEIGHTS_0"].get<size_t>()]["componentType"], type) << file;
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace
