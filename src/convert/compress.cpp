@@ -315,6 +315,9 @@ PrimitiveReport compress_static_primitive(Document& doc, int mesh, int primitive
   // The base's error shows in every frame of a static or skinned mesh: it gets its share of the target.
   DracoSettings settings = draco_bits_from_budget(doc, prim, base, options, kStaticPositionShare);
   settings.connect_seams = true;  // no morph targets: the vertex order is free
+  // Draco's smallest setting: measured 12-19 % smaller than speed 5 on Fox and CesiumMan (4678 -> 4113 B,
+  // 19354 -> 15647 B); these bases are small, so the slower encode does not matter.
+  settings.encode_speed = settings.decode_speed = 0;
   DracoOutput draco = encode_draco(in, settings);
   attach_draco_base(doc, prim, draco);
   report.draco_bytes = draco.bytes.size();

@@ -1,14 +1,12 @@
 #!/bin/sh
-# Competitor measurements on every animated corpus asset (morph-target and skinned) and gltf_samples/: our
-# `gltf-tdct compress` (default preset and a sweep of --target-error, plus two points with a finer Draco base,
-# --position-bits 14 / 16, where the 12-bit base limits the rmse; all with --draco-static, so static and skinned
-# meshes are Draco-coded too, as a user comparing whole files with gltfpack would run it; on an asset with
-# morph-target primitives only it writes the same bytes as without; for an asset with other primitives, also
-# plain `compress` with no flags), our `--preset paper` at its default step and three --step values (assets with
-# morph targets only: the paper's codec is for vertex animations), npm gltfpack 1.3.0 (`-cc -af 0`, keeping every
-# keyframe, at its default and -vp 10/12/14), `gltf-transform meshopt` and `gltf-transform draco`. Every output is
-# measured with `gltf-tdct compare IN OUT --json` (animated and key-frame form) and gzip -9 (zlib level 9), and
-# every encode and decode is timed (wall time, median of 3 runs, in this run):
+# Competitor measurements on every animated corpus asset (morph-target and skinned) and gltf_samples/: our plain
+# `gltf-tdct compress` (no flags: static and skinned meshes Draco-coded too, precisions from the error budget, as a
+# user comparing whole files with gltfpack runs it) and a sweep of --target-error; our `--preset paper` at its
+# default step and three --step values (assets with morph targets only: the paper's codec is for vertex
+# animations), npm gltfpack 1.3.0 (`-cc -af 0`, keeping every keyframe, at its default and -vp 10/12/14),
+# `gltf-transform meshopt` and `gltf-transform draco`. Every output is measured with `gltf-tdct compare IN OUT
+# --json` (animated and key-frame form), gzip -9 (zlib level 9) and file_parts.py (bytes and gzip bytes by part:
+# JSON, geometry, motion, tracks, images), and every encode and decode is timed (wall time, median of 3 runs):
 #   encode  the command that wrote the output (gltf-tdct compress / gltfpack / gltf-transform meshopt|draco)
 #   decode  ours: `gltf-tdct decompress OUT DEC.glb`; the others: `node decode_gltf_transform.mjs OUT DEC.glb`
 #           (glTF-Transform reader + npm meshoptimizer / draco3dgltf decoders, writes a .glb without
@@ -23,6 +21,7 @@
 #   EXTRA_PATHS  more .gltf/.glb files, or folders searched for them (*.tdct.glb skipped), measured after the
 #                corpus and gltf_samples/*/*.gltf; an asset whose content (file + external files) was already
 #                measured is listed once
+#   ONLY="A B"   (environment) measure only the assets with these names, e.g. ONLY="Fox SimpleSkin", while iterating
 # Needs ./install.sh first (node_modules/) and the shared corpus at ../shared/corpus beside the repository.
 set -eu
 here=$(cd "$(dirname "$0")" && pwd)
@@ -39,13 +38,11 @@ decoder=$here/decode_gltf_transform.mjs
 [ -x "$gltfpack" ] && [ -x "$gltf_transform" ] || { echo "run $here/install.sh first" >&2; exit 1; }
 [ -d "$corpus" ] || { echo "no corpus at $corpus" >&2; exit 1; }
 
-target_errors="0.2 0.1 0.05 0.02 0.01 0.005"
-# finer Draco base positions: with 12 bits the base's own error (about 0.01 % of the diagonal, carried by every
-# frame of a skinned or static mesh) stops the rmse from falling below it
-fine_base_points="0.005:14 0.002:16"
+target_errors="0.2 0.1 0.05 0.02 0.01 0.005 0.002"
 # paper preset: its default step ((max - min) / 255 of the coefficients) and these fixed steps, % of the diagonal
 paper_steps="0.2 0.05 0.01"
-ours=--draco-static
+# our reference row: plain compress, no flags (the setting label in the results)
+ours_label="(no flags)"
 
 rm -rf "$work"
 mkdir -p "$work/dec"
@@ -89,6 +86,11 @@ for p in "$@"; do
   fi
 done
 
+if [ -n "${ONLY:-}" ]; then
+  awk -F "\t" -v only=" $ONLY " 'index(only, " " $1 " ")' "$work/assets.tsv" > "$work/only.tsv"
+  mv "$work/only.tsv" "$work/assets.tsv"
+fi
+
 # ---- timing: timed3 STDOUT_FILE CMD...: runs CMD 3 times (stdout to STDOUT_FILE, stderr to the log), prints the
 # median wall time in microseconds; returns CMD's status if a run fails.
 now_us() { echo $(( $(date +%s%N) / 1000 )); }
@@ -130,7 +132,8 @@ measure() {
     fi
   fi
   rm -f "$dec"
-  row "$1" "$2" "$3" "\"source\":\"$(printf '%s' "$4" | sed 's/\\/\\\\/g; s/"/\\"/g')\",\"gzipBytes\":$gzip_bytes,\"encodeUs\":${6:-null},$decode,\"compare\":$(tr -d "\n" < "$rep")"
+  parts=$(python3 "$here/file_parts.py" --json "$5" 2>> "$log") || parts=null
+  row "$1" "$2" "$3" "\"source\":\"$(printf '%s' "$4" | sed 's/\\/\\\\/g; s/"/\\"/g')\",\"gzipBytes\":$gzip_bytes,\"parts\":$parts,\"encodeUs\":${6:-null},$decode,\"compare\":$(tr -d "\n" < "$rep")"
 }
 
 # encode ASSET TOOL SETTING IN OUT CMD...: times CMD (3 runs), then measures OUT; a failing tool gets a row
@@ -155,26 +158,17 @@ while IFS='	' read -r name in; do
   measure "$name" input - "$in" "$in"
   kind=$(node "$here/asset_kind.mjs" "$in")
   row "$name" kind - "\"kind\":\"$kind\""
-  encode "$name" gltf-tdct "$ours" "$in" "$work/$name.tdct.glb" "$tdct" compress "$in" "$work/$name.tdct.glb" --quiet $ours
-  case $kind in *other=1*)
-    encode "$name" gltf-tdct "(no flags)" "$in" "$work/$name.tdct-plain.glb" \
-      "$tdct" compress "$in" "$work/$name.tdct-plain.glb" --quiet ;;
-  esac
+  encode "$name" gltf-tdct "$ours_label" "$in" "$work/$name.tdct.glb" "$tdct" compress "$in" "$work/$name.tdct.glb" --quiet
   for e in $target_errors; do
-    encode "$name" gltf-tdct "$ours --target-error $e" "$in" "$work/$name.tdct-$e.glb" \
-      "$tdct" compress "$in" "$work/$name.tdct-$e.glb" --quiet $ours --target-error "$e"
-  done
-  for p in $fine_base_points; do
-    e=${p%:*} b=${p#*:}
-    encode "$name" gltf-tdct "$ours --target-error $e --position-bits $b" "$in" "$work/$name.tdct-$e-pb$b.glb" \
-      "$tdct" compress "$in" "$work/$name.tdct-$e-pb$b.glb" --quiet $ours --target-error "$e" --position-bits "$b"
+    encode "$name" gltf-tdct "--target-error $e" "$in" "$work/$name.tdct-$e.glb" \
+      "$tdct" compress "$in" "$work/$name.tdct-$e.glb" --quiet --target-error "$e"
   done
   case $kind in *morph=1*)
-    encode "$name" gltf-tdct-paper "$ours --preset paper" "$in" "$work/$name.paper.glb" \
-      "$tdct" compress "$in" "$work/$name.paper.glb" --quiet $ours --preset paper
+    encode "$name" gltf-tdct-paper "--preset paper" "$in" "$work/$name.paper.glb" \
+      "$tdct" compress "$in" "$work/$name.paper.glb" --quiet --preset paper
     for st in $paper_steps; do
-      encode "$name" gltf-tdct-paper "$ours --preset paper --step $st" "$in" "$work/$name.paper-$st.glb" \
-        "$tdct" compress "$in" "$work/$name.paper-$st.glb" --quiet $ours --preset paper --step "$st"
+      encode "$name" gltf-tdct-paper "--preset paper --step $st" "$in" "$work/$name.paper-$st.glb" \
+        "$tdct" compress "$in" "$work/$name.paper-$st.glb" --quiet --preset paper --step "$st"
     done ;;
   esac
   encode "$name" gltfpack "-cc -af 0" "$in" "$work/$name.gltfpack.glb" \
