@@ -48,8 +48,8 @@ compress options:
   --position-bits N        Draco position quantisation (default: from --target-error: the fewest bits whose
                            rounding keeps the vertex rmse within 0.71 x the target on static and skinned
                            meshes, whose keyed tracks get the other 0.71; on morph-target bases at least 12)
-  --normal-bits N          Draco normal and tangent quantisation (default: a step of 0.75 degree x target /
-                           0.05, 8 bits at the default target)
+  --normal-bits N          Draco normal and tangent quantisation (default 8: a step of about 0.75 degree,
+                           whatever the target: shading shows the angle, not the vertex error)
   --texcoord-bits N        Draco texture-coordinate quantisation (default: half a texel of the largest texture
                            the material samples, 1024 texels when it has none)
   --weights-bits N         skin weights in a Draco base: 8 (unorm8, default), 16 (unorm16, the default below a

@@ -109,6 +109,9 @@ void attach_draco_base(Document& doc, json& prim, const DracoOutput& draco) {
 // move them get the rest, sqrt(1 - share^2) of it (the two errors are independent, so their squares add).
 constexpr double kStaticPositionShare = 0.7071067811865476;
 
+// The angle of a Draco normal/tangent quantisation step (octahedral: about 180 degrees / 2^bits).
+constexpr double kNormalStepDegrees = 0.75;
+
 // Reads a primitive's base attributes (all of them, as floats) and its triangle list.
 struct BaseMesh {
   uint32_t vertex_count = 0;
@@ -244,8 +247,7 @@ uint32_t largest_texture_side(const Document& doc, const json& prim) {
 // - positions: Draco rounds each coordinate to a grid of (2^b - 1) steps over the largest extent of the bounding
 //   box, so the vertex rmse is step / 2; b is the fewest bits keeping that within `position_share` of the target
 //   (% of the bbox diagonal);
-// - normals and tangents: the angle of a quantisation step, 0.75 degree at the default target and proportional to
-//   it (8 bits at the default);
+// - normals and tangents: by angle, a quantisation step of kNormalStepDegrees whatever the target (8 bits);
 // - texture coordinates: half a texel at the size of the largest texture the material samples (1024 when there is
 //   none or its size is unknown), over the coordinates' largest extent;
 // - skin weights: unorm8, unorm16 below a 0.02 % target (their rounding moves vertices near joints).
@@ -280,8 +282,8 @@ DracoSettings draco_bits_from_budget(const Document& doc, const json& prim, cons
     const double rmse = position_share * target / 100.0 * diagonal;  // allowed vertex rmse, model units
     s.position_bits = range > 0 && rmse > 0 ? bits_for_steps(range / (2 * rmse), 8, 24) : 12;
   }
-  const double angle_degrees = 0.75 * target / default_preset().target_rmse_percent;
-  const int direction_bits = bits_for_steps(180.0 / angle_degrees, 6, 16);
+  // Shading shows a normal's angle, whatever the vertex error: a fixed 0.75 degree step (8 bits, as gltfpack's -vn 8).
+  const int direction_bits = bits_for_steps(180.0 / kNormalStepDegrees, 6, 16);
   if (s.normal_bits == kBitsFromBudget) s.normal_bits = direction_bits;
   if (s.tangent_bits == kBitsFromBudget) s.tangent_bits = direction_bits;
   if (s.texcoord_bits == kBitsFromBudget) {
@@ -316,7 +318,7 @@ PrimitiveReport compress_static_primitive(Document& doc, int mesh, int primitive
   DracoSettings settings = draco_bits_from_budget(doc, prim, base, options, kStaticPositionShare);
   settings.connect_seams = true;  // no morph targets: the vertex order is free
   // Draco's smallest setting: measured 12-19 % smaller than speed 5 on Fox and CesiumMan (4678 -> 4113 B,
-  // 19354 -> 15647 B); these bases are small, so the slower encode does not matter.
+  // 19354 -> 15647 B); the slower encode does not matter at these sizes.
   settings.encode_speed = settings.decode_speed = 0;
   DracoOutput draco = encode_draco(in, settings);
   attach_draco_base(doc, prim, draco);
@@ -382,6 +384,8 @@ class PrimitiveCompressor {
       // target, and no coarser than 12 bits, the precision the motion codec was tuned with.
       DracoSettings settings = draco_bits_from_budget(doc_, prim_, base_mesh, options_, 1.0);
       if (options_.draco.position_bits == kBitsFromBudget) settings.position_bits = std::max(12, settings.position_bits);
+      // Draco's smallest setting (same vertex order map, same motion stream): cow's base 13550 -> 9937 B.
+      settings.encode_speed = settings.decode_speed = 0;
       draco_output = encode_draco(in, settings);
       point_to_input = draco_output.decoded_to_input;
       decoded_indices = draco_output.decoded_indices;

@@ -335,7 +335,7 @@ SheetErrors sheet_errors(uint32_t texels, const CompressOptions& options) {
 
 // Whole file by default: a static mesh is Draco-coded with precisions from the error budget. Positions keep the
 // vertex rmse within 0.71 of the target, UVs within half a texel of the texture the material samples (a quarter
-// texel of rounding error), normals within a step of 0.75 degree x target / 0.05; explicit bits override.
+// texel of rounding error), normals by a step of 0.75 degree whatever the target; explicit bits override.
 TEST(WholeFile, StaticMeshPrecisionsFollowTheErrorBudget) {
   const CompressOptions defaults;
   const SheetErrors fine_texture = sheet_errors(4096, defaults), coarse_texture = sheet_errors(64, defaults);
@@ -346,10 +346,11 @@ TEST(WholeFile, StaticMeshPrecisionsFollowTheErrorBudget) {
   EXPECT_LT(fine_texture.normal_max_degrees, 0.75);
   EXPECT_GT(fine_texture.normal_max_degrees, 0.05);  // 8 bits, not the 10 of before
   CompressOptions tight = defaults;
-  tight.codec.target_rmse_percent = 0.005;  // a finer target: more position and normal bits
+  tight.codec.target_rmse_percent = 0.005;  // a finer target: more position bits, the same normal bits
   const SheetErrors finer = sheet_errors(4096, tight);
   EXPECT_LE(finer.position_rmse_percent, 0.7072 * 0.005);
-  EXPECT_LT(finer.normal_max_degrees, fine_texture.normal_max_degrees / 4);
+  EXPECT_LT(finer.position_rmse_percent, fine_texture.position_rmse_percent / 4);
+  EXPECT_NEAR(finer.normal_max_degrees, fine_texture.normal_max_degrees, 0.05);  // by angle: the same 8 bits
   CompressOptions explicit_bits = defaults;
   explicit_bits.draco.position_bits = 8;
   explicit_bits.draco.texcoord_bits = 16;

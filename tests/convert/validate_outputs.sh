@@ -23,8 +23,8 @@ for dir in "$root/gltf_samples" "$root/../shared/corpus"; do
     name=$(basename "$input"); name=${name%.*}
     "$tool" compress "$input" "$out/$name.tdct.glb" --quiet || { echo "FAIL compress $input"; status=1; continue; }
     "$tool" decompress "$out/$name.tdct.glb" "$out/$name.plain.glb" > /dev/null || { echo "FAIL decompress $input"; status=1; continue; }
-    # Also with the static and skinned meshes Draco-coded.
-    "$tool" compress "$input" "$out/$name.static.tdct.glb" --draco-static --quiet || { echo "FAIL compress --draco-static $input"; status=1; continue; }
+    # Also with the static and skinned meshes kept as they are (the default Draco-codes them).
+    "$tool" compress "$input" "$out/$name.static.tdct.glb" --keep-static --quiet || { echo "FAIL compress --keep-static $input"; status=1; continue; }
     "$tool" decompress "$out/$name.static.tdct.glb" "$out/$name.static.plain.glb" > /dev/null || { echo "FAIL decompress $input (static)"; status=1; continue; }
     outputs=("$out/$name.tdct.glb" "$out/$name.plain.glb" "$out/$name.static.tdct.glb" "$out/$name.static.plain.glb")
     # Skinned assets also with the skins baked into morph-target key frames (compress --bake-skin).
