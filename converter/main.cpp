@@ -50,21 +50,29 @@ compress options (numbers outside the range given are refused):
   --block-length N         in [0, 4096]: temporal DCT length in frames, 0 = whole sequence (default: searched
                            among whole, 32, 16; paper: whole); disables the search
   --layers N               in [1, 64]: progressive layers at most (default 16)
-  --position-bits N        in [0, 30]: Draco base-mesh position quantisation (default 12; 0 = lossless float)
-  --normal-bits N          in [0, 30]: Draco normal quantisation (default 10)
-  --texcoord-bits N        in [0, 30]: Draco texture-coordinate quantisation (default 12)
-  --weights-bits N         skin weights in a Draco base: 16 (unorm16, default), 8 (unorm8) or 0 (float, exact);
-                           each vertex's weights are rounded to sum exactly to one
+  --position-bits N        in [0, 30]: Draco position quantisation, 0 = lossless float (default: from
+                           --target-error: the fewest bits whose rounding keeps the vertex rmse within 0.71 x
+                           the target on static and skinned meshes, whose keyed tracks get the other 0.71; on
+                           morph-target bases at least 12)
+  --normal-bits N          in [0, 30]: Draco normal and tangent quantisation (default 8: a step of about 0.75
+                           degree, whatever the target: shading shows the angle, not the vertex error)
+  --texcoord-bits N        in [0, 30]: Draco texture-coordinate quantisation (default: half a texel of the
+                           largest texture the material samples, 1024 texels when it has none)
+  --weights-bits N         skin weights in a Draco base: 8 (unorm8, default), 16 (unorm16, the default below a
+                           0.02 target) or 0 (float, exact); each vertex's weights sum exactly to one
   --normal-step X          in (0, 2]: quantiser step of normal/tangent residuals (unit vectors, default 0.0078)
   --no-draco               keep the base mesh uncompressed (vertex order unchanged)
-  --draco-static           also Draco-code the primitives without morph targets (static or skinned meshes);
-                           by default they are kept exactly as they are
+  --keep-static            keep the primitives without morph targets (static or skinned meshes) exactly as
+                           they are; by default their base is Draco-coded too (--draco-static, still accepted)
+                           A primitive or animation whose coded form would not make the file smaller is kept as
+                           it was, and a file that would come out larger than its input is written as the input
+                           (not with --lod or --bake-skin, which add data on purpose).
   --lod N                  in [1, 16]: N levels of detail by nested simplification (with or without Draco):
                            shown to every loader as MSFT_lod nodes; the stream orders vertices coarse to fine
                            so a level decodes alone; decompress --lod picks a level
   --lod-ratio R            in (0, 1): triangles kept from one level to the next coarser (default 0.25)
   --no-tracks              leave animation samplers (key times and values) uncompressed
-  --track-rotation DEG     in (0, 180]: cap on a rotation key's error in degrees (default 0.1 x target / 0.05)
+  --track-rotation DEG     in (0, 180]: cap on a rotation key's error in degrees (default 0.05 x target / 0.05)
   --track-translation R    in (0, 1]: cap on a translation key's error, fraction of the scene's bbox diagonal (1e-4)
   --track-scale X          in (0, 1]: cap on a scale key's error (default 1e-4)
   --track-weights X        in (0, 1]: cap on a morph weight key's error (default 0.001)
@@ -99,7 +107,7 @@ const OptionTable kCompressOptions = {
     {"--preset", true},       {"--target-error", true},  {"--target-bpfv", true},      {"--step", true},
     {"--clusters", true},     {"--affine-bits", true},   {"--block-length", true},     {"--layers", true},
     {"--position-bits", true}, {"--normal-bits", true},  {"--texcoord-bits", true},    {"--weights-bits", true},
-    {"--normal-step", true},  {"--no-draco", false},     {"--draco-static", false},    {"--lod", true},
+    {"--normal-step", true},  {"--no-draco", false},     {"--draco-static", false}, {"--keep-static", false},    {"--lod", true},
     {"--lod-ratio", true},    {"--no-tracks", false},    {"--track-rotation", true},   {"--track-translation", true},
     {"--track-scale", true},  {"--track-weights", true}, {"--bake-skin", false},       {"--quiet", false},
     {"--json", false},        {"--root", true},          {"-j", true},                 {"--threads", true}};
@@ -224,7 +232,7 @@ CompressOptions parse_compress_options(const CommandLine& line, OutputMode* mode
     } else if (a == "--position-bits") {
       o.draco.position_bits = int(integer_value(a, value, 0, 30));
     } else if (a == "--normal-bits") {
-      o.draco.normal_bits = int(integer_value(a, value, 0, 30));
+      o.draco.normal_bits = o.draco.tangent_bits = int(integer_value(a, value, 0, 30));
     } else if (a == "--texcoord-bits") {
       o.draco.texcoord_bits = int(integer_value(a, value, 0, 30));
     } else if (a == "--weights-bits") {
@@ -237,6 +245,8 @@ CompressOptions parse_compress_options(const CommandLine& line, OutputMode* mode
       o.use_draco = false;
     } else if (a == "--draco-static") {
       o.draco_static = true;
+    } else if (a == "--keep-static") {
+      o.draco_static = false;
     } else if (a == "--lod") {
       o.lod_levels = uint32_t(integer_value(a, value, 1, 16));
     } else if (a == "--lod-ratio") {

@@ -5,6 +5,7 @@ find_package(nlohmann_json CONFIG REQUIRED)
 
 add_library(tdct_gltf
   document.cpp
+  json_number.cpp
   accessor.cpp
   validate.cpp
   draco_codec.cpp
