@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "gltf/accessor.h"
 #include "gltf/document.h"
@@ -37,17 +38,27 @@ struct TempDir {
 
 constexpr double kStep = 0.001;  // each chain node translates its child by this along x
 
-// A morphing triangle (one target, a LINEAR weights channel) on the leaf of a chain of `depth` nodes.
-// With `skinned`, every chain node is also a joint of a skin the triangle uses (vertex i bound to joint i % depth).
+// A morphing mesh (one target moving every vertex by +1 in z, a LINEAR weights channel) on the leaf of a chain of
+// `depth` nodes. With `skinned` it is one triangle and every chain node is also a joint of a skin the triangle uses
+// (vertex i bound to joint i % depth); without, 200 separate triangles, enough that coding them makes the file
+// smaller (compress keeps a primitive whose coded form is not smaller, issue 16).
 Document chain_document(size_t depth, bool skinned) {
   Document doc;
   doc.json = {{"asset", {{"version", "2.0"}}}};
-  const float positions[] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
-  const float target[] = {0, 0, 1, 0, 0, 1, 0, 0, 1};
+  const size_t triangles = skinned ? 1 : 200;
+  std::vector<float> positions, target;
+  for (size_t t = 0; t < triangles; ++t) {
+    const float x = float(t % 20), y = float(t / 20);
+    for (float p : {x, y, 0.0f, x + 1, y, 0.0f, x, y + 1, 0.0f}) positions.push_back(p);
+    for (int v = 0; v < 3; ++v)
+      for (float d : {0.0f, 0.0f, 1.0f}) target.push_back(d);
+  }
   const float times[] = {0, 0.5f, 1};
   const float weights[] = {0, 1, 0};
-  json primitive = {{"attributes", {{"POSITION", add_float_accessor(doc, positions, 3, "VEC3", true, true)}}},
-                    {"targets", {{{"POSITION", add_float_accessor(doc, target, 3, "VEC3", true, true)}}}}};
+  const size_t vertices = positions.size() / 3;
+  json primitive = {
+      {"attributes", {{"POSITION", add_float_accessor(doc, positions.data(), vertices, "VEC3", true, true)}}},
+      {"targets", {{{"POSITION", add_float_accessor(doc, target.data(), vertices, "VEC3", true, true)}}}}};
   const int input = add_float_accessor(doc, times, 3, "SCALAR", true, true);
   const int output = add_float_accessor(doc, weights, 3, "SCALAR", true, false);
   json nodes = json::array();
