@@ -13,6 +13,7 @@
 // Exit status 1 when a run fails or -j 1 bytes differ (and with --baseline, when its bytes differ).
 #include <fcntl.h>
 #include <spawn.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -66,8 +67,12 @@ struct Options {
   std::exit(2);
 }
 
-// Runs a program with its output discarded; returns its wall time, or a negative value if it failed.
-double run_process(const std::vector<std::string>& args) {
+struct ProcessTime {
+  double wall = -1, cpu = -1;  // negative: the run failed
+};
+
+// Runs a program with its output discarded; returns its wall time and CPU time (user + system, all threads).
+ProcessTime run_process(const std::vector<std::string>& args) {
   std::vector<char*> argv;
   for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
@@ -79,11 +84,14 @@ double run_process(const std::vector<std::string>& args) {
   pid_t pid = 0;
   const int spawned = posix_spawnp(&pid, argv[0], &actions, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&actions);
-  if (spawned != 0) return -1;
+  if (spawned != 0) return {};
   int status = 0;
-  if (waitpid(pid, &status, 0) != pid) return -1;
+  struct rusage usage = {};
+  if (wait4(pid, &status, 0, &usage) != pid) return {};
   const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
-  return WIFEXITED(status) && WEXITSTATUS(status) == 0 ? seconds : -1;
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) return {};
+  auto s = [](const timeval& t) { return double(t.tv_sec) + 1e-6 * double(t.tv_usec); };
+  return {seconds, s(usage.ru_utime) + s(usage.ru_stime)};
 }
 
 std::string file_bytes(const std::string& path) {
@@ -103,15 +111,16 @@ std::string sha256(const std::string& path) {
   return ok ? std::string(buffer).substr(0, 64) : "?";
 }
 
-// Median wall time of `runs` runs (negative if any failed).
-double timed(const std::vector<std::string>& args, int runs) {
-  std::vector<double> t;
+// Median wall and CPU time of `runs` runs (negative if any failed).
+ProcessTime timed(const std::vector<std::string>& args, int runs) {
+  std::vector<double> wall, cpu;
   for (int r = 0; r < runs; ++r) {
-    const double s = run_process(args);
-    if (s < 0) return -1;
-    t.push_back(s);
+    const ProcessTime t = run_process(args);
+    if (t.wall < 0) return {};
+    wall.push_back(t.wall);
+    cpu.push_back(t.cpu);
   }
-  return median(t);
+  return {median(wall), median(cpu)};
 }
 
 struct Input {
@@ -182,12 +191,13 @@ int main(int argc, char** argv) {
   report.line("End to end = the process `gltf-tdct compress IN OUT [--preset paper]` from start to exit (load, tracks, "
               "Draco, encode, measure, write). M vf/s = V x F / 1e6 / seconds, V = Draco points of the compressed "
               "primitives, F = frames. -j 1 = one thread; its output must be the same bytes. gltfpack = npm gltfpack "
-              "`-cc -af 0` (node start-up included), same input, same run.");
+              "`-cc -af 0` (node start-up included), same input, same run. CPU s = user + system time of the -j 1 process "
+              "(wait4): less sensitive than wall time to other work on the machine, which the load average shows.");
   report.line();
-  report.line("| input | preset | V x F | all threads s | M vf/s | -j 1 s | M vf/s (-j 1) | same bytes -j 1 | " +
+  report.line("| input | preset | V x F | all threads s | M vf/s | -j 1 s | M vf/s (-j 1) | -j 1 CPU s | M vf per CPU s | same bytes -j 1 | " +
               std::string(o.baseline.empty() ? "" : "baseline s | baseline bytes equal | ") +
               "gltfpack s | ours / gltfpack | sha256 (first 16) |");
-  report.line(std::string("|---|---|---|---:|---:|---:|---:|---|") + (o.baseline.empty() ? "" : "---:|---|") + "---:|---:|---|");
+  report.line(std::string("|---|---|---|---:|---:|---:|---:|---:|---:|---|") + (o.baseline.empty() ? "" : "---:|---|") + "---:|---:|---|");
 
   bool ok = true;
   std::map<std::string, tdct::gltf::CompressStages> stage_rows;
@@ -196,26 +206,28 @@ int main(int argc, char** argv) {
     double gltfpack_seconds = -1;
     if (have_gltfpack && !o.stages_only) {
       const std::string out = (std::filesystem::path(o.work) / "gltfpack.glb").string();
-      gltfpack_seconds = timed({o.gltfpack, "-cc", "-af", "0", "-i", in.path, "-o", out}, o.runs);
+      gltfpack_seconds = timed({o.gltfpack, "-cc", "-af", "0", "-i", in.path, "-o", out}, o.runs).wall;
     }
     for (const char* preset : {"default", "paper"}) {
       const std::string out = (std::filesystem::path(o.work) / (std::string("out_") + preset + ".glb")).string();
       const std::string out1 = (std::filesystem::path(o.work) / (std::string("out_j1_") + preset + ".glb")).string();
       const std::string out_base = (std::filesystem::path(o.work) / (std::string("out_base_") + preset + ".glb")).string();
       std::vector<std::string> cmd{o.tdct, "compress", in.path, out, "--preset", preset, "--quiet"};
-      double all = 0, one = 0;
+      double all = 0, one = 0, one_cpu = 0;
       std::vector<std::string> cmd1 = cmd;
       cmd1[3] = out1;
       cmd1.insert(cmd1.end(), {"-j", "1"});
       if (!o.stages_only) {
-        all = timed(cmd, o.runs);
-        one = timed(cmd1, o.runs);
+        all = timed(cmd, o.runs).wall;
+        const ProcessTime t1 = timed(cmd1, o.runs);
+        one = t1.wall;
+        one_cpu = t1.cpu;
       }
       double base = -1;
       bool base_equal = false;
       if (!o.baseline.empty() && !o.stages_only) {
         // The baseline may predate options after the positional arguments and -j.
-        base = timed({o.baseline, "compress", in.path, out_base, "--preset", preset, "--quiet"}, o.runs);
+        base = timed({o.baseline, "compress", in.path, out_base, "--preset", preset, "--quiet"}, o.runs).wall;
         base_equal = base >= 0 && file_bytes(out_base) == file_bytes(out);
         ok &= base_equal;
       }
@@ -261,9 +273,9 @@ int main(int argc, char** argv) {
       stage_names.push_back(row_name);
 
       const uint32_t frames = reports.front().primitives.empty() ? 0 : reports.front().primitives.front().frames;
-      std::string line = format_string("| %s | %s | %.0f x %u | %.3f | %.2f | %.3f | %.2f | %s | ", in.name.c_str(), preset,
-                                       frames ? vf / frames : 0.0, frames, all, vf / 1e6 / all, one, vf / 1e6 / one,
-                                       same ? "yes" : "**NO**");
+      std::string line = format_string("| %s | %s | %.0f x %u | %.3f | %.2f | %.3f | %.2f | %.3f | %.2f | %s | ",
+                                       in.name.c_str(), preset, frames ? vf / frames : 0.0, frames, all, vf / 1e6 / all,
+                                       one, vf / 1e6 / one, one_cpu, vf / 1e6 / one_cpu, same ? "yes" : "**NO**");
       if (!o.baseline.empty()) line += format_string("%.3f | %s | ", base, base_equal ? "yes" : "**NO**");
       line += gltfpack_seconds > 0 ? format_string("%.3f | %.2f | ", gltfpack_seconds, all / gltfpack_seconds) : "- | - | ";
       line += sha256(out).substr(0, 16) + " |";
@@ -272,7 +284,9 @@ int main(int argc, char** argv) {
   }
 
   report.line();
-  report.line("Stages (seconds, in process, all threads; CompressReport::stages, median per stage). load: read and parse; "
+  report.line(std::string("Stages (seconds, in process, ") +
+              (o.threads == 0 ? std::string("all threads") : format_string("%u thread(s)", o.threads)) +
+              "; CompressReport::stages, median per stage). load: read and parse; "
               "tracks: keyed-track coding and its vertex-error control; draco: read the primitive, Draco encode + decode; "
               "sequence: frames in point order; features: k-ring affine fits; segmentation: k-means + refinement for "
               "every K tried; prediction: cluster maps, residuals, DCT for every candidate; search: each candidate's step "
