@@ -3,4 +3,4 @@
 add_library(tdct_scene STATIC scene_evaluator.cpp)
 target_include_directories(tdct_scene PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tdct_scene PUBLIC tdct_gltf tdct_common)
-target_compile_options(tdct_scene PRIVATE ${TDCT_WARNINGS})
+target_compile_options(tdct_scene PRIVATE ${TDCT_WARNINGS} ${TDCT_FP_FLAGS})
