@@ -17,7 +17,7 @@ option(TDCT_BUILD_TOOLS "Build the glTF layer and the gltf-tdct converter (needs
 set(TDCT_FP_FLAGS -ffp-contract=off -fno-fast-math)
 set(TDCT_WARNINGS -Wall -Wextra -Wshadow -Wconversion -Wno-sign-conversion)
 
-option(TDCT_TSAN "Build with ThreadSanitizer (.ci/run builds only test_decode_threads this way)" OFF)
+option(TDCT_TSAN "Build with ThreadSanitizer (.ci/run builds only test_decode_threads and test_encode_threads this way)" OFF)
 if(TDCT_TSAN)
   add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
   add_link_options(-fsanitize=thread)

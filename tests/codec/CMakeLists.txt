@@ -15,3 +15,10 @@ add_executable(test_decode_threads test_decode_threads.cpp)
 target_link_libraries(test_decode_threads PRIVATE tdct_decoder Threads::Threads)
 target_compile_options(test_decode_threads PRIVATE ${TDCT_FP_FLAGS} ${TDCT_WARNINGS})
 add_test(NAME decode_threads COMMAND test_decode_threads ${CMAKE_CURRENT_SOURCE_DIR}/golden)
+
+# The multi-threaded encoder gives the same bytes for 1, 2 and 4 threads (motion and track streams); .ci/run runs it
+# under ThreadSanitizer too.
+add_executable(test_encode_threads test_encode_threads.cpp)
+target_link_libraries(test_encode_threads PRIVATE tdct_encoder tdct_testgen Eigen3::Eigen GTest::gtest_main)
+target_compile_options(test_encode_threads PRIVATE ${TDCT_FP_FLAGS})
+gtest_discover_tests(test_encode_threads DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
