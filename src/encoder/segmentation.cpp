@@ -24,8 +24,14 @@ struct SplitMix64 {
 };
 
 // Squared distance with eight independent partial sums: vectorisable without reassociating anything (the AVX2
-// clone keeps the eight sums in one register; same floats).
-__attribute__((target_clones("avx2", "default")))
+// clone keeps the eight sums in one register; same floats). Under ThreadSanitizer the clones are left out: their
+// ifunc resolver runs before the sanitizer's runtime is set up and crashes the program at load.
+#if defined(__SANITIZE_THREAD__)
+#define TDCT_AVX2_CLONES
+#else
+#define TDCT_AVX2_CLONES __attribute__((target_clones("avx2", "default")))
+#endif
+TDCT_AVX2_CLONES
 float squared_distance(const float* a, const float* b, size_t n) {
   float lane[8] = {0, 0, 0, 0, 0, 0, 0, 0};
   size_t i = 0;

@@ -21,4 +21,5 @@ add_test(NAME decode_threads COMMAND test_decode_threads ${CMAKE_CURRENT_SOURCE_
 add_executable(test_encode_threads test_encode_threads.cpp)
 target_link_libraries(test_encode_threads PRIVATE tdct_encoder tdct_testgen Eigen3::Eigen GTest::gtest_main)
 target_compile_options(test_encode_threads PRIVATE ${TDCT_FP_FLAGS})
-gtest_discover_tests(test_encode_threads DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+add_test(NAME encode_threads COMMAND test_encode_threads --gtest_brief=1)
+set_tests_properties(encode_threads PROPERTIES TIMEOUT 300)
