@@ -1,12 +1,13 @@
 // Turns run_competitors.sh's results.jsonl into tests/bench/results/competitors.md, one rate-distortion plot per
 // asset (rd_<asset>.svg, hand-written SVG) beside it, and the headline (also at the end of the markdown).
-// usage: node make_table.mjs results.jsonl "revision and machine" run.json OUT_DIR HEADLINE.txt REPO > competitors.md
+// usage: node make_table.mjs results.jsonl "revision and machine" run.json OUT_DIR HEADLINE.txt REPO [README_TABLE.md]
+//   > competitors.md   (README_TABLE.md: the README's Results table, regenerated from the same rows)
 //   run.json: {decoderStartupUs, nodeVersion, duplicates: [[path, asset]...]}; OUT_DIR gets rd_*.svg;
 //   REPO: paths under it are shown relative to it.
 import { readFileSync, writeFileSync } from 'node:fs';
 import { join, relative } from 'node:path';
 
-const [resultsPath, provenance, runPath, outDir, headlinePath, repo] = process.argv.slice(2);
+const [resultsPath, provenance, runPath, outDir, headlinePath, repo, readmeTablePath] = process.argv.slice(2);
 const parsed = readFileSync(resultsPath, 'utf8').trim().split('\n').map((line) => JSON.parse(line));
 // "kind" rows: what asset_kind.mjs found in the input (morph=, other=, skin=, animations=)
 const kinds = new Map(parsed.filter((r) => r.tool === 'kind').map((r) => [r.asset, r.kind]));
@@ -359,7 +360,7 @@ const partsCell = (r, g) => (r.parts ? partNames.map((k) => {
   return v ? int(v) : '0';
 }).join(' / ') : '-');
 const wholeRatios = { raw: [], gz: [], rawNoImg: [], gzNoImg: [] };
-const wholeRows = [], partRows = [];
+const wholeRows = [], partRows = [], wholeCells = new Map();
 for (const asset of assets) {
   const input = of(asset, 'input')[0], def = of(asset, 'gltf-tdct').find(isDef);
   const g = of(asset, 'gltfpack').find((r) => r.setting === '-cc -af 0');
@@ -375,6 +376,7 @@ for (const asset of assets) {
       if (o) wholeRatios[key].push(o.bytes / theirs);
       return ratio(o, theirs);
     });
+  wholeCells.set(asset, cells);
   wholeRows.push(`| ${asset} | ${int(input.compare.a.bytes)} | ${int(gz(input))} | ${int(input.parts?.json ?? 0)} | ${int(bytes(def))} | ${int(gz(def))} | ` +
     `${int(def.parts?.json ?? 0)} | ${pct(animated(def).rmsePercent)} | ${int(bytes(g))} | ${int(gz(g))} | ${int(g.parts?.json ?? 0)} | ${pct(e)} | ` +
     `${cells.join(' | ')} |`);
@@ -453,5 +455,18 @@ out.push(`**Headline: ours / gltfpack -cc -af 0 at equal or lower animated rmse 
   `(geometric mean over ${gmRaw.length} assets); **our rmse / the paper preset's at equal bpfv = ${gP?.toFixed(3) ?? 'n/a'}** ` +
   `(geometric mean over ${gmPaper.length} morph-target assets; ${gPI?.toFixed(3) ?? 'n/a'} over the ${gmPaperInterp.length} whose figure is not only ≤ bounds).`);
 console.log(out.join('\n'));
+if (readmeTablePath) {
+  const t = ['| asset | ours / gltfpack -cc -af 0, raw | gzip -9 | raw, images apart | gzip, images apart | ours / gltfpack -vp 10/12/14, raw | gzip | ours / paper rmse at equal bpfv |',
+    '|---|---:|---:|---:|---:|---:|---:|---:|'];
+  const cell = (h) => (h.gm === null ? 'n/a' : `${h.bounds === h.ratios.length ? '≤ ' : ''}${h.gm.toFixed(3)}`);
+  for (const asset of assets) {
+    const w = wholeCells.get(asset) ?? ['n/a', 'n/a', 'n/a', 'n/a'];
+    t.push(`| ${asset} | ${w.join(' | ')} | ${cell(headline(asset, bytes))} | ${cell(headline(asset, gz))} | ${paperCell(asset)} |`);
+  }
+  const g = (xs) => (xs.length ? `**${geomean(xs).toFixed(3)}** (${xs.length})` : 'n/a');
+  t.push(`| **geometric mean** (assets) | ${g(wholeRatios.raw)} | ${g(wholeRatios.gz)} | ${g(wholeRatios.rawNoImg)} | ${g(wholeRatios.gzNoImg)} | ` +
+    `**${gR?.toFixed(3) ?? 'n/a'}** (${gmRaw.length}) | **${gG?.toFixed(3) ?? 'n/a'}** (${gmGz.length}) | **${gP?.toFixed(3) ?? 'n/a'}** (${gmPaper.length}) |`);
+  writeFileSync(readmeTablePath, t.join('\n') + '\n');
+}
 if (headlinePath) writeFileSync(headlinePath, ['headline: ours / gltfpack -cc -af 0 at equal or lower animated rmse (geometric mean over -vp 10/12/14); ours / paper preset rmse at equal bpfv_file',
   ...hl, `  ${wholeLine}`, `  geometric mean over ${gmRaw.length} assets: raw ${gR?.toFixed(3) ?? 'n/a'}, gzip ${gG?.toFixed(3) ?? 'n/a'}; rmse / paper over ${gmPaper.length} assets: ${gP?.toFixed(3) ?? 'n/a'} (${gPI?.toFixed(3) ?? 'n/a'} over the ${gmPaperInterp.length} not only ≤ bounds)`].join('\n') + '\n');

@@ -188,6 +188,6 @@ printf '{%s,"duplicates":%s}\n' "$node_startup" \
     console.log(JSON.stringify(l ? l.split("\n").map((x) => x.split("\t")) : []));' "$work/duplicates.tsv")" > "$work/run.json"
 node "$here/make_table.mjs" "$work/results.jsonl" \
   "$(git -C "$repo" rev-parse --short HEAD) ($(uname -m), $(nproc) cores, $(date -u +%Y-%m-%d))" \
-  "$work/run.json" "$(dirname "$out_md")" "$work/headline.txt" "$repo" > "$out_md"
-echo "wrote $out_md and $(dirname "$out_md")/rd_*.svg" >&2
+  "$work/run.json" "$(dirname "$out_md")" "$work/headline.txt" "$repo" "$work/readme_table.md" > "$out_md"
+echo "wrote $out_md, $(dirname "$out_md")/rd_*.svg and $work/readme_table.md (the README's Results table)" >&2
 cat "$work/headline.txt"

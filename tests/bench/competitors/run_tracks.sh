@@ -1,12 +1,13 @@
 #!/bin/sh
 # Keyed animations (issue 6): the skinned corpus assets' animation data, ours against npm gltfpack 1.3.0.
-# Per asset: ours at --target-error 0.05 (default) / 0.02 / 0.01 / 0.005 with the meshes untouched (so the measured
-# vertex error is the tracks' alone), ours with --draco-static (the whole file), `gltfpack -cc -af 0` (the whole
-# file quantised) and `gltfpack -cc -af 0 -noq` (float geometry: its error is the animation's alone). Measured:
+# Per asset: ours at --target-error 0.1 / 0.05 (default) / 0.02 / 0.01 / 0.005 with --keep-static, the meshes untouched
+# (so the measured vertex error is the tracks' alone), plain ours (no flags: the whole file, meshes Draco-coded),
+# `gltfpack -cc -af 0` (the whole file quantised) and `gltfpack -cc -af 0 -noq` (float geometry: its error is the animation's alone). Measured:
 # file bytes, the bytes of the animations' sampler data (animation_bytes.py), the animated vertex rmse / max of
 # `gltf-tdct compare IN OUT --json` (% of the bbox diagonal, METRICS.md), and the largest rotation error in
 # degrees at the original's key times (track_errors.py on decoded copies). The headline: our animation bytes at
-# gltfpack -noq's vertex rmse (log-log interpolation on our sweep) / gltfpack -noq's animation bytes.
+# gltfpack -noq's vertex rmse (log-log interpolation on our sweep) / gltfpack -noq's animation bytes, and our largest
+# rotation error there (same interpolation) / gltfpack's largest (issue 16's target: at most 1.5).
 # usage: run_tracks.sh GLTF_TDCT [OUT.md] [WORK_DIR]     (run ./install.sh first; needs ../shared/corpus)
 set -eu
 here=$(cd "$(dirname "$0")" && pwd)
@@ -34,16 +35,16 @@ for asset in SimpleSkin/SimpleSkin.gltf Fox/Fox.glb CesiumMan/CesiumMan.glb Robo
   name=$(basename "$asset" | sed 's/\.[^.]*$//')
   echo "$name" >&2
   printf '%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$name" input "" "$(stat -c %s "$in")" "$(python3 "$here/animation_bytes.py" "$in" | awk '{print $2}')" 0 0 0 >> "$rows"
-  for te in 0.05 0.02 0.01 0.005; do
+  for te in 0.1 0.05 0.02 0.01 0.005; do
     o=$work/$name.te$te.glb
-    "$tdct" compress "$in" "$o" --target-error "$te" --quiet
+    "$tdct" compress "$in" "$o" --target-error "$te" --keep-static --quiet
     "$tdct" decompress "$o" "$o.plain.glb" > /dev/null
     measure "$name" ours "--target-error $te" "$in" "$o" "$o.plain.glb"
   done
-  o=$work/$name.static.glb
-  "$tdct" compress "$in" "$o" --draco-static --quiet
+  o=$work/$name.plain.glb
+  "$tdct" compress "$in" "$o" --quiet
   "$tdct" decompress "$o" "$o.plain.glb" > /dev/null
-  measure "$name" ours "--draco-static" "$in" "$o" "$o.plain.glb"
+  measure "$name" ours "(no flags)" "$in" "$o" "$o.plain.glb"
   for flags in "-cc -af 0" "-cc -af 0 -noq"; do
     o=$work/$name.gltfpack$(echo "$flags" | tr -d ' ').glb
     # shellcheck disable=SC2086
@@ -64,8 +65,9 @@ out = ['# Keyed animations: ours against gltfpack', '',
        'whole file and the animations\' sampler data alone (ours: the EXT_tdct_compression track streams plus any',
        'sampler accessor left uncoded; gltfpack: its meshopt-compressed sampler bufferViews). Vertex rmse / max:',
        '`gltf-tdct compare`, animated form, % of each primitive\'s bbox diagonal, overall. Rotation: the largest',
-       'angle between a key\'s rotation and the original\'s, degrees. Ours without `--draco-static` leaves the meshes',
-       'as they are, so its vertex error is the tracks\' alone, like gltfpack `-noq` (float geometry).', '']
+       'angle between a key\'s rotation and the original\'s, degrees. Ours with `--keep-static` leaves the meshes',
+       'as they are, so its vertex error is the tracks\' alone, like gltfpack `-noq` (float geometry); ours with no',
+       'flags is the whole file (meshes Draco-coded).', '']
 heads = []
 for a in assets:
     rs = [r for r in rows if r[0] == a]
@@ -73,30 +75,34 @@ for a in assets:
             '|---|---|---:|---:|---:|---:|---:|']
     for r in rs:
         out.append('| %s | %s | %s | %s | %.5f | %.5f | %.4f |' % (r[1], r[2] or '', r[3], r[4], float(r[5]), float(r[6]), float(r[7])))
-    ours = sorted([(float(r[5]), float(r[4])) for r in rs if r[1] == 'ours' and r[2].startswith('--target-error')])
+    ours = sorted([(float(r[5]), float(r[4]), float(r[7])) for r in rs if r[1] == 'ours' and r[2].startswith('--target-error')])
     gp = [r for r in rs if r[1] == 'gltfpack' and '-noq' in r[2]][0]
-    e, b = float(gp[5]), float(gp[4])
-    ratio, note = None, ''
-    for (e0, b0), (e1, b1) in zip(ours, ours[1:]):
+    e, b, rot_gp = float(gp[5]), float(gp[4]), float(gp[7])
+    ratio, rot_ratio, note = None, None, ''
+    for (e0, b0, r0), (e1, b1, r1) in zip(ours, ours[1:]):
         if e0 <= e <= e1 and e0 > 0:
             w = (math.log(e) - math.log(e0)) / (math.log(e1) - math.log(e0))
             ratio = math.exp(math.log(b0) + w * (math.log(b1) - math.log(b0))) / b
+            if r0 > 0 and r1 > 0 and rot_gp > 0:
+                rot_ratio = math.exp(math.log(r0) + w * (math.log(r1) - math.log(r0))) / rot_gp
     if ratio is None:
         lower = [x for x in ours if x[0] <= e]
         if lower:
             ratio, note = max(lower)[1] / b, 'ours at a lower rmse than gltfpack\'s ({:.5f} %): an upper bound'.format(max(lower)[0])
+            if rot_gp > 0: rot_ratio = max(lower)[2] / rot_gp
         else:
             note = 'our finest point is above gltfpack\'s rmse'
-    heads.append((a, ratio, note, e, float(gp[7])))
+    heads.append((a, ratio, note, e, rot_gp, rot_ratio))
     out.append('')
 out += ['## Headline: our animation bytes / gltfpack -noq\'s, at its vertex rmse', '',
-        '| asset | gltfpack -noq vertex rmse % | its rotation max deg | ours / gltfpack | note |', '|---|---:|---:|---:|---|']
+        '| asset | gltfpack -noq vertex rmse % | its rotation max deg | ours / gltfpack (bytes) | our rotation max / its | note |', '|---|---:|---:|---:|---:|---|']
 logs = []
-for a, ratio, note, e, rot in heads:
-    out.append('| %s | %.5f | %.4f | %s | %s |' % (a, e, rot, '%.3f' % ratio if ratio else 'n/a', note))
+for a, ratio, note, e, rot, rot_ratio in heads:
+    out.append('| %s | %.5f | %.4f | %s | %s | %s |' % (a, e, rot, '%.3f' % ratio if ratio else 'n/a',
+               '%.2f' % rot_ratio if rot_ratio else 'n/a (its rotations are exact)' if rot == 0 else 'n/a', note))
     if ratio: logs.append(math.log(ratio))
 if logs:
-    out.append('| **geometric mean (%d assets)** | | | **%.3f** | |' % (len(logs), math.exp(sum(logs) / len(logs))))
+    out.append('| **geometric mean (%d assets)** | | | **%.3f** | | |' % (len(logs), math.exp(sum(logs) / len(logs))))
 open(sys.argv[2], 'w').write('\n'.join(out) + '\n')
 print('\n'.join(out[-(len(heads) + 4):]))
 PY
