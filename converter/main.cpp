@@ -66,7 +66,7 @@ compress options:
                            level decodes alone; decompress --lod picks a level
   --lod-ratio R            triangles kept from one level to the next coarser (default 0.25)
   --no-tracks              leave animation samplers (key times and values) uncompressed
-  --track-rotation DEG     cap on a rotation key's error in degrees (default 0.1 x target / 0.05)
+  --track-rotation DEG     cap on a rotation key's error in degrees (default 0.05 x target / 0.05)
   --track-translation R    cap on a translation key's error, fraction of the scene's bbox diagonal (1e-4)
   --track-scale X          cap on a scale key's error (default 1e-4)
   --track-weights X        cap on a morph weight key's error (default 0.001)

@@ -19,7 +19,9 @@ struct TrackOptions {
   bool enabled = true;
   // The defaults below suit the default target (0.05 %); the CLI scales the caps the user did not give by
   // target / 0.05, so that --target-error moves the whole quality, tracks included.
-  double rotation_degrees = 0.1;       // largest angle between a key's rotation and the original
+  // Largest angle between a key's rotation and the original. 0.05 keeps it within about gltfpack's own (0.02-0.04
+  // degree on the corpus) where the vertex errors match; 0.1 cost Fox and RobotExpressive 773 and 82 B less.
+  double rotation_degrees = 0.05;
   double translation_relative = 1e-4;  // translation error as a fraction of the scene size (bbox diagonal)
   double scale_absolute = 1e-4;        // error of a scale factor
   double weights_absolute = 1e-3;      // error of a morph weight
