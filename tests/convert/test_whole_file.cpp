@@ -157,9 +157,10 @@ std::vector<uint8_t> glb_with_json_text(const Document& doc, std::string text) {
   uint32_t json_length;
   std::memcpy(&json_length, glb.data() + 12, 4);
   while (text.size() % 4) text += ' ';
-  std::vector<uint8_t> out(glb.begin(), glb.begin() + 20);
-  out.insert(out.end(), text.begin(), text.end());
-  out.insert(out.end(), glb.begin() + 20 + json_length, glb.end());
+  std::vector<uint8_t> out(20 + text.size() + (glb.size() - 20 - json_length));
+  std::memcpy(out.data(), glb.data(), 20);
+  std::memcpy(out.data() + 20, text.data(), text.size());
+  std::memcpy(out.data() + 20 + text.size(), glb.data() + 20 + json_length, glb.size() - 20 - json_length);
   const uint32_t total = uint32_t(out.size()), length = uint32_t(text.size());
   std::memcpy(out.data() + 8, &total, 4);
   std::memcpy(out.data() + 12, &length, 4);
