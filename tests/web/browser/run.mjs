@@ -102,7 +102,12 @@ const tracksView = (json) => json.animations?.find((a) => a.extensions?.EXT_tdct
 // URL paths are the directories' absolute paths, so that the relative URIs the converter writes (textures of the
 // inputs, relative to the work dir) resolve; only these directories are served.
 const mounts = { [`${root}/`]: root, [`${work}/`]: work };
-if (existsSync(corpusDir)) mounts[`${realpathSync(corpusDir)}/`] = realpathSync(corpusDir);
+// The corpus under both its own path and the path through ../shared: the converter writes texture URIs relative to
+// the latter, which may be a symbolic link (as in a CI checkout).
+if (existsSync(corpusDir)) {
+  mounts[`${realpathSync(corpusDir)}/`] = realpathSync(corpusDir);
+  mounts[`${resolve(corpusDir)}/`] = realpathSync(corpusDir);
+}
 // TDCT_THREE_DIR: another copy of the three npm package to run the tests with (default: src/web's pinned one).
 const threeDir = process.env.TDCT_THREE_DIR ? realpathSync(process.env.TDCT_THREE_DIR) : null;
 if (threeDir) mounts[`${threeDir}/`] = threeDir;
