@@ -1,6 +1,6 @@
 // The real-browser tests of the web package: Debian's chromium (headless, SwiftShader WebGL) driven by the pinned
 // playwright-core, pages served from 127.0.0.1. For every compressed gltf_samples/ and ../shared/corpus output
-// (default, --lod 3, --preset paper; skinned assets with keyed tracks, one with --bake-skin), made here with the
+// (default, --lod 3, --preset paper; skinned assets with keyed tracks, one with --bake-skin; both classic sequences), made here with the
 // built converter: three.js + TDCTLoaderPlugin loads it and its morph attributes, base positions, indices and
 // animation tracks equal bit for bit those of the `gltf-tdct decompress`ed file loaded with the plain GLTFLoader;
 // one frame renders without WebGL errors; damaged streams reach the load's error callback without a page crash;
@@ -57,6 +57,7 @@ const corpus = [
   { input: 'Fox/Fox.glb', variants: ['default'] },                                 // skinned, 3 animations
   { input: 'SimpleSkin/SimpleSkin.gltf', variants: ['default'] },
   { input: 'classic/cow.glb', variants: ['default', 'lod'] },
+  { input: 'classic/horse-gallop.glb', variants: ['default', 'paper'] },
 ].map((c) => ({ ...c, input: join(corpusDir, c.input) }));
 const OPTIONS = { default: [], lod: ['--lod', '3'], paper: ['--preset', 'paper'], bake: ['--bake-skin'] };
 const cases = [...samples];
