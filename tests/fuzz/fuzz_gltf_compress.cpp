@@ -111,7 +111,9 @@ void mutate_json(json& root, std::mt19937& rng) {
                                    "SCALAR", "VEC2", "VEC3", "VEC4", "MAT4", "2.0", "3.0", "2.1", "POSITION",
                                    "NORMAL", "JOINTS_0", "WEIGHTS_0", "../outside.bin", "EXT_tdct_compression"};
   if (v.is_number()) {
-    const int64_t n = v.is_number_integer() ? v.get<int64_t>() : int64_t(v.get<double>());
+    // Bounded first, so that the conversion and n + 1, 2 n cannot overflow (undefined behaviour UBSan reports).
+    const double d = v.is_number_integer() ? double(v.get<int64_t>()) : v.get<double>();
+    const int64_t n = std::isfinite(d) && std::fabs(d) < 1e15 ? int64_t(d) : 0;
     const int64_t choices[] = {n + 1, n - 1, 0, 1, -1, 2 * n, n / 2, 65535, 1 << 24, int64_t(1) << 31, 5120 + int64_t(rng() % 7)};
     if (rng() % 8 == 0) v = std::ldexp(double(rng() % 1000) - 500.0, int(rng() % 40) - 20);
     else v = choices[rng() % (sizeof choices / sizeof choices[0])];
