@@ -1,9 +1,14 @@
 // gltf-tdct: command-line front end. Parses arguments, calls src/convert, prints.
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <functional>
+#include <mutex>
+#include <thread>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -24,28 +29,34 @@ namespace {
 
 using namespace tdct::gltf;
 
-const char* kUsage = R"(gltf-tdct: compress morph-target animations in glTF with the Temporal-DCT codec
+const char* kOverview = R"(gltf-tdct: makes animated glTF files small. Morph-target animations become a Draco base mesh plus a
+Temporal-DCT motion stream (EXT_tdct_compression), keyed animations a keyed-track stream, and static and skinned
+meshes a Draco base; everything else in the file is kept as it was.
 
 usage (options may come before, between or after the file arguments; --name=value also works):
-  gltf-tdct compress IN.glb|gltf OUT.glb|gltf [options]
-  gltf-tdct decompress IN OUT [--layers N] [--max-bytes N] [--lod N] [--quiet] [--root DIR]
-  gltf-tdct info FILE [--root DIR]
-  gltf-tdct import-obj DIR OUT.glb [--fps X] [compress options | --no-compress]
-  gltf-tdct import-pc2 FILE.pc2 BASE.obj OUT.glb [--fps X] [compress options | --no-compress]
-                                   a point cache (PC2) with the faces of BASE.obj (cache point i = the
-                                   i-th OBJ `v` line); sample i at (startFrame + i * sampleRate) / fps s
-                                   (--fps in (0, 1000], default 24: PC2 counts frames of the scene's frame rate)
-  gltf-tdct compare A B [--json] [--root DIR]   position error of B against A (animated and key-frame form), sizes
+  gltf-tdct compress IN OUT [options]             compress a .glb or .gltf
+  gltf-tdct compress IN... --out-dir DIR [options]  several files, each to DIR/<name>.glb
+  gltf-tdct decompress IN OUT [options]           back to plain glTF (all levels, a stream prefix, or one level)
+  gltf-tdct info FILE                             sizes, and per compressed primitive V, F, K, layers, quality
+  gltf-tdct compare A B [--json]                  position error of B against A, as a loader shows them
+  gltf-tdct import-obj DIR OUT [options]          a folder of OBJ frames (one connectivity), compressed
+  gltf-tdct import-pc2 FILE.pc2 BASE.obj OUT [options]  a point cache with BASE.obj's faces, compressed
 
-compress options (numbers outside the range given are refused):
+  gltf-tdct help COMMAND   (or gltf-tdct COMMAND --help): the command's options, their ranges, and examples
+
+exit codes: 0 ok, 1 usage, 2 invalid or unreadable input, 3 unsupported input, 4 output not written
+(several inputs: the worst of them)
+)";
+
+const char* kCompressOptionsHelp = R"(options (numbers outside the range given are refused with exit 1):
   --preset paper|default   codec settings: the paper's (K=20, 3-ring fits, 17-bit affine, 8-bit residual
                            step) or ours (default; robust segmentation, dead-zone quantiser, error target)
   --target-error PCT       in (0, 100]: mean position rmse over frames, % of the frame-0 bounding-box diagonal
-                           (default 0.05)
+                           (default 0.05); the motion stream, the keyed tracks and the Draco bases share it
   --target-bpfv N          in (0, 100]: motion stream bits per frame and vertex instead of an error target
   --step PCT               in (0, 100]: fixed residual quantiser step, % of the bbox diagonal
   --clusters K             in [1, 1024]: motion clusters (default: searched in 8..64; paper 20); disables the
-                           search; K is clamped to the vertex count (the summary reports the K used)
+                           search; K is clamped to the vertex count (a warning names the K used)
   --affine-bits N          in [6, 26]: affine map precision in bits (default 15; paper 17)
   --block-length N         in [0, 4096]: temporal DCT length in frames, 0 = whole sequence (default: searched
                            among whole, 32, 16; paper: whole); disables the search
@@ -53,7 +64,7 @@ compress options (numbers outside the range given are refused):
   --position-bits N        in [0, 30]: Draco position quantisation, 0 = lossless float (default: from
                            --target-error: the fewest bits whose rounding keeps the vertex rmse within 0.71 x
                            the target on static and skinned meshes, whose keyed tracks get the other 0.71; on
-                           morph-target bases at least 12)
+                           morph-target bases the whole target and at least 12)
   --normal-bits N          in [0, 30]: Draco normal and tangent quantisation (default 8: a step of about 0.75
                            degree, whatever the target: shading shows the angle, not the vertex error)
   --texcoord-bits N        in [0, 30]: Draco texture-coordinate quantisation (default: half a texel of the
@@ -61,21 +72,20 @@ compress options (numbers outside the range given are refused):
   --weights-bits N         skin weights in a Draco base: 8 (unorm8, default), 16 (unorm16, the default below a
                            0.02 target) or 0 (float, exact); each vertex's weights sum exactly to one
   --normal-step X          in (0, 2]: quantiser step of normal/tangent residuals (unit vectors, default 0.0078)
-  --no-draco               keep the base mesh uncompressed (vertex order unchanged)
+  --no-draco               keep base meshes uncompressed (vertex order unchanged)
   --keep-static            keep the primitives without morph targets (static or skinned meshes) exactly as
-                           they are; by default their base is Draco-coded too (--draco-static, still accepted)
-                           A primitive or animation whose coded form would not make the file smaller is kept as
-                           it was, and a file that would come out larger than its input is written as the input
-                           (not with --lod or --bake-skin, which add data on purpose).
+                           they are; by default their base is Draco-coded too (--draco-static: the default,
+                           still accepted)
   --lod N                  in [1, 16]: N levels of detail by nested simplification (with or without Draco):
                            shown to every loader as MSFT_lod nodes; the stream orders vertices coarse to fine
-                           so a level decodes alone; decompress --lod picks a level
+                           so a level decodes alone (decompress --level picks one)
   --lod-ratio R            in (0, 1): triangles kept from one level to the next coarser (default 0.25)
   --no-tracks              leave animation samplers (key times and values) uncompressed
   --track-rotation DEG     in (0, 180]: cap on a rotation key's error in degrees (default 0.05 x target / 0.05)
-  --track-translation R    in (0, 1]: cap on a translation key's error, fraction of the scene's bbox diagonal (1e-4)
-  --track-scale X          in (0, 1]: cap on a scale key's error (default 1e-4)
-  --track-weights X        in (0, 1]: cap on a morph weight key's error (default 0.001)
+  --track-translation R    in (0, 1]: cap on a translation key's error, fraction of the scene's bbox diagonal
+                           (default 1e-4 x target / 0.05)
+  --track-scale X          in (0, 1]: cap on a scale key's error (default 1e-4 x target / 0.05)
+  --track-weights X        in (0, 1]: cap on a morph weight key's error (default 0.001 x target / 0.05)
                            The caps are lowered together until the animated (skinned, morphed) vertices
                            meet --target-error at the key times.
   --bake-skin              first evaluate every skinned mesh at its animations' key times and replace it by
@@ -84,19 +94,110 @@ compress options (numbers outside the range given are refused):
                            channels are kept
   -j, --threads N          worker threads in [0, 1024] (default 0 = every core); the output is the same for
                            every N
-  --quiet                  no progress or summary (warnings and errors still go to stderr)
+  --quiet                  no progress line or summary (warnings and errors still go to stderr)
   --json                   the summary as one JSON object on stdout: sizes per primitive and in total, bpfv,
-                           rmse and max error, K used, time, peak memory (getrusage), warnings
+                           rmse and max error, K used, time per stage, peak memory (getrusage), warnings
   --root DIR               external buffer files must resolve (symlinks followed) inside DIR; without it any
                            relative path is read; absolute paths and file: URIs are always refused
-
-decompress: --layers in [1, 64], --max-bytes in [0, 10^18] (0 = the whole stream), --lod in [0, 16].
-
-exit codes: 0 ok, 1 usage, 2 invalid or unreadable input, 3 unsupported input, 4 output not written
+A primitive or animation whose coded form would not make the file smaller is kept as it was, and a file that
+would come out larger than its input is written as the input (not with --lod or --bake-skin, which add data on
+purpose). While it works, a progress line goes to stderr when stderr is a terminal and the work takes more than a
+second (none with --quiet or --json). Outputs are written atomically and never over an input.
 )";
 
+const char* kCompressHelp = R"(usage: gltf-tdct compress IN OUT [options]
+       gltf-tdct compress IN... --out-dir DIR [options]
+
+Compresses IN (.glb or .gltf) into OUT (.glb, or .gltf with a .bin next to it). With --out-dir, every IN is
+written to DIR/<its name>.glb, one summary line each and a total; the exit status is the worst of them, and
+inputs that would share an output name are refused.
+  --out-dir DIR            write each input to DIR/<name>.glb (DIR must exist)
+)";
+
+const char* kCompressExamples = R"(
+examples:
+  gltf-tdct compress Fox.glb Fox.tdct.glb
+  gltf-tdct compress --preset paper cow.glb cow.paper.glb --json
+  gltf-tdct compress scenes/*.glb --out-dir compressed/ --target-error 0.1 -j 2
+  gltf-tdct compress character.glb character.lod.glb --lod 3 --lod-ratio 0.3
+)";
+
+const char* kDecompressHelp = R"(usage: gltf-tdct decompress IN OUT [options]
+
+Decodes every EXT_tdct_compression and KHR_draco_mesh_compression primitive and keyed-track stream of IN into
+plain accessors: OUT loads in any glTF loader.
+  --layers N               in [1, 64]: decode only the first N progressive layers of each motion stream
+  --max-stream-bytes N     in [0, 10^18]: decode only the layers that fit in the first N bytes of each motion
+                           stream (0 = whole streams): what a loader has after N bytes of each stream arrived
+  --level L                in [0, 16]: write level of detail L alone, as a plain single-level file; levels are
+                           numbered as the spec's EXT_tdct_compression.lod does, 0 = coarsest, the last = full
+                           detail (L beyond it: full detail)
+  --quiet                  no summary
+  --root DIR               external buffer files must resolve inside DIR
+deprecated (accepted for one release, with a warning): --max-bytes N (= --max-stream-bytes N) and --lod N
+(N levels coarser than full detail, the other way round from --level).
+
+examples:
+  gltf-tdct decompress Fox.tdct.glb Fox.plain.glb
+  gltf-tdct decompress cow.lod.glb cow.coarsest.glb --level 0
+  gltf-tdct decompress cow.tdct.glb cow.preview.glb --max-stream-bytes 20000
+)";
+
+const char* kInfoHelp = R"(usage: gltf-tdct info FILE [--root DIR]
+
+Prints the file's size and, per compressed primitive, V, F, K, layers, bytes, bpfv and the quality the
+compressor measured; per animation with coded tracks, its accessors and stream bytes.
+
+example:
+  gltf-tdct info Fox.tdct.glb
+)";
+
+const char* kCompareHelp = R"(usage: gltf-tdct compare A B [--json] [--root DIR]
+
+The position error of B against A as a loader shows them (animated at A's key times, and the key-frame form),
+per primitive and overall: rmse and max in % of the frame-0 bbox diagonal and in model units, and the
+Karni-Gotsman error (METRICS.md); file sizes.
+  --json                   one JSON object instead of the table
+
+example:
+  gltf-tdct compare Fox.glb Fox.tdct.glb
+)";
+
+const char* kImportObjHelp = R"(usage: gltf-tdct import-obj DIR OUT [--fps X] [compress options | --no-compress]
+
+The .obj files of DIR in file-name order are the frames of one morph-target animation (every file must have the
+same faces and vertex count), shown at frame / fps seconds; compressed unless --no-compress.
+  --fps X                  in (0, 1000]: frames per second (default 24)
+  --no-compress            write the plain key-frame glTF
+)";
+
+const char* kImportPc2Help = R"(usage: gltf-tdct import-pc2 FILE.pc2 BASE.obj OUT [--fps X] [compress options | --no-compress]
+
+A point cache (PC2, from Blender or 3ds Max) with the faces of BASE.obj: cache point i is the i-th OBJ `v` line;
+sample i is shown at (startFrame + i * sampleRate) / fps seconds; compressed unless --no-compress.
+  --fps X                  in (0, 1000]: the scene's frame rate, which PC2 counts in (default 24)
+  --no-compress            write the plain key-frame glTF
+)";
+
+const char* kImportExamples = R"(
+examples:
+  gltf-tdct import-obj frames/ anim.glb --fps 30
+  gltf-tdct import-pc2 cloth.pc2 cloth.obj cloth.glb --target-error 0.1
+)";
+
+// The help of one command ("" when there is no such command).
+std::string command_help(const std::string& command) {
+  if (command == "compress") return std::string(kCompressHelp) + kCompressOptionsHelp + kCompressExamples;
+  if (command == "decompress") return kDecompressHelp;
+  if (command == "info") return kInfoHelp;
+  if (command == "compare") return kCompareHelp;
+  if (command == "import-obj") return std::string(kImportObjHelp) + "\ncompress " + kCompressOptionsHelp + kImportExamples;
+  if (command == "import-pc2") return std::string(kImportPc2Help) + "\ncompress " + kCompressOptionsHelp + kImportExamples;
+  return "";
+}
+
 [[noreturn]] void usage_error(const std::string& message) {
-  std::fprintf(stderr, "gltf-tdct: %s\n(run gltf-tdct --help for usage)\n", message.c_str());
+  std::fprintf(stderr, "gltf-tdct: %s\n(run gltf-tdct --help, or gltf-tdct help COMMAND, for usage)\n", message.c_str());
   std::exit(kExitUsage);
 }
 
@@ -140,6 +241,10 @@ CommandLine split_command_line(const std::vector<std::string>& args, const Optio
     if (a == "--") {
       only_positional = true;
       continue;
+    }
+    if (a == "--help" || a == "-h") {  // every command's own help, whatever else is on the line
+      std::fputs(command_help(command).c_str(), stdout);
+      std::exit(kExitOk);
     }
     const size_t equals = a.find('=');
     const std::string name = a.substr(0, equals);
@@ -202,17 +307,17 @@ struct OutputMode {
 // Parses compress options (any order: the preset is applied first so explicit options refine it).
 CompressOptions parse_compress_options(const CommandLine& line, OutputMode* mode) {
   CompressOptions o;
-  std::set<std::string> caps_given;  // --track-* options the user gave
   o.codec = tdct::default_preset();
   for (const auto& [name, value] : line.options)
     if (name == "--preset" && !tdct::preset_by_name(value, &o.codec))
       usage_error("unknown preset " + value + " (paper or default)");
   for (const auto& [a, value] : line.options) {
-    if (a == "--preset" || a == "--root" || a == "--fps" || a == "--no-compress") continue;
+    if (a == "--preset" || a == "--root" || a == "--fps" || a == "--no-compress" || a == "--out-dir") continue;
     if (a == "--target-error") {
+      // The library makes it the codec's and the tracks' target (resolve_compress_options); the mode is the
+      // command line's: the last of --target-error, --target-bpfv and --step decides it.
       o.codec.step_mode = tdct::StepMode::TargetRmse;
-      o.codec.target_rmse_percent = real_value(a, value, 0, 100, true, false);
-      o.tracks.target_vertex_rmse_percent = o.codec.target_rmse_percent;
+      o.target_error_percent = real_value(a, value, 0, 100, true, false);
     } else if (a == "--target-bpfv") {
       o.codec.step_mode = tdct::StepMode::TargetBpfv;
       o.codec.target_bpfv = real_value(a, value, 0, 100, true, false);
@@ -255,12 +360,14 @@ CompressOptions parse_compress_options(const CommandLine& line, OutputMode* mode
       o.tracks.enabled = false;
     } else if (a == "--track-rotation") {
       o.tracks.rotation_degrees = real_value(a, value, 0, 180, true, false);
-      caps_given.insert(a);
+      o.track_caps_given.rotation = true;
     } else if (a == "--track-translation" || a == "--track-scale" || a == "--track-weights") {
       (a == "--track-translation" ? o.tracks.translation_relative
        : a == "--track-scale"     ? o.tracks.scale_absolute
                                   : o.tracks.weights_absolute) = real_value(a, value, 0, 1, true, false);
-      caps_given.insert(a);
+      (a == "--track-translation" ? o.track_caps_given.translation
+       : a == "--track-scale"     ? o.track_caps_given.scale
+                                  : o.track_caps_given.weights) = true;
     } else if (a == "--bake-skin") {
       o.bake_skin = true;
     } else if (a == "--quiet") {
@@ -273,18 +380,67 @@ CompressOptions parse_compress_options(const CommandLine& line, OutputMode* mode
       usage_error("unknown option " + a);
     }
   }
-  // The track caps' defaults are for the default target: the ones not given follow --target-error.
-  if (o.codec.step_mode == tdct::StepMode::TargetRmse) {
-    const double scale = o.codec.target_rmse_percent / tdct::default_preset().target_rmse_percent;
-    const tdct::gltf::TrackOptions defaults;
-    if (!caps_given.count("--track-rotation")) o.tracks.rotation_degrees = defaults.rotation_degrees * scale;
-    if (!caps_given.count("--track-translation")) o.tracks.translation_relative = defaults.translation_relative * scale;
-    if (!caps_given.count("--track-scale")) o.tracks.scale_absolute = defaults.scale_absolute * scale;
-    if (!caps_given.count("--track-weights")) o.tracks.weights_absolute = defaults.weights_absolute * scale;
-  }
-  o.progress = !mode->quiet && !mode->json;
   return o;
 }
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// The progress line on stderr: only when stderr is a terminal and not --quiet or --json, and only once the work
+// has taken more than a second (quick runs print nothing). A thread redraws it with the elapsed time, since one
+// primitive can take many seconds; the line is erased when the work ends.
+class ProgressLine {
+ public:
+  ProgressLine(const OutputMode& mode, std::string label)
+      : enabled_(!mode.quiet && !mode.json && isatty(STDERR_FILENO)), label_(std::move(label)) {
+    if (enabled_) thread_ = std::thread([this] { draw_loop(); });
+  }
+  ~ProgressLine() {
+    if (!enabled_) return;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      done_ = true;
+    }
+    wake_.notify_all();
+    thread_.join();
+    if (drawn_) std::fprintf(stderr, "\r\033[K");
+  }
+  ProgressLine(const ProgressLine&) = delete;
+  ProgressLine& operator=(const ProgressLine&) = delete;
+
+  // For CompressOptions::progress.
+  std::function<void(const CompressProgress&)> callback() {
+    if (!enabled_) return {};
+    return [this](const CompressProgress& p) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      state_ = "[" + std::to_string(p.done) + "/" + std::to_string(p.total) + "] meshes[" + std::to_string(p.mesh) +
+               "].primitives[" + std::to_string(p.primitive) + "]";
+    };
+  }
+
+ private:
+  void draw_loop() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    const auto start = std::chrono::steady_clock::now();
+    while (!wake_.wait_for(lock, std::chrono::milliseconds(250), [this] { return done_; })) {
+      const double elapsed = seconds_since(start);
+      if (elapsed < 1.0) continue;
+      std::fprintf(stderr, "\r\033[K%s: %s %.0f s", label_.c_str(), state_.empty() ? "animation tracks" : state_.c_str(),
+                   elapsed);
+      std::fflush(stderr);
+      drawn_ = true;
+    }
+  }
+
+  bool enabled_;
+  std::string label_;
+  std::string state_;
+  bool done_ = false, drawn_ = false;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::thread thread_;
+};
 
 // Process peak resident memory (getrusage: ru_maxrss is in KiB on Linux).
 uint64_t peak_memory_bytes() {
@@ -323,6 +479,15 @@ void add_option_notes(const CompressOptions& options, bool clusters_given, Compr
                            std::to_string(options.codec.clusters) + " clamped to the vertex count)");
 }
 
+// Wall seconds per stage (CompressStages); the encoder's own stages nested.
+nlohmann::json stages_json(const CompressStages& s) {
+  const auto& e = s.encoder;
+  return {{"load", s.load}, {"tracks", s.tracks}, {"draco", s.draco}, {"sequence", s.sequence},
+          {"encoder", {{"features", e.features}, {"segmentation", e.segmentation}, {"prediction", e.prediction},
+                       {"search", e.search}, {"rate_control", e.rate_control}, {"measure", e.measure}}},
+          {"measure", s.measure}, {"write", s.write}};
+}
+
 nlohmann::json report_json(const CompressReport& r, const std::string& input, const std::string& output, double seconds) {
   using nlohmann::json;
   const Totals t = totals_of(r);
@@ -335,7 +500,7 @@ nlohmann::json report_json(const CompressReport& r, const std::string& input, co
                 {"motion_bytes", p.stream_bytes}, {"base_bytes", p.draco_bytes},
                 {"motion_bpfv", n > 0 ? 8.0 * double(p.stream_bytes) / n : 0.0},
                 {"rmse_percent", 100.0 * p.rmse / p.diagonal}, {"max_percent", 100.0 * p.max_error / p.diagonal},
-                {"encode_seconds", p.encode_seconds}});
+                {"encode_seconds", p.encode_seconds}, {"stages", stages_json(p.stages)}});
     }
     primitives.push_back(std::move(j));
   }
@@ -357,7 +522,8 @@ nlohmann::json report_json(const CompressReport& r, const std::string& input, co
   return {{"input", input}, {"output", output}, {"input_bytes", r.input_bytes}, {"output_bytes", r.output_bytes},
           {"ratio", r.output_bytes ? double(r.input_bytes) / double(r.output_bytes) : 0.0},
           {"primitives", std::move(primitives)}, {"tracks", std::move(tracks)}, {"totals", std::move(totals)},
-          {"seconds", seconds}, {"peak_memory_bytes", peak_memory_bytes()}, {"warnings", r.warnings}};
+          {"seconds", seconds}, {"stages", stages_json(r.stages)}, {"peak_memory_bytes", peak_memory_bytes()},
+          {"warnings", r.warnings}};
 }
 
 void print_summary(const CompressReport& r) {
@@ -409,10 +575,6 @@ void print_report(const CompressReport& report, const OutputMode& mode, const st
   }
 }
 
-double seconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
 const OptionTable kImportOptions = with(kCompressOptions, {{"--fps", true}, {"--no-compress", false}});
 
 float fps_option(const CommandLine& line) {
@@ -452,16 +614,18 @@ int import_obj(const std::vector<std::string>& args) {
     if (!mode.quiet) std::printf("wrote %s: %zu frames x %u vertices\n", out.c_str(), files.size(), seq.vertex_count);
     return kExitOk;
   }
-  std::string staging = out + ".import.glb";
-  write_morph_sequence(seq, staging, fps);
-  CompressReport report;
+  Document built;
   try {
-    report = compress_file(staging, out, options);
-  } catch (...) {
-    std::filesystem::remove(staging, ec);
-    throw;
+    built = build_morph_sequence_document(seq, fps);
+  } catch (const tdct::gltf::Error& e) {
+    throw ConvertError(kExitBadInput, dir + ": " + e.what());
   }
-  std::filesystem::remove(staging, ec);
+  CompressReport report;
+  {
+    ProgressLine progress(mode, out);
+    options.progress = progress.callback();
+    report = compress_built_document(built, dir, out, options);
+  }
   add_option_notes(options, line.has("--clusters"), report);
   print_report(report, mode, dir, out, seconds_since(start));
   return kExitOk;
@@ -478,7 +642,12 @@ int import_pc2(const std::vector<std::string>& args) {
   options.compress = !line.has("--no-compress");
   const std::string& pc2 = line.positional[0];
   const std::string& out = line.positional[2];
-  ImportPc2Report report = import_pc2_file(pc2, line.positional[1], out, options);
+  ImportPc2Report report;
+  {
+    ProgressLine progress(mode, out);
+    options.compression.progress = progress.callback();
+    report = import_pc2_file(pc2, line.positional[1], out, options);
+  }
   if (options.compress) add_option_notes(options.compression, line.has("--clusters"), report.compression);
   if (!mode.quiet && !mode.json)
     std::printf("read %s: %u samples x %u points, %.4g..%.4g s at %g fps\n", pc2.c_str(), report.frames,
@@ -488,34 +657,166 @@ int import_pc2(const std::vector<std::string>& args) {
   return kExitOk;
 }
 
+// One line per input for `compress IN... --out-dir DIR`: sizes, ratio, bpfv and error, or why it failed.
+struct FileResult {
+  std::string input, output;
+  int code = kExitOk;
+  std::string error;
+  CompressReport report;
+  double seconds = 0;
+};
+
+void print_file_line(const FileResult& f) {
+  if (f.code != kExitOk) {
+    std::printf("%s: failed (exit %d): %s\n", f.input.c_str(), f.code, f.error.c_str());
+    return;
+  }
+  const CompressReport& r = f.report;
+  const Totals t = totals_of(r);
+  std::printf("%s -> %s: %llu B -> %llu B, ratio %.2f:1", f.input.c_str(), f.output.c_str(),
+              (unsigned long long)r.input_bytes, (unsigned long long)r.output_bytes,
+              r.output_bytes ? double(r.input_bytes) / double(r.output_bytes) : 0.0);
+  if (t.vertex_frames > 0)
+    std::printf(", %.3f bpfv file, rmse %.4f %% max %.4f %%", 8.0 * double(r.output_bytes) / t.vertex_frames,
+                t.rmse_percent, t.max_percent);
+  std::printf(", %.2f s\n", f.seconds);
+}
+
+// `compress IN... --out-dir DIR`: each input to DIR/<stem>.glb, a line each and a total; the worst exit status.
+int compress_many(const CommandLine& line, const CompressOptions& options, const OutputMode& mode) {
+  namespace fs = std::filesystem;
+  const auto start = std::chrono::steady_clock::now();
+  std::string dir;
+  for (const auto& [name, value] : line.options)
+    if (name == "--out-dir") dir = value;
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) usage_error("--out-dir " + dir + " is not a directory");
+  if (line.positional.empty()) usage_error("compress --out-dir needs at least one input");
+  std::vector<FileResult> files;
+  std::map<std::string, std::string> output_of;  // output path -> the input that writes it
+  for (const std::string& input : line.positional) {
+    FileResult f;
+    f.input = input;
+    f.output = (fs::path(dir) / (fs::path(input).stem().string() + ".glb")).string();
+    const auto [it, fresh] = output_of.emplace(fs::absolute(f.output).lexically_normal().string(), input);
+    if (!fresh) usage_error(input + " and " + it->second + " would both be written to " + f.output);
+    files.push_back(f);
+  }
+  int worst = kExitOk;
+  nlohmann::json reports = nlohmann::json::array();
+  for (size_t i = 0; i < files.size(); ++i) {
+    FileResult& f = files[i];
+    const auto file_start = std::chrono::steady_clock::now();
+    try {
+      ProgressLine progress(mode, "[" + std::to_string(i + 1) + "/" + std::to_string(files.size()) + "] " + f.input);
+      CompressOptions file_options = options;
+      file_options.progress = progress.callback();
+      f.report = compress_file(f.input, f.output, file_options);
+      add_option_notes(options, line.has("--clusters"), f.report);
+    } catch (const ConvertError& e) {
+      f.code = e.code, f.error = e.what();
+    } catch (const std::exception& e) {  // tdct::gltf::Error and the rest: the input could not be read
+      f.code = kExitBadInput, f.error = e.what();
+    }
+    f.seconds = seconds_since(file_start);
+    worst = std::max(worst, f.code);
+    if (f.code != kExitOk) std::fprintf(stderr, "gltf-tdct: error: %s\n", f.error.c_str());
+    for (const auto& w : f.report.warnings) std::fprintf(stderr, "warning: %s: %s\n", f.input.c_str(), w.c_str());
+    if (mode.json) {
+      nlohmann::json j = f.code == kExitOk ? report_json(f.report, f.input, f.output, f.seconds)
+                                           : nlohmann::json{{"input", f.input}, {"output", f.output}};
+      j["exit_status"] = f.code;
+      if (f.code != kExitOk) j["error"] = f.error;
+      reports.push_back(std::move(j));
+    } else if (!mode.quiet) {
+      print_file_line(f);
+      std::fflush(stdout);
+    }
+  }
+  uint64_t in = 0, out = 0;
+  size_t ok = 0;
+  for (const FileResult& f : files)
+    if (f.code == kExitOk) in += f.report.input_bytes, out += f.report.output_bytes, ++ok;
+  const double seconds = seconds_since(start);
+  if (mode.json) {
+    const nlohmann::json total = {{"files", files.size()}, {"compressed", ok}, {"input_bytes", in},
+                                  {"output_bytes", out}, {"ratio", out ? double(in) / double(out) : 0.0},
+                                  {"seconds", seconds}, {"exit_status", worst}};
+    std::printf("%s\n", nlohmann::json({{"files", reports}, {"total", total}}).dump(2).c_str());
+  } else if (!mode.quiet) {
+    std::printf("total: %zu of %zu files, %llu B -> %llu B, ratio %.2f:1, %.2f s\n", ok, files.size(),
+                (unsigned long long)in, (unsigned long long)out, out ? double(in) / double(out) : 0.0, seconds);
+  }
+  return worst;
+}
+
+// A deprecated spelling still works for one release; it says so on stderr.
+void warn_deprecated(const std::string& old_name, const std::string& use) {
+  std::fprintf(stderr, "gltf-tdct: warning: %s is deprecated and will be removed in the next release; use %s\n",
+               old_name.c_str(), use.c_str());
+}
+
 int run(const std::vector<std::string>& args) {
-  if (args.size() < 2 || args[1] == "--help" || args[1] == "-h" || args[1] == "help") {
-    std::fputs(kUsage, args.size() < 2 ? stderr : stdout);
-    return args.size() < 2 ? kExitUsage : kExitOk;
+  if (args.size() < 2) {
+    std::fputs(kOverview, stderr);
+    return kExitUsage;
+  }
+  if (args[1] == "--help" || args[1] == "-h") {
+    std::fputs(kOverview, stdout);
+    return kExitOk;
+  }
+  if (args[1] == "help") {
+    if (args.size() < 3) {
+      std::fputs(kOverview, stdout);
+      return kExitOk;
+    }
+    const std::string help = command_help(args[2]);
+    if (help.empty()) usage_error("help: unknown command " + args[2]);
+    std::fputs(help.c_str(), stdout);
+    return kExitOk;
   }
   const std::string& command = args[1];
   if (command == "compress") {
     const auto start = std::chrono::steady_clock::now();
-    const CommandLine line = split_command_line(args, kCompressOptions);
-    if (line.positional.size() != 2) usage_error("compress needs IN and OUT");
+    const CommandLine line = split_command_line(args, with(kCompressOptions, {{"--out-dir", true}}));
     OutputMode mode;
     CompressOptions options = parse_compress_options(line, &mode);
     apply_read_root(line);
-    CompressReport report = compress_file(line.positional[0], line.positional[1], options);
+    if (line.has("--out-dir")) return compress_many(line, options, mode);
+    if (line.positional.size() != 2)
+      usage_error("compress needs IN and OUT (or IN... --out-dir DIR), got " + std::to_string(line.positional.size()) +
+                  " file arguments");
+    CompressReport report;
+    {
+      ProgressLine progress(mode, line.positional[0]);
+      options.progress = progress.callback();
+      report = compress_file(line.positional[0], line.positional[1], options);
+    }
     add_option_notes(options, line.has("--clusters"), report);
     print_report(report, mode, line.positional[0], line.positional[1], seconds_since(start));
     return kExitOk;
   }
   if (command == "decompress") {
     const CommandLine line = split_command_line(
-        args, {{"--layers", true}, {"--max-bytes", true}, {"--lod", true}, {"--quiet", false}, {"--root", true}});
+        args, {{"--layers", true}, {"--max-stream-bytes", true}, {"--max-bytes", true}, {"--level", true},
+               {"--lod", true}, {"--quiet", false}, {"--root", true}});
     if (line.positional.size() != 2) usage_error("decompress needs IN and OUT");
     DecompressOptions options;
     for (const auto& [name, value] : line.options) {
-      if (name == "--layers") options.max_layers = uint32_t(integer_value(name, value, 1, 64));
-      else if (name == "--max-bytes") options.max_bytes = integer_value(name, value, 0, uint64_t(1e18));
-      else if (name == "--lod") options.lod = uint32_t(integer_value(name, value, 0, 16));
+      if (name == "--layers") {
+        options.max_layers = uint32_t(integer_value(name, value, 1, 64));
+      } else if (name == "--max-stream-bytes" || name == "--max-bytes") {
+        if (name == "--max-bytes") warn_deprecated("--max-bytes", "--max-stream-bytes (it limits each stream)");
+        options.max_stream_bytes = integer_value(name, value, 0, uint64_t(1e18));
+      } else if (name == "--level") {
+        options.level = uint32_t(integer_value(name, value, 0, 16));
+      } else if (name == "--lod") {
+        warn_deprecated("decompress --lod N (N levels coarser than full detail)",
+                        "--level L (the spec's level numbering: 0 = coarsest)");
+        options.coarser_levels = uint32_t(integer_value(name, value, 0, 16));
+      }
     }
+    if (options.level && line.has("--lod")) usage_error("decompress: give --level or --lod, not both");
     apply_read_root(line);
     DecompressReport report = decompress_file(line.positional[0], line.positional[1], options);
     for (const auto& w : report.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());

@@ -1,8 +1,6 @@
 // gltf-tdct compress: every triangle primitive with morph targets becomes a Draco-coded base mesh
 // (KHR_draco_mesh_compression, edgebreaker valence) plus a TDCT motion stream (EXT_tdct_compression);
 // everything else in the file is kept as it is.
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -12,6 +10,7 @@
 #include <fstream>
 #include <functional>
 #include <iterator>
+#include <memory>
 #include <set>
 
 #include "bake_skin.h"
@@ -21,6 +20,7 @@
 #include "gltf/json_number.h"
 #include "gltf_util.h"
 #include "lod.h"
+#include "primitive_stages.h"
 #include "tdct_decoder.h"
 #include "tdct_format.h"
 #include "tdct_gltf.h"
@@ -42,10 +42,6 @@ bool extension_is_safe_to_pass_through(const std::string& name) {
 double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
-
-struct TargetData {
-  std::vector<std::vector<float>> position, normal, tangent;  // per target, V x 3 (empty when absent)
-};
 
 // Draco and level-of-detail ordering rewrite the base attributes: only possible if no one else reads them.
 bool base_is_rewritable(const json& prim, const std::vector<int>& uses) {
@@ -80,70 +76,12 @@ std::string why_not_compressible(const json& prim, const std::vector<int>& uses)
   return "";
 }
 
-void require_finite(const std::vector<float>& v, const std::string& what) {
-  for (float x : v)
-    if (!std::isfinite(x)) throw ConvertError(kExitBadInput, what + " contains NaN or infinite values");
-}
-
-// Replaces a primitive's base attributes and indices by a KHR_draco_mesh_compression stream: the accessors keep
-// their indices but lose their data (count, type and POSITION min/max describe the decoded mesh).
-void attach_draco_base(Document& doc, json& prim, const DracoOutput& draco) {
-  const uint32_t V = draco.decoded_vertex_count;
-  json ext;
-  ext["bufferView"] = add_buffer_view(doc, draco.bytes.data(), draco.bytes.size());
-  ext["attributes"] = json::object();
-  for (auto& [name, id] : draco.attribute_ids) ext["attributes"][name] = id;
-  prim["extensions"][kDracoExtensionName] = ext;
-  for (const auto& a : prim["attributes"].items()) {
-    json& acc = doc.json["accessors"][a.value().get<size_t>()];
-    const bool joints = a.key().rfind("JOINTS_", 0) == 0;
-    const bool weights = a.key().rfind("WEIGHTS_", 0) == 0;
-    make_dataless(acc, V, joints ? 5123 : weights ? draco.weights_component_type : 5126);
-    if (weights && draco.weights_component_type != 5126) acc["normalized"] = true;
-    if (a.key() == "POSITION") set_min_max(acc, draco.decoded_positions.data(), V, 3);
-  }
-  const int index_type = V > 65535 ? 5125 : 5123;
-  if (prim.contains("indices")) {
-    make_dataless(doc.json["accessors"][prim["indices"].get<size_t>()], draco.decoded_indices.size(), index_type);
-  } else {
-    doc.json["accessors"].push_back({{"count", draco.decoded_indices.size()}, {"componentType", index_type}, {"type", "SCALAR"}});
-    prim["indices"] = doc.json["accessors"].size() - 1;
-  }
-}
-
 // Static and skinned meshes: the share of the vertex-error target their Draco base may use; the keyed tracks that
 // move them get the rest, sqrt(1 - share^2) of it (the two errors are independent, so their squares add).
 constexpr double kStaticPositionShare = 0.7071067811865476;
 
 // The angle of a Draco normal/tangent quantisation step (octahedral: about 180 degrees / 2^bits).
 constexpr double kNormalStepDegrees = 0.75;
-
-// Reads a primitive's base attributes (all of them, as floats) and its triangle list.
-struct BaseMesh {
-  uint32_t vertex_count = 0;
-  std::vector<uint32_t> indices;
-  std::map<std::string, std::vector<float>> attributes;
-  std::map<std::string, int> components;
-};
-
-BaseMesh read_base_mesh(const Document& doc, const json& prim, const std::string& where) {
-  BaseMesh base;
-  for (const auto& a : prim["attributes"].items()) {
-    base.attributes[a.key()] = read_accessor_floats(doc, a.value().get<int>());
-    base.components[a.key()] = component_count(doc.json["accessors"][a.value().get<size_t>()]["type"].get<std::string>());
-    require_finite(base.attributes[a.key()], where + " " + a.key());
-  }
-  base.vertex_count = uint32_t(base.attributes["POSITION"].size() / 3);
-  if (prim.contains("indices")) {
-    base.indices = read_indices(doc, prim["indices"].get<int>());
-  } else {
-    for (uint32_t i = 0; i < base.vertex_count; ++i) base.indices.push_back(i);
-  }
-  for (uint32_t i : base.indices)
-    if (i >= base.vertex_count) throw ConvertError(kExitBadInput, where + ": index out of range");
-  base.indices.resize(base.indices.size() / 3 * 3);
-  return base;
-}
 
 // ---- Draco bits from the error budget (issue 16) ----
 
@@ -334,389 +272,155 @@ PrimitiveReport compress_static_primitive(Document& doc, int mesh, int primitive
   return report;
 }
 
-class PrimitiveCompressor {
- public:
-  PrimitiveCompressor(Document& doc, int mesh, int prim, const CompressOptions& options, bool draco, bool lod)
-      : doc_(doc), prim_(doc.json["meshes"][mesh]["primitives"][prim]), options_(options), draco_(draco), lod_(lod) {
-    report_.mesh = mesh;
-    report_.primitive = prim;
+// A primitive with morph targets: the stages of primitive_stages.h in order, timed.
+PrimitiveReport compress_morph_primitive(Document& doc, int mesh, int primitive, const CompressOptions& options,
+                                         bool draco, bool lod) {
+  json& prim = doc.json["meshes"][mesh]["primitives"][primitive];
+  const std::string where = "meshes[" + std::to_string(mesh) + "].primitives[" + std::to_string(primitive) + "]";
+  PrimitiveReport report;
+  report.mesh = mesh;
+  report.primitive = primitive;
+  auto stage_start = std::chrono::steady_clock::now();
+  const MorphPrimitive input = read_morph_primitive(doc, prim, where);
+  DracoSettings settings;
+  if (draco) {
+    // The base's error shows only in frame 0 (the motion stream codes the other frames from the input): the whole
+    // target, and no coarser than 12 bits, the precision the motion codec was tuned with.
+    settings = draco_bits_from_budget(doc, prim, input.base, options, 1.0);
+    if (options.draco.position_bits == kBitsFromBudget) settings.position_bits = std::max(12, settings.position_bits);
+    // Draco's smallest setting (same vertex order map, same motion stream): cow's base 13550 -> 9937 B.
+    settings.encode_speed = settings.decode_speed = 0;
   }
+  LeveledBase coded;
+  coded.base = code_base(input, draco ? &settings : nullptr);
+  if (lod) coded = order_levels(std::move(coded.base), input, options.lod_levels, options.lod_ratio);
+  report.stages.draco = seconds_since(stage_start);
+  stage_start = std::chrono::steady_clock::now();
+  if (coded.base.point_to_input.empty()) throw ConvertError(kExitBadInput, where + ": the mesh has no referenced vertices");
+  const MotionSequence sequence = build_sequence(input, coded.base);
+  report.stages.sequence = seconds_since(stage_start);
+  // With Draco the stream's vertices are the Draco points in level order, which the header says (without Draco
+  // the base itself is rewritten in that order and the flag stays 0).
+  EncoderParams params = options.codec;
+  params.level_order = coded.has_levels() && coded.base.draco;
+  const EncodeResult encoded = encode_motion(sequence, params, where);
+  report.stages.encoder = encoded.stats.stage_seconds;
+  stage_start = std::chrono::steady_clock::now();
+  const MotionError error = measure_motion(input, coded.base, sequence, encoded);
+  write_motion_extension(doc, prim, coded, sequence, encoded, error);
+  report.stages.measure = seconds_since(stage_start);
 
-  PrimitiveReport run() {
-    const std::string where =
-        "meshes[" + std::to_string(report_.mesh) + "].primitives[" + std::to_string(report_.primitive) + "]";
-    auto stage_start = std::chrono::steady_clock::now();
-    json& attributes = prim_["attributes"];
-    BaseMesh base_mesh = read_base_mesh(doc_, prim_, where);
-    const std::vector<float>& base = base_mesh.attributes["POSITION"];
-    const uint32_t input_vertices = base_mesh.vertex_count;
-    const std::vector<uint32_t>& indices = base_mesh.indices;
+  report.compressed = true;
+  report.vertices = sequence.positions.vertex_count;
+  report.frames = sequence.positions.frame_count;
+  report.clusters = encoded.stats.clusters;
+  report.layers = uint32_t(prim["extensions"][kExtensionName]["layerByteOffsets"].size());
+  report.stream_bytes = encoded.stream.size();
+  report.draco_bytes = coded.base.draco ? coded.base.draco_output.bytes.size() : 0;
+  report.diagonal = error.diagonal;
+  report.rmse = error.rmse;
+  report.max_error = error.max_error;
+  report.encode_seconds = encoded.stats.encode_seconds;
+  report.note = std::to_string(input.targets.position.size()) + " targets, channels";
+  for (const auto& n : sequence.channel_names) report.note += " " + n;
+  return report;
+}
 
-    TargetData targets;
-    const json& target_list = prim_["targets"];
-    bool has_normals = false, has_tangents = false;
-    for (const auto& t : target_list) {
-      auto read = [&](const char* name, std::vector<std::vector<float>>& out) {
-        if (t.contains(name)) {
-          out.push_back(read_accessor_floats(doc_, t[name].get<int>()));
-          require_finite(out.back(), where + " morph target " + name);
-          if (out.back().size() != size_t(input_vertices) * 3)
-            throw ConvertError(kExitBadInput, where + ": morph target " + name + " count differs from POSITION");
-          return true;
-        }
-        out.emplace_back();
-        return false;
-      };
-      read("POSITION", targets.position);
-      has_normals |= read("NORMAL", targets.normal);
-      has_tangents |= read("TANGENT", targets.tangent);
-    }
-    if (has_normals && !attributes.contains("NORMAL")) has_normals = false;   // nothing to add deltas to
-    if (has_tangents && !attributes.contains("TANGENT")) has_tangents = false;
+bool is_glb_path(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return ext == ".glb";
+}
 
-    std::map<std::string, std::vector<float>>& base_attributes = base_mesh.attributes;
-    std::map<std::string, int>& components = base_mesh.components;
-
-    std::vector<uint32_t> point_to_input;  // decoded point -> input vertex
-    std::vector<uint32_t> decoded_indices = indices;
-    std::vector<float> decoded_base = base;
-    std::map<std::string, std::vector<float>> decoded_attributes;
-    DracoOutput draco_output;
-    if (draco_) {
-      DracoInput in;
-      in.vertex_count = input_vertices;
-      in.indices = indices;
-      for (auto& [name, values] : base_attributes) in.attributes.push_back({name, components[name], values});
-      // The base's error shows only in frame 0 (the motion stream codes the other frames from the input): the whole
-      // target, and no coarser than 12 bits, the precision the motion codec was tuned with.
-      DracoSettings settings = draco_bits_from_budget(doc_, prim_, base_mesh, options_, 1.0);
-      if (options_.draco.position_bits == kBitsFromBudget) settings.position_bits = std::max(12, settings.position_bits);
-      // Draco's smallest setting (same vertex order map, same motion stream): cow's base 13550 -> 9937 B.
-      settings.encode_speed = settings.decode_speed = 0;
-      draco_output = encode_draco(in, settings);
-      point_to_input = draco_output.decoded_to_input;
-      decoded_indices = draco_output.decoded_indices;
-      decoded_base = draco_output.decoded_positions;
-      DracoDecoded decoded = decode_draco(draco_output.bytes.data(), draco_output.bytes.size());
-      for (auto& [name, id] : draco_output.attribute_ids) decoded_attributes[name] = decoded.attributes_by_id[id];
-    } else {
-      for (uint32_t i = 0; i < input_vertices; ++i) point_to_input.push_back(i);
-      decoded_attributes = base_attributes;
-    }
-    if (lod_) order_for_levels_of_detail(base, targets, point_to_input, decoded_indices, decoded_base, decoded_attributes);
-    report_.stages.draco = seconds_since(stage_start);
-    stage_start = std::chrono::steady_clock::now();
-    const uint32_t V = uint32_t(point_to_input.size());
-    const uint32_t T = uint32_t(target_list.size()), F = T + 1;
-    if (V == 0) throw ConvertError(kExitBadInput, where + ": the mesh has no referenced vertices");
-
-    // Frames in decoded point order: frame 0 is what the decoder has, frame f the original base + target.
-    MeshSequence seq;
-    seq.vertex_count = V;
-    seq.frame_count = F;
-    seq.triangles = decoded_indices;
-    seq.positions.resize(size_t(F) * V * 3);
-    std::copy(decoded_base.begin(), decoded_base.end(), seq.positions.begin());
-    std::vector<uint32_t> frame_targets(T);
-    for (uint32_t t = 0; t < T; ++t) frame_targets[t] = t;
-    auto fill_frames = [&](const std::vector<float>& original_base, const std::vector<std::vector<float>>& deltas,
-                           int base_components, std::vector<float>& out) {
-      for (uint32_t f = 1; f < F; ++f) {
-        const std::vector<float>& d = deltas[frame_targets[f - 1]];
-        for (uint32_t p = 0; p < V; ++p)
-          for (int a = 0; a < 3; ++a) {
-            float b = original_base[size_t(point_to_input[p]) * base_components + a];
-            out[(size_t(f) * V + p) * 3 + a] = d.empty() ? b : b + d[size_t(point_to_input[p]) * 3 + a];
-          }
-      }
-    };
-    fill_frames(base, targets.position, 3, seq.positions);
-
-    std::vector<DirectionSequence> directions;
-    std::vector<std::string> channel_names{"POSITION"};
-    auto add_direction = [&](const char* name, uint8_t type, const std::vector<std::vector<float>>& deltas) {
-      DirectionSequence d;
-      d.channel_type = type;
-      d.values.resize(size_t(F) * V * 3);
-      const std::vector<float>& decoded = decoded_attributes[name];
-      const int c = components[name];
-      for (uint32_t p = 0; p < V; ++p)
-        for (int a = 0; a < 3; ++a) d.values[size_t(p) * 3 + a] = decoded[size_t(p) * c + a];
-      fill_frames(base_attributes[name], deltas, c, d.values);
-      directions.push_back(std::move(d));
-      channel_names.push_back(name);
-    };
-    if (has_normals) add_direction("NORMAL", format::kChannelNormal, targets.normal);
-    if (has_tangents) add_direction("TANGENT", format::kChannelTangent, targets.tangent);
-
-    report_.stages.sequence = seconds_since(stage_start);
-    EncoderInput input;
-    input.positions = &seq;
-    for (auto& d : directions) input.directions.push_back(&d);
-    EncodeResult encoded;
-    try {
-      encoded = encode(input, options_.codec);
-    } catch (const std::invalid_argument& e) {
-      throw ConvertError(kExitBadInput, where + ": " + e.what());
-    }
-    // The header flag, not covered by any CRC, tells loaders that the stream's vertices are the Draco points in
-    // level order (without Draco the base itself is in that order and the flag stays 0).
-    if (lod_ && draco_) encoded.stream[7] |= format::kFlagLevelOrder;
-    report_.stages.encoder = encoded.stats.stage_seconds;
-    stage_start = std::chrono::steady_clock::now();
-
-    // Error of every frame against the input (frame 0 carries the Draco quantisation error).
-    double diag2 = 0;
-    {
-      float lo[3] = {base[0], base[1], base[2]}, hi[3] = {base[0], base[1], base[2]};
-      for (uint32_t v = 0; v < input_vertices; ++v)
-        for (int a = 0; a < 3; ++a) {
-          lo[a] = std::min(lo[a], base[v * 3 + a]);
-          hi[a] = std::max(hi[a], base[v * 3 + a]);
-        }
-      for (int a = 0; a < 3; ++a) diag2 += double(hi[a] - lo[a]) * (hi[a] - lo[a]);
-    }
-    std::vector<float> original_frame0(size_t(V) * 3);
-    for (uint32_t p = 0; p < V; ++p)
-      for (int a = 0; a < 3; ++a) original_frame0[p * 3 + a] = base[size_t(point_to_input[p]) * 3 + a];
-    double rmse_sum = 0, max_error = 0;
-    for (uint32_t f = 0; f < F; ++f) {
-      const float* original = f == 0 ? original_frame0.data() : seq.frame(f);
-      const float* decoded = encoded.decoded[0].data() + size_t(f) * V * 3;
-      const float* base_decoded = encoded.decoded[0].data();
-      double sum = 0;
-      for (uint32_t p = 0; p < V; ++p) {
-        double e2 = 0;
-        for (int a = 0; a < 3; ++a) {
-          // What a loader shows: the base plus the stored delta, both float32.
-          const float delta = decoded[p * 3 + a] - base_decoded[p * 3 + a];
-          const float shown = base_decoded[p * 3 + a] + delta;
-          double e = double(shown) - original[p * 3 + a];
-          e2 += e * e;
-        }
-        sum += e2;
-        max_error = std::max(max_error, std::sqrt(e2));
-      }
-      rmse_sum += std::sqrt(sum / V);
-    }
-
-    // Rewrite the JSON: base via Draco (or untouched), targets without data, the stream in buffer 0.
-    if (draco_) {
-      attach_draco_base(doc_, prim_, draco_output);
-      report_.draco_bytes = draco_output.bytes.size();
-    }
-    json lod_json;
-    if (lod_) {
-      // A plain index accessor per coarser level, numbered like the primitive's accessors (stream order without
-      // Draco, where the base is rewritten in that order; the Draco-decoded order with Draco).
-      std::vector<int> level_accessors;
-      for (size_t l = 0; l + 1 < lod_plan_.level_indices.size(); ++l)
-        level_accessors.push_back(add_index_accessor(doc_, lod_plan_.level_indices[l].data(), lod_plan_.level_indices[l].size()));
-      if (draco_) {
-        level_accessors.push_back(prim_["indices"].get<int>());
-      } else {
-        for (const auto& a : attributes.items()) {
-          const size_t accessor = a.value().get<size_t>();
-          json& acc = doc_.json["accessors"][accessor];
-          const std::vector<float>& values = decoded_attributes[a.key()];
-          if (a.key().rfind("JOINTS_", 0) == 0) {
-            std::vector<uint16_t> joints(values.begin(), values.end());
-            make_dataless(acc, V, 5123);
-            acc["bufferView"] = add_buffer_view(doc_, joints.data(), joints.size() * 2);
-          } else {
-            make_dataless(acc, V);
-            acc["bufferView"] = add_buffer_view(doc_, values.data(), values.size() * sizeof(float));
-            if (a.key() == "POSITION") set_min_max(acc, values.data(), V, 3);
-          }
-        }
-        const int full = add_index_accessor(doc_, decoded_indices.data(), decoded_indices.size());
-        if (prim_.contains("indices")) {
-          // Keep the primitive's own accessor index (other JSON may name it); point it at the new data.
-          json& acc = doc_.json["accessors"][prim_["indices"].get<size_t>()];
-          acc = doc_.json["accessors"][size_t(full)];
-          doc_.json["accessors"].erase(size_t(full));  // the last accessor: erasing it renumbers nothing
-          level_accessors.push_back(prim_["indices"].get<int>());
-        } else {
-          prim_["indices"] = full;
-          level_accessors.push_back(full);
-        }
-      }
-      lod_json = {{"vertexCounts", lod_plan_.order.vertex_counts}, {"indices", level_accessors}};
-    }
-    const size_t width = size_t(V) * 3;
-    for (uint32_t f = 1; f < F; ++f) {
-      const uint32_t t = frame_targets[f - 1];
-      json& target = prim_["targets"][t];
-      for (size_t ch = 0; ch < channel_names.size(); ++ch) {
-        if (!target.contains(channel_names[ch])) {
-          // A target without this attribute still gets decoded deltas; only existing accessors are kept.
-          continue;
-        }
-        json& acc = doc_.json["accessors"][target[channel_names[ch]].get<size_t>()];
-        make_dataless(acc, V);
-        acc["type"] = "VEC3";
-        std::vector<float> delta(width);
-        const float* value = encoded.decoded[ch].data() + size_t(f) * width;
-        const float* base_value = encoded.decoded[ch].data();
-        for (size_t i = 0; i < width; ++i) delta[i] = value[i] - base_value[i];
-        // glTF requires min/max on POSITION targets only; on NORMAL/TANGENT deltas they would only cost JSON.
-        if (channel_names[ch] == "POSITION") set_min_max(acc, delta.data(), V, 3);
-      }
-    }
-    json ext;
-    ext["bufferView"] = add_buffer_view(doc_, encoded.stream.data(), encoded.stream.size());
-    ext["channels"] = channel_names;
-    ext["frameTargets"] = frame_targets;
-    tdct_stream_info info;
-    tdct_read_info(encoded.stream.data(), encoded.stream.size(), &info);
-    std::vector<uint64_t> layer_ends(info.layer_end_offset, info.layer_end_offset + info.layer_count);
-    ext["layerByteOffsets"] = layer_ends;
-    // Reported figures, not data: 6 significant digits say enough.
-    ext["quality"] = {{"rmse", round_significant(rmse_sum / F, 6)}, {"maxError", round_significant(max_error, 6)},
-                      {"bboxDiagonal", round_significant(std::sqrt(diag2), 6)}};
-    if (lod_) ext["lod"] = lod_json;
-    prim_["extensions"][kExtensionName] = ext;
-
-    report_.compressed = true;
-    report_.vertices = V;
-    report_.frames = F;
-    report_.clusters = encoded.stats.clusters;
-    report_.layers = info.layer_count;
-    report_.stream_bytes = encoded.stream.size();
-    report_.diagonal = std::sqrt(diag2);
-    report_.rmse = rmse_sum / F;
-    report_.max_error = max_error;
-    report_.encode_seconds = encoded.stats.encode_seconds;
-    report_.stages.measure = seconds_since(stage_start);
-    report_.note = std::to_string(T) + " targets, channels";
-    for (auto& n : channel_names) report_.note += " " + n;
-    return report_;
-  }
-
-  // Levels of detail of the mesh as the stream numbers it (the Draco-decoded mesh, or the input), simplified with
-  // the animation in mind; then every per-point array is put in level order, the stream's vertex order. Without
-  // Draco the base accessors are rewritten in that order, so the levels' indices are renumbered too; with Draco
-  // the accessors keep the Draco order, the levels keep its numbering and the stream says "level order" in its
-  // header (a loader recomputes the order from the levels' index accessors).
-  void order_for_levels_of_detail(const std::vector<float>& base, const TargetData& targets,
-                                  std::vector<uint32_t>& point_to_input, std::vector<uint32_t>& decoded_indices,
-                                  std::vector<float>& decoded_base,
-                                  std::map<std::string, std::vector<float>>& decoded_attributes) {
-    const uint32_t V = uint32_t(point_to_input.size());
-    MeshFrames frames;
-    frames.vertex_count = V;
-    frames.frame_count = uint32_t(targets.position.size()) + 1;
-    frames.positions.resize(size_t(frames.frame_count) * V * 3);
-    for (uint32_t f = 0; f < frames.frame_count; ++f)
-      for (uint32_t p = 0; p < V; ++p)
-        for (int a = 0; a < 3; ++a) {
-          const size_t i = size_t(point_to_input[p]) * 3 + a;
-          const bool moved = f > 0 && !targets.position[f - 1].empty();
-          frames.positions[(size_t(f) * V + p) * 3 + a] = moved ? base[i] + targets.position[f - 1][i] : base[i];
-        }
-    lod_plan_ = plan_levels_of_detail(decoded_indices, frames, options_.lod_levels, options_.lod_ratio);
-    if (lod_plan_.level_indices.size() < 2) {  // nothing coarser: a plain primitive
-      lod_ = false;
-      return;
-    }
-    const std::vector<uint32_t>& order = lod_plan_.order.order;
-    std::vector<uint32_t> stream_index(V);
-    for (uint32_t s = 0; s < V; ++s) stream_index[order[s]] = s;
-    auto permute = [&](auto& values) {
-      const size_t c = values.size() / V;
-      std::remove_reference_t<decltype(values)> out(values.size());
-      for (uint32_t s = 0; s < V; ++s)
-        for (size_t k = 0; k < c; ++k) out[s * c + k] = values[size_t(order[s]) * c + k];
-      values.swap(out);
-    };
-    permute(point_to_input);
-    permute(decoded_base);
-    for (auto& [name, values] : decoded_attributes) permute(values);
-    for (uint32_t& i : decoded_indices) i = stream_index[i];
-    if (!draco_)
-      for (auto& level : lod_plan_.level_indices)
-        for (uint32_t& i : level) i = stream_index[i];
-  }
-
- private:
-  LodPlan lod_plan_;
-  Document& doc_;
-  json& prim_;
-  const CompressOptions& options_;
-  bool draco_;
-  bool lod_;
-  PrimitiveReport report_;
+// An output serialised in memory, with the bytes a user downloads for it: its files plus the external buffers and
+// images its JSON names (as asset_size() counts them on disk, resolved from the output's folder).
+struct SerializedOutput {
+  std::vector<OutputFile> files;
+  uint64_t bytes = 0;
 };
 
-// The whole-file rule: when the compressed output came out larger than the input (JSON overhead on a tiny file,
-// say), it is replaced by the input's own content: the input's bytes when both are .glb and nothing relative to
-// the input's folder would break, else the input document saved in the output's form; if even that is larger than
-// the compressed file, the compressed file stays.
-void write_input_instead(const std::string& input, const std::string& output, const Document& compressed,
-                         CompressReport& report) {
+SerializedOutput serialize_output(const Document& doc, const std::string& output, const std::string& input) {
   namespace fs = std::filesystem;
-  const uint64_t compressed_bytes = report.output_bytes;
-  const Document original = load_input(input);
-  auto is_glb = [](const std::string& path) {
-    std::string ext = fs::path(path).extension().string();
-    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-    return ext == ".glb";
-  };
-  bool relative_uris = false;
-  for (const char* list : {"buffers", "images"})
-    for (const auto& item : array_member(original.json, list))
-      relative_uris |= item.contains("uri") && item["uri"].is_string() && item["uri"].get<std::string>().rfind("data:", 0) != 0;
-  std::error_code ec;
-  const bool same_folder = fs::equivalent(fs::absolute(input).parent_path(), fs::absolute(output).parent_path(), ec);
-  if (is_glb(input) && is_glb(output) && (!relative_uris || same_folder)) {
-    std::ifstream in(input, std::ios::binary);
-    const std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    if (!in.good() && !in.eof()) throw ConvertError(kExitBadInput, input + ": cannot read");
-    try {
-      save_bytes(bytes, output, input);
-    } catch (const Error& e) {
-      throw ConvertError(kExitOutputFailed, e.what());
-    }
-  } else {
-    save_output(original, output, input);
+  SerializedOutput out;
+  SaveOptions options;
+  options.input_path = input;
+  json written;
+  try {
+    out.files = serialize(doc, output, options, &written);
+  } catch (const Error& e) {
+    throw ConvertError(kExitOutputFailed, e.what());
   }
-  report.output_bytes = asset_size(output, load(output));
-  if (report.output_bytes > compressed_bytes) {  // the input re-saved is larger still: keep the compressed file
-    save_output(compressed, output, input);
-    report.output_bytes = asset_size(output, load(output));
-    report.warnings.push_back("the output (" + std::to_string(report.output_bytes) + " B) is larger than the input (" +
+  std::map<std::string, uint64_t> sizes;  // the files this output writes itself
+  for (const OutputFile& f : out.files) sizes[f.path] = f.bytes.size();
+  out.bytes = sizes[output];
+  const fs::path dir = fs::path(output).parent_path();
+  for (const char* list : {"buffers", "images"})
+    for (const auto& item : array_member(written, list)) {
+      if (!item.contains("uri") || !item["uri"].is_string()) continue;
+      const std::string uri = item["uri"].get<std::string>();
+      if (uri.rfind("data:", 0) == 0) continue;
+      const std::string path = (dir / uri).string();
+      const auto own = sizes.find(path);
+      out.bytes += own != sizes.end() ? own->second : file_size(path);
+    }
+  return out;
+}
+
+void write_output(const SerializedOutput& out) {
+  try {
+    write_files(out.files);
+  } catch (const Error& e) {
+    throw ConvertError(kExitOutputFailed, e.what());
+  }
+}
+
+// The whole-file rule: when the compressed output came out larger than the input (JSON overhead on a tiny file,
+// say), the input's own content is written instead: its bytes when both are .glb and nothing relative to the
+// input's folder would break (source.glb_bytes), else the input document saved in the output's form; if even that is
+// larger than the compressed file, the compressed file is written.
+SerializedOutput input_instead(const CompressSource& source, const std::string& output,
+                               const SerializedOutput& compressed, CompressReport& report) {
+  namespace fs = std::filesystem;
+  SerializedOutput original;
+  if (is_glb_path(output) && source.glb_bytes) {
+    const std::vector<uint8_t> bytes = source.glb_bytes();
+    original.files.push_back({output, std::string(bytes.begin(), bytes.end())});
+    original.bytes = source.bytes;  // the same file, and the same external files from the same folder
+  } else {
+    original = serialize_output(source.reload(), output, source.path);
+  }
+  if (original.bytes > compressed.bytes) {  // the input re-saved is larger still: keep the compressed file
+    report.warnings.push_back("the output (" + std::to_string(compressed.bytes) + " B) is larger than the input (" +
                               std::to_string(report.input_bytes) + " B), and the input re-saved as " +
                               fs::path(output).extension().string() + " would be larger still");
-    return;
+    return compressed;
   }
   report.primitives.clear();
   report.tracks = TrackReport{};
-  report.warnings.push_back("the compressed file (" + std::to_string(compressed_bytes) +
+  report.warnings.push_back("the compressed file (" + std::to_string(compressed.bytes) +
                             " B) would be larger than the input (" + std::to_string(report.input_bytes) +
-                            " B): wrote the input's content unchanged (" + std::to_string(report.output_bytes) + " B)");
+                            " B): wrote the input's content unchanged (" + std::to_string(original.bytes) + " B)");
+  return original;
 }
 
-}  // namespace
-
-CompressReport compress_file(const std::string& input, const std::string& output, const CompressOptions& options) {
+// compress_document without measuring the .glb (compress_to_file measures the output in its own form).
+CompressReport compress_in_memory(Document& doc, const CompressOptions& requested, const std::string& name) {
+  const CompressOptions options = resolve_compress_options(requested);
   CompressReport report;
+  report.input_bytes = doc.source_bytes;
   const ScopedThreadCount threads(options.threads);
-  auto stage_start = std::chrono::steady_clock::now();
-  Document doc = load_input(input);
-  report.input_bytes = asset_size(input, doc);
-  report.stages.load = seconds_since(stage_start);
-  for (const auto& name : array_member(doc.json, "extensionsRequired")) {
-    std::string n = name.is_string() ? name.get<std::string>() : "?";
-    if (n == kExtensionName) throw ConvertError(kExitUnsupported, input + ": already compressed with " + n);
+  for (const auto& ext : array_member(doc.json, "extensionsRequired")) {
+    std::string n = ext.is_string() ? ext.get<std::string>() : "?";
+    if (n == kExtensionName) throw ConvertError(kExitUnsupported, name + ": already compressed with " + n);
     if (!extension_is_safe_to_pass_through(n))
-      throw ConvertError(kExitUnsupported, input + ": requires extension " + n +
+      throw ConvertError(kExitUnsupported, name + ": requires extension " + n +
                                                ", which gltf-tdct cannot safely rewrite");
   }
   if (options.bake_skin)
     for (std::string& w : bake_skins(doc).warnings) report.warnings.push_back(std::move(w));
   // Tracks first: their vertex-error check evaluates the animation on the input's own meshes. When static and
   // skinned bases are Draco-coded too, their error and the tracks' share the target (kStaticPositionShare).
-  stage_start = std::chrono::steady_clock::now();
+  auto stage_start = std::chrono::steady_clock::now();
   TrackOptions track_options = options.tracks;
   bool static_meshes = false;  // primitives without morph targets, which Draco will code
   for (const auto& mesh : array_member(doc.json, "meshes"))
@@ -733,7 +437,6 @@ CompressReport compress_file(const std::string& input, const std::string& output
     coding.codec.target_rmse_percent *= std::sqrt(1.0 - share * share);
   }
   const std::vector<int> uses = accessor_use_counts(doc);
-  const bool tty = options.progress && isatty(2);
   // Never create members the input lacks (a null "meshes" would make the output invalid).
   json no_meshes = json::array();
   json& meshes = doc.json.contains("meshes") && doc.json["meshes"].is_array() ? doc.json["meshes"] : no_meshes;
@@ -750,10 +453,10 @@ CompressReport compress_file(const std::string& input, const std::string& output
     PrimitiveReport coded = code();
     // The extension names the primitive needs are part of its cost (the first one coded pays for them).
     const json& extensions = object_member(doc.json["meshes"][m]["primitives"][p], "extensions");
-    for (const char* name : {kExtensionName, kDracoExtensionName})
-      if (extensions.contains(name)) {
-        add_extension_name(doc.json, "extensionsUsed", name);
-        add_extension_name(doc.json, "extensionsRequired", name);
+    for (const char* ext_name : {kExtensionName, kDracoExtensionName})
+      if (extensions.contains(ext_name)) {
+        add_extension_name(doc.json, "extensionsUsed", ext_name);
+        add_extension_name(doc.json, "extensionsRequired", ext_name);
       }
     const uint64_t after = estimated_file_bytes(doc);
     if (after < file_bytes) {
@@ -773,12 +476,13 @@ CompressReport compress_file(const std::string& input, const std::string& output
   for (size_t m = 0; m < meshes.size(); ++m) {
     for (size_t p = 0; p < array_member(meshes[m], "primitives").size(); ++p) {
       const json& prim = meshes[m]["primitives"][p];
-      check_primitive_accessors(doc, prim, input);
+      check_primitive_accessors(doc, prim, name);
       const bool base_rewritable = prim.contains("attributes") && base_is_rewritable(prim, uses);
       std::string reason = why_not_compressible(prim, uses);
       ++done;
       if (reason == "no morph targets" && options.draco_static && options.use_draco && base_rewritable &&
           why_base_not_compressible(prim).empty()) {
+        if (options.progress) options.progress({done, total, int(m), int(p)});
         report.primitives.push_back(
             code_or_keep(m, p, [&] { return compress_static_primitive(doc, int(m), int(p), coding); }));
         continue;
@@ -799,12 +503,11 @@ CompressReport compress_file(const std::string& input, const std::string& output
       if ((options.use_draco || options.lod_levels > 1) && !base_rewritable)
         report.warnings.push_back("meshes[" + std::to_string(m) + "].primitives[" + std::to_string(p) +
                                   "]: base attributes are shared with another primitive; base kept as it is (no Draco, no levels of detail)");
-      if (tty) std::fprintf(stderr, "\r[%zu/%zu] compressing meshes[%zu].primitives[%zu]...", done, total, m, p);
+      if (options.progress) options.progress({done, total, int(m), int(p)});
       report.primitives.push_back(
-          code_or_keep(m, p, [&] { return PrimitiveCompressor(doc, int(m), int(p), coding, draco, lod).run(); }));
+          code_or_keep(m, p, [&] { return compress_morph_primitive(doc, int(m), int(p), coding, draco, lod); }));
     }
   }
-  if (tty) std::fprintf(stderr, "\r%60s\r", "");
   for (const PrimitiveReport& r : report.primitives) report.stages.add(r.stages);
   stage_start = std::chrono::steady_clock::now();
   bool any = false, any_draco = false;
@@ -824,12 +527,110 @@ CompressReport compress_file(const std::string& input, const std::string& output
   }
   add_msft_lod(doc);  // levels of detail (EXT_tdct_compression.lod) shown to every loader as MSFT_lod nodes
   compact(doc);
-  save_output(doc, output, input);
-  report.output_bytes = asset_size(output, load(output));
   report.stages.write = seconds_since(stage_start);
-  // --bake-skin replaces skins by key frames on purpose; the result is compared with the baked form, not the input.
-  if (never_larger && !options.bake_skin && report.output_bytes > report.input_bytes)
-    write_input_instead(input, output, doc, report);
+  return report;
+}
+
+}  // namespace
+
+CompressOptions resolve_compress_options(const CompressOptions& requested) {
+  CompressOptions o = requested;
+  if (o.target_error_percent) {
+    o.codec.target_rmse_percent = *o.target_error_percent;
+    o.tracks.target_vertex_rmse_percent = *o.target_error_percent;
+  }
+  // The track caps' defaults are for the default target: the ones not chosen follow the target.
+  if (o.codec.step_mode == StepMode::TargetRmse) {
+    const double scale = o.codec.target_rmse_percent / default_preset().target_rmse_percent;
+    const TrackOptions defaults;
+    if (!o.track_caps_given.rotation) o.tracks.rotation_degrees = defaults.rotation_degrees * scale;
+    if (!o.track_caps_given.translation) o.tracks.translation_relative = defaults.translation_relative * scale;
+    if (!o.track_caps_given.scale) o.tracks.scale_absolute = defaults.scale_absolute * scale;
+    if (!o.track_caps_given.weights) o.tracks.weights_absolute = defaults.weights_absolute * scale;
+  }
+  o.track_caps_given = {true, true, true, true};  // resolved: applying it again changes nothing
+  o.target_error_percent.reset();
+  return o;
+}
+
+CompressReport compress_document(Document& doc, const CompressOptions& options, const std::string& name) {
+  CompressReport report = compress_in_memory(doc, options, name);
+  const auto start = std::chrono::steady_clock::now();
+  report.output_bytes = to_glb_bytes(doc).size();
+  report.stages.write += seconds_since(start);
+  return report;
+}
+
+CompressReport compress_to_file(Document doc, const CompressSource& source, const std::string& output,
+                                const CompressOptions& options) {
+  CompressReport report = compress_in_memory(doc, options, source.path);
+  report.input_bytes = source.bytes;
+  auto start = std::chrono::steady_clock::now();
+  SerializedOutput out = serialize_output(doc, output, source.path);
+  report.output_bytes = out.bytes;
+  // --bake-skin replaces skins by key frames on purpose; --lod adds levels: both are exempt from the whole-file rule.
+  if (options.lod_levels <= 1 && !options.bake_skin && report.output_bytes > report.input_bytes) {
+    out = input_instead(source, output, out, report);
+    report.output_bytes = out.bytes;
+  }
+  write_output(out);
+  report.stages.write += seconds_since(start);
+  return report;
+}
+
+CompressReport compress_file(const std::string& input, const std::string& output, const CompressOptions& options) {
+  namespace fs = std::filesystem;
+  const auto start = std::chrono::steady_clock::now();
+  Document doc = load_input(input);
+  CompressSource source;
+  source.path = input;
+  source.bytes = asset_size(input, doc);
+  // The input's own bytes may be copied when nothing relative to its folder would break.
+  bool relative_uris = false;
+  for (const char* list : {"buffers", "images"})
+    for (const auto& item : array_member(doc.json, list))
+      relative_uris |= item.contains("uri") && item["uri"].is_string() && item["uri"].get<std::string>().rfind("data:", 0) != 0;
+  std::error_code ec;
+  const bool same_folder = fs::equivalent(fs::absolute(input).parent_path(), fs::absolute(output).parent_path(), ec);
+  const bool copy_input = is_glb_path(input) && is_glb_path(output) && (!relative_uris || same_folder);
+  source.reload = [input] { return load_input(input); };
+  if (copy_input)
+    source.glb_bytes = [input] {
+      std::ifstream in(input, std::ios::binary);
+      std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+      if (!in.good() && !in.eof()) throw ConvertError(kExitBadInput, input + ": cannot read");
+      return bytes;
+    };
+  const double load_seconds = seconds_since(start);
+  CompressReport report;
+  report = compress_to_file(std::move(doc), source, output, options);
+  report.stages.load = load_seconds;
+  return report;
+}
+
+CompressReport compress_built_document(const Document& built, const std::string& source_path,
+                                      const std::string& output, const CompressOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  // The document as a .glb in memory, parsed back: the compressor then sees exactly what it would have read from
+  // a staging file (parsed JSON number types, one merged buffer, validation), so the output is the same bytes.
+  auto glb = std::make_shared<const std::vector<uint8_t>>(to_glb_bytes(built));
+  const std::string base_dir = std::filesystem::path(output).parent_path().string();
+  auto parse_glb = [glb, base_dir, source_path] {
+    try {
+      return parse(glb->data(), glb->size(), base_dir, source_path);
+    } catch (const Error& e) {
+      throw ConvertError(kExitBadInput, e.what());
+    }
+  };
+  CompressSource source;
+  source.path = source_path;
+  source.bytes = glb->size();
+  source.glb_bytes = [glb] { return *glb; };
+  source.reload = parse_glb;
+  Document doc = parse_glb();
+  const double load_seconds = seconds_since(start);
+  CompressReport report = compress_to_file(std::move(doc), source, output, options);
+  report.stages.load = load_seconds;
   return report;
 }
 

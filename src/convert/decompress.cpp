@@ -1,5 +1,6 @@
 // gltf-tdct decompress / info: decode KHR_draco_mesh_compression and EXT_tdct_compression primitives back into
 // plain accessors, or describe what a file holds.
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <cstring>
@@ -183,7 +184,7 @@ void decode_tdct_primitive(Document& doc, json& prim, const DecompressOptions& o
   const json ext = prim["extensions"][kExtensionName];
   size_t size = 0;
   const uint8_t* bytes = buffer_view_bytes(doc, ext.value("bufferView", -1), &size);
-  if (options.max_bytes && options.max_bytes < size) size = size_t(options.max_bytes);
+  if (options.max_stream_bytes && options.max_stream_bytes < size) size = size_t(options.max_stream_bytes);
   tdct_stream_info info;
   int r = tdct_read_info(bytes, size, &info);
   if (r != TDCT_OK) throw ConvertError(kExitBadInput, std::string("EXT_tdct_compression stream: ") + tdct_result_string(r));
@@ -204,9 +205,11 @@ void decode_tdct_primitive(Document& doc, json& prim, const DecompressOptions& o
   // A coarser level of detail: its vertices are the first `n` of the stream, its triangles a level index accessor.
   uint32_t n = V;
   int level_indices = -1;
-  if (options.lod > 0 && !levels.vertex_counts.empty()) {
+  if ((options.level || options.coarser_levels > 0) && !levels.vertex_counts.empty()) {
     const size_t count = levels.vertex_counts.size();
-    const size_t level = options.lod >= count ? 0 : count - 1 - options.lod;
+    // The spec numbers levels coarse to fine (0 = coarsest); coarser_levels counts down from the finest.
+    const size_t level = options.level ? std::min<size_t>(*options.level, count - 1)
+                         : options.coarser_levels >= count ? 0 : count - 1 - options.coarser_levels;
     n = levels.vertex_counts[level];
     level_indices = levels.accessors[level];
   }
@@ -271,7 +274,7 @@ void drop_empty_extensions(json& prim) {
 
 uint32_t decode_extensions(Document& doc, const DecompressOptions& options) {
   uint32_t decoded = 0;
-  if (options.lod > 0) remove_msft_lod(doc);  // a single level: the other levels' nodes go
+  if (options.level || options.coarser_levels > 0) remove_msft_lod(doc);  // a single level: the other levels' nodes go
   json no_meshes = json::array();
   json& meshes = doc.json.contains("meshes") && doc.json["meshes"].is_array() ? doc.json["meshes"] : no_meshes;
   for (size_t m = 0; m < meshes.size(); ++m) {

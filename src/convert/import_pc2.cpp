@@ -180,17 +180,8 @@ ImportPc2Report import_pc2_file(const std::string& pc2, const std::string& obj, 
     save_output(doc, output, pc2);
     return report;
   }
-  // Compression reads a file: stage the plain glTF next to the output (same file system), then remove it.
-  const std::string staging = output + ".import-pc2.glb";
+  report.compression = compress_built_document(doc, pc2, output, options.compression);
   std::error_code ec;
-  try {
-    save_output(doc, staging, pc2);
-    report.compression = compress_file(staging, output, options.compression);
-  } catch (...) {
-    fs::remove(staging, ec);
-    throw;
-  }
-  fs::remove(staging, ec);
   report.compression.input_bytes = fs::file_size(pc2, ec) + fs::file_size(obj, ec);
   return report;
 }

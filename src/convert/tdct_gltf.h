@@ -3,6 +3,8 @@
 // The CLI in converter/ only parses arguments and prints; tests call these functions in-process.
 #pragma once
 #include <cstdint>
+#include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,8 +26,19 @@ struct ConvertError : std::runtime_error {
   ExitCode code;
 };
 
+// Where compress_document is (for a progress line): primitive `done` of `total` is about to be coded.
+struct CompressProgress {
+  size_t done = 0, total = 0;
+  int mesh = 0, primitive = 0;
+};
+
 struct CompressOptions {
   EncoderParams codec = default_preset();
+  // The whole file's vertex-error target (% of the bbox diagonal, METRICS.md rmse; `--target-error`): when set,
+  // resolve_compress_options() makes it the motion codec's target (used in StepMode::TargetRmse, the default
+  // preset's mode; the CLI's --target-error also selects that mode) and the keyed tracks' vertex target.
+  // Unset: the codec's target_rmse_percent and tracks.target_vertex_rmse_percent as they are.
+  std::optional<double> target_error_percent;
   bool use_draco = true;
   bool draco_static = true;  // also Draco-code primitives without morph targets (their base only)
   // Draco quantisation. The counts left at kBitsFromBudget are chosen per primitive from the error budget
@@ -38,21 +51,33 @@ struct CompressOptions {
   uint32_t lod_levels = 1;
   double lod_ratio = 0.25;
   unsigned threads = 0;   // worker threads while compressing (parallel.h); 0 = every core. Same bytes for any N.
-  bool progress = false;  // print per-primitive progress to stderr
+  // Called before each primitive is coded (on the calling thread); the CLI draws its progress line from it.
+  std::function<void(const CompressProgress&)> progress;
   bool bake_skin = false;  // first turn skinned meshes into morph-target key frames (bake_skin.h)
   TrackOptions tracks;    // keyed animations: sampler inputs and outputs (issue 6)
+  // The track caps the caller chose (used as given). The others are taken as the defaults for the default target
+  // (0.05 %) and scaled by target / 0.05 in StepMode::TargetRmse, so that the target moves the whole quality.
+  struct {
+    bool rotation = false, translation = false, scale = false, weights = false;
+  } track_caps_given;
 };
 
-// Wall time of the stages of compress_file (seconds); a primitive's own stages in its PrimitiveReport, their
-// sum plus the file-level ones in CompressReport.
+// The options compress_document actually applies, from what a caller (or the command line) asked for: the target
+// error shared by the codec and the tracks, and the track caps that follow the target. Idempotent.
+// (Per-file shares of the target, e.g. the tracks' part when static meshes take theirs, are decided by
+// compress_document from the document's content.)
+CompressOptions resolve_compress_options(const CompressOptions& requested);
+
+// Wall time of the stages (seconds); a primitive's own stages in its PrimitiveReport, their sum plus the
+// file-level ones in CompressReport.
 struct CompressStages {
-  double load = 0;      // reading and parsing the input
+  double load = 0;      // reading and parsing the input (compress_file, the importers)
   double tracks = 0;    // keyed-track coding with its vertex-error control
   double draco = 0;     // reading the primitive, Draco encode and decode of its base, level-of-detail order
   double sequence = 0;  // frames in decoded point order
   EncoderStats::StageSeconds encoder;
   double measure = 0;   // the decoded frames' error against the input, and the rewritten JSON
-  double write = 0;     // compaction, writing the output and measuring its size
+  double write = 0;     // compaction, serialising and measuring the output in memory, writing it
   void add(const CompressStages& o) {
     load += o.load, tracks += o.tracks, draco += o.draco, sequence += o.sequence, measure += o.measure, write += o.write;
     encoder.features += o.encoder.features, encoder.segmentation += o.encoder.segmentation;
@@ -80,13 +105,48 @@ struct CompressReport {
   std::vector<std::string> warnings;
 };
 
-// Reads `input`, writes `output` atomically (never over the input). Throws ConvertError.
+// Compresses a document in memory: resolve_compress_options(), keyed tracks, every primitive (morph targets:
+// Draco base + motion stream; static and skinned: Draco base), levels of detail, then compaction. Each primitive
+// and animation whose coded form would not make the file smaller is put back as it was (not with --lod). Sizes
+// are measured in memory: input_bytes = the bytes the document was read from (Document::source_bytes),
+// output_bytes = the .glb it now makes (to_glb_bytes). The whole-file rule (write the input's content when the
+// output would still be larger) needs the input's own bytes and the output's form: compress_file applies it.
+// `name` only appears in error messages. Throws ConvertError.
+CompressReport compress_document(Document& doc, const CompressOptions& options, const std::string& name = "input");
+
+// Reads `input`, compress_document, writes `output` atomically (never over the input), measured in memory; the
+// whole-file rule. Throws ConvertError.
 CompressReport compress_file(const std::string& input, const std::string& output, const CompressOptions& options);
+
+// Where a document given to compress_to_file came from, for the whole-file rule.
+struct CompressSource {
+  std::string path;            // never overwritten; also in messages
+  uint64_t bytes = 0;          // the input's size, which the output must not exceed
+  // The input's own .glb bytes, written as they are when the output is a .glb; null: re-save the input instead
+  // (the input is not a .glb, or names files relative to a folder the output is not in).
+  std::function<std::vector<uint8_t>()> glb_bytes;
+  std::function<Document()> reload;  // the input document again (uncompressed), for re-saving it
+};
+
+// The file edge of compress_file and the importers: compress_document on `doc`, then `output` serialised and
+// measured in memory and written atomically, or the input's content when that is smaller (whole-file rule).
+CompressReport compress_to_file(Document doc, const CompressSource& source, const std::string& output,
+                                const CompressOptions& options);
+
+// What the importers (import-obj, import-pc2) call: a document they built in memory, compressed into `output` as
+// if it had been saved as a .glb and compressed from there (that .glb is the whole-file rule's input), with no
+// staging file. `source_path` is never overwritten and names the input in messages.
+CompressReport compress_built_document(const Document& built, const std::string& source_path,
+                                      const std::string& output, const CompressOptions& options);
 
 struct DecompressOptions {
   uint32_t max_layers = 0;  // 0 = every layer
-  uint64_t max_bytes = 0;   // 0 = the whole stream; else decode only the layers inside this prefix
-  uint32_t lod = 0;         // 0 = full detail; n = n levels coarser (clamped to the coarsest level)
+  uint64_t max_stream_bytes = 0;  // 0 = every stream whole; else decode only the layers inside each stream's prefix
+  // Levels of detail: write one level as a plain single-level primitive. `level` uses the spec's numbering
+  // (EXT_tdct_compression.lod: 0 = coarsest, L - 1 = full detail; clamped to the finest), `coarser_levels` counts
+  // from the finest (0 = full detail; clamped to the coarsest). `level` wins when both are set.
+  std::optional<uint32_t> level;
+  uint32_t coarser_levels = 0;
 };
 
 struct DecompressReport {

@@ -609,6 +609,7 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
   h.block_length = T == 0 ? 1 : (block_length == 0 || block_length > T ? T : block_length);
   h.cluster_count = K;
   h.affine_step_log2 = params.affine_bits - 2;
+  h.flags = params.level_order ? format::kFlagLevelOrder : 0;
   h.channel_count = uint32_t(s.channel_values.size());
   std::vector<uint32_t> first_bands = layer_first_bands(h.block_length, params.max_layers);
   h.layer_count = uint32_t(first_bands.size());

@@ -44,6 +44,9 @@ struct EncoderParams {
   double rounding = 0.5;              // quantiser rounding offset; < 0.5 is a dead zone
   double normal_step = 1.0 / 128;     // step of normal / tangent residual coefficients (unit vectors;
                                       // about the precision of gltfpack's 8-bit normal deltas)
+  // The header flag kFlagLevelOrder: the caller's vertices are a primitive's base points in level order (levels
+  // of detail over a Draco base). Only the flag; the coding does not depend on it.
+  bool level_order = false;
 };
 
 // The paper's settings: K = 20, 3-ring fits, 17-bit affine maps, 8-bit residuals, one DCT over the sequence.

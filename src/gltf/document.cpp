@@ -519,15 +519,18 @@ std::vector<uint8_t> to_glb_bytes(const Document& source) {
   return out;
 }
 
-void save(const Document& source, const std::string& path, const SaveOptions& options) {
+std::vector<OutputFile> serialize(const Document& source, const std::string& path, const SaveOptions& options,
+                                  json* written_json) {
   const fs::path out_path(path);
   if (same_file(out_path, options.input_path))
     throw Error(path + ": refusing to overwrite the input file");
   Document doc = source;
   rebase_image_uris(doc.json, doc.base_dir, out_path.parent_path());
+  std::vector<OutputFile> files;
   if (ends_with_glb(path)) {
-    write_file_atomically(out_path, as_chars(to_glb_bytes(doc)));
-    return;
+    files.push_back({path, std::string(as_chars(to_glb_bytes(doc)))});
+    if (written_json) *written_json = std::move(doc.json);
+    return files;
   }
   merge_buffers(doc);
   if (!doc.buffers.empty()) {
@@ -539,11 +542,21 @@ void save(const Document& source, const std::string& path, const SaveOptions& op
       const fs::path bin_path = out_path.parent_path() / bin_name;
       if (same_file(bin_path, options.input_path))
         throw Error(bin_path.string() + ": refusing to overwrite the input file");
-      write_file_atomically(bin_path, as_chars(doc.buffers[0]));
+      files.push_back({bin_path.string(), std::string(as_chars(doc.buffers[0]))});
       buffer["uri"] = percent_encode(bin_name);
     }
   }
-  write_file_atomically(out_path, dump_json(doc.json, 2));
+  files.push_back({path, dump_json(doc.json, 2)});
+  if (written_json) *written_json = std::move(doc.json);
+  return files;
+}
+
+void write_files(const std::vector<OutputFile>& files) {
+  for (const OutputFile& file : files) write_file_atomically(fs::path(file.path), file.bytes);
+}
+
+void save(const Document& doc, const std::string& path, const SaveOptions& options) {
+  write_files(serialize(doc, path, options));
 }
 
 void save_bytes(const std::vector<uint8_t>& bytes, const std::string& path, const std::string& input_path) {

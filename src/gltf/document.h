@@ -70,6 +70,20 @@ struct SaveOptions {
 // rename); on failure the temp file is removed and Error is thrown.
 void save(const Document& doc, const std::string& path, const SaveOptions& options = {});
 
+// One file that save() writes: its path and its bytes.
+struct OutputFile {
+  std::string path;
+  std::string bytes;
+};
+
+// The files save() would write for `doc` at `path`, in the order it writes them (a .gltf's .bin first), without
+// touching the disk: callers measure an output in memory, then write_files() it. `written_json`, when given,
+// receives the JSON as written (image URIs rebased to the output's folder, the .bin's URI). Throws Error as save().
+std::vector<OutputFile> serialize(const Document& doc, const std::string& path, const SaveOptions& options = {},
+                                  nlohmann::json* written_json = nullptr);
+// Writes each file atomically, in order.
+void write_files(const std::vector<OutputFile>& files);
+
 // Writes `bytes` to `path` atomically, as save() does (and, like it, never over `input_path`).
 void save_bytes(const std::vector<uint8_t>& bytes, const std::string& path, const std::string& input_path);
 

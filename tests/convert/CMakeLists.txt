@@ -47,3 +47,9 @@ add_executable(test_whole_file test_whole_file.cpp)
 target_link_libraries(test_whole_file PRIVATE tdct_convert GTest::gtest_main)
 target_compile_definitions(test_whole_file PRIVATE TDCT_CORPUS_DIR="${CMAKE_SOURCE_DIR}/../shared/corpus")
 gtest_discover_tests(test_whole_file DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# Output bytes are the contract (issue 14): samples, corpus files (skipped when absent, failing under CI) and the
+# importers, against committed sha256 (same_bytes.sha256; --update regenerates it for a change that means to).
+add_test(NAME convert_same_output_bytes
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_same_bytes.sh $<TARGET_FILE:gltf-tdct> ${CMAKE_SOURCE_DIR})
+set_tests_properties(convert_same_output_bytes PROPERTIES TIMEOUT 600)

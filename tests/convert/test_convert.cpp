@@ -295,7 +295,7 @@ TEST(Convert, LevelsOfDetailArePrefixesOfTheFullAnimation) {
   auto full_frames = frames_of(full, full.json["meshes"][0]["primitives"][0]);
   for (uint32_t level = 1; level <= 2; ++level) {
     DecompressOptions d;
-    d.lod = level;
+    d.coarser_levels = level;
     decompress_file((dir / "lod.glb").string(), (dir / "level.glb").string(), d);
     Document coarse = load((dir / "level.glb").string());
     const json& prim = coarse.json["meshes"][0]["primitives"][0];

@@ -90,7 +90,7 @@ TEST(Hostile, HundredThousandNodeChainRoundTrips) {
   TempDir tmp;
   save(chain_document(depth, false), tmp.file("chain.glb"));
   CompressOptions options;
-  options.progress = false;
+  options.progress = nullptr;  // no progress callback
   const CompressReport report = compress_file(tmp.file("chain.glb"), tmp.file("chain.tdct.glb"), options);
   ASSERT_EQ(report.primitives.size(), 1u);
   EXPECT_TRUE(report.primitives[0].compressed);

@@ -141,7 +141,7 @@ TEST_P(Lod, LevelDecodeIsThePrefixOfTheFullDecode) {
   for (uint32_t level = 1; level <= 3; ++level) {  // 3: clamped to the coarsest
     SCOPED_TRACE(level);
     DecompressOptions d;
-    d.lod = level;
+    d.coarser_levels = level;
     decompress_file((dir_ / "lod.glb").string(), (dir_ / "level.glb").string(), d);
     Document coarse = load((dir_ / "level.glb").string());
     EXPECT_EQ(coarse.json["nodes"].size(), 1u);
