@@ -1,6 +1,8 @@
 // The error measures of /work/shared/docs/METRICS.md in one place, for the encoder's rate control, the converter's
 // reported quality, the level-of-detail surface error and `gltf-tdct compare`. Each computes exactly what its
 // callers computed before (same operations in the same order), so results and output bytes did not change.
+// The arithmetic lives in metrics.cpp, compiled without floating-point contraction (TDCT_FP_FLAGS) like the
+// encoder, so every caller gets the same bits on every architecture.
 #pragma once
 #include <algorithm>
 #include <cmath>
@@ -16,49 +18,25 @@ struct BoundingBox {
   T lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
   bool empty = true;
 
-  // METRICS.md's normaliser: the box diagonal, each extent taken in T and squared in double.
-  double diagonal() const {
-    if (empty) return 0;
-    double d2 = 0;
-    for (int a = 0; a < 3; ++a) {
-      const T extent = hi[a] - lo[a];
-      d2 += double(extent) * double(extent);
-    }
-    return std::sqrt(d2);
-  }
+  // METRICS.md's normaliser: the box diagonal, each extent taken in T and squared in double (0 when empty).
+  double diagonal() const;
 };
 
+// The box of `points` xyz points read every `stride` values. Defined for float and double.
 template <typename T>
-BoundingBox<T> bounding_box(const T* xyz, size_t points, size_t stride = 3) {
-  BoundingBox<T> box;
-  if (points == 0) return box;
-  box.empty = false;
-  for (int a = 0; a < 3; ++a) box.lo[a] = box.hi[a] = xyz[a];
-  for (size_t v = 0; v < points; ++v)
-    for (int a = 0; a < 3; ++a) {
-      box.lo[a] = std::min(box.lo[a], xyz[v * stride + size_t(a)]);
-      box.hi[a] = std::max(box.hi[a], xyz[v * stride + size_t(a)]);
-    }
-  return box;
-}
+BoundingBox<T> bounding_box(const T* xyz, size_t points, size_t stride = 3);
 
-// The frame-0 bounding-box diagonal of packed xyz points (the frame METRICS.md normalises by).
+// The frame-0 bounding-box diagonal of xyz points (the frame METRICS.md normalises by).
 template <typename T>
 double bbox_diagonal(const T* xyz, size_t points, size_t stride = 3) {
   return bounding_box(xyz, points, stride).diagonal();
 }
 
 // Frame rmse: sqrt(sum over the frame's vertices of |x - y|^2 / V).
-inline double frame_rmse(double squared_error_sum, size_t vertices) {
-  return vertices ? std::sqrt(squared_error_sum / double(vertices)) : 0.0;
-}
+double frame_rmse(double squared_error_sum, size_t vertices);
 
 // METRICS.md's rmse: the mean over frames of the frame rmse (summed in frame order, then divided once).
-inline double mean_frame_rmse(const std::vector<double>& frame_rmses) {
-  double sum = 0;
-  for (double r : frame_rmses) sum += r;
-  return frame_rmses.empty() ? 0.0 : sum / double(frame_rmses.size());
-}
+double mean_frame_rmse(const std::vector<double>& frame_rmses);
 
 // Accumulates per-vertex squared errors in any order (frame-major or vertex-major); rmse() and max_error() are
 // METRICS.md's rmse and max_err in model units, kg_percent() the Karni-Gotsman error when spreads were added.
@@ -75,12 +53,7 @@ class PositionErrors {
     max_squared_ = std::max(max_squared_, squared_error);
   }
 
-  double rmse() const {
-    std::vector<double> frames;
-    frames.reserve(frame_squared_.size());
-    for (double s : frame_squared_) frames.push_back(frame_rmse(s, vertices_));
-    return mean_frame_rmse(frames);
-  }
+  double rmse() const;
   // sqrt is monotone and correctly rounded: the root of the largest square is the largest root.
   double max_error() const { return std::sqrt(max_squared_); }
   double squared_error() const { return squared_error_; }
@@ -88,9 +61,7 @@ class PositionErrors {
   double kg_percent() const { return kg_percent(squared_error_, squared_spread_); }
 
   // KG = 100 * ||A - A'||_F / ||A - E(A)||_F from its two summed terms (0 when A does not spread).
-  static double kg_percent(double squared_error, double squared_spread) {
-    return squared_spread > 0 ? 100 * std::sqrt(squared_error / squared_spread) : 0;
-  }
+  static double kg_percent(double squared_error, double squared_spread);
 
  private:
   size_t vertices_;

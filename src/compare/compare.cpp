@@ -8,6 +8,7 @@
 #include <map>
 #include <sstream>
 
+#include "common/metrics.h"
 #include "gltf/document.h"
 #include "gltf_util.h"
 #include "meshopt_buffers.h"
@@ -131,20 +132,13 @@ ErrorStats error_stats(const Trajectories& a, const Trajectories& b, const std::
   s.vertices = V;
   s.frames = F;
   s.vertex_frames = uint64_t(V) * F;
-  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-  std::vector<double> centroid(F * 3, 0.0), frame_squared(F, 0.0);
+  std::vector<double> centroid(F * 3, 0.0);
   for (size_t v = 0; v < V; ++v)
     for (size_t f = 0; f < F; ++f)
-      for (int c = 0; c < 3; ++c) {
-        const double x = a.xyz[(v * F + f) * 3 + size_t(c)];
-        centroid[f * 3 + size_t(c)] += x / double(V);
-        if (f == 0) {
-          lo[c] = std::min(lo[c], x);
-          hi[c] = std::max(hi[c], x);
-        }
-      }
-  s.diagonal = std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
-                         (hi[2] - lo[2]) * (hi[2] - lo[2]));
+      for (int c = 0; c < 3; ++c) centroid[f * 3 + size_t(c)] += a.xyz[(v * F + f) * 3 + size_t(c)] / double(V);
+  // Vertex-major trajectories: frame 0 of vertex v is at v * F * 3.
+  s.diagonal = metrics::bbox_diagonal(a.xyz.data(), V, F * 3);
+  metrics::PositionErrors errors(V, F);
   for (size_t v = 0; v < V; ++v)
     for (size_t f = 0; f < F; ++f) {
       const double* x = &a.xyz[(v * F + f) * 3];
@@ -154,15 +148,15 @@ ErrorStats error_stats(const Trajectories& a, const Trajectories& b, const std::
         error += (x[c] - y[c]) * (x[c] - y[c]);
         spread += (x[c] - centroid[f * 3 + c]) * (x[c] - centroid[f * 3 + c]);
       }
-      frame_squared[f] += error;
-      s.squared_error += error;
-      s.squared_spread += spread;
-      s.max_error = std::max(s.max_error, std::sqrt(error));
+      errors.add(f, error, spread);
     }
-  for (double e : frame_squared) s.rmse += std::sqrt(e / double(V)) / double(F);
+  s.rmse = errors.rmse();
+  s.max_error = errors.max_error();
+  s.squared_error = errors.squared_error();
+  s.squared_spread = errors.squared_spread();
   s.rmse_percent = s.diagonal > 0 ? 100 * s.rmse / s.diagonal : 0;
   s.max_percent = s.diagonal > 0 ? 100 * s.max_error / s.diagonal : 0;
-  s.kg = s.squared_spread > 0 ? 100 * std::sqrt(s.squared_error / s.squared_spread) : 0;
+  s.kg = errors.kg_percent();
   return s;
 }
 
@@ -185,7 +179,7 @@ ErrorStats overall_stats(const std::vector<PrimitiveComparison>& primitives) {
     s.rmse = rmse / double(s.vertex_frames);
     s.rmse_percent = rmse_percent / double(s.vertex_frames);
   }
-  s.kg = s.squared_spread > 0 ? 100 * std::sqrt(s.squared_error / s.squared_spread) : 0;
+  s.kg = metrics::PositionErrors::kg_percent(s.squared_error, s.squared_spread);
   return s;
 }
 

@@ -22,7 +22,7 @@ using scene::Pose;
 using scene::PrimitiveInstance;
 using scene::SceneEvaluator;
 
-constexpr int kArrayBuffer = 34962;
+constexpr int kArrayBuffer = buffer_target::kArrayBuffer;
 constexpr uint32_t kNoTarget = UINT32_MAX;
 
 // Inverse of an affine matrix (column-major); false when its 3x3 part is singular.
@@ -57,13 +57,13 @@ int add_one_hot_weights(Document& doc, size_t keys, size_t targets, const std::v
   std::vector<uint32_t> indices;
   for (size_t k = 0; k < keys; ++k)
     if (hot[k] != kNoTarget) indices.push_back(uint32_t(k * targets + hot[k]));
-  json accessor = {{"count", keys * targets}, {"componentType", 5126}, {"type", "SCALAR"}};
+  json accessor = {{"count", keys * targets}, {"componentType", component::kFloat}, {"type", "SCALAR"}};
   if (!indices.empty()) {
     const std::vector<float> ones(indices.size(), 1.0f);
-    int index_view = 0, index_type = 5125;
+    int index_view = 0, index_type = component::kUnsignedInt;
     if (keys * targets <= 65536) {
       const std::vector<uint16_t> small(indices.begin(), indices.end());
-      index_type = 5123;
+      index_type = component::kUnsignedShort;
       index_view = add_buffer_view(doc, small.data(), small.size() * sizeof(uint16_t));
     } else {
       index_view = add_buffer_view(doc, indices.data(), indices.size() * sizeof(uint32_t));
@@ -344,7 +344,7 @@ BakeSkinResult bake_skins(Document& doc) {
   for (int a : detached) {
     if (a < 0 || size_t(a) >= uses.size() || uses[size_t(a)] > 0) continue;
     json& accessor = root["accessors"][size_t(a)];
-    make_dataless(accessor, accessor.value("count", size_t(1)), accessor.value("componentType", 5126));
+    make_dataless(accessor, accessor.value("count", size_t(1)), accessor.value("componentType", component::kFloat));
   }
   return result;
 }

@@ -17,6 +17,7 @@
 #include "common/parallel.h"
 #include "gltf/accessor.h"
 #include "gltf/document.h"
+#include "gltf/gltf_constants.h"
 #include "gltf/json_number.h"
 #include "gltf_util.h"
 #include "lod.h"
@@ -52,7 +53,8 @@ bool base_is_rewritable(const json& prim, const std::vector<int>& uses) {
 
 // Why a triangle primitive's base cannot be Draco-coded ("" = it can).
 std::string why_base_not_compressible(const json& prim) {
-  if (prim.value("mode", 4) != 4) return "not a triangle list (mode " + std::to_string(prim.value("mode", 4)) + ")";
+  const int mode = prim.value("mode", primitive_mode::kTriangles);
+  if (mode != primitive_mode::kTriangles) return "not a triangle list (mode " + std::to_string(mode) + ")";
   if (!prim.contains("attributes") || !prim["attributes"].contains("POSITION")) return "no POSITION attribute";
   if (prim.contains("extensions") && (prim["extensions"].contains(kDracoExtensionName) ||
                                       prim["extensions"].contains(kExtensionName)))

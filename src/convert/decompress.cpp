@@ -8,6 +8,7 @@
 
 #include "gltf/accessor.h"
 #include "gltf/document.h"
+#include "gltf/gltf_constants.h"
 #include "gltf_util.h"
 #include "lod.h"
 #include "tdct_decoder.h"
@@ -42,7 +43,7 @@ void fill_accessor(Document& doc, size_t accessor, const float* data, size_t cou
 void fill_indices(Document& doc, size_t accessor, const std::vector<uint32_t>& indices, uint32_t vertices) {
   json& a = doc.json["accessors"][accessor];
   const bool wide = vertices > 65535;
-  make_dataless(a, indices.size(), wide ? 5125 : 5123);
+  make_dataless(a, indices.size(), wide ? component::kUnsignedInt : component::kUnsignedShort);
   if (wide) {
     a["bufferView"] = add_buffer_view(doc, indices.data(), indices.size() * 4);
   } else {
@@ -69,21 +70,21 @@ void decode_draco_primitive(Document& doc, json& prim) {
     const int components = decoded.components_by_id[id];
     std::vector<float>& values = decoded.attributes_by_id[id];
     json& acc = doc.json["accessors"][accessor];
-    const int weights_type = a.key().rfind("WEIGHTS_", 0) == 0 ? acc.value("componentType", 5126) : 5126;
+    const int weights_type = a.key().rfind("WEIGHTS_", 0) == 0 ? acc.value("componentType", component::kFloat) : component::kFloat;
     if (a.key().rfind("JOINTS_", 0) == 0) {
       std::vector<uint16_t> joints(values.begin(), values.end());
-      make_dataless(acc, decoded.vertex_count, 5123);
+      make_dataless(acc, decoded.vertex_count, component::kUnsignedShort);
       acc["bufferView"] = add_buffer_view(doc, joints.data(), joints.size() * 2);
-    } else if (weights_type == 5121 || weights_type == 5123) {
+    } else if (weights_type == component::kUnsignedByte || weights_type == component::kUnsignedShort) {
       // unorm8 / unorm16 skin weights, coded as Draco integers: written back as the same normalized integers.
-      const double maximum = weights_type == 5121 ? 255.0 : 65535.0;
+      const double maximum = weights_type == component::kUnsignedByte ? 255.0 : 65535.0;
       for (float v : values)
         if (!(v >= 0 && v <= maximum && v == std::floor(v)))
           throw ConvertError(kExitBadInput, "KHR_draco_mesh_compression: a skin weight is not a " +
-                                                std::string(weights_type == 5121 ? "unorm8" : "unorm16") + " integer");
+                                                std::string(weights_type == component::kUnsignedByte ? "unorm8" : "unorm16") + " integer");
       make_dataless(acc, decoded.vertex_count, weights_type);
       acc["normalized"] = true;
-      if (weights_type == 5121) {
+      if (weights_type == component::kUnsignedByte) {
         std::vector<uint8_t> w(values.begin(), values.end());
         acc["bufferView"] = add_buffer_view(doc, w.data(), w.size());
       } else {
@@ -121,7 +122,7 @@ void truncate_to_level(Document& doc, json& prim, const std::vector<uint32_t>& o
     if (a.key().rfind("JOINTS_", 0) == 0) {
       std::vector<uint16_t> joints(values.begin(), values.end());
       json& acc = doc.json["accessors"][accessor];
-      make_dataless(acc, n, 5123);
+      make_dataless(acc, n, component::kUnsignedShort);
       acc["bufferView"] = add_buffer_view(doc, joints.data(), joints.size() * 2);
     } else {
       fill_accessor(doc, accessor, values.data(), n, components, a.key() == "POSITION");

@@ -166,9 +166,9 @@ uint64_t estimated_file_bytes(const Document& doc) {
     const auto view = acc.find("bufferView");
     if (view == acc.end() || !view->is_number_integer() || view->get<int64_t>() < 0 || view->get<uint64_t>() >= views.size())
       continue;
-    const int component_type = acc.value("componentType", 5126);
-    const uint64_t component_bytes = component_type == 5120 || component_type == 5121 ? 1
-                                     : component_type == 5122 || component_type == 5123 ? 2 : 4;
+    const int component_type = acc.value("componentType", component::kFloat);
+    const uint32_t size = component_byte_size(component_type);
+    const uint64_t component_bytes = size ? size : 4;  // validated on load; 4 as before for anything else
     int components = 1;
     try {
       components = component_count(acc.value("type", std::string("SCALAR")));

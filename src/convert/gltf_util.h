@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "gltf/document.h"
+#include "gltf/gltf_constants.h"
 
 namespace tdct::gltf {
 
@@ -17,7 +18,7 @@ std::vector<int> accessor_use_counts(const Document& doc);
 
 // Turns an accessor into one without data (the extension supplies it): no bufferView, byteOffset, sparse
 // or normalized; FLOAT unless another component type is given.
-void make_dataless(nlohmann::json& accessor, size_t count, int component_type = 5126);
+void make_dataless(nlohmann::json& accessor, size_t count, int component_type = component::kFloat);
 
 // Exact per-component min/max of float data, printed in the shortest form that reads back as the same float32.
 void set_min_max(nlohmann::json& accessor, const float* data, size_t count, int components);

@@ -9,6 +9,7 @@
 #include <map>
 #include <set>
 
+#include "common/metrics.h"
 #include "gltf_util.h"
 #include "tdct_gltf.h"
 
@@ -138,8 +139,8 @@ SurfaceError animation_surface_error(const MeshFrames& frames, const std::vector
     }
     for (size_t i = 0; i < C; ++i) candidates[size_t(v) * C + i] = nearest[i].second;
   }
-  double rmse_sum = 0, max2 = 0;
-  uint32_t counted = 0;
+  double max2 = 0;
+  std::vector<double> frame_rmses;  // of the sampled frames
   for (uint32_t f = 0; f < frames.frame_count; f += std::max(1u, frame_step)) {
     const float* x = frames.frame(f);
     double sum = 0;
@@ -154,10 +155,9 @@ SurfaceError animation_surface_error(const MeshFrames& frames, const std::vector
       sum += best;
       max2 = std::max(max2, best);
     }
-    rmse_sum += std::sqrt(sum / V);
-    ++counted;
+    frame_rmses.push_back(metrics::frame_rmse(sum, V));
   }
-  out.rmse = rmse_sum / counted;
+  out.rmse = metrics::mean_frame_rmse(frame_rmses);  // METRICS.md's mean over frames of the frame rmse
   out.max = std::sqrt(max2);
   return out;
 }

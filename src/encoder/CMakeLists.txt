@@ -3,5 +3,5 @@
 add_library(tdct_encoder STATIC tdct_encoder.cpp track_encoder.cpp segmentation.cpp affine_fit.cpp
                          quantisation_error.cpp)
 target_include_directories(tdct_encoder PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(tdct_encoder PUBLIC tdct_decoder tdct_common PRIVATE Eigen3::Eigen)
+target_link_libraries(tdct_encoder PUBLIC tdct_decoder tdct_common tdct_metrics PRIVATE Eigen3::Eigen)
 target_compile_options(tdct_encoder PRIVATE ${TDCT_WARNINGS} ${TDCT_FP_FLAGS})

@@ -14,6 +14,7 @@
 
 #include "common/parallel.h"
 #include "crc32.h"
+#include "common/metrics.h"
 #include "dct_basis.h"
 #include "quantisation_error.h"
 #include "segmentation.h"
@@ -373,16 +374,12 @@ Measured decode_and_measure(const std::vector<uint8_t>& stream, const std::vecto
         sum += e2;
         worst = std::max(worst, std::sqrt(e2));
       }
-      frame_rmse[f] = std::sqrt(sum / seq.vertex_count);
+      frame_rmse[f] = metrics::frame_rmse(sum, seq.vertex_count);
       frame_max[f] = worst;
     }
   });
-  double rmse_sum = 0;
-  for (uint32_t f = 0; f < seq.frame_count; ++f) {
-    rmse_sum += frame_rmse[f];
-    m.max_error = std::max(m.max_error, frame_max[f]);
-  }
-  m.rmse = rmse_sum / seq.frame_count;
+  for (uint32_t f = 0; f < seq.frame_count; ++f) m.max_error = std::max(m.max_error, frame_max[f]);
+  m.rmse = metrics::mean_frame_rmse(frame_rmse);  // METRICS.md: the mean over frames of the frame rmse
   return m;
 }
 
@@ -416,15 +413,10 @@ Setup make_setup(const EncoderInput& input, const EncoderParams& params) {
   s.T = s.F - 1;
   s.width = size_t(s.V) * 3;
   // Normalisation: the frame-0 bounding box. Stored as float32, and used as stored.
-  float lo[3], hi[3];
-  for (int a = 0; a < 3; ++a) lo[a] = hi[a] = seq.positions[a];
-  for (uint32_t v = 0; v < s.V; ++v)
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = std::min(lo[a], seq.positions[v * 3 + a]);
-      hi[a] = std::max(hi[a], seq.positions[v * 3 + a]);
-    }
-  s.diagonal = std::sqrt(double(hi[0] - lo[0]) * (hi[0] - lo[0]) + double(hi[1] - lo[1]) * (hi[1] - lo[1]) +
-                         double(hi[2] - lo[2]) * (hi[2] - lo[2]));
+  const metrics::BoundingBox<float> box = metrics::bounding_box(seq.positions.data(), s.V);
+  const float* lo = box.lo;
+  const float* hi = box.hi;
+  s.diagonal = box.diagonal();
   for (int a = 0; a < 3; ++a) s.center[a] = float(0.5 * (double(lo[a]) + double(hi[a])));
   s.scale = float(s.diagonal > 0 ? s.diagonal : 1.0);
   if (!(s.scale > 0) || !std::isfinite(s.scale)) s.scale = 1.0f;
