@@ -405,11 +405,22 @@ SerializedOutput input_instead(const CompressSource& source, const std::string& 
   return original;
 }
 
+// Non-negative integers as unsigned, as parse() gives them: a document built in memory (signed JSON integers)
+// is then coded exactly like its saved and reloaded form, whose index checks expect unsigned values.
+void normalize_integers(json& value) {
+  if (value.is_number_integer() && !value.is_number_unsigned()) {
+    if (value.get<int64_t>() >= 0) value = value.get<uint64_t>();
+  } else if (value.is_structured()) {
+    for (json& child : value) normalize_integers(child);
+  }
+}
+
 // compress_document without measuring the .glb (compress_to_file measures the output in its own form).
 CompressReport compress_in_memory(Document& doc, const CompressOptions& requested, const std::string& name) {
   const CompressOptions options = resolve_compress_options(requested);
   CompressReport report;
   report.input_bytes = doc.source_bytes;
+  normalize_integers(doc.json);
   const ScopedThreadCount threads(options.threads);
   for (const auto& ext : array_member(doc.json, "extensionsRequired")) {
     std::string n = ext.is_string() ? ext.get<std::string>() : "?";

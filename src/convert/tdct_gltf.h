@@ -111,7 +111,8 @@ struct CompressReport {
 // are measured in memory: input_bytes = the bytes the document was read from (Document::source_bytes),
 // output_bytes = the .glb it now makes (to_glb_bytes). The whole-file rule (write the input's content when the
 // output would still be larger) needs the input's own bytes and the output's form: compress_file applies it.
-// `name` only appears in error messages. Throws ConvertError.
+// The document should be valid glTF, as load() and parse() check (validate.h); one built in memory is coded like
+// its saved .glb. `name` only appears in error messages. Throws ConvertError.
 CompressReport compress_document(Document& doc, const CompressOptions& options, const std::string& name = "input");
 
 // Reads `input`, compress_document, writes `output` atomically (never over the input), measured in memory; the

@@ -53,3 +53,8 @@ gtest_discover_tests(test_whole_file DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300
 add_test(NAME convert_same_output_bytes
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_same_bytes.sh $<TARGET_FILE:gltf-tdct> ${CMAKE_SOURCE_DIR})
 set_tests_properties(convert_same_output_bytes PROPERTIES TIMEOUT 600)
+
+# The compress pipeline's stages, the option policy, compress_document, serialize and metrics, without files.
+add_executable(test_stages test_stages.cpp)
+target_link_libraries(test_stages PRIVATE tdct_convert tdct_metrics GTest::gtest_main)
+gtest_discover_tests(test_stages DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
