@@ -426,16 +426,20 @@ class ProgressLine {
     while (!wake_.wait_for(lock, std::chrono::milliseconds(250), [this] { return done_; })) {
       const double elapsed = seconds_since(start);
       if (elapsed < 1.0) continue;
-      std::fprintf(stderr, "\r\033[K%s: %s %.0f s", label_.c_str(), state_.empty() ? "animation tracks" : state_.c_str(),
-                   elapsed);
+      char seconds[32];
+      std::snprintf(seconds, sizeof seconds, " %.0f s", elapsed);
+      const std::string text = label_ + ": " + (state_.empty() ? "animation tracks" : state_) + seconds;
+      if (text == drawn_text_) continue;  // redraw only what changed
+      std::fprintf(stderr, "\r\033[K%s", text.c_str());
       std::fflush(stderr);
+      drawn_text_ = text;
       drawn_ = true;
     }
   }
 
   bool enabled_;
   std::string label_;
-  std::string state_;
+  std::string state_, drawn_text_;
   bool done_ = false, drawn_ = false;
   std::mutex mutex_;
   std::condition_variable wake_;

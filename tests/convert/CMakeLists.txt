@@ -58,3 +58,10 @@ set_tests_properties(convert_same_output_bytes PROPERTIES TIMEOUT 600)
 add_executable(test_stages test_stages.cpp)
 target_link_libraries(test_stages PRIVATE tdct_convert tdct_metrics GTest::gtest_main)
 gtest_discover_tests(test_stages DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# The command line (issue 14): help per command, several inputs with --out-dir and the worst exit status, --json
+# keys with stage times, the progress line only on a terminal after a second, decompress --level and
+# --max-stream-bytes with the deprecated spellings.
+add_test(NAME convert_cli
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_cli.sh $<TARGET_FILE:gltf-tdct> ${CMAKE_SOURCE_DIR})
+set_tests_properties(convert_cli PROPERTIES TIMEOUT 300)

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Walks every numeric option of gltf-tdct over the edges of its documented range (gltf-tdct --help): each bound
+# Walks every numeric option of gltf-tdct over the edges of its documented range (gltf-tdct help COMMAND): each bound
 # inside the range must work (exit 0, a loadable output), each value just outside it, and non-numbers, must be
 # refused with exit 1 and a message naming the option and its range. Also: options before, between and after the
 # file arguments, --name=value, the K actually used with --clusters, and the --json report's fields.
@@ -108,6 +108,11 @@ accept compress "$input" "$work/in.tdct.glb" --quiet
 decompress() { echo decompress "$work/in.tdct.glb" "$work/out.glb" --quiet "$@"; }
 for v in 1 64; do accept $(decompress --layers $v); done
 for v in 0 65; do refuse "--layers must be" $(decompress --layers $v); done
+for v in 0 1000000000000000000; do accept $(decompress --max-stream-bytes $v); done
+for v in 1000000000000000001 -1; do refuse "--max-stream-bytes must be" $(decompress --max-stream-bytes $v); done
+for v in 0 16; do accept $(decompress --level $v); done
+refuse "--level must be" $(decompress --level 17)
+# The deprecated spellings keep their ranges for one release.
 for v in 0 1000000000000000000; do accept $(decompress --max-bytes $v); done
 for v in 1000000000000000001 -1; do refuse "--max-bytes must be" $(decompress --max-bytes $v); done
 for v in 0 16; do accept $(decompress --lod $v); done
