@@ -483,10 +483,12 @@ void add_option_notes(const CompressOptions& options, bool clusters_given, Compr
                            std::to_string(options.codec.clusters) + " clamped to the vertex count)");
 }
 
-// Wall seconds per stage (CompressStages); the encoder's own stages nested.
+// Wall seconds per stage (CompressStages); the encoder's own stages nested; read_primitive and levels are parts
+// of draco.
 nlohmann::json stages_json(const CompressStages& s) {
   const auto& e = s.encoder;
-  return {{"load", s.load}, {"tracks", s.tracks}, {"draco", s.draco}, {"sequence", s.sequence},
+  return {{"load", s.load}, {"tracks", s.tracks}, {"draco", s.draco}, {"read_primitive", s.read_primitive},
+          {"levels", s.levels}, {"sequence", s.sequence},
           {"encoder", {{"features", e.features}, {"segmentation", e.segmentation}, {"prediction", e.prediction},
                        {"search", e.search}, {"rate_control", e.rate_control}, {"measure", e.measure}}},
           {"measure", s.measure}, {"write", s.write}};

@@ -284,6 +284,7 @@ PrimitiveReport compress_morph_primitive(Document& doc, int mesh, int primitive,
   report.primitive = primitive;
   auto stage_start = std::chrono::steady_clock::now();
   const MorphPrimitive input = read_morph_primitive(doc, prim, where);
+  report.stages.read_primitive = seconds_since(stage_start);
   DracoSettings settings;
   if (draco) {
     // The base's error shows only in frame 0 (the motion stream codes the other frames from the input): the whole
@@ -295,7 +296,11 @@ PrimitiveReport compress_morph_primitive(Document& doc, int mesh, int primitive,
   }
   LeveledBase coded;
   coded.base = code_base(input, draco ? &settings : nullptr);
-  if (lod) coded = order_levels(std::move(coded.base), input, options.lod_levels, options.lod_ratio);
+  if (lod) {
+    const auto levels_start = std::chrono::steady_clock::now();
+    coded = order_levels(std::move(coded.base), input, options.lod_levels, options.lod_ratio);
+    report.stages.levels = seconds_since(levels_start);
+  }
   report.stages.draco = seconds_since(stage_start);
   stage_start = std::chrono::steady_clock::now();
   if (coded.base.point_to_input.empty()) throw ConvertError(kExitBadInput, where + ": the mesh has no referenced vertices");
@@ -615,8 +620,7 @@ CompressReport compress_file(const std::string& input, const std::string& output
       return bytes;
     };
   const double load_seconds = seconds_since(start);
-  CompressReport report;
-  report = compress_to_file(std::move(doc), source, output, options);
+  CompressReport report = compress_to_file(std::move(doc), source, output, options);
   report.stages.load = load_seconds;
   return report;
 }

@@ -73,13 +73,15 @@ CompressOptions resolve_compress_options(const CompressOptions& requested);
 struct CompressStages {
   double load = 0;      // reading and parsing the input (compress_file, the importers)
   double tracks = 0;    // keyed-track coding with its vertex-error control
-  double draco = 0;     // reading the primitive, Draco encode and decode of its base, level-of-detail order
+  double draco = 0;     // reading the primitive, Draco encode and decode of its base, level-of-detail order,
+  double read_primitive = 0, levels = 0;  // of which: reading the primitive; planning and ordering the levels
   double sequence = 0;  // frames in decoded point order
   EncoderStats::StageSeconds encoder;
   double measure = 0;   // the decoded frames' error against the input, and the rewritten JSON
   double write = 0;     // compaction, serialising and measuring the output in memory, writing it
   void add(const CompressStages& o) {
     load += o.load, tracks += o.tracks, draco += o.draco, sequence += o.sequence, measure += o.measure, write += o.write;
+    read_primitive += o.read_primitive, levels += o.levels;
     encoder.features += o.encoder.features, encoder.segmentation += o.encoder.segmentation;
     encoder.prediction += o.encoder.prediction, encoder.search += o.encoder.search;
     encoder.rate_control += o.encoder.rate_control, encoder.measure += o.encoder.measure;

@@ -96,7 +96,7 @@ import json, sys
 r = json.load(open(sys.argv[1]))
 for key in ("input_bytes", "output_bytes", "ratio", "primitives", "tracks", "totals", "seconds", "stages", "warnings"):
     assert key in r, key
-for key in ("load", "tracks", "draco", "sequence", "encoder", "measure", "write"):
+for key in ("load", "tracks", "draco", "read_primitive", "levels", "sequence", "encoder", "measure", "write"):
     assert key in r["stages"], key
 for key in ("features", "segmentation", "prediction", "search", "rate_control", "measure"):
     assert key in r["stages"]["encoder"], key
