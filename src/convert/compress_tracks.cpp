@@ -13,6 +13,7 @@
 #include "gltf/accessor.h"
 #include "gltf_util.h"
 #include "scene_evaluator.h"
+#include "share_key_times.h"
 #include "tdct_decoder.h"
 #include "tdct_gltf.h"
 #include "track_encoder.h"
@@ -526,6 +527,9 @@ const uint8_t* view_bytes(const Document& doc, int view, size_t* size) {
 TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options, std::vector<std::string>& warnings) {
   TrackReport report;
   if (!options.enabled) return report;
+  // Samplers with the same key times share one accessor first: the JSON loses the duplicates and the stream
+  // codes each set of times once.
+  report.shared_time_accessors = share_identical_key_times(doc).removed_accessors;
   std::vector<AnimationTracks> all = find_tracks(doc, report.skipped_accessors);
   if (all.empty()) return report;
 

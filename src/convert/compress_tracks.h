@@ -37,6 +37,7 @@ struct TrackOptions {
 struct TrackReport {
   uint32_t animations = 0, tracks = 0, constant_tracks = 0, uniform_times = 0;
   uint32_t skipped_accessors = 0;  // shared with something else, or of a form the codec does not take
+  uint32_t shared_time_accessors = 0;  // key-time accessors merged into an identical one of the same animation
   uint32_t kept_animations = 0;    // coded, but put back as they were: the stream did not make the file smaller
   uint64_t accessor_bytes = 0;     // bytes the coded accessors held in the input
   uint64_t stream_bytes = 0;

@@ -24,6 +24,17 @@ namespace fs = std::filesystem;
 using namespace tdct::gltf;
 using nlohmann::json;
 
+// The skins and animations of a document without the accessor indices they hold.
+json without_accessor_indices(const json& root) {
+  json j = {{"skins", root.value("skins", json())}, {"animations", root.value("animations", json())}};
+  if (j["skins"].is_array())
+    for (json& skin : j["skins"]) skin.erase("inverseBindMatrices");
+  if (j["animations"].is_array())
+    for (json& anim : j["animations"])
+      for (json& sampler : anim["samplers"]) sampler.erase("input"), sampler.erase("output");
+  return j;
+}
+
 std::vector<std::string> asset_files() {
   std::vector<std::string> files;
   for (const char* dir : {TDCT_CORPUS_DIR, TDCT_SAMPLES_DIR}) {
@@ -108,23 +119,33 @@ TEST(Convert, EveryAssetRoundTripsWithinItsBoundAndKeepsEverythingElse) {
     DecompressReport back = decompress_file(compressed.string(), plain.string(), {});
     Document out = load(plain.string());
     // Untouched parts are identical.
-    for (const char* key : {"materials", "nodes", "scenes", "skins", "animations", "textures", "samplers", "asset"})
+    for (const char* key : {"materials", "nodes", "scenes", "textures", "samplers", "asset"})
       EXPECT_EQ(original.json.value(key, json()), out.json.value(key, json())) << key;
+    // Skins and animations too, but for their accessor indices: samplers with the same key times share one
+    // accessor in the output and the duplicates are taken out, so the others may be renumbered (their data is
+    // checked below and here).
+    EXPECT_EQ(without_accessor_indices(original.json), without_accessor_indices(out.json));
+    for (size_t k = 0; k < array_member(original.json, "skins").size(); ++k)
+      if (original.json["skins"][k].contains("inverseBindMatrices"))
+        EXPECT_EQ(read_accessor_floats(original, original.json["skins"][k]["inverseBindMatrices"].get<int>()),
+                  read_accessor_floats(out, out.json["skins"][k]["inverseBindMatrices"].get<int>()));
     // Sampler data went through the keyed-track codec: times exact or within 1e-4 of a key interval, rotations
     // within the rotation cap, other values within a sanity bound (test_tracks_gltf checks the vertex error).
-    for (const auto& anim : array_member(original.json, "animations")) {
+    for (size_t ai = 0; ai < array_member(original.json, "animations").size(); ++ai) {
+      const json& anim = original.json["animations"][ai];
       std::map<int, std::string> path_of_sampler;
       for (const auto& c : array_member(anim, "channels"))
         path_of_sampler[c.value("sampler", -1)] = c["target"].value("path", std::string());
       for (size_t si = 0; si < array_member(anim, "samplers").size(); ++si) {
         const json& s = anim["samplers"][si];
+        const json& sd = out.json["animations"][ai]["samplers"][si];
         const auto ti = read_accessor_floats(original, s["input"].get<int>());
-        const auto td = read_accessor_floats(out, s["input"].get<int>());
+        const auto td = read_accessor_floats(out, sd["input"].get<int>());
         ASSERT_EQ(ti.size(), td.size());
         for (size_t k = 0; k < ti.size(); ++k)
           EXPECT_LE(std::fabs(ti[k] - td[k]), 1e-4 * (ti.back() - ti.front() + 1e-3) / std::max<size_t>(ti.size() - 1, 1) + 1e-7);
         const auto vo = read_accessor_floats(original, s["output"].get<int>());
-        const auto vd = read_accessor_floats(out, s["output"].get<int>());
+        const auto vd = read_accessor_floats(out, sd["output"].get<int>());
         ASSERT_EQ(vo.size(), vd.size());
         const bool rotation = path_of_sampler[int(si)] == "rotation" && s.value("interpolation", std::string()) != "CUBICSPLINE";
         double magnitude = 0;

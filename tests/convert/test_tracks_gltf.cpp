@@ -98,8 +98,20 @@ void check_skinned_asset(const std::string& relative) {
   // Decompressed: plain accessors, the same JSON elsewhere, times exact, rotations within the cap.
   decompress_file(out.string(), plain.string(), {});
   const Document original = load(file), back = load(plain.string());
-  for (const char* key : {"nodes", "skins", "materials", "scenes", "asset"})
+  for (const char* key : {"nodes", "materials", "scenes", "asset"})
     EXPECT_EQ(original.json.value(key, json()), back.json.value(key, json())) << key;
+  // Skins as they were; their inverseBindMatrices may be renumbered (samplers with the same key times share one
+  // accessor, and the duplicates are taken out), with the same data.
+  ASSERT_EQ(original.json.value("skins", json()).size(), back.json.value("skins", json()).size());
+  for (size_t k = 0; k < original.json.value("skins", json()).size(); ++k) {
+    json so = original.json["skins"][k], sb = back.json["skins"][k];
+    if (so.contains("inverseBindMatrices"))
+      EXPECT_EQ(read_accessor_floats(original, so["inverseBindMatrices"].get<int>()),
+                read_accessor_floats(back, sb["inverseBindMatrices"].get<int>())) << "skins[" << k << "]";
+    so.erase("inverseBindMatrices");
+    sb.erase("inverseBindMatrices");
+    EXPECT_EQ(so, sb) << "skins[" << k << "]";
+  }
   ASSERT_EQ(original.json["animations"].size(), back.json["animations"].size());
   for (size_t a = 0; a < original.json["animations"].size(); ++a) {
     const json& ao = original.json["animations"][a];
@@ -107,7 +119,12 @@ void check_skinned_asset(const std::string& relative) {
     EXPECT_EQ(ao["channels"], ab["channels"]);
     EXPECT_FALSE(ab.contains("extensions") && ab["extensions"].contains(kExtensionName));
     for (size_t s = 0; s < ao["samplers"].size(); ++s) {
-      EXPECT_EQ(ao["samplers"][s], ab["samplers"][s]);  // same accessors, interpolation
+      // The same interpolation and fields; the accessors may be renumbered (shared key times), their counts stay.
+      json so = ao["samplers"][s], sb = ab["samplers"][s];
+      EXPECT_EQ(original.json["accessors"][so["output"].get<size_t>()]["count"],
+                back.json["accessors"][sb["output"].get<size_t>()]["count"]);
+      for (json* j : {&so, &sb}) j->erase("input"), j->erase("output");
+      EXPECT_EQ(so, sb);
       const auto ti = read_accessor_floats(original, ao["samplers"][s]["input"].get<int>());
       const auto tb = read_accessor_floats(back, ab["samplers"][s]["input"].get<int>());
       ASSERT_EQ(ti.size(), tb.size());
@@ -118,7 +135,7 @@ void check_skinned_asset(const std::string& relative) {
       const json& sampler = ao["samplers"][c["sampler"].get<size_t>()];
       if (sampler.value("interpolation", std::string()) == "CUBICSPLINE") continue;
       const auto qo = read_accessor_floats(original, sampler["output"].get<int>());
-      const auto qb = read_accessor_floats(back, sampler["output"].get<int>());
+      const auto qb = read_accessor_floats(back, ab["samplers"][c["sampler"].get<size_t>()]["output"].get<int>());
       ASSERT_EQ(qo.size(), qb.size());
       for (size_t k = 0; k + 4 <= qo.size(); k += 4)
         EXPECT_LE(rotation_degrees(&qo[k], &qb[k]), options.tracks.rotation_degrees * 1.0001);

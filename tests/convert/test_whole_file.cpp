@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <set>
 #include <unistd.h>
 
 #include "gltf/accessor.h"
@@ -387,6 +388,110 @@ TEST(WholeFile, SkinWeightsAreEightBitsUnlessTheTargetIsFine) {
     EXPECT_TRUE(prim["extensions"].contains(kDracoExtensionName)) << file;
     EXPECT_EQ(doc.json["accessors"][prim["attributes"]["WEIGHTS_0"].get<size_t>()]["componentType"], type) << file;
   }
+  fs::remove_all(dir);
+}
+
+// A spinning, swaying rig of 6 nodes over a static sheet, as exporters write it: every sampler has its own
+// key-time accessor (here 12 hold the same 120 times), one sampler has other times and one identical time
+// accessor carries a name. The sheet's accessors come after the animation's, so removing accessors renumbers them.
+Document rig_with_duplicate_times(bool unknown_extension) {
+  Document doc;
+  doc.json["asset"] = {{"version", "2.0"}};
+  const int keys = 120;
+  std::vector<float> times(keys), other_times(keys / 2);
+  for (int k = 0; k < keys; ++k) times[size_t(k)] = float(k) / 30;
+  for (int k = 0; k < keys / 2; ++k) other_times[size_t(k)] = float(k) / 15 + 0.01f;
+  json samplers = json::array(), channels = json::array(), nodes = json::array();
+  for (int n = 0; n < 7; ++n) {
+    nodes.push_back({{"name", "bone" + std::to_string(n)}, {"extras", {{"index", n}}}});
+    if (n + 1 < 7) nodes.back()["children"] = {n + 1};
+    for (const char* path : {"rotation", "translation"}) {
+      const bool rotation = std::string(path) == "rotation";
+      const std::vector<float>& t = n == 6 && rotation ? other_times : times;
+      std::vector<float> values;
+      for (size_t k = 0; k < t.size(); ++k) {
+        const float a = 0.3f * std::sin(t[k] * float(n + 1));
+        if (rotation) values.insert(values.end(), {0, std::sin(a / 2), 0, std::cos(a / 2)});
+        else values.insert(values.end(), {0.1f * a, 1, 0.05f * float(n)});
+      }
+      const int input = add_floats(doc, t, "SCALAR", true);
+      if (n == 3 && rotation) doc.json["accessors"][size_t(input)]["name"] = "named times";
+      const int output = add_floats(doc, values, rotation ? "VEC4" : "VEC3", false);
+      channels.push_back({{"sampler", samplers.size()}, {"target", {{"node", n}, {"path", path}}}});
+      samplers.push_back({{"input", input}, {"output", output}});
+    }
+  }
+  doc.json["animations"] = json::array({{{"name", "sway"}, {"channels", channels}, {"samplers", samplers}}});
+  Document sheet = textured_sheet(256);
+  // The sheet's accessors, views and image after the rig's.
+  const int first = int(doc.json["accessors"].size());
+  for (int i = 0; i < 3; ++i)
+    add_floats(doc, read_accessor_floats(sheet, i), sheet.json["accessors"][size_t(i)]["type"].get<std::string>().c_str(), i == 0);
+  std::vector<uint32_t> tris;
+  for (int y = 0; y + 1 < 40; ++y)
+    for (int x = 0; x + 1 < 40; ++x) {
+      const uint32_t a = uint32_t(y * 40 + x), b = a + 1, c = a + 40, d = c + 1;
+      tris.insert(tris.end(), {a, b, d, a, d, c});
+    }
+  add_index_accessor(doc, tris.data(), tris.size());
+  doc.json["meshes"] = json::array({{{"primitives", json::array({{{"attributes", {{"POSITION", first}, {"NORMAL", first + 1}, {"TEXCOORD_0", first + 2}}},
+                                                                  {"indices", first + 3}}})}}});
+  nodes[6]["mesh"] = 0;
+  if (unknown_extension) {
+    nodes[0]["extensions"] = {{"EXT_unknown_rig", {{"accessor", first}}}};
+    doc.json["extensionsUsed"] = {"EXT_unknown_rig"};
+  }
+  doc.json["nodes"] = nodes;
+  doc.json["scenes"] = json::array({{{"nodes", {0}}}});
+  return doc;
+}
+
+// Samplers with the same key times share one accessor in the output, the duplicates are gone, every other
+// reference still names the same data (the sheet's exact attributes, without Draco), the user's names and extras
+// are as they were, and the decoded key times are the input's.
+TEST(WholeFile, IdenticalKeyTimesShareOneAccessor) {
+  const Document doc = rig_with_duplicate_times(false);
+  const fs::path dir = scratch_dir();
+  save(doc, (dir / "rig.glb").string());
+  CompressOptions options;
+  options.use_draco = false;  // the sheet's attributes stay exact, so their renumbered references can be checked
+  const CompressReport report = compress_file((dir / "rig.glb").string(), (dir / "rig.out.glb").string(), options);
+  EXPECT_EQ(report.tracks.shared_time_accessors, 11u);  // 14 inputs: 12 alike (one named, kept), 1 other
+  EXPECT_EQ(report.tracks.kept_animations, 0u);
+  const Document out = load((dir / "rig.out.glb").string());
+  EXPECT_EQ(out.json["accessors"].size(), doc.json["accessors"].size() - 11);
+  std::set<int> inputs;
+  for (const auto& s : out.json["animations"][0]["samplers"]) inputs.insert(s["input"].get<int>());
+  EXPECT_EQ(inputs.size(), 3u);
+  bool named = false;
+  for (int i : inputs) named |= out.json["accessors"][size_t(i)].value("name", std::string()) == "named times";
+  EXPECT_TRUE(named);
+  EXPECT_EQ(out.json["nodes"], doc.json["nodes"]);
+  EXPECT_EQ(out.json["animations"][0]["channels"], doc.json["animations"][0]["channels"]);
+  const json& attributes = out.json["meshes"][0]["primitives"][0]["attributes"];
+  const json& original = doc.json["meshes"][0]["primitives"][0]["attributes"];
+  for (const char* name : {"POSITION", "NORMAL", "TEXCOORD_0"})
+    EXPECT_EQ(read_accessor_floats(out, attributes[name].get<int>()), read_accessor_floats(doc, original[name].get<int>())) << name;
+  decompress_file((dir / "rig.out.glb").string(), (dir / "rig.plain.glb").string(), {});
+  const Document plain = load((dir / "rig.plain.glb").string());
+  const json& in_samplers = doc.json["animations"][0]["samplers"];
+  for (size_t s = 0; s < in_samplers.size(); ++s)
+    EXPECT_EQ(read_accessor_floats(plain, plain.json["animations"][0]["samplers"][s]["input"].get<int>()),
+              read_accessor_floats(doc, in_samplers[s]["input"].get<int>())) << "sampler " << s;
+  fs::remove_all(dir);
+}
+
+// An extension the converter does not know might name accessors by index: nothing is merged or renumbered, and
+// the extension is kept as it was.
+TEST(WholeFile, KeyTimesAreNotMergedBesideAnUnknownExtension) {
+  const Document doc = rig_with_duplicate_times(true);
+  const fs::path dir = scratch_dir();
+  save(doc, (dir / "rig.glb").string());
+  const CompressReport report = compress_file((dir / "rig.glb").string(), (dir / "rig.out.glb").string(), {});
+  EXPECT_EQ(report.tracks.shared_time_accessors, 0u);
+  const Document out = load((dir / "rig.out.glb").string());
+  EXPECT_EQ(out.json["accessors"].size(), doc.json["accessors"].size());
+  EXPECT_EQ(out.json["nodes"], doc.json["nodes"]);
   fs::remove_all(dir);
 }
 
