@@ -16,6 +16,7 @@
 
 #include "bake_skin.h"
 #include "common/parallel.h"
+#include "error_split.h"
 #include "gltf/accessor.h"
 #include "gltf/document.h"
 #include "gltf/json_number.h"
@@ -111,9 +112,6 @@ void attach_draco_base(Document& doc, json& prim, const DracoOutput& draco) {
   }
 }
 
-// Static and skinned meshes: the share of the vertex-error target their Draco base may use; the keyed tracks that
-// move them get the rest, sqrt(1 - share^2) of it (the two errors are independent, so their squares add).
-constexpr double kStaticPositionShare = 0.7071067811865476;
 
 // The angle of a Draco normal/tangent quantisation step (octahedral: about 180 degrees / 2^bits).
 constexpr double kNormalStepDegrees = 0.75;
@@ -321,7 +319,7 @@ PrimitiveReport compress_static_primitive(Document& doc, int mesh, int primitive
   in.indices = base.indices;
   for (auto& [name, values] : base.attributes) in.attributes.push_back({name, base.components[name], values});
   // The base's error shows in every frame of a static or skinned mesh: it gets its share of the target.
-  DracoSettings settings = draco_bits_from_budget(doc, prim, base, options, kStaticPositionShare);
+  DracoSettings settings = draco_bits_from_budget(doc, prim, base, options, options.static_position_share);
   settings.connect_seams = true;  // no morph targets: the vertex order is free
   // Draco's smallest setting: measured 12-19 % smaller than speed 5 on Fox and CesiumMan (4678 -> 4113 B,
   // 19354 -> 15647 B); the slower encode does not matter at these sizes.
@@ -715,19 +713,23 @@ CompressReport compress_file(const std::string& input, const std::string& output
   if (options.bake_skin)
     for (std::string& w : bake_skins(doc).warnings) report.warnings.push_back(std::move(w));
   // Tracks first: their vertex-error check evaluates the animation on the input's own meshes. When static and
-  // skinned bases are Draco-coded too, their error and the tracks' share the target (kStaticPositionShare).
+  // skinned bases are Draco-coded too, their error and the tracks' share the target (error_split.h).
   stage_start = std::chrono::steady_clock::now();
   TrackOptions track_options = options.tracks;
   bool static_meshes = false;  // primitives without morph targets, which Draco will code
   for (const auto& mesh : array_member(doc.json, "meshes"))
     for (const auto& prim : array_member(mesh, "primitives")) static_meshes |= array_member(prim, "targets").empty();
+  // The static and skinned bases' share of the target, from the counts they and the tracks code (error_split.h).
+  CompressOptions coding = options;
+  if (!(coding.static_position_share > 0))
+    coding.static_position_share = options.tracks.enabled ? static_error_split(doc).position_share : 1.0;
   if (static_meshes && options.draco_static && options.use_draco && options.draco.position_bits == kBitsFromBudget)
-    track_options.target_vertex_rmse_percent *= std::sqrt(1.0 - kStaticPositionShare * kStaticPositionShare);
+    track_options.target_vertex_rmse_percent *=
+        std::sqrt(std::max(0.0, 1.0 - coding.static_position_share * coding.static_position_share));
   report.tracks = compress_animation_tracks(doc, track_options, report.warnings);
   report.stages.tracks = seconds_since(stage_start);
   // The morph weights' error (at most morph_share of the target, see TrackOptions) and the motion stream's add up:
   // the motion stream gets what is left, target * sqrt(1 - share^2), assuming the two are uncorrelated.
-  CompressOptions coding = options;
   if (report.tracks.morph_vertex_rmse_percent > 0 && coding.codec.step_mode == StepMode::TargetRmse) {
     const double share = std::min(0.9, options.tracks.morph_share);
     coding.codec.target_rmse_percent *= std::sqrt(1.0 - share * share);

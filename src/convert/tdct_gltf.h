@@ -32,6 +32,9 @@ struct CompressOptions {
   // (draco_bits_from_budget() in compress.cpp): positions by vertex error, normals and tangents by angle, texture
   // coordinates by texel at the size of the textures they sample, skin weights at 8 bits unless the target is fine.
   DracoSettings draco = DracoSettings::from_budget();
+  // The share of the vertex-error target the Draco positions of static and skinned meshes get (the keyed tracks
+  // get sqrt(1 - share^2)); 0 = from the file's counts of positions and track values (error_split.h).
+  double static_position_share = 0;
   // Levels of detail (issue 7): with lod_levels > 1, nested mesh simplification (lod.h), each level keeping about
   // lod_ratio of the next finer level's triangles; EXT_tdct_compression.lod lists the levels, MSFT_lod nodes show
   // them to every loader, and the stream orders vertices coarse to fine (with Draco: the level-order flag).

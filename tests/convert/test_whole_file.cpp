@@ -15,6 +15,7 @@
 #include "gltf/accessor.h"
 #include "gltf/document.h"
 #include "gltf/json_number.h"
+#include "error_split.h"
 #include "gltf_util.h"
 #include "tdct_gltf.h"
 
@@ -336,12 +337,13 @@ SheetErrors sheet_errors(uint32_t texels, const CompressOptions& options) {
 }
 
 // Whole file by default: a static mesh is Draco-coded with precisions from the error budget. Positions keep the
-// vertex rmse within 0.71 of the target, UVs within half a texel of the texture the material samples (a quarter
+// vertex rmse within the target (no tracks share it here, error_split.h), UVs within half a texel of the texture the material samples (a quarter
 // texel of rounding error), normals by a step of 0.75 degree whatever the target; explicit bits override.
 TEST(WholeFile, StaticMeshPrecisionsFollowTheErrorBudget) {
   const CompressOptions defaults;
   const SheetErrors fine_texture = sheet_errors(4096, defaults), coarse_texture = sheet_errors(64, defaults);
-  EXPECT_LE(fine_texture.position_rmse_percent, 0.7072 * defaults.codec.target_rmse_percent);
+  EXPECT_LE(fine_texture.position_rmse_percent, defaults.codec.target_rmse_percent);
+  EXPECT_GT(fine_texture.position_rmse_percent, 0.25 * defaults.codec.target_rmse_percent);  // not finer than it needs
   EXPECT_LE(fine_texture.uv_max, 1.0 / (4 * 4096) * 1.001);
   EXPECT_LE(coarse_texture.uv_max, 1.0 / (4 * 64) * 1.001);
   EXPECT_GT(coarse_texture.uv_max, 4 * fine_texture.uv_max);  // fewer bits for the smaller texture
@@ -350,7 +352,7 @@ TEST(WholeFile, StaticMeshPrecisionsFollowTheErrorBudget) {
   CompressOptions tight = defaults;
   tight.codec.target_rmse_percent = 0.005;  // a finer target: more position bits, the same normal bits
   const SheetErrors finer = sheet_errors(4096, tight);
-  EXPECT_LE(finer.position_rmse_percent, 0.7072 * 0.005);
+  EXPECT_LE(finer.position_rmse_percent, 0.005);
   EXPECT_LT(finer.position_rmse_percent, fine_texture.position_rmse_percent / 4);
   EXPECT_NEAR(finer.normal_max_degrees, fine_texture.normal_max_degrees, 0.05);  // by angle: the same 8 bits
   CompressOptions explicit_bits = defaults;
@@ -493,6 +495,29 @@ TEST(WholeFile, KeyTimesAreNotMergedBesideAnUnknownExtension) {
   EXPECT_EQ(out.json["accessors"].size(), doc.json["accessors"].size());
   EXPECT_EQ(out.json["nodes"], doc.json["nodes"]);
   fs::remove_all(dir);
+}
+
+// The target's split between static/skinned positions and keyed tracks follows what each codes: share_g =
+// sqrt(N_g / (N_g + N_t)), distinct positions counted once (the seam duplicates Draco welds), the whole target to
+// positions without tracks; and the Draco positions of the rig's sheet use that share.
+TEST(WholeFile, ErrorSplitFollowsTheCountsOfPositionsAndTrackValues) {
+  Document doc = rig_with_duplicate_times(false);
+  ErrorSplit split = static_error_split(doc);
+  EXPECT_EQ(split.position_values, 3u * 1600);
+  // 7 rotation samplers (6 of 120 keys, one of 60) and 7 translations of 120 keys.
+  EXPECT_EQ(split.track_values, 6u * 120 * 4 + 60 * 4 + 7u * 120 * 3);
+  const double expected = std::sqrt(4800.0 / (4800.0 + double(split.track_values)));
+  EXPECT_NEAR(split.position_share, expected, 1e-12);
+  EXPECT_NEAR(split.track_share(), std::sqrt(1 - expected * expected), 1e-12);
+  // A duplicate of every vertex (a seam everywhere) adds no distinct position.
+  const json prim = doc.json["meshes"][0]["primitives"][0];
+  std::vector<float> p = read_accessor_floats(doc, prim["attributes"]["POSITION"].get<int>());
+  const std::vector<float> twice = [&] { std::vector<float> t = p; t.insert(t.end(), p.begin(), p.end()); return t; }();
+  doc.json["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = add_floats(doc, twice, "VEC3", true);
+  EXPECT_EQ(static_error_split(doc).position_values, 3u * 1600);
+  // Without animations, the positions get the whole target.
+  Document still = textured_sheet(64);
+  EXPECT_EQ(static_error_split(still).position_share, 1.0);
 }
 
 }  // namespace
