@@ -34,6 +34,7 @@ struct Track {
   uint32_t keys = 0, components = 1;
   double parent_scale = 1;    // translations: the largest world scale of a target node's parent at rest
   std::set<int> nodes;        // outputs: the nodes the channels target
+  bool moves_morph = false;   // animating those nodes moves a primitive with morph targets (see morph_movers)
   double reach = 0;           // vertex displacement (world units) per unit of this track's error; 0 = unknown
   std::vector<float> values;  // as coded: rotations sign-continuous
   std::vector<float> original;
@@ -109,9 +110,45 @@ std::vector<double> parent_world_scales(const Document& doc) {
   return result;
 }
 
+// The nodes whose animation moves a primitive with morph targets: the nodes showing such a mesh, the joints of
+// their skins, and every ancestor of those.
+std::vector<bool> morph_movers(const Document& doc) {
+  const json& nodes = array_member(doc.json, "nodes");
+  const json& meshes = array_member(doc.json, "meshes");
+  const json& skins = array_member(doc.json, "skins");
+  std::vector<int> parent(nodes.size(), -1);
+  for (size_t n = 0; n < nodes.size(); ++n)
+    for (const json& c : array_member(nodes[n], "children"))
+      if (c.is_number_integer() && c.get<long long>() >= 0 && size_t(c.get<long long>()) < nodes.size())
+        parent[size_t(c.get<long long>())] = int(n);
+  std::vector<bool> moves(nodes.size(), false);
+  auto mark_with_ancestors = [&](long long n) {
+    // The loader validated the hierarchy is a forest; the step bound guards a cycle all the same.
+    for (size_t steps = 0; n >= 0 && size_t(n) < nodes.size() && !moves[size_t(n)] && steps <= nodes.size(); ++steps) {
+      moves[size_t(n)] = true;
+      n = parent[size_t(n)];
+    }
+  };
+  for (size_t n = 0; n < nodes.size(); ++n) {
+    const json& m = nodes[n].value("mesh", json());
+    if (!m.is_number_integer() || m.get<long long>() < 0 || size_t(m.get<long long>()) >= meshes.size()) continue;
+    bool morphed = false;
+    for (const json& prim : array_member(meshes[size_t(m.get<long long>())], "primitives"))
+      morphed |= !array_member(prim, "targets").empty();
+    if (!morphed) continue;
+    mark_with_ancestors((long long)n);
+    const json& skin = nodes[n].value("skin", json());
+    if (skin.is_number_integer() && skin.get<long long>() >= 0 && size_t(skin.get<long long>()) < skins.size())
+      for (const json& j : array_member(skins[size_t(skin.get<long long>())], "joints"))
+        if (j.is_number_integer()) mark_with_ancestors(j.get<long long>());
+  }
+  return moves;
+}
+
 // Every accessor each animation could have coded, with the reason others are left alone.
 std::vector<AnimationTracks> find_tracks(const Document& doc, uint32_t& skipped) {
   const std::vector<double> parent_scale = parent_world_scales(doc);
+  const std::vector<bool> movers = morph_movers(doc);
   const std::vector<int> uses = accessor_use_counts(doc);
   const json& accessors = array_member(doc.json, "accessors");
   std::vector<AnimationTracks> result;
@@ -193,6 +230,7 @@ std::vector<AnimationTracks> find_tracks(const Document& doc, uint32_t& skipped)
         }
         t.parent_scale = role.parent_scale;
         t.nodes = role.nodes;
+        for (int n : t.nodes) t.moves_morph = t.moves_morph || (n >= 0 && size_t(n) < movers.size() && movers[size_t(n)]);
       }
       if (!ok) {
         ++skipped;
@@ -447,9 +485,11 @@ struct Fitted {
   double rmse_percent = 0, max_percent = 0, morph_rmse_percent = 0;
 };
 
-// Fits every track for the vertex displacement `displacement` (0: the user's caps alone). Each track's fit
-// depends on that track alone, so the result does not depend on the threads.
-Fitted fit_all(std::vector<AnimationTracks>& all, const TrackOptions& o, double scene_size, double displacement) {
+// Fits every track for the vertex displacement `displacement` (0: the user's caps alone), those that move a
+// primitive with morph targets for `morph_displacement` (negative: the same). Each track's fit depends on that
+// track alone, so the result does not depend on the threads.
+Fitted fit_all(std::vector<AnimationTracks>& all, const TrackOptions& o, double scene_size, double displacement,
+               double morph_displacement = -1) {
   Fitted f;
   std::vector<std::function<void()>> tasks;
   f.decoded.resize(all.size());
@@ -460,7 +500,8 @@ Fitted fit_all(std::vector<AnimationTracks>& all, const TrackOptions& o, double 
     for (size_t i = 0; i < all[a].tracks.size(); ++i)
       tasks.emplace_back([&, a, i] {
         Track& t = all[a].tracks[i];
-        const double cap = cap_of(t, o, scene_size, displacement);
+        const double cap = cap_of(t, o, scene_size,
+                                  t.moves_morph && morph_displacement >= 0 ? morph_displacement : displacement);
         f.decoded[a][i] = fit_step(t, cap, t.path == Path::Rotation ? cap : o.rotation_degrees, &f.steps[a][i]);
       });
   }
@@ -580,8 +621,10 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options
   if (!vertex_target) fitted = fit_all(all, options, scene_size, 0.0);
   if (vertex_target) {
     double rmse = 0, max = 0, morph = 0;
-    auto try_alpha = [&](double log2_alpha, Fitted& out) {
-      out = fit_all(all, options, scene_size, std::exp2(log2_alpha) * unit);
+    // log2_morph_alpha: the alpha of the tracks that move morph-target primitives (NAN: the same as the others').
+    auto try_alpha = [&](double log2_alpha, Fitted& out, double log2_morph_alpha = NAN) {
+      out = fit_all(all, options, scene_size, std::exp2(log2_alpha) * unit,
+                    std::isnan(log2_morph_alpha) ? -1.0 : std::exp2(log2_morph_alpha) * unit);
       check->measure(all, out, &rmse, &max, &morph);
       out.measured = true;
       out.rmse_percent = rmse, out.max_percent = max, out.morph_rmse_percent = morph;
@@ -609,6 +652,32 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options
       }
     }
     alpha = std::exp2(lo);
+    // The morph primitives' tighter share (morph_share) often binds first (RobotExpressive's morphed head held
+    // its whole skeleton, arms and legs too, to a third of its vertex budget): with the tracks that move those
+    // primitives kept at that alpha, the others get the largest alpha of their own that meets both conditions.
+    bool movers = false, others = false;
+    for (const AnimationTracks& at : all)
+      for (const Track& t : at.tracks) (t.moves_morph ? movers : others) |= t.path != Path::Times;
+    if (movers && others && lo > -12 && lo < 8) {
+      const double morph_alpha = lo;
+      double up = 8;
+      if (try_alpha(up, f, morph_alpha)) {
+        lo = up;
+        fitted = std::move(f);
+      } else {
+        for (int i = 0; i < 7; ++i) {
+          const double mid = 0.5 * (lo + up);
+          if (try_alpha(mid, f, morph_alpha)) {
+            lo = mid;
+            fitted = std::move(f);
+          } else {
+            up = mid;
+          }
+        }
+      }
+      report.morph_alpha = std::exp2(morph_alpha);
+      alpha = std::exp2(lo);
+    }
   }
   report.alpha = alpha;
   if (check) {

@@ -42,6 +42,7 @@ struct TrackReport {
   uint64_t accessor_bytes = 0;     // bytes the coded accessors held in the input
   uint64_t stream_bytes = 0;
   double alpha = 0;       // each track's error may move vertices by alpha * target * scene size (0: caps only)
+  double morph_alpha = 0;  // the alpha of the tracks that move morph-target primitives, when apart (0: the same)
   double scene_size = 0;  // the diagonal translation errors are relative to
   double max_rotation_degrees = 0, max_translation_error = 0, max_scale_error = 0, max_weight_error = 0;
   double vertex_rmse_percent = 0, vertex_max_percent = 0;  // overall rmse, worst max (as compare reports them)

@@ -4,6 +4,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -518,6 +519,41 @@ TEST(WholeFile, ErrorSplitFollowsTheCountsOfPositionsAndTrackValues) {
   // Without animations, the positions get the whole target.
   Document still = textured_sheet(64);
   EXPECT_EQ(static_error_split(still).position_share, 1.0);
+}
+
+// A morph-target grid on its own animated node beside the rig: the grid's tighter share of the target
+// (TrackOptions::morph_share) binds first, and only the tracks that move it stay at that alpha; the rig's tracks
+// get a larger one. Both conditions still hold.
+TEST(WholeFile, TracksThatMoveNoMorphPrimitiveAreNotHeldToItsShare) {
+  Document doc = rig_with_duplicate_times(false);
+  add_wave_grid(doc);  // its node is the last one, a root
+  const size_t grid_node = doc.json["nodes"].size() - 1;
+  std::vector<float> times, turns;
+  for (int k = 0; k < 120; ++k) {
+    times.push_back(float(k) / 30);
+    const float a = 0.4f * std::sin(float(k) / 9);
+    turns.insert(turns.end(), {std::sin(a / 2), 0, 0, std::cos(a / 2)});
+  }
+  json& animation = doc.json["animations"][0];
+  animation["channels"].push_back({{"sampler", animation["samplers"].size()}, {"target", {{"node", grid_node}, {"path", "rotation"}}}});
+  animation["samplers"].push_back({{"input", add_floats(doc, times, "SCALAR", true)}, {"output", add_floats(doc, turns, "VEC4", false)}});
+  const fs::path dir = scratch_dir();
+  save(doc, (dir / "both.glb").string());
+  CompressOptions options;
+  options.draco_static = false;  // the tracks' errors alone
+  options.tracks.rotation_degrees = 1;  // caps that do not bind: the vertex error does
+  options.tracks.translation_relative = 1e-2;
+  options.tracks.morph_share = 0.05;  // so that the grid's share binds before the whole target
+  const CompressReport report = compress_file((dir / "both.glb").string(), (dir / "both.out.glb").string(), options);
+  const TrackReport& t = report.tracks;
+  std::printf("alpha %g, morph alpha %g, rmse %.4f %%, morph rmse %.4f %%\n", t.alpha, t.morph_alpha,
+              t.vertex_rmse_percent, t.morph_vertex_rmse_percent);
+  ASSERT_TRUE(t.vertex_checked);
+  EXPECT_GT(t.morph_alpha, 0.0);
+  EXPECT_GT(t.alpha, t.morph_alpha);
+  EXPECT_LE(t.vertex_rmse_percent, options.tracks.target_vertex_rmse_percent);
+  EXPECT_LE(t.morph_vertex_rmse_percent, options.tracks.morph_share * options.tracks.target_vertex_rmse_percent);
+  fs::remove_all(dir);
 }
 
 }  // namespace
