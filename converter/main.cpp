@@ -59,7 +59,7 @@ compress options (numbers outside the range given are refused):
   --texcoord-bits N        in [0, 30]: Draco texture-coordinate quantisation (default: half a texel of the
                            largest texture the material samples, 1024 texels when it has none)
   --weights-bits N         skin weights in a Draco base: 8 (unorm8, default), 16 (unorm16, the default below a
-                           0.02 target) or 0 (float, exact); each vertex's weights sum exactly to one
+                           0.01 target) or 0 (float, exact); each vertex's weights sum exactly to one
   --normal-step X          in (0, 2]: quantiser step of normal/tangent residuals (unit vectors, default 0.0078)
   --no-draco               keep the base mesh uncompressed (vertex order unchanged)
   --keep-static            keep the primitives without morph targets (static or skinned meshes) exactly as

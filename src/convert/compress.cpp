@@ -254,7 +254,9 @@ uint32_t largest_texture_side(const Document& doc, const json& prim) {
 // - normals and tangents: by angle, a quantisation step of kNormalStepDegrees whatever the target (8 bits);
 // - texture coordinates: half a texel at the size of the largest texture the material samples (1024 when there is
 //   none or its size is unknown), over the coordinates' largest extent;
-// - skin weights: unorm8, unorm16 below a 0.02 % target (their rounding moves vertices near joints).
+// - skin weights: unorm8, unorm16 below a 0.01 % target (their rounding moves vertices near joints: at 0.01 %
+//   unorm8 still met the target on CesiumMan, Fox and RobotExpressive, rmse 0.0076, 0.0041, 0.0069 %, and saved
+//   7.4, 0.6 and 1.0 kB; at 0.005 % CesiumMan's came out at 0.0052 %).
 DracoSettings draco_bits_from_budget(const Document& doc, const json& prim, const BaseMesh& base,
                                      const CompressOptions& options, double position_share) {
   DracoSettings s = options.draco;
@@ -298,7 +300,7 @@ DracoSettings draco_bits_from_budget(const Document& doc, const json& prim, cons
     if (texels == 0) texels = 1024;
     s.texcoord_bits = range > 0 ? bits_for_steps(2.0 * texels * range, 8, 20) : 12;
   }
-  if (s.weights_bits == kBitsFromBudget) s.weights_bits = target >= 0.02 ? 8 : 16;
+  if (s.weights_bits == kBitsFromBudget) s.weights_bits = target >= 0.01 ? 8 : 16;
   return s;
 }
 

@@ -372,7 +372,7 @@ TEST(WholeFile, StaticMeshPrecisionsFollowTheErrorBudget) {
   fs::remove_all(dir);
 }
 
-// Skin weights are unorm8 at the default target and unorm16 below 0.02 %.
+// Skin weights are unorm8 at the default target and unorm16 below 0.01 %.
 TEST(WholeFile, SkinWeightsAreEightBitsUnlessTheTargetIsFine) {
   const fs::path fox = fs::path(TDCT_CORPUS_DIR) / "Fox" / "Fox.glb";
   if (!fs::exists(fox)) {
@@ -382,8 +382,8 @@ TEST(WholeFile, SkinWeightsAreEightBitsUnlessTheTargetIsFine) {
   const fs::path dir = scratch_dir();
   CompressOptions options;
   compress_file(fox.string(), (dir / "fox.glb").string(), options);
-  options.codec.target_rmse_percent = 0.01;
-  options.tracks.target_vertex_rmse_percent = 0.01;
+  options.codec.target_rmse_percent = 0.005;
+  options.tracks.target_vertex_rmse_percent = 0.005;
   compress_file(fox.string(), (dir / "fox_fine.glb").string(), options);
   for (auto [file, type] : {std::pair<const char*, int>{"fox.glb", 5121}, {"fox_fine.glb", 5123}}) {
     const Document doc = load((dir / file).string());
