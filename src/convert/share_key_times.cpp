@@ -76,9 +76,12 @@ void for_each_accessor_reference(json& root, F&& f) {
 // A key-time accessor that may be merged into another: plain float data, nothing of the user's attached to it.
 bool mergeable_times(const json& acc) {
   if (!acc.is_object() || !acc.contains("bufferView") || acc.contains("sparse")) return false;
-  if (acc.contains("name") || acc.contains("extras") || acc.contains("extensions")) return false;
-  return acc.value("componentType", 0) == 5126 && acc.value("type", std::string()) == "SCALAR" &&
-         !acc.value("normalized", false) && acc.value("count", 0u) > 0;
+  if (acc.contains("name") || acc.contains("extras") || acc.contains("extensions") || acc.contains("normalized"))
+    return false;
+  const json component = acc.value("componentType", json()), type = acc.value("type", json()),
+             count = acc.value("count", json());
+  return component.is_number_integer() && component.get<int64_t>() == 5126 && type.is_string() &&
+         type.get<std::string>() == "SCALAR" && count.is_number_unsigned() && count.get<uint64_t>() > 0;
 }
 
 }  // namespace
@@ -107,18 +110,21 @@ SharedKeyTimes share_identical_key_times(Document& doc) {
     json& samplers = animation["samplers"];
     // Accessors this animation's samplers use as inputs, and how often: only those used there alone, and only as
     // inputs, are merged (an accessor also used as an output or elsewhere keeps its identity).
+    // An accessor index, or -1 when the value is none (the validator reports those; they are left as they are).
+    auto index_of = [&](const json& sampler, const char* key) -> int {
+      const json v = sampler.is_object() ? sampler.value(key, json()) : json();
+      if (!v.is_number_integer() || v.get<int64_t>() < 0 || uint64_t(v.get<int64_t>()) >= accessor_count) return -1;
+      return int(v.get<int64_t>());
+    };
     std::map<int, int> input_uses, output_uses;
     for (const json& s : samplers) {
-      if (!s.is_object()) continue;
-      const json in = s.value("input", json()), out = s.value("output", json());
-      if (in.is_number_integer()) input_uses[in.get<int>()]++;
-      if (out.is_number_integer()) output_uses[out.get<int>()]++;
+      if (const int in = index_of(s, "input"); in >= 0) input_uses[in]++;
+      if (const int out = index_of(s, "output"); out >= 0) output_uses[out]++;
     }
-    // The first accessor (in sampler order) with each set of times, keyed by count then by the float bits.
+    // The lowest-numbered accessor with each set of times, keyed by count then by the float bits.
     std::map<std::pair<uint32_t, std::string>, int> first_with_times;
     for (const auto& [index, count] : input_uses) {
-      if (index < 0 || size_t(index) >= accessor_count || uses[size_t(index)] != count || output_uses.count(index) ||
-          !mergeable_times(accessors[size_t(index)]))
+      if (uses[size_t(index)] != count || output_uses.count(index) || !mergeable_times(accessors[size_t(index)]))
         continue;
       std::vector<float> times;
       try {
@@ -133,9 +139,8 @@ SharedKeyTimes share_identical_key_times(Document& doc) {
       if (!inserted) replaced_by[size_t(index)] = it->second;
     }
     for (json& s : samplers) {
-      if (!s.is_object() || !s.contains("input") || !s["input"].is_number_integer()) continue;
-      const int in = s["input"].get<int>();
-      if (in >= 0 && size_t(in) < accessor_count && replaced_by[size_t(in)] >= 0) s["input"] = uint64_t(replaced_by[size_t(in)]);  // unsigned, as parsed indices are
+      const int in = index_of(s, "input");
+      if (in >= 0 && replaced_by[size_t(in)] >= 0) s["input"] = uint64_t(replaced_by[size_t(in)]);  // unsigned, as parsed
     }
   }
 
