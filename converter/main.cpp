@@ -342,6 +342,7 @@ nlohmann::json report_json(const CompressReport& r, const std::string& input, co
   const tdct::gltf::TrackReport& k = r.tracks;
   json tracks = {{"animations", k.animations}, {"accessors", k.tracks}, {"constant", k.constant_tracks},
                  {"uniform_times", k.uniform_times}, {"skipped_accessors", k.skipped_accessors},
+                 {"shared_time_accessors", k.shared_time_accessors},
                  {"accessor_bytes", k.accessor_bytes}, {"stream_bytes", k.stream_bytes},
                  {"max_rotation_degrees", k.max_rotation_degrees}, {"max_translation_error", k.max_translation_error},
                  {"scene_size", k.scene_size}, {"max_scale_error", k.max_scale_error},
@@ -381,10 +382,13 @@ void print_summary(const CompressReport& r) {
                 (unsigned long long)t.stream_bytes, t.max_rotation_degrees, t.max_translation_error,
                 t.max_translation_error / t.scene_size, t.scene_size, t.max_scale_error, t.max_weight_error);
     if (t.vertex_checked)
-      std::printf("; animated vertices rmse %.4f %% max %.4f %% of bbox diagonal (per-track displacement %.3g x target)", t.vertex_rmse_percent,
+      std::printf("; animated vertices rmse %.4f %% max %.4f %% of bbox diagonal (per-track displacement %.3g x target", t.vertex_rmse_percent,
                   t.vertex_max_percent, t.alpha);
+    if (t.vertex_checked && t.morph_alpha > 0) std::printf(", %.3g x on the tracks that move morph-target primitives", t.morph_alpha);
+    if (t.vertex_checked) std::printf(")");
     std::printf("\n");
     if (t.skipped_accessors) std::printf("animation tracks: %u sampler accessors left as they are (shared or not a TRS/weights track)\n", t.skipped_accessors);
+    if (t.shared_time_accessors) std::printf("animation tracks: %u key-time accessors identical to another of their animation merged into it\n", t.shared_time_accessors);
   }
   std::printf("input %llu B -> output %llu B, ratio %.2f:1", (unsigned long long)r.input_bytes,
               (unsigned long long)r.output_bytes, r.output_bytes ? double(r.input_bytes) / double(r.output_bytes) : 0.0);
