@@ -112,7 +112,6 @@ void attach_draco_base(Document& doc, json& prim, const DracoOutput& draco) {
   }
 }
 
-
 // The angle of a Draco normal/tangent quantisation step (octahedral: about 180 degrees / 2^bits).
 constexpr double kNormalStepDegrees = 0.75;
 
