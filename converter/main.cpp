@@ -70,7 +70,7 @@ const char* kCompressOptionsHelp = R"(options (numbers outside the range given a
   --texcoord-bits N        in [0, 30]: Draco texture-coordinate quantisation (default: half a texel of the
                            largest texture the material samples, 1024 texels when it has none)
   --weights-bits N         skin weights in a Draco base: 8 (unorm8, default), 16 (unorm16, the default below a
-                           0.02 target) or 0 (float, exact); each vertex's weights sum exactly to one
+                           0.01 target) or 0 (float, exact); each vertex's weights sum exactly to one
   --normal-step X          in (0, 2]: quantiser step of normal/tangent residuals (unit vectors, default 0.0078)
   --no-draco               keep base meshes uncompressed (vertex order unchanged)
   --keep-static            keep the primitives without morph targets (static or skinned meshes) exactly as
@@ -513,6 +513,7 @@ nlohmann::json report_json(const CompressReport& r, const std::string& input, co
   const tdct::gltf::TrackReport& k = r.tracks;
   json tracks = {{"animations", k.animations}, {"accessors", k.tracks}, {"constant", k.constant_tracks},
                  {"uniform_times", k.uniform_times}, {"skipped_accessors", k.skipped_accessors},
+                 {"shared_time_accessors", k.shared_time_accessors},
                  {"accessor_bytes", k.accessor_bytes}, {"stream_bytes", k.stream_bytes},
                  {"max_rotation_degrees", k.max_rotation_degrees}, {"max_translation_error", k.max_translation_error},
                  {"scene_size", k.scene_size}, {"max_scale_error", k.max_scale_error},
@@ -553,10 +554,13 @@ void print_summary(const CompressReport& r) {
                 (unsigned long long)t.stream_bytes, t.max_rotation_degrees, t.max_translation_error,
                 t.max_translation_error / t.scene_size, t.scene_size, t.max_scale_error, t.max_weight_error);
     if (t.vertex_checked)
-      std::printf("; animated vertices rmse %.4f %% max %.4f %% of bbox diagonal (per-track displacement %.3g x target)", t.vertex_rmse_percent,
+      std::printf("; animated vertices rmse %.4f %% max %.4f %% of bbox diagonal (per-track displacement %.3g x target", t.vertex_rmse_percent,
                   t.vertex_max_percent, t.alpha);
+    if (t.vertex_checked && t.morph_alpha > 0) std::printf(", %.3g x on the tracks that move morph-target primitives", t.morph_alpha);
+    if (t.vertex_checked) std::printf(")");
     std::printf("\n");
     if (t.skipped_accessors) std::printf("animation tracks: %u sampler accessors left as they are (shared or not a TRS/weights track)\n", t.skipped_accessors);
+    if (t.shared_time_accessors) std::printf("animation tracks: %u key-time accessors identical to another of their animation merged into it\n", t.shared_time_accessors);
   }
   std::printf("input %llu B -> output %llu B, ratio %.2f:1", (unsigned long long)r.input_bytes,
               (unsigned long long)r.output_bytes, r.output_bytes ? double(r.input_bytes) / double(r.output_bytes) : 0.0);

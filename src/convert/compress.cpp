@@ -15,6 +15,7 @@
 
 #include "bake_skin.h"
 #include "common/parallel.h"
+#include "error_split.h"
 #include "gltf/accessor.h"
 #include "gltf/document.h"
 #include "gltf/gltf_constants.h"
@@ -78,9 +79,6 @@ std::string why_not_compressible(const json& prim, const std::vector<int>& uses)
   return "";
 }
 
-// Static and skinned meshes: the share of the vertex-error target their Draco base may use; the keyed tracks that
-// move them get the rest, sqrt(1 - share^2) of it (the two errors are independent, so their squares add).
-constexpr double kStaticPositionShare = 0.7071067811865476;
 
 // The angle of a Draco normal/tangent quantisation step (octahedral: about 180 degrees / 2^bits).
 constexpr double kNormalStepDegrees = 0.75;
@@ -196,7 +194,9 @@ uint32_t largest_texture_side(const Document& doc, const json& prim) {
 // - normals and tangents: by angle, a quantisation step of kNormalStepDegrees whatever the target (8 bits);
 // - texture coordinates: half a texel at the size of the largest texture the material samples (1024 when there is
 //   none or its size is unknown), over the coordinates' largest extent;
-// - skin weights: unorm8, unorm16 below a 0.02 % target (their rounding moves vertices near joints).
+// - skin weights: unorm8, unorm16 below a 0.01 % target (their rounding moves vertices near joints: at 0.01 %
+//   unorm8 still met the target on CesiumMan, Fox and RobotExpressive, rmse 0.0076, 0.0041, 0.0069 %, and saved
+//   7.4, 0.6 and 1.0 kB; at 0.005 % CesiumMan's came out at 0.0052 %).
 DracoSettings draco_bits_from_budget(const Document& doc, const json& prim, const BaseMesh& base,
                                      const CompressOptions& options, double position_share) {
   DracoSettings s = options.draco;
@@ -240,7 +240,7 @@ DracoSettings draco_bits_from_budget(const Document& doc, const json& prim, cons
     if (texels == 0) texels = 1024;
     s.texcoord_bits = range > 0 ? bits_for_steps(2.0 * texels * range, 8, 20) : 12;
   }
-  if (s.weights_bits == kBitsFromBudget) s.weights_bits = target >= 0.02 ? 8 : 16;
+  if (s.weights_bits == kBitsFromBudget) s.weights_bits = target >= 0.01 ? 8 : 16;
   return s;
 }
 
@@ -261,7 +261,7 @@ PrimitiveReport compress_static_primitive(Document& doc, int mesh, int primitive
   in.indices = base.indices;
   for (auto& [name, values] : base.attributes) in.attributes.push_back({name, base.components[name], values});
   // The base's error shows in every frame of a static or skinned mesh: it gets its share of the target.
-  DracoSettings settings = draco_bits_from_budget(doc, prim, base, options, kStaticPositionShare);
+  DracoSettings settings = draco_bits_from_budget(doc, prim, base, options, options.static_position_share);
   settings.connect_seams = true;  // no morph targets: the vertex order is free
   // Draco's smallest setting: measured 12-19 % smaller than speed 5 on Fox and CesiumMan (4678 -> 4113 B,
   // 19354 -> 15647 B); the slower encode does not matter at these sizes.
@@ -437,19 +437,23 @@ CompressReport compress_in_memory(Document& doc, const CompressOptions& requeste
   if (options.bake_skin)
     for (std::string& w : bake_skins(doc).warnings) report.warnings.push_back(std::move(w));
   // Tracks first: their vertex-error check evaluates the animation on the input's own meshes. When static and
-  // skinned bases are Draco-coded too, their error and the tracks' share the target (kStaticPositionShare).
+  // skinned bases are Draco-coded too, their error and the tracks' share the target (error_split.h).
   auto stage_start = std::chrono::steady_clock::now();
   TrackOptions track_options = options.tracks;
   bool static_meshes = false;  // primitives without morph targets, which Draco will code
   for (const auto& mesh : array_member(doc.json, "meshes"))
     for (const auto& prim : array_member(mesh, "primitives")) static_meshes |= array_member(prim, "targets").empty();
+  // The static and skinned bases' share of the target, from the counts they and the tracks code (error_split.h).
+  CompressOptions coding = options;
+  if (!(coding.static_position_share > 0))
+    coding.static_position_share = options.tracks.enabled ? static_error_split(doc).position_share : 1.0;
   if (static_meshes && options.draco_static && options.use_draco && options.draco.position_bits == kBitsFromBudget)
-    track_options.target_vertex_rmse_percent *= std::sqrt(1.0 - kStaticPositionShare * kStaticPositionShare);
+    track_options.target_vertex_rmse_percent *=
+        std::sqrt(std::max(0.0, 1.0 - coding.static_position_share * coding.static_position_share));
   report.tracks = compress_animation_tracks(doc, track_options, report.warnings);
   report.stages.tracks = seconds_since(stage_start);
   // The morph weights' error (at most morph_share of the target, see TrackOptions) and the motion stream's add up:
   // the motion stream gets what is left, target * sqrt(1 - share^2), assuming the two are uncorrelated.
-  CompressOptions coding = options;
   if (report.tracks.morph_vertex_rmse_percent > 0 && coding.codec.step_mode == StepMode::TargetRmse) {
     const double share = std::min(0.9, options.tracks.morph_share);
     coding.codec.target_rmse_percent *= std::sqrt(1.0 - share * share);

@@ -37,10 +37,12 @@ struct TrackOptions {
 struct TrackReport {
   uint32_t animations = 0, tracks = 0, constant_tracks = 0, uniform_times = 0;
   uint32_t skipped_accessors = 0;  // shared with something else, or of a form the codec does not take
+  uint32_t shared_time_accessors = 0;  // key-time accessors merged into an identical one of the same animation
   uint32_t kept_animations = 0;    // coded, but put back as they were: the stream did not make the file smaller
   uint64_t accessor_bytes = 0;     // bytes the coded accessors held in the input
   uint64_t stream_bytes = 0;
   double alpha = 0;       // each track's error may move vertices by alpha * target * scene size (0: caps only)
+  double morph_alpha = 0;  // the alpha of the tracks that move morph-target primitives, when apart (0: the same)
   double scene_size = 0;  // the diagonal translation errors are relative to
   double max_rotation_degrees = 0, max_translation_error = 0, max_scale_error = 0, max_weight_error = 0;
   double vertex_rmse_percent = 0, vertex_max_percent = 0;  // overall rmse, worst max (as compare reports them)

@@ -4,16 +4,19 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <set>
 #include <unistd.h>
 
 #include "gltf/accessor.h"
 #include "gltf/document.h"
 #include "gltf/json_number.h"
+#include "error_split.h"
 #include "gltf_util.h"
 #include "tdct_gltf.h"
 
@@ -335,12 +338,13 @@ SheetErrors sheet_errors(uint32_t texels, const CompressOptions& options) {
 }
 
 // Whole file by default: a static mesh is Draco-coded with precisions from the error budget. Positions keep the
-// vertex rmse within 0.71 of the target, UVs within half a texel of the texture the material samples (a quarter
+// vertex rmse within the target (no tracks share it here, error_split.h), UVs within half a texel of the texture the material samples (a quarter
 // texel of rounding error), normals by a step of 0.75 degree whatever the target; explicit bits override.
 TEST(WholeFile, StaticMeshPrecisionsFollowTheErrorBudget) {
   const CompressOptions defaults;
   const SheetErrors fine_texture = sheet_errors(4096, defaults), coarse_texture = sheet_errors(64, defaults);
-  EXPECT_LE(fine_texture.position_rmse_percent, 0.7072 * defaults.codec.target_rmse_percent);
+  EXPECT_LE(fine_texture.position_rmse_percent, defaults.codec.target_rmse_percent);
+  EXPECT_GT(fine_texture.position_rmse_percent, 0.25 * defaults.codec.target_rmse_percent);  // not finer than it needs
   EXPECT_LE(fine_texture.uv_max, 1.0 / (4 * 4096) * 1.001);
   EXPECT_LE(coarse_texture.uv_max, 1.0 / (4 * 64) * 1.001);
   EXPECT_GT(coarse_texture.uv_max, 4 * fine_texture.uv_max);  // fewer bits for the smaller texture
@@ -349,7 +353,7 @@ TEST(WholeFile, StaticMeshPrecisionsFollowTheErrorBudget) {
   CompressOptions tight = defaults;
   tight.codec.target_rmse_percent = 0.005;  // a finer target: more position bits, the same normal bits
   const SheetErrors finer = sheet_errors(4096, tight);
-  EXPECT_LE(finer.position_rmse_percent, 0.7072 * 0.005);
+  EXPECT_LE(finer.position_rmse_percent, 0.005);
   EXPECT_LT(finer.position_rmse_percent, fine_texture.position_rmse_percent / 4);
   EXPECT_NEAR(finer.normal_max_degrees, fine_texture.normal_max_degrees, 0.05);  // by angle: the same 8 bits
   CompressOptions explicit_bits = defaults;
@@ -368,7 +372,7 @@ TEST(WholeFile, StaticMeshPrecisionsFollowTheErrorBudget) {
   fs::remove_all(dir);
 }
 
-// Skin weights are unorm8 at the default target and unorm16 below 0.02 %.
+// Skin weights are unorm8 at the default target and unorm16 below 0.01 %.
 TEST(WholeFile, SkinWeightsAreEightBitsUnlessTheTargetIsFine) {
   const fs::path fox = fs::path(TDCT_CORPUS_DIR) / "Fox" / "Fox.glb";
   if (!fs::exists(fox)) {
@@ -378,8 +382,8 @@ TEST(WholeFile, SkinWeightsAreEightBitsUnlessTheTargetIsFine) {
   const fs::path dir = scratch_dir();
   CompressOptions options;
   compress_file(fox.string(), (dir / "fox.glb").string(), options);
-  options.codec.target_rmse_percent = 0.01;
-  options.tracks.target_vertex_rmse_percent = 0.01;
+  options.codec.target_rmse_percent = 0.005;
+  options.tracks.target_vertex_rmse_percent = 0.005;
   compress_file(fox.string(), (dir / "fox_fine.glb").string(), options);
   for (auto [file, type] : {std::pair<const char*, int>{"fox.glb", 5121}, {"fox_fine.glb", 5123}}) {
     const Document doc = load((dir / file).string());
@@ -387,6 +391,168 @@ TEST(WholeFile, SkinWeightsAreEightBitsUnlessTheTargetIsFine) {
     EXPECT_TRUE(prim["extensions"].contains(kDracoExtensionName)) << file;
     EXPECT_EQ(doc.json["accessors"][prim["attributes"]["WEIGHTS_0"].get<size_t>()]["componentType"], type) << file;
   }
+  fs::remove_all(dir);
+}
+
+// A spinning, swaying rig of 6 nodes over a static sheet, as exporters write it: every sampler has its own
+// key-time accessor (here 12 hold the same 120 times), one sampler has other times and one identical time
+// accessor carries a name. The sheet's accessors come after the animation's, so removing accessors renumbers them.
+Document rig_with_duplicate_times(bool unknown_extension) {
+  Document doc;
+  doc.json["asset"] = {{"version", "2.0"}};
+  const int keys = 120;
+  std::vector<float> times(keys), other_times(keys / 2);
+  for (int k = 0; k < keys; ++k) times[size_t(k)] = float(k) / 30;
+  for (int k = 0; k < keys / 2; ++k) other_times[size_t(k)] = float(k) / 15 + 0.01f;
+  json samplers = json::array(), channels = json::array(), nodes = json::array();
+  for (int n = 0; n < 7; ++n) {
+    nodes.push_back({{"name", "bone" + std::to_string(n)}, {"extras", {{"index", n}}}});
+    if (n + 1 < 7) nodes.back()["children"] = {n + 1};
+    for (const char* path : {"rotation", "translation"}) {
+      const bool rotation = std::string(path) == "rotation";
+      const std::vector<float>& t = n == 6 && rotation ? other_times : times;
+      std::vector<float> values;
+      for (size_t k = 0; k < t.size(); ++k) {
+        const float a = 0.3f * std::sin(t[k] * float(n + 1));
+        if (rotation) values.insert(values.end(), {0, std::sin(a / 2), 0, std::cos(a / 2)});
+        else values.insert(values.end(), {0.1f * a, 1, 0.05f * float(n)});
+      }
+      const int input = add_floats(doc, t, "SCALAR", true);
+      if (n == 3 && rotation) doc.json["accessors"][size_t(input)]["name"] = "named times";
+      const int output = add_floats(doc, values, rotation ? "VEC4" : "VEC3", false);
+      channels.push_back({{"sampler", samplers.size()}, {"target", {{"node", n}, {"path", path}}}});
+      samplers.push_back({{"input", input}, {"output", output}});
+    }
+  }
+  doc.json["animations"] = json::array({{{"name", "sway"}, {"channels", channels}, {"samplers", samplers}}});
+  Document sheet = textured_sheet(256);
+  // The sheet's accessors, views and image after the rig's.
+  const int first = int(doc.json["accessors"].size());
+  for (int i = 0; i < 3; ++i)
+    add_floats(doc, read_accessor_floats(sheet, i), sheet.json["accessors"][size_t(i)]["type"].get<std::string>().c_str(), i == 0);
+  std::vector<uint32_t> tris;
+  for (int y = 0; y + 1 < 40; ++y)
+    for (int x = 0; x + 1 < 40; ++x) {
+      const uint32_t a = uint32_t(y * 40 + x), b = a + 1, c = a + 40, d = c + 1;
+      tris.insert(tris.end(), {a, b, d, a, d, c});
+    }
+  add_index_accessor(doc, tris.data(), tris.size());
+  doc.json["meshes"] = json::array({{{"primitives", json::array({{{"attributes", {{"POSITION", first}, {"NORMAL", first + 1}, {"TEXCOORD_0", first + 2}}},
+                                                                  {"indices", first + 3}}})}}});
+  nodes[6]["mesh"] = 0;
+  if (unknown_extension) {
+    nodes[0]["extensions"] = {{"EXT_unknown_rig", {{"accessor", first}}}};
+    doc.json["extensionsUsed"] = {"EXT_unknown_rig"};
+  }
+  doc.json["nodes"] = nodes;
+  doc.json["scenes"] = json::array({{{"nodes", {0}}}});
+  return doc;
+}
+
+// Samplers with the same key times share one accessor in the output, the duplicates are gone, every other
+// reference still names the same data (the sheet's exact attributes, without Draco), the user's names and extras
+// are as they were, and the decoded key times are the input's.
+TEST(WholeFile, IdenticalKeyTimesShareOneAccessor) {
+  const Document doc = rig_with_duplicate_times(false);
+  const fs::path dir = scratch_dir();
+  save(doc, (dir / "rig.glb").string());
+  CompressOptions options;
+  options.use_draco = false;  // the sheet's attributes stay exact, so their renumbered references can be checked
+  const CompressReport report = compress_file((dir / "rig.glb").string(), (dir / "rig.out.glb").string(), options);
+  EXPECT_EQ(report.tracks.shared_time_accessors, 11u);  // 14 inputs: 12 alike (one named, kept), 1 other
+  EXPECT_EQ(report.tracks.kept_animations, 0u);
+  const Document out = load((dir / "rig.out.glb").string());
+  EXPECT_EQ(out.json["accessors"].size(), doc.json["accessors"].size() - 11);
+  std::set<int> inputs;
+  for (const auto& s : out.json["animations"][0]["samplers"]) inputs.insert(s["input"].get<int>());
+  EXPECT_EQ(inputs.size(), 3u);
+  bool named = false;
+  for (int i : inputs) named |= out.json["accessors"][size_t(i)].value("name", std::string()) == "named times";
+  EXPECT_TRUE(named);
+  EXPECT_EQ(out.json["nodes"], doc.json["nodes"]);
+  EXPECT_EQ(out.json["animations"][0]["channels"], doc.json["animations"][0]["channels"]);
+  const json& attributes = out.json["meshes"][0]["primitives"][0]["attributes"];
+  const json& original = doc.json["meshes"][0]["primitives"][0]["attributes"];
+  for (const char* name : {"POSITION", "NORMAL", "TEXCOORD_0"})
+    EXPECT_EQ(read_accessor_floats(out, attributes[name].get<int>()), read_accessor_floats(doc, original[name].get<int>())) << name;
+  decompress_file((dir / "rig.out.glb").string(), (dir / "rig.plain.glb").string(), {});
+  const Document plain = load((dir / "rig.plain.glb").string());
+  const json& in_samplers = doc.json["animations"][0]["samplers"];
+  for (size_t s = 0; s < in_samplers.size(); ++s)
+    EXPECT_EQ(read_accessor_floats(plain, plain.json["animations"][0]["samplers"][s]["input"].get<int>()),
+              read_accessor_floats(doc, in_samplers[s]["input"].get<int>())) << "sampler " << s;
+  fs::remove_all(dir);
+}
+
+// An extension the converter does not know might name accessors by index: nothing is merged or renumbered, and
+// the extension is kept as it was.
+TEST(WholeFile, KeyTimesAreNotMergedBesideAnUnknownExtension) {
+  const Document doc = rig_with_duplicate_times(true);
+  const fs::path dir = scratch_dir();
+  save(doc, (dir / "rig.glb").string());
+  const CompressReport report = compress_file((dir / "rig.glb").string(), (dir / "rig.out.glb").string(), {});
+  EXPECT_EQ(report.tracks.shared_time_accessors, 0u);
+  const Document out = load((dir / "rig.out.glb").string());
+  EXPECT_EQ(out.json["accessors"].size(), doc.json["accessors"].size());
+  EXPECT_EQ(out.json["nodes"], doc.json["nodes"]);
+  fs::remove_all(dir);
+}
+
+// The target's split between static/skinned positions and keyed tracks follows what each codes: share_g =
+// sqrt(N_g / (N_g + N_t)), distinct positions counted once (the seam duplicates Draco welds), the whole target to
+// positions without tracks; and the Draco positions of the rig's sheet use that share.
+TEST(WholeFile, ErrorSplitFollowsTheCountsOfPositionsAndTrackValues) {
+  Document doc = rig_with_duplicate_times(false);
+  ErrorSplit split = static_error_split(doc);
+  EXPECT_EQ(split.position_values, 3u * 1600);
+  // 7 rotation samplers (6 of 120 keys, one of 60) and 7 translations of 120 keys.
+  EXPECT_EQ(split.track_values, 6u * 120 * 4 + 60 * 4 + 7u * 120 * 3);
+  const double expected = std::sqrt(4800.0 / (4800.0 + double(split.track_values)));
+  EXPECT_NEAR(split.position_share, expected, 1e-12);
+  EXPECT_NEAR(split.track_share(), std::sqrt(1 - expected * expected), 1e-12);
+  // A duplicate of every vertex (a seam everywhere) adds no distinct position.
+  const json prim = doc.json["meshes"][0]["primitives"][0];
+  std::vector<float> p = read_accessor_floats(doc, prim["attributes"]["POSITION"].get<int>());
+  const std::vector<float> twice = [&] { std::vector<float> t = p; t.insert(t.end(), p.begin(), p.end()); return t; }();
+  doc.json["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = add_floats(doc, twice, "VEC3", true);
+  EXPECT_EQ(static_error_split(doc).position_values, 3u * 1600);
+  // Without animations, the positions get the whole target.
+  Document still = textured_sheet(64);
+  EXPECT_EQ(static_error_split(still).position_share, 1.0);
+}
+
+// A morph-target grid on its own animated node beside the rig: the grid's tighter share of the target
+// (TrackOptions::morph_share) binds first, and only the tracks that move it stay at that alpha; the rig's tracks
+// get a larger one. Both conditions still hold.
+TEST(WholeFile, TracksThatMoveNoMorphPrimitiveAreNotHeldToItsShare) {
+  Document doc = rig_with_duplicate_times(false);
+  add_wave_grid(doc);  // its node is the last one, a root
+  const size_t grid_node = doc.json["nodes"].size() - 1;
+  std::vector<float> times, turns;
+  for (int k = 0; k < 120; ++k) {
+    times.push_back(float(k) / 30);
+    const float a = 0.4f * std::sin(float(k) / 9);
+    turns.insert(turns.end(), {std::sin(a / 2), 0, 0, std::cos(a / 2)});
+  }
+  json& animation = doc.json["animations"][0];
+  animation["channels"].push_back({{"sampler", animation["samplers"].size()}, {"target", {{"node", grid_node}, {"path", "rotation"}}}});
+  animation["samplers"].push_back({{"input", add_floats(doc, times, "SCALAR", true)}, {"output", add_floats(doc, turns, "VEC4", false)}});
+  const fs::path dir = scratch_dir();
+  save(doc, (dir / "both.glb").string());
+  CompressOptions options;
+  options.draco_static = false;  // the tracks' errors alone
+  options.tracks.rotation_degrees = 1;  // caps that do not bind: the vertex error does
+  options.tracks.translation_relative = 1e-2;
+  options.tracks.morph_share = 0.05;  // so that the grid's share binds before the whole target
+  const CompressReport report = compress_file((dir / "both.glb").string(), (dir / "both.out.glb").string(), options);
+  const TrackReport& t = report.tracks;
+  std::printf("alpha %g, morph alpha %g, rmse %.4f %%, morph rmse %.4f %%\n", t.alpha, t.morph_alpha,
+              t.vertex_rmse_percent, t.morph_vertex_rmse_percent);
+  ASSERT_TRUE(t.vertex_checked);
+  EXPECT_GT(t.morph_alpha, 0.0);
+  EXPECT_GT(t.alpha, t.morph_alpha);
+  EXPECT_LE(t.vertex_rmse_percent, options.tracks.target_vertex_rmse_percent);
+  EXPECT_LE(t.morph_vertex_rmse_percent, options.tracks.morph_share * options.tracks.target_vertex_rmse_percent);
   fs::remove_all(dir);
 }
 
