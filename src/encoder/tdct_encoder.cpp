@@ -503,8 +503,12 @@ struct Candidate {
   std::vector<int32_t> affine_q;
   std::vector<Spectra> spectra;
   size_t affine_bytes = 0;
+  bool affine = true;      // false: kPredictNone on every channel (make_candidate())
   double bound_step = -1;  // step_for_error() at the target, once computed (< 0: not yet)
-  size_t bound_size = 0;   // the stream size there, unpredicted coefficients (the search's measure)
+  size_t bound_size = 0;   // the stream size there (the search's measure)
+  // The search chose coefficient prediction per channel at bound_step (h.channels[].coefficient_prediction
+  // hold the choice, which CandidateCoder then keeps).
+  bool coefficient_prediction_chosen = false;
 };
 
 // One tile of columns of the forward DCT of a block: out[band * stride + i] = sum over l < n, in order from +0,
@@ -595,9 +599,13 @@ void dct_tile(const float* basis, uint32_t n, const double* in, size_t stride, s
 }
 
 // `maps`, when given, are fit_cluster_maps() of these labels (candidates that differ only in block length share
-// them).
+// them). Without `affine` prediction every channel is predicted by frame 0 itself (kPredictNone), K is 1 and the
+// (unused) maps are the identity, which codes in a few bytes: the model for short animations, where the maps cost
+// more than the residual bits they save.
 Candidate make_candidate(const Setup& s, const EncoderParams& params, const std::vector<uint32_t>& labels, uint32_t K,
-                         uint32_t block_length, const std::vector<double>* maps_of_labels = nullptr) {
+                         uint32_t block_length, const std::vector<double>* maps_of_labels = nullptr,
+                         bool affine = true) {
+  if (!affine) K = 1;
   const uint32_t V = s.V, T = s.T;
   const size_t width = s.width;
   Candidate c;
@@ -613,12 +621,17 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
   std::vector<uint32_t> first_bands = layer_first_bands(h.block_length, params.max_layers);
   h.layer_count = uint32_t(first_bands.size());
   for (uint32_t j = 0; j < h.layer_count; ++j) h.layers[j].first_band = first_bands[j];
-  c.labels = labels;
-  c.labels16.assign(labels.begin(), labels.end());
+  c.labels = affine ? labels : std::vector<uint32_t>(V, 0);
+  c.labels16.assign(c.labels.begin(), c.labels.end());
+  c.affine = affine;
 
   // Piecewise affine prediction (section 2.2), quantised maps.
   c.affine_q.assign(size_t(K) * T * 12, 0);
-  if (T > 0) {
+  if (!affine) {
+    int32_t identity[12];
+    identity_quantized(h.affine_step_log2, identity);
+    for (size_t i = 0; i < c.affine_q.size(); ++i) c.affine_q[i] = identity[i % 12];
+  } else if (T > 0) {
     const std::vector<double> maps = maps_of_labels ? *maps_of_labels : fit_cluster_maps(s.normalised, labels, K);
     const double inverse_step = std::ldexp(1.0, int(h.affine_step_log2));
     for (size_t i = 0; i < maps.size(); ++i) {
@@ -661,7 +674,7 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
   for (uint32_t ch = 0; ch < h.channel_count; ++ch) {
     Spectra& sp = c.spectra[ch];
     sp.type = s.channel_types[ch];
-    sp.predictor = ch == 0 ? format::kPredictAffine : format::kPredictLinear;
+    sp.predictor = !affine ? format::kPredictNone : ch == 0 ? format::kPredictAffine : format::kPredictLinear;
     const float* values = s.channel_values[ch];
     // Frames on threads: a residual depends on its own frame only.
     parallel_for(T, 4, [&](size_t f_begin, size_t f_end) {
@@ -671,7 +684,7 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
           frame_maps[k] = dequantize_affine(&c.affine_q[(size_t(k) * T + (f - 1)) * 12], h.affine_step_log2, h.center, h.scale);
         for (uint32_t v = 0; v < V; ++v) {
           float p[3];
-          predict(sp.predictor, frame_maps[labels[v]], h.center, values + size_t(v) * 3, p);
+          predict(sp.predictor, frame_maps[c.labels[v]], h.center, values + size_t(v) * 3, p);
           for (int a = 0; a < 3; ++a)
             residual[size_t(f - 1) * width + v * 3 + a] = double(values[(size_t(f) * V + v) * 3 + a]) - double(p[a]);
         }
@@ -708,12 +721,12 @@ class CandidateCoder {
  public:
   CandidateCoder(Candidate& c, const EncoderParams& params, double min_step)
       : c_(c), params_(params), min_step_(min_step), quantized_(c.h.channel_count) {
-    c.h.channels[0] = {uint8_t(format::kChannelPosition), uint8_t(format::kPredictAffine),
-                       uint8_t(format::kCoefficientsUnpredicted), float(min_step)};
-    for (uint32_t ch = 1; ch < c.h.channel_count; ++ch) {
-      c.h.channels[ch] = {uint8_t(c.spectra[ch].type), uint8_t(c.spectra[ch].predictor),
-                          uint8_t(format::kCoefficientsUnpredicted), float(params.normal_step)};
-      quantize_channel(ch);
+    for (uint32_t ch = 0; ch < c.h.channel_count; ++ch) {
+      const uint8_t prediction = c.coefficient_prediction_chosen ? c.h.channels[ch].coefficient_prediction
+                                                                 : uint8_t(format::kCoefficientsUnpredicted);
+      c.h.channels[ch] = {uint8_t(c.spectra[ch].type), uint8_t(c.spectra[ch].predictor), prediction,
+                          float(ch == 0 ? min_step : params.normal_step)};
+      if (ch > 0) quantize_channel(ch);
     }
   }
   std::vector<uint8_t> build(double step) {
@@ -724,7 +737,8 @@ class CandidateCoder {
   }
   // Per channel, keeps coefficient prediction from the previous vertex where it makes the stream smaller.
   // `known_size` (0: unknown) is the size of build(step) in the coder's initial state, if already measured.
-  void choose_coefficient_prediction(double step, size_t known_size = 0) {
+  // Returns the size of the stream with the choice made.
+  size_t choose_coefficient_prediction(double step, size_t known_size = 0) {
     size_t best = known_size ? known_size : build(step).size();
     for (uint32_t ch = 0; ch < c_.h.channel_count; ++ch) {
       c_.h.channels[ch].coefficient_prediction = format::kCoefficientsFromPrevious;
@@ -737,6 +751,8 @@ class CandidateCoder {
         quantize_channel(ch);
       }
     }
+    c_.coefficient_prediction_chosen = true;
+    return best;
   }
   const format::Header& written() const { return written_; }
   double built_step() const { return built_step_; }
@@ -761,23 +777,55 @@ class CandidateCoder {
   LayerZeroPrefix prefix_;
 };
 
-// The codec choices to try: the configured ones, or a small search over K and the block length.
-std::vector<std::pair<uint32_t, uint32_t>> search_space(const Setup& s, const EncoderParams& params, uint32_t K) {
+// ---- Model choice by rate-distortion: the candidate set and the selection criterion ---------------------------
+// Which models are tried and which one is kept; how fast each candidate is built and sized is elsewhere
+// (segment(), make_candidate(), CandidateCoder).
+
+// DCT block lengths to try besides the configured one (0 = the whole sequence). Long sequences: 32 and 16 frames
+// (smooth motion wants long blocks, jittery motion short). Short ones (up to 64 coded frames, as morph-target keys,
+// often unrelated poses): every power of two below T down to 1, since a DCT across unrelated frames gains nothing.
+std::vector<uint32_t> block_length_candidates(const Setup& s, const EncoderParams& params) {
   std::vector<uint32_t> blocks{params.block_length};
-  std::vector<uint32_t> clusters{K};
-  if (params.auto_tune && s.T > 1) {
-    for (uint32_t b : {32u, 16u})
-      if (b < s.T && b != params.block_length) blocks.push_back(b);
-    // Other K need the segmentation features, which make_setup() only computes when the configured K > 1.
-    for (uint32_t k : {K / 4, K / 2, K * 2})
-      if (k >= 2 && s.dimension > 0 && k <= std::min<uint32_t>(format::kMaxClusters, s.V / 8) && k != K)
-        clusters.push_back(k);
-  }
-  std::vector<std::pair<uint32_t, uint32_t>> space;
-  for (uint32_t b : blocks) space.push_back({K, b});
-  for (size_t i = 1; i < clusters.size(); ++i) space.push_back({clusters[i], 0u});  // block filled in later
-  return space;
+  if (!params.auto_tune || s.T <= 1) return blocks;
+  const uint32_t configured = params.block_length == 0 || params.block_length > s.T ? s.T : params.block_length;
+  std::vector<uint32_t> more{32u, 16u};
+  if (s.T <= 64) more.insert(more.end(), {8u, 4u, 2u, 1u});
+  for (uint32_t b : more)
+    if (b < s.T && b != configured) blocks.push_back(b);
+  return blocks;
 }
+
+// Cluster counts to try besides K (at the block length chosen for K): K/4, K/2 and 2K where the segmentation
+// features allow them, and K = 1 (one global affine map, no labels), which needs no segmentation.
+std::vector<uint32_t> cluster_count_candidates(const Setup& s, const EncoderParams& params, uint32_t K) {
+  std::vector<uint32_t> clusters;
+  if (!params.auto_tune || s.T == 0) return clusters;
+  // Other K > 1 need the segmentation features, which make_setup() only computes when the configured K > 1.
+  for (uint32_t k : {K / 4, K / 2, K * 2})
+    if (k >= 2 && s.dimension > 0 && k <= std::min<uint32_t>(format::kMaxClusters, s.V / 8) && k != K)
+      clusters.push_back(k);
+  if (K > 1) clusters.push_back(1);
+  return clusters;
+}
+
+// Whether the models without affine prediction (kPredictNone, K = 1) are tried at every block length of the
+// search (short sequences, where the maps' side information weighs most and each candidate is cheap) or only at
+// the block length chosen for K.
+bool unpredicted_at_every_block(const Setup& s) { return s.T <= 64; }
+
+// The selection criterion: the smallest stream at the step that bounds each candidate's error by the same target;
+// the first of equal ones, so the candidates' order breaks ties (simpler models come later, so they must win).
+size_t smallest_candidate(const std::vector<size_t>& sizes) {
+  size_t best = 0;
+  for (size_t i = 1; i < sizes.size(); ++i)
+    if (sizes[i] < sizes[best]) best = i;
+  return best;
+}
+
+// Coefficient prediction is chosen per channel by building the stream both ways, which costs a build per channel:
+// done for the candidates within this factor of the smallest unpredicted size (others cannot catch up: the
+// prediction has saved at most a few percent of a whole stream on the corpus).
+constexpr double kCoefficientPredictionMargin = 1.15;
 
 }  // namespace
 
@@ -805,9 +853,9 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     return segment(setup, params, k);
   };
   auto candidate_timed = [&](const std::vector<uint32_t>& l, uint32_t k, uint32_t block,
-                             const std::vector<double>* maps = nullptr) {
+                             const std::vector<double>* maps, bool affine) {
     StageTimer timer(times.prediction);
-    return make_candidate(setup, params, l, k, block, maps);
+    return make_candidate(setup, params, l, k, block, maps, affine);
   };
   auto size_of = [&](Candidate& c) {
     StageTimer timer(times.search);
@@ -818,16 +866,14 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
   };
   std::vector<uint32_t> labels;
   Candidate best;
+  std::vector<EncoderStats::CandidateSize> tried;
   if (!searching) {
     labels = segment_timed(K);
-    best = candidate_timed(labels, K, params.block_length);
+    best = candidate_timed(labels, K, params.block_length, nullptr, params.affine_prediction || K > 1);
   } else {
-    const std::vector<std::pair<uint32_t, uint32_t>> space = search_space(setup, params, K);
-    std::vector<uint32_t> cluster_counts{K}, blocks{params.block_length};
-    for (auto [k, block] : space) {
-      if (k != K) cluster_counts.push_back(k);
-      else if (block != params.block_length) blocks.push_back(block);
-    }
+    const std::vector<uint32_t> blocks = block_length_candidates(setup, params);
+    std::vector<uint32_t> cluster_counts{K};
+    for (uint32_t k : cluster_count_candidates(setup, params, K)) cluster_counts.push_back(k);
     // Every segmentation (it does not depend on the block length).
     // Largest K first (it costs most), so that the threads finish together; results stay in their slots.
     std::vector<size_t> by_cost(cluster_counts.size());
@@ -838,43 +884,60 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     for (size_t i : by_cost) tasks.emplace_back([&, i] { segmentations[i] = segment_timed(cluster_counts[i]); });
     parallel_invoke(tasks);
     labels = segmentations[0];
-    // The block lengths at K (one set of cluster maps for all).
+    // Every candidate in one list, in the order that breaks ties: first the block lengths at K (one set of cluster
+    // maps for all) and, for short sequences, the unpredicted model at each block length.
     std::vector<double> maps_at_k;
     {
       StageTimer timer(times.prediction);
       maps_at_k = fit_cluster_maps(setup.normalised, labels, K);
     }
-    std::vector<Candidate> at_k(blocks.size());
-    std::vector<size_t> sizes(blocks.size());
-    tasks.clear();
-    for (size_t i = 0; i < blocks.size(); ++i)
-      tasks.emplace_back([&, i] {
-        at_k[i] = candidate_timed(labels, K, blocks[i], &maps_at_k);
-        sizes[i] = size_of(at_k[i]);
-      });
-    parallel_invoke(tasks);
-    size_t chosen_block = 0;
-    for (size_t i = 1; i < blocks.size(); ++i)
-      if (sizes[i] < sizes[chosen_block]) chosen_block = i;
-    best = std::move(at_k[chosen_block]);
-    size_t best_size = sizes[chosen_block];
-    at_k.clear();
-    // The other cluster counts at that block length.
-    std::vector<Candidate> others(cluster_counts.size());
-    sizes.assign(cluster_counts.size(), 0);
-    tasks.clear();
+    std::vector<Candidate> candidates;
+    std::vector<size_t> sizes;
+    auto run_batch = [&](const std::vector<std::function<Candidate()>>& makers) {
+      const size_t first = candidates.size();
+      candidates.resize(first + makers.size());
+      sizes.resize(first + makers.size());
+      std::vector<std::function<void()>> batch;
+      for (size_t i = 0; i < makers.size(); ++i)
+        batch.emplace_back([&, i, first] {
+          candidates[first + i] = makers[i]();
+          sizes[first + i] = size_of(candidates[first + i]);
+        });
+      parallel_invoke(batch);
+    };
+    std::vector<std::function<Candidate()>> makers;
+    for (uint32_t b : blocks) makers.emplace_back([&, b] { return candidate_timed(labels, K, b, &maps_at_k, true); });
+    if (unpredicted_at_every_block(setup))
+      for (uint32_t b : blocks) makers.emplace_back([&, b] { return candidate_timed(labels, 1, b, nullptr, false); });
+    run_batch(makers);
+    std::vector<size_t> at_k(sizes.begin(), sizes.begin() + long(blocks.size()));
+    const uint32_t chosen_block = blocks[smallest_candidate(at_k)];
+    // Then the other cluster counts (and the unpredicted model for long sequences) at that block length.
+    makers.clear();
     for (size_t i : by_cost)
       if (i > 0)
-        tasks.emplace_back([&, i] {
-          others[i] = candidate_timed(segmentations[i], cluster_counts[i], blocks[chosen_block]);
-          sizes[i] = size_of(others[i]);
-        });
-    parallel_invoke(tasks);
-    for (size_t i = 1; i < cluster_counts.size(); ++i)
-      if (sizes[i] < best_size) {
-        best_size = sizes[i];
-        best = std::move(others[i]);
-      }
+        makers.emplace_back([&, i] { return candidate_timed(segmentations[i], cluster_counts[i], chosen_block, nullptr, true); });
+    if (!unpredicted_at_every_block(setup))
+      makers.emplace_back([&] { return candidate_timed(labels, 1, chosen_block, nullptr, false); });
+    run_batch(makers);
+    // Coefficient prediction for the candidates close to the smallest, then the final choice.
+    const size_t unpredicted_best = sizes[smallest_candidate(sizes)];
+    if (params.coefficient_prediction) {
+      tasks.clear();
+      for (size_t i = 0; i < candidates.size(); ++i)
+        if (double(sizes[i]) <= kCoefficientPredictionMargin * double(unpredicted_best))
+          tasks.emplace_back([&, i] {
+            StageTimer timer(times.search);
+            CandidateCoder coder(candidates[i], params, min_step);
+            sizes[i] = candidates[i].bound_size = coder.choose_coefficient_prediction(candidates[i].bound_step, sizes[i]);
+          });
+      parallel_invoke(tasks);
+    }
+    const size_t chosen = smallest_candidate(sizes);
+    for (size_t i = 0; i < candidates.size(); ++i)
+      tried.push_back({candidates[i].h.cluster_count, candidates[i].h.block_length, candidates[i].affine, sizes[i],
+                       candidates[i].coefficient_prediction_chosen});
+    best = std::move(candidates[chosen]);
   }
   const auto rate_start = Clock::now();
   auto decode_and_measure = [&](const std::vector<uint8_t>& stream, const std::vector<const float*>& base_values,
@@ -909,7 +972,8 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
                                        ? step_for_error(chosen, setup, params.rounding, target_rms)
                                        : step;
     // The search coded this candidate at its bound step in the same initial state: its size is known.
-    coder.choose_coefficient_prediction(prediction_step, prediction_step == chosen.bound_step ? chosen.bound_size : 0);
+    if (!(chosen.coefficient_prediction_chosen && prediction_step == chosen.bound_step))
+      coder.choose_coefficient_prediction(prediction_step, prediction_step == chosen.bound_step ? chosen.bound_size : 0);
   }
 
   std::vector<uint8_t> stream;
@@ -990,6 +1054,8 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
   st.clusters = chosen.h.cluster_count;
   st.block_length = written.block_length;
   st.affine_predictor = written.affine_predictor;
+  st.position_predictor = written.channels[0].predictor;
+  st.candidates = std::move(tried);
   st.position_step = written.channels[0].step;
   st.stream_bytes = stream.size();
   st.header_bytes = written.payload_offset();

@@ -27,12 +27,17 @@ struct EncoderParams {
   // Cluster only the vertices whose neighbourhood moves affinely (fit error <= 2x the median), then assign
   // every vertex by prediction error. The paper clusters all vertices.
   bool robust_segmentation = false;
-  // With StepMode::TargetRmse: also try K/4, K/2, 2K clusters and 32- and 16-frame DCT blocks, and keep the
-  // smallest stream at the target (sequences differ: smooth motion wants long blocks, jittery motion short).
+  // With StepMode::TargetRmse: also try K/4, K/2, 2K and 1 clusters, shorter DCT blocks (32 and 16 frames; every
+  // power of two down to 1 on sequences of up to 64 coded frames) and no affine prediction at all (K = 1,
+  // kPredictNone), and keep the smallest stream at the target (sequences differ: smooth motion wants long blocks,
+  // jittery motion short, a few unrelated morph targets no motion model).
   bool auto_tune = false;
   // Code each DCT coefficient as the difference to the previous vertex's (same band and axis) in channels
   // where that is smaller: neighbours in the Draco traversal order move alike on smooth deformations.
   bool coefficient_prediction = false;
+  // Without auto_tune and with K = 1: false predicts every channel by frame 0 itself (kPredictNone) instead of
+  // the global affine map (auto_tune tries both).
+  bool affine_prediction = true;
   uint64_t seed = 1;                  // k-means++ seeding
   uint32_t affine_bits = 17;          // affine coefficient precision: step 2^-(bits - 2) (in diagonal units)
   uint32_t block_length = 0;          // temporal DCT length; 0 = the whole sequence (the paper)
@@ -69,6 +74,17 @@ struct EncoderStats {
   uint32_t clusters = 0;
   uint32_t block_length = 0;
   uint32_t affine_predictor = 0;
+  uint32_t position_predictor = 0;  // format::Predictor of the position channel
+  // Every model the search sized (empty without auto_tune), in the order tried: its stream bytes at the step that
+  // bounds its error by the target; the chosen one is the first smallest.
+  struct CandidateSize {
+    uint32_t clusters = 0;
+    uint32_t block_length = 0;
+    bool affine = true;                    // false: kPredictNone on every channel
+    uint64_t bytes = 0;
+    bool coefficient_prediction = false;   // whether the size includes the per-channel coefficient-prediction choice
+  };
+  std::vector<CandidateSize> candidates;
   double position_step = 0;     // model units
   uint64_t stream_bytes = 0;
   uint64_t header_bytes = 0;    // header + channel and layer tables

@@ -1,0 +1,138 @@
+// The encoder's rate-distortion choices (issue 11): the model search (K, block length, affine or no prediction,
+// coefficient prediction) keeps the smallest candidate at the target, and short or odd shapes of input encode.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "codec_test_util.h"
+#include "tdct_encoder.h"
+#include "tdct_format.h"
+#include "testgen/animation_generator.h"
+
+namespace {
+
+using tdct::EncoderParams;
+using tdct::StepMode;
+using tdct::testgen::Kind;
+
+tdct::MeshSequence make(Kind kind, uint32_t vertices, uint32_t frames) {
+  tdct::testgen::GeneratorOptions o;
+  o.kind = kind;
+  o.target_vertices = vertices;
+  o.frames = frames;
+  o.seed = 5;
+  return tdct::testgen::generate(o);
+}
+
+tdct::EncodeResult encode(const tdct::MeshSequence& seq, const EncoderParams& params) {
+  tdct::EncoderInput input;
+  input.positions = &seq;
+  return tdct::encode(input, params);
+}
+
+// A few localised blend shapes keyed as morph targets: most vertices do not move in a given target, as in the
+// Khronos morph samples, where the clusters' affine maps cost more than they save.
+tdct::MeshSequence sparse_morph_targets(uint32_t targets) { return make(Kind::FacialBlendShapes, 900, targets + 1); }
+
+// The decoder reproduces the encoder's reconstruction, bit for bit.
+void expect_decodes_as_reported(const tdct::MeshSequence& seq, const tdct::EncodeResult& r) {
+  std::vector<float> out;
+  ASSERT_EQ(tdct_test::decode_positions(r.stream, r.stream.size(), seq.frame(0), seq.vertex_count, seq.frame_count, out),
+            TDCT_OK);
+  ASSERT_EQ(out.size(), r.decoded[0].size());
+  EXPECT_EQ(0, std::memcmp(out.data(), r.decoded[0].data(), out.size() * sizeof(float)));
+}
+
+// The model the search chose, encoded alone (no search) at the same target.
+EncoderParams alone(EncoderParams p, uint32_t clusters, uint32_t block_length, bool affine) {
+  p.auto_tune = false;
+  p.clusters = clusters;
+  p.block_length = block_length;
+  p.affine_prediction = affine;
+  return p;
+}
+
+// A block length longer than the coded frames (2 morph targets, block 4) used to be reported to crash the
+// converter: every predictor, K = 1 and K > 1, every step mode.
+TEST(ModelChoice, BlockLongerThanTheCodedFramesEncodes) {
+  const auto seq = sparse_morph_targets(2);
+  for (uint32_t block : {3u, 4u, 4096u})
+    for (uint32_t clusters : {1u, 4u})
+      for (bool affine : {true, false})
+        for (StepMode mode : {StepMode::TargetRmse, StepMode::TargetBpfv, StepMode::Fixed, StepMode::PaperEightBit}) {
+          if (!affine && clusters > 1) continue;
+          EncoderParams p = alone(tdct::default_preset(), clusters, block, affine);
+          p.step_mode = mode;
+          p.target_bpfv = 4.0;
+          p.step_relative = 1e-4;
+          const auto r = encode(seq, p);
+          SCOPED_TRACE("block " + std::to_string(block) + ", K " + std::to_string(clusters) + ", affine " +
+                       std::to_string(affine) + ", mode " + std::to_string(int(mode)));
+          EXPECT_EQ(r.stats.block_length, 2u);  // clamped to the coded frames
+          EXPECT_EQ(r.stats.position_predictor, affine ? tdct::format::kPredictAffine : tdct::format::kPredictNone);
+          expect_decodes_as_reported(seq, r);
+          if (mode == StepMode::TargetRmse) EXPECT_LE(r.stats.rmse_percent, p.target_rmse_percent * 1.001);
+        }
+}
+
+// Without affine prediction the stream still recovers any motion at a fine step (the residual is the motion).
+TEST(ModelChoice, UnpredictedModelRecoversMotionExactly) {
+  for (Kind kind : {Kind::PiecewiseAffine, Kind::ClothWave}) {
+    const auto seq = make(kind, 500, 12);
+    EncoderParams p = alone(tdct::default_preset(), 1, 0, false);
+    p.step_mode = StepMode::Fixed;
+    p.step_relative = 1e-6;
+    const auto r = encode(seq, p);
+    EXPECT_EQ(r.stats.position_predictor, tdct::format::kPredictNone);
+    EXPECT_LT(r.stats.max_error_percent, 1e-3) << tdct::testgen::kind_name(kind);
+    expect_decodes_as_reported(seq, r);
+  }
+}
+
+// The search sizes every model at the step that bounds its error by the target and keeps the first smallest; that
+// model encoded alone gives the same stream, and the other kind of model encoded alone at the same target is not
+// smaller.
+TEST(ModelChoice, SearchKeepsTheSmallestCandidate) {
+  struct Case {
+    const char* name;
+    tdct::MeshSequence seq;
+    bool affine_expected;
+  };
+  std::vector<Case> cases;
+  cases.push_back({"two sparse morph targets", sparse_morph_targets(2), false});
+  cases.push_back({"piecewise affine motion, 40 frames", make(Kind::PiecewiseAffine, 1200, 40), true});
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const EncoderParams p = tdct::default_preset();
+    const auto searched = encode(c.seq, p);
+    const auto& tried = searched.stats.candidates;
+    ASSERT_GE(tried.size(), 4u);
+    size_t smallest = 0;
+    for (size_t i = 1; i < tried.size(); ++i)
+      if (tried[i].bytes < tried[smallest].bytes) smallest = i;
+    // Both kinds of model were sized.
+    EXPECT_TRUE(std::any_of(tried.begin(), tried.end(), [](const auto& t) { return t.affine; }));
+    EXPECT_TRUE(std::any_of(tried.begin(), tried.end(), [](const auto& t) { return !t.affine; }));
+    const auto& chosen = tried[smallest];
+    EXPECT_EQ(searched.stats.clusters, chosen.clusters);
+    EXPECT_EQ(searched.stats.block_length, chosen.block_length);
+    EXPECT_EQ(searched.stats.position_predictor == tdct::format::kPredictAffine, chosen.affine);
+    EXPECT_EQ(chosen.affine, c.affine_expected);
+    const auto same = encode(c.seq, alone(p, chosen.clusters, chosen.block_length, chosen.affine));
+    EXPECT_EQ(same.stream, searched.stream);
+    // The best candidate of the other kind, alone.
+    size_t other = tried.size();
+    for (size_t i = 0; i < tried.size(); ++i)
+      if (tried[i].affine != chosen.affine && (other == tried.size() || tried[i].bytes < tried[other].bytes)) other = i;
+    ASSERT_LT(other, tried.size());
+    const auto rival = encode(c.seq, alone(p, tried[other].clusters, tried[other].block_length, tried[other].affine));
+    EXPECT_LE(rival.stats.rmse_percent, p.target_rmse_percent * 1.001);
+    EXPECT_LE(searched.stats.rmse_percent, p.target_rmse_percent * 1.001);
+    EXPECT_LT(searched.stream.size(), rival.stream.size());
+    expect_decodes_as_reported(c.seq, searched);
+  }
+}
+
+}  // namespace
