@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <functional>
 #include <mutex>
@@ -125,6 +126,17 @@ void validate(const EncoderInput& input, const EncoderParams& params) {
     require(std::isfinite(params.target_rmse_percent) && params.target_rmse_percent > 0, "target error must be positive");
   if (params.step_mode == StepMode::TargetBpfv)
     require(std::isfinite(params.target_bpfv) && params.target_bpfv > 0, "target bpfv must be positive");
+  require(std::isfinite(params.max_error_percent) && params.max_error_percent >= 0, "max error must be >= 0");
+  require(std::isfinite(params.max_error_ratio) && params.max_error_ratio >= 0, "max error ratio must be >= 0");
+  if (input.shown) {
+    const size_t T = s.frame_count - 1;
+    require(T == 0 ? input.shown->weights.empty() : !input.shown->weights.empty() && input.shown->weights.size() % T == 0,
+            "shown-frame weights must hold a whole number of rows of frame_count - 1 weights");
+    for (float w : input.shown->weights) require(std::isfinite(w), "shown-frame weights contain NaN or infinite values");
+    if (input.shown->original_base)
+      for (size_t i = 0; i < size_t(s.vertex_count) * 3; ++i)
+        require(std::isfinite(input.shown->original_base[i]), "the original base contains NaN or infinite values");
+  }
 }
 
 // One channel's residual spectra, band-major like the decoder: row (block start + band) holds 3V values.
@@ -268,7 +280,11 @@ std::vector<uint32_t> layer_first_bands(uint32_t block_length, uint32_t max_laye
 
 // Quantises one channel's spectra; with `predict`, also forms the differences to the previous vertex. Returns
 // false (and codes nothing predicted) if a difference would leave the codable range.
-bool quantize(const Spectra& s, const format::Header& h, float step, double rounding, bool predict, Quantized& q) {
+// Quantised values set by the max-error refinement (refine_outliers()): (index in the T x 3V rows, value).
+using Overrides = std::vector<std::pair<size_t, int32_t>>;
+
+bool quantize(const Spectra& s, const format::Header& h, float step, double rounding, bool predict, Quantized& q,
+              const Overrides* overrides = nullptr) {
   const size_t width = size_t(h.vertex_count) * 3;
   q.rows.assign(s.coefficients.size(), 0);
   q.residual.clear();
@@ -284,6 +300,8 @@ bool quantize(const Spectra& s, const format::Header& h, float step, double roun
       q.rows[i] = int32_t(x < 0 ? -magnitude : magnitude);
     }
   });
+  if (overrides)
+    for (const auto& [index, value] : *overrides) q.rows[index] = value;
   bool predicted = false;
   if (predict) {
     q.residual.resize(q.rows.size());
@@ -320,12 +338,13 @@ bool quantize(const Spectra& s, const format::Header& h, float step, double roun
 struct Measured {
   std::vector<std::vector<float>> decoded;
   double rmse = 0, max_error = 0;
+  std::vector<float> vertex_max;  // per vertex, its largest error over the frames measured
 };
 
 // Decodes the stream with the runtime decoder, as a loader would, and measures the position error.
 // Decodes (the first max_layers layers of, 0 = all) the stream and measures the positions against the input.
 Measured decode_and_measure(const std::vector<uint8_t>& stream, const std::vector<const float*>& base_values,
-                            const MeshSequence& seq, uint32_t max_layers = 0) {
+                            const MeshSequence& seq, const ShownFrames* shown, uint32_t max_layers = 0) {
   const size_t width = size_t(seq.vertex_count) * 3;
   const uint32_t channels = uint32_t(base_values.size());
   Measured m;
@@ -359,30 +378,60 @@ Measured decode_and_measure(const std::vector<uint8_t>& stream, const std::vecto
   if (status != TDCT_OK)
     throw std::logic_error(std::string("internal error: the encoder's stream does not decode: ") +
                            tdct_result_string(status));
-  // Frames on threads (each frame's sum in vertex order), then the mean over frames in frame order.
-  std::vector<double> frame_rmse(seq.frame_count), frame_max(seq.frame_count);
-  parallel_for(seq.frame_count, 8, [&](size_t f_begin, size_t f_end) {
-    for (size_t f = f_begin; f < f_end; ++f) {
-      double sum = 0, worst = 0;
-      for (size_t i = 0; i < width; i += 3) {
-        double e2 = 0;
-        for (int a = 0; a < 3; ++a) {
-          double e = double(m.decoded[0][f * width + i + a]) - double(seq.positions[f * width + i + a]);
-          e2 += e * e;
+  // Per frame on threads (each frame's sum in vertex order), then the mean over frames in frame order. A frame is
+  // a coded frame, or with `shown` a blend of them: error (1 - sum w) e_0 + sum_t w_t e_t, with e_t the decoded
+  // minus the original frame t (e_0 the base's error against the original base).
+  const uint32_t T = seq.frame_count - 1;
+  const uint32_t frames = shown ? uint32_t(shown->weights.size() / std::max(1u, T)) : seq.frame_count;
+  std::vector<double> frame_rmse(frames), frame_max(frames);
+  const uint32_t slices = std::max(1u, std::min(thread_count(), frames));
+  std::vector<std::vector<float>> slice_vertex_max(slices, std::vector<float>(seq.vertex_count, 0.0f));
+  parallel_for(slices, 1, [&](size_t slice_begin, size_t slice_end) {
+    std::vector<std::pair<uint32_t, double>> terms;
+    for (size_t slice = slice_begin; slice < slice_end; ++slice) {
+      std::vector<float>& vertex_max = slice_vertex_max[slice];
+      for (size_t f = slice * frames / slices; f < (slice + 1) * frames / slices; ++f) {
+        terms.clear();
+        double base_weight = 1.0;
+        if (shown) {
+          for (uint32_t t = 0; t < T; ++t) {
+            const double w = shown->weights[f * T + t];
+            if (w != 0) terms.push_back({t + 1, w});
+            base_weight -= w;
+          }
+        } else if (f > 0) {
+          terms.push_back({uint32_t(f), 1.0});
+          base_weight = 0;
         }
-        sum += e2;
-        worst = std::max(worst, std::sqrt(e2));
+        const bool base_error = shown && shown->original_base && base_weight != 0;
+        double sum = 0, worst = 0;
+        for (size_t i = 0; i < width; i += 3) {
+          double e2 = 0;
+          for (int a = 0; a < 3; ++a) {
+            double e = base_error ? base_weight * (double(seq.positions[i + a]) - double(shown->original_base[i + a])) : 0.0;
+            for (const auto& [t, w] : terms)
+              e += w * (double(m.decoded[0][t * width + i + a]) - double(seq.positions[t * width + i + a]));
+            e2 += e * e;
+          }
+          sum += e2;
+          const double error = std::sqrt(e2);
+          worst = std::max(worst, error);
+          vertex_max[i / 3] = std::max(vertex_max[i / 3], float(error));
+        }
+        frame_rmse[f] = std::sqrt(sum / seq.vertex_count);
+        frame_max[f] = worst;
       }
-      frame_rmse[f] = std::sqrt(sum / seq.vertex_count);
-      frame_max[f] = worst;
     }
   });
+  m.vertex_max = std::move(slice_vertex_max[0]);
+  for (uint32_t slice = 1; slice < slices; ++slice)
+    for (uint32_t v = 0; v < seq.vertex_count; ++v) m.vertex_max[v] = std::max(m.vertex_max[v], slice_vertex_max[slice][v]);
   double rmse_sum = 0;
-  for (uint32_t f = 0; f < seq.frame_count; ++f) {
+  for (uint32_t f = 0; f < frames; ++f) {
     rmse_sum += frame_rmse[f];
     m.max_error = std::max(m.max_error, frame_max[f]);
   }
-  m.rmse = rmse_sum / seq.frame_count;
+  m.rmse = frames ? rmse_sum / frames : 0;
   return m;
 }
 
@@ -729,6 +778,9 @@ class CandidateCoder {
       if (ch > 0) quantize_channel(ch);
     }
   }
+  // Refined position values (refine_outliers()) that the following builds use; valid for one step only.
+  void set_overrides(Overrides overrides) { overrides_ = std::move(overrides); }
+  const Overrides& overrides() const { return overrides_; }
   std::vector<uint8_t> build(double step) {
     c_.h.channels[0].step = float(std::max(step, min_step_));
     quantize_channel(0);
@@ -762,9 +814,10 @@ class CandidateCoder {
   bool quantize_channel(uint32_t ch) {
     format::Header::Channel& channel = c_.h.channels[ch];
     const bool predict = channel.coefficient_prediction == format::kCoefficientsFromPrevious;
-    if (quantize(c_.spectra[ch], c_.h, channel.step, params_.rounding, predict, quantized_[ch])) return true;
+    const Overrides* overrides = ch == 0 && !overrides_.empty() ? &overrides_ : nullptr;
+    if (quantize(c_.spectra[ch], c_.h, channel.step, params_.rounding, predict, quantized_[ch], overrides)) return true;
     channel.coefficient_prediction = format::kCoefficientsUnpredicted;
-    quantize(c_.spectra[ch], c_.h, channel.step, params_.rounding, false, quantized_[ch]);
+    quantize(c_.spectra[ch], c_.h, channel.step, params_.rounding, false, quantized_[ch], overrides);
     return false;
   }
 
@@ -775,7 +828,178 @@ class CandidateCoder {
   format::Header written_;
   double built_step_ = -1;
   LayerZeroPrefix prefix_;
+  Overrides overrides_;
 };
+
+// The max-error refinement: for each vertex whose largest error exceeds `limit`, its position values are chosen
+// for the smallest largest error over each block's frames instead of by the rate-minded dead-zone rounding:
+// greedily, one value one step at a time (the change that lowers the worst frame's 3D error most), until the
+// vertex is within 0.9 x limit or no change helps. Bits go only to the vertices that would pop. `rows` are the
+// position values quantised at `step` (with the previous overrides); returns the new overrides, which include
+// the previous ones.
+Overrides refine_outliers(const Candidate& c, const std::vector<int32_t>& rows, double step,
+                          const std::vector<float>& vertex_max, double limit, const Overrides& previous,
+                          const std::function<const float*(uint32_t)>& basis_of, uint32_t* refined) {
+  const format::Header& h = c.h;
+  const size_t width = size_t(h.vertex_count) * 3;
+  const std::vector<double>& coefficients = c.spectra[0].coefficients;
+  std::vector<uint32_t> outliers;
+  for (uint32_t v = 0; v < h.vertex_count; ++v)
+    if (double(vertex_max[v]) > limit) outliers.push_back(v);
+  std::vector<Overrides> found(outliers.size());
+  std::vector<const float*> bases(h.block_count());
+  for (uint32_t b = 0; b < h.block_count(); ++b) bases[b] = basis_of(h.block_frames(b));
+  const double goal = 0.9 * limit;
+  parallel_for(outliers.size(), 1, [&](size_t o_begin, size_t o_end) {
+    std::vector<double> error;  // n x 3: the block's time-domain error of the vertex per frame and axis
+    std::vector<int32_t> q;     // n x 3
+    for (size_t o = o_begin; o < o_end; ++o) {
+      const uint32_t v = outliers[o];
+      for (uint32_t b = 0; b < h.block_count(); ++b) {
+        const uint32_t n = h.block_frames(b);
+        const float* basis = bases[b];  // basis[l * n + k]: frame l of band k
+        auto index = [&](uint32_t k, int a) { return (size_t(b) * h.block_length + k) * width + size_t(v) * 3 + a; };
+        q.assign(size_t(n) * 3, 0);
+        error.assign(size_t(n) * 3, 0.0);
+        for (uint32_t k = 0; k < n; ++k)
+          for (int a = 0; a < 3; ++a) {
+            q[k * 3 + a] = rows[index(k, a)];
+            const double e = coefficients[index(k, a)] - step * q[k * 3 + a];
+            for (uint32_t l = 0; l < n; ++l) error[l * 3 + a] += double(basis[size_t(l) * n + k]) * e;
+          }
+        auto frame_error = [&](uint32_t l) {
+          return std::sqrt(error[l * 3] * error[l * 3] + error[l * 3 + 1] * error[l * 3 + 1] +
+                           error[l * 3 + 2] * error[l * 3 + 2]);
+        };
+        bool changed = false;
+        for (uint32_t it = 0; it < 4 * n; ++it) {
+          uint32_t worst_frame = 0;
+          double worst = 0;
+          for (uint32_t l = 0; l < n; ++l)
+            if (frame_error(l) > worst) worst = frame_error(worst_frame = l);
+          if (worst <= goal) break;
+          // The value change (band k, axis a, +-1) that lowers the largest frame error most.
+          double best_max = worst;
+          uint32_t best_k = 0;
+          int best_a = -1, best_delta = 0;
+          for (uint32_t k = 0; k < n; ++k)
+            for (int a = 0; a < 3; ++a) {
+              const double weight = double(basis[size_t(worst_frame) * n + k]);
+              if (weight == 0) continue;
+              const int delta = (error[worst_frame * 3 + a] > 0) == (weight > 0) ? 1 : -1;
+              double new_max = 0;
+              for (uint32_t l = 0; l < n && new_max < best_max; ++l) {
+                double e2 = 0;
+                for (int b2 = 0; b2 < 3; ++b2) {
+                  double e = error[l * 3 + b2];
+                  if (b2 == a) e -= step * delta * double(basis[size_t(l) * n + k]);
+                  e2 += e * e;
+                }
+                new_max = std::max(new_max, std::sqrt(e2));
+              }
+              if (new_max < best_max) {
+                best_max = new_max;
+                best_k = k;
+                best_a = a;
+                best_delta = delta;
+              }
+            }
+          if (best_a < 0) break;
+          q[best_k * 3 + best_a] += best_delta;
+          for (uint32_t l = 0; l < n; ++l) error[l * 3 + best_a] -= step * best_delta * double(basis[size_t(l) * n + best_k]);
+          changed = true;
+        }
+        if (!changed) continue;
+        for (uint32_t k = 0; k < n; ++k)
+          for (int a = 0; a < 3; ++a)
+            if (q[k * 3 + a] != rows[index(k, a)] && std::abs(int64_t(q[k * 3 + a])) <= format::kMaxQuantized)
+              found[o].push_back({index(k, a), q[k * 3 + a]});
+      }
+    }
+  });
+  // Previous overrides, replaced where a vertex was refined again; in index order (deterministic).
+  Overrides merged = previous;
+  uint32_t count = 0;
+  for (const Overrides& f : found) {
+    count += f.empty() ? 0 : 1;
+    merged.insert(merged.end(), f.begin(), f.end());
+  }
+  std::stable_sort(merged.begin(), merged.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  Overrides unique;
+  for (size_t i = 0; i < merged.size(); ++i) {
+    if (!unique.empty() && unique.back().first == merged[i].first) unique.back() = merged[i];  // the later one
+    else unique.push_back(merged[i]);
+  }
+  if (refined) *refined += count;
+  return unique;
+}
+
+// ---- Rate control -----------------------------------------------------------------------------------------
+// A target error is met from below to within this fraction (the issue asks for 5 %).
+constexpr double kRateTolerance = 0.03;
+constexpr int kRateIterations = 16;
+// Refinement rounds of the max-error cap at one step (refine_outliers() then a decode each).
+constexpr int kRefineRounds = 3;
+// A target within this factor of the base's error floor is not attempted (it would take the finest step): rate
+// control aims at floor x kFloorMargin and reports the target as not met.
+constexpr double kFloorMargin = 1.1;
+
+// The rmse of the shown frames when every coded frame is decoded exactly: what the base's own error leaves,
+// (1 - sum w) e_0 per shown frame (0 without an original base).
+double error_floor(const ShownFrames& shown, const MeshSequence& seq) {
+  if (!shown.original_base || seq.frame_count < 2) return 0;
+  const uint32_t T = seq.frame_count - 1, V = seq.vertex_count;
+  double base_ms = 0;  // mean square base error over vertices
+  for (size_t i = 0; i < size_t(V) * 3; ++i) {
+    const double e = double(seq.positions[i]) - double(shown.original_base[i]);
+    base_ms += e * e;
+  }
+  base_ms /= V;
+  const size_t frames = shown.weights.size() / T;
+  double sum = 0;
+  for (size_t s = 0; s < frames; ++s) {
+    double w = 1;
+    for (uint32_t t = 0; t < T; ++t) w -= shown.weights[s * T + t];
+    sum += std::fabs(w) * std::sqrt(base_ms);
+  }
+  return frames ? sum / double(frames) : 0;
+}
+
+std::string format_percent(double x) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.4g %%", x);
+  return text;
+}
+
+// What rate control could not do, in words (empty when the request was met). `met`: the target (and cap) was met
+// at some step; `ceiling`: even the coarsest step meets it.
+std::string rate_control_note(const EncoderParams& params, EncoderStats& st, bool met, bool ceiling, double aim_percent,
+                              double cap_percent, uint32_t V, uint32_t F) {
+  if (params.step_mode == StepMode::TargetBpfv) {
+    const double bpfv = 8.0 * double(st.stream_bytes) / (double(V) * F);
+    st.target_met = met;
+    if (!met)
+      return "target " + std::to_string(params.target_bpfv) + " bpfv is below the smallest stream (" +
+             std::to_string(bpfv) + " bpfv at the coarsest step, rmse " + format_percent(st.rmse_percent) + ")";
+    return "";
+  }
+  if (params.step_mode != StepMode::TargetRmse) return "";
+  std::string note;
+  const double target = params.target_rmse_percent;
+  st.target_met = met && aim_percent <= target * (1 + 1e-9);
+  st.max_error_met = cap_percent <= 0 || st.max_error_percent <= cap_percent * (1 + 1e-9);
+  if (aim_percent > target * (1 + 1e-9))
+    note = "target error " + format_percent(target) + " is below what the base mesh allows (its own error leaves " +
+           format_percent(st.error_floor_percent) + " rmse in the animation): reached " + format_percent(st.rmse_percent);
+  else if (!met)
+    note = "target error " + format_percent(target) + (cap_percent > 0 ? " with max error " + format_percent(cap_percent) : "") +
+           " not met at the finest step: reached rmse " + format_percent(st.rmse_percent) + ", max " +
+           format_percent(st.max_error_percent);
+  else if (ceiling && st.rmse_percent < (1 - kRateTolerance) * target)
+    note = "target error " + format_percent(target) + " is above what the smallest stream gives: reached " +
+           format_percent(st.rmse_percent);
+  return note;
+}
 
 // ---- Model choice by rate-distortion: the candidate set and the selection criterion ---------------------------
 // Which models are tried and which one is kept; how fast each candidate is built and sized is elsewhere
@@ -943,7 +1167,7 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
   auto decode_and_measure = [&](const std::vector<uint8_t>& stream, const std::vector<const float*>& base_values,
                                 const MeshSequence& sequence, uint32_t max_layers = 0) {
     StageTimer timer(times.measure);
-    return tdct::decode_and_measure(stream, base_values, sequence, max_layers);
+    return tdct::decode_and_measure(stream, base_values, sequence, input.shown, max_layers);
   };
   Candidate& chosen = best;
   CandidateCoder coder(chosen, params, min_step);
@@ -976,6 +1200,56 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
       coder.choose_coefficient_prediction(prediction_step, prediction_step == chosen.bound_step ? chosen.bound_size : 0);
   }
 
+  // Rate control's error measure, candidates and outcome. `aim_rms` is the target, or just above the floor the
+  // base alone leaves in the shown frames when the target is below it (it cannot be met; a warning says so).
+  const double floor_rms = input.shown ? error_floor(*input.shown, seq) : 0.0;
+  const double aim_rms = std::max(target_rms, kFloorMargin * floor_rms);
+  const double max_cap = params.step_mode != StepMode::TargetRmse ? 0.0
+                         : params.max_error_percent > 0 ? params.max_error_percent / 100.0 * setup.diagonal
+                         : params.max_error_ratio > 0   ? params.max_error_ratio * aim_rms
+                                                        : 0.0;
+  struct RateState {
+    bool met = true, ceiling = false;
+  } rate_state;
+  std::vector<std::pair<uint32_t, std::vector<float>>> bases;  // DCT bases by block length, for refine_outliers()
+  auto basis_of = [&](uint32_t n) -> const float* {
+    for (auto& [length, basis] : bases)
+      if (length == n) return basis.data();
+    std::vector<float> basis(size_t(n) * n);
+    std::vector<double> cosines(4 * size_t(n));
+    dct_basis_with_scratch(n, n, cosines.data(), basis.data());
+    bases.emplace_back(n, std::move(basis));
+    return bases.back().second.data();
+  };
+  uint32_t refined_vertices = 0;
+  // One step tried: built, measured, and with a max-error cap its outliers refined (at most kRefineRounds).
+  struct Trial {
+    double step = 0;
+    std::vector<uint8_t> stream;
+    Measured m;
+    Overrides overrides;
+    uint32_t refined = 0;
+  };
+  auto evaluate = [&](double s) {
+    Trial t;
+    t.step = s;
+    coder.set_overrides({});
+    t.stream = coder.build(s);
+    t.m = decode_and_measure(t.stream, setup.channel_values, seq);
+    for (int round = 0; round < kRefineRounds && max_cap > 0 && t.m.max_error > max_cap; ++round) {
+      Overrides refined = refine_outliers(chosen, coder.quantized()[0].rows, std::max(s, min_step), t.m.vertex_max,
+                                          max_cap, t.overrides, basis_of, &t.refined);
+      if (refined == t.overrides) break;
+      coder.set_overrides(refined);
+      std::vector<uint8_t> again = coder.build(s);
+      Measured m = decode_and_measure(again, setup.channel_values, seq);
+      t.overrides = std::move(refined);
+      t.stream = std::move(again);
+      t.m = std::move(m);
+    }
+    return t;
+  };
+
   std::vector<uint8_t> stream;
   Measured measured;
   double chosen_step = step;
@@ -989,31 +1263,72 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     chosen_step = std::exp(b);
     stream = coder.build(chosen_step);
     measured = decode_and_measure(stream, setup.channel_values, seq);
+    rate_state.met = double(stream.size()) <= budget_bytes;
   } else if (params.step_mode == StepMode::TargetRmse && setup.T > 0) {
-    // The spectral estimate is an upper bound; move towards the target on the decoded error itself with a few
-    // secant steps on log(error) against log(step), keeping the largest step that meets the target.
-    stream = coder.build(step);
-    measured = decode_and_measure(stream, setup.channel_values, seq);
-    double log_step = std::log(step), log_error = std::log(std::max(measured.rmse, 1e-300));
-    double slope = 1.0;  // error grows about linearly with the step
-    for (int it = 0; it < 3 && measured.rmse > 0; ++it) {
-      double next = log_step + (std::log(target_rms) - log_error) / slope;
-      next = std::min(next, log_step + std::log(4.0));
-      if (!(next > std::log(chosen_step) + 1e-3)) break;
-      std::vector<uint8_t> candidate = coder.build(std::exp(next));
-      Measured m = decode_and_measure(candidate, setup.channel_values, seq);
-      double log_m = std::log(std::max(m.rmse, 1e-300));
-      if (std::fabs(next - log_step) > 1e-9) slope = std::max(0.2, (log_m - log_error) / (next - log_step));
-      log_step = next;
-      log_error = log_m;
-      if (m.rmse <= target_rms) {
-        chosen_step = std::exp(next);
-        stream.swap(candidate);
-        measured = std::move(m);
-      } else {
-        break;
+    // Rate control on the decoded (shown) error itself. The spectral bound's step, an upper bound on the error,
+    // starts a search for the largest step whose measured rmse meets the target and whose largest error meets the
+    // cap (after refine_outliers()), stopped once the rmse is within kRateTolerance below the target (or the
+    // largest error within it below the cap): secant steps on log(error) against log(step) until the target is
+    // bracketed, then bisection in log(step).
+    const double log_min = std::log(min_step), log_max = std::log(double(setup.scale));
+    auto meets = [&](const Trial& t) { return t.m.rmse <= aim_rms && (max_cap <= 0 || t.m.max_error <= max_cap); };
+    auto close = [&](const Trial& t) {
+      return t.m.rmse >= (1 - kRateTolerance) * aim_rms || (max_cap > 0 && t.m.max_error >= (1 - kRateTolerance) * max_cap);
+    };
+    bool have_lo = false, have_hi = false;
+    double log_lo = 0, log_hi = 0, ls = std::log(step), slope = 1.0, previous_ls = 0, previous_error = 0;
+    Trial best_trial, smallest_error;
+    bool at_ceiling = false;
+    for (int it = 0; it < kRateIterations; ++it) {
+      Trial t = evaluate(std::exp(ls));
+      const double error = std::log(std::max(t.m.rmse, 1e-300));
+      if (it > 0 && std::fabs(ls - previous_ls) > 1e-9) slope = std::max(0.2, (error - previous_error) / (ls - previous_ls));
+      previous_ls = ls;
+      previous_error = error;
+      const bool ok = meets(t);
+      if (!have_lo && !have_hi) smallest_error = t;
+      else if (!ok && t.m.rmse < smallest_error.m.rmse) smallest_error = t;
+      if (ok) {
+        if (!have_lo || ls > log_lo) {
+          log_lo = ls;
+          best_trial = std::move(t);
+        }
+        have_lo = true;
+        if (close(best_trial)) break;
+      } else if (!have_hi || ls < log_hi) {
+        log_hi = ls;
+        have_hi = true;
       }
+      double next;
+      if (have_lo && have_hi) {
+        if (log_hi - log_lo < 0.003) break;
+        next = 0.5 * (log_lo + log_hi);
+      } else {
+        const Trial& last = have_lo ? best_trial : smallest_error;
+        next = ls + (std::log(aim_rms) - std::log(std::max(last.m.rmse, 1e-300))) / slope;
+        if (max_cap > 0 && last.m.max_error > 0)
+          next = std::min(next, ls + (std::log(max_cap) - std::log(last.m.max_error)) / slope);
+        if (have_lo) {
+          if (ls >= log_max - 1e-9) {
+            at_ceiling = true;  // the coarsest step still meets the target
+            break;
+          }
+          next = std::min(log_max, std::clamp(next, ls + 0.003, ls + std::log(4.0)));
+        } else {
+          if (ls <= log_min + 1e-9) break;  // the finest step does not meet it
+          next = std::max(log_min, std::clamp(next, ls - std::log(4.0), ls - 0.003));
+        }
+      }
+      ls = next;
     }
+    Trial& kept = have_lo ? best_trial : smallest_error;
+    refined_vertices = kept.refined;
+    chosen_step = kept.step;
+    coder.set_overrides(kept.overrides);
+    stream = std::move(kept.stream);
+    measured = std::move(kept.m);
+    rate_state.met = have_lo;
+    rate_state.ceiling = at_ceiling;
   } else {
     stream = coder.build(chosen_step);
     measured = decode_and_measure(stream, setup.channel_values, seq);
@@ -1068,8 +1383,13 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
   st.diagonal = setup.diagonal;
   st.rmse = measured.rmse;
   st.max_error = measured.max_error;
-  st.rmse_percent = setup.diagonal > 0 ? 100.0 * st.rmse / setup.diagonal : 0;
-  st.max_error_percent = setup.diagonal > 0 ? 100.0 * st.max_error / setup.diagonal : 0;
+  auto percent = [&](double x) { return setup.diagonal > 0 ? 100.0 * x / setup.diagonal : 0.0; };
+  st.rmse_percent = percent(st.rmse);
+  st.max_error_percent = percent(st.max_error);
+  st.error_floor_percent = percent(floor_rms);
+  st.refined_vertices = refined_vertices;
+  st.rate_control_note = rate_control_note(params, st, rate_state.met, rate_state.ceiling, percent(aim_rms),
+                                           percent(max_cap), setup.V, setup.F);
   result.stream = std::move(stream);
   st.encode_seconds = std::chrono::duration<double>(Clock::now() - start).count();
   times.rate_control = std::chrono::duration<double>(Clock::now() - rate_start).count();

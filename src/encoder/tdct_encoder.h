@@ -46,6 +46,13 @@ struct EncoderParams {
   double step_relative = 0.0005;      // StepMode::Fixed
   double target_rmse_percent = 0.05;  // StepMode::TargetRmse
   double target_bpfv = 2.0;           // StepMode::TargetBpfv (motion stream only)
+  // With StepMode::TargetRmse: a hard cap on the largest vertex error (% of the diagonal; 0 = none). Rate control
+  // keeps the largest step that meets both, first re-quantising the trajectories of the vertices above the cap
+  // (EncoderStats::max_error_met says whether the cap was met).
+  double max_error_percent = 0;
+  // Without max_error_percent: the cap as a multiple of the target rmse (0 = none); the default preset's keeps the
+  // largest error within about 4x the rmse, where a user sees popping vertices.
+  double max_error_ratio = 0;
   double rounding = 0.5;              // quantiser rounding offset; < 0.5 is a dead zone
   double normal_step = 1.0 / 128;     // step of normal / tangent residual coefficients (unit vectors;
                                       // about the precision of gltfpack's 8-bit normal deltas)
@@ -63,11 +70,22 @@ struct DirectionSequence {
   std::vector<float> values;   // frame-major, F x V x 3; frame 0 is the base the decoder has
 };
 
+// How a loader shows the coded frames when that is not one frame at a time: morph targets blended by animated
+// weights. Shown frame s is frame 0 + sum_t weights[s * (F - 1) + t] * (frame t + 1 - frame 0), for the original
+// and for the decoded sequence; the original's frame 0 is `original_base` (the input's base before Draco), the
+// decoded one's the base the decoder has. Rate control (target error, --max-error) and the reported error then
+// use these frames, as `gltf-tdct compare` measures the animation.
+struct ShownFrames {
+  std::vector<float> weights;             // S x (F - 1), S >= 1
+  const float* original_base = nullptr;   // V x 3; nullptr: frame 0 of the positions (no base error)
+};
+
 struct EncoderInput {
   // Frame 0 must be exactly the base positions the decoder will have (e.g. the Draco-decoded mesh),
   // so that the prediction loop is closed on what the decoder sees.
   const MeshSequence* positions = nullptr;
   std::vector<const DirectionSequence*> directions;
+  const ShownFrames* shown = nullptr;     // nullptr: the coded frames are what is shown
 };
 
 struct EncoderStats {
@@ -93,8 +111,18 @@ struct EncoderStats {
   uint64_t end_of_block_bytes = 0;
   uint64_t coefficient_bytes = 0;
   std::vector<uint64_t> layer_bytes;
-  // Position error of the decoded stream over all F frames (frame 0 exact), model units and % of diagonal.
+  // Position error of the decoded stream over all F frames (frame 0 exact), or over the shown frames when
+  // EncoderInput::shown is given, model units and % of diagonal.
   double rmse = 0, rmse_percent = 0, max_error = 0, max_error_percent = 0;
+  // Rate control's outcome. With a target error: whether the target (and the --max-error cap) was met, and the
+  // error floor, the rmse (% of the diagonal) that the base alone leaves in the shown frames (0 without shown
+  // frames); a target below it cannot be met. With a target bpfv: whether the stream fits it (the smallest
+  // stream, at the coarsest step, may not).
+  bool target_met = true;
+  bool max_error_met = true;
+  double error_floor_percent = 0;
+  uint32_t refined_vertices = 0;  // vertices whose trajectories were re-quantised for the max-error cap
+  std::string rate_control_note;  // empty when the request was met; else what was asked and what was reached
   double diagonal = 0;
   double encode_seconds = 0;
   // Wall time of each stage of encode() (they add up to about encode_seconds).
