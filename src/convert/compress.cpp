@@ -12,6 +12,8 @@
 #include <fstream>
 #include <functional>
 #include <iterator>
+#include <map>
+#include <memory>
 #include <set>
 
 #include "bake_skin.h"
@@ -21,6 +23,7 @@
 #include "gltf/json_number.h"
 #include "gltf_util.h"
 #include "lod.h"
+#include "scene/scene_evaluator.h"
 #include "tdct_decoder.h"
 #include "tdct_format.h"
 #include "tdct_gltf.h"
@@ -334,10 +337,58 @@ PrimitiveReport compress_static_primitive(Document& doc, int mesh, int primitive
   return report;
 }
 
+// The morph weights a loader shows each morph-target primitive with (the union of the poses `gltf-tdct compare`
+// measures: every animation's driving key times for every node drawing it, or the static pose), S rows of T
+// weights per (mesh, primitive). Read from the input before anything is rewritten; empty for a primitive no node
+// draws, or when the scene cannot be evaluated (the encoder then measures the coded frames themselves).
+using ShownWeights = std::map<std::pair<int, int>, std::vector<float>>;
+
+ShownWeights shown_weights(const Document& doc) {
+  ShownWeights shown;
+  std::unique_ptr<scene::SceneEvaluator> evaluator;
+  try {
+    evaluator = std::make_unique<scene::SceneEvaluator>(doc);
+  } catch (const std::exception&) {
+    return shown;
+  }
+  const scene::SceneEvaluator& e = *evaluator;
+  for (const scene::PrimitiveInstance& p : e.instances()) {
+    const size_t T = e.target_count(p);
+    if (T == 0) continue;
+    std::vector<scene::Pose> poses;
+    for (size_t a = 0; a < e.animation_count(); ++a)
+      for (double t : e.driving_times(int(a), p)) poses.push_back({int(a), t, -1});
+    if (poses.empty()) poses.push_back({});
+    std::vector<float>& rows = shown[{p.mesh, p.primitive}];
+    for (const scene::Pose& pose : poses) {
+      const std::vector<double> w = e.morph_weights(pose)[size_t(p.node)];
+      for (size_t t = 0; t < T; ++t) rows.push_back(t < w.size() ? float(w[t]) : 0.0f);
+    }
+  }
+  return shown;
+}
+
+// Whether most target displacements are exactly zero (localised morph targets, as in the Khronos morph samples):
+// then the motion stream codes the targets on the decoded base (PrimitiveCompressor, carry_base_error).
+constexpr double kSparseTargetShare = 0.25;
+bool sparse_targets(const std::vector<std::vector<float>>& deltas, uint32_t T) {
+  uint64_t zero = 0, total = 0;
+  for (uint32_t t = 0; t < T; ++t) {
+    const std::vector<float>& d = deltas[t];
+    for (size_t i = 0; i + 2 < d.size(); i += 3) {
+      zero += d[i] == 0 && d[i + 1] == 0 && d[i + 2] == 0;
+      ++total;
+    }
+  }
+  return total > 0 && double(zero) >= kSparseTargetShare * double(total);
+}
+
 class PrimitiveCompressor {
  public:
-  PrimitiveCompressor(Document& doc, int mesh, int prim, const CompressOptions& options, bool draco, bool lod)
-      : doc_(doc), prim_(doc.json["meshes"][mesh]["primitives"][prim]), options_(options), draco_(draco), lod_(lod) {
+  PrimitiveCompressor(Document& doc, int mesh, int prim, const CompressOptions& options, bool draco, bool lod,
+                      const std::vector<float>* shown_weights = nullptr)
+      : doc_(doc), prim_(doc.json["meshes"][mesh]["primitives"][prim]), options_(options), draco_(draco), lod_(lod),
+        shown_weights_(shown_weights) {
     report_.mesh = mesh;
     report_.primitive = prim;
   }
@@ -419,18 +470,27 @@ class PrimitiveCompressor {
     std::copy(decoded_base.begin(), decoded_base.end(), seq.positions.begin());
     std::vector<uint32_t> frame_targets(T);
     for (uint32_t t = 0; t < T; ++t) frame_targets[t] = t;
+    // What the motion stream codes for frame f of a channel: the input's own frame (original base + target), which
+    // also corrects the Draco base's quantisation error in every frame, or, for sparse targets (most displacements
+    // exactly zero), the decoded base + the target, which carries the base's error into the frames instead: a
+    // vertex the target does not move then has a zero residual, where correcting the base would code quantisation
+    // noise at every vertex of every frame (MorphStressTest at --target-error 0.05: 20,548 -> 16,456 B; the
+    // all-zero NORMAL/TANGENT targets of AnimatedMorphSphere: 16,108 -> 15,296 B). `decoded_values` (point
+    // order, 3 per point) is the base the decoder has.
     auto fill_frames = [&](const std::vector<float>& original_base, const std::vector<std::vector<float>>& deltas,
-                           int base_components, std::vector<float>& out) {
+                           int base_components, const float* decoded_values, std::vector<float>& out) {
+      const bool carry_base_error = draco_ && sparse_targets(deltas, T);
       for (uint32_t f = 1; f < F; ++f) {
         const std::vector<float>& d = deltas[frame_targets[f - 1]];
         for (uint32_t p = 0; p < V; ++p)
           for (int a = 0; a < 3; ++a) {
-            float b = original_base[size_t(point_to_input[p]) * base_components + a];
+            float b = carry_base_error ? decoded_values[size_t(p) * 3 + a]
+                                       : original_base[size_t(point_to_input[p]) * base_components + a];
             out[(size_t(f) * V + p) * 3 + a] = d.empty() ? b : b + d[size_t(point_to_input[p]) * 3 + a];
           }
       }
     };
-    fill_frames(base, targets.position, 3, seq.positions);
+    fill_frames(base, targets.position, 3, seq.positions.data(), seq.positions);
 
     std::vector<DirectionSequence> directions;
     std::vector<std::string> channel_names{"POSITION"};
@@ -442,7 +502,7 @@ class PrimitiveCompressor {
       const int c = components[name];
       for (uint32_t p = 0; p < V; ++p)
         for (int a = 0; a < 3; ++a) d.values[size_t(p) * 3 + a] = decoded[size_t(p) * c + a];
-      fill_frames(base_attributes[name], deltas, c, d.values);
+      fill_frames(base_attributes[name], deltas, c, d.values.data(), d.values);
       directions.push_back(std::move(d));
       channel_names.push_back(name);
     };
@@ -453,6 +513,16 @@ class PrimitiveCompressor {
     EncoderInput input;
     input.positions = &seq;
     for (auto& d : directions) input.directions.push_back(&d);
+    // Rate control on the frames a loader shows (the weights' blends of the targets, with the base's own error).
+    ShownFrames shown;
+    std::vector<float> input_base(size_t(V) * 3);
+    if (shown_weights_ && !shown_weights_->empty() && shown_weights_->size() % T == 0) {
+      for (uint32_t p = 0; p < V; ++p)
+        for (int a = 0; a < 3; ++a) input_base[p * 3 + a] = base[size_t(point_to_input[p]) * 3 + a];
+      shown.weights = *shown_weights_;
+      shown.original_base = input_base.data();
+      input.shown = &shown;
+    }
     EncodeResult encoded;
     try {
       encoded = encode(input, options_.codec);
@@ -481,7 +551,13 @@ class PrimitiveCompressor {
       for (int a = 0; a < 3; ++a) original_frame0[p * 3 + a] = base[size_t(point_to_input[p]) * 3 + a];
     double rmse_sum = 0, max_error = 0;
     for (uint32_t f = 0; f < F; ++f) {
-      const float* original = f == 0 ? original_frame0.data() : seq.frame(f);
+      // The input's frame (the coded frame may hold the decoded base + the target instead: carry_base_error).
+      std::vector<float> input_frame(original_frame0);
+      if (f > 0 && !targets.position[frame_targets[f - 1]].empty())
+        for (uint32_t p = 0; p < V; ++p)
+          for (int a = 0; a < 3; ++a)
+            input_frame[p * 3 + a] += targets.position[frame_targets[f - 1]][size_t(point_to_input[p]) * 3 + a];
+      const float* original = input_frame.data();
       const float* decoded = encoded.decoded[0].data() + size_t(f) * V * 3;
       const float* base_decoded = encoded.decoded[0].data();
       double sum = 0;
@@ -587,6 +663,7 @@ class PrimitiveCompressor {
     report_.rmse = rmse_sum / F;
     report_.max_error = max_error;
     report_.encode_seconds = encoded.stats.encode_seconds;
+    report_.rate_control = encoded.stats.rate_control_note;
     report_.stages.measure = seconds_since(stage_start);
     report_.note = std::to_string(T) + " targets, channels";
     for (auto& n : channel_names) report_.note += " " + n;
@@ -645,6 +722,7 @@ class PrimitiveCompressor {
   const CompressOptions& options_;
   bool draco_;
   bool lod_;
+  const std::vector<float>* shown_weights_;
   PrimitiveReport report_;
 };
 
@@ -714,6 +792,11 @@ CompressReport compress_file(const std::string& input, const std::string& output
   }
   if (options.bake_skin)
     for (std::string& w : bake_skins(doc).warnings) report.warnings.push_back(std::move(w));
+  const ShownWeights shown = shown_weights(doc);  // before the tracks are rewritten
+  auto shown_of = [&](size_t m, size_t p) -> const std::vector<float>* {
+    auto it = shown.find({int(m), int(p)});
+    return it == shown.end() ? nullptr : &it->second;
+  };
   // Tracks first: their vertex-error check evaluates the animation on the input's own meshes. When static and
   // skinned bases are Draco-coded too, their error and the tracks' share the target (kStaticPositionShare).
   stage_start = std::chrono::steady_clock::now();
@@ -726,11 +809,14 @@ CompressReport compress_file(const std::string& input, const std::string& output
   report.tracks = compress_animation_tracks(doc, track_options, report.warnings);
   report.stages.tracks = seconds_since(stage_start);
   // The morph weights' error (at most morph_share of the target, see TrackOptions) and the motion stream's add up:
-  // the motion stream gets what is left, target * sqrt(1 - share^2), assuming the two are uncorrelated.
+  // the motion stream gets what is left, sqrt(target^2 - measured^2) with the weights' measured vertex rmse,
+  // assuming the two are uncorrelated (the share itself, often far above what the weights reach, would leave the
+  // whole below the target).
   CompressOptions coding = options;
   if (report.tracks.morph_vertex_rmse_percent > 0 && coding.codec.step_mode == StepMode::TargetRmse) {
-    const double share = std::min(0.9, options.tracks.morph_share);
-    coding.codec.target_rmse_percent *= std::sqrt(1.0 - share * share);
+    const double target = coding.codec.target_rmse_percent;
+    const double used = std::min(std::min(0.9, options.tracks.morph_share) * target, report.tracks.morph_vertex_rmse_percent);
+    coding.codec.target_rmse_percent = std::sqrt(target * target - used * used);
   }
   const std::vector<int> uses = accessor_use_counts(doc);
   const bool tty = options.progress && isatty(2);
@@ -801,7 +887,10 @@ CompressReport compress_file(const std::string& input, const std::string& output
                                   "]: base attributes are shared with another primitive; base kept as it is (no Draco, no levels of detail)");
       if (tty) std::fprintf(stderr, "\r[%zu/%zu] compressing meshes[%zu].primitives[%zu]...", done, total, m, p);
       report.primitives.push_back(
-          code_or_keep(m, p, [&] { return PrimitiveCompressor(doc, int(m), int(p), coding, draco, lod).run(); }));
+          code_or_keep(m, p, [&] { return PrimitiveCompressor(doc, int(m), int(p), coding, draco, lod, shown_of(m, p)).run(); }));
+      if (report.primitives.back().compressed && !report.primitives.back().rate_control.empty())
+        report.warnings.push_back("meshes[" + std::to_string(m) + "].primitives[" + std::to_string(p) +
+                                  "]: " + report.primitives.back().rate_control);
     }
   }
   if (tty) std::fprintf(stderr, "\r%60s\r", "");

@@ -65,6 +65,7 @@ struct PrimitiveReport {
   int mesh = 0, primitive = 0;
   bool compressed = false;
   std::string note;  // why it was passed through, or what was coded
+  std::string rate_control;  // what the motion stream's rate control could not meet (EncoderStats::rate_control_note)
   uint32_t vertices = 0, frames = 0, clusters = 0, layers = 0;
   uint64_t stream_bytes = 0, draco_bytes = 0;
   double diagonal = 0, rmse = 0, max_error = 0;  // positions over all frames vs the input, model units

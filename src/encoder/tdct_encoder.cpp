@@ -378,60 +378,66 @@ Measured decode_and_measure(const std::vector<uint8_t>& stream, const std::vecto
   if (status != TDCT_OK)
     throw std::logic_error(std::string("internal error: the encoder's stream does not decode: ") +
                            tdct_result_string(status));
-  // Per frame on threads (each frame's sum in vertex order), then the mean over frames in frame order. A frame is
-  // a coded frame, or with `shown` a blend of them: error (1 - sum w) e_0 + sum_t w_t e_t, with e_t the decoded
-  // minus the original frame t (e_0 the base's error against the original base).
+  // Per frame on threads (each frame's sum in vertex order), then the mean over frames in frame order. Without
+  // `shown` the frames are the coded ones (frame 0 exact). With it, two sets are measured and the larger rmse
+  // counts: the shown frames, blends (1 - sum w) e_0 + sum_t w_t e_t of the coded frames' errors e_t (e_0 the
+  // base's error against the original base), and the key-frame form, each target alone at weight 1 (e_0, e_1, ...),
+  // which an application that drives the weights itself shows.
   const uint32_t T = seq.frame_count - 1;
-  const uint32_t frames = shown ? uint32_t(shown->weights.size() / std::max(1u, T)) : seq.frame_count;
-  std::vector<double> frame_rmse(frames), frame_max(frames);
-  const uint32_t slices = std::max(1u, std::min(thread_count(), frames));
-  std::vector<std::vector<float>> slice_vertex_max(slices, std::vector<float>(seq.vertex_count, 0.0f));
-  parallel_for(slices, 1, [&](size_t slice_begin, size_t slice_end) {
-    std::vector<std::pair<uint32_t, double>> terms;
-    for (size_t slice = slice_begin; slice < slice_end; ++slice) {
-      std::vector<float>& vertex_max = slice_vertex_max[slice];
-      for (size_t f = slice * frames / slices; f < (slice + 1) * frames / slices; ++f) {
-        terms.clear();
-        double base_weight = 1.0;
-        if (shown) {
-          for (uint32_t t = 0; t < T; ++t) {
-            const double w = shown->weights[f * T + t];
-            if (w != 0) terms.push_back({t + 1, w});
-            base_weight -= w;
+  auto measure_set = [&](bool blends, std::vector<float>& vertex_max) {
+    const uint32_t frames = blends ? uint32_t(shown->weights.size() / std::max(1u, T)) : seq.frame_count;
+    std::vector<double> frame_rmse(frames), frame_max(frames);
+    const uint32_t slices = std::max(1u, std::min(thread_count(), frames));
+    std::vector<std::vector<float>> slice_vertex_max(slices, std::vector<float>(seq.vertex_count, 0.0f));
+    parallel_for(slices, 1, [&](size_t slice_begin, size_t slice_end) {
+      std::vector<std::pair<uint32_t, double>> terms;
+      for (size_t slice = slice_begin; slice < slice_end; ++slice) {
+        std::vector<float>& slice_max = slice_vertex_max[slice];
+        for (size_t f = slice * frames / slices; f < (slice + 1) * frames / slices; ++f) {
+          terms.clear();
+          double base_weight = 1.0;
+          if (blends) {
+            for (uint32_t t = 0; t < T; ++t) {
+              const double w = shown->weights[f * T + t];
+              if (w != 0) terms.push_back({t + 1, w});
+              base_weight -= w;
+            }
+          } else if (f > 0) {
+            terms.push_back({uint32_t(f), 1.0});
+            base_weight = 0;
           }
-        } else if (f > 0) {
-          terms.push_back({uint32_t(f), 1.0});
-          base_weight = 0;
-        }
-        const bool base_error = shown && shown->original_base && base_weight != 0;
-        double sum = 0, worst = 0;
-        for (size_t i = 0; i < width; i += 3) {
-          double e2 = 0;
-          for (int a = 0; a < 3; ++a) {
-            double e = base_error ? base_weight * (double(seq.positions[i + a]) - double(shown->original_base[i + a])) : 0.0;
-            for (const auto& [t, w] : terms)
-              e += w * (double(m.decoded[0][t * width + i + a]) - double(seq.positions[t * width + i + a]));
-            e2 += e * e;
+          const bool base_error = shown && shown->original_base && base_weight != 0;
+          double sum = 0, worst = 0;
+          for (size_t i = 0; i < width; i += 3) {
+            double e2 = 0;
+            for (int a = 0; a < 3; ++a) {
+              double e = base_error ? base_weight * (double(seq.positions[i + a]) - double(shown->original_base[i + a])) : 0.0;
+              for (const auto& [t, w] : terms)
+                e += w * (double(m.decoded[0][t * width + i + a]) - double(seq.positions[t * width + i + a]));
+              e2 += e * e;
+            }
+            sum += e2;
+            const double error = std::sqrt(e2);
+            worst = std::max(worst, error);
+            slice_max[i / 3] = std::max(slice_max[i / 3], float(error));
           }
-          sum += e2;
-          const double error = std::sqrt(e2);
-          worst = std::max(worst, error);
-          vertex_max[i / 3] = std::max(vertex_max[i / 3], float(error));
+          frame_rmse[f] = std::sqrt(sum / seq.vertex_count);
+          frame_max[f] = worst;
         }
-        frame_rmse[f] = std::sqrt(sum / seq.vertex_count);
-        frame_max[f] = worst;
       }
+    });
+    for (uint32_t slice = 0; slice < slices; ++slice)
+      for (uint32_t v = 0; v < seq.vertex_count; ++v) vertex_max[v] = std::max(vertex_max[v], slice_vertex_max[slice][v]);
+    double rmse_sum = 0;
+    for (uint32_t f = 0; f < frames; ++f) {
+      rmse_sum += frame_rmse[f];
+      m.max_error = std::max(m.max_error, frame_max[f]);
     }
-  });
-  m.vertex_max = std::move(slice_vertex_max[0]);
-  for (uint32_t slice = 1; slice < slices; ++slice)
-    for (uint32_t v = 0; v < seq.vertex_count; ++v) m.vertex_max[v] = std::max(m.vertex_max[v], slice_vertex_max[slice][v]);
-  double rmse_sum = 0;
-  for (uint32_t f = 0; f < frames; ++f) {
-    rmse_sum += frame_rmse[f];
-    m.max_error = std::max(m.max_error, frame_max[f]);
-  }
-  m.rmse = frames ? rmse_sum / frames : 0;
+    return frames ? rmse_sum / frames : 0.0;
+  };
+  m.vertex_max.assign(seq.vertex_count, 0.0f);
+  m.rmse = measure_set(false, m.vertex_max);
+  if (shown) m.rmse = std::max(m.rmse, measure_set(true, m.vertex_max));
   return m;
 }
 

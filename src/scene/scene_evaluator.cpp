@@ -449,6 +449,8 @@ bool SceneEvaluator::has_normals(const PrimitiveInstance& p) const {
 
 std::vector<Matrix4> SceneEvaluator::world_matrices(const Pose& pose) const { return pose_state(pose).world; }
 
+std::vector<std::vector<double>> SceneEvaluator::morph_weights(const Pose& pose) const { return pose_state(pose).weights; }
+
 SceneEvaluator::Reach SceneEvaluator::reach(const Pose& pose) const {
   const PoseState state = pose_state(pose);
   Reach r{std::vector<double>(nodes_.size(), 0.0), std::vector<double>(nodes_.size(), 0.0)};

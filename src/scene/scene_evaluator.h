@@ -64,6 +64,8 @@ class SceneEvaluator {
   std::vector<double> normal_trajectories(const PrimitiveInstance& p, const std::vector<Pose>& poses) const;
   // Every node's world matrix at `pose` (index = node).
   std::vector<Matrix4> world_matrices(const Pose& pose) const;
+  // Every node's morph weights at `pose` (index = node; node.weights, else mesh.weights, else zeros, animated).
+  std::vector<std::vector<double>> morph_weights(const Pose& pose) const;
 
   // How far each node's channels reach, at a pose: lever[n] is the largest distance from node n's world origin
   // to a vertex n moves (skinned through a joint in n's subtree, or a mesh on n or below it), i.e. the vertex
