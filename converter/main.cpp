@@ -42,6 +42,11 @@ compress options (numbers outside the range given are refused):
                            step) or ours (default; robust segmentation, dead-zone quantiser, error target)
   --target-error PCT       in (0, 100]: mean position rmse over frames, % of the frame-0 bounding-box diagonal
                            (default 0.05)
+  --max-error PCT          in (0, 100]: hard cap on the largest vertex error of morph-target primitives (shown
+                           frames and key frames, % of the diagonal; default: 3.8 x the target rmse, kept when
+                           it can be). Met closed loop (outlier vertices re-quantised, else a finer step); if a
+                           primitive cannot meet it the output is still written, a warning says what was
+                           reached, and the exit status is 5
   --target-bpfv N          in (0, 100]: motion stream bits per frame and vertex instead of an error target
   --step PCT               in (0, 100]: fixed residual quantiser step, % of the bbox diagonal
   --clusters K             in [1, 1024]: motion clusters (default: searched in 8..64; paper 20); disables the
@@ -104,7 +109,7 @@ exit codes: 0 ok, 1 usage, 2 invalid or unreadable input, 3 unsupported input, 4
 using OptionTable = std::map<std::string, bool>;
 
 const OptionTable kCompressOptions = {
-    {"--preset", true},       {"--target-error", true},  {"--target-bpfv", true},      {"--step", true},
+    {"--preset", true},       {"--target-error", true},  {"--target-bpfv", true},      {"--max-error", true},      {"--step", true},
     {"--clusters", true},     {"--affine-bits", true},   {"--block-length", true},     {"--layers", true},
     {"--position-bits", true}, {"--normal-bits", true},  {"--texcoord-bits", true},    {"--weights-bits", true},
     {"--normal-step", true},  {"--no-draco", false},     {"--draco-static", false}, {"--keep-static", false},    {"--lod", true},
@@ -213,6 +218,8 @@ CompressOptions parse_compress_options(const CommandLine& line, OutputMode* mode
       o.codec.step_mode = tdct::StepMode::TargetRmse;
       o.codec.target_rmse_percent = real_value(a, value, 0, 100, true, false);
       o.tracks.target_vertex_rmse_percent = o.codec.target_rmse_percent;
+    } else if (a == "--max-error") {
+      o.codec.max_error_percent = real_value(a, value, 0, 100, true, false);
     } else if (a == "--target-bpfv") {
       o.codec.step_mode = tdct::StepMode::TargetBpfv;
       o.codec.target_bpfv = real_value(a, value, 0, 100, true, false);
@@ -504,6 +511,8 @@ int run(const std::vector<std::string>& args) {
     CompressReport report = compress_file(line.positional[0], line.positional[1], options);
     add_option_notes(options, line.has("--clusters"), report);
     print_report(report, mode, line.positional[0], line.positional[1], seconds_since(start));
+    for (const auto& p : report.primitives)
+      if (p.compressed && !p.max_error_met) return kExitCapNotMet;
     return kExitOk;
   }
   if (command == "decompress") {

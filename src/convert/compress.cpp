@@ -441,7 +441,28 @@ class PrimitiveCompressor {
       // The base's error shows only in frame 0 (the motion stream codes the other frames from the input): the whole
       // target, and no coarser than 12 bits, the precision the motion codec was tuned with.
       DracoSettings settings = draco_bits_from_budget(doc_, prim_, base_mesh, options_, 1.0);
-      if (options_.draco.position_bits == kBitsFromBudget) settings.position_bits = std::max(12, settings.position_bits);
+      if (options_.draco.position_bits == kBitsFromBudget) {
+        settings.position_bits = std::max(12, settings.position_bits);
+        // A --max-error cap: the base's own largest error (half a quantisation step on each axis of the largest
+        // extent) within half the cap, since every frame's error starts from it.
+        if (options_.codec.max_error_percent > 0) {
+          float lo[3] = {base[0], base[1], base[2]}, hi[3] = {base[0], base[1], base[2]};
+          for (uint32_t v = 0; v < input_vertices; ++v)
+            for (int a = 0; a < 3; ++a) {
+              lo[a] = std::min(lo[a], base[v * 3 + a]);
+              hi[a] = std::max(hi[a], base[v * 3 + a]);
+            }
+          double extent = 0, diagonal2 = 0;
+          for (int a = 0; a < 3; ++a) {
+            extent = std::max(extent, double(hi[a]) - lo[a]);
+            diagonal2 += (double(hi[a]) - lo[a]) * (double(hi[a]) - lo[a]);
+          }
+          const double allowed = 0.5 * options_.codec.max_error_percent / 100.0 * std::sqrt(diagonal2);
+          while (settings.position_bits < 30 &&
+                 0.5 * extent / double((uint64_t(1) << settings.position_bits) - 1) * std::sqrt(3.0) > allowed)
+            ++settings.position_bits;
+        }
+      }
       // Draco's smallest setting (same vertex order map, same motion stream): cow's base 13550 -> 9937 B.
       settings.encode_speed = settings.decode_speed = 0;
       draco_output = encode_draco(in, settings);
@@ -664,6 +685,7 @@ class PrimitiveCompressor {
     report_.max_error = max_error;
     report_.encode_seconds = encoded.stats.encode_seconds;
     report_.rate_control = encoded.stats.rate_control_note;
+    report_.max_error_met = options_.codec.max_error_percent <= 0 || encoded.stats.max_error_met;
     report_.stages.measure = seconds_since(stage_start);
     report_.note = std::to_string(T) + " targets, channels";
     for (auto& n : channel_names) report_.note += " " + n;

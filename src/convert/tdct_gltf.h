@@ -16,7 +16,11 @@ constexpr const char* kExtensionName = "EXT_tdct_compression";
 constexpr const char* kDracoExtensionName = "KHR_draco_mesh_compression";
 
 // Exit codes shared by the CLI and the tests.
-enum ExitCode { kExitOk = 0, kExitUsage = 1, kExitBadInput = 2, kExitUnsupported = 3, kExitOutputFailed = 4 };
+// kExitCapNotMet: `compress --max-error` could not keep some primitive within the cap; the output is written
+// (the closest the encoder got) and a warning names the primitive and what was reached.
+enum ExitCode {
+  kExitOk = 0, kExitUsage = 1, kExitBadInput = 2, kExitUnsupported = 3, kExitOutputFailed = 4, kExitCapNotMet = 5
+};
 
 // An error with the exit code it maps to.
 struct ConvertError : std::runtime_error {
@@ -66,6 +70,7 @@ struct PrimitiveReport {
   bool compressed = false;
   std::string note;  // why it was passed through, or what was coded
   std::string rate_control;  // what the motion stream's rate control could not meet (EncoderStats::rate_control_note)
+  bool max_error_met = true; // the --max-error cap (EncoderParams::max_error_percent), when one was asked
   uint32_t vertices = 0, frames = 0, clusters = 0, layers = 0;
   uint64_t stream_bytes = 0, draco_bytes = 0;
   double diagonal = 0, rmse = 0, max_error = 0;  // positions over all frames vs the input, model units

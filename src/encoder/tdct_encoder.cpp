@@ -52,6 +52,7 @@ EncoderParams default_preset() {
   p.step_mode = StepMode::TargetRmse;
   p.target_rmse_percent = 0.05;
   p.rounding = 0.4;
+  p.max_error_ratio = 3.8;  // issue 11: the largest error within 4x the rmse on every corpus asset
   return p;
 }
 
@@ -950,8 +951,9 @@ constexpr int kRefineRounds = 3;
 // control aims at floor x kFloorMargin and reports the target as not met.
 constexpr double kFloorMargin = 1.1;
 
-// The rmse of the shown frames when every coded frame is decoded exactly: what the base's own error leaves,
-// (1 - sum w) e_0 per shown frame (0 without an original base).
+// The rmse that rate control measures when every coded frame is decoded exactly: what the base's own error
+// leaves, (1 - sum w) e_0 per shown frame, and e_0 in frame 0 of the key-frame form; the larger (0 without an
+// original base).
 double error_floor(const ShownFrames& shown, const MeshSequence& seq) {
   if (!shown.original_base || seq.frame_count < 2) return 0;
   const uint32_t T = seq.frame_count - 1, V = seq.vertex_count;
@@ -968,7 +970,7 @@ double error_floor(const ShownFrames& shown, const MeshSequence& seq) {
     for (uint32_t t = 0; t < T; ++t) w -= shown.weights[s * T + t];
     sum += std::fabs(w) * std::sqrt(base_ms);
   }
-  return frames ? sum / double(frames) : 0;
+  return std::max(frames ? sum / double(frames) : 0.0, std::sqrt(base_ms) / seq.frame_count);
 }
 
 std::string format_percent(double x) {
@@ -1210,10 +1212,13 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
   // base alone leaves in the shown frames when the target is below it (it cannot be met; a warning says so).
   const double floor_rms = input.shown ? error_floor(*input.shown, seq) : 0.0;
   const double aim_rms = std::max(target_rms, kFloorMargin * floor_rms);
-  const double max_cap = params.step_mode != StepMode::TargetRmse ? 0.0
-                         : params.max_error_percent > 0 ? params.max_error_percent / 100.0 * setup.diagonal
-                         : params.max_error_ratio > 0   ? params.max_error_ratio * aim_rms
-                                                        : 0.0;
+  // The hard cap (--max-error) is part of what a step must meet; the soft one (max_error_ratio x the target) only
+  // has the outliers above it refined at the step the rmse target chose.
+  const bool rate_controlled = params.step_mode == StepMode::TargetRmse;
+  const double max_cap = rate_controlled && params.max_error_percent > 0 ? params.max_error_percent / 100.0 * setup.diagonal : 0.0;
+  const double refine_limit = max_cap > 0                                          ? max_cap
+                              : rate_controlled && params.max_error_ratio > 0 ? params.max_error_ratio * aim_rms
+                                                                              : 0.0;
   struct RateState {
     bool met = true, ceiling = false;
   } rate_state;
@@ -1242,9 +1247,9 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     coder.set_overrides({});
     t.stream = coder.build(s);
     t.m = decode_and_measure(t.stream, setup.channel_values, seq);
-    for (int round = 0; round < kRefineRounds && max_cap > 0 && t.m.max_error > max_cap; ++round) {
+    for (int round = 0; round < kRefineRounds && refine_limit > 0 && t.m.max_error > refine_limit; ++round) {
       Overrides refined = refine_outliers(chosen, coder.quantized()[0].rows, std::max(s, min_step), t.m.vertex_max,
-                                          max_cap, t.overrides, basis_of, &t.refined);
+                                          refine_limit, t.overrides, basis_of, &t.refined);
       if (refined == t.overrides) break;
       coder.set_overrides(refined);
       std::vector<uint8_t> again = coder.build(s);

@@ -136,3 +136,104 @@ TEST(ModelChoice, SearchKeepsTheSmallestCandidate) {
 }
 
 }  // namespace
+
+namespace {
+
+// Rate control (issue 11): a target error is reached within 5 % below it on every generated kind, short and long.
+TEST(RateControl, TargetErrorIsReachedWithinFivePercent) {
+  for (Kind kind : tdct::testgen::all_kinds())
+    for (uint32_t frames : {3u, 40u})
+      for (double target : {0.05, 0.01}) {
+        const auto seq = make(kind, 700, frames);
+        EncoderParams p = tdct::default_preset();
+        p.target_rmse_percent = target;
+        const auto r = encode(seq, p);
+        SCOPED_TRACE(std::string(tdct::testgen::kind_name(kind)) + ", " + std::to_string(frames) + " frames, target " +
+                     std::to_string(target));
+        EXPECT_LE(r.stats.rmse_percent, target * 1.0001);
+        if (r.stats.rate_control_note.empty()) {
+          EXPECT_TRUE(r.stats.target_met);
+          EXPECT_GE(r.stats.rmse_percent, 0.95 * target);
+        } else {  // only when even the coarsest step is below the target (tiny motion)
+          EXPECT_NE(r.stats.rate_control_note.find("smallest stream"), std::string::npos) << r.stats.rate_control_note;
+        }
+      }
+}
+
+// A target bpfv is reached within 10 % below it, or a note says the smallest stream is above it.
+TEST(RateControl, TargetBpfvIsReachedWithinTenPercentOrReported) {
+  const auto seq = make(Kind::ArticulatedLimbs, 2000, 30);
+  for (double bpfv : {0.05, 1.0, 4.0}) {
+    EncoderParams p = tdct::default_preset();
+    p.clusters = 8;
+    p.step_mode = StepMode::TargetBpfv;
+    p.target_bpfv = bpfv;
+    const auto r = encode(seq, p);
+    const double reached = 8.0 * r.stream.size() / (double(seq.vertex_count) * seq.frame_count);
+    if (r.stats.target_met) {
+      EXPECT_LE(reached, bpfv) << bpfv;
+      EXPECT_GE(reached, 0.9 * bpfv) << bpfv;
+      EXPECT_TRUE(r.stats.rate_control_note.empty());
+    } else {
+      EXPECT_GT(reached, bpfv);
+      EXPECT_NE(r.stats.rate_control_note.find("below the smallest stream"), std::string::npos) << r.stats.rate_control_note;
+    }
+  }
+  EncoderParams tiny = tdct::default_preset();
+  tiny.clusters = 8;
+  tiny.step_mode = StepMode::TargetBpfv;
+  tiny.target_bpfv = 0.001;  // below the side information alone
+  EXPECT_FALSE(encode(seq, tiny).stats.target_met);
+}
+
+// --max-error: the cap is met closed loop (the outliers' trajectories re-quantised, the step made finer if needed)
+// and the rmse target still holds.
+TEST(RateControl, MaxErrorCapIsMet) {
+  for (Kind kind : {Kind::ArticulatedLimbs, Kind::ClothWave, Kind::FacialBlendShapes}) {
+    const auto seq = make(kind, 900, 30);
+    EncoderParams p = tdct::default_preset();
+    p.max_error_ratio = 0;
+    const auto free = encode(seq, p);
+    const double cap = 0.6 * free.stats.max_error_percent;
+    p.max_error_percent = cap;
+    const auto capped = encode(seq, p);
+    SCOPED_TRACE(tdct::testgen::kind_name(kind));
+    EXPECT_TRUE(capped.stats.max_error_met);
+    EXPECT_TRUE(capped.stats.target_met);
+    EXPECT_TRUE(capped.stats.rate_control_note.empty()) << capped.stats.rate_control_note;
+    EXPECT_LE(capped.stats.max_error_percent, cap * 1.0001);
+    EXPECT_LE(capped.stats.rmse_percent, p.target_rmse_percent * 1.0001);
+    expect_decodes_as_reported(seq, capped);
+    EXPECT_GT(capped.stats.refined_vertices, 0u);  // the outliers were re-quantised
+  }
+}
+
+// A cap below what the finest step can reach is reported, not silently missed.
+TEST(RateControl, UnreachableMaxErrorIsReported) {
+  const auto seq = make(Kind::ClothWave, 400, 12);
+  tdct::ShownFrames shown;
+  std::vector<float> original(seq.positions.begin(), seq.positions.begin() + seq.vertex_count * 3);
+  for (float& x : original) x += 1e-3f;  // the base the decoder has is off by 1e-3 on each axis
+  shown.original_base = original.data();
+  // Each target shown alone, and the rest pose twice (where nothing corrects the base's error).
+  for (uint32_t s = 0; s < seq.frame_count + 1; ++s)
+    for (uint32_t t = 0; t < seq.frame_count - 1; ++t) shown.weights.push_back(s == t ? 1.0f : 0.0f);
+  tdct::EncoderInput input;
+  input.positions = &seq;
+  input.shown = &shown;
+  EncoderParams p = tdct::default_preset();
+  p.max_error_percent = 1e-4;
+  const auto r = tdct::encode(input, p);
+  EXPECT_FALSE(r.stats.max_error_met);
+  EXPECT_FALSE(r.stats.rate_control_note.empty());
+  // The base's own error is a floor: a target below it is reported with what was reached.
+  EncoderParams q = tdct::default_preset();
+  q.target_rmse_percent = 1e-5;
+  const auto floor = tdct::encode(input, q);
+  EXPECT_GT(floor.stats.error_floor_percent, 0.0);
+  EXPECT_FALSE(floor.stats.target_met);
+  EXPECT_NE(floor.stats.rate_control_note.find("below what the base mesh allows"), std::string::npos)
+      << floor.stats.rate_control_note;
+}
+
+}  // namespace

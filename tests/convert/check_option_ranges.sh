@@ -53,6 +53,18 @@ option() {
 
 option --target-error 0.000001 100 0 100.5
 option --target-bpfv 0.01 100 0 101
+# --max-error: its smallest value cannot be met on the cube (the Draco base alone is further off): exit 5, the output
+# still written, and a warning saying what was reached.
+accept $(compress --max-error 100)
+refuse "--max-error must be" $(compress --max-error 0)
+refuse "--max-error must be" $(compress --max-error 100.5)
+runs=$((runs + 1))
+rm -f "$work/out.glb"
+"$cli" $(compress --max-error 0.000001) >"$work/stdout" 2>"$work/stderr"
+code=$?
+if [ "$code" -ne 5 ]; then fail "--max-error 0.000001 -> exit $code, expected 5"; fi
+if ! grep -qF "not met" "$work/stderr"; then fail "--max-error 0.000001: no warning: $(head -c 300 "$work/stderr")"; fi
+if [ ! -s "$work/out.glb" ]; then fail "--max-error 0.000001: no output written"; fi
 option --step 0.000001 100 0 101
 option --clusters 1 1024 0 1025
 option --affine-bits 6 26 5 27
