@@ -982,13 +982,16 @@ std::string format_percent(double x) {
 // What rate control could not do, in words (empty when the request was met). `met`: the target (and cap) was met
 // at some step; `ceiling`: even the coarsest step meets it.
 std::string rate_control_note(const EncoderParams& params, EncoderStats& st, bool met, bool ceiling, double aim_percent,
-                              double cap_percent, uint32_t V, uint32_t F) {
+                              double cap_percent, uint32_t V, uint32_t F, double above_percent) {
   if (params.step_mode == StepMode::TargetBpfv) {
     const double bpfv = 8.0 * double(st.stream_bytes) / (double(V) * F);
     st.target_met = met;
     if (!met)
       return "target " + std::to_string(params.target_bpfv) + " bpfv is below the smallest stream (" +
              std::to_string(bpfv) + " bpfv at the coarsest step, rmse " + format_percent(st.rmse_percent) + ")";
+    if (ceiling)
+      return "target " + std::to_string(params.target_bpfv) + " bpfv is above what the finest step needs (" +
+             std::to_string(bpfv) + " bpfv, rmse " + format_percent(st.rmse_percent) + ")";
     return "";
   }
   if (params.step_mode != StepMode::TargetRmse) return "";
@@ -1005,6 +1008,10 @@ std::string rate_control_note(const EncoderParams& params, EncoderStats& st, boo
            format_percent(st.max_error_percent);
   else if (ceiling && st.rmse_percent < (1 - kRateTolerance) * target)
     note = "target error " + format_percent(target) + " is above what the smallest stream gives: reached " +
+           format_percent(st.rmse_percent);
+  else if (above_percent >= 0 && st.rmse_percent < 0.95 * target)
+    note = "target error " + format_percent(target) + " falls between two steps (the error jumps from " +
+           format_percent(st.rmse_percent) + " to " + format_percent(above_percent) + "): reached " +
            format_percent(st.rmse_percent);
   return note;
 }
@@ -1074,7 +1081,11 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
   const uint32_t K = setup.T == 0 ? 1 : std::min(params.clusters, setup.V);
   const double min_step = double(setup.scale) * 1e-7;
   const double target_rms = params.target_rmse_percent / 100.0 * setup.diagonal;
-  const bool searching = params.auto_tune && params.step_mode == StepMode::TargetRmse && setup.T > 1;
+  // A target bpfv is searched too: the models are compared at the default error target, a proxy operating point
+  // (the side information a model needs matters most on small streams).
+  const bool searching = params.auto_tune &&
+                         (params.step_mode == StepMode::TargetRmse || params.step_mode == StepMode::TargetBpfv) &&
+                         setup.T >= 1;
 
   // Choose K and the block length: compare stream sizes at the step the spectral bound gives for the target
   // (the same error bound for every candidate), first over block lengths at the configured K, then over K.
@@ -1221,6 +1232,7 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
                                                                               : 0.0;
   struct RateState {
     bool met = true, ceiling = false;
+    double above_rms = -1;  // met, but not within the tolerance: the rmse of the nearest coarser step tried
   } rate_state;
   std::vector<std::pair<uint32_t, std::vector<float>>> bases;  // DCT bases by block length, for refine_outliers()
   auto basis_of = [&](uint32_t n) -> const float* {
@@ -1275,6 +1287,7 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     stream = coder.build(chosen_step);
     measured = decode_and_measure(stream, setup.channel_values, seq);
     rate_state.met = double(stream.size()) <= budget_bytes;
+    rate_state.ceiling = double(stream.size()) < 0.9 * budget_bytes;  // even the finest step needs fewer bits
   } else if (params.step_mode == StepMode::TargetRmse && setup.T > 0) {
     // Rate control on the decoded (shown) error itself. The spectral bound's step, an upper bound on the error,
     // starts a search for the largest step whose measured rmse meets the target and whose largest error meets the
@@ -1309,6 +1322,7 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
       } else if (!have_hi || ls < log_hi) {
         log_hi = ls;
         have_hi = true;
+        rate_state.above_rms = t.m.rmse;
       }
       double next;
       if (have_lo && have_hi) {
@@ -1340,6 +1354,7 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     measured = std::move(kept.m);
     rate_state.met = have_lo;
     rate_state.ceiling = at_ceiling;
+    if (!have_lo || close(best_trial) || at_ceiling) rate_state.above_rms = -1;
   } else {
     stream = coder.build(chosen_step);
     measured = decode_and_measure(stream, setup.channel_values, seq);
@@ -1400,7 +1415,8 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
   st.error_floor_percent = percent(floor_rms);
   st.refined_vertices = refined_vertices;
   st.rate_control_note = rate_control_note(params, st, rate_state.met, rate_state.ceiling, percent(aim_rms),
-                                           percent(max_cap), setup.V, setup.F);
+                                           percent(max_cap), setup.V, setup.F,
+                                           rate_state.above_rms >= 0 ? percent(rate_state.above_rms) : -1.0);
   result.stream = std::move(stream);
   st.encode_seconds = std::chrono::duration<double>(Clock::now() - start).count();
   times.rate_control = std::chrono::duration<double>(Clock::now() - rate_start).count();

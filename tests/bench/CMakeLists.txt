@@ -62,3 +62,9 @@ target_compile_definitions(tdct_bench_encode PRIVATE TDCT_BENCH_CORPUS_DIR="${CM
 # Smoke run (1500 V x 40 F, one run, no gltfpack): fails when a compress fails or -j 1 writes other bytes.
 add_test(NAME bench_encode_quick COMMAND tdct_bench_encode --quick --work ${CMAKE_CURRENT_BINARY_DIR}/bench_encode_quick)
 set_tests_properties(bench_encode_quick PROPERTIES TIMEOUT 120)
+
+# Rate-control accuracy (issue 11): requested --target-error / --target-bpfv against what `gltf-tdct compare`
+# measures on the small morph assets of the corpus (within 5 % / 10 % below, or a warning saying why not).
+# tests/bench/rate_control_accuracy.sh GLTF_TDCT classic/cow.glb classic/horse-gallop.glb for the long ones.
+add_test(NAME rate_control_accuracy COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/rate_control_accuracy.sh $<TARGET_FILE:gltf-tdct>)
+set_tests_properties(rate_control_accuracy PROPERTIES TIMEOUT 600)
