@@ -7,8 +7,8 @@ For every primitive with non-zero NORMAL morph targets, each target shown alone 
                            decoded and the original normal (mean and max over vertices and targets, degrees)
   derived                  the stream without a NORMAL channel (the input's NORMAL targets removed): the loader
                            would compute n_t = normalize(n_0 + N(x_t) - N(x_0)), N the area-weighted vertex normal of
-                           the decoded positions (vertices at the same position welded), so authored base normals
-                           stay and only their change is derived
+                           the decoded positions (per vertex, or with vertices at the same position welded), so
+                           authored base normals stay and only their change is derived
 Outputs are written with --no-draco so that the decoded vertex order is the input's (no matching needed); the
 motion bytes are the same kind of stream as with Draco.
   usage: tests/bench/normals_prototype.py GLTF_TDCT INPUT.gltf [--target-error PCT]
@@ -60,9 +60,10 @@ def angle(a, b):
     return math.degrees(math.acos(max(-1.0, min(1.0, a[0] * b[0] + a[1] * b[1] + a[2] * b[2]))))
 
 
-def vertex_normals(positions, triangles):
-    """Area-weighted vertex normals, vertices at the same position welded (seams share their normal)."""
-    key = [tuple(p) for p in positions]
+def vertex_normals(positions, triangles, weld):
+    """Area-weighted vertex normals; with `weld`, vertices at the same position share theirs (smooth across seams
+    and hard edges), else each vertex sums its own triangles (hard edges stay hard where the mesh splits them)."""
+    key = [tuple(p) for p in positions] if weld else list(range(len(positions)))
     sums = {}
     for i0, i1, i2 in triangles:
         p0, p1, p2 = positions[i0], positions[i1], positions[i2]
@@ -163,20 +164,22 @@ def main():
         out = os.path.join(work, "derived.glb")
         report = run(cli, ["compress", stripped_path, out, "--no-draco", "--json"] + extra)
         dec = decoded(out)
-        errors, errors_static = [], []
-        for key, (pos, nor, dp, dn, tris) in original.items():
-            dpos, dnor, ddp, _, dtris = dec[key]
-            n0 = vertex_normals(dpos, dtris)
-            for t in range(len(dn)):
-                xt = [[dpos[v][k] + ddp[t][v][k] for k in range(3)] for v in range(len(dpos))]
-                nt = vertex_normals(xt, dtris)
-                for v in range(len(pos)):
-                    o = [nor[v][k] + dn[t][v][k] for k in range(3)]
-                    derived = [dnor[v][k] + nt[v][k] - n0[v][k] for k in range(3)]
-                    errors.append(angle(o, derived))
-                    errors_static.append(angle(o, dnor[v]))
-        mean, worst = stats(errors)
-        print("| derived from decoded positions (no NORMAL channel) | %d | %.3f / %.2f |" % (motion_bytes(report), mean, worst))
+        for weld in (False, True):
+            errors, errors_static = [], []
+            for key, (pos, nor, dp, dn, tris) in original.items():
+                dpos, dnor, ddp, _, dtris = dec[key]
+                n0 = vertex_normals(dpos, dtris, weld)
+                for t in range(len(dn)):
+                    xt = [[dpos[v][k] + ddp[t][v][k] for k in range(3)] for v in range(len(dpos))]
+                    nt = vertex_normals(xt, dtris, weld)
+                    for v in range(len(pos)):
+                        o = [nor[v][k] + dn[t][v][k] for k in range(3)]
+                        derived = [dnor[v][k] + nt[v][k] - n0[v][k] for k in range(3)]
+                        errors.append(angle(o, derived))
+                        errors_static.append(angle(o, dnor[v]))
+            mean, worst = stats(errors)
+            print("| derived from decoded positions%s (no NORMAL channel) | %d | %.3f / %.2f |" %
+                  (", welded" if weld else "", motion_bytes(report), mean, worst))
         mean, worst = stats(errors_static)
         print("| base normals only (NORMAL targets dropped) | %d | %.3f / %.2f |" % (motion_bytes(report), mean, worst))
     finally:
