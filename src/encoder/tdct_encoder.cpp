@@ -505,6 +505,9 @@ struct Candidate {
   size_t affine_bytes = 0;
   double bound_step = -1;  // step_for_error() at the target, once computed (< 0: not yet)
   size_t bound_size = 0;   // the stream size there, unpredicted coefficients (the search's measure)
+  // The decoder's prediction of the positions (channel 0), float32 as the spec computes it, T x 3V: what
+  // position_errors() adds the synthesised residuals to (whole candidates only, not samples).
+  std::vector<float> prediction;
 };
 
 // One tile of columns of the forward DCT of a block: out[band * stride + i] = sum over l < n, in order from +0,
@@ -594,17 +597,21 @@ void dct_tile(const float* basis, uint32_t n, const double* in, size_t stride, s
   dct_tile_portable(basis, n, in, stride, count, out);
 }
 
-// `maps`, when given, are fit_cluster_maps() of these labels (candidates that differ only in block length share
-// them).
-Candidate make_candidate(const Setup& s, const EncoderParams& params, const std::vector<uint32_t>& labels, uint32_t K,
-                         uint32_t block_length, const std::vector<double>* maps_of_labels = nullptr) {
-  const uint32_t V = s.V, T = s.T;
-  const size_t width = s.width;
-  Candidate c;
-  format::Header& h = c.h;
+// The quantised cluster maps of one segmentation and the affine predictor that codes them smallest. They do not
+// depend on the block length, so the candidates at one K share them.
+struct AffinePart {
+  std::vector<int32_t> q;  // K x T x 12
+  uint32_t predictor = format::kAffineFromIdentity;
+  size_t bytes = 0;        // coded alone with fresh contexts
+};
+
+// The header fields that do not depend on the vertex sample: everything but vertex_count.
+format::Header candidate_header(const Setup& s, const EncoderParams& params, uint32_t K, uint32_t block_length) {
+  const uint32_t T = s.T;
+  format::Header h;
   for (int a = 0; a < 3; ++a) h.center[a] = s.center[a];
   h.scale = s.scale;
-  h.vertex_count = V;
+  h.vertex_count = s.V;
   h.frame_count = s.F;
   h.block_length = T == 0 ? 1 : (block_length == 0 || block_length > T ? T : block_length);
   h.cluster_count = K;
@@ -613,41 +620,71 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
   std::vector<uint32_t> first_bands = layer_first_bands(h.block_length, params.max_layers);
   h.layer_count = uint32_t(first_bands.size());
   for (uint32_t j = 0; j < h.layer_count; ++j) h.layers[j].first_band = first_bands[j];
-  c.labels = labels;
-  c.labels16.assign(labels.begin(), labels.end());
+  return h;
+}
 
-  // Piecewise affine prediction (section 2.2), quantised maps.
-  c.affine_q.assign(size_t(K) * T * 12, 0);
+// Piecewise affine prediction (section 2.2): quantises `maps` (fit_cluster_maps() of `labels`) and picks the
+// affine predictor that codes smallest (each tried on the threads, chosen in order).
+AffinePart make_affine(const Setup& s, const EncoderParams& params, const std::vector<uint32_t>& labels, uint32_t K,
+                       const std::vector<double>& maps) {
+  const uint32_t T = s.T;
+  AffinePart part;
+  const format::Header h = candidate_header(s, params, K, 0);
+  part.q.assign(size_t(K) * T * 12, 0);
   if (T > 0) {
-    const std::vector<double> maps = maps_of_labels ? *maps_of_labels : fit_cluster_maps(s.normalised, labels, K);
     const double inverse_step = std::ldexp(1.0, int(h.affine_step_log2));
     for (size_t i = 0; i < maps.size(); ++i) {
       double q = std::nearbyint(maps[i] * inverse_step);
       // A quarter of the coded range, so that every predictor's residual (up to 4 |q|) stays codable.
       require(std::fabs(q) <= double(format::kMaxQuantized / 4),
               "motion too large for the affine precision: lower the affine bits");
-      c.affine_q[i] = int32_t(q);
+      part.q[i] = int32_t(q);
     }
   }
-  // The affine predictor that codes smallest (each coded on the threads, chosen in order).
-  StreamBuilder builder(h, c.labels16, c.affine_q);
+  const std::vector<uint16_t> labels16(labels.begin(), labels.end());
+  StreamBuilder builder(h, labels16, part.q);
   std::vector<size_t> predictor_bytes(format::kAffineExtrapolate + 1, SIZE_MAX);
   std::vector<std::function<void()>> trials;
   for (uint32_t predictor = format::kAffineFromIdentity; predictor <= format::kAffineExtrapolate; ++predictor)
     trials.emplace_back([&, predictor] { predictor_bytes[predictor] = builder.affine_bytes(predictor); });
   parallel_invoke(trials);
-  c.affine_bytes = SIZE_MAX;
+  part.bytes = SIZE_MAX;
   for (uint32_t predictor = format::kAffineFromIdentity; predictor <= format::kAffineExtrapolate; ++predictor) {
     const size_t bytes = predictor_bytes[predictor];
-    if (bytes < c.affine_bytes) {
-      c.affine_bytes = bytes;
-      h.affine_predictor = predictor;
+    if (bytes < part.bytes) {
+      part.bytes = bytes;
+      part.predictor = predictor;
     }
   }
+  return part;
+}
+
+// The candidate (K, block length) with `affine` (make_affine() of these labels). With `sample` (ascending vertex
+// indices), only those vertices' residual spectra: a stand-in whose coded size, scaled up, estimates the whole
+// candidate's at a fraction of the cost (each vertex's spectrum is computed exactly as in the whole candidate).
+Candidate make_candidate(const Setup& s, const EncoderParams& params, const std::vector<uint32_t>& labels, uint32_t K,
+                         uint32_t block_length, const AffinePart& affine,
+                         const std::vector<uint32_t>* sample = nullptr) {
+  const uint32_t T = s.T;
+  const uint32_t V = sample ? uint32_t(sample->size()) : s.V;
+  const size_t width = size_t(V) * 3;
+  // Vertex i of the candidate is vertex_of(i) of the sequence.
+  auto vertex_of = [&](uint32_t i) { return sample ? (*sample)[i] : i; };
+  Candidate c;
+  c.h = candidate_header(s, params, K, block_length);
+  format::Header& h = c.h;
+  h.vertex_count = V;
+  c.labels = labels;
+  c.labels16.resize(V);
+  for (uint32_t i = 0; i < V; ++i) c.labels16[i] = uint16_t(labels[vertex_of(i)]);
+  c.affine_q = affine.q;
+  c.affine_bytes = affine.bytes;
+  h.affine_predictor = affine.predictor;
 
   // Closed-loop residuals against the dequantised maps, and their temporal DCT spectra (section 2.3).
   c.spectra.resize(h.channel_count);
   std::vector<double> residual(size_t(T) * width);
+  if (!sample) c.prediction.resize(size_t(T) * width);
   std::vector<std::pair<uint32_t, std::vector<float>>> bases;  // by block length
   auto basis_of = [&](uint32_t n) -> const float* {
     for (auto& [length, basis] : bases)
@@ -669,11 +706,15 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
       for (uint32_t f = uint32_t(f_begin) + 1; f <= f_end; ++f) {
         for (uint32_t k = 0; k < K; ++k)
           frame_maps[k] = dequantize_affine(&c.affine_q[(size_t(k) * T + (f - 1)) * 12], h.affine_step_log2, h.center, h.scale);
-        for (uint32_t v = 0; v < V; ++v) {
+        for (uint32_t i = 0; i < V; ++i) {
+          const uint32_t v = vertex_of(i);
           float p[3];
           predict(sp.predictor, frame_maps[labels[v]], h.center, values + size_t(v) * 3, p);
           for (int a = 0; a < 3; ++a)
-            residual[size_t(f - 1) * width + v * 3 + a] = double(values[(size_t(f) * V + v) * 3 + a]) - double(p[a]);
+            residual[size_t(f - 1) * width + size_t(i) * 3 + a] =
+                double(values[(size_t(f) * s.V + v) * 3 + a]) - double(p[a]);
+          if (ch == 0 && !sample)
+            std::copy(p, p + 3, &c.prediction[size_t(f - 1) * width + size_t(i) * 3]);
         }
       }
     });
@@ -700,8 +741,104 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
 // Largest position step whose total squared error stays within V * F * target^2 (bisection in log space, see
 // quantisation_error.h). By Jensen's inequality this bounds the mean per-frame rmse from above.
 double step_for_error(const Candidate& c, const Setup& s, double rounding, double target_rms) {
-  const double budget = double(s.V) * s.F * target_rms * target_rms;
+  const double budget = double(c.h.vertex_count) * s.F * target_rms * target_rms;
   return largest_step_within(c.spectra[0].coefficients, double(s.scale) * 1e-7, double(s.scale), rounding, budget);
+}
+
+// The position rmse (METRICS.md: mean over all F frames of the per-frame rmse) of every layer prefix of the
+// stream `c` codes with positions quantised as `q` at c.h.channels[0].step: rmse[j] is that of layers 0..j
+// (the last, of the whole stream), for the layers c.h has now. Computed from the quantised spectra without
+// coding or decoding them, with the decoder's own float32 operations in its order: per lane, the residual is
+// acc = sum over bands in increasing order, from +0, of basis[frame][band] * (float(q) * step) (a zero
+// coefficient adds +-0 and changes nothing, so only the non-zero ones are visited), and the position is
+// prediction + acc; the errors are then summed as decode_and_measure() sums them. The results are therefore
+// the doubles decode_and_measure() gives on the decoded stream (the encoder checks it on the stream it keeps),
+// at a fraction of the cost of coding and decoding every prefix.
+// With `whole_only`, just the whole stream's (one element).
+std::vector<double> position_errors(const Candidate& c, const Quantized& q, const Setup& s, bool whole_only) {
+  const format::Header& h = c.h;
+  const uint32_t V = s.V, T = s.T, L = whole_only ? 1 : h.layer_count;
+  const size_t width = s.width;
+  const float step = h.channels[0].step;
+  // Per block, each lane's non-zero coefficients in band order (lane-major, compressed rows).
+  struct BlockTerms {
+    std::vector<uint32_t> offsets;  // width + 1
+    std::vector<uint16_t> band;
+    std::vector<float> value;       // float(q) * step, as the decoder dequantises
+  };
+  std::vector<BlockTerms> blocks(h.block_count());
+  std::vector<std::pair<uint32_t, std::vector<float>>> bases;  // by block length
+  for (uint32_t b = 0; b < h.block_count(); ++b) {
+    const uint32_t n = h.block_frames(b);
+    bool have = false;
+    for (auto& entry : bases) have = have || entry.first == n;
+    if (!have) {
+      std::vector<float> basis(size_t(n) * n);
+      std::vector<double> cosines(4 * size_t(n));
+      dct_basis_with_scratch(n, n, cosines.data(), basis.data());
+      bases.emplace_back(n, std::move(basis));
+    }
+    BlockTerms& terms = blocks[b];
+    terms.offsets.assign(width + 1, 0);
+    const int32_t* rows = &q.rows[size_t(b) * h.block_length * width];
+    for (uint32_t band = 0; band < n; ++band)
+      for (size_t i = 0; i < width; ++i) terms.offsets[i + 1] += rows[band * width + i] != 0;
+    for (size_t i = 0; i < width; ++i) terms.offsets[i + 1] += terms.offsets[i];
+    terms.band.resize(terms.offsets[width]);
+    terms.value.resize(terms.offsets[width]);
+    std::vector<uint32_t> fill(terms.offsets.begin(), terms.offsets.end() - 1);
+    for (uint32_t band = 0; band < n; ++band)
+      for (size_t i = 0; i < width; ++i)
+        if (const int32_t x = rows[band * width + i]) {
+          terms.band[fill[i]] = uint16_t(band);
+          terms.value[fill[i]++] = float(x) * step;
+        }
+  }
+  // Per frame (on threads) and layer prefix, the sum over vertices (in order) of the squared error.
+  std::vector<double> frame_sums(size_t(L) * s.F, 0.0);
+  const float* input = s.seq->positions.data();
+  parallel_for(T, 4, [&](size_t f_begin, size_t f_end) {
+    std::vector<double> sums(L);
+    for (uint32_t f = uint32_t(f_begin) + 1; f <= f_end; ++f) {
+      const uint32_t b = (f - 1) / h.block_length, l = (f - 1) - b * h.block_length, n = h.block_frames(b);
+      const float* basis = nullptr;
+      for (auto& entry : bases)
+        if (entry.first == n) basis = entry.second.data() + size_t(l) * n;
+      const BlockTerms& terms = blocks[b];
+      const float* p = &c.prediction[size_t(f - 1) * width];
+      const float* x = input + size_t(f) * width;
+      std::fill(sums.begin(), sums.end(), 0.0);
+      for (uint32_t v = 0; v < V; ++v) {
+        float acc[3] = {0.0f, 0.0f, 0.0f};
+        uint32_t next[3], end[3];
+        for (int a = 0; a < 3; ++a) {
+          next[a] = terms.offsets[size_t(v) * 3 + a];
+          end[a] = terms.offsets[size_t(v) * 3 + a + 1];
+        }
+        for (uint32_t j = 0; j < L; ++j) {
+          const uint32_t band_end = whole_only ? h.block_length : h.layer_end_band(j);
+          double e2 = 0;
+          for (int a = 0; a < 3; ++a) {
+            for (; next[a] < end[a] && terms.band[next[a]] < band_end; ++next[a])
+              acc[a] = acc[a] + basis[terms.band[next[a]]] * terms.value[next[a]];
+            const float value = p[v * 3 + a] + acc[a];
+            const double e = double(value) - double(x[v * 3 + a]);
+            e2 += e * e;
+          }
+          sums[j] += e2;
+        }
+      }
+      for (uint32_t j = 0; j < L; ++j) frame_sums[size_t(j) * s.F + f] = sums[j];
+    }
+  });
+  // Frame 0 is the base itself (error 0); the mean over frames in frame order.
+  std::vector<double> rmse(L);
+  for (uint32_t j = 0; j < L; ++j) {
+    double rmse_sum = 0;
+    for (uint32_t f = 0; f < s.F; ++f) rmse_sum += std::sqrt(frame_sums[size_t(j) * s.F + f] / V);
+    rmse[j] = rmse_sum / s.F;
+  }
+  return rmse;
 }
 
 class CandidateCoder {
@@ -737,6 +874,24 @@ class CandidateCoder {
         quantize_channel(ch);
       }
     }
+  }
+  // The coded size of the end-of-block and coefficient data at `step` alone: layer 0 starts from a fresh coder
+  // instead of after the labels and affine maps (the search adds their sizes, coded alone).
+  size_t coefficient_bytes(double step) {
+    c_.h.channels[0].step = float(std::max(step, min_step_));
+    quantize_channel(0);
+    LayerZeroPrefix fresh;
+    fresh.valid = true;
+    format::Header header;
+    const size_t size = StreamBuilder(c_.h, c_.labels16, c_.affine_q).build(header, quantized_, &fresh).size();
+    return size - header.payload_offset();
+  }
+  // Quantises the positions at `step` without coding them (for position_errors()).
+  // The values only: the next build() quantises again, with coefficient prediction as the header says.
+  const Quantized& quantize_positions(double step) {
+    c_.h.channels[0].step = float(std::max(step, min_step_));
+    quantize(c_.spectra[0], c_.h, c_.h.channels[0].step, params_.rounding, false, quantized_[0]);
+    return quantized_[0];
   }
   const format::Header& written() const { return written_; }
   double built_step() const { return built_step_; }
@@ -779,6 +934,18 @@ std::vector<std::pair<uint32_t, uint32_t>> search_space(const Setup& s, const En
   return space;
 }
 
+// The vertices whose spectra stand in for the whole mesh in the search over K and the block length: every
+// stride-th vertex in the stream's order (the Draco traversal, so the sample spreads over the surface). Empty when
+// the mesh is small enough to search on every vertex, as the search always did.
+constexpr uint32_t kSearchSampleVertices = 1024;
+std::vector<uint32_t> search_sample(uint32_t V) {
+  const uint32_t stride = (V + kSearchSampleVertices - 1) / kSearchSampleVertices;
+  std::vector<uint32_t> sample;
+  if (stride <= 1) return sample;
+  for (uint32_t v = 0; v < V; v += stride) sample.push_back(v);
+  return sample;
+}
+
 }  // namespace
 
 EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
@@ -804,23 +971,39 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     StageTimer timer(times.segmentation);
     return segment(setup, params, k);
   };
-  auto candidate_timed = [&](const std::vector<uint32_t>& l, uint32_t k, uint32_t block,
-                             const std::vector<double>* maps = nullptr) {
+  auto affine_timed = [&](const std::vector<uint32_t>& l, uint32_t k, const std::vector<double>* maps = nullptr) {
     StageTimer timer(times.prediction);
-    return make_candidate(setup, params, l, k, block, maps);
+    return make_affine(setup, params, l, k, maps ? *maps : fit_cluster_maps(setup.normalised, l, k));
   };
-  auto size_of = [&](Candidate& c) {
+  auto candidate_timed = [&](const std::vector<uint32_t>& l, uint32_t k, uint32_t block, const AffinePart& affine,
+                             const std::vector<uint32_t>* sample = nullptr) {
+    StageTimer timer(times.prediction);
+    return make_candidate(setup, params, l, k, block, affine, sample);
+  };
+  // On large meshes the search compares candidates built on a vertex sample (search_sample()): the exact sizes of
+  // the labels and affine maps plus the sample's coefficient bytes scaled to the whole mesh. Only the chosen
+  // candidate is then built on every vertex. On small meshes every candidate is built and coded whole.
+  const std::vector<uint32_t> sample = searching ? search_sample(setup.V) : std::vector<uint32_t>();
+  const std::vector<uint32_t>* sample_or_null = sample.empty() ? nullptr : &sample;
+  auto size_of = [&](Candidate& c) -> size_t {
     StageTimer timer(times.search);
     c.bound_step = step_for_error(c, setup, params.rounding, target_rms);
     CandidateCoder coder(c, params, min_step);
-    c.bound_size = coder.build(c.bound_step).size();
-    return c.bound_size;
+    if (!sample_or_null) {
+      c.bound_size = coder.build(c.bound_step).size();
+      return c.bound_size;
+    }
+    const format::Header whole = candidate_header(setup, params, c.h.cluster_count, c.h.block_length);
+    const std::vector<uint16_t> labels16(c.labels.begin(), c.labels.end());
+    const size_t label_bytes = StreamBuilder(whole, labels16, c.affine_q).label_bytes();
+    const double scale_up = double(setup.V) / double(sample.size());
+    return c.affine_bytes + label_bytes + size_t(std::llround(double(coder.coefficient_bytes(c.bound_step)) * scale_up));
   };
   std::vector<uint32_t> labels;
   Candidate best;
   if (!searching) {
     labels = segment_timed(K);
-    best = candidate_timed(labels, K, params.block_length);
+    best = candidate_timed(labels, K, params.block_length, affine_timed(labels, K));
   } else {
     const std::vector<std::pair<uint32_t, uint32_t>> space = search_space(setup, params, K);
     std::vector<uint32_t> cluster_counts{K}, blocks{params.block_length};
@@ -838,18 +1021,15 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     for (size_t i : by_cost) tasks.emplace_back([&, i] { segmentations[i] = segment_timed(cluster_counts[i]); });
     parallel_invoke(tasks);
     labels = segmentations[0];
-    // The block lengths at K (one set of cluster maps for all).
-    std::vector<double> maps_at_k;
-    {
-      StageTimer timer(times.prediction);
-      maps_at_k = fit_cluster_maps(setup.normalised, labels, K);
-    }
+    // The block lengths at K (one set of quantised cluster maps for all).
+    std::vector<AffinePart> affine(cluster_counts.size());
+    affine[0] = affine_timed(labels, K);
     std::vector<Candidate> at_k(blocks.size());
     std::vector<size_t> sizes(blocks.size());
     tasks.clear();
     for (size_t i = 0; i < blocks.size(); ++i)
       tasks.emplace_back([&, i] {
-        at_k[i] = candidate_timed(labels, K, blocks[i], &maps_at_k);
+        at_k[i] = candidate_timed(labels, K, blocks[i], affine[0], sample_or_null);
         sizes[i] = size_of(at_k[i]);
       });
     parallel_invoke(tasks);
@@ -857,7 +1037,7 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     for (size_t i = 1; i < blocks.size(); ++i)
       if (sizes[i] < sizes[chosen_block]) chosen_block = i;
     best = std::move(at_k[chosen_block]);
-    size_t best_size = sizes[chosen_block];
+    size_t best_size = sizes[chosen_block], chosen_k = 0;
     at_k.clear();
     // The other cluster counts at that block length.
     std::vector<Candidate> others(cluster_counts.size());
@@ -866,7 +1046,8 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     for (size_t i : by_cost)
       if (i > 0)
         tasks.emplace_back([&, i] {
-          others[i] = candidate_timed(segmentations[i], cluster_counts[i], blocks[chosen_block]);
+          affine[i] = affine_timed(segmentations[i], cluster_counts[i]);
+          others[i] = candidate_timed(segmentations[i], cluster_counts[i], blocks[chosen_block], affine[i], sample_or_null);
           sizes[i] = size_of(others[i]);
         });
     parallel_invoke(tasks);
@@ -874,7 +1055,10 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
       if (sizes[i] < best_size) {
         best_size = sizes[i];
         best = std::move(others[i]);
+        chosen_k = i;
       }
+    if (sample_or_null)  // the chosen candidate on every vertex
+      best = candidate_timed(segmentations[chosen_k], cluster_counts[chosen_k], blocks[chosen_block], affine[chosen_k]);
   }
   const auto rate_start = Clock::now();
   auto decode_and_measure = [&](const std::vector<uint8_t>& stream, const std::vector<const float*>& base_values,
@@ -926,41 +1110,66 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     stream = coder.build(chosen_step);
     measured = decode_and_measure(stream, setup.channel_values, seq);
   } else if (params.step_mode == StepMode::TargetRmse && setup.T > 0) {
-    // The spectral estimate is an upper bound; move towards the target on the decoded error itself with a few
-    // secant steps on log(error) against log(step), keeping the largest step that meets the target.
-    stream = coder.build(step);
-    measured = decode_and_measure(stream, setup.channel_values, seq);
-    double log_step = std::log(step), log_error = std::log(std::max(measured.rmse, 1e-300));
+    // The spectral estimate is an upper bound; move towards the target on the decoder's error itself with a few
+    // secant steps on log(error) against log(step), keeping the largest step that meets the target. The errors
+    // come from position_errors(): the decoder's exactly, without coding and decoding each trial.
+    auto rmse_at = [&](double trial_step) {
+      StageTimer timer(times.measure);
+      return position_errors(chosen, coder.quantize_positions(trial_step), setup, true).back();
+    };
+    double rmse = rmse_at(step);
+    double log_step = std::log(step), log_error = std::log(std::max(rmse, 1e-300));
     double slope = 1.0;  // error grows about linearly with the step
-    for (int it = 0; it < 3 && measured.rmse > 0; ++it) {
+    for (int it = 0; it < 3 && rmse > 0; ++it) {  // rmse: that of chosen_step
       double next = log_step + (std::log(target_rms) - log_error) / slope;
       next = std::min(next, log_step + std::log(4.0));
       if (!(next > std::log(chosen_step) + 1e-3)) break;
-      std::vector<uint8_t> candidate = coder.build(std::exp(next));
-      Measured m = decode_and_measure(candidate, setup.channel_values, seq);
-      double log_m = std::log(std::max(m.rmse, 1e-300));
+      const double m = rmse_at(std::exp(next));
+      double log_m = std::log(std::max(m, 1e-300));
       if (std::fabs(next - log_step) > 1e-9) slope = std::max(0.2, (log_m - log_error) / (next - log_step));
       log_step = next;
       log_error = log_m;
-      if (m.rmse <= target_rms) {
+      if (m <= target_rms) {
         chosen_step = std::exp(next);
-        stream.swap(candidate);
-        measured = std::move(m);
+        rmse = m;
       } else {
         break;
       }
     }
+
+    // Progressive prefixes must never look worse than shorter ones. The total squared error can only fall from
+    // one layer to the next, but the rmse (a mean over frames of per-frame rmse) can rise a little when a band
+    // moves error between frames: then that layer is merged into the previous one (one boundary fewer), until
+    // every layer boundary lowers the rmse. Merging changes no quantised value, so the prefixes' errors after a
+    // merge are those before it, less the merged boundary's.
+    std::vector<double> prefix_rmse;
+    {
+      StageTimer timer(times.measure);
+      prefix_rmse = position_errors(chosen, coder.quantize_positions(chosen_step), setup, false);
+    }
+    for (uint32_t guard = 0; guard < format::kMaxLayers && chosen.h.layer_count > 1; ++guard) {
+      uint32_t rising = 0;
+      for (uint32_t j = 1; j < chosen.h.layer_count && !rising; ++j)
+        if (prefix_rmse[j] > prefix_rmse[j - 1]) rising = j;
+      if (!rising) break;
+      for (uint32_t k = rising; k + 1 < chosen.h.layer_count; ++k) chosen.h.layers[k] = chosen.h.layers[k + 1];
+      --chosen.h.layer_count;
+      prefix_rmse.erase(prefix_rmse.begin() + (rising - 1));
+    }
+    stream = coder.build(chosen_step);
+    measured = decode_and_measure(stream, setup.channel_values, seq);
+    if (measured.rmse != prefix_rmse.back())
+      throw std::logic_error("internal error: the encoder's error differs from the decoded stream's");
   } else {
     stream = coder.build(chosen_step);
     measured = decode_and_measure(stream, setup.channel_values, seq);
   }
 
-  // Progressive prefixes must never look worse than shorter ones. The total squared error can only fall from one
-  // layer to the next, but the rmse (a mean over frames of per-frame rmse) can rise a little when a band moves
-  // error between frames: then that layer is merged into the previous one (one boundary fewer) and the stream
-  // rebuilt, until every layer boundary lowers the rmse.
-  for (uint32_t guard = 0; guard < format::kMaxLayers && chosen.h.layer_count > 1; ++guard) {
-    // Every prefix's rmse (decodes on the threads), then the first rise in layer order.
+  // Progressive prefixes must never look worse than shorter ones (see above; here for the other step modes):
+  // every prefix decoded, the first rise merged, the stream rebuilt.
+  for (uint32_t guard = 0; guard < format::kMaxLayers && chosen.h.layer_count > 1 &&
+                           !(params.step_mode == StepMode::TargetRmse && setup.T > 0);
+       ++guard) {
     std::vector<double> prefix_rmse(chosen.h.layer_count, measured.rmse);
     std::vector<std::function<void()>> decodes;
     for (uint32_t j = 0; j + 1 < chosen.h.layer_count; ++j)

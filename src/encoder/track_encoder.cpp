@@ -164,16 +164,22 @@ std::vector<int32_t> quantise_sequence(const TrackInput& t, uint32_t group, uint
                                        BasisCache& bases) {
   const uint32_t keys = t.key_count(), width = t.groups * t.components;
   std::vector<int32_t> q(keys);
-  std::vector<double> x;
+  std::vector<double> x, sums;
   for (uint32_t start = 0; start < keys; start += block_length) {
     const uint32_t n = std::min(block_length, keys - start);
     const float* basis = bases.get(n);
     x.resize(n);
     for (uint32_t f = 0; f < n; ++f) x[f] = double(t.values[size_t(start + f) * width + group * t.components + component]);
+    // Every band's sum runs over f in order from +0, as band by band would; keys outermost reads the basis
+    // row by row and vectorises over the bands (the same doubles: no contraction, TDCT_FP_FLAGS).
+    sums.assign(n, 0.0);
+    for (uint32_t f = 0; f < n; ++f) {
+      const float* row = basis + size_t(f) * n;
+      const double xf = x[f];
+      for (uint32_t band = 0; band < n; ++band) sums[band] += double(row[band]) * xf;
+    }
     for (uint32_t band = 0; band < n; ++band) {
-      double c = 0;
-      for (uint32_t f = 0; f < n; ++f) c += double(basis[size_t(f) * n + band]) * x[f];
-      const double scaled = std::round(c / double(t.step));
+      const double scaled = std::round(sums[band] / double(t.step));
       if (std::fabs(scaled) > double(format::kMaxQuantized))
         throw std::invalid_argument("track quantisation step too small for its values");
       q[start + band] = int32_t(scaled);

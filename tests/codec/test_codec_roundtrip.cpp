@@ -163,6 +163,70 @@ TEST(Codec, RmseFallsAtEveryLayerBoundary) {
   }
 }
 
+// Rate control and layer merging decide on errors the encoder computes from its quantised spectra instead of
+// decoding each trial (and it throws if the stream it keeps decodes to another rmse). Here: block lengths with a
+// short last block, coefficient prediction and a normal channel, each at the target; the reported rmse is the
+// decoder's and every layer prefix is no worse than the one before.
+TEST(Codec, EncoderErrorsAreTheDecodersAtEveryLayer) {
+  for (Kind kind : {Kind::ArticulatedLimbs, Kind::ClothWave, Kind::RigidParts}) {
+    auto seq = make(kind, 500, 75);
+    tdct::DirectionSequence normals;
+    normals.channel_type = 1;
+    normals.values.resize(seq.positions.size());
+    for (size_t i = 0; i + 2 < seq.positions.size(); i += 3) {
+      const float* x = &seq.positions[i];
+      double len = std::sqrt(double(x[0]) * x[0] + double(x[1]) * x[1] + double(x[2]) * x[2]) + 1e-9;
+      for (int a = 0; a < 3; ++a) normals.values[i + a] = float(x[a] / len);
+    }
+    for (uint32_t block : {0u, 16u, 32u})
+      for (bool with_normals : {false, true}) {
+        EncoderParams p = tdct::default_preset();
+        p.auto_tune = false;
+        p.block_length = block;
+        p.target_rmse_percent = 0.03;
+        tdct::EncoderInput input;
+        input.positions = &seq;
+        if (with_normals) input.directions.push_back(&normals);
+        tdct::EncodeResult r;
+        ASSERT_NO_THROW(r = tdct::encode(input, p)) << tdct::testgen::kind_name(kind) << " block " << block;
+        std::vector<float> positions(r.decoded[0]);
+        EXPECT_NEAR(r.stats.rmse, tdct_test::mean_rmse(seq, positions), 1e-12 * r.stats.rmse);
+        EXPECT_LE(r.stats.rmse_percent, p.target_rmse_percent);
+        if (with_normals) continue;  // decode_positions() takes single-channel streams
+        tdct_stream_info info;
+        ASSERT_EQ(tdct_read_info(r.stream.data(), r.stream.size(), &info), TDCT_OK);
+        double previous = INFINITY;
+        for (uint32_t layers = 1; layers <= info.layer_count; ++layers) {
+          std::vector<float> out;
+          ASSERT_EQ(tdct_test::decode_positions(r.stream, r.stream.size(), seq.frame(0), seq.vertex_count,
+                                                seq.frame_count, out, layers),
+                    TDCT_OK);
+          const double rmse = tdct_test::mean_rmse(seq, out);
+          EXPECT_LE(rmse, previous) << tdct::testgen::kind_name(kind) << " block " << block << ", " << layers;
+          previous = rmse;
+        }
+      }
+  }
+}
+
+// On meshes above a thousand vertices the search over K and the block length compares candidates built on a
+// vertex sample; the candidate it picks is then coded on every vertex, exactly as if it had been configured.
+TEST(Codec, SampledSearchCodesItsChoiceAsIfConfigured) {
+  for (Kind kind : {Kind::ArticulatedLimbs, Kind::ClothWave}) {
+    auto seq = make(kind, 2500, 40);
+    ASSERT_GT(seq.vertex_count, 2048u);  // sampled every second vertex or sparser
+    EncoderParams searched = tdct::default_preset();
+    auto r = encode(seq, searched);
+    EncoderParams configured = searched;
+    configured.auto_tune = false;
+    configured.clusters = r.stats.clusters;
+    configured.block_length = r.stats.block_length == seq.frame_count - 1 ? 0 : r.stats.block_length;
+    auto direct = encode(seq, configured);
+    EXPECT_EQ(r.stream, direct.stream) << tdct::testgen::kind_name(kind) << " K " << r.stats.clusters << " block "
+                                       << r.stats.block_length;
+  }
+}
+
 TEST(Codec, FrameRangesDeltasAndStridesMatchTheFullDecode) {
   auto seq = make(Kind::ArticulatedLimbs, 300, 20);
   auto r = encode(seq, fixed_step(1e-4));
