@@ -268,21 +268,62 @@ std::vector<uint32_t> layer_first_bands(uint32_t block_length, uint32_t max_laye
 
 // Quantises one channel's spectra; with `predict`, also forms the differences to the previous vertex. Returns
 // false (and codes nothing predicted) if a difference would leave the codable range.
+// q = sign(x) * trunc(min(|x| + rounding, kMaxQuantized)), x = c * inverse, for n coefficients.
+void quantize_values_portable(const double* c, size_t n, double inverse, double rounding, int32_t* q) {
+  for (size_t i = 0; i < n; ++i) {
+    double x = c[i] * inverse;
+    // floor() of a non-negative value below 2^62 by truncation: inline, where std::floor is a libm call
+    // on baseline x86-64.
+    double magnitude = std::min(std::fabs(x) + rounding, double(format::kMaxQuantized));
+    magnitude = double(int64_t(magnitude));
+    q[i] = int32_t(x < 0 ? -magnitude : magnitude);
+  }
+}
+
+#if defined(__x86_64__)
+// The same IEEE operations four at a time: |x| by clearing the sign bit, min_pd(v, limit) = std::min(v, limit)
+// for finite v, truncation to an integer (below 2^30, so exact in int32), the sign put back on the integer.
+__attribute__((target("avx2"))) void quantize_values_avx2(const double* c, size_t n, double inverse, double rounding,
+                                                           int32_t* q) {
+  const __m256d inv = _mm256_set1_pd(inverse), r = _mm256_set1_pd(rounding);
+  const __m256d limit = _mm256_set1_pd(double(format::kMaxQuantized));
+  const __m256d sign_mask = _mm256_set1_pd(-0.0);
+  const __m256d zero = _mm256_setzero_pd();
+  size_t i = 0;
+  for (; i + 4 <= n; i += 4) {
+    const __m256d x = _mm256_mul_pd(_mm256_loadu_pd(c + i), inv);
+    const __m256d magnitude = _mm256_min_pd(_mm256_add_pd(_mm256_andnot_pd(sign_mask, x), r), limit);
+    const __m128i m = _mm256_cvttpd_epi32(magnitude);
+    // x < 0 as four 64-bit masks, narrowed to 32 bits (the low words of each 128-bit half, in order).
+    const __m256i wide = _mm256_castpd_si256(_mm256_cmp_pd(x, zero, _CMP_LT_OQ));
+    const __m128i mask = _mm_castps_si128(_mm_shuffle_ps(_mm_castsi128_ps(_mm256_castsi256_si128(wide)),
+                                                         _mm_castsi128_ps(_mm256_extracti128_si256(wide, 1)),
+                                                         _MM_SHUFFLE(2, 0, 2, 0)));
+    // -m where negative: (m ^ mask) - mask.
+    const __m128i signed_m = _mm_sub_epi32(_mm_xor_si128(m, mask), mask);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(q + i), signed_m);
+  }
+  quantize_values_portable(c + i, n - i, inverse, rounding, q + i);
+}
+#endif
+
 bool quantize(const Spectra& s, const format::Header& h, float step, double rounding, bool predict, Quantized& q) {
   const size_t width = size_t(h.vertex_count) * 3;
-  q.rows.assign(s.coefficients.size(), 0);
+  q.rows.resize(s.coefficients.size());  // every element is written below
   q.residual.clear();
   q.eob.assign(size_t(h.block_count()) * width, 0);
   const double inverse = 1.0 / double(step);
+#if defined(__x86_64__)
+  const bool avx2 = __builtin_cpu_supports("avx2");
+#else
+  const bool avx2 = false;
+#endif
   parallel_for(s.coefficients.size(), 1 << 14, [&](size_t begin, size_t end) {
-    for (size_t i = begin; i < end; ++i) {
-      double x = s.coefficients[i] * inverse;
-      // floor() of a non-negative value below 2^62 by truncation: inline, where std::floor is a libm call
-      // on baseline x86-64.
-      double magnitude = std::min(std::fabs(x) + rounding, double(format::kMaxQuantized));
-      magnitude = double(int64_t(magnitude));
-      q.rows[i] = int32_t(x < 0 ? -magnitude : magnitude);
-    }
+#if defined(__x86_64__)
+    if (avx2) return quantize_values_avx2(&s.coefficients[begin], end - begin, inverse, rounding, &q.rows[begin]);
+#endif
+    (void)avx2;
+    quantize_values_portable(&s.coefficients[begin], end - begin, inverse, rounding, &q.rows[begin]);
   });
   bool predicted = false;
   if (predict) {
@@ -307,13 +348,16 @@ bool quantize(const Spectra& s, const format::Header& h, float step, double roun
     if (!predicted) q.residual.clear();
   }
   const std::vector<int32_t>& coded = predicted ? q.residual : q.rows;
-  for (uint32_t b = 0; b < h.block_count(); ++b)
-    for (uint32_t band = 0; band < h.block_frames(b); ++band) {
-      const int32_t* row = &coded[(size_t(b) * h.block_length + band) * width];
-      uint16_t* eob = &q.eob[b * width];
-      for (size_t i = 0; i < width; ++i)
-        if (row[i]) eob[i] = uint16_t(band + 1);
-    }
+  // Columns of lanes on threads (each lane's end of block depends on its own column).
+  parallel_for(width, 4096, [&](size_t i_begin, size_t i_end) {
+    for (uint32_t b = 0; b < h.block_count(); ++b)
+      for (uint32_t band = 0; band < h.block_frames(b); ++band) {
+        const int32_t* row = &coded[(size_t(b) * h.block_length + band) * width];
+        uint16_t* eob = &q.eob[b * width];
+        for (size_t i = i_begin; i < i_end; ++i)
+          if (row[i]) eob[i] = uint16_t(band + 1);
+      }
+  });
   return predicted == predict;
 }
 
@@ -809,20 +853,24 @@ std::vector<double> position_errors(const Candidate& c, const Quantized& q, cons
       const float* x = input + size_t(f) * width;
       std::fill(sums.begin(), sums.end(), 0.0);
       for (uint32_t v = 0; v < V; ++v) {
-        float acc[3] = {0.0f, 0.0f, 0.0f};
-        uint32_t next[3], end[3];
+        // Each lane's position after every layer prefix: one walk over its terms.
+        float value[format::kMaxLayers][3];
         for (int a = 0; a < 3; ++a) {
-          next[a] = terms.offsets[size_t(v) * 3 + a];
-          end[a] = terms.offsets[size_t(v) * 3 + a + 1];
+          const size_t lane = size_t(v) * 3 + a;
+          const uint32_t end = terms.offsets[lane + 1];
+          uint32_t next = terms.offsets[lane];
+          float acc = 0.0f;
+          for (uint32_t j = 0; j < L; ++j) {
+            const uint32_t band_end = j + 1 == L ? n : h.layer_end_band(j);
+            for (; next < end && terms.band[next] < band_end; ++next)
+              acc = acc + basis[terms.band[next]] * terms.value[next];
+            value[j][a] = p[lane] + acc;
+          }
         }
         for (uint32_t j = 0; j < L; ++j) {
-          const uint32_t band_end = whole_only ? h.block_length : h.layer_end_band(j);
           double e2 = 0;
           for (int a = 0; a < 3; ++a) {
-            for (; next[a] < end[a] && terms.band[next[a]] < band_end; ++next[a])
-              acc[a] = acc[a] + basis[terms.band[next[a]]] * terms.value[next[a]];
-            const float value = p[v * 3 + a] + acc[a];
-            const double e = double(value) - double(x[v * 3 + a]);
+            const double e = double(value[j][a]) - double(x[size_t(v) * 3 + a]);
             e2 += e * e;
           }
           sums[j] += e2;
@@ -891,6 +939,8 @@ class CandidateCoder {
   const Quantized& quantize_positions(double step) {
     c_.h.channels[0].step = float(std::max(step, min_step_));
     quantize(c_.spectra[0], c_.h, c_.h.channels[0].step, params_.rounding, false, quantized_[0]);
+    quantized_as_[0] = {c_.h.channels[0].step, uint8_t(format::kCoefficientsUnpredicted),
+                        uint8_t(format::kCoefficientsUnpredicted)};
     return quantized_[0];
   }
   const format::Header& written() const { return written_; }
@@ -898,14 +948,32 @@ class CandidateCoder {
   const std::vector<Quantized>& quantized() const { return quantized_; }
 
  private:
+  // Quantises channel ch as its header entry says, unless quantized_[ch] already holds that (a build after the
+  // prediction choice at the same step).
   bool quantize_channel(uint32_t ch) {
     format::Header::Channel& channel = c_.h.channels[ch];
+    QuantizedAs& as = quantized_as_[ch];
+    if (as.step == channel.step && as.requested == channel.coefficient_prediction) {
+      channel.coefficient_prediction = as.result;
+      return as.requested == as.result;
+    }
+    as.step = channel.step;
+    as.requested = channel.coefficient_prediction;
     const bool predict = channel.coefficient_prediction == format::kCoefficientsFromPrevious;
-    if (quantize(c_.spectra[ch], c_.h, channel.step, params_.rounding, predict, quantized_[ch])) return true;
-    channel.coefficient_prediction = format::kCoefficientsUnpredicted;
-    quantize(c_.spectra[ch], c_.h, channel.step, params_.rounding, false, quantized_[ch]);
-    return false;
+    if (!quantize(c_.spectra[ch], c_.h, channel.step, params_.rounding, predict, quantized_[ch])) {
+      channel.coefficient_prediction = format::kCoefficientsUnpredicted;
+      quantize(c_.spectra[ch], c_.h, channel.step, params_.rounding, false, quantized_[ch]);
+    }
+    as.result = channel.coefficient_prediction;
+    return as.requested == as.result;
   }
+
+  // What quantized_[ch] holds: the step and coefficient prediction asked for, and the one it got.
+  struct QuantizedAs {
+    float step = -1;
+    uint8_t requested = 0, result = 0;
+  };
+  std::vector<QuantizedAs> quantized_as_ = std::vector<QuantizedAs>(format::kMaxChannels);
 
   Candidate& c_;
   const EncoderParams& params_;
@@ -1096,8 +1164,6 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     coder.choose_coefficient_prediction(prediction_step, prediction_step == chosen.bound_step ? chosen.bound_size : 0);
   }
 
-  std::vector<uint8_t> stream;
-  Measured measured;
   double chosen_step = step;
   if (params.step_mode == StepMode::TargetBpfv) {
     const double budget_bytes = params.target_bpfv * double(setup.V) * setup.F / 8.0;
@@ -1107,8 +1173,6 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
       if (double(coder.build(std::exp(mid)).size()) <= budget_bytes) b = mid; else a = mid;
     }
     chosen_step = std::exp(b);
-    stream = coder.build(chosen_step);
-    measured = decode_and_measure(stream, setup.channel_values, seq);
   } else if (params.step_mode == StepMode::TargetRmse && setup.T > 0) {
     // The spectral estimate is an upper bound; move towards the target on the decoder's error itself with a few
     // secant steps on log(error) against log(step), keeping the largest step that meets the target. The errors
@@ -1136,13 +1200,15 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
         break;
       }
     }
+  }
 
-    // Progressive prefixes must never look worse than shorter ones. The total squared error can only fall from
-    // one layer to the next, but the rmse (a mean over frames of per-frame rmse) can rise a little when a band
-    // moves error between frames: then that layer is merged into the previous one (one boundary fewer), until
-    // every layer boundary lowers the rmse. Merging changes no quantised value, so the prefixes' errors after a
-    // merge are those before it, less the merged boundary's.
-    std::vector<double> prefix_rmse;
+  // Progressive prefixes must never look worse than shorter ones. The total squared error can only fall from one
+  // layer to the next, but the rmse (a mean over frames of per-frame rmse) can rise a little when a band moves
+  // error between frames: then that layer is merged into the previous one (one boundary fewer), until every layer
+  // boundary lowers the rmse. Merging changes no quantised value, so the prefixes' errors after a merge are those
+  // before it, less the merged boundary's.
+  std::vector<double> prefix_rmse;
+  if (setup.T > 0) {
     {
       StageTimer timer(times.measure);
       prefix_rmse = position_errors(chosen, coder.quantize_positions(chosen_step), setup, false);
@@ -1156,34 +1222,11 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
       --chosen.h.layer_count;
       prefix_rmse.erase(prefix_rmse.begin() + (rising - 1));
     }
-    stream = coder.build(chosen_step);
-    measured = decode_and_measure(stream, setup.channel_values, seq);
-    if (measured.rmse != prefix_rmse.back())
-      throw std::logic_error("internal error: the encoder's error differs from the decoded stream's");
-  } else {
-    stream = coder.build(chosen_step);
-    measured = decode_and_measure(stream, setup.channel_values, seq);
   }
-
-  // Progressive prefixes must never look worse than shorter ones (see above; here for the other step modes):
-  // every prefix decoded, the first rise merged, the stream rebuilt.
-  for (uint32_t guard = 0; guard < format::kMaxLayers && chosen.h.layer_count > 1 &&
-                           !(params.step_mode == StepMode::TargetRmse && setup.T > 0);
-       ++guard) {
-    std::vector<double> prefix_rmse(chosen.h.layer_count, measured.rmse);
-    std::vector<std::function<void()>> decodes;
-    for (uint32_t j = 0; j + 1 < chosen.h.layer_count; ++j)
-      decodes.emplace_back([&, j] { prefix_rmse[j] = decode_and_measure(stream, setup.channel_values, seq, j + 1).rmse; });
-    parallel_invoke(decodes);
-    uint32_t rising = 0;
-    for (uint32_t j = 1; j < chosen.h.layer_count && !rising; ++j)
-      if (prefix_rmse[j] > prefix_rmse[j - 1]) rising = j;
-    if (!rising) break;
-    for (uint32_t k = rising; k + 1 < chosen.h.layer_count; ++k) chosen.h.layers[k] = chosen.h.layers[k + 1];
-    --chosen.h.layer_count;
-    stream = coder.build(chosen_step);
-    measured = decode_and_measure(stream, setup.channel_values, seq);
-  }
+  std::vector<uint8_t> stream = coder.build(chosen_step);
+  Measured measured = decode_and_measure(stream, setup.channel_values, seq);
+  if (!prefix_rmse.empty() && measured.rmse != prefix_rmse.back())
+    throw std::logic_error("internal error: the encoder's error differs from the decoded stream's");
 
   // The coder's header and quantised spectra must describe the chosen stream: rebuild it if the last build was
   // another step (the bytes must come out the same).
