@@ -48,6 +48,12 @@ float squared_distance(const float* a, const float* b, size_t n) {
   return ((lane[0] + lane[1]) + (lane[2] + lane[3])) + ((lane[4] + lane[5]) + (lane[6] + lane[7])) + tail;
 }
 
+// sums[t] += p[t]: each sum on its own (the AVX2 clone converts and adds four at a time; same doubles).
+TDCT_AVX2_CLONES
+void add_to_sums(double* sums, const float* p, size_t count) {
+  for (size_t t = 0; t < count; ++t) sums[t] += double(p[t]);
+}
+
 void normalise(const Normalisation& norm, const float* x, double out[3]) {
   for (int a = 0; a < 3; ++a) out[a] = (double(x[a]) - norm.center[a]) / norm.scale;
 }
@@ -280,11 +286,7 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
     for (size_t i = 0; i < n; ++i) members[labels[i]]++;
     // Dimensions on threads: each sum still adds its points in order.
     parallel_for(d, 16, [&](size_t t_begin, size_t t_end) {
-      for (size_t i = 0; i < n; ++i) {
-        double* s = &sums[size_t(labels[i]) * d];
-        const float* p = x + i * d;
-        for (size_t t = t_begin; t < t_end; ++t) s[t] += p[t];
-      }
+      for (size_t i = 0; i < n; ++i) add_to_sums(&sums[size_t(labels[i]) * d + t_begin], x + i * d + t_begin, t_end - t_begin);
     });
     previous = centers;
     double max_move = 0;
@@ -298,17 +300,24 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
       upper[i] += movement[labels[i]];
       lower[i] -= max_move;
     }
+    // The upper triangle (l > j) on threads, mirrored: (a - b)^2 and (b - a)^2 are the same floats, so
+    // squared_distance() is symmetric exactly.
     parallel_for(k, 4, [&](size_t j_begin, size_t j_end) {
       for (size_t j = j_begin; j < j_end; ++j) {
-        double best = std::numeric_limits<double>::infinity();
-        for (uint32_t l = 0; l < k; ++l) {
-          const double squared = l == j ? 0.0 : double(squared_distance(&centers[j * d], &centers[size_t(l) * d], d));
-          if (l != j) best = std::min(best, squared);
-          center_distance[j * k + l] = std::sqrt(squared);
-        }
-        half_gap[j] = 0.5 * std::sqrt(best);
+        center_distance[j * k + j] = 0.0;
+        for (uint32_t l = uint32_t(j) + 1; l < k; ++l)
+          center_distance[j * k + l] = double(squared_distance(&centers[j * d], &centers[size_t(l) * d], d));
       }
     });
+    for (size_t j = 0; j < k; ++j)
+      for (size_t l = 0; l < j; ++l) center_distance[j * k + l] = center_distance[l * k + j];
+    for (size_t j = 0; j < k; ++j) {
+      double best = std::numeric_limits<double>::infinity();
+      for (uint32_t l = 0; l < k; ++l)
+        if (l != j) best = std::min(best, center_distance[j * k + l]);
+      half_gap[j] = 0.5 * std::sqrt(best);
+    }
+    for (double& distance : center_distance) distance = std::sqrt(distance);
     std::atomic<size_t> changed{0};
     parallel_for(n, 256, [&](size_t b, size_t e) {
       size_t changed_here = 0;

@@ -250,9 +250,9 @@ class StreamBuilder {
   void code_affine(EncodeIO& io, AffineModels& models, int predictor = -1) const {
     int32_t identity[12];
     identity_quantized(h_.affine_step_log2, identity);
-    std::vector<int32_t> q = affine_q_;
+    // The syntax takes a mutable array (it writes only when decoding): no copy for encoding.
     code_affine_maps(io, models, predictor < 0 ? h_.affine_predictor : uint32_t(predictor), h_.cluster_count,
-                     h_.coded_frames(), identity, q.data());
+                     h_.coded_frames(), identity, const_cast<int32_t*>(affine_q_.data()));
   }
 
   const format::Header& h_;
@@ -449,6 +449,9 @@ struct Setup {
   std::vector<float> features;
   std::vector<double> fit_error;
   size_t dimension = 0;
+  // Robust segmentation: the fit error bound and the features of the vertices within it, in vertex order.
+  double reliable_threshold = 0;
+  std::vector<float> reliable_features;
 };
 
 Setup make_setup(const EncoderInput& input, const EncoderParams& params) {
@@ -492,6 +495,17 @@ Setup make_setup(const EncoderInput& input, const EncoderParams& params) {
     s.features = vertex_motion_features(seq, s.adjacency, params.neighbourhood_rings, s.norm, frames,
                                         params.robust_segmentation ? &s.fit_error : nullptr);
     s.dimension = size_t(12) * sampled;
+    if (params.robust_segmentation) {
+      // The vertices whose neighbourhood moves affinely (fit error within twice the median): what every K's
+      // k-means clusters.
+      std::vector<double> sorted = s.fit_error;
+      std::nth_element(sorted.begin(), sorted.begin() + long(s.V / 2), sorted.end());
+      s.reliable_threshold = 2.0 * sorted[s.V / 2];
+      for (uint32_t v = 0; v < s.V; ++v)
+        if (s.fit_error[v] <= s.reliable_threshold)
+          s.reliable_features.insert(s.reliable_features.end(), s.features.begin() + long(v * s.dimension),
+                                     s.features.begin() + long((v + 1) * s.dimension));
+    }
   }
   return s;
 }
@@ -503,16 +517,10 @@ std::vector<uint32_t> segment(const Setup& s, const EncoderParams& params, uint3
   if (K <= 1) return labels;
   const size_t dimension = s.dimension;
   if (params.robust_segmentation) {
-    std::vector<double> sorted = s.fit_error;
-    std::nth_element(sorted.begin(), sorted.begin() + long(V / 2), sorted.end());
-    const double threshold = 2.0 * sorted[V / 2];
-    std::vector<float> reliable;
-    for (uint32_t v = 0; v < V; ++v)
-      if (s.fit_error[v] <= threshold)
-        reliable.insert(reliable.end(), s.features.begin() + long(v * dimension),
-                        s.features.begin() + long((v + 1) * dimension));
-    const size_t count = reliable.size() / dimension;
-    std::vector<uint32_t> reliable_labels = kmeans(reliable.data(), count, dimension, K, params.kmeans_iterations, params.seed);
+    const double threshold = s.reliable_threshold;
+    const size_t count = s.reliable_features.size() / dimension;
+    std::vector<uint32_t> reliable_labels =
+        kmeans(s.reliable_features.data(), count, dimension, K, params.kmeans_iterations, params.seed);
     // Unreliable vertices take the label of the nearest reliable vertex along the mesh (multi-source BFS);
     // the refinement below then settles them by prediction error.
     std::vector<uint32_t> queue;
@@ -791,52 +799,68 @@ double step_for_error(const Candidate& c, const Setup& s, double rounding, doubl
 
 // The position rmse (METRICS.md: mean over all F frames of the per-frame rmse) of every layer prefix of the
 // stream `c` codes with positions quantised as `q` at c.h.channels[0].step: rmse[j] is that of layers 0..j
-// (the last, of the whole stream), for the layers c.h has now. Computed from the quantised spectra without
-// coding or decoding them, with the decoder's own float32 operations in its order: per lane, the residual is
-// acc = sum over bands in increasing order, from +0, of basis[frame][band] * (float(q) * step) (a zero
-// coefficient adds +-0 and changes nothing, so only the non-zero ones are visited), and the position is
-// prediction + acc; the errors are then summed as decode_and_measure() sums them. The results are therefore
-// the doubles decode_and_measure() gives on the decoded stream (the encoder checks it on the stream it keeps),
-// at a fraction of the cost of coding and decoding every prefix.
-// With `whole_only`, just the whole stream's (one element).
+// (the last, of the whole stream), for the layers c.h has now; with `whole_only`, just the whole stream's (one
+// element). Computed from the quantised spectra without coding or decoding them, with the decoder's own float32
+// operations in its order: per lane, the residual is acc = sum over bands in increasing order, from +0, of
+// basis[frame][band] * (float(q) * step), and the position is prediction + acc. As in the decoder, a chunk of
+// 16 vertices visits only the bands where one of its lanes is non-zero (a zero coefficient adds +-0 to an acc
+// that starts at +0 and changes nothing), 48 lanes at once. The errors are summed as decode_and_measure() sums
+// them, so the results are the doubles it gives on the decoded stream (the encoder checks it on the stream it
+// keeps), at a fraction of the cost of coding and decoding every prefix.
+constexpr uint32_t kChunkVertices = 16, kChunkLanes = kChunkVertices * 3;
 std::vector<double> position_errors(const Candidate& c, const Quantized& q, const Setup& s, bool whole_only) {
   const format::Header& h = c.h;
   const uint32_t V = s.V, T = s.T, L = whole_only ? 1 : h.layer_count;
   const size_t width = s.width;
   const float step = h.channels[0].step;
-  // Per block, each lane's non-zero coefficients in band order (lane-major, compressed rows).
-  struct BlockTerms {
-    std::vector<uint32_t> offsets;  // width + 1
-    std::vector<uint16_t> band;
-    std::vector<float> value;       // float(q) * step, as the decoder dequantises
-  };
-  std::vector<BlockTerms> blocks(h.block_count());
+  const uint32_t chunks = (V + kChunkVertices - 1) / kChunkVertices, blocks = h.block_count();
+  // Per (block, chunk): the bands where a lane is non-zero, in order, and their dequantised values, 48 lanes each
+  // (lanes past the last vertex are zero).
+  std::vector<uint32_t> offsets(size_t(blocks) * chunks + 1, 0);
+  parallel_for(size_t(blocks) * chunks, 64, [&](size_t begin, size_t end) {
+    for (size_t bc = begin; bc < end; ++bc) {
+      const uint32_t b = uint32_t(bc / chunks), chunk = uint32_t(bc % chunks);
+      const size_t i0 = size_t(chunk) * kChunkLanes, i1 = std::min(width, i0 + kChunkLanes);
+      uint32_t count = 0;
+      for (uint32_t band = 0; band < h.block_frames(b); ++band) {
+        const int32_t* row = &q.rows[(size_t(b) * h.block_length + band) * width];
+        bool nonzero = false;
+        for (size_t i = i0; i < i1; ++i) nonzero |= row[i] != 0;
+        count += nonzero;
+      }
+      offsets[bc + 1] = count;
+    }
+  });
+  for (size_t bc = 0; bc < size_t(blocks) * chunks; ++bc) offsets[bc + 1] += offsets[bc];
+  std::vector<uint16_t> active(offsets.back());
+  std::vector<float> values(size_t(offsets.back()) * kChunkLanes, 0.0f);
+  parallel_for(size_t(blocks) * chunks, 64, [&](size_t begin, size_t end) {
+    for (size_t bc = begin; bc < end; ++bc) {
+      const uint32_t b = uint32_t(bc / chunks), chunk = uint32_t(bc % chunks);
+      const size_t i0 = size_t(chunk) * kChunkLanes, i1 = std::min(width, i0 + kChunkLanes);
+      uint32_t k = offsets[bc];
+      for (uint32_t band = 0; band < h.block_frames(b); ++band) {
+        const int32_t* row = &q.rows[(size_t(b) * h.block_length + band) * width];
+        bool nonzero = false;
+        for (size_t i = i0; i < i1; ++i) nonzero |= row[i] != 0;
+        if (!nonzero) continue;
+        active[k] = uint16_t(band);
+        float* x = &values[size_t(k) * kChunkLanes];
+        for (size_t i = i0; i < i1; ++i) x[i - i0] = float(row[i]) * step;
+        ++k;
+      }
+    }
+  });
   std::vector<std::pair<uint32_t, std::vector<float>>> bases;  // by block length
-  for (uint32_t b = 0; b < h.block_count(); ++b) {
+  for (uint32_t b = 0; b < blocks; ++b) {
     const uint32_t n = h.block_frames(b);
     bool have = false;
     for (auto& entry : bases) have = have || entry.first == n;
-    if (!have) {
-      std::vector<float> basis(size_t(n) * n);
-      std::vector<double> cosines(4 * size_t(n));
-      dct_basis_with_scratch(n, n, cosines.data(), basis.data());
-      bases.emplace_back(n, std::move(basis));
-    }
-    BlockTerms& terms = blocks[b];
-    terms.offsets.assign(width + 1, 0);
-    const int32_t* rows = &q.rows[size_t(b) * h.block_length * width];
-    for (uint32_t band = 0; band < n; ++band)
-      for (size_t i = 0; i < width; ++i) terms.offsets[i + 1] += rows[band * width + i] != 0;
-    for (size_t i = 0; i < width; ++i) terms.offsets[i + 1] += terms.offsets[i];
-    terms.band.resize(terms.offsets[width]);
-    terms.value.resize(terms.offsets[width]);
-    std::vector<uint32_t> fill(terms.offsets.begin(), terms.offsets.end() - 1);
-    for (uint32_t band = 0; band < n; ++band)
-      for (size_t i = 0; i < width; ++i)
-        if (const int32_t x = rows[band * width + i]) {
-          terms.band[fill[i]] = uint16_t(band);
-          terms.value[fill[i]++] = float(x) * step;
-        }
+    if (have) continue;
+    std::vector<float> basis(size_t(n) * n);
+    std::vector<double> cosines(4 * size_t(n));
+    dct_basis_with_scratch(n, n, cosines.data(), basis.data());
+    bases.emplace_back(n, std::move(basis));
   }
   // Per frame (on threads) and layer prefix, the sum over vertices (in order) of the squared error.
   std::vector<double> frame_sums(size_t(L) * s.F, 0.0);
@@ -848,32 +872,32 @@ std::vector<double> position_errors(const Candidate& c, const Quantized& q, cons
       const float* basis = nullptr;
       for (auto& entry : bases)
         if (entry.first == n) basis = entry.second.data() + size_t(l) * n;
-      const BlockTerms& terms = blocks[b];
       const float* p = &c.prediction[size_t(f - 1) * width];
-      const float* x = input + size_t(f) * width;
+      const float* x_in = input + size_t(f) * width;
       std::fill(sums.begin(), sums.end(), 0.0);
-      for (uint32_t v = 0; v < V; ++v) {
-        // Each lane's position after every layer prefix: one walk over its terms.
-        float value[format::kMaxLayers][3];
-        for (int a = 0; a < 3; ++a) {
-          const size_t lane = size_t(v) * 3 + a;
-          const uint32_t end = terms.offsets[lane + 1];
-          uint32_t next = terms.offsets[lane];
-          float acc = 0.0f;
-          for (uint32_t j = 0; j < L; ++j) {
-            const uint32_t band_end = j + 1 == L ? n : h.layer_end_band(j);
-            for (; next < end && terms.band[next] < band_end; ++next)
-              acc = acc + basis[terms.band[next]] * terms.value[next];
-            value[j][a] = p[lane] + acc;
-          }
-        }
+      for (uint32_t chunk = 0; chunk < chunks; ++chunk) {
+        const size_t bc = size_t(b) * chunks + chunk;
+        const uint32_t v0 = chunk * kChunkVertices, v1 = std::min(V, v0 + kChunkVertices);
+        float acc[kChunkLanes];
+        for (uint32_t i = 0; i < kChunkLanes; ++i) acc[i] = 0.0f;
+        uint32_t k = offsets[bc];
         for (uint32_t j = 0; j < L; ++j) {
-          double e2 = 0;
-          for (int a = 0; a < 3; ++a) {
-            const double e = double(value[j][a]) - double(x[size_t(v) * 3 + a]);
-            e2 += e * e;
+          const uint32_t band_end = j + 1 == L ? n : h.layer_end_band(j);
+          for (; k < offsets[bc + 1] && active[k] < band_end; ++k) {
+            const float w = basis[active[k]];
+            const float* x = &values[size_t(k) * kChunkLanes];
+            for (uint32_t i = 0; i < kChunkLanes; ++i) acc[i] = acc[i] + w * x[i];
           }
-          sums[j] += e2;
+          for (uint32_t v = v0; v < v1; ++v) {
+            double e2 = 0;
+            for (int a = 0; a < 3; ++a) {
+              const size_t lane = size_t(v) * 3 + a;
+              const float value = p[lane] + acc[lane - size_t(v0) * 3];
+              const double e = double(value) - double(x_in[lane]);
+              e2 += e * e;
+            }
+            sums[j] += e2;
+          }
         }
       }
       for (uint32_t j = 0; j < L; ++j) frame_sums[size_t(j) * s.F + f] = sums[j];
