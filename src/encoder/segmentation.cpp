@@ -277,20 +277,30 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
   std::vector<double> upper(n), lower(n, 0.0);
   for (size_t i = 0; i < n; ++i) upper[i] = std::sqrt(nearest[i]);
   std::vector<double> sums(size_t(k) * d), movement(k), half_gap(k), center_distance(size_t(k) * k);
-  std::vector<uint32_t> members(k);
+  std::vector<double> center_squared(size_t(k) * k, 0.0);
+  std::vector<uint32_t> members(k), previous_labels(n);
   std::vector<float> previous(centers.size());
+  // Clusters whose members changed in the last assignment (all at first). Any other cluster has the same members
+  // as before, so its sum (in point order), center and distances to other unchanged centers are the same floats:
+  // they are kept instead of recomputed.
+  std::vector<char> dirty(k, 1);
   for (uint32_t iteration = 0; iteration < max_iterations; ++iteration) {
     // Recompute the centers as their members' means (empty clusters keep their center).
-    std::fill(sums.begin(), sums.end(), 0.0);
+    for (uint32_t j = 0; j < k; ++j)
+      if (dirty[j]) std::fill(sums.begin() + long(size_t(j) * d), sums.begin() + long(size_t(j + 1) * d), 0.0);
     std::fill(members.begin(), members.end(), 0u);
     for (size_t i = 0; i < n; ++i) members[labels[i]]++;
     // Dimensions on threads: each sum still adds its points in order.
     parallel_for(d, 16, [&](size_t t_begin, size_t t_end) {
-      for (size_t i = 0; i < n; ++i) add_to_sums(&sums[size_t(labels[i]) * d + t_begin], x + i * d + t_begin, t_end - t_begin);
+      for (size_t i = 0; i < n; ++i)
+        if (dirty[labels[i]])
+          add_to_sums(&sums[size_t(labels[i]) * d + t_begin], x + i * d + t_begin, t_end - t_begin);
     });
     previous = centers;
     double max_move = 0;
     for (uint32_t j = 0; j < k; ++j) {
+      movement[j] = 0.0;
+      if (!dirty[j]) continue;
       if (members[j])
         for (size_t t = 0; t < d; ++t) centers[size_t(j) * d + t] = float(sums[size_t(j) * d + t] / members[j]);
       movement[j] = std::sqrt(double(squared_distance(&centers[size_t(j) * d], &previous[size_t(j) * d], d)));
@@ -300,24 +310,24 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
       upper[i] += movement[labels[i]];
       lower[i] -= max_move;
     }
-    // The upper triangle (l > j) on threads, mirrored: (a - b)^2 and (b - a)^2 are the same floats, so
-    // squared_distance() is symmetric exactly.
+    // The upper triangle (l > j) on threads where either center was recomputed, mirrored: (a - b)^2 and
+    // (b - a)^2 are the same floats, so squared_distance() is symmetric exactly.
     parallel_for(k, 4, [&](size_t j_begin, size_t j_end) {
-      for (size_t j = j_begin; j < j_end; ++j) {
-        center_distance[j * k + j] = 0.0;
+      for (size_t j = j_begin; j < j_end; ++j)
         for (uint32_t l = uint32_t(j) + 1; l < k; ++l)
-          center_distance[j * k + l] = double(squared_distance(&centers[j * d], &centers[size_t(l) * d], d));
-      }
+          if (dirty[j] || dirty[l])
+            center_squared[j * k + l] = double(squared_distance(&centers[j * d], &centers[size_t(l) * d], d));
     });
     for (size_t j = 0; j < k; ++j)
-      for (size_t l = 0; l < j; ++l) center_distance[j * k + l] = center_distance[l * k + j];
+      for (size_t l = 0; l < j; ++l) center_squared[j * k + l] = center_squared[l * k + j];
     for (size_t j = 0; j < k; ++j) {
       double best = std::numeric_limits<double>::infinity();
       for (uint32_t l = 0; l < k; ++l)
-        if (l != j) best = std::min(best, center_distance[j * k + l]);
+        if (l != j) best = std::min(best, center_squared[j * k + l]);
       half_gap[j] = 0.5 * std::sqrt(best);
     }
-    for (double& distance : center_distance) distance = std::sqrt(distance);
+    for (size_t i = 0; i < center_squared.size(); ++i) center_distance[i] = std::sqrt(center_squared[i]);
+    previous_labels = labels;
     std::atomic<size_t> changed{0};
     parallel_for(n, 256, [&](size_t b, size_t e) {
       size_t changed_here = 0;
@@ -350,6 +360,9 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
       }
       changed += changed_here;
     });
+    std::fill(dirty.begin(), dirty.end(), 0);
+    for (size_t i = 0; i < n; ++i)
+      if (labels[i] != previous_labels[i]) dirty[labels[i]] = dirty[previous_labels[i]] = 1;
     if (changed == 0 && iteration > 0) break;
   }
   return labels;
