@@ -442,8 +442,13 @@ void refine_clusters(const NormalisedFrames& frames, const Adjacency& adjacency,
         }
         if (candidates.size() == 1) continue;
         const double* d = frames.frame(0) + size_t(v) * 3;
-        for (uint32_t f = 1; f <= T; ++f)
-          std::copy_n(frames.frame(f) + size_t(v) * 3, 3, &trajectory[size_t(f - 1) * 3]);
+        for (uint32_t f = 1; f <= T; ++f) {  // element by element: a 24-byte copy_n became a memmove call
+          const double* y = frames.frame(f) + size_t(v) * 3;
+          double* out = &trajectory[size_t(f - 1) * 3];
+          out[0] = y[0];
+          out[1] = y[1];
+          out[2] = y[2];
+        }
         double best = std::numeric_limits<double>::infinity();
         uint32_t best_label = labels[v];
         for (uint32_t c : candidates) {

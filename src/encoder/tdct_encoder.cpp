@@ -88,7 +88,8 @@ class StageTimer {
   Clock::time_point start_;
 };
 
-void require(bool condition, const std::string& message) {
+// A literal message: no std::string is built unless the check fails (validate() checks every coordinate).
+void require(bool condition, const char* message) {
   if (!condition) throw std::invalid_argument(message);
 }
 
