@@ -54,6 +54,24 @@ void add_to_sums(double* sums, const float* p, size_t count) {
   for (size_t t = 0; t < count; ++t) sums[t] += double(p[t]);
 }
 
+// The right-hand sides of the cluster fits for one frame: for each vertex in order, B(label) += y [d; 1]^T, i.e.
+// B(r, c) += y[r] * d[c] (c < 3) and B(r, 3) += y[r] (= y[r] * 1, exactly). Stored per cluster as four columns
+// of four lanes (rows 0..2, a lane that stays 0), so that a column is one vector operation; each sum takes the
+// same additions in the same order as element by element.
+TDCT_AVX2_CLONES
+void accumulate_cluster_rhs(const double* frame, const double* base, const uint32_t* labels, uint32_t V,
+                            double* sums) {
+  for (uint32_t v = 0; v < V; ++v) {
+    const double* y = frame + size_t(v) * 3;
+    const double* d = base + size_t(v) * 3;
+    const double y4[4] = {y[0], y[1], y[2], 0.0};
+    const double d4[4] = {d[0], d[1], d[2], 1.0};
+    double* b = sums + size_t(labels[v]) * 16;
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r) b[c * 4 + r] += y4[r] * d4[c];
+  }
+}
+
 void normalise(const Normalisation& norm, const float* x, double out[3]) {
   for (int a = 0; a < 3; ++a) out[a] = (double(x[a]) - norm.center[a]) / norm.scale;
 }
@@ -392,23 +410,15 @@ std::vector<double> fit_cluster_maps(const NormalisedFrames& frames, const std::
   std::vector<double> maps(size_t(k) * T * 12);
   // Frames on threads: each frame's maps depend on that frame alone.
   parallel_for(T, 4, [&](size_t f_begin, size_t f_end) {
-    std::vector<Affine34> rhs(k);
+    std::vector<double> sums(size_t(k) * 16);
     for (uint32_t f = uint32_t(f_begin) + 1; f <= f_end; ++f) {
-      for (auto& b : rhs) b.setZero();
-      const double* frame = frames.frame(f);
-      for (uint32_t v = 0; v < V; ++v) {
-        const double* y = frame + size_t(v) * 3;
-        const double* d = &base[size_t(v) * 3];
-        Affine34& b = rhs[labels[v]];
-        for (int r = 0; r < 3; ++r) {
-          b(r, 0) += y[r] * d[0];
-          b(r, 1) += y[r] * d[1];
-          b(r, 2) += y[r] * d[2];
-          b(r, 3) += y[r];
-        }
-      }
+      std::fill(sums.begin(), sums.end(), 0.0);
+      accumulate_cluster_rhs(frames.frame(f), base, labels.data(), V, sums.data());
       for (uint32_t c = 0; c < k; ++c) {
-        Affine34 h = solvers[c].solve(rhs[c]);
+        Affine34 rhs;
+        for (int r = 0; r < 3; ++r)
+          for (int col = 0; col < 4; ++col) rhs(r, col) = sums[size_t(c) * 16 + size_t(col) * 4 + size_t(r)];
+        Affine34 h = solvers[c].solve(rhs);
         double* out = &maps[(size_t(c) * T + (f - 1)) * 12];
         for (int r = 0; r < 3; ++r)
           for (int col = 0; col < 4; ++col) out[r * 4 + col] = h(r, col);
