@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "affine_fit.h"
@@ -54,21 +55,31 @@ void add_to_sums(double* sums, const float* p, size_t count) {
   for (size_t t = 0; t < count; ++t) sums[t] += double(p[t]);
 }
 
-// The right-hand sides of the cluster fits for one frame: for each vertex in order, B(label) += y [d; 1]^T, i.e.
-// B(r, c) += y[r] * d[c] (c < 3) and B(r, 3) += y[r] (= y[r] * 1, exactly). Stored per cluster as four columns
-// of four lanes (rows 0..2, a lane that stays 0), so that a column is one vector operation; each sum takes the
-// same additions in the same order as element by element.
+// The right-hand sides of the cluster fits for `count` (<= kRhsFrames) frames: for each vertex in order,
+// B(frame, label) += y [d; 1]^T, i.e. B(r, c) += y[r] * d[c] (c < 3) and B(r, 3) += y[r] (= y[r] * 1, exactly).
+// Stored per frame and cluster as four columns of four lanes (rows 0..2, a lane that stays 0), a column being
+// one vector operation; each sum takes the same additions in the same order as element by element. Several
+// frames per pass keep independent sums in flight (consecutive vertices often share a cluster).
+constexpr int kRhsFrames = 4;
+typedef double Double4 __attribute__((vector_size(32)));
 TDCT_AVX2_CLONES
-void accumulate_cluster_rhs(const double* frame, const double* base, const uint32_t* labels, uint32_t V,
-                            double* sums) {
+void accumulate_cluster_rhs(const double* const* frames, int count, const double* base, const uint32_t* labels,
+                            uint32_t V, uint32_t k, double* sums) {
   for (uint32_t v = 0; v < V; ++v) {
-    const double* y = frame + size_t(v) * 3;
     const double* d = base + size_t(v) * 3;
-    const double y4[4] = {y[0], y[1], y[2], 0.0};
     const double d4[4] = {d[0], d[1], d[2], 1.0};
-    double* b = sums + size_t(labels[v]) * 16;
-    for (int c = 0; c < 4; ++c)
-      for (int r = 0; r < 4; ++r) b[c * 4 + r] += y4[r] * d4[c];
+    for (int g = 0; g < count; ++g) {
+      const double* y = frames[g] + size_t(v) * 3;
+      const Double4 y4 = {y[0], y[1], y[2], 0.0};
+      double* b = sums + (size_t(g) * k + labels[v]) * 16;
+      for (int c = 0; c < 4; ++c) {
+        Double4 column;
+        std::memcpy(&column, b + c * 4, sizeof(column));
+        const Double4 dc = {d4[c], d4[c], d4[c], d4[c]};
+        column = column + y4 * dc;
+        std::memcpy(b + c * 4, &column, sizeof(column));
+      }
+    }
   }
 }
 
@@ -410,18 +421,25 @@ std::vector<double> fit_cluster_maps(const NormalisedFrames& frames, const std::
   std::vector<double> maps(size_t(k) * T * 12);
   // Frames on threads: each frame's maps depend on that frame alone.
   parallel_for(T, 4, [&](size_t f_begin, size_t f_end) {
-    std::vector<double> sums(size_t(k) * 16);
-    for (uint32_t f = uint32_t(f_begin) + 1; f <= f_end; ++f) {
+    std::vector<double> sums(size_t(kRhsFrames) * k * 16);
+    for (uint32_t f0 = uint32_t(f_begin) + 1; f0 <= f_end; f0 += kRhsFrames) {
+      const int count = int(std::min<size_t>(kRhsFrames, f_end + 1 - f0));
+      const double* group[kRhsFrames];
+      for (int g = 0; g < count; ++g) group[g] = frames.frame(f0 + uint32_t(g));
       std::fill(sums.begin(), sums.end(), 0.0);
-      accumulate_cluster_rhs(frames.frame(f), base, labels.data(), V, sums.data());
-      for (uint32_t c = 0; c < k; ++c) {
-        Affine34 rhs;
-        for (int r = 0; r < 3; ++r)
-          for (int col = 0; col < 4; ++col) rhs(r, col) = sums[size_t(c) * 16 + size_t(col) * 4 + size_t(r)];
-        Affine34 h = solvers[c].solve(rhs);
-        double* out = &maps[(size_t(c) * T + (f - 1)) * 12];
-        for (int r = 0; r < 3; ++r)
-          for (int col = 0; col < 4; ++col) out[r * 4 + col] = h(r, col);
+      accumulate_cluster_rhs(group, count, base, labels.data(), V, k, sums.data());
+      for (int g = 0; g < count; ++g) {
+        const uint32_t f = f0 + uint32_t(g);
+        for (uint32_t c = 0; c < k; ++c) {
+          const double* b = &sums[(size_t(g) * k + c) * 16];
+          Affine34 rhs;
+          for (int r = 0; r < 3; ++r)
+            for (int col = 0; col < 4; ++col) rhs(r, col) = b[col * 4 + r];
+          Affine34 h = solvers[c].solve(rhs);
+          double* out = &maps[(size_t(c) * T + (f - 1)) * 12];
+          for (int r = 0; r < 3; ++r)
+            for (int col = 0; col < 4; ++col) out[r * 4 + col] = h(r, col);
+        }
       }
     }
   });
