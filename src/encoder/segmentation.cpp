@@ -49,6 +49,34 @@ float squared_distance(const float* a, const float* b, size_t n) {
   return ((lane[0] + lane[1]) + (lane[2] + lane[3])) + ((lane[4] + lane[5]) + (lane[6] + lane[7])) + tail;
 }
 
+// squared_distance(a0, b0, n) and squared_distance(a1, b1, n) at once: the same operations on each (eight lane
+// sums, then the same reduction), in two independent chains that keep the adder busy; the same floats.
+typedef float Float8 __attribute__((vector_size(32)));
+TDCT_AVX2_CLONES
+void squared_distance_pair(const float* a0, const float* b0, const float* a1, const float* b1, size_t n,
+                           float out[2]) {
+  Float8 lane0 = {0, 0, 0, 0, 0, 0, 0, 0}, lane1 = lane0;
+  size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    Float8 x0, y0, x1, y1;
+    std::memcpy(&x0, a0 + i, sizeof(x0));
+    std::memcpy(&y0, b0 + i, sizeof(y0));
+    std::memcpy(&x1, a1 + i, sizeof(x1));
+    std::memcpy(&y1, b1 + i, sizeof(y1));
+    const Float8 d0 = x0 - y0, d1 = x1 - y1;
+    lane0 = lane0 + d0 * d0;
+    lane1 = lane1 + d1 * d1;
+  }
+  float tail0 = 0, tail1 = 0;
+  for (; i < n; ++i) {
+    const float d0 = a0[i] - b0[i], d1 = a1[i] - b1[i];
+    tail0 += d0 * d0;
+    tail1 += d1 * d1;
+  }
+  out[0] = ((lane0[0] + lane0[1]) + (lane0[2] + lane0[3])) + ((lane0[4] + lane0[5]) + (lane0[6] + lane0[7])) + tail0;
+  out[1] = ((lane1[0] + lane1[1]) + (lane1[2] + lane1[3])) + ((lane1[4] + lane1[5]) + (lane1[6] + lane1[7])) + tail1;
+}
+
 // sums[t] += p[t]: each sum on its own (the AVX2 clone converts and adds four at a time; same doubles).
 TDCT_AVX2_CLONES
 void add_to_sums(double* sums, const float* p, size_t count) {
@@ -248,16 +276,29 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
       }
       for (uint32_t q = 0; q < j; ++q) to_center[q] = std::sqrt(double(squared_distance(x + c * d, &centers[size_t(q) * d], d)));
       parallel_for(n, 256, [&](size_t b, size_t e) {
+        auto take = [&](size_t i, double distance) {
+          candidate[i] = std::min(nearest[i], distance);
+          candidate_owner[i] = distance < nearest[i] ? j : owner[i];
+        };
+        // Unpruned points two at a time (each point's result is its own).
+        size_t pending = e;
         for (size_t i = b; i < e; ++i) {
           if (to_center[owner[i]] > kPruneFactor * std::sqrt(nearest[i])) {
             candidate[i] = nearest[i];
             candidate_owner[i] = owner[i];
             continue;
           }
-          const double distance = squared_distance(x + i * d, x + c * d, d);
-          candidate[i] = std::min(nearest[i], distance);
-          candidate_owner[i] = distance < nearest[i] ? j : owner[i];
+          if (pending == e) {
+            pending = i;
+            continue;
+          }
+          float pair[2];
+          squared_distance_pair(x + pending * d, x + c * d, x + i * d, x + c * d, d, pair);
+          take(pending, pair[0]);
+          take(i, pair[1]);
+          pending = e;
         }
+        if (pending != e) take(pending, squared_distance(x + pending * d, x + c * d, d));
       });
       double potential = 0;
       for (size_t i = 0; i < n; ++i) potential += candidate[i];
@@ -368,12 +409,34 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
         double best = std::numeric_limits<double>::infinity(), second = best;
         uint32_t best_label = labels[i];
         const double* from_own = &center_distance[size_t(labels[i]) * k];
+        // |x_i - c_j| >= |c_own - c_j| - |x_i - c_own|: a center provably farther than the second nearest so
+        // far (margins far above float rounding) would change neither best nor second; skip its distance.
+        auto skip = [&](uint32_t j) { return from_own[j] * (1 - 1e-4) - upper[i] * (1 + 1e-4) > second * (1 + 1e-3); };
+        // Distances two at a time: with center j, the next center not skipped now is computed too. `second` only
+        // falls, so a center skipped now stays skipped; one computed ahead is still tested when its turn comes
+        // (and its distance dropped if skipped then), so best and second are those of one at a time.
+        uint32_t ahead = k;
+        double ahead_dist = 0;
         for (uint32_t j = 0; j < k; ++j) {
-          // |x_i - c_j| >= |c_own - c_j| - |x_i - c_own|: a center provably farther than the second nearest so
-          // far (margins far above float rounding) would change neither best nor second; skip its distance.
-          if (from_own[j] * (1 - 1e-4) - upper[i] * (1 + 1e-4) > second * (1 + 1e-3)) continue;
-          const double dist = j == labels[i] ? upper[i]  // just computed, the same value
-                                             : std::sqrt(double(squared_distance(x + i * d, &centers[size_t(j) * d], d)));
+          if (skip(j)) continue;
+          double dist;
+          if (j == labels[i]) {
+            dist = upper[i];  // just computed, the same value
+          } else if (j == ahead) {
+            dist = ahead_dist;
+          } else {
+            uint32_t next = j + 1;
+            while (next < k && (next == labels[i] || skip(next))) ++next;
+            if (next < k) {
+              float pair[2];
+              squared_distance_pair(x + i * d, &centers[size_t(j) * d], x + i * d, &centers[size_t(next) * d], d, pair);
+              dist = std::sqrt(double(pair[0]));
+              ahead = next;
+              ahead_dist = std::sqrt(double(pair[1]));
+            } else {
+              dist = std::sqrt(double(squared_distance(x + i * d, &centers[size_t(j) * d], d)));
+            }
+          }
           if (dist < best || (dist == best && j < best_label)) {
             second = best;
             best = dist;
