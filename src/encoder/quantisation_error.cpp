@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #if defined(__x86_64__)
 #include <immintrin.h>
 #endif
 
+#include "common/parallel.h"
 #include "tdct_format.h"
 
 namespace tdct {
@@ -52,6 +54,24 @@ __attribute__((target("avx2"))) void squared_errors_avx2(const double* coefficie
   _mm256_storeu_pd(total, sum0);
   _mm256_storeu_pd(total + 4, sum1);
 }
+
+// Four of the lanes (steps[0..3] -> totals[0..3]), the same operations per lane as above.
+__attribute__((target("avx2"))) void squared_errors_avx2_four(const double* coefficients, size_t n, const double* step,
+                                                               double rounding, double* total) {
+  const __m256d one = _mm256_set1_pd(1.0), r = _mm256_set1_pd(rounding);
+  const __m256d limit = _mm256_set1_pd(double(format::kMaxQuantized));
+  const __m256d step0 = _mm256_loadu_pd(step);
+  const __m256d inv0 = _mm256_div_pd(one, step0);
+  constexpr int kTruncate = _MM_FROUND_TO_ZERO | _MM_FROUND_NO_EXC;
+  __m256d sum0 = _mm256_setzero_pd();
+  for (size_t i = 0; i < n; ++i) {
+    const __m256d a = _mm256_set1_pd(std::fabs(coefficients[i]));
+    const __m256d m0 = _mm256_round_pd(_mm256_min_pd(_mm256_add_pd(_mm256_mul_pd(a, inv0), r), limit), kTruncate);
+    const __m256d e0 = _mm256_sub_pd(a, _mm256_mul_pd(m0, step0));
+    sum0 = _mm256_add_pd(sum0, _mm256_mul_pd(e0, e0));
+  }
+  _mm256_storeu_pd(total, sum0);
+}
 #endif
 
 }  // namespace
@@ -71,6 +91,17 @@ void squared_errors(const std::vector<double>& coefficients, const double (&step
                     double (&totals)[kErrorLanes]) {
 #if defined(__x86_64__)
   if (__builtin_cpu_supports("avx2")) {
+    // Large arrays with a second thread free: lanes 0-3 and 4-7 on two threads (each lane's sum keeps its order).
+    if (coefficients.size() >= (size_t(1) << 18) && thread_count() > 1) {
+      std::vector<std::function<void()>> halves;
+      for (int half = 0; half < 2; ++half)
+        halves.emplace_back([&, half] {
+          squared_errors_avx2_four(coefficients.data(), coefficients.size(), steps + 4 * half, rounding,
+                                   totals + 4 * half);
+        });
+      parallel_invoke(halves);
+      return;
+    }
     squared_errors_avx2(coefficients.data(), coefficients.size(), steps, rounding, totals);
     return;
   }

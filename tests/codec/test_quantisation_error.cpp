@@ -6,6 +6,7 @@
 #include <random>
 #include <vector>
 
+#include "common/parallel.h"
 #include "quantisation_error.h"
 
 namespace {
@@ -23,8 +24,10 @@ std::vector<double> coefficients(size_t n, uint32_t seed) {
 }
 
 TEST(QuantisationError, EveryLaneAndPathEqualsTheOneStepDefinition) {
-  for (uint32_t seed : {1u, 2u, 3u}) {
-    const std::vector<double> c = coefficients(20011, seed);
+  // 300007 coefficients: above 2^18, where two threads take four lanes each.
+  tdct::ScopedThreadCount two_threads(2);
+  for (uint32_t seed : {1u, 2u, 3u, 4u}) {
+    const std::vector<double> c = coefficients(seed == 4 ? 300007 : 20011, seed);
     for (double rounding : {0.5, 0.4, 0.0}) {
       double steps[tdct::kErrorLanes];
       for (int k = 0; k < tdct::kErrorLanes; ++k) steps[k] = std::exp(-9.0 + 1.7 * k + 0.01 * seed);
