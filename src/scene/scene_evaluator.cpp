@@ -405,39 +405,48 @@ std::vector<double> SceneEvaluator::trajectories(const PrimitiveInstance& p, con
   const size_t V = prim.positions.size() / 3, F = poses.size();
   const int skin = nodes_[size_t(p.node)].skin;
   std::vector<double> out(V * F * 3);
-  // Poses in parallel: each output value depends on its pose alone.
-  parallel_for(F, 1, [&](size_t f_begin, size_t f_end) {
+  // Poses in parallel: each output value depends on its pose alone. Poses go in tiles of kTile: a tile's
+  // positions are computed frame-major, then stored vertex by vertex (kTile consecutive poses of a vertex are
+  // contiguous in `out`), instead of one scattered 24-byte store per vertex and pose.
+  const size_t kTile = F >= 64 ? 8 : 1;  // few poses: one per task, as many tasks as poses
+  parallel_for((F + kTile - 1) / kTile, 1, [&](size_t t_begin, size_t t_end) {
     std::vector<Matrix4> joint_matrices;
-    std::vector<double> local(V * 3);
-    for (size_t f = f_begin; f < f_end; ++f) {
-      const PoseState state = pose_state(poses[f]);
-      if (skin >= 0) {
-        const Skin& s = skins_[size_t(skin)];
-        joint_matrices.resize(s.joints.size());
-        for (size_t j = 0; j < s.joints.size(); ++j)
-          joint_matrices[j] = multiply(state.world[size_t(s.joints[j])], s.inverse_bind[j]);
-      }
-      morph(prim.positions, prim.targets, prim.target_finite, state.weights[size_t(p.node)], poses[f].keyframe,
-            local.data());
-      for (size_t v = 0; v < V; ++v) {
-        const double* x = &local[v * 3];
-        double* world = &out[(v * F + f) * 3];
-        if (skin < 0 || prim.joints.empty()) {
-          transform_point(state.world[size_t(p.node)], x, world);
-          continue;
+    std::vector<double> local(V * 3), tile(kTile * V * 3);
+    for (size_t t = t_begin; t < t_end; ++t) {
+      const size_t f0 = t * kTile, f1 = std::min(F, f0 + kTile);
+      for (size_t f = f0; f < f1; ++f) {
+        const PoseState state = pose_state(poses[f]);
+        if (skin >= 0) {
+          const Skin& s = skins_[size_t(skin)];
+          joint_matrices.resize(s.joints.size());
+          for (size_t j = 0; j < s.joints.size(); ++j)
+            joint_matrices[j] = multiply(state.world[size_t(s.joints[j])], s.inverse_bind[j]);
         }
-        world[0] = world[1] = world[2] = 0;
-        for (size_t set = 0; set < prim.joints.size(); ++set)
-          for (size_t k = 0; k < 4; ++k) {
-            const double w = prim.skin_weights[set][v * 4 + k];
-            if (w == 0) continue;
-            const size_t joint = size_t(prim.joints[set][v * 4 + k]);
-            if (joint >= joint_matrices.size()) throw Error("a JOINTS value exceeds the skin's joint count");
-            double moved[3];
-            transform_point(joint_matrices[joint], x, moved);
-            for (int c = 0; c < 3; ++c) world[c] += w * moved[c];
+        morph(prim.positions, prim.targets, prim.target_finite, state.weights[size_t(p.node)], poses[f].keyframe,
+              local.data());
+        for (size_t v = 0; v < V; ++v) {
+          const double* x = &local[v * 3];
+          double* world = &tile[((f - f0) * V + v) * 3];
+          if (skin < 0 || prim.joints.empty()) {
+            transform_point(state.world[size_t(p.node)], x, world);
+            continue;
           }
+          world[0] = world[1] = world[2] = 0;
+          for (size_t set = 0; set < prim.joints.size(); ++set)
+            for (size_t k = 0; k < 4; ++k) {
+              const double w = prim.skin_weights[set][v * 4 + k];
+              if (w == 0) continue;
+              const size_t joint = size_t(prim.joints[set][v * 4 + k]);
+              if (joint >= joint_matrices.size()) throw Error("a JOINTS value exceeds the skin's joint count");
+              double moved[3];
+              transform_point(joint_matrices[joint], x, moved);
+              for (int c = 0; c < 3; ++c) world[c] += w * moved[c];
+            }
+        }
       }
+      for (size_t v = 0; v < V; ++v)
+        for (size_t f = f0; f < f1; ++f)
+          for (int c = 0; c < 3; ++c) out[(v * F + f) * 3 + c] = tile[((f - f0) * V + v) * 3 + c];
     }
   });
   return out;
