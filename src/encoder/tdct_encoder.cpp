@@ -157,8 +157,6 @@ class StreamBuilder {
   // Writes the whole stream; `channels` holds the quantised spectra of every channel.
   std::vector<uint8_t> build(format::Header& header, const std::vector<Quantized>& channels,
                              LayerZeroPrefix* prefix = nullptr) const {
-    LabelModels label_models;
-    AffineModels affine_models;
     std::vector<EndOfBlockModels> eob_models(h_.channel_count);
     std::vector<CoefficientModels> coefficient_models(h_.channel_count);
     std::vector<std::vector<uint8_t>> layers(h_.layer_count);
@@ -167,20 +165,13 @@ class StreamBuilder {
       RangeEncoder rc(&layers[j]);
       EncodeIO io{rc};
       if (j == 0) {
-        if (prefix && prefix->valid) {
-          layers[0] = prefix->bytes;
-          rc = prefix->coder;
-          rc.rebind(&layers[0]);
-        } else {
-          std::vector<uint16_t> labels = labels_;
-          code_labels(io, label_models, h_.cluster_count, h_.vertex_count, labels.data());
-          code_affine(io, affine_models);
-          if (prefix) {
-            prefix->bytes = layers[0];
-            prefix->coder = rc;
-            prefix->valid = true;
-          }
-        }
+        LayerZeroPrefix local;
+        if (prefix && !prefix->valid) make_prefix(*prefix);
+        if (!prefix) make_prefix(local);
+        const LayerZeroPrefix& start = prefix ? *prefix : local;
+        layers[0] = start.bytes;
+        rc = start.coder;
+        rc.rebind(&layers[0]);
         for (uint32_t ch = 0; ch < h_.channel_count; ++ch)
           for (uint32_t b = 0; b < h_.block_count(); ++b) {
             std::vector<uint16_t> eob(channels[ch].eob.begin() + b * width, channels[ch].eob.begin() + (b + 1) * width);
@@ -210,6 +201,21 @@ class StreamBuilder {
     write_header(header, stream.data());
     for (auto& l : layers) stream.insert(stream.end(), l.begin(), l.end());
     return stream;
+  }
+
+  // Layer 0's labels and affine maps, coded, and the coder's state after them.
+  void make_prefix(LayerZeroPrefix& prefix) const {
+    prefix.bytes.clear();
+    RangeEncoder rc(&prefix.bytes);
+    EncodeIO io{rc};
+    LabelModels label_models;
+    AffineModels affine_models;
+    std::vector<uint16_t> labels = labels_;
+    code_labels(io, label_models, h_.cluster_count, h_.vertex_count, labels.data());
+    code_affine(io, affine_models);
+    prefix.coder = rc;
+    prefix.coder.rebind(nullptr);
+    prefix.valid = true;
   }
 
   size_t affine_bytes(uint32_t predictor) const {
@@ -935,8 +941,44 @@ class CandidateCoder {
   // Per channel, keeps coefficient prediction from the previous vertex where it makes the stream smaller.
   // `known_size` (0: unknown) is the size of build(step) in the coder's initial state, if already measured.
   void choose_coefficient_prediction(double step, size_t known_size = 0) {
-    size_t best = known_size ? known_size : build(step).size();
-    for (uint32_t ch = 0; ch < c_.h.channel_count; ++ch) {
+    size_t best = known_size;
+    uint32_t first = 0;
+    if (!known_size) {
+      // The unpredicted size and channel 0's predicted one do not depend on each other: coded on two threads
+      // after the labels and affine maps they share, the same sizes as one after the other.
+      c_.h.channels[0].step = float(std::max(step, min_step_));
+      quantize_channel(0);
+      if (!prefix_.valid) StreamBuilder(c_.h, c_.labels16, c_.affine_q).make_prefix(prefix_);
+      format::Header predicted_header = c_.h;
+      predicted_header.channels[0].coefficient_prediction = format::kCoefficientsFromPrevious;
+      std::vector<Quantized> predicted(c_.h.channel_count);
+      for (uint32_t ch = 1; ch < c_.h.channel_count; ++ch) predicted[ch] = quantized_[ch];
+      bool in_range = false;
+      size_t sizes[2] = {0, SIZE_MAX};
+      std::vector<std::function<void()>> builds;
+      builds.emplace_back([&] {
+        format::Header written;
+        sizes[0] = StreamBuilder(c_.h, c_.labels16, c_.affine_q).build(written, quantized_, &prefix_).size();
+      });
+      builds.emplace_back([&] {
+        in_range = quantize(c_.spectra[0], predicted_header, predicted_header.channels[0].step, params_.rounding, true,
+                            predicted[0]);
+        format::Header written;
+        if (in_range)
+          sizes[1] = StreamBuilder(predicted_header, c_.labels16, c_.affine_q).build(written, predicted, &prefix_).size();
+      });
+      parallel_invoke(builds);
+      best = sizes[0];
+      if (in_range && sizes[1] < best) {
+        best = sizes[1];
+        c_.h.channels[0].coefficient_prediction = format::kCoefficientsFromPrevious;
+        quantized_[0] = std::move(predicted[0]);
+        quantized_as_[0] = {c_.h.channels[0].step, uint8_t(format::kCoefficientsFromPrevious),
+                            uint8_t(format::kCoefficientsFromPrevious)};
+      }
+      first = 1;
+    }
+    for (uint32_t ch = first; ch < c_.h.channel_count; ++ch) {
       c_.h.channels[ch].coefficient_prediction = format::kCoefficientsFromPrevious;
       if (!quantize_channel(ch)) continue;
       size_t size = build(step).size();
