@@ -191,13 +191,15 @@ int main(int argc, char** argv) {
   report.line("End to end = the process `gltf-tdct compress IN OUT [--preset paper]` from start to exit (load, tracks, "
               "Draco, encode, measure, write). M vf/s = V x F / 1e6 / seconds, V = Draco points of the compressed "
               "primitives, F = frames. -j 1 = one thread; its output must be the same bytes. gltfpack = npm gltfpack "
-              "`-cc -af 0` (node start-up included), same input, same run. CPU s = user + system time of the -j 1 process "
-              "(wait4): less sensitive than wall time to other work on the machine, which the load average shows.");
+              "`-cc -af 0` (node start-up included), same input, same run. CPU s = user + system time of the process, "
+              "all its threads (wait4, median of the runs): less sensitive than wall time to other work on the machine, "
+              "which the load average shows; the baseline runs with all threads, so compare its CPU s with ours at all "
+              "threads.");
   report.line();
-  report.line("| input | preset | V x F | all threads s | M vf/s | -j 1 s | M vf/s (-j 1) | -j 1 CPU s | M vf per CPU s | same bytes -j 1 | " +
-              std::string(o.baseline.empty() ? "" : "baseline s | baseline bytes equal | ") +
+  report.line("| input | preset | V x F | all threads s | M vf/s | all threads CPU s | -j 1 s | M vf/s (-j 1) | -j 1 CPU s | M vf per CPU s | same bytes -j 1 | " +
+              std::string(o.baseline.empty() ? "" : "baseline s | baseline CPU s | baseline bytes equal | ") +
               "gltfpack s | ours / gltfpack | sha256 (first 16) |");
-  report.line(std::string("|---|---|---|---:|---:|---:|---:|---:|---:|---|") + (o.baseline.empty() ? "" : "---:|---|") + "---:|---:|---|");
+  report.line(std::string("|---|---|---|---:|---:|---:|---:|---:|---:|---:|---|") + (o.baseline.empty() ? "" : "---:|---:|---|") + "---:|---:|---|");
 
   bool ok = true;
   std::map<std::string, tdct::gltf::CompressStages> stage_rows;
@@ -213,21 +215,25 @@ int main(int argc, char** argv) {
       const std::string out1 = (std::filesystem::path(o.work) / (std::string("out_j1_") + preset + ".glb")).string();
       const std::string out_base = (std::filesystem::path(o.work) / (std::string("out_base_") + preset + ".glb")).string();
       std::vector<std::string> cmd{o.tdct, "compress", in.path, out, "--preset", preset, "--quiet"};
-      double all = 0, one = 0, one_cpu = 0;
+      double all = 0, all_cpu = 0, one = 0, one_cpu = 0;
       std::vector<std::string> cmd1 = cmd;
       cmd1[3] = out1;
       cmd1.insert(cmd1.end(), {"-j", "1"});
       if (!o.stages_only) {
-        all = timed(cmd, o.runs).wall;
+        const ProcessTime t = timed(cmd, o.runs);
+        all = t.wall;
+        all_cpu = t.cpu;
         const ProcessTime t1 = timed(cmd1, o.runs);
         one = t1.wall;
         one_cpu = t1.cpu;
       }
-      double base = -1;
+      double base = -1, base_cpu = -1;
       bool base_equal = false;
       if (!o.baseline.empty() && !o.stages_only) {
         // The baseline may predate options after the positional arguments and -j.
-        base = timed({o.baseline, "compress", in.path, out_base, "--preset", preset, "--quiet"}, o.runs).wall;
+        const ProcessTime t = timed({o.baseline, "compress", in.path, out_base, "--preset", preset, "--quiet"}, o.runs);
+        base = t.wall;
+        base_cpu = t.cpu;
         base_equal = base >= 0 && file_bytes(out_base) == file_bytes(out);
         ok &= base_equal;
       }
@@ -273,10 +279,11 @@ int main(int argc, char** argv) {
       stage_names.push_back(row_name);
 
       const uint32_t frames = reports.front().primitives.empty() ? 0 : reports.front().primitives.front().frames;
-      std::string line = format_string("| %s | %s | %.0f x %u | %.3f | %.2f | %.3f | %.2f | %.3f | %.2f | %s | ",
+      std::string line = format_string("| %s | %s | %.0f x %u | %.3f | %.2f | %.3f | %.3f | %.2f | %.3f | %.2f | %s | ",
                                        in.name.c_str(), preset, frames ? vf / frames : 0.0, frames, all, vf / 1e6 / all,
-                                       one, vf / 1e6 / one, one_cpu, vf / 1e6 / one_cpu, same ? "yes" : "**NO**");
-      if (!o.baseline.empty()) line += format_string("%.3f | %s | ", base, base_equal ? "yes" : "**NO**");
+                                       all_cpu, one, vf / 1e6 / one, one_cpu, vf / 1e6 / one_cpu, same ? "yes" : "**NO**");
+      if (!o.baseline.empty())
+        line += format_string("%.3f | %.3f | %s | ", base, base_cpu, base_equal ? "yes" : "**NO**");
       line += gltfpack_seconds > 0 ? format_string("%.3f | %.2f | ", gltfpack_seconds, all / gltfpack_seconds) : "- | - | ";
       line += sha256(out).substr(0, 16) + " |";
       report.line(line);
