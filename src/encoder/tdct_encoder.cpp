@@ -90,7 +90,8 @@ class StageTimer {
   Clock::time_point start_;
 };
 
-void require(bool condition, const std::string& message) {
+// A literal message: no std::string is built unless the check fails (validate() checks every coordinate).
+void require(bool condition, const char* message) {
   if (!condition) throw std::invalid_argument(message);
 }
 
@@ -169,8 +170,6 @@ class StreamBuilder {
   // Writes the whole stream; `channels` holds the quantised spectra of every channel.
   std::vector<uint8_t> build(format::Header& header, const std::vector<Quantized>& channels,
                              LayerZeroPrefix* prefix = nullptr) const {
-    LabelModels label_models;
-    AffineModels affine_models;
     std::vector<EndOfBlockModels> eob_models(h_.channel_count);
     std::vector<CoefficientModels> coefficient_models(h_.channel_count);
     std::vector<std::vector<uint8_t>> layers(h_.layer_count);
@@ -179,20 +178,13 @@ class StreamBuilder {
       RangeEncoder rc(&layers[j]);
       EncodeIO io{rc};
       if (j == 0) {
-        if (prefix && prefix->valid) {
-          layers[0] = prefix->bytes;
-          rc = prefix->coder;
-          rc.rebind(&layers[0]);
-        } else {
-          std::vector<uint16_t> labels = labels_;
-          code_labels(io, label_models, h_.cluster_count, h_.vertex_count, labels.data());
-          code_affine(io, affine_models);
-          if (prefix) {
-            prefix->bytes = layers[0];
-            prefix->coder = rc;
-            prefix->valid = true;
-          }
-        }
+        LayerZeroPrefix local;
+        if (prefix && !prefix->valid) make_prefix(*prefix);
+        if (!prefix) make_prefix(local);
+        const LayerZeroPrefix& start = prefix ? *prefix : local;
+        layers[0] = start.bytes;
+        rc = start.coder;
+        rc.rebind(&layers[0]);
         for (uint32_t ch = 0; ch < h_.channel_count; ++ch)
           for (uint32_t b = 0; b < h_.block_count(); ++b) {
             std::vector<uint16_t> eob(channels[ch].eob.begin() + b * width, channels[ch].eob.begin() + (b + 1) * width);
@@ -222,6 +214,21 @@ class StreamBuilder {
     write_header(header, stream.data());
     for (auto& l : layers) stream.insert(stream.end(), l.begin(), l.end());
     return stream;
+  }
+
+  // Layer 0's labels and affine maps, coded, and the coder's state after them.
+  void make_prefix(LayerZeroPrefix& prefix) const {
+    prefix.bytes.clear();
+    RangeEncoder rc(&prefix.bytes);
+    EncodeIO io{rc};
+    LabelModels label_models;
+    AffineModels affine_models;
+    std::vector<uint16_t> labels = labels_;
+    code_labels(io, label_models, h_.cluster_count, h_.vertex_count, labels.data());
+    code_affine(io, affine_models);
+    prefix.coder = rc;
+    prefix.coder.rebind(nullptr);
+    prefix.valid = true;
   }
 
   size_t affine_bytes(uint32_t predictor) const {
@@ -263,9 +270,9 @@ class StreamBuilder {
   void code_affine(EncodeIO& io, AffineModels& models, int predictor = -1) const {
     int32_t identity[12];
     identity_quantized(h_.affine_step_log2, identity);
-    std::vector<int32_t> q = affine_q_;
+    // The syntax takes a mutable array (it writes only when decoding): no copy for encoding.
     code_affine_maps(io, models, predictor < 0 ? h_.affine_predictor : uint32_t(predictor), h_.cluster_count,
-                     h_.coded_frames(), identity, q.data());
+                     h_.coded_frames(), identity, const_cast<int32_t*>(affine_q_.data()));
   }
 
   const format::Header& h_;
@@ -284,22 +291,63 @@ std::vector<uint32_t> layer_first_bands(uint32_t block_length, uint32_t max_laye
 // Quantised values set by the max-error refinement (refine_outliers()): (index in the T x 3V rows, value).
 using Overrides = std::vector<std::pair<size_t, int32_t>>;
 
+// q = sign(x) * trunc(min(|x| + rounding, kMaxQuantized)), x = c * inverse, for n coefficients.
+void quantize_values_portable(const double* c, size_t n, double inverse, double rounding, int32_t* q) {
+  for (size_t i = 0; i < n; ++i) {
+    double x = c[i] * inverse;
+    // floor() of a non-negative value below 2^62 by truncation: inline, where std::floor is a libm call
+    // on baseline x86-64.
+    double magnitude = std::min(std::fabs(x) + rounding, double(format::kMaxQuantized));
+    magnitude = double(int64_t(magnitude));
+    q[i] = int32_t(x < 0 ? -magnitude : magnitude);
+  }
+}
+
+#if defined(__x86_64__)
+// The same IEEE operations four at a time: |x| by clearing the sign bit, min_pd(v, limit) = std::min(v, limit)
+// for finite v, truncation to an integer (below 2^30, so exact in int32), the sign put back on the integer.
+__attribute__((target("avx2"))) void quantize_values_avx2(const double* c, size_t n, double inverse, double rounding,
+                                                           int32_t* q) {
+  const __m256d inv = _mm256_set1_pd(inverse), r = _mm256_set1_pd(rounding);
+  const __m256d limit = _mm256_set1_pd(double(format::kMaxQuantized));
+  const __m256d sign_mask = _mm256_set1_pd(-0.0);
+  const __m256d zero = _mm256_setzero_pd();
+  size_t i = 0;
+  for (; i + 4 <= n; i += 4) {
+    const __m256d x = _mm256_mul_pd(_mm256_loadu_pd(c + i), inv);
+    const __m256d magnitude = _mm256_min_pd(_mm256_add_pd(_mm256_andnot_pd(sign_mask, x), r), limit);
+    const __m128i m = _mm256_cvttpd_epi32(magnitude);
+    // x < 0 as four 64-bit masks, narrowed to 32 bits (the low words of each 128-bit half, in order).
+    const __m256i wide = _mm256_castpd_si256(_mm256_cmp_pd(x, zero, _CMP_LT_OQ));
+    const __m128i mask = _mm_castps_si128(_mm_shuffle_ps(_mm_castsi128_ps(_mm256_castsi256_si128(wide)),
+                                                         _mm_castsi128_ps(_mm256_extracti128_si256(wide, 1)),
+                                                         _MM_SHUFFLE(2, 0, 2, 0)));
+    // -m where negative: (m ^ mask) - mask.
+    const __m128i signed_m = _mm_sub_epi32(_mm_xor_si128(m, mask), mask);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(q + i), signed_m);
+  }
+  quantize_values_portable(c + i, n - i, inverse, rounding, q + i);
+}
+#endif
+
 bool quantize(const Spectra& s, const format::Header& h, float step, double rounding, bool predict, Quantized& q,
               const Overrides* overrides = nullptr) {
   const size_t width = size_t(h.vertex_count) * 3;
-  q.rows.assign(s.coefficients.size(), 0);
+  q.rows.resize(s.coefficients.size());  // every element is written below
   q.residual.clear();
   q.eob.assign(size_t(h.block_count()) * width, 0);
   const double inverse = 1.0 / double(step);
+#if defined(__x86_64__)
+  const bool avx2 = __builtin_cpu_supports("avx2");
+#else
+  const bool avx2 = false;
+#endif
   parallel_for(s.coefficients.size(), 1 << 14, [&](size_t begin, size_t end) {
-    for (size_t i = begin; i < end; ++i) {
-      double x = s.coefficients[i] * inverse;
-      // floor() of a non-negative value below 2^62 by truncation: inline, where std::floor is a libm call
-      // on baseline x86-64.
-      double magnitude = std::min(std::fabs(x) + rounding, double(format::kMaxQuantized));
-      magnitude = double(int64_t(magnitude));
-      q.rows[i] = int32_t(x < 0 ? -magnitude : magnitude);
-    }
+#if defined(__x86_64__)
+    if (avx2) return quantize_values_avx2(&s.coefficients[begin], end - begin, inverse, rounding, &q.rows[begin]);
+#endif
+    (void)avx2;
+    quantize_values_portable(&s.coefficients[begin], end - begin, inverse, rounding, &q.rows[begin]);
   });
   if (overrides)
     for (const auto& [index, value] : *overrides) q.rows[index] = value;
@@ -326,13 +374,16 @@ bool quantize(const Spectra& s, const format::Header& h, float step, double roun
     if (!predicted) q.residual.clear();
   }
   const std::vector<int32_t>& coded = predicted ? q.residual : q.rows;
-  for (uint32_t b = 0; b < h.block_count(); ++b)
-    for (uint32_t band = 0; band < h.block_frames(b); ++band) {
-      const int32_t* row = &coded[(size_t(b) * h.block_length + band) * width];
-      uint16_t* eob = &q.eob[b * width];
-      for (size_t i = 0; i < width; ++i)
-        if (row[i]) eob[i] = uint16_t(band + 1);
-    }
+  // Columns of lanes on threads (each lane's end of block depends on its own column).
+  parallel_for(width, 4096, [&](size_t i_begin, size_t i_end) {
+    for (uint32_t b = 0; b < h.block_count(); ++b)
+      for (uint32_t band = 0; band < h.block_frames(b); ++band) {
+        const int32_t* row = &coded[(size_t(b) * h.block_length + band) * width];
+        uint16_t* eob = &q.eob[b * width];
+        for (size_t i = i_begin; i < i_end; ++i)
+          if (row[i]) eob[i] = uint16_t(band + 1);
+      }
+  });
   return predicted == predict;
 }
 
@@ -461,6 +512,9 @@ struct Setup {
   std::vector<float> features;
   std::vector<double> fit_error;
   size_t dimension = 0;
+  // Robust segmentation: the fit error bound and the features of the vertices within it, in vertex order.
+  double reliable_threshold = 0;
+  std::vector<float> reliable_features;
 };
 
 Setup make_setup(const EncoderInput& input, const EncoderParams& params) {
@@ -504,6 +558,17 @@ Setup make_setup(const EncoderInput& input, const EncoderParams& params) {
     s.features = vertex_motion_features(seq, s.adjacency, params.neighbourhood_rings, s.norm, frames,
                                         params.robust_segmentation ? &s.fit_error : nullptr);
     s.dimension = size_t(12) * sampled;
+    if (params.robust_segmentation) {
+      // The vertices whose neighbourhood moves affinely (fit error within twice the median): what every K's
+      // k-means clusters.
+      std::vector<double> sorted = s.fit_error;
+      std::nth_element(sorted.begin(), sorted.begin() + long(s.V / 2), sorted.end());
+      s.reliable_threshold = 2.0 * sorted[s.V / 2];
+      for (uint32_t v = 0; v < s.V; ++v)
+        if (s.fit_error[v] <= s.reliable_threshold)
+          s.reliable_features.insert(s.reliable_features.end(), s.features.begin() + long(v * s.dimension),
+                                     s.features.begin() + long((v + 1) * s.dimension));
+    }
   }
   return s;
 }
@@ -515,16 +580,10 @@ std::vector<uint32_t> segment(const Setup& s, const EncoderParams& params, uint3
   if (K <= 1) return labels;
   const size_t dimension = s.dimension;
   if (params.robust_segmentation) {
-    std::vector<double> sorted = s.fit_error;
-    std::nth_element(sorted.begin(), sorted.begin() + long(V / 2), sorted.end());
-    const double threshold = 2.0 * sorted[V / 2];
-    std::vector<float> reliable;
-    for (uint32_t v = 0; v < V; ++v)
-      if (s.fit_error[v] <= threshold)
-        reliable.insert(reliable.end(), s.features.begin() + long(v * dimension),
-                        s.features.begin() + long((v + 1) * dimension));
-    const size_t count = reliable.size() / dimension;
-    std::vector<uint32_t> reliable_labels = kmeans(reliable.data(), count, dimension, K, params.kmeans_iterations, params.seed);
+    const double threshold = s.reliable_threshold;
+    const size_t count = s.reliable_features.size() / dimension;
+    std::vector<uint32_t> reliable_labels =
+        kmeans(s.reliable_features.data(), count, dimension, K, params.kmeans_iterations, params.seed);
     // Unreliable vertices take the label of the nearest reliable vertex along the mesh (multi-source BFS);
     // the refinement below then settles them by prediction error.
     std::vector<uint32_t> queue;
@@ -565,6 +624,9 @@ struct Candidate {
   // The search chose coefficient prediction per channel at bound_step (h.channels[].coefficient_prediction
   // hold the choice, which CandidateCoder then keeps).
   bool coefficient_prediction_chosen = false;
+  // The decoder's prediction of the positions (channel 0), float32 as the spec computes it, T x 3V: what
+  // position_errors() adds the synthesised residuals to (whole candidates only, not samples).
+  std::vector<float> prediction;
 };
 
 // One tile of columns of the forward DCT of a block: out[band * stride + i] = sum over l < n, in order from +0,
@@ -654,21 +716,21 @@ void dct_tile(const float* basis, uint32_t n, const double* in, size_t stride, s
   dct_tile_portable(basis, n, in, stride, count, out);
 }
 
-// `maps`, when given, are fit_cluster_maps() of these labels (candidates that differ only in block length share
-// them). Without `affine` prediction every channel is predicted by frame 0 itself (kPredictNone), K is 1 and the
-// (unused) maps are the identity, which codes in a few bytes: the model for short animations, where the maps cost
-// more than the residual bits they save.
-Candidate make_candidate(const Setup& s, const EncoderParams& params, const std::vector<uint32_t>& labels, uint32_t K,
-                         uint32_t block_length, const std::vector<double>* maps_of_labels = nullptr,
-                         bool affine = true) {
-  if (!affine) K = 1;
-  const uint32_t V = s.V, T = s.T;
-  const size_t width = s.width;
-  Candidate c;
-  format::Header& h = c.h;
+// The quantised cluster maps of one segmentation and the affine predictor that codes them smallest. They do not
+// depend on the block length, so the candidates at one K share them.
+struct AffinePart {
+  std::vector<int32_t> q;  // K x T x 12
+  uint32_t predictor = format::kAffineFromIdentity;
+  size_t bytes = 0;        // coded alone with fresh contexts
+};
+
+// The header fields that do not depend on the vertex sample: everything but vertex_count.
+format::Header candidate_header(const Setup& s, const EncoderParams& params, uint32_t K, uint32_t block_length) {
+  const uint32_t T = s.T;
+  format::Header h;
   for (int a = 0; a < 3; ++a) h.center[a] = s.center[a];
   h.scale = s.scale;
-  h.vertex_count = V;
+  h.vertex_count = s.V;
   h.frame_count = s.F;
   h.block_length = T == 0 ? 1 : (block_length == 0 || block_length > T ? T : block_length);
   h.cluster_count = K;
@@ -677,46 +739,96 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
   std::vector<uint32_t> first_bands = layer_first_bands(h.block_length, params.max_layers);
   h.layer_count = uint32_t(first_bands.size());
   for (uint32_t j = 0; j < h.layer_count; ++j) h.layers[j].first_band = first_bands[j];
-  c.labels = affine ? labels : std::vector<uint32_t>(V, 0);
-  c.labels16.assign(c.labels.begin(), c.labels.end());
-  c.affine = affine;
+  return h;
+}
 
-  // Piecewise affine prediction (section 2.2), quantised maps.
-  c.affine_q.assign(size_t(K) * T * 12, 0);
-  if (!affine) {
-    int32_t identity[12];
-    identity_quantized(h.affine_step_log2, identity);
-    for (size_t i = 0; i < c.affine_q.size(); ++i) c.affine_q[i] = identity[i % 12];
-  } else if (T > 0) {
-    const std::vector<double> maps = maps_of_labels ? *maps_of_labels : fit_cluster_maps(s.normalised, labels, K);
+// The affine predictor that codes `part.q` smallest (each tried on the threads, chosen in order), and its size.
+void choose_affine_predictor(const Setup& s, const EncoderParams& params, const std::vector<uint32_t>& labels,
+                             uint32_t K, AffinePart& part) {
+  const format::Header h = candidate_header(s, params, K, 0);
+  const std::vector<uint16_t> labels16(labels.begin(), labels.end());
+  StreamBuilder builder(h, labels16, part.q);
+  std::vector<size_t> predictor_bytes(format::kAffineExtrapolate + 1, SIZE_MAX);
+  std::vector<std::function<void()>> trials;
+  for (uint32_t predictor = format::kAffineFromIdentity; predictor <= format::kAffineExtrapolate; ++predictor)
+    trials.emplace_back([&, predictor] { predictor_bytes[predictor] = builder.affine_bytes(predictor); });
+  parallel_invoke(trials);
+  part.bytes = SIZE_MAX;
+  for (uint32_t predictor = format::kAffineFromIdentity; predictor <= format::kAffineExtrapolate; ++predictor) {
+    const size_t bytes = predictor_bytes[predictor];
+    if (bytes < part.bytes) {
+      part.bytes = bytes;
+      part.predictor = predictor;
+    }
+  }
+}
+
+// Piecewise affine prediction (section 2.2): quantises `maps` (fit_cluster_maps() of `labels`) and picks the
+// affine predictor that codes smallest.
+AffinePart make_affine(const Setup& s, const EncoderParams& params, const std::vector<uint32_t>& labels, uint32_t K,
+                       const std::vector<double>& maps) {
+  const uint32_t T = s.T;
+  AffinePart part;
+  const format::Header h = candidate_header(s, params, K, 0);
+  part.q.assign(size_t(K) * T * 12, 0);
+  if (T > 0) {
     const double inverse_step = std::ldexp(1.0, int(h.affine_step_log2));
     for (size_t i = 0; i < maps.size(); ++i) {
       double q = std::nearbyint(maps[i] * inverse_step);
       // A quarter of the coded range, so that every predictor's residual (up to 4 |q|) stays codable.
       require(std::fabs(q) <= double(format::kMaxQuantized / 4),
               "motion too large for the affine precision: lower the affine bits");
-      c.affine_q[i] = int32_t(q);
+      part.q[i] = int32_t(q);
     }
   }
-  // The affine predictor that codes smallest (each coded on the threads, chosen in order).
-  StreamBuilder builder(h, c.labels16, c.affine_q);
-  std::vector<size_t> predictor_bytes(format::kAffineExtrapolate + 1, SIZE_MAX);
-  std::vector<std::function<void()>> trials;
-  for (uint32_t predictor = format::kAffineFromIdentity; predictor <= format::kAffineExtrapolate; ++predictor)
-    trials.emplace_back([&, predictor] { predictor_bytes[predictor] = builder.affine_bytes(predictor); });
-  parallel_invoke(trials);
-  c.affine_bytes = SIZE_MAX;
-  for (uint32_t predictor = format::kAffineFromIdentity; predictor <= format::kAffineExtrapolate; ++predictor) {
-    const size_t bytes = predictor_bytes[predictor];
-    if (bytes < c.affine_bytes) {
-      c.affine_bytes = bytes;
-      h.affine_predictor = predictor;
-    }
-  }
+  choose_affine_predictor(s, params, labels, K, part);
+  return part;
+}
+
+// The maps of the model without affine prediction (K = 1, kPredictNone): the identity in every frame, unused by
+// the prediction but coded (in a few bytes), with the affine predictor that codes them smallest.
+AffinePart identity_affine(const Setup& s, const EncoderParams& params) {
+  AffinePart part;
+  const format::Header h = candidate_header(s, params, 1, 0);
+  int32_t identity[12];
+  identity_quantized(h.affine_step_log2, identity);
+  part.q.resize(size_t(s.T) * 12);
+  for (size_t i = 0; i < part.q.size(); ++i) part.q[i] = identity[i % 12];
+  choose_affine_predictor(s, params, std::vector<uint32_t>(s.V, 0), 1, part);
+  return part;
+}
+
+// The candidate (K, block length) with `maps` (make_affine() of these labels). With `sample` (ascending vertex
+// indices), only those vertices' residual spectra: a stand-in whose coded size, scaled up, estimates the whole
+// candidate's at a fraction of the cost (each vertex's spectrum is computed exactly as in the whole candidate).
+// Without `affine` prediction every channel is predicted by frame 0 itself (kPredictNone), K is 1, the labels are
+// 0 and `maps` are identity_affine(): the model for short animations, where the maps cost more than the residual
+// bits they save.
+Candidate make_candidate(const Setup& s, const EncoderParams& params, const std::vector<uint32_t>& labels, uint32_t K,
+                         uint32_t block_length, const AffinePart& maps, const std::vector<uint32_t>* sample = nullptr,
+                         bool affine = true) {
+  if (!affine) K = 1;
+  const uint32_t T = s.T;
+  const uint32_t V = sample ? uint32_t(sample->size()) : s.V;
+  const size_t width = size_t(V) * 3;
+  // Vertex i of the candidate is vertex_of(i) of the sequence.
+  auto vertex_of = [&](uint32_t i) { return sample ? (*sample)[i] : i; };
+  Candidate c;
+  c.h = candidate_header(s, params, K, block_length);
+  format::Header& h = c.h;
+  h.vertex_count = V;
+  c.labels = affine ? labels : std::vector<uint32_t>(s.V, 0);
+  c.labels16.resize(V);
+  for (uint32_t i = 0; i < V; ++i) c.labels16[i] = uint16_t(c.labels[vertex_of(i)]);
+  c.affine = affine;
+  c.affine_q = maps.q;
+  c.affine_bytes = maps.bytes;
+  h.affine_predictor = maps.predictor;
 
   // Closed-loop residuals against the dequantised maps, and their temporal DCT spectra (section 2.3).
   c.spectra.resize(h.channel_count);
   std::vector<double> residual(size_t(T) * width);
+  if (!sample) c.prediction.resize(size_t(T) * width);
   std::vector<std::pair<uint32_t, std::vector<float>>> bases;  // by block length
   auto basis_of = [&](uint32_t n) -> const float* {
     for (auto& [length, basis] : bases)
@@ -738,11 +850,15 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
       for (uint32_t f = uint32_t(f_begin) + 1; f <= f_end; ++f) {
         for (uint32_t k = 0; k < K; ++k)
           frame_maps[k] = dequantize_affine(&c.affine_q[(size_t(k) * T + (f - 1)) * 12], h.affine_step_log2, h.center, h.scale);
-        for (uint32_t v = 0; v < V; ++v) {
+        for (uint32_t i = 0; i < V; ++i) {
+          const uint32_t v = vertex_of(i);
           float p[3];
           predict(sp.predictor, frame_maps[c.labels[v]], h.center, values + size_t(v) * 3, p);
           for (int a = 0; a < 3; ++a)
-            residual[size_t(f - 1) * width + v * 3 + a] = double(values[(size_t(f) * V + v) * 3 + a]) - double(p[a]);
+            residual[size_t(f - 1) * width + size_t(i) * 3 + a] =
+                double(values[(size_t(f) * s.V + v) * 3 + a]) - double(p[a]);
+          if (ch == 0 && !sample)
+            std::copy(p, p + 3, &c.prediction[size_t(f - 1) * width + size_t(i) * 3]);
         }
       }
     });
@@ -769,8 +885,124 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
 // Largest position step whose total squared error stays within V * F * target^2 (bisection in log space, see
 // quantisation_error.h). By Jensen's inequality this bounds the mean per-frame rmse from above.
 double step_for_error(const Candidate& c, const Setup& s, double rounding, double target_rms) {
-  const double budget = double(s.V) * s.F * target_rms * target_rms;
+  const double budget = double(c.h.vertex_count) * s.F * target_rms * target_rms;
   return largest_step_within(c.spectra[0].coefficients, double(s.scale) * 1e-7, double(s.scale), rounding, budget);
+}
+
+// The position rmse (METRICS.md: mean over all F frames of the per-frame rmse) of every layer prefix of the
+// stream `c` codes with positions quantised as `q` at c.h.channels[0].step: rmse[j] is that of layers 0..j
+// (the last, of the whole stream), for the layers c.h has now; with `whole_only`, just the whole stream's (one
+// element). Computed from the quantised spectra without coding or decoding them, with the decoder's own float32
+// operations in its order: per lane, the residual is acc = sum over bands in increasing order, from +0, of
+// basis[frame][band] * (float(q) * step), and the position is prediction + acc. As in the decoder, a chunk of
+// 16 vertices visits only the bands where one of its lanes is non-zero (a zero coefficient adds +-0 to an acc
+// that starts at +0 and changes nothing), 48 lanes at once. The errors are summed as decode_and_measure() sums
+// them, so the results are the doubles it gives on the decoded stream (the encoder checks it on the stream it
+// keeps), at a fraction of the cost of coding and decoding every prefix.
+constexpr uint32_t kChunkVertices = 16, kChunkLanes = kChunkVertices * 3;
+std::vector<double> position_errors(const Candidate& c, const Quantized& q, const Setup& s, bool whole_only) {
+  const format::Header& h = c.h;
+  const uint32_t V = s.V, T = s.T, L = whole_only ? 1 : h.layer_count;
+  const size_t width = s.width;
+  const float step = h.channels[0].step;
+  const uint32_t chunks = (V + kChunkVertices - 1) / kChunkVertices, blocks = h.block_count();
+  // Per (block, chunk): the bands where a lane is non-zero, in order, and their dequantised values, 48 lanes each
+  // (lanes past the last vertex are zero).
+  std::vector<uint32_t> offsets(size_t(blocks) * chunks + 1, 0);
+  parallel_for(size_t(blocks) * chunks, 64, [&](size_t begin, size_t end) {
+    for (size_t bc = begin; bc < end; ++bc) {
+      const uint32_t b = uint32_t(bc / chunks), chunk = uint32_t(bc % chunks);
+      const size_t i0 = size_t(chunk) * kChunkLanes, i1 = std::min(width, i0 + kChunkLanes);
+      uint32_t count = 0;
+      for (uint32_t band = 0; band < h.block_frames(b); ++band) {
+        const int32_t* row = &q.rows[(size_t(b) * h.block_length + band) * width];
+        bool nonzero = false;
+        for (size_t i = i0; i < i1; ++i) nonzero |= row[i] != 0;
+        count += nonzero;
+      }
+      offsets[bc + 1] = count;
+    }
+  });
+  for (size_t bc = 0; bc < size_t(blocks) * chunks; ++bc) offsets[bc + 1] += offsets[bc];
+  std::vector<uint16_t> active(offsets.back());
+  std::vector<float> values(size_t(offsets.back()) * kChunkLanes, 0.0f);
+  parallel_for(size_t(blocks) * chunks, 64, [&](size_t begin, size_t end) {
+    for (size_t bc = begin; bc < end; ++bc) {
+      const uint32_t b = uint32_t(bc / chunks), chunk = uint32_t(bc % chunks);
+      const size_t i0 = size_t(chunk) * kChunkLanes, i1 = std::min(width, i0 + kChunkLanes);
+      uint32_t k = offsets[bc];
+      for (uint32_t band = 0; band < h.block_frames(b); ++band) {
+        const int32_t* row = &q.rows[(size_t(b) * h.block_length + band) * width];
+        bool nonzero = false;
+        for (size_t i = i0; i < i1; ++i) nonzero |= row[i] != 0;
+        if (!nonzero) continue;
+        active[k] = uint16_t(band);
+        float* x = &values[size_t(k) * kChunkLanes];
+        for (size_t i = i0; i < i1; ++i) x[i - i0] = float(row[i]) * step;
+        ++k;
+      }
+    }
+  });
+  std::vector<std::pair<uint32_t, std::vector<float>>> bases;  // by block length
+  for (uint32_t b = 0; b < blocks; ++b) {
+    const uint32_t n = h.block_frames(b);
+    bool have = false;
+    for (auto& entry : bases) have = have || entry.first == n;
+    if (have) continue;
+    std::vector<float> basis(size_t(n) * n);
+    std::vector<double> cosines(4 * size_t(n));
+    dct_basis_with_scratch(n, n, cosines.data(), basis.data());
+    bases.emplace_back(n, std::move(basis));
+  }
+  // Per frame (on threads) and layer prefix, the sum over vertices (in order) of the squared error.
+  std::vector<double> frame_sums(size_t(L) * s.F, 0.0);
+  const float* input = s.seq->positions.data();
+  parallel_for(T, 4, [&](size_t f_begin, size_t f_end) {
+    std::vector<double> sums(L);
+    for (uint32_t f = uint32_t(f_begin) + 1; f <= f_end; ++f) {
+      const uint32_t b = (f - 1) / h.block_length, l = (f - 1) - b * h.block_length, n = h.block_frames(b);
+      const float* basis = nullptr;
+      for (auto& entry : bases)
+        if (entry.first == n) basis = entry.second.data() + size_t(l) * n;
+      const float* p = &c.prediction[size_t(f - 1) * width];
+      const float* x_in = input + size_t(f) * width;
+      std::fill(sums.begin(), sums.end(), 0.0);
+      for (uint32_t chunk = 0; chunk < chunks; ++chunk) {
+        const size_t bc = size_t(b) * chunks + chunk;
+        const uint32_t v0 = chunk * kChunkVertices, v1 = std::min(V, v0 + kChunkVertices);
+        float acc[kChunkLanes];
+        for (uint32_t i = 0; i < kChunkLanes; ++i) acc[i] = 0.0f;
+        uint32_t k = offsets[bc];
+        for (uint32_t j = 0; j < L; ++j) {
+          const uint32_t band_end = j + 1 == L ? n : h.layer_end_band(j);
+          for (; k < offsets[bc + 1] && active[k] < band_end; ++k) {
+            const float w = basis[active[k]];
+            const float* x = &values[size_t(k) * kChunkLanes];
+            for (uint32_t i = 0; i < kChunkLanes; ++i) acc[i] = acc[i] + w * x[i];
+          }
+          for (uint32_t v = v0; v < v1; ++v) {
+            double e2 = 0;
+            for (int a = 0; a < 3; ++a) {
+              const size_t lane = size_t(v) * 3 + a;
+              const float value = p[lane] + acc[lane - size_t(v0) * 3];
+              const double e = double(value) - double(x_in[lane]);
+              e2 += e * e;
+            }
+            sums[j] += e2;
+          }
+        }
+      }
+      for (uint32_t j = 0; j < L; ++j) frame_sums[size_t(j) * s.F + f] = sums[j];
+    }
+  });
+  // Frame 0 is the base itself (error 0); the mean over frames in frame order.
+  std::vector<double> rmse(L);
+  for (uint32_t j = 0; j < L; ++j) {
+    double rmse_sum = 0;
+    for (uint32_t f = 0; f < s.F; ++f) rmse_sum += std::sqrt(frame_sums[size_t(j) * s.F + f] / V);
+    rmse[j] = rmse_sum / s.F;
+  }
+  return rmse;
 }
 
 class CandidateCoder {
@@ -786,7 +1018,10 @@ class CandidateCoder {
     }
   }
   // Refined position values (refine_outliers()) that the following builds use; valid for one step only.
-  void set_overrides(Overrides overrides) { overrides_ = std::move(overrides); }
+  void set_overrides(Overrides overrides) {
+    overrides_ = std::move(overrides);
+    quantized_as_[0].step = -1;  // the positions must be quantised again
+  }
   const Overrides& overrides() const { return overrides_; }
   std::vector<uint8_t> build(double step) {
     c_.h.channels[0].step = float(std::max(step, min_step_));
@@ -798,8 +1033,44 @@ class CandidateCoder {
   // `known_size` (0: unknown) is the size of build(step) in the coder's initial state, if already measured.
   // Returns the size of the stream with the choice made.
   size_t choose_coefficient_prediction(double step, size_t known_size = 0) {
-    size_t best = known_size ? known_size : build(step).size();
-    for (uint32_t ch = 0; ch < c_.h.channel_count; ++ch) {
+    size_t best = known_size;
+    uint32_t first = 0;
+    if (!known_size) {
+      // The unpredicted size and channel 0's predicted one do not depend on each other: coded on two threads
+      // after the labels and affine maps they share, the same sizes as one after the other.
+      c_.h.channels[0].step = float(std::max(step, min_step_));
+      quantize_channel(0);
+      if (!prefix_.valid) StreamBuilder(c_.h, c_.labels16, c_.affine_q).make_prefix(prefix_);
+      format::Header predicted_header = c_.h;
+      predicted_header.channels[0].coefficient_prediction = format::kCoefficientsFromPrevious;
+      std::vector<Quantized> predicted(c_.h.channel_count);
+      for (uint32_t ch = 1; ch < c_.h.channel_count; ++ch) predicted[ch] = quantized_[ch];
+      bool in_range = false;
+      size_t sizes[2] = {0, SIZE_MAX};
+      std::vector<std::function<void()>> builds;
+      builds.emplace_back([&] {
+        format::Header written;
+        sizes[0] = StreamBuilder(c_.h, c_.labels16, c_.affine_q).build(written, quantized_, &prefix_).size();
+      });
+      builds.emplace_back([&] {
+        in_range = quantize(c_.spectra[0], predicted_header, predicted_header.channels[0].step, params_.rounding, true,
+                            predicted[0], overrides_.empty() ? nullptr : &overrides_);
+        format::Header written;
+        if (in_range)
+          sizes[1] = StreamBuilder(predicted_header, c_.labels16, c_.affine_q).build(written, predicted, &prefix_).size();
+      });
+      parallel_invoke(builds);
+      best = sizes[0];
+      if (in_range && sizes[1] < best) {
+        best = sizes[1];
+        c_.h.channels[0].coefficient_prediction = format::kCoefficientsFromPrevious;
+        quantized_[0] = std::move(predicted[0]);
+        quantized_as_[0] = {c_.h.channels[0].step, uint8_t(format::kCoefficientsFromPrevious),
+                            uint8_t(format::kCoefficientsFromPrevious)};
+      }
+      first = 1;
+    }
+    for (uint32_t ch = first; ch < c_.h.channel_count; ++ch) {
       c_.h.channels[ch].coefficient_prediction = format::kCoefficientsFromPrevious;
       if (!quantize_channel(ch)) continue;
       size_t size = build(step).size();
@@ -813,20 +1084,59 @@ class CandidateCoder {
     c_.coefficient_prediction_chosen = true;
     return best;
   }
+  // The coded size of the end-of-block and coefficient data at `step` alone: layer 0 starts from a fresh coder
+  // instead of after the labels and affine maps (the search adds their sizes, coded alone).
+  size_t coefficient_bytes(double step) {
+    c_.h.channels[0].step = float(std::max(step, min_step_));
+    quantize_channel(0);
+    LayerZeroPrefix fresh;
+    fresh.valid = true;
+    format::Header header;
+    const size_t size = StreamBuilder(c_.h, c_.labels16, c_.affine_q).build(header, quantized_, &fresh).size();
+    return size - header.payload_offset();
+  }
+  // Quantises the positions at `step` without coding them (for position_errors()).
+  // The values only: the next build() quantises again, with coefficient prediction as the header says.
+  const Quantized& quantize_positions(double step) {
+    c_.h.channels[0].step = float(std::max(step, min_step_));
+    quantize(c_.spectra[0], c_.h, c_.h.channels[0].step, params_.rounding, false, quantized_[0],
+             overrides_.empty() ? nullptr : &overrides_);
+    quantized_as_[0] = {c_.h.channels[0].step, uint8_t(format::kCoefficientsUnpredicted),
+                        uint8_t(format::kCoefficientsUnpredicted)};
+    return quantized_[0];
+  }
   const format::Header& written() const { return written_; }
   double built_step() const { return built_step_; }
   const std::vector<Quantized>& quantized() const { return quantized_; }
 
  private:
+  // Quantises channel ch as its header entry says, unless quantized_[ch] already holds that (a build after the
+  // prediction choice at the same step).
   bool quantize_channel(uint32_t ch) {
     format::Header::Channel& channel = c_.h.channels[ch];
+    QuantizedAs& as = quantized_as_[ch];
+    if (as.step == channel.step && as.requested == channel.coefficient_prediction) {
+      channel.coefficient_prediction = as.result;
+      return as.requested == as.result;
+    }
+    as.step = channel.step;
+    as.requested = channel.coefficient_prediction;
     const bool predict = channel.coefficient_prediction == format::kCoefficientsFromPrevious;
     const Overrides* overrides = ch == 0 && !overrides_.empty() ? &overrides_ : nullptr;
-    if (quantize(c_.spectra[ch], c_.h, channel.step, params_.rounding, predict, quantized_[ch], overrides)) return true;
-    channel.coefficient_prediction = format::kCoefficientsUnpredicted;
-    quantize(c_.spectra[ch], c_.h, channel.step, params_.rounding, false, quantized_[ch], overrides);
-    return false;
+    if (!quantize(c_.spectra[ch], c_.h, channel.step, params_.rounding, predict, quantized_[ch], overrides)) {
+      channel.coefficient_prediction = format::kCoefficientsUnpredicted;
+      quantize(c_.spectra[ch], c_.h, channel.step, params_.rounding, false, quantized_[ch], overrides);
+    }
+    as.result = channel.coefficient_prediction;
+    return as.requested == as.result;
   }
+
+  // What quantized_[ch] holds: the step and coefficient prediction asked for, and the one it got.
+  struct QuantizedAs {
+    float step = -1;
+    uint8_t requested = 0, result = 0;
+  };
+  std::vector<QuantizedAs> quantized_as_ = std::vector<QuantizedAs>(format::kMaxChannels);
 
   Candidate& c_;
   const EncoderParams& params_;
@@ -1066,6 +1376,18 @@ size_t smallest_candidate(const std::vector<size_t>& sizes) {
 // prediction has saved at most a few percent of a whole stream on the corpus).
 constexpr double kCoefficientPredictionMargin = 1.15;
 
+// The vertices whose spectra stand in for the whole mesh in the search over K and the block length: every
+// stride-th vertex in the stream's order (the Draco traversal, so the sample spreads over the surface). Empty when
+// the mesh is small enough to search on every vertex, as the search always did.
+constexpr uint32_t kSearchSampleVertices = 1024;
+std::vector<uint32_t> search_sample(uint32_t V) {
+  const uint32_t stride = (V + kSearchSampleVertices - 1) / kSearchSampleVertices;
+  std::vector<uint32_t> sample;
+  if (stride <= 1) return sample;
+  for (uint32_t v = 0; v < V; v += stride) sample.push_back(v);
+  return sample;
+}
+
 }  // namespace
 
 EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
@@ -1095,24 +1417,42 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     StageTimer timer(times.segmentation);
     return segment(setup, params, k);
   };
-  auto candidate_timed = [&](const std::vector<uint32_t>& l, uint32_t k, uint32_t block,
-                             const std::vector<double>* maps, bool affine) {
+  auto affine_timed = [&](const std::vector<uint32_t>& l, uint32_t k, const std::vector<double>* maps = nullptr) {
     StageTimer timer(times.prediction);
-    return make_candidate(setup, params, l, k, block, maps, affine);
+    return make_affine(setup, params, l, k, maps ? *maps : fit_cluster_maps(setup.normalised, l, k));
   };
-  auto size_of = [&](Candidate& c) {
+  auto candidate_timed = [&](const std::vector<uint32_t>& l, uint32_t k, uint32_t block, const AffinePart& maps,
+                             const std::vector<uint32_t>* sample, bool affine) {
+    StageTimer timer(times.prediction);
+    return make_candidate(setup, params, l, k, block, maps, sample, affine);
+  };
+  // On large meshes the search compares candidates built on a vertex sample (search_sample()): the exact sizes of
+  // the labels and affine maps plus the sample's coefficient bytes scaled to the whole mesh. Only the chosen
+  // candidate is then built on every vertex. On small meshes every candidate is built and coded whole.
+  const std::vector<uint32_t> sample = searching ? search_sample(setup.V) : std::vector<uint32_t>();
+  const std::vector<uint32_t>* sample_or_null = sample.empty() ? nullptr : &sample;
+  auto size_of = [&](Candidate& c) -> size_t {
     StageTimer timer(times.search);
     c.bound_step = step_for_error(c, setup, params.rounding, target_rms);
     CandidateCoder coder(c, params, min_step);
-    c.bound_size = coder.build(c.bound_step).size();
-    return c.bound_size;
+    if (!sample_or_null) {
+      c.bound_size = coder.build(c.bound_step).size();
+      return c.bound_size;
+    }
+    const format::Header whole = candidate_header(setup, params, c.h.cluster_count, c.h.block_length);
+    const std::vector<uint16_t> labels16(c.labels.begin(), c.labels.end());
+    const size_t label_bytes = StreamBuilder(whole, labels16, c.affine_q).label_bytes();
+    const double scale_up = double(setup.V) / double(sample.size());
+    return c.affine_bytes + label_bytes + size_t(std::llround(double(coder.coefficient_bytes(c.bound_step)) * scale_up));
   };
   std::vector<uint32_t> labels;
   Candidate best;
   std::vector<EncoderStats::CandidateSize> tried;
   if (!searching) {
     labels = segment_timed(K);
-    best = candidate_timed(labels, K, params.block_length, nullptr, params.affine_prediction || K > 1);
+    const bool affine = params.affine_prediction || K > 1;
+    best = candidate_timed(labels, K, params.block_length, affine ? affine_timed(labels, K) : identity_affine(setup, params),
+                           nullptr, affine);
   } else {
     const std::vector<uint32_t> blocks = block_length_candidates(setup, params);
     std::vector<uint32_t> cluster_counts{K};
@@ -1127,45 +1467,57 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     for (size_t i : by_cost) tasks.emplace_back([&, i] { segmentations[i] = segment_timed(cluster_counts[i]); });
     parallel_invoke(tasks);
     labels = segmentations[0];
-    // Every candidate in one list, in the order that breaks ties: first the block lengths at K (one set of cluster
-    // maps for all) and, for short sequences, the unpredicted model at each block length.
-    std::vector<double> maps_at_k;
-    {
-      StageTimer timer(times.prediction);
-      maps_at_k = fit_cluster_maps(setup.normalised, labels, K);
-    }
+    // Every candidate in one list, in the order that breaks ties: first the block lengths at K (one set of
+    // quantised cluster maps for all) and, for short sequences, the unpredicted model at each block length.
+    std::vector<AffinePart> maps(cluster_counts.size());
+    maps[0] = affine_timed(labels, K);
+    const AffinePart identity = identity_affine(setup, params);
+    // What each candidate is made of, to build it again on every vertex when the search sized it on a sample.
+    struct Recipe {
+      const std::vector<uint32_t>* labels;
+      uint32_t clusters, block_length;
+      const AffinePart* maps;
+      bool affine;
+    };
+    std::vector<Recipe> recipes;
     std::vector<Candidate> candidates;
     std::vector<size_t> sizes;
-    auto run_batch = [&](const std::vector<std::function<Candidate()>>& makers) {
+    auto run_batch = [&](const std::vector<Recipe>& batch_recipes) {
       const size_t first = candidates.size();
-      candidates.resize(first + makers.size());
-      sizes.resize(first + makers.size());
+      recipes.insert(recipes.end(), batch_recipes.begin(), batch_recipes.end());
+      candidates.resize(recipes.size());
+      sizes.resize(recipes.size());
       std::vector<std::function<void()>> batch;
-      for (size_t i = 0; i < makers.size(); ++i)
-        batch.emplace_back([&, i, first] {
-          candidates[first + i] = makers[i]();
-          sizes[first + i] = size_of(candidates[first + i]);
+      for (size_t i = first; i < recipes.size(); ++i)
+        batch.emplace_back([&, i] {
+          const Recipe& r = recipes[i];
+          candidates[i] = candidate_timed(*r.labels, r.clusters, r.block_length, *r.maps, sample_or_null, r.affine);
+          sizes[i] = size_of(candidates[i]);
         });
       parallel_invoke(batch);
     };
-    std::vector<std::function<Candidate()>> makers;
-    for (uint32_t b : blocks) makers.emplace_back([&, b] { return candidate_timed(labels, K, b, &maps_at_k, true); });
+    std::vector<Recipe> batch;
+    for (uint32_t b : blocks) batch.push_back({&labels, K, b, &maps[0], true});
     if (unpredicted_at_every_block(setup))
-      for (uint32_t b : blocks) makers.emplace_back([&, b] { return candidate_timed(labels, 1, b, nullptr, false); });
-    run_batch(makers);
+      for (uint32_t b : blocks) batch.push_back({&labels, 1, b, &identity, false});
+    run_batch(batch);
     std::vector<size_t> at_k(sizes.begin(), sizes.begin() + long(blocks.size()));
     const uint32_t chosen_block = blocks[smallest_candidate(at_k)];
     // Then the other cluster counts (and the unpredicted model for long sequences) at that block length.
-    makers.clear();
+    tasks.clear();
     for (size_t i : by_cost)
-      if (i > 0)
-        makers.emplace_back([&, i] { return candidate_timed(segmentations[i], cluster_counts[i], chosen_block, nullptr, true); });
-    if (!unpredicted_at_every_block(setup))
-      makers.emplace_back([&] { return candidate_timed(labels, 1, chosen_block, nullptr, false); });
-    run_batch(makers);
-    // Coefficient prediction for the candidates close to the smallest, then the final choice.
+      if (i > 0) tasks.emplace_back([&, i] { maps[i] = affine_timed(segmentations[i], cluster_counts[i]); });
+    parallel_invoke(tasks);
+    batch.clear();
+    for (size_t i : by_cost)
+      if (i > 0) batch.push_back({&segmentations[i], cluster_counts[i], chosen_block, &maps[i], true});
+    if (!unpredicted_at_every_block(setup)) batch.push_back({&labels, 1, chosen_block, &identity, false});
+    run_batch(batch);
+    // Coefficient prediction for the candidates close to the smallest, then the final choice. Candidates sized on a
+    // vertex sample cannot choose it (the sample's previous vertex is not the stream's): the chosen one does,
+    // once built whole, before rate control.
     const size_t unpredicted_best = sizes[smallest_candidate(sizes)];
-    if (params.coefficient_prediction) {
+    if (params.coefficient_prediction && !sample_or_null) {
       tasks.clear();
       for (size_t i = 0; i < candidates.size(); ++i)
         if (double(sizes[i]) <= kCoefficientPredictionMargin * double(unpredicted_best))
@@ -1180,7 +1532,13 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     for (size_t i = 0; i < candidates.size(); ++i)
       tried.push_back({candidates[i].h.cluster_count, candidates[i].h.block_length, candidates[i].affine, sizes[i],
                        candidates[i].coefficient_prediction_chosen});
-    best = std::move(candidates[chosen]);
+    if (sample_or_null) {  // the chosen candidate on every vertex
+      const Recipe& r = recipes[chosen];
+      candidates.clear();
+      best = candidate_timed(*r.labels, r.clusters, r.block_length, *r.maps, nullptr, r.affine);
+    } else {
+      best = std::move(candidates[chosen]);
+    }
   }
   const auto rate_start = Clock::now();
   auto decode_and_measure = [&](const std::vector<uint8_t>& stream, const std::vector<const float*>& base_values,
@@ -1362,29 +1720,68 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
 
   // Progressive prefixes must never look worse than shorter ones. The total squared error can only fall from one
   // layer to the next, but the rmse (a mean over frames of per-frame rmse) can rise a little when a band moves
-  // error between frames: then that layer is merged into the previous one (one boundary fewer) and the stream
-  // rebuilt, until every layer boundary lowers the rmse.
-  for (uint32_t guard = 0; guard < format::kMaxLayers && chosen.h.layer_count > 1; ++guard) {
-    // Every prefix's rmse (decodes on the threads), then the first rise in layer order.
-    std::vector<double> prefix_rmse(chosen.h.layer_count, measured.rmse);
-    std::vector<std::function<void()>> decodes;
-    for (uint32_t j = 0; j + 1 < chosen.h.layer_count; ++j)
-      decodes.emplace_back([&, j] { prefix_rmse[j] = decode_and_measure(stream, setup.channel_values, seq, j + 1).rmse; });
-    parallel_invoke(decodes);
-    uint32_t rising = 0;
-    for (uint32_t j = 1; j < chosen.h.layer_count && !rising; ++j)
-      if (prefix_rmse[j] > prefix_rmse[j - 1]) rising = j;
-    if (!rising) break;
-    for (uint32_t k = rising; k + 1 < chosen.h.layer_count; ++k) chosen.h.layers[k] = chosen.h.layers[k + 1];
-    --chosen.h.layer_count;
-    stream = coder.build(chosen_step);
-    measured = decode_and_measure(stream, setup.channel_values, seq);
+  // error between frames: then that layer is merged into the previous one (one boundary fewer), until every layer
+  // boundary lowers the rmse. Merging changes no quantised value, so the prefixes' errors after a merge are those
+  // before it, less the merged boundary's.
+  // position_errors() gives the decoder's error of the coded frames, exactly when the decoder's float32 sums of
+  // coefficient differences are exact (every |value| <= 2^24, or no coefficient prediction on the positions);
+  // otherwise, and for shown frames, every prefix is decoded and measured.
+  bool positions_requantised = false;
+  bool merge_from_spectra = false;
+  if (setup.T > 0 && chosen.h.layer_count > 1 && !input.shown) {
+    StageTimer timer(times.measure);
+    const Quantized& q = coder.quantize_positions(chosen_step);
+    positions_requantised = true;
+    merge_from_spectra = chosen.h.channels[0].coefficient_prediction != format::kCoefficientsFromPrevious ||
+                         std::all_of(q.rows.begin(), q.rows.end(), [](int32_t x) { return std::abs(x) <= (1 << 24); });
+  }
+  if (merge_from_spectra) {
+    std::vector<double> prefix_rmse;
+    {
+      StageTimer timer(times.measure);
+      prefix_rmse = position_errors(chosen, coder.quantized()[0], setup, false);
+    }
+    if (measured.rmse != prefix_rmse.back())
+      throw std::logic_error("internal error: the encoder's error differs from the decoded stream's");
+    for (uint32_t guard = 0; guard < format::kMaxLayers && chosen.h.layer_count > 1; ++guard) {
+      uint32_t rising = 0;
+      for (uint32_t j = 1; j < chosen.h.layer_count && !rising; ++j)
+        if (prefix_rmse[j] > prefix_rmse[j - 1]) rising = j;
+      if (!rising) break;
+      for (uint32_t k = rising; k + 1 < chosen.h.layer_count; ++k) chosen.h.layers[k] = chosen.h.layers[k + 1];
+      --chosen.h.layer_count;
+      prefix_rmse.erase(prefix_rmse.begin() + (rising - 1));
+    }
+    // Merging changes no quantised value: the whole stream decodes to the same positions (measured stays).
+  } else {
+    for (uint32_t guard = 0; guard < format::kMaxLayers && chosen.h.layer_count > 1; ++guard) {
+      // Every prefix's rmse (decodes on the threads), then the first rise in layer order.
+      std::vector<double> prefix_rmse(chosen.h.layer_count, measured.rmse);
+      std::vector<std::function<void()>> decodes;
+      for (uint32_t j = 0; j + 1 < chosen.h.layer_count; ++j)
+        decodes.emplace_back([&, j] { prefix_rmse[j] = decode_and_measure(stream, setup.channel_values, seq, j + 1).rmse; });
+      parallel_invoke(decodes);
+      uint32_t rising = 0;
+      for (uint32_t j = 1; j < chosen.h.layer_count && !rising; ++j)
+        if (prefix_rmse[j] > prefix_rmse[j - 1]) rising = j;
+      if (!rising) break;
+      for (uint32_t k = rising; k + 1 < chosen.h.layer_count; ++k) chosen.h.layers[k] = chosen.h.layers[k + 1];
+      --chosen.h.layer_count;
+      stream = coder.build(chosen_step);
+      positions_requantised = false;
+      measured = decode_and_measure(stream, setup.channel_values, seq);
+    }
+  }
+  // The merged layers change the bytes; quantize_positions() left channel 0 unpredicted in the coder.
+  const uint32_t layers_before = coder.written().layer_count;
+  if (coder.built_step() != chosen_step || positions_requantised || chosen.h.layer_count != layers_before) {
+    std::vector<uint8_t> rebuilt = coder.build(chosen_step);
+    if (chosen.h.layer_count == layers_before && rebuilt != stream)
+      throw std::logic_error("internal error: encoding is not repeatable");
+    stream = std::move(rebuilt);
   }
 
-  // The coder's header and quantised spectra must describe the chosen stream: rebuild it if the last build was
-  // another step (the bytes must come out the same).
-  if (coder.built_step() != chosen_step && coder.build(chosen_step) != stream)
-    throw std::logic_error("internal error: encoding is not repeatable");
+  // (The coder's header and quantised spectra now describe the chosen stream.)
   const format::Header& written = coder.written();
 
   EncodeResult result;
