@@ -393,6 +393,72 @@ struct Measured {
   std::vector<float> vertex_max;  // per vertex, its largest error over the frames measured
 };
 
+// The position error of `decoded` (F x 3V, frame 0 unused) against the input: m's rmse, max_error, vertex_max.
+void measure_positions(const float* decoded, const MeshSequence& seq, const ShownFrames* shown, Measured& m) {
+  const size_t width = size_t(seq.vertex_count) * 3;
+  // Per frame on threads (each frame's sum in vertex order), then the mean over frames in frame order. Without
+  // `shown` the frames are the coded ones (frame 0 exact). With it, two sets are measured and the larger rmse
+  // counts: the shown frames, blends (1 - sum w) e_0 + sum_t w_t e_t of the coded frames' errors e_t (e_0 the
+  // base's error against the original base), and the key-frame form, each target alone at weight 1 (e_0, e_1, ...),
+  // which an application that drives the weights itself shows.
+  const uint32_t T = seq.frame_count - 1;
+  auto measure_set = [&](bool blends, std::vector<float>& vertex_max) {
+    const uint32_t frames = blends ? uint32_t(shown->weights.size() / std::max(1u, T)) : seq.frame_count;
+    std::vector<double> frame_rmse(frames), frame_max(frames);
+    const uint32_t slices = std::max(1u, std::min(thread_count(), frames));
+    std::vector<std::vector<float>> slice_vertex_max(slices, std::vector<float>(seq.vertex_count, 0.0f));
+    parallel_for(slices, 1, [&](size_t slice_begin, size_t slice_end) {
+      std::vector<std::pair<uint32_t, double>> terms;
+      for (size_t slice = slice_begin; slice < slice_end; ++slice) {
+        std::vector<float>& slice_max = slice_vertex_max[slice];
+        for (size_t f = slice * frames / slices; f < (slice + 1) * frames / slices; ++f) {
+          terms.clear();
+          double base_weight = 1.0;
+          if (blends) {
+            for (uint32_t t = 0; t < T; ++t) {
+              const double w = shown->weights[f * T + t];
+              if (w != 0) terms.push_back({t + 1, w});
+              base_weight -= w;
+            }
+          } else if (f > 0) {
+            terms.push_back({uint32_t(f), 1.0});
+            base_weight = 0;
+          }
+          const bool base_error = shown && shown->original_base && base_weight != 0;
+          double sum = 0, worst = 0;
+          for (size_t i = 0; i < width; i += 3) {
+            double e2 = 0;
+            for (int a = 0; a < 3; ++a) {
+              double e = base_error ? base_weight * (double(seq.positions[i + a]) - double(shown->original_base[i + a])) : 0.0;
+              for (const auto& [t, w] : terms)
+                e += w * (double(decoded[t * width + i + a]) - double(seq.positions[t * width + i + a]));
+              e2 += e * e;
+            }
+            sum += e2;
+            const double error = std::sqrt(e2);
+            worst = std::max(worst, error);
+            slice_max[i / 3] = std::max(slice_max[i / 3], float(error));
+          }
+          frame_rmse[f] = std::sqrt(sum / seq.vertex_count);
+          frame_max[f] = worst;
+        }
+      }
+    });
+    for (uint32_t slice = 0; slice < slices; ++slice)
+      for (uint32_t v = 0; v < seq.vertex_count; ++v) vertex_max[v] = std::max(vertex_max[v], slice_vertex_max[slice][v]);
+    double rmse_sum = 0;
+    for (uint32_t f = 0; f < frames; ++f) {
+      rmse_sum += frame_rmse[f];
+      m.max_error = std::max(m.max_error, frame_max[f]);
+    }
+    return frames ? rmse_sum / frames : 0.0;
+  };
+  m.max_error = 0;
+  m.vertex_max.assign(seq.vertex_count, 0.0f);
+  m.rmse = measure_set(false, m.vertex_max);
+  if (shown) m.rmse = std::max(m.rmse, measure_set(true, m.vertex_max));
+}
+
 // Decodes the stream with the runtime decoder, as a loader would, and measures the position error.
 // Decodes (the first max_layers layers of, 0 = all) the stream and measures the positions against the input.
 Measured decode_and_measure(const std::vector<uint8_t>& stream, const std::vector<const float*>& base_values,
@@ -430,68 +496,10 @@ Measured decode_and_measure(const std::vector<uint8_t>& stream, const std::vecto
   if (status != TDCT_OK)
     throw std::logic_error(std::string("internal error: the encoder's stream does not decode: ") +
                            tdct_result_string(status));
-  // Per frame on threads (each frame's sum in vertex order), then the mean over frames in frame order. Without
-  // `shown` the frames are the coded ones (frame 0 exact). With it, two sets are measured and the larger rmse
-  // counts: the shown frames, blends (1 - sum w) e_0 + sum_t w_t e_t of the coded frames' errors e_t (e_0 the
-  // base's error against the original base), and the key-frame form, each target alone at weight 1 (e_0, e_1, ...),
-  // which an application that drives the weights itself shows.
-  const uint32_t T = seq.frame_count - 1;
-  auto measure_set = [&](bool blends, std::vector<float>& vertex_max) {
-    const uint32_t frames = blends ? uint32_t(shown->weights.size() / std::max(1u, T)) : seq.frame_count;
-    std::vector<double> frame_rmse(frames), frame_max(frames);
-    const uint32_t slices = std::max(1u, std::min(thread_count(), frames));
-    std::vector<std::vector<float>> slice_vertex_max(slices, std::vector<float>(seq.vertex_count, 0.0f));
-    parallel_for(slices, 1, [&](size_t slice_begin, size_t slice_end) {
-      std::vector<std::pair<uint32_t, double>> terms;
-      for (size_t slice = slice_begin; slice < slice_end; ++slice) {
-        std::vector<float>& slice_max = slice_vertex_max[slice];
-        for (size_t f = slice * frames / slices; f < (slice + 1) * frames / slices; ++f) {
-          terms.clear();
-          double base_weight = 1.0;
-          if (blends) {
-            for (uint32_t t = 0; t < T; ++t) {
-              const double w = shown->weights[f * T + t];
-              if (w != 0) terms.push_back({t + 1, w});
-              base_weight -= w;
-            }
-          } else if (f > 0) {
-            terms.push_back({uint32_t(f), 1.0});
-            base_weight = 0;
-          }
-          const bool base_error = shown && shown->original_base && base_weight != 0;
-          double sum = 0, worst = 0;
-          for (size_t i = 0; i < width; i += 3) {
-            double e2 = 0;
-            for (int a = 0; a < 3; ++a) {
-              double e = base_error ? base_weight * (double(seq.positions[i + a]) - double(shown->original_base[i + a])) : 0.0;
-              for (const auto& [t, w] : terms)
-                e += w * (double(m.decoded[0][t * width + i + a]) - double(seq.positions[t * width + i + a]));
-              e2 += e * e;
-            }
-            sum += e2;
-            const double error = std::sqrt(e2);
-            worst = std::max(worst, error);
-            slice_max[i / 3] = std::max(slice_max[i / 3], float(error));
-          }
-          frame_rmse[f] = std::sqrt(sum / seq.vertex_count);
-          frame_max[f] = worst;
-        }
-      }
-    });
-    for (uint32_t slice = 0; slice < slices; ++slice)
-      for (uint32_t v = 0; v < seq.vertex_count; ++v) vertex_max[v] = std::max(vertex_max[v], slice_vertex_max[slice][v]);
-    double rmse_sum = 0;
-    for (uint32_t f = 0; f < frames; ++f) {
-      rmse_sum += frame_rmse[f];
-      m.max_error = std::max(m.max_error, frame_max[f]);
-    }
-    return frames ? rmse_sum / frames : 0.0;
-  };
-  m.vertex_max.assign(seq.vertex_count, 0.0f);
-  m.rmse = measure_set(false, m.vertex_max);
-  if (shown) m.rmse = std::max(m.rmse, measure_set(true, m.vertex_max));
+  measure_positions(m.decoded[0].data(), seq, shown, m);
   return m;
 }
+
 
 
 
@@ -889,26 +897,33 @@ double step_for_error(const Candidate& c, const Setup& s, double rounding, doubl
   return largest_step_within(c.spectra[0].coefficients, double(s.scale) * 1e-7, double(s.scale), rounding, budget);
 }
 
-// The position rmse (METRICS.md: mean over all F frames of the per-frame rmse) of every layer prefix of the
-// stream `c` codes with positions quantised as `q` at c.h.channels[0].step: rmse[j] is that of layers 0..j
-// (the last, of the whole stream), for the layers c.h has now; with `whole_only`, just the whole stream's (one
-// element). Computed from the quantised spectra without coding or decoding them, with the decoder's own float32
-// operations in its order: per lane, the residual is acc = sum over bands in increasing order, from +0, of
-// basis[frame][band] * (float(q) * step), and the position is prediction + acc. As in the decoder, a chunk of
-// 16 vertices visits only the bands where one of its lanes is non-zero (a zero coefficient adds +-0 to an acc
-// that starts at +0 and changes nothing), 48 lanes at once. The errors are summed as decode_and_measure() sums
-// them, so the results are the doubles it gives on the decoded stream (the encoder checks it on the stream it
-// keeps), at a fraction of the cost of coding and decoding every prefix.
 constexpr uint32_t kChunkVertices = 16, kChunkLanes = kChunkVertices * 3;
-std::vector<double> position_errors(const Candidate& c, const Quantized& q, const Setup& s, bool whole_only) {
+
+// The quantised positions as the decoder reconstructs them: per (block, chunk of 16 vertices) the bands where a
+// lane is non-zero, in order, and their dequantised values, 48 lanes each (lanes past the last vertex are zero),
+// and the DCT bases by block length.
+struct SparsePositions {
+  uint32_t chunks = 0;
+  std::vector<uint32_t> offsets;  // (block, chunk) -> first entry; blocks * chunks + 1
+  std::vector<uint16_t> active;   // entry -> band
+  std::vector<float> values;      // entry -> 48 lanes
+  std::vector<std::pair<uint32_t, std::vector<float>>> bases;
+  const float* basis(uint32_t n) const {
+    for (auto& entry : bases)
+      if (entry.first == n) return entry.second.data();
+    return nullptr;
+  }
+};
+
+SparsePositions gather_positions(const Candidate& c, const Quantized& q, const Setup& s) {
   const format::Header& h = c.h;
-  const uint32_t V = s.V, T = s.T, L = whole_only ? 1 : h.layer_count;
+  const uint32_t V = s.V;
   const size_t width = s.width;
   const float step = h.channels[0].step;
-  const uint32_t chunks = (V + kChunkVertices - 1) / kChunkVertices, blocks = h.block_count();
-  // Per (block, chunk): the bands where a lane is non-zero, in order, and their dequantised values, 48 lanes each
-  // (lanes past the last vertex are zero).
-  std::vector<uint32_t> offsets(size_t(blocks) * chunks + 1, 0);
+  SparsePositions sp;
+  const uint32_t chunks = sp.chunks = (V + kChunkVertices - 1) / kChunkVertices, blocks = h.block_count();
+  std::vector<uint32_t>& offsets = sp.offsets;
+  offsets.assign(size_t(blocks) * chunks + 1, 0);
   parallel_for(size_t(blocks) * chunks, 64, [&](size_t begin, size_t end) {
     for (size_t bc = begin; bc < end; ++bc) {
       const uint32_t b = uint32_t(bc / chunks), chunk = uint32_t(bc % chunks);
@@ -924,8 +939,10 @@ std::vector<double> position_errors(const Candidate& c, const Quantized& q, cons
     }
   });
   for (size_t bc = 0; bc < size_t(blocks) * chunks; ++bc) offsets[bc + 1] += offsets[bc];
-  std::vector<uint16_t> active(offsets.back());
-  std::vector<float> values(size_t(offsets.back()) * kChunkLanes, 0.0f);
+  std::vector<uint16_t>& active = sp.active;
+  std::vector<float>& values = sp.values;
+  active.assign(offsets.back(), 0);
+  values.assign(size_t(offsets.back()) * kChunkLanes, 0.0f);
   parallel_for(size_t(blocks) * chunks, 64, [&](size_t begin, size_t end) {
     for (size_t bc = begin; bc < end; ++bc) {
       const uint32_t b = uint32_t(bc / chunks), chunk = uint32_t(bc % chunks);
@@ -943,7 +960,7 @@ std::vector<double> position_errors(const Candidate& c, const Quantized& q, cons
       }
     }
   });
-  std::vector<std::pair<uint32_t, std::vector<float>>> bases;  // by block length
+  std::vector<std::pair<uint32_t, std::vector<float>>>& bases = sp.bases;  // by block length
   for (uint32_t b = 0; b < blocks; ++b) {
     const uint32_t n = h.block_frames(b);
     bool have = false;
@@ -954,6 +971,28 @@ std::vector<double> position_errors(const Candidate& c, const Quantized& q, cons
     dct_basis_with_scratch(n, n, cosines.data(), basis.data());
     bases.emplace_back(n, std::move(basis));
   }
+  return sp;
+}
+
+// The position rmse (METRICS.md: mean over all F frames of the per-frame rmse) of every layer prefix of the
+// stream `c` codes with positions quantised as `q` at c.h.channels[0].step: rmse[j] is that of layers 0..j
+// (the last, of the whole stream), for the layers c.h has now; with `whole_only`, just the whole stream's (one
+// element). Computed from the quantised spectra without coding or decoding them, with the decoder's own float32
+// operations in its order: per lane, the residual is acc = sum over bands in increasing order, from +0, of
+// basis[frame][band] * (float(q) * step), and the position is prediction + acc. As in the decoder, a chunk of
+// 16 vertices visits only the bands where one of its lanes is non-zero (a zero coefficient adds +-0 to an acc
+// that starts at +0 and changes nothing), 48 lanes at once. The errors are summed as decode_and_measure() sums
+// them, so the results are the doubles it gives on the decoded stream (the encoder checks it on the stream it
+// keeps), at a fraction of the cost of coding and decoding every prefix.
+std::vector<double> position_errors(const Candidate& c, const Quantized& q, const Setup& s, bool whole_only) {
+  const format::Header& h = c.h;
+  const uint32_t V = s.V, T = s.T, L = whole_only ? 1 : h.layer_count;
+  const size_t width = s.width;
+  const SparsePositions sp = gather_positions(c, q, s);
+  const uint32_t chunks = sp.chunks;
+  const std::vector<uint32_t>& offsets = sp.offsets;
+  const std::vector<uint16_t>& active = sp.active;
+  const std::vector<float>& values = sp.values;
   // Per frame (on threads) and layer prefix, the sum over vertices (in order) of the squared error.
   std::vector<double> frame_sums(size_t(L) * s.F, 0.0);
   const float* input = s.seq->positions.data();
@@ -961,9 +1000,7 @@ std::vector<double> position_errors(const Candidate& c, const Quantized& q, cons
     std::vector<double> sums(L);
     for (uint32_t f = uint32_t(f_begin) + 1; f <= f_end; ++f) {
       const uint32_t b = (f - 1) / h.block_length, l = (f - 1) - b * h.block_length, n = h.block_frames(b);
-      const float* basis = nullptr;
-      for (auto& entry : bases)
-        if (entry.first == n) basis = entry.second.data() + size_t(l) * n;
+      const float* basis = sp.basis(n) + size_t(l) * n;
       const float* p = &c.prediction[size_t(f - 1) * width];
       const float* x_in = input + size_t(f) * width;
       std::fill(sums.begin(), sums.end(), 0.0);
@@ -1003,6 +1040,50 @@ std::vector<double> position_errors(const Candidate& c, const Quantized& q, cons
     rmse[j] = rmse_sum / s.F;
   }
   return rmse;
+}
+
+// The positions the decoder gives for the first `layers` layers (0 = all) of the stream `c` codes with positions
+// `sp` (gather_positions()), F x 3V with frame 0 the base: prediction + acc per lane, acc summed over the bands
+// below the prefix's end with the decoder's float32 operations in its order, as position_errors() does. For
+// measure_positions() (shown frames, largest errors) without coding and decoding.
+std::vector<float> reconstruct_positions(const Candidate& c, const SparsePositions& sp, const Setup& s,
+                                         uint32_t layers) {
+  const format::Header& h = c.h;
+  const uint32_t V = s.V, T = s.T, chunks = sp.chunks;
+  const size_t width = s.width;
+  std::vector<float> out(size_t(s.F) * width);
+  std::copy(s.seq->positions.begin(), s.seq->positions.begin() + long(width), out.begin());
+  parallel_for(T, 4, [&](size_t f_begin, size_t f_end) {
+    for (uint32_t f = uint32_t(f_begin) + 1; f <= f_end; ++f) {
+      const uint32_t b = (f - 1) / h.block_length, l = (f - 1) - b * h.block_length, n = h.block_frames(b);
+      const uint32_t band_end = layers == 0 || layers >= h.layer_count ? n : h.layer_end_band(layers - 1);
+      const float* basis = sp.basis(n) + size_t(l) * n;
+      const float* p = &c.prediction[size_t(f - 1) * width];
+      float* x_out = &out[size_t(f) * width];
+      for (uint32_t chunk = 0; chunk < chunks; ++chunk) {
+        const size_t bc = size_t(b) * chunks + chunk;
+        const uint32_t v0 = chunk * kChunkVertices, v1 = std::min(V, v0 + kChunkVertices);
+        float acc[kChunkLanes];
+        for (uint32_t i = 0; i < kChunkLanes; ++i) acc[i] = 0.0f;
+        for (uint32_t k = sp.offsets[bc]; k < sp.offsets[bc + 1] && sp.active[k] < band_end; ++k) {
+          const float w = basis[sp.active[k]];
+          const float* x = &sp.values[size_t(k) * kChunkLanes];
+          for (uint32_t i = 0; i < kChunkLanes; ++i) acc[i] = acc[i] + w * x[i];
+        }
+        for (size_t lane = size_t(v0) * 3; lane < size_t(v1) * 3; ++lane)
+          x_out[lane] = p[lane] + acc[lane - size_t(v0) * 3];
+      }
+    }
+  });
+  return out;
+}
+
+// Whether position_errors() and reconstruct_positions() give the decoder's values for `q`: the decoder sums
+// coefficient differences (coefficient prediction) in float32, exact for integers up to 2^24: values within 2^23
+// keep every difference and sum within it.
+bool spectra_reconstruct_exactly(const Candidate& c, const Quantized& q) {
+  if (c.h.channels[0].coefficient_prediction != format::kCoefficientsFromPrevious) return true;
+  return std::all_of(q.rows.begin(), q.rows.end(), [](int32_t x) { return x <= (1 << 23) && x >= -(1 << 23); });
 }
 
 class CandidateCoder {
@@ -1603,7 +1684,9 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     return bases.back().second.data();
   };
   uint32_t refined_vertices = 0;
-  // One step tried: built, measured, and with a max-error cap its outliers refined (at most kRefineRounds).
+  // One step tried: measured, and with a max-error cap its outliers refined (at most kRefineRounds). The error
+  // comes from the quantised values (reconstruct_positions(), the decoder's float operations) without coding and
+  // decoding, where that is exact; else the trial is coded and decoded (`stream` then holds it).
   struct Trial {
     double step = 0;
     std::vector<uint8_t> stream;
@@ -1611,22 +1694,31 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     Overrides overrides;
     uint32_t refined = 0;
   };
+  auto measure_trial = [&](Trial& t) {
+    const Quantized& q = coder.quantize_positions(t.step);
+    if (spectra_reconstruct_exactly(chosen, q)) {
+      StageTimer timer(times.measure);
+      const std::vector<float> positions = reconstruct_positions(chosen, gather_positions(chosen, q, setup), setup, 0);
+      t.m = Measured();
+      measure_positions(positions.data(), seq, input.shown, t.m);
+      t.stream.clear();
+    } else {
+      t.stream = coder.build(t.step);
+      t.m = decode_and_measure(t.stream, setup.channel_values, seq);
+    }
+  };
   auto evaluate = [&](double s) {
     Trial t;
     t.step = s;
     coder.set_overrides({});
-    t.stream = coder.build(s);
-    t.m = decode_and_measure(t.stream, setup.channel_values, seq);
+    measure_trial(t);
     for (int round = 0; round < kRefineRounds && refine_limit > 0 && t.m.max_error > refine_limit; ++round) {
       Overrides refined = refine_outliers(chosen, coder.quantized()[0].rows, std::max(s, min_step), t.m.vertex_max,
                                           refine_limit, t.overrides, basis_of, &t.refined);
       if (refined == t.overrides) break;
       coder.set_overrides(refined);
-      std::vector<uint8_t> again = coder.build(s);
-      Measured m = decode_and_measure(again, setup.channel_values, seq);
       t.overrides = std::move(refined);
-      t.stream = std::move(again);
-      t.m = std::move(m);
+      measure_trial(t);
     }
     return t;
   };
@@ -1708,8 +1800,16 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     refined_vertices = kept.refined;
     chosen_step = kept.step;
     coder.set_overrides(kept.overrides);
-    stream = std::move(kept.stream);
-    measured = std::move(kept.m);
+    if (kept.stream.empty()) {
+      // Measured without coding: the one stream coded and decoded must give the same errors.
+      stream = coder.build(chosen_step);
+      measured = decode_and_measure(stream, setup.channel_values, seq);
+      if (measured.rmse != kept.m.rmse || measured.max_error != kept.m.max_error)
+        throw std::logic_error("internal error: the encoder's error differs from the decoded stream's");
+    } else {
+      stream = std::move(kept.stream);
+      measured = std::move(kept.m);
+    }
     rate_state.met = have_lo;
     rate_state.ceiling = at_ceiling;
     if (!have_lo || close(best_trial) || at_ceiling) rate_state.above_rms = -1;
@@ -1723,26 +1823,39 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
   // error between frames: then that layer is merged into the previous one (one boundary fewer), until every layer
   // boundary lowers the rmse. Merging changes no quantised value, so the prefixes' errors after a merge are those
   // before it, less the merged boundary's.
-  // position_errors() gives the decoder's error of the coded frames, exactly when the decoder's float32 sums of
-  // coefficient differences are exact (every |value| <= 2^24, or no coefficient prediction on the positions);
-  // otherwise, and for shown frames, every prefix is decoded and measured.
+  // Every prefix's rmse, then layers merged at the first rise in layer order: merging changes no quantised value,
+  // so the prefixes' errors after a merge are those before it, less the merged boundary's. The errors come from
+  // the quantised values where that is exact (position_errors() in one pass without shown frames, else
+  // reconstruct_positions() per prefix), else from decoding each prefix.
   bool positions_requantised = false;
-  bool merge_from_spectra = false;
-  if (setup.T > 0 && chosen.h.layer_count > 1 && !input.shown) {
-    StageTimer timer(times.measure);
-    const Quantized& q = coder.quantize_positions(chosen_step);
-    positions_requantised = true;
-    merge_from_spectra = chosen.h.channels[0].coefficient_prediction != format::kCoefficientsFromPrevious ||
-                         std::all_of(q.rows.begin(), q.rows.end(), [](int32_t x) { return std::abs(x) <= (1 << 24); });
-  }
-  if (merge_from_spectra) {
-    std::vector<double> prefix_rmse;
+  if (setup.T > 0 && chosen.h.layer_count > 1) {
+    const uint32_t L = chosen.h.layer_count;
+    std::vector<double> prefix_rmse(L, measured.rmse);
     {
       StageTimer timer(times.measure);
-      prefix_rmse = position_errors(chosen, coder.quantized()[0], setup, false);
+      const Quantized& q = coder.quantize_positions(chosen_step);
+      // Unpredicted, the coder still holds the stream's values; predicted, the next build quantises again.
+      positions_requantised = chosen.h.channels[0].coefficient_prediction == format::kCoefficientsFromPrevious;
+      if (!spectra_reconstruct_exactly(chosen, q)) {
+        std::vector<std::function<void()>> decodes;
+        for (uint32_t j = 0; j + 1 < L; ++j)
+          decodes.emplace_back([&, j] {
+            prefix_rmse[j] = tdct::decode_and_measure(stream, setup.channel_values, seq, input.shown, j + 1).rmse;
+          });
+        parallel_invoke(decodes);
+      } else if (!input.shown) {
+        prefix_rmse = position_errors(chosen, q, setup, false);
+        if (measured.rmse != prefix_rmse.back())
+          throw std::logic_error("internal error: the encoder's error differs from the decoded stream's");
+      } else {
+        const SparsePositions sparse = gather_positions(chosen, q, setup);
+        for (uint32_t j = 0; j + 1 < L; ++j) {
+          Measured m;
+          measure_positions(reconstruct_positions(chosen, sparse, setup, j + 1).data(), seq, input.shown, m);
+          prefix_rmse[j] = m.rmse;
+        }
+      }
     }
-    if (measured.rmse != prefix_rmse.back())
-      throw std::logic_error("internal error: the encoder's error differs from the decoded stream's");
     for (uint32_t guard = 0; guard < format::kMaxLayers && chosen.h.layer_count > 1; ++guard) {
       uint32_t rising = 0;
       for (uint32_t j = 1; j < chosen.h.layer_count && !rising; ++j)
@@ -1752,27 +1865,8 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
       --chosen.h.layer_count;
       prefix_rmse.erase(prefix_rmse.begin() + (rising - 1));
     }
-    // Merging changes no quantised value: the whole stream decodes to the same positions (measured stays).
-  } else {
-    for (uint32_t guard = 0; guard < format::kMaxLayers && chosen.h.layer_count > 1; ++guard) {
-      // Every prefix's rmse (decodes on the threads), then the first rise in layer order.
-      std::vector<double> prefix_rmse(chosen.h.layer_count, measured.rmse);
-      std::vector<std::function<void()>> decodes;
-      for (uint32_t j = 0; j + 1 < chosen.h.layer_count; ++j)
-        decodes.emplace_back([&, j] { prefix_rmse[j] = decode_and_measure(stream, setup.channel_values, seq, j + 1).rmse; });
-      parallel_invoke(decodes);
-      uint32_t rising = 0;
-      for (uint32_t j = 1; j < chosen.h.layer_count && !rising; ++j)
-        if (prefix_rmse[j] > prefix_rmse[j - 1]) rising = j;
-      if (!rising) break;
-      for (uint32_t k = rising; k + 1 < chosen.h.layer_count; ++k) chosen.h.layers[k] = chosen.h.layers[k + 1];
-      --chosen.h.layer_count;
-      stream = coder.build(chosen_step);
-      positions_requantised = false;
-      measured = decode_and_measure(stream, setup.channel_values, seq);
-    }
   }
-  // The merged layers change the bytes; quantize_positions() left channel 0 unpredicted in the coder.
+  // The merged layers change the bytes; the coder must describe the stream kept.
   const uint32_t layers_before = coder.written().layer_count;
   if (coder.built_step() != chosen_step || positions_requantised || chosen.h.layer_count != layers_before) {
     std::vector<uint8_t> rebuilt = coder.build(chosen_step);
