@@ -44,8 +44,8 @@ usage (options may come before, between or after the file arguments; --name=valu
 
   gltf-tdct help COMMAND   (or gltf-tdct COMMAND --help): the command's options, their ranges, and examples
 
-exit codes: 0 ok, 1 usage, 2 invalid or unreadable input, 3 unsupported input, 4 output not written
-(several inputs: the worst of them)
+exit codes: 0 ok, 1 usage, 2 invalid or unreadable input, 3 unsupported input, 4 output not written,
+5 written but a --max-error cap not met (several inputs: the worst of them)
 )";
 
 const char* kCompressOptionsHelp = R"(options (numbers outside the range given are refused with exit 1):
@@ -53,6 +53,11 @@ const char* kCompressOptionsHelp = R"(options (numbers outside the range given a
                            step) or ours (default; robust segmentation, dead-zone quantiser, error target)
   --target-error PCT       in (0, 100]: mean position rmse over frames, % of the frame-0 bounding-box diagonal
                            (default 0.05); the motion stream, the keyed tracks and the Draco bases share it
+  --max-error PCT          in (0, 100]: hard cap on the largest vertex error of morph-target primitives (shown
+                           frames and key frames, % of the diagonal; default: 3.8 x the target rmse, kept when
+                           it can be). Met closed loop (outlier vertices re-quantised, else a finer step); if a
+                           primitive cannot meet it the output is still written, a warning says what was
+                           reached, and the exit status is 5
   --target-bpfv N          in (0, 100]: motion stream bits per frame and vertex instead of an error target
   --step PCT               in (0, 100]: fixed residual quantiser step, % of the bbox diagonal
   --clusters K             in [1, 1024]: motion clusters (default: searched in 8..64; paper 20); disables the
@@ -205,7 +210,7 @@ std::string command_help(const std::string& command) {
 using OptionTable = std::map<std::string, bool>;
 
 const OptionTable kCompressOptions = {
-    {"--preset", true},       {"--target-error", true},  {"--target-bpfv", true},      {"--step", true},
+    {"--preset", true},       {"--target-error", true},  {"--target-bpfv", true},      {"--max-error", true},      {"--step", true},
     {"--clusters", true},     {"--affine-bits", true},   {"--block-length", true},     {"--layers", true},
     {"--position-bits", true}, {"--normal-bits", true},  {"--texcoord-bits", true},    {"--weights-bits", true},
     {"--normal-step", true},  {"--no-draco", false},     {"--draco-static", false}, {"--keep-static", false},    {"--lod", true},
@@ -318,6 +323,8 @@ CompressOptions parse_compress_options(const CommandLine& line, OutputMode* mode
       // command line's: the last of --target-error, --target-bpfv and --step decides it.
       o.codec.step_mode = tdct::StepMode::TargetRmse;
       o.target_error_percent = real_value(a, value, 0, 100, true, false);
+    } else if (a == "--max-error") {
+      o.codec.max_error_percent = real_value(a, value, 0, 100, true, false);
     } else if (a == "--target-bpfv") {
       o.codec.step_mode = tdct::StepMode::TargetBpfv;
       o.codec.target_bpfv = real_value(a, value, 0, 100, true, false);
@@ -730,6 +737,9 @@ int compress_many(const CommandLine& line, const CompressOptions& options, const
     }
     f.seconds = seconds_since(file_start);
     worst = std::max(worst, f.code);
+    // Written, but some primitive could not be kept within --max-error (the warning says which).
+    for (const auto& p : f.report.primitives)
+      if (f.code == kExitOk && p.compressed && !p.max_error_met) worst = std::max(worst, int(kExitCapNotMet));
     if (f.code != kExitOk) std::fprintf(stderr, "gltf-tdct: error: %s\n", f.error.c_str());
     for (const auto& w : f.report.warnings) std::fprintf(stderr, "warning: %s: %s\n", f.input.c_str(), w.c_str());
     if (mode.json) {
@@ -804,6 +814,8 @@ int run(const std::vector<std::string>& args) {
     }
     add_option_notes(options, line.has("--clusters"), report);
     print_report(report, mode, line.positional[0], line.positional[1], seconds_since(start));
+    for (const auto& p : report.primitives)
+      if (p.compressed && !p.max_error_met) return kExitCapNotMet;
     return kExitOk;
   }
   if (command == "decompress") {

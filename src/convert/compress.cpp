@@ -10,6 +10,7 @@
 #include <fstream>
 #include <functional>
 #include <iterator>
+#include <map>
 #include <memory>
 #include <set>
 
@@ -23,6 +24,7 @@
 #include "gltf_util.h"
 #include "lod.h"
 #include "primitive_stages.h"
+#include "scene/scene_evaluator.h"
 #include "tdct_decoder.h"
 #include "tdct_format.h"
 #include "tdct_gltf.h"
@@ -274,9 +276,40 @@ PrimitiveReport compress_static_primitive(Document& doc, int mesh, int primitive
   return report;
 }
 
+// The morph weights a loader shows each morph-target primitive with (the union of the poses `gltf-tdct compare`
+// measures: every animation's driving key times for every node drawing it, or the static pose), S rows of T
+// weights per (mesh, primitive). Read from the input before anything is rewritten; empty for a primitive no node
+// draws, or when the scene cannot be evaluated (the encoder then measures the coded frames themselves).
+using ShownWeights = std::map<std::pair<int, int>, std::vector<float>>;
+
+ShownWeights shown_weights(const Document& doc) {
+  ShownWeights shown;
+  std::unique_ptr<scene::SceneEvaluator> evaluator;
+  try {
+    evaluator = std::make_unique<scene::SceneEvaluator>(doc);
+  } catch (const std::exception&) {
+    return shown;
+  }
+  const scene::SceneEvaluator& e = *evaluator;
+  for (const scene::PrimitiveInstance& p : e.instances()) {
+    const size_t T = e.target_count(p);
+    if (T == 0) continue;
+    std::vector<scene::Pose> poses;
+    for (size_t a = 0; a < e.animation_count(); ++a)
+      for (double t : e.driving_times(int(a), p)) poses.push_back({int(a), t, -1});
+    if (poses.empty()) poses.push_back({});
+    std::vector<float>& rows = shown[{p.mesh, p.primitive}];
+    for (const scene::Pose& pose : poses) {
+      const std::vector<double> w = e.morph_weights(pose)[size_t(p.node)];
+      for (size_t t = 0; t < T; ++t) rows.push_back(t < w.size() ? float(w[t]) : 0.0f);
+    }
+  }
+  return shown;
+}
+
 // A primitive with morph targets: the stages of primitive_stages.h in order, timed.
 PrimitiveReport compress_morph_primitive(Document& doc, int mesh, int primitive, const CompressOptions& options,
-                                         bool draco, bool lod) {
+                                         bool draco, bool lod, const std::vector<float>* shown_weights) {
   json& prim = doc.json["meshes"][mesh]["primitives"][primitive];
   const std::string where = "meshes[" + std::to_string(mesh) + "].primitives[" + std::to_string(primitive) + "]";
   PrimitiveReport report;
@@ -290,7 +323,29 @@ PrimitiveReport compress_morph_primitive(Document& doc, int mesh, int primitive,
     // The base's error shows only in frame 0 (the motion stream codes the other frames from the input): the whole
     // target, and no coarser than 12 bits, the precision the motion codec was tuned with.
     settings = draco_bits_from_budget(doc, prim, input.base, options, 1.0);
-    if (options.draco.position_bits == kBitsFromBudget) settings.position_bits = std::max(12, settings.position_bits);
+    if (options.draco.position_bits == kBitsFromBudget) {
+      settings.position_bits = std::max(12, settings.position_bits);
+      // A --max-error cap: the base's own largest error (half a quantisation step on each axis of the largest
+      // extent) within half the cap, since every frame's error starts from it.
+      if (options.codec.max_error_percent > 0) {
+        const std::vector<float>& base = input.base.attributes.at("POSITION");
+        float lo[3] = {base[0], base[1], base[2]}, hi[3] = {base[0], base[1], base[2]};
+        for (uint32_t v = 0; v < input.base.vertex_count; ++v)
+          for (int a = 0; a < 3; ++a) {
+            lo[a] = std::min(lo[a], base[v * 3 + a]);
+            hi[a] = std::max(hi[a], base[v * 3 + a]);
+          }
+        double extent = 0, diagonal2 = 0;
+        for (int a = 0; a < 3; ++a) {
+          extent = std::max(extent, double(hi[a]) - lo[a]);
+          diagonal2 += (double(hi[a]) - lo[a]) * (double(hi[a]) - lo[a]);
+        }
+        const double allowed = 0.5 * options.codec.max_error_percent / 100.0 * std::sqrt(diagonal2);
+        while (settings.position_bits < 30 &&
+               0.5 * extent / double((uint64_t(1) << settings.position_bits) - 1) * std::sqrt(3.0) > allowed)
+          ++settings.position_bits;
+      }
+    }
     // Draco's smallest setting (same vertex order map, same motion stream): cow's base 13550 -> 9937 B.
     settings.encode_speed = settings.decode_speed = 0;
   }
@@ -310,7 +365,7 @@ PrimitiveReport compress_morph_primitive(Document& doc, int mesh, int primitive,
   // the base itself is rewritten in that order and the flag stays 0).
   EncoderParams params = options.codec;
   params.level_order = coded.has_levels() && coded.base.draco;
-  const EncodeResult encoded = encode_motion(sequence, params, where);
+  const EncodeResult encoded = encode_motion(sequence, params, where, &input, &coded.base, shown_weights);
   report.stages.encoder = encoded.stats.stage_seconds;
   stage_start = std::chrono::steady_clock::now();
   const MotionError error = measure_motion(input, coded.base, sequence, encoded);
@@ -328,6 +383,8 @@ PrimitiveReport compress_morph_primitive(Document& doc, int mesh, int primitive,
   report.rmse = error.rmse;
   report.max_error = error.max_error;
   report.encode_seconds = encoded.stats.encode_seconds;
+  report.rate_control = encoded.stats.rate_control_note;
+  report.max_error_met = options.codec.max_error_percent <= 0 || encoded.stats.max_error_met;
   report.note = std::to_string(input.targets.position.size()) + " targets, channels";
   for (const auto& n : sequence.channel_names) report.note += " " + n;
   return report;
@@ -436,6 +493,11 @@ CompressReport compress_in_memory(Document& doc, const CompressOptions& requeste
   }
   if (options.bake_skin)
     for (std::string& w : bake_skins(doc).warnings) report.warnings.push_back(std::move(w));
+  const ShownWeights shown = shown_weights(doc);  // before the tracks are rewritten
+  auto shown_of = [&](size_t m, size_t p) -> const std::vector<float>* {
+    auto it = shown.find({int(m), int(p)});
+    return it == shown.end() ? nullptr : &it->second;
+  };
   // Tracks first: their vertex-error check evaluates the animation on the input's own meshes. When static and
   // skinned bases are Draco-coded too, their error and the tracks' share the target (error_split.h).
   auto stage_start = std::chrono::steady_clock::now();
@@ -455,8 +517,9 @@ CompressReport compress_in_memory(Document& doc, const CompressOptions& requeste
   // The morph weights' error (at most morph_share of the target, see TrackOptions) and the motion stream's add up:
   // the motion stream gets what is left, target * sqrt(1 - share^2), assuming the two are uncorrelated.
   if (report.tracks.morph_vertex_rmse_percent > 0 && coding.codec.step_mode == StepMode::TargetRmse) {
-    const double share = std::min(0.9, options.tracks.morph_share);
-    coding.codec.target_rmse_percent *= std::sqrt(1.0 - share * share);
+    const double target = coding.codec.target_rmse_percent;
+    const double used = std::min(std::min(0.9, options.tracks.morph_share) * target, report.tracks.morph_vertex_rmse_percent);
+    coding.codec.target_rmse_percent = std::sqrt(target * target - used * used);
   }
   const std::vector<int> uses = accessor_use_counts(doc);
   // Never create members the input lacks (a null "meshes" would make the output invalid).
@@ -527,7 +590,10 @@ CompressReport compress_in_memory(Document& doc, const CompressOptions& requeste
                                   "]: base attributes are shared with another primitive; base kept as it is (no Draco, no levels of detail)");
       if (options.progress) options.progress({done, total, int(m), int(p)});
       report.primitives.push_back(
-          code_or_keep(m, p, [&] { return compress_morph_primitive(doc, int(m), int(p), coding, draco, lod); }));
+          code_or_keep(m, p, [&] { return compress_morph_primitive(doc, int(m), int(p), coding, draco, lod, shown_of(m, p)); }));
+      if (report.primitives.back().compressed && !report.primitives.back().rate_control.empty())
+        report.warnings.push_back("meshes[" + std::to_string(m) + "].primitives[" + std::to_string(p) +
+                                  "]: " + report.primitives.back().rate_control);
     }
   }
   for (const PrimitiveReport& r : report.primitives) report.stages.add(r.stages);

@@ -143,6 +143,19 @@ LeveledBase order_levels(CodedBase base, const MorphPrimitive& primitive, uint32
   return out;
 }
 
+// Whether most target displacements are exactly zero (localised morph targets, as in the Khronos morph samples):
+// then the motion stream codes the targets on the decoded base (build_sequence(), carry_base_error).
+constexpr double kSparseTargetShare = 0.25;
+bool sparse_targets(const std::vector<std::vector<float>>& deltas) {
+  uint64_t zero = 0, total = 0;
+  for (const std::vector<float>& d : deltas)
+    for (size_t i = 0; i + 2 < d.size(); i += 3) {
+      zero += d[i] == 0 && d[i + 1] == 0 && d[i + 2] == 0;
+      ++total;
+    }
+  return total > 0 && double(zero) >= kSparseTargetShare * double(total);
+}
+
 MotionSequence build_sequence(const MorphPrimitive& primitive, const CodedBase& base) {
   const uint32_t V = uint32_t(base.point_to_input.size());
   const uint32_t T = uint32_t(primitive.targets.position.size()), F = T + 1;
@@ -155,13 +168,22 @@ MotionSequence build_sequence(const MorphPrimitive& primitive, const CodedBase& 
   std::copy(base.positions.begin(), base.positions.end(), seq.positions.begin());
   out.frame_targets.resize(T);
   for (uint32_t t = 0; t < T; ++t) out.frame_targets[t] = t;
+  // What the motion stream codes for frame f of a channel: the input's own frame (input base + target), which also
+  // corrects the Draco base's quantisation error in every frame, or, for sparse targets (most displacements exactly
+  // zero), the decoded base + the target, which carries the base's error into the frames instead: a vertex the
+  // target does not move then has a zero residual, where correcting the base would code quantisation noise at every
+  // vertex of every frame (MorphStressTest at --target-error 0.05: 20,548 -> 16,456 B; the all-zero NORMAL/TANGENT
+  // targets of AnimatedMorphSphere: 16,108 -> 15,296 B). Frame 0 of `frames` (point order, 3 per point) is the
+  // base the decoder has.
   auto fill_frames = [&](const std::vector<float>& input_base, const std::vector<std::vector<float>>& deltas,
                          int base_components, std::vector<float>& frames) {
+    const bool carry_base_error = base.draco && sparse_targets(deltas);
     for (uint32_t f = 1; f < F; ++f) {
       const std::vector<float>& d = deltas[out.frame_targets[f - 1]];
       for (uint32_t p = 0; p < V; ++p)
         for (int a = 0; a < 3; ++a) {
-          const float b = input_base[size_t(base.point_to_input[p]) * base_components + a];
+          const float b = carry_base_error ? frames[size_t(p) * 3 + a]
+                                           : input_base[size_t(base.point_to_input[p]) * base_components + a];
           frames[(size_t(f) * V + p) * 3 + a] = d.empty() ? b : b + d[size_t(base.point_to_input[p]) * 3 + a];
         }
     }
@@ -185,10 +207,26 @@ MotionSequence build_sequence(const MorphPrimitive& primitive, const CodedBase& 
   return out;
 }
 
-EncodeResult encode_motion(const MotionSequence& sequence, const EncoderParams& params, const std::string& where) {
+EncodeResult encode_motion(const MotionSequence& sequence, const EncoderParams& params, const std::string& where,
+                           const MorphPrimitive* primitive, const CodedBase* base,
+                           const std::vector<float>* shown_weights) {
   EncoderInput input;
   input.positions = &sequence.positions;
   for (const auto& d : sequence.directions) input.directions.push_back(&d);
+  // Rate control on the frames a loader shows (the weights' blends of the targets, with the base's own error).
+  ShownFrames shown;
+  std::vector<float> input_base;
+  const size_t T = sequence.frame_targets.size();
+  if (primitive && base && shown_weights && T > 0 && !shown_weights->empty() && shown_weights->size() % T == 0) {
+    const std::vector<float>& positions = primitive->base.attributes.at("POSITION");
+    const uint32_t V = sequence.positions.vertex_count;
+    input_base.resize(size_t(V) * 3);
+    for (uint32_t p = 0; p < V; ++p)
+      for (int a = 0; a < 3; ++a) input_base[p * 3 + a] = positions[size_t(base->point_to_input[p]) * 3 + a];
+    shown.weights = *shown_weights;
+    shown.original_base = input_base.data();
+    input.shown = &shown;
+  }
   try {
     return encode(input, params);
   } catch (const std::invalid_argument& e) {
@@ -210,7 +248,13 @@ MotionError measure_motion(const MorphPrimitive& primitive, const CodedBase& bas
   metrics::PositionErrors errors(V, F);
   const float* base_decoded = encoded.decoded[0].data();
   for (uint32_t f = 0; f < F; ++f) {
-    const float* original = f == 0 ? input_frame0.data() : seq.frame(f);
+    // The input's frame (the coded frame may hold the decoded base + the target instead: carry_base_error).
+    std::vector<float> input_frame(input_frame0);
+    const std::vector<float>* delta = f > 0 ? &primitive.targets.position[sequence.frame_targets[f - 1]] : nullptr;
+    if (delta && !delta->empty())
+      for (uint32_t p = 0; p < V; ++p)
+        for (int a = 0; a < 3; ++a) input_frame[p * 3 + a] += (*delta)[size_t(base.point_to_input[p]) * 3 + a];
+    const float* original = input_frame.data();
     const float* decoded = encoded.decoded[0].data() + size_t(f) * V * 3;
     for (uint32_t p = 0; p < V; ++p) {
       double e2 = 0;

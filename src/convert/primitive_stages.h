@@ -79,7 +79,8 @@ struct LeveledBase {
 LeveledBase order_levels(CodedBase base, const MorphPrimitive& primitive, uint32_t levels, double ratio);
 
 // Stage 4: the frames in decoded point order. Frame 0 is the decoded base (what the decoder has), frame f the
-// input's base + target f - 1; normals and tangents likewise when animated.
+// input's base + target f - 1 (or, for sparse targets on a Draco base, the decoded base + target f - 1);
+// normals and tangents likewise when animated.
 struct MotionSequence {
   MeshSequence positions;
   std::vector<DirectionSequence> directions;
@@ -89,7 +90,12 @@ struct MotionSequence {
 MotionSequence build_sequence(const MorphPrimitive& primitive, const CodedBase& base);
 
 // Stage 5: the motion stream. Throws ConvertError (bad input) naming `where` when the encoder refuses the input.
-EncodeResult encode_motion(const MotionSequence& sequence, const EncoderParams& params, const std::string& where);
+// With `shown_weights` (S rows of the primitive's T morph weights, as a loader shows it; null: none known), rate
+// control measures the frames a loader shows (blends of the targets, with the base's own error against
+// `primitive`'s input base, read through `base`'s point map) besides the coded key frames.
+EncodeResult encode_motion(const MotionSequence& sequence, const EncoderParams& params, const std::string& where,
+                           const MorphPrimitive* primitive = nullptr, const CodedBase* base = nullptr,
+                           const std::vector<float>* shown_weights = nullptr);
 
 // Stage 6: every frame's position error against the input (frame 0 carries the base's quantisation error), as a
 // loader shows it: the decoded base plus the stored float32 delta. METRICS.md's rmse and max, in model units.

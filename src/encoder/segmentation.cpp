@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "affine_fit.h"
@@ -46,6 +47,68 @@ float squared_distance(const float* a, const float* b, size_t n) {
     tail += d * d;
   }
   return ((lane[0] + lane[1]) + (lane[2] + lane[3])) + ((lane[4] + lane[5]) + (lane[6] + lane[7])) + tail;
+}
+
+// squared_distance(a0, b0, n) and squared_distance(a1, b1, n) at once: the same operations on each (eight lane
+// sums, then the same reduction), in two independent chains that keep the adder busy; the same floats.
+typedef float Float8 __attribute__((vector_size(32)));
+TDCT_AVX2_CLONES
+void squared_distance_pair(const float* a0, const float* b0, const float* a1, const float* b1, size_t n,
+                           float out[2]) {
+  Float8 lane0 = {0, 0, 0, 0, 0, 0, 0, 0}, lane1 = lane0;
+  size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    Float8 x0, y0, x1, y1;
+    std::memcpy(&x0, a0 + i, sizeof(x0));
+    std::memcpy(&y0, b0 + i, sizeof(y0));
+    std::memcpy(&x1, a1 + i, sizeof(x1));
+    std::memcpy(&y1, b1 + i, sizeof(y1));
+    const Float8 d0 = x0 - y0, d1 = x1 - y1;
+    lane0 = lane0 + d0 * d0;
+    lane1 = lane1 + d1 * d1;
+  }
+  float tail0 = 0, tail1 = 0;
+  for (; i < n; ++i) {
+    const float d0 = a0[i] - b0[i], d1 = a1[i] - b1[i];
+    tail0 += d0 * d0;
+    tail1 += d1 * d1;
+  }
+  out[0] = ((lane0[0] + lane0[1]) + (lane0[2] + lane0[3])) + ((lane0[4] + lane0[5]) + (lane0[6] + lane0[7])) + tail0;
+  out[1] = ((lane1[0] + lane1[1]) + (lane1[2] + lane1[3])) + ((lane1[4] + lane1[5]) + (lane1[6] + lane1[7])) + tail1;
+}
+
+// sums[t] += p[t]: each sum on its own (the AVX2 clone converts and adds four at a time; same doubles).
+TDCT_AVX2_CLONES
+void add_to_sums(double* sums, const float* p, size_t count) {
+  for (size_t t = 0; t < count; ++t) sums[t] += double(p[t]);
+}
+
+// The right-hand sides of the cluster fits for `count` (<= kRhsFrames) frames: for each vertex in order,
+// B(frame, label) += y [d; 1]^T, i.e. B(r, c) += y[r] * d[c] (c < 3) and B(r, 3) += y[r] (= y[r] * 1, exactly).
+// Stored per frame and cluster as four columns of four lanes (rows 0..2, a lane that stays 0), a column being
+// one vector operation; each sum takes the same additions in the same order as element by element. Several
+// frames per pass keep independent sums in flight (consecutive vertices often share a cluster).
+constexpr int kRhsFrames = 4;
+typedef double Double4 __attribute__((vector_size(32)));
+TDCT_AVX2_CLONES
+void accumulate_cluster_rhs(const double* const* frames, int count, const double* base, const uint32_t* labels,
+                            uint32_t V, uint32_t k, double* sums) {
+  for (uint32_t v = 0; v < V; ++v) {
+    const double* d = base + size_t(v) * 3;
+    const double d4[4] = {d[0], d[1], d[2], 1.0};
+    for (int g = 0; g < count; ++g) {
+      const double* y = frames[g] + size_t(v) * 3;
+      const Double4 y4 = {y[0], y[1], y[2], 0.0};
+      double* b = sums + (size_t(g) * k + labels[v]) * 16;
+      for (int c = 0; c < 4; ++c) {
+        Double4 column;
+        std::memcpy(&column, b + c * 4, sizeof(column));
+        const Double4 dc = {d4[c], d4[c], d4[c], d4[c]};
+        column = column + y4 * dc;
+        std::memcpy(b + c * 4, &column, sizeof(column));
+      }
+    }
+  }
 }
 
 void normalise(const Normalisation& norm, const float* x, double out[3]) {
@@ -213,16 +276,29 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
       }
       for (uint32_t q = 0; q < j; ++q) to_center[q] = std::sqrt(double(squared_distance(x + c * d, &centers[size_t(q) * d], d)));
       parallel_for(n, 256, [&](size_t b, size_t e) {
+        auto take = [&](size_t i, double distance) {
+          candidate[i] = std::min(nearest[i], distance);
+          candidate_owner[i] = distance < nearest[i] ? j : owner[i];
+        };
+        // Unpruned points two at a time (each point's result is its own).
+        size_t pending = e;
         for (size_t i = b; i < e; ++i) {
           if (to_center[owner[i]] > kPruneFactor * std::sqrt(nearest[i])) {
             candidate[i] = nearest[i];
             candidate_owner[i] = owner[i];
             continue;
           }
-          const double distance = squared_distance(x + i * d, x + c * d, d);
-          candidate[i] = std::min(nearest[i], distance);
-          candidate_owner[i] = distance < nearest[i] ? j : owner[i];
+          if (pending == e) {
+            pending = i;
+            continue;
+          }
+          float pair[2];
+          squared_distance_pair(x + pending * d, x + c * d, x + i * d, x + c * d, d, pair);
+          take(pending, pair[0]);
+          take(i, pair[1]);
+          pending = e;
         }
+        if (pending != e) take(pending, squared_distance(x + pending * d, x + c * d, d));
       });
       double potential = 0;
       for (size_t i = 0; i < n; ++i) potential += candidate[i];
@@ -271,24 +347,30 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
   std::vector<double> upper(n), lower(n, 0.0);
   for (size_t i = 0; i < n; ++i) upper[i] = std::sqrt(nearest[i]);
   std::vector<double> sums(size_t(k) * d), movement(k), half_gap(k), center_distance(size_t(k) * k);
-  std::vector<uint32_t> members(k);
+  std::vector<double> center_squared(size_t(k) * k, 0.0);
+  std::vector<uint32_t> members(k), previous_labels(n);
   std::vector<float> previous(centers.size());
+  // Clusters whose members changed in the last assignment (all at first). Any other cluster has the same members
+  // as before, so its sum (in point order), center and distances to other unchanged centers are the same floats:
+  // they are kept instead of recomputed.
+  std::vector<char> dirty(k, 1);
   for (uint32_t iteration = 0; iteration < max_iterations; ++iteration) {
     // Recompute the centers as their members' means (empty clusters keep their center).
-    std::fill(sums.begin(), sums.end(), 0.0);
+    for (uint32_t j = 0; j < k; ++j)
+      if (dirty[j]) std::fill(sums.begin() + long(size_t(j) * d), sums.begin() + long(size_t(j + 1) * d), 0.0);
     std::fill(members.begin(), members.end(), 0u);
     for (size_t i = 0; i < n; ++i) members[labels[i]]++;
     // Dimensions on threads: each sum still adds its points in order.
     parallel_for(d, 16, [&](size_t t_begin, size_t t_end) {
-      for (size_t i = 0; i < n; ++i) {
-        double* s = &sums[size_t(labels[i]) * d];
-        const float* p = x + i * d;
-        for (size_t t = t_begin; t < t_end; ++t) s[t] += p[t];
-      }
+      for (size_t i = 0; i < n; ++i)
+        if (dirty[labels[i]])
+          add_to_sums(&sums[size_t(labels[i]) * d + t_begin], x + i * d + t_begin, t_end - t_begin);
     });
     previous = centers;
     double max_move = 0;
     for (uint32_t j = 0; j < k; ++j) {
+      movement[j] = 0.0;
+      if (!dirty[j]) continue;
       if (members[j])
         for (size_t t = 0; t < d; ++t) centers[size_t(j) * d + t] = float(sums[size_t(j) * d + t] / members[j]);
       movement[j] = std::sqrt(double(squared_distance(&centers[size_t(j) * d], &previous[size_t(j) * d], d)));
@@ -298,17 +380,24 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
       upper[i] += movement[labels[i]];
       lower[i] -= max_move;
     }
+    // The upper triangle (l > j) on threads where either center was recomputed, mirrored: (a - b)^2 and
+    // (b - a)^2 are the same floats, so squared_distance() is symmetric exactly.
     parallel_for(k, 4, [&](size_t j_begin, size_t j_end) {
-      for (size_t j = j_begin; j < j_end; ++j) {
-        double best = std::numeric_limits<double>::infinity();
-        for (uint32_t l = 0; l < k; ++l) {
-          const double squared = l == j ? 0.0 : double(squared_distance(&centers[j * d], &centers[size_t(l) * d], d));
-          if (l != j) best = std::min(best, squared);
-          center_distance[j * k + l] = std::sqrt(squared);
-        }
-        half_gap[j] = 0.5 * std::sqrt(best);
-      }
+      for (size_t j = j_begin; j < j_end; ++j)
+        for (uint32_t l = uint32_t(j) + 1; l < k; ++l)
+          if (dirty[j] || dirty[l])
+            center_squared[j * k + l] = double(squared_distance(&centers[j * d], &centers[size_t(l) * d], d));
     });
+    for (size_t j = 0; j < k; ++j)
+      for (size_t l = 0; l < j; ++l) center_squared[j * k + l] = center_squared[l * k + j];
+    for (size_t j = 0; j < k; ++j) {
+      double best = std::numeric_limits<double>::infinity();
+      for (uint32_t l = 0; l < k; ++l)
+        if (l != j) best = std::min(best, center_squared[j * k + l]);
+      half_gap[j] = 0.5 * std::sqrt(best);
+    }
+    for (size_t i = 0; i < center_squared.size(); ++i) center_distance[i] = std::sqrt(center_squared[i]);
+    previous_labels = labels;
     std::atomic<size_t> changed{0};
     parallel_for(n, 256, [&](size_t b, size_t e) {
       size_t changed_here = 0;
@@ -320,12 +409,34 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
         double best = std::numeric_limits<double>::infinity(), second = best;
         uint32_t best_label = labels[i];
         const double* from_own = &center_distance[size_t(labels[i]) * k];
+        // |x_i - c_j| >= |c_own - c_j| - |x_i - c_own|: a center provably farther than the second nearest so
+        // far (margins far above float rounding) would change neither best nor second; skip its distance.
+        auto skip = [&](uint32_t j) { return from_own[j] * (1 - 1e-4) - upper[i] * (1 + 1e-4) > second * (1 + 1e-3); };
+        // Distances two at a time: with center j, the next center not skipped now is computed too. `second` only
+        // falls, so a center skipped now stays skipped; one computed ahead is still tested when its turn comes
+        // (and its distance dropped if skipped then), so best and second are those of one at a time.
+        uint32_t ahead = k;
+        double ahead_dist = 0;
         for (uint32_t j = 0; j < k; ++j) {
-          // |x_i - c_j| >= |c_own - c_j| - |x_i - c_own|: a center provably farther than the second nearest so
-          // far (margins far above float rounding) would change neither best nor second; skip its distance.
-          if (from_own[j] * (1 - 1e-4) - upper[i] * (1 + 1e-4) > second * (1 + 1e-3)) continue;
-          const double dist = j == labels[i] ? upper[i]  // just computed, the same value
-                                             : std::sqrt(double(squared_distance(x + i * d, &centers[size_t(j) * d], d)));
+          if (skip(j)) continue;
+          double dist;
+          if (j == labels[i]) {
+            dist = upper[i];  // just computed, the same value
+          } else if (j == ahead) {
+            dist = ahead_dist;
+          } else {
+            uint32_t next = j + 1;
+            while (next < k && (next == labels[i] || skip(next))) ++next;
+            if (next < k) {
+              float pair[2];
+              squared_distance_pair(x + i * d, &centers[size_t(j) * d], x + i * d, &centers[size_t(next) * d], d, pair);
+              dist = std::sqrt(double(pair[0]));
+              ahead = next;
+              ahead_dist = std::sqrt(double(pair[1]));
+            } else {
+              dist = std::sqrt(double(squared_distance(x + i * d, &centers[size_t(j) * d], d)));
+            }
+          }
           if (dist < best || (dist == best && j < best_label)) {
             second = best;
             best = dist;
@@ -341,6 +452,9 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
       }
       changed += changed_here;
     });
+    std::fill(dirty.begin(), dirty.end(), 0);
+    for (size_t i = 0; i < n; ++i)
+      if (labels[i] != previous_labels[i]) dirty[labels[i]] = dirty[previous_labels[i]] = 1;
     if (changed == 0 && iteration > 0) break;
   }
   return labels;
@@ -370,26 +484,25 @@ std::vector<double> fit_cluster_maps(const NormalisedFrames& frames, const std::
   std::vector<double> maps(size_t(k) * T * 12);
   // Frames on threads: each frame's maps depend on that frame alone.
   parallel_for(T, 4, [&](size_t f_begin, size_t f_end) {
-    std::vector<Affine34> rhs(k);
-    for (uint32_t f = uint32_t(f_begin) + 1; f <= f_end; ++f) {
-      for (auto& b : rhs) b.setZero();
-      const double* frame = frames.frame(f);
-      for (uint32_t v = 0; v < V; ++v) {
-        const double* y = frame + size_t(v) * 3;
-        const double* d = &base[size_t(v) * 3];
-        Affine34& b = rhs[labels[v]];
-        for (int r = 0; r < 3; ++r) {
-          b(r, 0) += y[r] * d[0];
-          b(r, 1) += y[r] * d[1];
-          b(r, 2) += y[r] * d[2];
-          b(r, 3) += y[r];
+    std::vector<double> sums(size_t(kRhsFrames) * k * 16);
+    for (uint32_t f0 = uint32_t(f_begin) + 1; f0 <= f_end; f0 += kRhsFrames) {
+      const int count = int(std::min<size_t>(kRhsFrames, f_end + 1 - f0));
+      const double* group[kRhsFrames];
+      for (int g = 0; g < count; ++g) group[g] = frames.frame(f0 + uint32_t(g));
+      std::fill(sums.begin(), sums.end(), 0.0);
+      accumulate_cluster_rhs(group, count, base, labels.data(), V, k, sums.data());
+      for (int g = 0; g < count; ++g) {
+        const uint32_t f = f0 + uint32_t(g);
+        for (uint32_t c = 0; c < k; ++c) {
+          const double* b = &sums[(size_t(g) * k + c) * 16];
+          Affine34 rhs;
+          for (int r = 0; r < 3; ++r)
+            for (int col = 0; col < 4; ++col) rhs(r, col) = b[col * 4 + r];
+          Affine34 h = solvers[c].solve(rhs);
+          double* out = &maps[(size_t(c) * T + (f - 1)) * 12];
+          for (int r = 0; r < 3; ++r)
+            for (int col = 0; col < 4; ++col) out[r * 4 + col] = h(r, col);
         }
-      }
-      for (uint32_t c = 0; c < k; ++c) {
-        Affine34 h = solvers[c].solve(rhs[c]);
-        double* out = &maps[(size_t(c) * T + (f - 1)) * 12];
-        for (int r = 0; r < 3; ++r)
-          for (int col = 0; col < 4; ++col) out[r * 4 + col] = h(r, col);
       }
     }
   });
@@ -420,8 +533,13 @@ void refine_clusters(const NormalisedFrames& frames, const Adjacency& adjacency,
         }
         if (candidates.size() == 1) continue;
         const double* d = frames.frame(0) + size_t(v) * 3;
-        for (uint32_t f = 1; f <= T; ++f)
-          std::copy_n(frames.frame(f) + size_t(v) * 3, 3, &trajectory[size_t(f - 1) * 3]);
+        for (uint32_t f = 1; f <= T; ++f) {  // element by element: a 24-byte copy_n became a memmove call
+          const double* y = frames.frame(f) + size_t(v) * 3;
+          double* out = &trajectory[size_t(f - 1) * 3];
+          out[0] = y[0];
+          out[1] = y[1];
+          out[2] = y[2];
+        }
         double best = std::numeric_limits<double>::infinity();
         uint32_t best_label = labels[v];
         for (uint32_t c : candidates) {

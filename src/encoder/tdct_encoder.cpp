@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <functional>
 #include <mutex>
@@ -52,6 +53,7 @@ EncoderParams default_preset() {
   p.step_mode = StepMode::TargetRmse;
   p.target_rmse_percent = 0.05;
   p.rounding = 0.4;
+  p.max_error_ratio = 3.8;  // issue 11: the largest error within 4x the rmse on every corpus asset
   return p;
 }
 
@@ -89,7 +91,8 @@ class StageTimer {
   Clock::time_point start_;
 };
 
-void require(bool condition, const std::string& message) {
+// A literal message: no std::string is built unless the check fails (validate() checks every coordinate).
+void require(bool condition, const char* message) {
   if (!condition) throw std::invalid_argument(message);
 }
 
@@ -126,6 +129,17 @@ void validate(const EncoderInput& input, const EncoderParams& params) {
     require(std::isfinite(params.target_rmse_percent) && params.target_rmse_percent > 0, "target error must be positive");
   if (params.step_mode == StepMode::TargetBpfv)
     require(std::isfinite(params.target_bpfv) && params.target_bpfv > 0, "target bpfv must be positive");
+  require(std::isfinite(params.max_error_percent) && params.max_error_percent >= 0, "max error must be >= 0");
+  require(std::isfinite(params.max_error_ratio) && params.max_error_ratio >= 0, "max error ratio must be >= 0");
+  if (input.shown) {
+    const size_t T = s.frame_count - 1;
+    require(T == 0 ? input.shown->weights.empty() : !input.shown->weights.empty() && input.shown->weights.size() % T == 0,
+            "shown-frame weights must hold a whole number of rows of frame_count - 1 weights");
+    for (float w : input.shown->weights) require(std::isfinite(w), "shown-frame weights contain NaN or infinite values");
+    if (input.shown->original_base)
+      for (size_t i = 0; i < size_t(s.vertex_count) * 3; ++i)
+        require(std::isfinite(input.shown->original_base[i]), "the original base contains NaN or infinite values");
+  }
 }
 
 // One channel's residual spectra, band-major like the decoder: row (block start + band) holds 3V values.
@@ -157,8 +171,6 @@ class StreamBuilder {
   // Writes the whole stream; `channels` holds the quantised spectra of every channel.
   std::vector<uint8_t> build(format::Header& header, const std::vector<Quantized>& channels,
                              LayerZeroPrefix* prefix = nullptr) const {
-    LabelModels label_models;
-    AffineModels affine_models;
     std::vector<EndOfBlockModels> eob_models(h_.channel_count);
     std::vector<CoefficientModels> coefficient_models(h_.channel_count);
     std::vector<std::vector<uint8_t>> layers(h_.layer_count);
@@ -167,20 +179,13 @@ class StreamBuilder {
       RangeEncoder rc(&layers[j]);
       EncodeIO io{rc};
       if (j == 0) {
-        if (prefix && prefix->valid) {
-          layers[0] = prefix->bytes;
-          rc = prefix->coder;
-          rc.rebind(&layers[0]);
-        } else {
-          std::vector<uint16_t> labels = labels_;
-          code_labels(io, label_models, h_.cluster_count, h_.vertex_count, labels.data());
-          code_affine(io, affine_models);
-          if (prefix) {
-            prefix->bytes = layers[0];
-            prefix->coder = rc;
-            prefix->valid = true;
-          }
-        }
+        LayerZeroPrefix local;
+        if (prefix && !prefix->valid) make_prefix(*prefix);
+        if (!prefix) make_prefix(local);
+        const LayerZeroPrefix& start = prefix ? *prefix : local;
+        layers[0] = start.bytes;
+        rc = start.coder;
+        rc.rebind(&layers[0]);
         for (uint32_t ch = 0; ch < h_.channel_count; ++ch)
           for (uint32_t b = 0; b < h_.block_count(); ++b) {
             std::vector<uint16_t> eob(channels[ch].eob.begin() + b * width, channels[ch].eob.begin() + (b + 1) * width);
@@ -210,6 +215,21 @@ class StreamBuilder {
     write_header(header, stream.data());
     for (auto& l : layers) stream.insert(stream.end(), l.begin(), l.end());
     return stream;
+  }
+
+  // Layer 0's labels and affine maps, coded, and the coder's state after them.
+  void make_prefix(LayerZeroPrefix& prefix) const {
+    prefix.bytes.clear();
+    RangeEncoder rc(&prefix.bytes);
+    EncodeIO io{rc};
+    LabelModels label_models;
+    AffineModels affine_models;
+    std::vector<uint16_t> labels = labels_;
+    code_labels(io, label_models, h_.cluster_count, h_.vertex_count, labels.data());
+    code_affine(io, affine_models);
+    prefix.coder = rc;
+    prefix.coder.rebind(nullptr);
+    prefix.valid = true;
   }
 
   size_t affine_bytes(uint32_t predictor) const {
@@ -251,9 +271,9 @@ class StreamBuilder {
   void code_affine(EncodeIO& io, AffineModels& models, int predictor = -1) const {
     int32_t identity[12];
     identity_quantized(h_.affine_step_log2, identity);
-    std::vector<int32_t> q = affine_q_;
+    // The syntax takes a mutable array (it writes only when decoding): no copy for encoding.
     code_affine_maps(io, models, predictor < 0 ? h_.affine_predictor : uint32_t(predictor), h_.cluster_count,
-                     h_.coded_frames(), identity, q.data());
+                     h_.coded_frames(), identity, const_cast<int32_t*>(affine_q_.data()));
   }
 
   const format::Header& h_;
@@ -269,22 +289,69 @@ std::vector<uint32_t> layer_first_bands(uint32_t block_length, uint32_t max_laye
 
 // Quantises one channel's spectra; with `predict`, also forms the differences to the previous vertex. Returns
 // false (and codes nothing predicted) if a difference would leave the codable range.
-bool quantize(const Spectra& s, const format::Header& h, float step, double rounding, bool predict, Quantized& q) {
+// Quantised values set by the max-error refinement (refine_outliers()): (index in the T x 3V rows, value).
+using Overrides = std::vector<std::pair<size_t, int32_t>>;
+
+// q = sign(x) * trunc(min(|x| + rounding, kMaxQuantized)), x = c * inverse, for n coefficients.
+void quantize_values_portable(const double* c, size_t n, double inverse, double rounding, int32_t* q) {
+  for (size_t i = 0; i < n; ++i) {
+    double x = c[i] * inverse;
+    // floor() of a non-negative value below 2^62 by truncation: inline, where std::floor is a libm call
+    // on baseline x86-64.
+    double magnitude = std::min(std::fabs(x) + rounding, double(format::kMaxQuantized));
+    magnitude = double(int64_t(magnitude));
+    q[i] = int32_t(x < 0 ? -magnitude : magnitude);
+  }
+}
+
+#if defined(__x86_64__)
+// The same IEEE operations four at a time: |x| by clearing the sign bit, min_pd(v, limit) = std::min(v, limit)
+// for finite v, truncation to an integer (below 2^30, so exact in int32), the sign put back on the integer.
+__attribute__((target("avx2"))) void quantize_values_avx2(const double* c, size_t n, double inverse, double rounding,
+                                                           int32_t* q) {
+  const __m256d inv = _mm256_set1_pd(inverse), r = _mm256_set1_pd(rounding);
+  const __m256d limit = _mm256_set1_pd(double(format::kMaxQuantized));
+  const __m256d sign_mask = _mm256_set1_pd(-0.0);
+  const __m256d zero = _mm256_setzero_pd();
+  size_t i = 0;
+  for (; i + 4 <= n; i += 4) {
+    const __m256d x = _mm256_mul_pd(_mm256_loadu_pd(c + i), inv);
+    const __m256d magnitude = _mm256_min_pd(_mm256_add_pd(_mm256_andnot_pd(sign_mask, x), r), limit);
+    const __m128i m = _mm256_cvttpd_epi32(magnitude);
+    // x < 0 as four 64-bit masks, narrowed to 32 bits (the low words of each 128-bit half, in order).
+    const __m256i wide = _mm256_castpd_si256(_mm256_cmp_pd(x, zero, _CMP_LT_OQ));
+    const __m128i mask = _mm_castps_si128(_mm_shuffle_ps(_mm_castsi128_ps(_mm256_castsi256_si128(wide)),
+                                                         _mm_castsi128_ps(_mm256_extracti128_si256(wide, 1)),
+                                                         _MM_SHUFFLE(2, 0, 2, 0)));
+    // -m where negative: (m ^ mask) - mask.
+    const __m128i signed_m = _mm_sub_epi32(_mm_xor_si128(m, mask), mask);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(q + i), signed_m);
+  }
+  quantize_values_portable(c + i, n - i, inverse, rounding, q + i);
+}
+#endif
+
+bool quantize(const Spectra& s, const format::Header& h, float step, double rounding, bool predict, Quantized& q,
+              const Overrides* overrides = nullptr) {
   const size_t width = size_t(h.vertex_count) * 3;
-  q.rows.assign(s.coefficients.size(), 0);
+  q.rows.resize(s.coefficients.size());  // every element is written below
   q.residual.clear();
   q.eob.assign(size_t(h.block_count()) * width, 0);
   const double inverse = 1.0 / double(step);
+#if defined(__x86_64__)
+  const bool avx2 = __builtin_cpu_supports("avx2");
+#else
+  const bool avx2 = false;
+#endif
   parallel_for(s.coefficients.size(), 1 << 14, [&](size_t begin, size_t end) {
-    for (size_t i = begin; i < end; ++i) {
-      double x = s.coefficients[i] * inverse;
-      // floor() of a non-negative value below 2^62 by truncation: inline, where std::floor is a libm call
-      // on baseline x86-64.
-      double magnitude = std::min(std::fabs(x) + rounding, double(format::kMaxQuantized));
-      magnitude = double(int64_t(magnitude));
-      q.rows[i] = int32_t(x < 0 ? -magnitude : magnitude);
-    }
+#if defined(__x86_64__)
+    if (avx2) return quantize_values_avx2(&s.coefficients[begin], end - begin, inverse, rounding, &q.rows[begin]);
+#endif
+    (void)avx2;
+    quantize_values_portable(&s.coefficients[begin], end - begin, inverse, rounding, &q.rows[begin]);
   });
+  if (overrides)
+    for (const auto& [index, value] : *overrides) q.rows[index] = value;
   bool predicted = false;
   if (predict) {
     q.residual.resize(q.rows.size());
@@ -308,25 +375,95 @@ bool quantize(const Spectra& s, const format::Header& h, float step, double roun
     if (!predicted) q.residual.clear();
   }
   const std::vector<int32_t>& coded = predicted ? q.residual : q.rows;
-  for (uint32_t b = 0; b < h.block_count(); ++b)
-    for (uint32_t band = 0; band < h.block_frames(b); ++band) {
-      const int32_t* row = &coded[(size_t(b) * h.block_length + band) * width];
-      uint16_t* eob = &q.eob[b * width];
-      for (size_t i = 0; i < width; ++i)
-        if (row[i]) eob[i] = uint16_t(band + 1);
-    }
+  // Columns of lanes on threads (each lane's end of block depends on its own column).
+  parallel_for(width, 4096, [&](size_t i_begin, size_t i_end) {
+    for (uint32_t b = 0; b < h.block_count(); ++b)
+      for (uint32_t band = 0; band < h.block_frames(b); ++band) {
+        const int32_t* row = &coded[(size_t(b) * h.block_length + band) * width];
+        uint16_t* eob = &q.eob[b * width];
+        for (size_t i = i_begin; i < i_end; ++i)
+          if (row[i]) eob[i] = uint16_t(band + 1);
+      }
+  });
   return predicted == predict;
 }
 
 struct Measured {
   std::vector<std::vector<float>> decoded;
   double rmse = 0, max_error = 0;
+  std::vector<float> vertex_max;  // per vertex, its largest error over the frames measured
 };
+
+// The position error of `decoded` (F x 3V, frame 0 unused) against the input: m's rmse, max_error, vertex_max.
+void measure_positions(const float* decoded, const MeshSequence& seq, const ShownFrames* shown, Measured& m) {
+  const size_t width = size_t(seq.vertex_count) * 3;
+  // Per frame on threads (each frame's sum in vertex order), then the mean over frames in frame order. Without
+  // `shown` the frames are the coded ones (frame 0 exact). With it, two sets are measured and the larger rmse
+  // counts: the shown frames, blends (1 - sum w) e_0 + sum_t w_t e_t of the coded frames' errors e_t (e_0 the
+  // base's error against the original base), and the key-frame form, each target alone at weight 1 (e_0, e_1, ...),
+  // which an application that drives the weights itself shows.
+  const uint32_t T = seq.frame_count - 1;
+  auto measure_set = [&](bool blends, std::vector<float>& vertex_max) {
+    const uint32_t frames = blends ? uint32_t(shown->weights.size() / std::max(1u, T)) : seq.frame_count;
+    std::vector<double> frame_rmse(frames), frame_max(frames);
+    const uint32_t slices = std::max(1u, std::min(thread_count(), frames));
+    std::vector<std::vector<float>> slice_vertex_max(slices, std::vector<float>(seq.vertex_count, 0.0f));
+    parallel_for(slices, 1, [&](size_t slice_begin, size_t slice_end) {
+      std::vector<std::pair<uint32_t, double>> terms;
+      for (size_t slice = slice_begin; slice < slice_end; ++slice) {
+        std::vector<float>& slice_max = slice_vertex_max[slice];
+        for (size_t f = slice * frames / slices; f < (slice + 1) * frames / slices; ++f) {
+          terms.clear();
+          double base_weight = 1.0;
+          if (blends) {
+            for (uint32_t t = 0; t < T; ++t) {
+              const double w = shown->weights[f * T + t];
+              if (w != 0) terms.push_back({t + 1, w});
+              base_weight -= w;
+            }
+          } else if (f > 0) {
+            terms.push_back({uint32_t(f), 1.0});
+            base_weight = 0;
+          }
+          const bool base_error = shown && shown->original_base && base_weight != 0;
+          double sum = 0, worst = 0;
+          for (size_t i = 0; i < width; i += 3) {
+            double e2 = 0;
+            for (int a = 0; a < 3; ++a) {
+              double e = base_error ? base_weight * (double(seq.positions[i + a]) - double(shown->original_base[i + a])) : 0.0;
+              for (const auto& [t, w] : terms)
+                e += w * (double(decoded[t * width + i + a]) - double(seq.positions[t * width + i + a]));
+              e2 += e * e;
+            }
+            sum += e2;
+            const double error = std::sqrt(e2);
+            worst = std::max(worst, error);
+            slice_max[i / 3] = std::max(slice_max[i / 3], float(error));
+          }
+          frame_rmse[f] = std::sqrt(sum / seq.vertex_count);
+          frame_max[f] = worst;
+        }
+      }
+    });
+    for (uint32_t slice = 0; slice < slices; ++slice)
+      for (uint32_t v = 0; v < seq.vertex_count; ++v) vertex_max[v] = std::max(vertex_max[v], slice_vertex_max[slice][v]);
+    double rmse_sum = 0;
+    for (uint32_t f = 0; f < frames; ++f) {
+      rmse_sum += frame_rmse[f];
+      m.max_error = std::max(m.max_error, frame_max[f]);
+    }
+    return frames ? rmse_sum / frames : 0.0;
+  };
+  m.max_error = 0;
+  m.vertex_max.assign(seq.vertex_count, 0.0f);
+  m.rmse = measure_set(false, m.vertex_max);
+  if (shown) m.rmse = std::max(m.rmse, measure_set(true, m.vertex_max));
+}
 
 // Decodes the stream with the runtime decoder, as a loader would, and measures the position error.
 // Decodes (the first max_layers layers of, 0 = all) the stream and measures the positions against the input.
 Measured decode_and_measure(const std::vector<uint8_t>& stream, const std::vector<const float*>& base_values,
-                            const MeshSequence& seq, uint32_t max_layers = 0) {
+                            const MeshSequence& seq, const ShownFrames* shown, uint32_t max_layers = 0) {
   const size_t width = size_t(seq.vertex_count) * 3;
   const uint32_t channels = uint32_t(base_values.size());
   Measured m;
@@ -360,28 +497,10 @@ Measured decode_and_measure(const std::vector<uint8_t>& stream, const std::vecto
   if (status != TDCT_OK)
     throw std::logic_error(std::string("internal error: the encoder's stream does not decode: ") +
                            tdct_result_string(status));
-  // Frames on threads (each frame's sum in vertex order), then the mean over frames in frame order.
-  std::vector<double> frame_rmse(seq.frame_count), frame_max(seq.frame_count);
-  parallel_for(seq.frame_count, 8, [&](size_t f_begin, size_t f_end) {
-    for (size_t f = f_begin; f < f_end; ++f) {
-      double sum = 0, worst = 0;
-      for (size_t i = 0; i < width; i += 3) {
-        double e2 = 0;
-        for (int a = 0; a < 3; ++a) {
-          double e = double(m.decoded[0][f * width + i + a]) - double(seq.positions[f * width + i + a]);
-          e2 += e * e;
-        }
-        sum += e2;
-        worst = std::max(worst, std::sqrt(e2));
-      }
-      frame_rmse[f] = metrics::frame_rmse(sum, seq.vertex_count);
-      frame_max[f] = worst;
-    }
-  });
-  for (uint32_t f = 0; f < seq.frame_count; ++f) m.max_error = std::max(m.max_error, frame_max[f]);
-  m.rmse = metrics::mean_frame_rmse(frame_rmse);  // METRICS.md: the mean over frames of the frame rmse
+  measure_positions(m.decoded[0].data(), seq, shown, m);
   return m;
 }
+
 
 
 
@@ -402,6 +521,9 @@ struct Setup {
   std::vector<float> features;
   std::vector<double> fit_error;
   size_t dimension = 0;
+  // Robust segmentation: the fit error bound and the features of the vertices within it, in vertex order.
+  double reliable_threshold = 0;
+  std::vector<float> reliable_features;
 };
 
 Setup make_setup(const EncoderInput& input, const EncoderParams& params) {
@@ -440,6 +562,17 @@ Setup make_setup(const EncoderInput& input, const EncoderParams& params) {
     s.features = vertex_motion_features(seq, s.adjacency, params.neighbourhood_rings, s.norm, frames,
                                         params.robust_segmentation ? &s.fit_error : nullptr);
     s.dimension = size_t(12) * sampled;
+    if (params.robust_segmentation) {
+      // The vertices whose neighbourhood moves affinely (fit error within twice the median): what every K's
+      // k-means clusters.
+      std::vector<double> sorted = s.fit_error;
+      std::nth_element(sorted.begin(), sorted.begin() + long(s.V / 2), sorted.end());
+      s.reliable_threshold = 2.0 * sorted[s.V / 2];
+      for (uint32_t v = 0; v < s.V; ++v)
+        if (s.fit_error[v] <= s.reliable_threshold)
+          s.reliable_features.insert(s.reliable_features.end(), s.features.begin() + long(v * s.dimension),
+                                     s.features.begin() + long((v + 1) * s.dimension));
+    }
   }
   return s;
 }
@@ -451,16 +584,10 @@ std::vector<uint32_t> segment(const Setup& s, const EncoderParams& params, uint3
   if (K <= 1) return labels;
   const size_t dimension = s.dimension;
   if (params.robust_segmentation) {
-    std::vector<double> sorted = s.fit_error;
-    std::nth_element(sorted.begin(), sorted.begin() + long(V / 2), sorted.end());
-    const double threshold = 2.0 * sorted[V / 2];
-    std::vector<float> reliable;
-    for (uint32_t v = 0; v < V; ++v)
-      if (s.fit_error[v] <= threshold)
-        reliable.insert(reliable.end(), s.features.begin() + long(v * dimension),
-                        s.features.begin() + long((v + 1) * dimension));
-    const size_t count = reliable.size() / dimension;
-    std::vector<uint32_t> reliable_labels = kmeans(reliable.data(), count, dimension, K, params.kmeans_iterations, params.seed);
+    const double threshold = s.reliable_threshold;
+    const size_t count = s.reliable_features.size() / dimension;
+    std::vector<uint32_t> reliable_labels =
+        kmeans(s.reliable_features.data(), count, dimension, K, params.kmeans_iterations, params.seed);
     // Unreliable vertices take the label of the nearest reliable vertex along the mesh (multi-source BFS);
     // the refinement below then settles them by prediction error.
     std::vector<uint32_t> queue;
@@ -495,8 +622,15 @@ struct Candidate {
   std::vector<int32_t> affine_q;
   std::vector<Spectra> spectra;
   size_t affine_bytes = 0;
+  bool affine = true;      // false: kPredictNone on every channel (make_candidate())
   double bound_step = -1;  // step_for_error() at the target, once computed (< 0: not yet)
-  size_t bound_size = 0;   // the stream size there, unpredicted coefficients (the search's measure)
+  size_t bound_size = 0;   // the stream size there (the search's measure)
+  // The search chose coefficient prediction per channel at bound_step (h.channels[].coefficient_prediction
+  // hold the choice, which CandidateCoder then keeps).
+  bool coefficient_prediction_chosen = false;
+  // The decoder's prediction of the positions (channel 0), float32 as the spec computes it, T x 3V: what
+  // position_errors() adds the synthesised residuals to (whole candidates only, not samples).
+  std::vector<float> prediction;
 };
 
 // One tile of columns of the forward DCT of a block: out[band * stride + i] = sum over l < n, in order from +0,
@@ -586,17 +720,21 @@ void dct_tile(const float* basis, uint32_t n, const double* in, size_t stride, s
   dct_tile_portable(basis, n, in, stride, count, out);
 }
 
-// `maps`, when given, are fit_cluster_maps() of these labels (candidates that differ only in block length share
-// them).
-Candidate make_candidate(const Setup& s, const EncoderParams& params, const std::vector<uint32_t>& labels, uint32_t K,
-                         uint32_t block_length, const std::vector<double>* maps_of_labels = nullptr) {
-  const uint32_t V = s.V, T = s.T;
-  const size_t width = s.width;
-  Candidate c;
-  format::Header& h = c.h;
+// The quantised cluster maps of one segmentation and the affine predictor that codes them smallest. They do not
+// depend on the block length, so the candidates at one K share them.
+struct AffinePart {
+  std::vector<int32_t> q;  // K x T x 12
+  uint32_t predictor = format::kAffineFromIdentity;
+  size_t bytes = 0;        // coded alone with fresh contexts
+};
+
+// The header fields that do not depend on the vertex sample: everything but vertex_count.
+format::Header candidate_header(const Setup& s, const EncoderParams& params, uint32_t K, uint32_t block_length) {
+  const uint32_t T = s.T;
+  format::Header h;
   for (int a = 0; a < 3; ++a) h.center[a] = s.center[a];
   h.scale = s.scale;
-  h.vertex_count = V;
+  h.vertex_count = s.V;
   h.frame_count = s.F;
   h.block_length = T == 0 ? 1 : (block_length == 0 || block_length > T ? T : block_length);
   h.cluster_count = K;
@@ -606,41 +744,96 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
   std::vector<uint32_t> first_bands = layer_first_bands(h.block_length, params.max_layers);
   h.layer_count = uint32_t(first_bands.size());
   for (uint32_t j = 0; j < h.layer_count; ++j) h.layers[j].first_band = first_bands[j];
-  c.labels = labels;
-  c.labels16.assign(labels.begin(), labels.end());
+  return h;
+}
 
-  // Piecewise affine prediction (section 2.2), quantised maps.
-  c.affine_q.assign(size_t(K) * T * 12, 0);
+// The affine predictor that codes `part.q` smallest (each tried on the threads, chosen in order), and its size.
+void choose_affine_predictor(const Setup& s, const EncoderParams& params, const std::vector<uint32_t>& labels,
+                             uint32_t K, AffinePart& part) {
+  const format::Header h = candidate_header(s, params, K, 0);
+  const std::vector<uint16_t> labels16(labels.begin(), labels.end());
+  StreamBuilder builder(h, labels16, part.q);
+  std::vector<size_t> predictor_bytes(format::kAffineExtrapolate + 1, SIZE_MAX);
+  std::vector<std::function<void()>> trials;
+  for (uint32_t predictor = format::kAffineFromIdentity; predictor <= format::kAffineExtrapolate; ++predictor)
+    trials.emplace_back([&, predictor] { predictor_bytes[predictor] = builder.affine_bytes(predictor); });
+  parallel_invoke(trials);
+  part.bytes = SIZE_MAX;
+  for (uint32_t predictor = format::kAffineFromIdentity; predictor <= format::kAffineExtrapolate; ++predictor) {
+    const size_t bytes = predictor_bytes[predictor];
+    if (bytes < part.bytes) {
+      part.bytes = bytes;
+      part.predictor = predictor;
+    }
+  }
+}
+
+// Piecewise affine prediction (section 2.2): quantises `maps` (fit_cluster_maps() of `labels`) and picks the
+// affine predictor that codes smallest.
+AffinePart make_affine(const Setup& s, const EncoderParams& params, const std::vector<uint32_t>& labels, uint32_t K,
+                       const std::vector<double>& maps) {
+  const uint32_t T = s.T;
+  AffinePart part;
+  const format::Header h = candidate_header(s, params, K, 0);
+  part.q.assign(size_t(K) * T * 12, 0);
   if (T > 0) {
-    const std::vector<double> maps = maps_of_labels ? *maps_of_labels : fit_cluster_maps(s.normalised, labels, K);
     const double inverse_step = std::ldexp(1.0, int(h.affine_step_log2));
     for (size_t i = 0; i < maps.size(); ++i) {
       double q = std::nearbyint(maps[i] * inverse_step);
       // A quarter of the coded range, so that every predictor's residual (up to 4 |q|) stays codable.
       require(std::fabs(q) <= double(format::kMaxQuantized / 4),
               "motion too large for the affine precision: lower the affine bits");
-      c.affine_q[i] = int32_t(q);
+      part.q[i] = int32_t(q);
     }
   }
-  // The affine predictor that codes smallest (each coded on the threads, chosen in order).
-  StreamBuilder builder(h, c.labels16, c.affine_q);
-  std::vector<size_t> predictor_bytes(format::kAffineExtrapolate + 1, SIZE_MAX);
-  std::vector<std::function<void()>> trials;
-  for (uint32_t predictor = format::kAffineFromIdentity; predictor <= format::kAffineExtrapolate; ++predictor)
-    trials.emplace_back([&, predictor] { predictor_bytes[predictor] = builder.affine_bytes(predictor); });
-  parallel_invoke(trials);
-  c.affine_bytes = SIZE_MAX;
-  for (uint32_t predictor = format::kAffineFromIdentity; predictor <= format::kAffineExtrapolate; ++predictor) {
-    const size_t bytes = predictor_bytes[predictor];
-    if (bytes < c.affine_bytes) {
-      c.affine_bytes = bytes;
-      h.affine_predictor = predictor;
-    }
-  }
+  choose_affine_predictor(s, params, labels, K, part);
+  return part;
+}
+
+// The maps of the model without affine prediction (K = 1, kPredictNone): the identity in every frame, unused by
+// the prediction but coded (in a few bytes), with the affine predictor that codes them smallest.
+AffinePart identity_affine(const Setup& s, const EncoderParams& params) {
+  AffinePart part;
+  const format::Header h = candidate_header(s, params, 1, 0);
+  int32_t identity[12];
+  identity_quantized(h.affine_step_log2, identity);
+  part.q.resize(size_t(s.T) * 12);
+  for (size_t i = 0; i < part.q.size(); ++i) part.q[i] = identity[i % 12];
+  choose_affine_predictor(s, params, std::vector<uint32_t>(s.V, 0), 1, part);
+  return part;
+}
+
+// The candidate (K, block length) with `maps` (make_affine() of these labels). With `sample` (ascending vertex
+// indices), only those vertices' residual spectra: a stand-in whose coded size, scaled up, estimates the whole
+// candidate's at a fraction of the cost (each vertex's spectrum is computed exactly as in the whole candidate).
+// Without `affine` prediction every channel is predicted by frame 0 itself (kPredictNone), K is 1, the labels are
+// 0 and `maps` are identity_affine(): the model for short animations, where the maps cost more than the residual
+// bits they save.
+Candidate make_candidate(const Setup& s, const EncoderParams& params, const std::vector<uint32_t>& labels, uint32_t K,
+                         uint32_t block_length, const AffinePart& maps, const std::vector<uint32_t>* sample = nullptr,
+                         bool affine = true) {
+  if (!affine) K = 1;
+  const uint32_t T = s.T;
+  const uint32_t V = sample ? uint32_t(sample->size()) : s.V;
+  const size_t width = size_t(V) * 3;
+  // Vertex i of the candidate is vertex_of(i) of the sequence.
+  auto vertex_of = [&](uint32_t i) { return sample ? (*sample)[i] : i; };
+  Candidate c;
+  c.h = candidate_header(s, params, K, block_length);
+  format::Header& h = c.h;
+  h.vertex_count = V;
+  c.labels = affine ? labels : std::vector<uint32_t>(s.V, 0);
+  c.labels16.resize(V);
+  for (uint32_t i = 0; i < V; ++i) c.labels16[i] = uint16_t(c.labels[vertex_of(i)]);
+  c.affine = affine;
+  c.affine_q = maps.q;
+  c.affine_bytes = maps.bytes;
+  h.affine_predictor = maps.predictor;
 
   // Closed-loop residuals against the dequantised maps, and their temporal DCT spectra (section 2.3).
   c.spectra.resize(h.channel_count);
   std::vector<double> residual(size_t(T) * width);
+  if (!sample) c.prediction.resize(size_t(T) * width);
   std::vector<std::pair<uint32_t, std::vector<float>>> bases;  // by block length
   auto basis_of = [&](uint32_t n) -> const float* {
     for (auto& [length, basis] : bases)
@@ -654,7 +847,7 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
   for (uint32_t ch = 0; ch < h.channel_count; ++ch) {
     Spectra& sp = c.spectra[ch];
     sp.type = s.channel_types[ch];
-    sp.predictor = ch == 0 ? format::kPredictAffine : format::kPredictLinear;
+    sp.predictor = !affine ? format::kPredictNone : ch == 0 ? format::kPredictAffine : format::kPredictLinear;
     const float* values = s.channel_values[ch];
     // Frames on threads: a residual depends on its own frame only.
     parallel_for(T, 4, [&](size_t f_begin, size_t f_end) {
@@ -662,11 +855,15 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
       for (uint32_t f = uint32_t(f_begin) + 1; f <= f_end; ++f) {
         for (uint32_t k = 0; k < K; ++k)
           frame_maps[k] = dequantize_affine(&c.affine_q[(size_t(k) * T + (f - 1)) * 12], h.affine_step_log2, h.center, h.scale);
-        for (uint32_t v = 0; v < V; ++v) {
+        for (uint32_t i = 0; i < V; ++i) {
+          const uint32_t v = vertex_of(i);
           float p[3];
-          predict(sp.predictor, frame_maps[labels[v]], h.center, values + size_t(v) * 3, p);
+          predict(sp.predictor, frame_maps[c.labels[v]], h.center, values + size_t(v) * 3, p);
           for (int a = 0; a < 3; ++a)
-            residual[size_t(f - 1) * width + v * 3 + a] = double(values[(size_t(f) * V + v) * 3 + a]) - double(p[a]);
+            residual[size_t(f - 1) * width + size_t(i) * 3 + a] =
+                double(values[(size_t(f) * s.V + v) * 3 + a]) - double(p[a]);
+          if (ch == 0 && !sample)
+            std::copy(p, p + 3, &c.prediction[size_t(f - 1) * width + size_t(i) * 3]);
         }
       }
     });
@@ -693,22 +890,217 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
 // Largest position step whose total squared error stays within V * F * target^2 (bisection in log space, see
 // quantisation_error.h). By Jensen's inequality this bounds the mean per-frame rmse from above.
 double step_for_error(const Candidate& c, const Setup& s, double rounding, double target_rms) {
-  const double budget = double(s.V) * s.F * target_rms * target_rms;
+  const double budget = double(c.h.vertex_count) * s.F * target_rms * target_rms;
   return largest_step_within(c.spectra[0].coefficients, double(s.scale) * 1e-7, double(s.scale), rounding, budget);
+}
+
+constexpr uint32_t kChunkVertices = 16, kChunkLanes = kChunkVertices * 3;
+
+// The quantised positions as the decoder reconstructs them: per (block, chunk of 16 vertices) the bands where a
+// lane is non-zero, in order, and their dequantised values, 48 lanes each (lanes past the last vertex are zero),
+// and the DCT bases by block length.
+struct SparsePositions {
+  uint32_t chunks = 0;
+  std::vector<uint32_t> offsets;  // (block, chunk) -> first entry; blocks * chunks + 1
+  std::vector<uint16_t> active;   // entry -> band
+  std::vector<float> values;      // entry -> 48 lanes
+  std::vector<std::pair<uint32_t, std::vector<float>>> bases;
+  const float* basis(uint32_t n) const {
+    for (auto& entry : bases)
+      if (entry.first == n) return entry.second.data();
+    return nullptr;
+  }
+};
+
+SparsePositions gather_positions(const Candidate& c, const Quantized& q, const Setup& s) {
+  const format::Header& h = c.h;
+  const uint32_t V = s.V;
+  const size_t width = s.width;
+  const float step = h.channels[0].step;
+  SparsePositions sp;
+  const uint32_t chunks = sp.chunks = (V + kChunkVertices - 1) / kChunkVertices, blocks = h.block_count();
+  std::vector<uint32_t>& offsets = sp.offsets;
+  offsets.assign(size_t(blocks) * chunks + 1, 0);
+  parallel_for(size_t(blocks) * chunks, 64, [&](size_t begin, size_t end) {
+    for (size_t bc = begin; bc < end; ++bc) {
+      const uint32_t b = uint32_t(bc / chunks), chunk = uint32_t(bc % chunks);
+      const size_t i0 = size_t(chunk) * kChunkLanes, i1 = std::min(width, i0 + kChunkLanes);
+      uint32_t count = 0;
+      for (uint32_t band = 0; band < h.block_frames(b); ++band) {
+        const int32_t* row = &q.rows[(size_t(b) * h.block_length + band) * width];
+        bool nonzero = false;
+        for (size_t i = i0; i < i1; ++i) nonzero |= row[i] != 0;
+        count += nonzero;
+      }
+      offsets[bc + 1] = count;
+    }
+  });
+  for (size_t bc = 0; bc < size_t(blocks) * chunks; ++bc) offsets[bc + 1] += offsets[bc];
+  std::vector<uint16_t>& active = sp.active;
+  std::vector<float>& values = sp.values;
+  active.assign(offsets.back(), 0);
+  values.assign(size_t(offsets.back()) * kChunkLanes, 0.0f);
+  parallel_for(size_t(blocks) * chunks, 64, [&](size_t begin, size_t end) {
+    for (size_t bc = begin; bc < end; ++bc) {
+      const uint32_t b = uint32_t(bc / chunks), chunk = uint32_t(bc % chunks);
+      const size_t i0 = size_t(chunk) * kChunkLanes, i1 = std::min(width, i0 + kChunkLanes);
+      uint32_t k = offsets[bc];
+      for (uint32_t band = 0; band < h.block_frames(b); ++band) {
+        const int32_t* row = &q.rows[(size_t(b) * h.block_length + band) * width];
+        bool nonzero = false;
+        for (size_t i = i0; i < i1; ++i) nonzero |= row[i] != 0;
+        if (!nonzero) continue;
+        active[k] = uint16_t(band);
+        float* x = &values[size_t(k) * kChunkLanes];
+        for (size_t i = i0; i < i1; ++i) x[i - i0] = float(row[i]) * step;
+        ++k;
+      }
+    }
+  });
+  std::vector<std::pair<uint32_t, std::vector<float>>>& bases = sp.bases;  // by block length
+  for (uint32_t b = 0; b < blocks; ++b) {
+    const uint32_t n = h.block_frames(b);
+    bool have = false;
+    for (auto& entry : bases) have = have || entry.first == n;
+    if (have) continue;
+    std::vector<float> basis(size_t(n) * n);
+    std::vector<double> cosines(4 * size_t(n));
+    dct_basis_with_scratch(n, n, cosines.data(), basis.data());
+    bases.emplace_back(n, std::move(basis));
+  }
+  return sp;
+}
+
+// The position rmse (METRICS.md: mean over all F frames of the per-frame rmse) of every layer prefix of the
+// stream `c` codes with positions quantised as `q` at c.h.channels[0].step: rmse[j] is that of layers 0..j
+// (the last, of the whole stream), for the layers c.h has now; with `whole_only`, just the whole stream's (one
+// element). Computed from the quantised spectra without coding or decoding them, with the decoder's own float32
+// operations in its order: per lane, the residual is acc = sum over bands in increasing order, from +0, of
+// basis[frame][band] * (float(q) * step), and the position is prediction + acc. As in the decoder, a chunk of
+// 16 vertices visits only the bands where one of its lanes is non-zero (a zero coefficient adds +-0 to an acc
+// that starts at +0 and changes nothing), 48 lanes at once. The errors are summed as decode_and_measure() sums
+// them, so the results are the doubles it gives on the decoded stream (the encoder checks it on the stream it
+// keeps), at a fraction of the cost of coding and decoding every prefix.
+std::vector<double> position_errors(const Candidate& c, const Quantized& q, const Setup& s, bool whole_only) {
+  const format::Header& h = c.h;
+  const uint32_t V = s.V, T = s.T, L = whole_only ? 1 : h.layer_count;
+  const size_t width = s.width;
+  const SparsePositions sp = gather_positions(c, q, s);
+  const uint32_t chunks = sp.chunks;
+  const std::vector<uint32_t>& offsets = sp.offsets;
+  const std::vector<uint16_t>& active = sp.active;
+  const std::vector<float>& values = sp.values;
+  // Per frame (on threads) and layer prefix, the sum over vertices (in order) of the squared error.
+  std::vector<double> frame_sums(size_t(L) * s.F, 0.0);
+  const float* input = s.seq->positions.data();
+  parallel_for(T, 4, [&](size_t f_begin, size_t f_end) {
+    std::vector<double> sums(L);
+    for (uint32_t f = uint32_t(f_begin) + 1; f <= f_end; ++f) {
+      const uint32_t b = (f - 1) / h.block_length, l = (f - 1) - b * h.block_length, n = h.block_frames(b);
+      const float* basis = sp.basis(n) + size_t(l) * n;
+      const float* p = &c.prediction[size_t(f - 1) * width];
+      const float* x_in = input + size_t(f) * width;
+      std::fill(sums.begin(), sums.end(), 0.0);
+      for (uint32_t chunk = 0; chunk < chunks; ++chunk) {
+        const size_t bc = size_t(b) * chunks + chunk;
+        const uint32_t v0 = chunk * kChunkVertices, v1 = std::min(V, v0 + kChunkVertices);
+        float acc[kChunkLanes];
+        for (uint32_t i = 0; i < kChunkLanes; ++i) acc[i] = 0.0f;
+        uint32_t k = offsets[bc];
+        for (uint32_t j = 0; j < L; ++j) {
+          const uint32_t band_end = j + 1 == L ? n : h.layer_end_band(j);
+          for (; k < offsets[bc + 1] && active[k] < band_end; ++k) {
+            const float w = basis[active[k]];
+            const float* x = &values[size_t(k) * kChunkLanes];
+            for (uint32_t i = 0; i < kChunkLanes; ++i) acc[i] = acc[i] + w * x[i];
+          }
+          for (uint32_t v = v0; v < v1; ++v) {
+            double e2 = 0;
+            for (int a = 0; a < 3; ++a) {
+              const size_t lane = size_t(v) * 3 + a;
+              const float value = p[lane] + acc[lane - size_t(v0) * 3];
+              const double e = double(value) - double(x_in[lane]);
+              e2 += e * e;
+            }
+            sums[j] += e2;
+          }
+        }
+      }
+      for (uint32_t j = 0; j < L; ++j) frame_sums[size_t(j) * s.F + f] = sums[j];
+    }
+  });
+  // Frame 0 is the base itself (error 0); the mean over frames in frame order.
+  std::vector<double> rmse(L);
+  for (uint32_t j = 0; j < L; ++j) {
+    double rmse_sum = 0;
+    for (uint32_t f = 0; f < s.F; ++f) rmse_sum += std::sqrt(frame_sums[size_t(j) * s.F + f] / V);
+    rmse[j] = rmse_sum / s.F;
+  }
+  return rmse;
+}
+
+// The positions the decoder gives for the first `layers` layers (0 = all) of the stream `c` codes with positions
+// `sp` (gather_positions()), F x 3V with frame 0 the base: prediction + acc per lane, acc summed over the bands
+// below the prefix's end with the decoder's float32 operations in its order, as position_errors() does. For
+// measure_positions() (shown frames, largest errors) without coding and decoding.
+std::vector<float> reconstruct_positions(const Candidate& c, const SparsePositions& sp, const Setup& s,
+                                         uint32_t layers) {
+  const format::Header& h = c.h;
+  const uint32_t V = s.V, T = s.T, chunks = sp.chunks;
+  const size_t width = s.width;
+  std::vector<float> out(size_t(s.F) * width);
+  std::copy(s.seq->positions.begin(), s.seq->positions.begin() + long(width), out.begin());
+  parallel_for(T, 4, [&](size_t f_begin, size_t f_end) {
+    for (uint32_t f = uint32_t(f_begin) + 1; f <= f_end; ++f) {
+      const uint32_t b = (f - 1) / h.block_length, l = (f - 1) - b * h.block_length, n = h.block_frames(b);
+      const uint32_t band_end = layers == 0 || layers >= h.layer_count ? n : h.layer_end_band(layers - 1);
+      const float* basis = sp.basis(n) + size_t(l) * n;
+      const float* p = &c.prediction[size_t(f - 1) * width];
+      float* x_out = &out[size_t(f) * width];
+      for (uint32_t chunk = 0; chunk < chunks; ++chunk) {
+        const size_t bc = size_t(b) * chunks + chunk;
+        const uint32_t v0 = chunk * kChunkVertices, v1 = std::min(V, v0 + kChunkVertices);
+        float acc[kChunkLanes];
+        for (uint32_t i = 0; i < kChunkLanes; ++i) acc[i] = 0.0f;
+        for (uint32_t k = sp.offsets[bc]; k < sp.offsets[bc + 1] && sp.active[k] < band_end; ++k) {
+          const float w = basis[sp.active[k]];
+          const float* x = &sp.values[size_t(k) * kChunkLanes];
+          for (uint32_t i = 0; i < kChunkLanes; ++i) acc[i] = acc[i] + w * x[i];
+        }
+        for (size_t lane = size_t(v0) * 3; lane < size_t(v1) * 3; ++lane)
+          x_out[lane] = p[lane] + acc[lane - size_t(v0) * 3];
+      }
+    }
+  });
+  return out;
+}
+
+// Whether position_errors() and reconstruct_positions() give the decoder's values for `q`: the decoder sums
+// coefficient differences (coefficient prediction) in float32, exact for integers up to 2^24: values within 2^23
+// keep every difference and sum within it.
+bool spectra_reconstruct_exactly(const Candidate& c, const Quantized& q) {
+  if (c.h.channels[0].coefficient_prediction != format::kCoefficientsFromPrevious) return true;
+  return std::all_of(q.rows.begin(), q.rows.end(), [](int32_t x) { return x <= (1 << 23) && x >= -(1 << 23); });
 }
 
 class CandidateCoder {
  public:
   CandidateCoder(Candidate& c, const EncoderParams& params, double min_step)
       : c_(c), params_(params), min_step_(min_step), quantized_(c.h.channel_count) {
-    c.h.channels[0] = {uint8_t(format::kChannelPosition), uint8_t(format::kPredictAffine),
-                       uint8_t(format::kCoefficientsUnpredicted), float(min_step)};
-    for (uint32_t ch = 1; ch < c.h.channel_count; ++ch) {
-      c.h.channels[ch] = {uint8_t(c.spectra[ch].type), uint8_t(c.spectra[ch].predictor),
-                          uint8_t(format::kCoefficientsUnpredicted), float(params.normal_step)};
-      quantize_channel(ch);
+    for (uint32_t ch = 0; ch < c.h.channel_count; ++ch) {
+      const uint8_t prediction = c.coefficient_prediction_chosen ? c.h.channels[ch].coefficient_prediction
+                                                                 : uint8_t(format::kCoefficientsUnpredicted);
+      c.h.channels[ch] = {uint8_t(c.spectra[ch].type), uint8_t(c.spectra[ch].predictor), prediction,
+                          float(ch == 0 ? min_step : params.normal_step)};
+      if (ch > 0) quantize_channel(ch);
     }
   }
+  // Refined position values (refine_outliers()) that the following builds use; valid for one step only.
+  void set_overrides(Overrides overrides) {
+    overrides_ = std::move(overrides);
+    quantized_as_[0].step = -1;  // the positions must be quantised again
+  }
+  const Overrides& overrides() const { return overrides_; }
   std::vector<uint8_t> build(double step) {
     c_.h.channels[0].step = float(std::max(step, min_step_));
     quantize_channel(0);
@@ -717,9 +1109,46 @@ class CandidateCoder {
   }
   // Per channel, keeps coefficient prediction from the previous vertex where it makes the stream smaller.
   // `known_size` (0: unknown) is the size of build(step) in the coder's initial state, if already measured.
-  void choose_coefficient_prediction(double step, size_t known_size = 0) {
-    size_t best = known_size ? known_size : build(step).size();
-    for (uint32_t ch = 0; ch < c_.h.channel_count; ++ch) {
+  // Returns the size of the stream with the choice made.
+  size_t choose_coefficient_prediction(double step, size_t known_size = 0) {
+    size_t best = known_size;
+    uint32_t first = 0;
+    if (!known_size) {
+      // The unpredicted size and channel 0's predicted one do not depend on each other: coded on two threads
+      // after the labels and affine maps they share, the same sizes as one after the other.
+      c_.h.channels[0].step = float(std::max(step, min_step_));
+      quantize_channel(0);
+      if (!prefix_.valid) StreamBuilder(c_.h, c_.labels16, c_.affine_q).make_prefix(prefix_);
+      format::Header predicted_header = c_.h;
+      predicted_header.channels[0].coefficient_prediction = format::kCoefficientsFromPrevious;
+      std::vector<Quantized> predicted(c_.h.channel_count);
+      for (uint32_t ch = 1; ch < c_.h.channel_count; ++ch) predicted[ch] = quantized_[ch];
+      bool in_range = false;
+      size_t sizes[2] = {0, SIZE_MAX};
+      std::vector<std::function<void()>> builds;
+      builds.emplace_back([&] {
+        format::Header written;
+        sizes[0] = StreamBuilder(c_.h, c_.labels16, c_.affine_q).build(written, quantized_, &prefix_).size();
+      });
+      builds.emplace_back([&] {
+        in_range = quantize(c_.spectra[0], predicted_header, predicted_header.channels[0].step, params_.rounding, true,
+                            predicted[0], overrides_.empty() ? nullptr : &overrides_);
+        format::Header written;
+        if (in_range)
+          sizes[1] = StreamBuilder(predicted_header, c_.labels16, c_.affine_q).build(written, predicted, &prefix_).size();
+      });
+      parallel_invoke(builds);
+      best = sizes[0];
+      if (in_range && sizes[1] < best) {
+        best = sizes[1];
+        c_.h.channels[0].coefficient_prediction = format::kCoefficientsFromPrevious;
+        quantized_[0] = std::move(predicted[0]);
+        quantized_as_[0] = {c_.h.channels[0].step, uint8_t(format::kCoefficientsFromPrevious),
+                            uint8_t(format::kCoefficientsFromPrevious)};
+      }
+      first = 1;
+    }
+    for (uint32_t ch = first; ch < c_.h.channel_count; ++ch) {
       c_.h.channels[ch].coefficient_prediction = format::kCoefficientsFromPrevious;
       if (!quantize_channel(ch)) continue;
       size_t size = build(step).size();
@@ -730,20 +1159,62 @@ class CandidateCoder {
         quantize_channel(ch);
       }
     }
+    c_.coefficient_prediction_chosen = true;
+    return best;
+  }
+  // The coded size of the end-of-block and coefficient data at `step` alone: layer 0 starts from a fresh coder
+  // instead of after the labels and affine maps (the search adds their sizes, coded alone).
+  size_t coefficient_bytes(double step) {
+    c_.h.channels[0].step = float(std::max(step, min_step_));
+    quantize_channel(0);
+    LayerZeroPrefix fresh;
+    fresh.valid = true;
+    format::Header header;
+    const size_t size = StreamBuilder(c_.h, c_.labels16, c_.affine_q).build(header, quantized_, &fresh).size();
+    return size - header.payload_offset();
+  }
+  // Quantises the positions at `step` without coding them (for position_errors()).
+  // The values only: the next build() quantises again, with coefficient prediction as the header says.
+  const Quantized& quantize_positions(double step) {
+    c_.h.channels[0].step = float(std::max(step, min_step_));
+    quantize(c_.spectra[0], c_.h, c_.h.channels[0].step, params_.rounding, false, quantized_[0],
+             overrides_.empty() ? nullptr : &overrides_);
+    quantized_as_[0] = {c_.h.channels[0].step, uint8_t(format::kCoefficientsUnpredicted),
+                        uint8_t(format::kCoefficientsUnpredicted)};
+    return quantized_[0];
   }
   const format::Header& written() const { return written_; }
   double built_step() const { return built_step_; }
   const std::vector<Quantized>& quantized() const { return quantized_; }
 
  private:
+  // Quantises channel ch as its header entry says, unless quantized_[ch] already holds that (a build after the
+  // prediction choice at the same step).
   bool quantize_channel(uint32_t ch) {
     format::Header::Channel& channel = c_.h.channels[ch];
+    QuantizedAs& as = quantized_as_[ch];
+    if (as.step == channel.step && as.requested == channel.coefficient_prediction) {
+      channel.coefficient_prediction = as.result;
+      return as.requested == as.result;
+    }
+    as.step = channel.step;
+    as.requested = channel.coefficient_prediction;
     const bool predict = channel.coefficient_prediction == format::kCoefficientsFromPrevious;
-    if (quantize(c_.spectra[ch], c_.h, channel.step, params_.rounding, predict, quantized_[ch])) return true;
-    channel.coefficient_prediction = format::kCoefficientsUnpredicted;
-    quantize(c_.spectra[ch], c_.h, channel.step, params_.rounding, false, quantized_[ch]);
-    return false;
+    const Overrides* overrides = ch == 0 && !overrides_.empty() ? &overrides_ : nullptr;
+    if (!quantize(c_.spectra[ch], c_.h, channel.step, params_.rounding, predict, quantized_[ch], overrides)) {
+      channel.coefficient_prediction = format::kCoefficientsUnpredicted;
+      quantize(c_.spectra[ch], c_.h, channel.step, params_.rounding, false, quantized_[ch], overrides);
+    }
+    as.result = channel.coefficient_prediction;
+    return as.requested == as.result;
   }
+
+  // What quantized_[ch] holds: the step and coefficient prediction asked for, and the one it got.
+  struct QuantizedAs {
+    float step = -1;
+    uint8_t requested = 0, result = 0;
+  };
+  std::vector<QuantizedAs> quantized_as_ = std::vector<QuantizedAs>(format::kMaxChannels);
 
   Candidate& c_;
   const EncoderParams& params_;
@@ -752,24 +1223,247 @@ class CandidateCoder {
   format::Header written_;
   double built_step_ = -1;
   LayerZeroPrefix prefix_;
+  Overrides overrides_;
 };
 
-// The codec choices to try: the configured ones, or a small search over K and the block length.
-std::vector<std::pair<uint32_t, uint32_t>> search_space(const Setup& s, const EncoderParams& params, uint32_t K) {
-  std::vector<uint32_t> blocks{params.block_length};
-  std::vector<uint32_t> clusters{K};
-  if (params.auto_tune && s.T > 1) {
-    for (uint32_t b : {32u, 16u})
-      if (b < s.T && b != params.block_length) blocks.push_back(b);
-    // Other K need the segmentation features, which make_setup() only computes when the configured K > 1.
-    for (uint32_t k : {K / 4, K / 2, K * 2})
-      if (k >= 2 && s.dimension > 0 && k <= std::min<uint32_t>(format::kMaxClusters, s.V / 8) && k != K)
-        clusters.push_back(k);
+// The max-error refinement: for each vertex whose largest error exceeds `limit`, its position values are chosen
+// for the smallest largest error over each block's frames instead of by the rate-minded dead-zone rounding:
+// greedily, one value one step at a time (the change that lowers the worst frame's 3D error most), until the
+// vertex is within 0.9 x limit or no change helps. Bits go only to the vertices that would pop. `rows` are the
+// position values quantised at `step` (with the previous overrides); returns the new overrides, which include
+// the previous ones.
+Overrides refine_outliers(const Candidate& c, const std::vector<int32_t>& rows, double step,
+                          const std::vector<float>& vertex_max, double limit, const Overrides& previous,
+                          const std::function<const float*(uint32_t)>& basis_of, uint32_t* refined) {
+  const format::Header& h = c.h;
+  const size_t width = size_t(h.vertex_count) * 3;
+  const std::vector<double>& coefficients = c.spectra[0].coefficients;
+  std::vector<uint32_t> outliers;
+  for (uint32_t v = 0; v < h.vertex_count; ++v)
+    if (double(vertex_max[v]) > limit) outliers.push_back(v);
+  std::vector<Overrides> found(outliers.size());
+  std::vector<const float*> bases(h.block_count());
+  for (uint32_t b = 0; b < h.block_count(); ++b) bases[b] = basis_of(h.block_frames(b));
+  const double goal = 0.9 * limit;
+  parallel_for(outliers.size(), 1, [&](size_t o_begin, size_t o_end) {
+    std::vector<double> error;  // n x 3: the block's time-domain error of the vertex per frame and axis
+    std::vector<int32_t> q;     // n x 3
+    for (size_t o = o_begin; o < o_end; ++o) {
+      const uint32_t v = outliers[o];
+      for (uint32_t b = 0; b < h.block_count(); ++b) {
+        const uint32_t n = h.block_frames(b);
+        const float* basis = bases[b];  // basis[l * n + k]: frame l of band k
+        auto index = [&](uint32_t k, int a) { return (size_t(b) * h.block_length + k) * width + size_t(v) * 3 + a; };
+        q.assign(size_t(n) * 3, 0);
+        error.assign(size_t(n) * 3, 0.0);
+        for (uint32_t k = 0; k < n; ++k)
+          for (int a = 0; a < 3; ++a) {
+            q[k * 3 + a] = rows[index(k, a)];
+            const double e = coefficients[index(k, a)] - step * q[k * 3 + a];
+            for (uint32_t l = 0; l < n; ++l) error[l * 3 + a] += double(basis[size_t(l) * n + k]) * e;
+          }
+        auto frame_error = [&](uint32_t l) {
+          return std::sqrt(error[l * 3] * error[l * 3] + error[l * 3 + 1] * error[l * 3 + 1] +
+                           error[l * 3 + 2] * error[l * 3 + 2]);
+        };
+        bool changed = false;
+        for (uint32_t it = 0; it < 4 * n; ++it) {
+          uint32_t worst_frame = 0;
+          double worst = 0;
+          for (uint32_t l = 0; l < n; ++l)
+            if (frame_error(l) > worst) worst = frame_error(worst_frame = l);
+          if (worst <= goal) break;
+          // The value change (band k, axis a, +-1) that lowers the largest frame error most.
+          double best_max = worst;
+          uint32_t best_k = 0;
+          int best_a = -1, best_delta = 0;
+          for (uint32_t k = 0; k < n; ++k)
+            for (int a = 0; a < 3; ++a) {
+              const double weight = double(basis[size_t(worst_frame) * n + k]);
+              if (weight == 0) continue;
+              const int delta = (error[worst_frame * 3 + a] > 0) == (weight > 0) ? 1 : -1;
+              double new_max = 0;
+              for (uint32_t l = 0; l < n && new_max < best_max; ++l) {
+                double e2 = 0;
+                for (int b2 = 0; b2 < 3; ++b2) {
+                  double e = error[l * 3 + b2];
+                  if (b2 == a) e -= step * delta * double(basis[size_t(l) * n + k]);
+                  e2 += e * e;
+                }
+                new_max = std::max(new_max, std::sqrt(e2));
+              }
+              if (new_max < best_max) {
+                best_max = new_max;
+                best_k = k;
+                best_a = a;
+                best_delta = delta;
+              }
+            }
+          if (best_a < 0) break;
+          q[best_k * 3 + best_a] += best_delta;
+          for (uint32_t l = 0; l < n; ++l) error[l * 3 + best_a] -= step * best_delta * double(basis[size_t(l) * n + best_k]);
+          changed = true;
+        }
+        if (!changed) continue;
+        for (uint32_t k = 0; k < n; ++k)
+          for (int a = 0; a < 3; ++a)
+            if (q[k * 3 + a] != rows[index(k, a)] && std::abs(int64_t(q[k * 3 + a])) <= format::kMaxQuantized)
+              found[o].push_back({index(k, a), q[k * 3 + a]});
+      }
+    }
+  });
+  // Previous overrides, replaced where a vertex was refined again; in index order (deterministic).
+  Overrides merged = previous;
+  uint32_t count = 0;
+  for (const Overrides& f : found) {
+    count += f.empty() ? 0 : 1;
+    merged.insert(merged.end(), f.begin(), f.end());
   }
-  std::vector<std::pair<uint32_t, uint32_t>> space;
-  for (uint32_t b : blocks) space.push_back({K, b});
-  for (size_t i = 1; i < clusters.size(); ++i) space.push_back({clusters[i], 0u});  // block filled in later
-  return space;
+  std::stable_sort(merged.begin(), merged.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  Overrides unique;
+  for (size_t i = 0; i < merged.size(); ++i) {
+    if (!unique.empty() && unique.back().first == merged[i].first) unique.back() = merged[i];  // the later one
+    else unique.push_back(merged[i]);
+  }
+  if (refined) *refined += count;
+  return unique;
+}
+
+// ---- Rate control -----------------------------------------------------------------------------------------
+// A target error is met from below to within this fraction (the issue asks for 5 %).
+constexpr double kRateTolerance = 0.03;
+constexpr int kRateIterations = 16;
+// Refinement rounds of the max-error cap at one step (refine_outliers() then a decode each).
+constexpr int kRefineRounds = 3;
+// A target within this factor of the base's error floor is not attempted (it would take the finest step): rate
+// control aims at floor x kFloorMargin and reports the target as not met.
+constexpr double kFloorMargin = 1.1;
+
+// The rmse that rate control measures when every coded frame is decoded exactly: what the base's own error
+// leaves, (1 - sum w) e_0 per shown frame, and e_0 in frame 0 of the key-frame form; the larger (0 without an
+// original base).
+double error_floor(const ShownFrames& shown, const MeshSequence& seq) {
+  if (!shown.original_base || seq.frame_count < 2) return 0;
+  const uint32_t T = seq.frame_count - 1, V = seq.vertex_count;
+  double base_ms = 0;  // mean square base error over vertices
+  for (size_t i = 0; i < size_t(V) * 3; ++i) {
+    const double e = double(seq.positions[i]) - double(shown.original_base[i]);
+    base_ms += e * e;
+  }
+  base_ms /= V;
+  const size_t frames = shown.weights.size() / T;
+  double sum = 0;
+  for (size_t s = 0; s < frames; ++s) {
+    double w = 1;
+    for (uint32_t t = 0; t < T; ++t) w -= shown.weights[s * T + t];
+    sum += std::fabs(w) * std::sqrt(base_ms);
+  }
+  return std::max(frames ? sum / double(frames) : 0.0, std::sqrt(base_ms) / seq.frame_count);
+}
+
+std::string format_percent(double x) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.4g %%", x);
+  return text;
+}
+
+// What rate control could not do, in words (empty when the request was met). `met`: the target (and cap) was met
+// at some step; `ceiling`: even the coarsest step meets it.
+std::string rate_control_note(const EncoderParams& params, EncoderStats& st, bool met, bool ceiling, double aim_percent,
+                              double cap_percent, uint32_t V, uint32_t F, double above_percent) {
+  if (params.step_mode == StepMode::TargetBpfv) {
+    const double bpfv = 8.0 * double(st.stream_bytes) / (double(V) * F);
+    st.target_met = met;
+    if (!met)
+      return "target " + std::to_string(params.target_bpfv) + " bpfv is below the smallest stream (" +
+             std::to_string(bpfv) + " bpfv at the coarsest step, rmse " + format_percent(st.rmse_percent) + ")";
+    if (ceiling)
+      return "target " + std::to_string(params.target_bpfv) + " bpfv is above what the finest step needs (" +
+             std::to_string(bpfv) + " bpfv, rmse " + format_percent(st.rmse_percent) + ")";
+    return "";
+  }
+  if (params.step_mode != StepMode::TargetRmse) return "";
+  std::string note;
+  const double target = params.target_rmse_percent;
+  st.target_met = met && aim_percent <= target * (1 + 1e-9);
+  st.max_error_met = cap_percent <= 0 || st.max_error_percent <= cap_percent * (1 + 1e-9);
+  if (aim_percent > target * (1 + 1e-9))
+    note = "target error " + format_percent(target) + " is below what the base mesh allows (its own error leaves " +
+           format_percent(st.error_floor_percent) + " rmse in the animation): reached " + format_percent(st.rmse_percent);
+  else if (!met)
+    note = "target error " + format_percent(target) + (cap_percent > 0 ? " with max error " + format_percent(cap_percent) : "") +
+           " not met at the finest step: reached rmse " + format_percent(st.rmse_percent) + ", max " +
+           format_percent(st.max_error_percent);
+  else if (ceiling && st.rmse_percent < (1 - kRateTolerance) * target)
+    note = "target error " + format_percent(target) + " is above what the smallest stream gives: reached " +
+           format_percent(st.rmse_percent);
+  else if (above_percent >= 0 && st.rmse_percent < 0.95 * target)
+    note = "target error " + format_percent(target) + " falls between two steps (the error jumps from " +
+           format_percent(st.rmse_percent) + " to " + format_percent(above_percent) + "): reached " +
+           format_percent(st.rmse_percent);
+  return note;
+}
+
+// ---- Model choice by rate-distortion: the candidate set and the selection criterion ---------------------------
+// Which models are tried and which one is kept; how fast each candidate is built and sized is elsewhere
+// (segment(), make_candidate(), CandidateCoder).
+
+// DCT block lengths to try besides the configured one (0 = the whole sequence). Long sequences: 32 and 16 frames
+// (smooth motion wants long blocks, jittery motion short). Short ones (up to 64 coded frames, as morph-target keys,
+// often unrelated poses): every power of two below T down to 1, since a DCT across unrelated frames gains nothing.
+std::vector<uint32_t> block_length_candidates(const Setup& s, const EncoderParams& params) {
+  std::vector<uint32_t> blocks{params.block_length};
+  if (!params.auto_tune || s.T <= 1) return blocks;
+  const uint32_t configured = params.block_length == 0 || params.block_length > s.T ? s.T : params.block_length;
+  std::vector<uint32_t> more{32u, 16u};
+  if (s.T <= 64) more.insert(more.end(), {8u, 4u, 2u, 1u});
+  for (uint32_t b : more)
+    if (b < s.T && b != configured) blocks.push_back(b);
+  return blocks;
+}
+
+// Cluster counts to try besides K (at the block length chosen for K): K/4, K/2 and 2K where the segmentation
+// features allow them, and K = 1 (one global affine map, no labels), which needs no segmentation.
+std::vector<uint32_t> cluster_count_candidates(const Setup& s, const EncoderParams& params, uint32_t K) {
+  std::vector<uint32_t> clusters;
+  if (!params.auto_tune || s.T == 0) return clusters;
+  // Other K > 1 need the segmentation features, which make_setup() only computes when the configured K > 1.
+  for (uint32_t k : {K / 4, K / 2, K * 2})
+    if (k >= 2 && s.dimension > 0 && k <= std::min<uint32_t>(format::kMaxClusters, s.V / 8) && k != K)
+      clusters.push_back(k);
+  if (K > 1) clusters.push_back(1);
+  return clusters;
+}
+
+// Whether the models without affine prediction (kPredictNone, K = 1) are tried at every block length of the
+// search (short sequences, where the maps' side information weighs most and each candidate is cheap) or only at
+// the block length chosen for K.
+bool unpredicted_at_every_block(const Setup& s) { return s.T <= 64; }
+
+// The selection criterion: the smallest stream at the step that bounds each candidate's error by the same target;
+// the first of equal ones, so the candidates' order breaks ties (simpler models come later, so they must win).
+size_t smallest_candidate(const std::vector<size_t>& sizes) {
+  size_t best = 0;
+  for (size_t i = 1; i < sizes.size(); ++i)
+    if (sizes[i] < sizes[best]) best = i;
+  return best;
+}
+
+// Coefficient prediction is chosen per channel by building the stream both ways, which costs a build per channel:
+// done for the candidates within this factor of the smallest unpredicted size (others cannot catch up: the
+// prediction has saved at most a few percent of a whole stream on the corpus).
+constexpr double kCoefficientPredictionMargin = 1.15;
+
+// The vertices whose spectra stand in for the whole mesh in the search over K and the block length: every
+// stride-th vertex in the stream's order (the Draco traversal, so the sample spreads over the surface). Empty when
+// the mesh is small enough to search on every vertex, as the search always did.
+constexpr uint32_t kSearchSampleVertices = 1024;
+std::vector<uint32_t> search_sample(uint32_t V) {
+  const uint32_t stride = (V + kSearchSampleVertices - 1) / kSearchSampleVertices;
+  std::vector<uint32_t> sample;
+  if (stride <= 1) return sample;
+  for (uint32_t v = 0; v < V; v += stride) sample.push_back(v);
+  return sample;
 }
 
 }  // namespace
@@ -787,7 +1481,11 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
   const uint32_t K = setup.T == 0 ? 1 : std::min(params.clusters, setup.V);
   const double min_step = double(setup.scale) * 1e-7;
   const double target_rms = params.target_rmse_percent / 100.0 * setup.diagonal;
-  const bool searching = params.auto_tune && params.step_mode == StepMode::TargetRmse && setup.T > 1;
+  // A target bpfv is searched too: the models are compared at the default error target, a proxy operating point
+  // (the side information a model needs matters most on small streams).
+  const bool searching = params.auto_tune &&
+                         (params.step_mode == StepMode::TargetRmse || params.step_mode == StepMode::TargetBpfv) &&
+                         setup.T >= 1;
 
   // Choose K and the block length: compare stream sizes at the step the spectral bound gives for the target
   // (the same error bound for every candidate), first over block lengths at the configured K, then over K.
@@ -797,30 +1495,46 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     StageTimer timer(times.segmentation);
     return segment(setup, params, k);
   };
-  auto candidate_timed = [&](const std::vector<uint32_t>& l, uint32_t k, uint32_t block,
-                             const std::vector<double>* maps = nullptr) {
+  auto affine_timed = [&](const std::vector<uint32_t>& l, uint32_t k, const std::vector<double>* maps = nullptr) {
     StageTimer timer(times.prediction);
-    return make_candidate(setup, params, l, k, block, maps);
+    return make_affine(setup, params, l, k, maps ? *maps : fit_cluster_maps(setup.normalised, l, k));
   };
-  auto size_of = [&](Candidate& c) {
+  auto candidate_timed = [&](const std::vector<uint32_t>& l, uint32_t k, uint32_t block, const AffinePart& maps,
+                             const std::vector<uint32_t>* sample, bool affine) {
+    StageTimer timer(times.prediction);
+    return make_candidate(setup, params, l, k, block, maps, sample, affine);
+  };
+  // On large meshes the search compares candidates built on a vertex sample (search_sample()): the exact sizes of
+  // the labels and affine maps plus the sample's coefficient bytes scaled to the whole mesh. Only the chosen
+  // candidate is then built on every vertex. On small meshes every candidate is built and coded whole.
+  const std::vector<uint32_t> sample = searching ? search_sample(setup.V) : std::vector<uint32_t>();
+  const std::vector<uint32_t>* sample_or_null = sample.empty() ? nullptr : &sample;
+  auto size_of = [&](Candidate& c) -> size_t {
     StageTimer timer(times.search);
     c.bound_step = step_for_error(c, setup, params.rounding, target_rms);
     CandidateCoder coder(c, params, min_step);
-    c.bound_size = coder.build(c.bound_step).size();
-    return c.bound_size;
+    if (!sample_or_null) {
+      c.bound_size = coder.build(c.bound_step).size();
+      return c.bound_size;
+    }
+    const format::Header whole = candidate_header(setup, params, c.h.cluster_count, c.h.block_length);
+    const std::vector<uint16_t> labels16(c.labels.begin(), c.labels.end());
+    const size_t label_bytes = StreamBuilder(whole, labels16, c.affine_q).label_bytes();
+    const double scale_up = double(setup.V) / double(sample.size());
+    return c.affine_bytes + label_bytes + size_t(std::llround(double(coder.coefficient_bytes(c.bound_step)) * scale_up));
   };
   std::vector<uint32_t> labels;
   Candidate best;
+  std::vector<EncoderStats::CandidateSize> tried;
   if (!searching) {
     labels = segment_timed(K);
-    best = candidate_timed(labels, K, params.block_length);
+    const bool affine = params.affine_prediction || K > 1;
+    best = candidate_timed(labels, K, params.block_length, affine ? affine_timed(labels, K) : identity_affine(setup, params),
+                           nullptr, affine);
   } else {
-    const std::vector<std::pair<uint32_t, uint32_t>> space = search_space(setup, params, K);
-    std::vector<uint32_t> cluster_counts{K}, blocks{params.block_length};
-    for (auto [k, block] : space) {
-      if (k != K) cluster_counts.push_back(k);
-      else if (block != params.block_length) blocks.push_back(block);
-    }
+    const std::vector<uint32_t> blocks = block_length_candidates(setup, params);
+    std::vector<uint32_t> cluster_counts{K};
+    for (uint32_t k : cluster_count_candidates(setup, params, K)) cluster_counts.push_back(k);
     // Every segmentation (it does not depend on the block length).
     // Largest K first (it costs most), so that the threads finish together; results stay in their slots.
     std::vector<size_t> by_cost(cluster_counts.size());
@@ -831,49 +1545,84 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     for (size_t i : by_cost) tasks.emplace_back([&, i] { segmentations[i] = segment_timed(cluster_counts[i]); });
     parallel_invoke(tasks);
     labels = segmentations[0];
-    // The block lengths at K (one set of cluster maps for all).
-    std::vector<double> maps_at_k;
-    {
-      StageTimer timer(times.prediction);
-      maps_at_k = fit_cluster_maps(setup.normalised, labels, K);
-    }
-    std::vector<Candidate> at_k(blocks.size());
-    std::vector<size_t> sizes(blocks.size());
-    tasks.clear();
-    for (size_t i = 0; i < blocks.size(); ++i)
-      tasks.emplace_back([&, i] {
-        at_k[i] = candidate_timed(labels, K, blocks[i], &maps_at_k);
-        sizes[i] = size_of(at_k[i]);
-      });
-    parallel_invoke(tasks);
-    size_t chosen_block = 0;
-    for (size_t i = 1; i < blocks.size(); ++i)
-      if (sizes[i] < sizes[chosen_block]) chosen_block = i;
-    best = std::move(at_k[chosen_block]);
-    size_t best_size = sizes[chosen_block];
-    at_k.clear();
-    // The other cluster counts at that block length.
-    std::vector<Candidate> others(cluster_counts.size());
-    sizes.assign(cluster_counts.size(), 0);
+    // Every candidate in one list, in the order that breaks ties: first the block lengths at K (one set of
+    // quantised cluster maps for all) and, for short sequences, the unpredicted model at each block length.
+    std::vector<AffinePart> maps(cluster_counts.size());
+    maps[0] = affine_timed(labels, K);
+    const AffinePart identity = identity_affine(setup, params);
+    // What each candidate is made of, to build it again on every vertex when the search sized it on a sample.
+    struct Recipe {
+      const std::vector<uint32_t>* labels;
+      uint32_t clusters, block_length;
+      const AffinePart* maps;
+      bool affine;
+    };
+    std::vector<Recipe> recipes;
+    std::vector<Candidate> candidates;
+    std::vector<size_t> sizes;
+    auto run_batch = [&](const std::vector<Recipe>& batch_recipes) {
+      const size_t first = candidates.size();
+      recipes.insert(recipes.end(), batch_recipes.begin(), batch_recipes.end());
+      candidates.resize(recipes.size());
+      sizes.resize(recipes.size());
+      std::vector<std::function<void()>> batch;
+      for (size_t i = first; i < recipes.size(); ++i)
+        batch.emplace_back([&, i] {
+          const Recipe& r = recipes[i];
+          candidates[i] = candidate_timed(*r.labels, r.clusters, r.block_length, *r.maps, sample_or_null, r.affine);
+          sizes[i] = size_of(candidates[i]);
+        });
+      parallel_invoke(batch);
+    };
+    std::vector<Recipe> batch;
+    for (uint32_t b : blocks) batch.push_back({&labels, K, b, &maps[0], true});
+    if (unpredicted_at_every_block(setup))
+      for (uint32_t b : blocks) batch.push_back({&labels, 1, b, &identity, false});
+    run_batch(batch);
+    std::vector<size_t> at_k(sizes.begin(), sizes.begin() + long(blocks.size()));
+    const uint32_t chosen_block = blocks[smallest_candidate(at_k)];
+    // Then the other cluster counts (and the unpredicted model for long sequences) at that block length.
     tasks.clear();
     for (size_t i : by_cost)
-      if (i > 0)
-        tasks.emplace_back([&, i] {
-          others[i] = candidate_timed(segmentations[i], cluster_counts[i], blocks[chosen_block]);
-          sizes[i] = size_of(others[i]);
-        });
+      if (i > 0) tasks.emplace_back([&, i] { maps[i] = affine_timed(segmentations[i], cluster_counts[i]); });
     parallel_invoke(tasks);
-    for (size_t i = 1; i < cluster_counts.size(); ++i)
-      if (sizes[i] < best_size) {
-        best_size = sizes[i];
-        best = std::move(others[i]);
-      }
+    batch.clear();
+    for (size_t i : by_cost)
+      if (i > 0) batch.push_back({&segmentations[i], cluster_counts[i], chosen_block, &maps[i], true});
+    if (!unpredicted_at_every_block(setup)) batch.push_back({&labels, 1, chosen_block, &identity, false});
+    run_batch(batch);
+    // Coefficient prediction for the candidates close to the smallest, then the final choice. Candidates sized on a
+    // vertex sample cannot choose it (the sample's previous vertex is not the stream's): the chosen one does,
+    // once built whole, before rate control.
+    const size_t unpredicted_best = sizes[smallest_candidate(sizes)];
+    if (params.coefficient_prediction && !sample_or_null) {
+      tasks.clear();
+      for (size_t i = 0; i < candidates.size(); ++i)
+        if (double(sizes[i]) <= kCoefficientPredictionMargin * double(unpredicted_best))
+          tasks.emplace_back([&, i] {
+            StageTimer timer(times.search);
+            CandidateCoder coder(candidates[i], params, min_step);
+            sizes[i] = candidates[i].bound_size = coder.choose_coefficient_prediction(candidates[i].bound_step, sizes[i]);
+          });
+      parallel_invoke(tasks);
+    }
+    const size_t chosen = smallest_candidate(sizes);
+    for (size_t i = 0; i < candidates.size(); ++i)
+      tried.push_back({candidates[i].h.cluster_count, candidates[i].h.block_length, candidates[i].affine, sizes[i],
+                       candidates[i].coefficient_prediction_chosen});
+    if (sample_or_null) {  // the chosen candidate on every vertex
+      const Recipe& r = recipes[chosen];
+      candidates.clear();
+      best = candidate_timed(*r.labels, r.clusters, r.block_length, *r.maps, nullptr, r.affine);
+    } else {
+      best = std::move(candidates[chosen]);
+    }
   }
   const auto rate_start = Clock::now();
   auto decode_and_measure = [&](const std::vector<uint8_t>& stream, const std::vector<const float*>& base_values,
                                 const MeshSequence& sequence, uint32_t max_layers = 0) {
     StageTimer timer(times.measure);
-    return tdct::decode_and_measure(stream, base_values, sequence, max_layers);
+    return tdct::decode_and_measure(stream, base_values, sequence, input.shown, max_layers);
   };
   Candidate& chosen = best;
   CandidateCoder coder(chosen, params, min_step);
@@ -902,8 +1651,74 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
                                        ? step_for_error(chosen, setup, params.rounding, target_rms)
                                        : step;
     // The search coded this candidate at its bound step in the same initial state: its size is known.
-    coder.choose_coefficient_prediction(prediction_step, prediction_step == chosen.bound_step ? chosen.bound_size : 0);
+    if (!(chosen.coefficient_prediction_chosen && prediction_step == chosen.bound_step))
+      coder.choose_coefficient_prediction(prediction_step, prediction_step == chosen.bound_step ? chosen.bound_size : 0);
   }
+
+  // Rate control's error measure, candidates and outcome. `aim_rms` is the target, or just above the floor the
+  // base alone leaves in the shown frames when the target is below it (it cannot be met; a warning says so).
+  const double floor_rms = input.shown ? error_floor(*input.shown, seq) : 0.0;
+  const double aim_rms = std::max(target_rms, kFloorMargin * floor_rms);
+  // The hard cap (--max-error) is part of what a step must meet; the soft one (max_error_ratio x the target) only
+  // has the outliers above it refined at the step the rmse target chose.
+  const bool rate_controlled = params.step_mode == StepMode::TargetRmse;
+  const double max_cap = rate_controlled && params.max_error_percent > 0 ? params.max_error_percent / 100.0 * setup.diagonal : 0.0;
+  const double refine_limit = max_cap > 0                                          ? max_cap
+                              : rate_controlled && params.max_error_ratio > 0 ? params.max_error_ratio * aim_rms
+                                                                              : 0.0;
+  struct RateState {
+    bool met = true, ceiling = false;
+    double above_rms = -1;  // met, but not within the tolerance: the rmse of the nearest coarser step tried
+  } rate_state;
+  std::vector<std::pair<uint32_t, std::vector<float>>> bases;  // DCT bases by block length, for refine_outliers()
+  auto basis_of = [&](uint32_t n) -> const float* {
+    for (auto& [length, basis] : bases)
+      if (length == n) return basis.data();
+    std::vector<float> basis(size_t(n) * n);
+    std::vector<double> cosines(4 * size_t(n));
+    dct_basis_with_scratch(n, n, cosines.data(), basis.data());
+    bases.emplace_back(n, std::move(basis));
+    return bases.back().second.data();
+  };
+  uint32_t refined_vertices = 0;
+  // One step tried: measured, and with a max-error cap its outliers refined (at most kRefineRounds). The error
+  // comes from the quantised values (reconstruct_positions(), the decoder's float operations) without coding and
+  // decoding, where that is exact; else the trial is coded and decoded (`stream` then holds it).
+  struct Trial {
+    double step = 0;
+    std::vector<uint8_t> stream;
+    Measured m;
+    Overrides overrides;
+    uint32_t refined = 0;
+  };
+  auto measure_trial = [&](Trial& t) {
+    const Quantized& q = coder.quantize_positions(t.step);
+    if (spectra_reconstruct_exactly(chosen, q)) {
+      StageTimer timer(times.measure);
+      const std::vector<float> positions = reconstruct_positions(chosen, gather_positions(chosen, q, setup), setup, 0);
+      t.m = Measured();
+      measure_positions(positions.data(), seq, input.shown, t.m);
+      t.stream.clear();
+    } else {
+      t.stream = coder.build(t.step);
+      t.m = decode_and_measure(t.stream, setup.channel_values, seq);
+    }
+  };
+  auto evaluate = [&](double s) {
+    Trial t;
+    t.step = s;
+    coder.set_overrides({});
+    measure_trial(t);
+    for (int round = 0; round < kRefineRounds && refine_limit > 0 && t.m.max_error > refine_limit; ++round) {
+      Overrides refined = refine_outliers(chosen, coder.quantized()[0].rows, std::max(s, min_step), t.m.vertex_max,
+                                          refine_limit, t.overrides, basis_of, &t.refined);
+      if (refined == t.overrides) break;
+      coder.set_overrides(refined);
+      t.overrides = std::move(refined);
+      measure_trial(t);
+    }
+    return t;
+  };
 
   std::vector<uint8_t> stream;
   Measured measured;
@@ -918,31 +1733,83 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     chosen_step = std::exp(b);
     stream = coder.build(chosen_step);
     measured = decode_and_measure(stream, setup.channel_values, seq);
+    rate_state.met = double(stream.size()) <= budget_bytes;
+    rate_state.ceiling = double(stream.size()) < 0.9 * budget_bytes;  // even the finest step needs fewer bits
   } else if (params.step_mode == StepMode::TargetRmse && setup.T > 0) {
-    // The spectral estimate is an upper bound; move towards the target on the decoded error itself with a few
-    // secant steps on log(error) against log(step), keeping the largest step that meets the target.
-    stream = coder.build(step);
-    measured = decode_and_measure(stream, setup.channel_values, seq);
-    double log_step = std::log(step), log_error = std::log(std::max(measured.rmse, 1e-300));
-    double slope = 1.0;  // error grows about linearly with the step
-    for (int it = 0; it < 3 && measured.rmse > 0; ++it) {
-      double next = log_step + (std::log(target_rms) - log_error) / slope;
-      next = std::min(next, log_step + std::log(4.0));
-      if (!(next > std::log(chosen_step) + 1e-3)) break;
-      std::vector<uint8_t> candidate = coder.build(std::exp(next));
-      Measured m = decode_and_measure(candidate, setup.channel_values, seq);
-      double log_m = std::log(std::max(m.rmse, 1e-300));
-      if (std::fabs(next - log_step) > 1e-9) slope = std::max(0.2, (log_m - log_error) / (next - log_step));
-      log_step = next;
-      log_error = log_m;
-      if (m.rmse <= target_rms) {
-        chosen_step = std::exp(next);
-        stream.swap(candidate);
-        measured = std::move(m);
-      } else {
-        break;
+    // Rate control on the decoded (shown) error itself. The spectral bound's step, an upper bound on the error,
+    // starts a search for the largest step whose measured rmse meets the target and whose largest error meets the
+    // cap (after refine_outliers()), stopped once the rmse is within kRateTolerance below the target (or the
+    // largest error within it below the cap): secant steps on log(error) against log(step) until the target is
+    // bracketed, then bisection in log(step).
+    const double log_min = std::log(min_step), log_max = std::log(double(setup.scale));
+    auto meets = [&](const Trial& t) { return t.m.rmse <= aim_rms && (max_cap <= 0 || t.m.max_error <= max_cap); };
+    auto close = [&](const Trial& t) {
+      return t.m.rmse >= (1 - kRateTolerance) * aim_rms || (max_cap > 0 && t.m.max_error >= (1 - kRateTolerance) * max_cap);
+    };
+    bool have_lo = false, have_hi = false;
+    double log_lo = 0, log_hi = 0, ls = std::log(step), slope = 1.0, previous_ls = 0, previous_error = 0;
+    Trial best_trial, smallest_error;
+    bool at_ceiling = false;
+    for (int it = 0; it < kRateIterations; ++it) {
+      Trial t = evaluate(std::exp(ls));
+      const double error = std::log(std::max(t.m.rmse, 1e-300));
+      if (it > 0 && std::fabs(ls - previous_ls) > 1e-9) slope = std::max(0.2, (error - previous_error) / (ls - previous_ls));
+      previous_ls = ls;
+      previous_error = error;
+      const bool ok = meets(t);
+      if (!have_lo && !have_hi) smallest_error = t;
+      else if (!ok && t.m.rmse < smallest_error.m.rmse) smallest_error = t;
+      if (ok) {
+        if (!have_lo || ls > log_lo) {
+          log_lo = ls;
+          best_trial = std::move(t);
+        }
+        have_lo = true;
+        if (close(best_trial)) break;
+      } else if (!have_hi || ls < log_hi) {
+        log_hi = ls;
+        have_hi = true;
+        rate_state.above_rms = t.m.rmse;
       }
+      double next;
+      if (have_lo && have_hi) {
+        if (log_hi - log_lo < 0.003) break;
+        next = 0.5 * (log_lo + log_hi);
+      } else {
+        const Trial& last = have_lo ? best_trial : smallest_error;
+        next = ls + (std::log(aim_rms) - std::log(std::max(last.m.rmse, 1e-300))) / slope;
+        if (max_cap > 0 && last.m.max_error > 0)
+          next = std::min(next, ls + (std::log(max_cap) - std::log(last.m.max_error)) / slope);
+        if (have_lo) {
+          if (ls >= log_max - 1e-9) {
+            at_ceiling = true;  // the coarsest step still meets the target
+            break;
+          }
+          next = std::min(log_max, std::clamp(next, ls + 0.003, ls + std::log(4.0)));
+        } else {
+          if (ls <= log_min + 1e-9) break;  // the finest step does not meet it
+          next = std::max(log_min, std::clamp(next, ls - std::log(4.0), ls - 0.003));
+        }
+      }
+      ls = next;
     }
+    Trial& kept = have_lo ? best_trial : smallest_error;
+    refined_vertices = kept.refined;
+    chosen_step = kept.step;
+    coder.set_overrides(kept.overrides);
+    if (kept.stream.empty()) {
+      // Measured without coding: the one stream coded and decoded must give the same errors.
+      stream = coder.build(chosen_step);
+      measured = decode_and_measure(stream, setup.channel_values, seq);
+      if (measured.rmse != kept.m.rmse || measured.max_error != kept.m.max_error)
+        throw std::logic_error("internal error: the encoder's error differs from the decoded stream's");
+    } else {
+      stream = std::move(kept.stream);
+      measured = std::move(kept.m);
+    }
+    rate_state.met = have_lo;
+    rate_state.ceiling = at_ceiling;
+    if (!have_lo || close(best_trial) || at_ceiling) rate_state.above_rms = -1;
   } else {
     stream = coder.build(chosen_step);
     measured = decode_and_measure(stream, setup.channel_values, seq);
@@ -950,29 +1817,62 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
 
   // Progressive prefixes must never look worse than shorter ones. The total squared error can only fall from one
   // layer to the next, but the rmse (a mean over frames of per-frame rmse) can rise a little when a band moves
-  // error between frames: then that layer is merged into the previous one (one boundary fewer) and the stream
-  // rebuilt, until every layer boundary lowers the rmse.
-  for (uint32_t guard = 0; guard < format::kMaxLayers && chosen.h.layer_count > 1; ++guard) {
-    // Every prefix's rmse (decodes on the threads), then the first rise in layer order.
-    std::vector<double> prefix_rmse(chosen.h.layer_count, measured.rmse);
-    std::vector<std::function<void()>> decodes;
-    for (uint32_t j = 0; j + 1 < chosen.h.layer_count; ++j)
-      decodes.emplace_back([&, j] { prefix_rmse[j] = decode_and_measure(stream, setup.channel_values, seq, j + 1).rmse; });
-    parallel_invoke(decodes);
-    uint32_t rising = 0;
-    for (uint32_t j = 1; j < chosen.h.layer_count && !rising; ++j)
-      if (prefix_rmse[j] > prefix_rmse[j - 1]) rising = j;
-    if (!rising) break;
-    for (uint32_t k = rising; k + 1 < chosen.h.layer_count; ++k) chosen.h.layers[k] = chosen.h.layers[k + 1];
-    --chosen.h.layer_count;
-    stream = coder.build(chosen_step);
-    measured = decode_and_measure(stream, setup.channel_values, seq);
+  // error between frames: then that layer is merged into the previous one (one boundary fewer), until every layer
+  // boundary lowers the rmse. Merging changes no quantised value, so the prefixes' errors after a merge are those
+  // before it, less the merged boundary's.
+  // Every prefix's rmse, then layers merged at the first rise in layer order: merging changes no quantised value,
+  // so the prefixes' errors after a merge are those before it, less the merged boundary's. The errors come from
+  // the quantised values where that is exact (position_errors() in one pass without shown frames, else
+  // reconstruct_positions() per prefix), else from decoding each prefix.
+  bool positions_requantised = false;
+  if (setup.T > 0 && chosen.h.layer_count > 1) {
+    const uint32_t L = chosen.h.layer_count;
+    std::vector<double> prefix_rmse(L, measured.rmse);
+    {
+      StageTimer timer(times.measure);
+      const Quantized& q = coder.quantize_positions(chosen_step);
+      // Unpredicted, the coder still holds the stream's values; predicted, the next build quantises again.
+      positions_requantised = chosen.h.channels[0].coefficient_prediction == format::kCoefficientsFromPrevious;
+      if (!spectra_reconstruct_exactly(chosen, q)) {
+        std::vector<std::function<void()>> decodes;
+        for (uint32_t j = 0; j + 1 < L; ++j)
+          decodes.emplace_back([&, j] {
+            prefix_rmse[j] = tdct::decode_and_measure(stream, setup.channel_values, seq, input.shown, j + 1).rmse;
+          });
+        parallel_invoke(decodes);
+      } else if (!input.shown) {
+        prefix_rmse = position_errors(chosen, q, setup, false);
+        if (measured.rmse != prefix_rmse.back())
+          throw std::logic_error("internal error: the encoder's error differs from the decoded stream's");
+      } else {
+        const SparsePositions sparse = gather_positions(chosen, q, setup);
+        for (uint32_t j = 0; j + 1 < L; ++j) {
+          Measured m;
+          measure_positions(reconstruct_positions(chosen, sparse, setup, j + 1).data(), seq, input.shown, m);
+          prefix_rmse[j] = m.rmse;
+        }
+      }
+    }
+    for (uint32_t guard = 0; guard < format::kMaxLayers && chosen.h.layer_count > 1; ++guard) {
+      uint32_t rising = 0;
+      for (uint32_t j = 1; j < chosen.h.layer_count && !rising; ++j)
+        if (prefix_rmse[j] > prefix_rmse[j - 1]) rising = j;
+      if (!rising) break;
+      for (uint32_t k = rising; k + 1 < chosen.h.layer_count; ++k) chosen.h.layers[k] = chosen.h.layers[k + 1];
+      --chosen.h.layer_count;
+      prefix_rmse.erase(prefix_rmse.begin() + (rising - 1));
+    }
+  }
+  // The merged layers change the bytes; the coder must describe the stream kept.
+  const uint32_t layers_before = coder.written().layer_count;
+  if (coder.built_step() != chosen_step || positions_requantised || chosen.h.layer_count != layers_before) {
+    std::vector<uint8_t> rebuilt = coder.build(chosen_step);
+    if (chosen.h.layer_count == layers_before && rebuilt != stream)
+      throw std::logic_error("internal error: encoding is not repeatable");
+    stream = std::move(rebuilt);
   }
 
-  // The coder's header and quantised spectra must describe the chosen stream: rebuild it if the last build was
-  // another step (the bytes must come out the same).
-  if (coder.built_step() != chosen_step && coder.build(chosen_step) != stream)
-    throw std::logic_error("internal error: encoding is not repeatable");
+  // (The coder's header and quantised spectra now describe the chosen stream.)
   const format::Header& written = coder.written();
 
   EncodeResult result;
@@ -983,6 +1883,8 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
   st.clusters = chosen.h.cluster_count;
   st.block_length = written.block_length;
   st.affine_predictor = written.affine_predictor;
+  st.position_predictor = written.channels[0].predictor;
+  st.candidates = std::move(tried);
   st.position_step = written.channels[0].step;
   st.stream_bytes = stream.size();
   st.header_bytes = written.payload_offset();
@@ -995,8 +1897,14 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
   st.diagonal = setup.diagonal;
   st.rmse = measured.rmse;
   st.max_error = measured.max_error;
-  st.rmse_percent = setup.diagonal > 0 ? 100.0 * st.rmse / setup.diagonal : 0;
-  st.max_error_percent = setup.diagonal > 0 ? 100.0 * st.max_error / setup.diagonal : 0;
+  auto percent = [&](double x) { return setup.diagonal > 0 ? 100.0 * x / setup.diagonal : 0.0; };
+  st.rmse_percent = percent(st.rmse);
+  st.max_error_percent = percent(st.max_error);
+  st.error_floor_percent = percent(floor_rms);
+  st.refined_vertices = refined_vertices;
+  st.rate_control_note = rate_control_note(params, st, rate_state.met, rate_state.ceiling, percent(aim_rms),
+                                           percent(max_cap), setup.V, setup.F,
+                                           rate_state.above_rms >= 0 ? percent(rate_state.above_rms) : -1.0);
   result.stream = std::move(stream);
   st.encode_seconds = std::chrono::duration<double>(Clock::now() - start).count();
   times.rate_control = std::chrono::duration<double>(Clock::now() - rate_start).count();

@@ -1,0 +1,239 @@
+// The encoder's rate-distortion choices (issue 11): the model search (K, block length, affine or no prediction,
+// coefficient prediction) keeps the smallest candidate at the target, and short or odd shapes of input encode.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "codec_test_util.h"
+#include "tdct_encoder.h"
+#include "tdct_format.h"
+#include "testgen/animation_generator.h"
+
+namespace {
+
+using tdct::EncoderParams;
+using tdct::StepMode;
+using tdct::testgen::Kind;
+
+tdct::MeshSequence make(Kind kind, uint32_t vertices, uint32_t frames) {
+  tdct::testgen::GeneratorOptions o;
+  o.kind = kind;
+  o.target_vertices = vertices;
+  o.frames = frames;
+  o.seed = 5;
+  return tdct::testgen::generate(o);
+}
+
+tdct::EncodeResult encode(const tdct::MeshSequence& seq, const EncoderParams& params) {
+  tdct::EncoderInput input;
+  input.positions = &seq;
+  return tdct::encode(input, params);
+}
+
+// A few localised blend shapes keyed as morph targets: most vertices do not move in a given target, as in the
+// Khronos morph samples, where the clusters' affine maps cost more than they save.
+tdct::MeshSequence sparse_morph_targets(uint32_t targets) { return make(Kind::FacialBlendShapes, 900, targets + 1); }
+
+// The decoder reproduces the encoder's reconstruction, bit for bit.
+void expect_decodes_as_reported(const tdct::MeshSequence& seq, const tdct::EncodeResult& r) {
+  std::vector<float> out;
+  ASSERT_EQ(tdct_test::decode_positions(r.stream, r.stream.size(), seq.frame(0), seq.vertex_count, seq.frame_count, out),
+            TDCT_OK);
+  ASSERT_EQ(out.size(), r.decoded[0].size());
+  EXPECT_EQ(0, std::memcmp(out.data(), r.decoded[0].data(), out.size() * sizeof(float)));
+}
+
+// The model the search chose, encoded alone (no search) at the same target.
+EncoderParams alone(EncoderParams p, uint32_t clusters, uint32_t block_length, bool affine) {
+  p.auto_tune = false;
+  p.clusters = clusters;
+  p.block_length = block_length;
+  p.affine_prediction = affine;
+  return p;
+}
+
+// A block length longer than the coded frames (2 morph targets, block 4) used to be reported to crash the
+// converter: every predictor, K = 1 and K > 1, every step mode.
+TEST(ModelChoice, BlockLongerThanTheCodedFramesEncodes) {
+  const auto seq = sparse_morph_targets(2);
+  for (uint32_t block : {3u, 4u, 4096u})
+    for (uint32_t clusters : {1u, 4u})
+      for (bool affine : {true, false})
+        for (StepMode mode : {StepMode::TargetRmse, StepMode::TargetBpfv, StepMode::Fixed, StepMode::PaperEightBit}) {
+          if (!affine && clusters > 1) continue;
+          EncoderParams p = alone(tdct::default_preset(), clusters, block, affine);
+          p.step_mode = mode;
+          p.target_bpfv = 4.0;
+          p.step_relative = 1e-4;
+          const auto r = encode(seq, p);
+          SCOPED_TRACE("block " + std::to_string(block) + ", K " + std::to_string(clusters) + ", affine " +
+                       std::to_string(affine) + ", mode " + std::to_string(int(mode)));
+          EXPECT_EQ(r.stats.block_length, 2u);  // clamped to the coded frames
+          EXPECT_EQ(r.stats.position_predictor, affine ? tdct::format::kPredictAffine : tdct::format::kPredictNone);
+          expect_decodes_as_reported(seq, r);
+          if (mode == StepMode::TargetRmse) EXPECT_LE(r.stats.rmse_percent, p.target_rmse_percent * 1.001);
+        }
+}
+
+// Without affine prediction the stream still recovers any motion at a fine step (the residual is the motion).
+TEST(ModelChoice, UnpredictedModelRecoversMotionExactly) {
+  for (Kind kind : {Kind::PiecewiseAffine, Kind::ClothWave}) {
+    const auto seq = make(kind, 500, 12);
+    EncoderParams p = alone(tdct::default_preset(), 1, 0, false);
+    p.step_mode = StepMode::Fixed;
+    p.step_relative = 1e-6;
+    const auto r = encode(seq, p);
+    EXPECT_EQ(r.stats.position_predictor, tdct::format::kPredictNone);
+    EXPECT_LT(r.stats.max_error_percent, 1e-3) << tdct::testgen::kind_name(kind);
+    expect_decodes_as_reported(seq, r);
+  }
+}
+
+// The search sizes every model at the step that bounds its error by the target and keeps the first smallest; that
+// model encoded alone gives the same stream, and the other kind of model encoded alone at the same target is not
+// smaller.
+TEST(ModelChoice, SearchKeepsTheSmallestCandidate) {
+  struct Case {
+    const char* name;
+    tdct::MeshSequence seq;
+    bool affine_expected;
+  };
+  std::vector<Case> cases;
+  cases.push_back({"two sparse morph targets", sparse_morph_targets(2), false});
+  cases.push_back({"piecewise affine motion, 40 frames", make(Kind::PiecewiseAffine, 1200, 40), true});
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    const EncoderParams p = tdct::default_preset();
+    const auto searched = encode(c.seq, p);
+    const auto& tried = searched.stats.candidates;
+    ASSERT_GE(tried.size(), 4u);
+    size_t smallest = 0;
+    for (size_t i = 1; i < tried.size(); ++i)
+      if (tried[i].bytes < tried[smallest].bytes) smallest = i;
+    // Both kinds of model were sized.
+    EXPECT_TRUE(std::any_of(tried.begin(), tried.end(), [](const auto& t) { return t.affine; }));
+    EXPECT_TRUE(std::any_of(tried.begin(), tried.end(), [](const auto& t) { return !t.affine; }));
+    const auto& chosen = tried[smallest];
+    EXPECT_EQ(searched.stats.clusters, chosen.clusters);
+    EXPECT_EQ(searched.stats.block_length, chosen.block_length);
+    EXPECT_EQ(searched.stats.position_predictor == tdct::format::kPredictAffine, chosen.affine);
+    EXPECT_EQ(chosen.affine, c.affine_expected);
+    const auto same = encode(c.seq, alone(p, chosen.clusters, chosen.block_length, chosen.affine));
+    EXPECT_EQ(same.stream, searched.stream);
+    // The best candidate of the other kind, alone.
+    size_t other = tried.size();
+    for (size_t i = 0; i < tried.size(); ++i)
+      if (tried[i].affine != chosen.affine && (other == tried.size() || tried[i].bytes < tried[other].bytes)) other = i;
+    ASSERT_LT(other, tried.size());
+    const auto rival = encode(c.seq, alone(p, tried[other].clusters, tried[other].block_length, tried[other].affine));
+    EXPECT_LE(rival.stats.rmse_percent, p.target_rmse_percent * 1.001);
+    EXPECT_LE(searched.stats.rmse_percent, p.target_rmse_percent * 1.001);
+    EXPECT_LT(searched.stream.size(), rival.stream.size());
+    expect_decodes_as_reported(c.seq, searched);
+  }
+}
+
+}  // namespace
+
+namespace {
+
+// Rate control (issue 11): a target error is reached within 5 % below it on every generated kind, short and long.
+TEST(RateControl, TargetErrorIsReachedWithinFivePercent) {
+  for (Kind kind : tdct::testgen::all_kinds())
+    for (uint32_t frames : {3u, 40u})
+      for (double target : {0.05, 0.01}) {
+        const auto seq = make(kind, 700, frames);
+        EncoderParams p = tdct::default_preset();
+        p.target_rmse_percent = target;
+        const auto r = encode(seq, p);
+        SCOPED_TRACE(std::string(tdct::testgen::kind_name(kind)) + ", " + std::to_string(frames) + " frames, target " +
+                     std::to_string(target));
+        EXPECT_LE(r.stats.rmse_percent, target * 1.0001);
+        if (r.stats.rate_control_note.empty()) {
+          EXPECT_TRUE(r.stats.target_met);
+          EXPECT_GE(r.stats.rmse_percent, 0.95 * target);
+        } else {  // only when even the coarsest step is below the target (tiny motion)
+          EXPECT_NE(r.stats.rate_control_note.find("smallest stream"), std::string::npos) << r.stats.rate_control_note;
+        }
+      }
+}
+
+// A target bpfv is reached within 10 % below it, or a note says the smallest stream is above it.
+TEST(RateControl, TargetBpfvIsReachedWithinTenPercentOrReported) {
+  const auto seq = make(Kind::ArticulatedLimbs, 2000, 30);
+  for (double bpfv : {0.05, 1.0, 4.0}) {
+    EncoderParams p = tdct::default_preset();
+    p.clusters = 8;
+    p.step_mode = StepMode::TargetBpfv;
+    p.target_bpfv = bpfv;
+    const auto r = encode(seq, p);
+    const double reached = 8.0 * r.stream.size() / (double(seq.vertex_count) * seq.frame_count);
+    if (r.stats.target_met) {
+      EXPECT_LE(reached, bpfv) << bpfv;
+      EXPECT_GE(reached, 0.9 * bpfv) << bpfv;
+      EXPECT_TRUE(r.stats.rate_control_note.empty());
+    } else {
+      EXPECT_GT(reached, bpfv);
+      EXPECT_NE(r.stats.rate_control_note.find("below the smallest stream"), std::string::npos) << r.stats.rate_control_note;
+    }
+  }
+  EncoderParams tiny = tdct::default_preset();
+  tiny.clusters = 8;
+  tiny.step_mode = StepMode::TargetBpfv;
+  tiny.target_bpfv = 0.001;  // below the side information alone
+  EXPECT_FALSE(encode(seq, tiny).stats.target_met);
+}
+
+// --max-error: the cap is met closed loop (the outliers' trajectories re-quantised, the step made finer if needed)
+// and the rmse target still holds.
+TEST(RateControl, MaxErrorCapIsMet) {
+  for (Kind kind : {Kind::ArticulatedLimbs, Kind::ClothWave, Kind::FacialBlendShapes}) {
+    const auto seq = make(kind, 900, 30);
+    EncoderParams p = tdct::default_preset();
+    p.max_error_ratio = 0;
+    const auto free = encode(seq, p);
+    const double cap = 0.6 * free.stats.max_error_percent;
+    p.max_error_percent = cap;
+    const auto capped = encode(seq, p);
+    SCOPED_TRACE(tdct::testgen::kind_name(kind));
+    EXPECT_TRUE(capped.stats.max_error_met);
+    EXPECT_TRUE(capped.stats.target_met);
+    EXPECT_TRUE(capped.stats.rate_control_note.empty()) << capped.stats.rate_control_note;
+    EXPECT_LE(capped.stats.max_error_percent, cap * 1.0001);
+    EXPECT_LE(capped.stats.rmse_percent, p.target_rmse_percent * 1.0001);
+    expect_decodes_as_reported(seq, capped);
+    EXPECT_GT(capped.stats.refined_vertices, 0u);  // the outliers were re-quantised
+  }
+}
+
+// A cap below what the finest step can reach is reported, not silently missed.
+TEST(RateControl, UnreachableMaxErrorIsReported) {
+  const auto seq = make(Kind::ClothWave, 400, 12);
+  tdct::ShownFrames shown;
+  std::vector<float> original(seq.positions.begin(), seq.positions.begin() + seq.vertex_count * 3);
+  for (float& x : original) x += 1e-3f;  // the base the decoder has is off by 1e-3 on each axis
+  shown.original_base = original.data();
+  // Each target shown alone, and the rest pose twice (where nothing corrects the base's error).
+  for (uint32_t s = 0; s < seq.frame_count + 1; ++s)
+    for (uint32_t t = 0; t < seq.frame_count - 1; ++t) shown.weights.push_back(s == t ? 1.0f : 0.0f);
+  tdct::EncoderInput input;
+  input.positions = &seq;
+  input.shown = &shown;
+  EncoderParams p = tdct::default_preset();
+  p.max_error_percent = 1e-4;
+  const auto r = tdct::encode(input, p);
+  EXPECT_FALSE(r.stats.max_error_met);
+  EXPECT_FALSE(r.stats.rate_control_note.empty());
+  // The base's own error is a floor: a target below it is reported with what was reached.
+  EncoderParams q = tdct::default_preset();
+  q.target_rmse_percent = 1e-5;
+  const auto floor = tdct::encode(input, q);
+  EXPECT_GT(floor.stats.error_floor_percent, 0.0);
+  EXPECT_FALSE(floor.stats.target_met);
+  EXPECT_NE(floor.stats.rate_control_note.find("below what the base mesh allows"), std::string::npos)
+      << floor.stats.rate_control_note;
+}
+
+}  // namespace
