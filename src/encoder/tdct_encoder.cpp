@@ -1822,11 +1822,9 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
   // layer to the next, but the rmse (a mean over frames of per-frame rmse) can rise a little when a band moves
   // error between frames: then that layer is merged into the previous one (one boundary fewer), until every layer
   // boundary lowers the rmse. Merging changes no quantised value, so the prefixes' errors after a merge are those
-  // before it, less the merged boundary's.
-  // Every prefix's rmse, then layers merged at the first rise in layer order: merging changes no quantised value,
-  // so the prefixes' errors after a merge are those before it, less the merged boundary's. The errors come from
-  // the quantised values where that is exact (position_errors() in one pass without shown frames, else
-  // reconstruct_positions() per prefix), else from decoding each prefix.
+  // before it, less the merged boundary's. The errors come from the quantised values where that is exact
+  // (position_errors() in one pass without shown frames, else reconstruct_positions() per prefix), else from
+  // decoding each prefix.
   bool positions_requantised = false;
   if (setup.T > 0 && chosen.h.layer_count > 1) {
     const uint32_t L = chosen.h.layer_count;

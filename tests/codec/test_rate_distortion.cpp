@@ -236,4 +236,80 @@ TEST(RateControl, UnreachableMaxErrorIsReported) {
       << floor.stats.rate_control_note;
 }
 
+// The rmse rate control measures (tdct_encoder.h, ShownFrames): the larger of the key-frame form's (frame 0 with
+// the base's own error, then each coded frame) and the shown blends' mean per-frame rmse, computed here from
+// decoded positions independently of the encoder.
+double shown_rmse(const tdct::MeshSequence& seq, const tdct::ShownFrames& shown, const std::vector<float>& decoded) {
+  const uint32_t V = seq.vertex_count, T = seq.frame_count - 1;
+  const size_t width = size_t(V) * 3;
+  double coded = 0;
+  for (uint32_t f = 0; f < seq.frame_count; ++f) {
+    double sum = 0;
+    for (size_t i = 0; i < width; ++i) {
+      const double e = f == 0 ? double(seq.positions[i]) - double(shown.original_base[i])
+                              : double(decoded[f * width + i]) - double(seq.positions[f * width + i]);
+      sum += e * e;
+    }
+    coded += std::sqrt(sum / V);
+  }
+  coded /= seq.frame_count;
+  const size_t S = shown.weights.size() / T;
+  double blended = 0;
+  for (size_t s = 0; s < S; ++s) {
+    double base_weight = 1, sum = 0;
+    for (uint32_t t = 0; t < T; ++t) base_weight -= shown.weights[s * T + t];
+    for (size_t i = 0; i < width; ++i) {
+      double e = base_weight * (double(seq.positions[i]) - double(shown.original_base[i]));
+      for (uint32_t t = 0; t < T; ++t)
+        e += shown.weights[s * T + t] * (double(decoded[(t + 1) * width + i]) - double(seq.positions[(t + 1) * width + i]));
+      sum += e * e;
+    }
+    blended += std::sqrt(sum / V);
+  }
+  return std::max(coded, blended / double(S));
+}
+
+// Rate control and layer merging measure the shown frames from the quantised values without decoding each trial
+// (the decoder's float operations): the reported error is the decoded stream's, the cap holds on it, and no
+// layer prefix shows a larger error than a shorter one.
+TEST(RateControl, ShownFramesMeasuredWithoutDecodingAreTheDecodedStreams) {
+  for (Kind kind : {Kind::FacialBlendShapes, Kind::ClothWave}) {
+    SCOPED_TRACE(tdct::testgen::kind_name(kind));
+    const auto seq = make(kind, 1500, 20);
+    const uint32_t T = seq.frame_count - 1;
+    tdct::ShownFrames shown;
+    std::vector<float> original(seq.positions.begin(), seq.positions.begin() + seq.vertex_count * 3);
+    for (size_t i = 0; i < original.size(); ++i) original[i] += (i % 7 == 0 ? 2e-4f : -1e-4f);
+    shown.original_base = original.data();
+    // Blends of two neighbouring targets, as a linear weight track between keys shows them.
+    for (uint32_t s = 0; s + 1 < T; ++s)
+      for (float a : {0.25f, 0.75f})
+        for (uint32_t t = 0; t < T; ++t) shown.weights.push_back(t == s ? 1 - a : t == s + 1 ? a : 0.0f);
+    tdct::EncoderInput input;
+    input.positions = &seq;
+    input.shown = &shown;
+    EncoderParams p = tdct::default_preset();
+    p.max_error_percent = 0.15;
+    const auto r = tdct::encode(input, p);
+    expect_decodes_as_reported(seq, r);
+    EXPECT_NEAR(shown_rmse(seq, shown, r.decoded[0]), r.stats.rmse, 1e-9 * r.stats.rmse);
+    EXPECT_TRUE(r.stats.target_met) << r.stats.rate_control_note;
+    EXPECT_LE(r.stats.rmse_percent, p.target_rmse_percent * 1.0001);
+    if (r.stats.max_error_met) EXPECT_LE(r.stats.max_error_percent, p.max_error_percent * 1.0001);
+    tdct_stream_info info;
+    ASSERT_EQ(tdct_read_info(r.stream.data(), r.stream.size(), &info), TDCT_OK);
+    ASSERT_GT(info.layer_count, 1u);
+    double previous = INFINITY;
+    for (uint32_t layers = 1; layers <= info.layer_count; ++layers) {
+      std::vector<float> out;
+      ASSERT_EQ(tdct_test::decode_positions(r.stream, r.stream.size(), seq.frame(0), seq.vertex_count,
+                                            seq.frame_count, out, layers),
+                TDCT_OK);
+      const double rmse = shown_rmse(seq, shown, out);
+      EXPECT_LE(rmse, previous) << "prefix of " << layers << " layers";
+      previous = rmse;
+    }
+  }
+}
+
 }  // namespace
