@@ -88,7 +88,8 @@ struct EncoderStats {
     double prediction = 0;    // cluster maps, closed-loop residuals and their DCT, for every candidate
     double search = 0;        // each candidate's step bound and stream size (choice of K and block length)
     double rate_control = 0;  // the final step: bound, coefficient prediction, secant steps, layer merging
-    double measure = 0;       // decoding with the runtime decoder and measuring the error (within rate control)
+    double measure = 0;       // the error: position_errors() of the trials and layer prefixes, and the runtime
+                              // decode of the kept stream (within rate control)
   } stage_seconds;
 };
 
