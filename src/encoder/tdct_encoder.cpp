@@ -976,17 +976,17 @@ SparsePositions gather_positions(const Candidate& c, const Quantized& q, const S
 
 // The position rmse (METRICS.md: mean over all F frames of the per-frame rmse) of every layer prefix of the
 // stream `c` codes with positions quantised as `q` at c.h.channels[0].step: rmse[j] is that of layers 0..j
-// (the last, of the whole stream), for the layers c.h has now; with `whole_only`, just the whole stream's (one
-// element). Computed from the quantised spectra without coding or decoding them, with the decoder's own float32
+// (the last, of the whole stream), for the layers c.h has now, on the coded frames (no shown frames). Computed
+// from the quantised spectra without coding or decoding them, with the decoder's own float32
 // operations in its order: per lane, the residual is acc = sum over bands in increasing order, from +0, of
 // basis[frame][band] * (float(q) * step), and the position is prediction + acc. As in the decoder, a chunk of
 // 16 vertices visits only the bands where one of its lanes is non-zero (a zero coefficient adds +-0 to an acc
 // that starts at +0 and changes nothing), 48 lanes at once. The errors are summed as decode_and_measure() sums
 // them, so the results are the doubles it gives on the decoded stream (the encoder checks it on the stream it
-// keeps), at a fraction of the cost of coding and decoding every prefix.
-std::vector<double> position_errors(const Candidate& c, const Quantized& q, const Setup& s, bool whole_only) {
+// keeps) when spectra_reconstruct_exactly(), at a fraction of the cost of coding and decoding every prefix.
+std::vector<double> position_errors(const Candidate& c, const Quantized& q, const Setup& s) {
   const format::Header& h = c.h;
-  const uint32_t V = s.V, T = s.T, L = whole_only ? 1 : h.layer_count;
+  const uint32_t V = s.V, T = s.T, L = h.layer_count;
   const size_t width = s.width;
   const SparsePositions sp = gather_positions(c, q, s);
   const uint32_t chunks = sp.chunks;
@@ -1042,43 +1042,66 @@ std::vector<double> position_errors(const Candidate& c, const Quantized& q, cons
   return rmse;
 }
 
-// The positions the decoder gives for the first `layers` layers (0 = all) of the stream `c` codes with positions
-// `sp` (gather_positions()), F x 3V with frame 0 the base: prediction + acc per lane, acc summed over the bands
-// below the prefix's end with the decoder's float32 operations in its order, as position_errors() does. For
-// measure_positions() (shown frames, largest errors) without coding and decoding.
-std::vector<float> reconstruct_positions(const Candidate& c, const SparsePositions& sp, const Setup& s,
-                                         uint32_t layers) {
-  const format::Header& h = c.h;
-  const uint32_t V = s.V, T = s.T, chunks = sp.chunks;
-  const size_t width = s.width;
-  std::vector<float> out(size_t(s.F) * width);
-  std::copy(s.seq->positions.begin(), s.seq->positions.begin() + long(width), out.begin());
-  parallel_for(T, 4, [&](size_t f_begin, size_t f_end) {
-    for (uint32_t f = uint32_t(f_begin) + 1; f <= f_end; ++f) {
-      const uint32_t b = (f - 1) / h.block_length, l = (f - 1) - b * h.block_length, n = h.block_frames(b);
-      const uint32_t band_end = layers == 0 || layers >= h.layer_count ? n : h.layer_end_band(layers - 1);
-      const float* basis = sp.basis(n) + size_t(l) * n;
-      const float* p = &c.prediction[size_t(f - 1) * width];
-      float* x_out = &out[size_t(f) * width];
-      for (uint32_t chunk = 0; chunk < chunks; ++chunk) {
-        const size_t bc = size_t(b) * chunks + chunk;
-        const uint32_t v0 = chunk * kChunkVertices, v1 = std::min(V, v0 + kChunkVertices);
-        float acc[kChunkLanes];
-        for (uint32_t i = 0; i < kChunkLanes; ++i) acc[i] = 0.0f;
-        for (uint32_t k = sp.offsets[bc]; k < sp.offsets[bc + 1] && sp.active[k] < band_end; ++k) {
-          const float w = basis[sp.active[k]];
-          const float* x = &sp.values[size_t(k) * kChunkLanes];
-          for (uint32_t i = 0; i < kChunkLanes; ++i) acc[i] = acc[i] + w * x[i];
-        }
-        for (size_t lane = size_t(v0) * 3; lane < size_t(v1) * 3; ++lane)
-          x_out[lane] = p[lane] + acc[lane - size_t(v0) * 3];
-      }
+// The positions the decoder gives for layer prefixes of the stream `c` codes with positions `sp`
+// (gather_positions()), F x 3V with frame 0 the base: prediction + acc per lane, acc summed over the bands below
+// the prefix's end with the decoder's float32 operations in its order, as position_errors() does. For
+// measure_positions() (shown frames, largest errors) without coding and decoding. Prefixes are reconstructed in
+// increasing order, each continuing the previous one's sums (one pass over the bands for all of them).
+class PrefixReconstruction {
+ public:
+  PrefixReconstruction(const Candidate& c, const SparsePositions& sp, const Setup& s)
+      : c_(c), sp_(sp), s_(s), acc_(size_t(s.T) * s.width, 0.0f), next_(size_t(s.T) * sp.chunks) {
+    for (uint32_t f = 1; f <= s.T; ++f) {
+      const uint32_t b = (f - 1) / c.h.block_length;
+      for (uint32_t chunk = 0; chunk < sp.chunks; ++chunk)
+        next_[size_t(f - 1) * sp.chunks + chunk] = sp.offsets[size_t(b) * sp.chunks + chunk];
     }
-  });
-  return out;
-}
+    positions_.resize(size_t(s.F) * s.width);
+    std::copy(s.seq->positions.begin(), s.seq->positions.begin() + long(s.width), positions_.begin());
+  }
 
-// Whether position_errors() and reconstruct_positions() give the decoder's values for `q`: the decoder sums
+  // The positions of the first `layers` layers (0 = all), at least as many as the previous call's.
+  const std::vector<float>& positions(uint32_t layers) {
+    const format::Header& h = c_.h;
+    const uint32_t V = s_.V, chunks = sp_.chunks;
+    const size_t width = s_.width;
+    parallel_for(s_.T, 4, [&](size_t f_begin, size_t f_end) {
+      for (uint32_t f = uint32_t(f_begin) + 1; f <= f_end; ++f) {
+        const uint32_t b = (f - 1) / h.block_length, l = (f - 1) - b * h.block_length, n = h.block_frames(b);
+        const uint32_t band_end = layers == 0 || layers >= h.layer_count ? n : h.layer_end_band(layers - 1);
+        const float* basis = sp_.basis(n) + size_t(l) * n;
+        const float* p = &c_.prediction[size_t(f - 1) * width];
+        float* frame_acc = &acc_[size_t(f - 1) * width];
+        float* x_out = &positions_[size_t(f) * width];
+        for (uint32_t chunk = 0; chunk < chunks; ++chunk) {
+          const size_t bc = size_t(b) * chunks + chunk;
+          const size_t lane0 = size_t(chunk) * kChunkLanes, lanes = size_t(std::min(V, (chunk + 1) * kChunkVertices)) * 3 - lane0;
+          float acc[kChunkLanes] = {};
+          std::copy(frame_acc + lane0, frame_acc + lane0 + lanes, acc);
+          uint32_t& k = next_[size_t(f - 1) * chunks + chunk];
+          for (; k < sp_.offsets[bc + 1] && sp_.active[k] < band_end; ++k) {
+            const float w = basis[sp_.active[k]];
+            const float* x = &sp_.values[size_t(k) * kChunkLanes];
+            for (uint32_t i = 0; i < kChunkLanes; ++i) acc[i] = acc[i] + w * x[i];
+          }
+          std::copy(acc, acc + lanes, frame_acc + lane0);
+          for (size_t i = 0; i < lanes; ++i) x_out[lane0 + i] = p[lane0 + i] + acc[i];
+        }
+      }
+    });
+    return positions_;
+  }
+
+ private:
+  const Candidate& c_;
+  const SparsePositions& sp_;
+  const Setup& s_;
+  std::vector<float> acc_;        // T x 3V: each lane's sum so far
+  std::vector<uint32_t> next_;    // (frame, chunk): the next entry of sp_ to add
+  std::vector<float> positions_;  // F x 3V
+};
+
+// Whether position_errors() and PrefixReconstruction give the decoder's values for `q`: the decoder sums
 // coefficient differences (coefficient prediction) in float32, exact for integers up to 2^24: values within 2^23
 // keep every difference and sum within it.
 bool spectra_reconstruct_exactly(const Candidate& c, const Quantized& q) {
@@ -1176,7 +1199,7 @@ class CandidateCoder {
     const size_t size = StreamBuilder(c_.h, c_.labels16, c_.affine_q).build(header, quantized_, &fresh).size();
     return size - header.payload_offset();
   }
-  // Quantises the positions at `step` without coding them (for position_errors()).
+  // Quantises the positions at `step` without coding them (for position_errors(), PrefixReconstruction).
   // The values only: the next build() quantises again, with coefficient prediction as the header says.
   const Quantized& quantize_positions(double step) {
     c_.h.channels[0].step = float(std::max(step, min_step_));
@@ -1685,7 +1708,7 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
   };
   uint32_t refined_vertices = 0;
   // One step tried: measured, and with a max-error cap its outliers refined (at most kRefineRounds). The error
-  // comes from the quantised values (reconstruct_positions(), the decoder's float operations) without coding and
+  // comes from the quantised values (PrefixReconstruction, the decoder's float operations) without coding and
   // decoding, where that is exact; else the trial is coded and decoded (`stream` then holds it).
   struct Trial {
     double step = 0;
@@ -1698,9 +1721,9 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     const Quantized& q = coder.quantize_positions(t.step);
     if (spectra_reconstruct_exactly(chosen, q)) {
       StageTimer timer(times.measure);
-      const std::vector<float> positions = reconstruct_positions(chosen, gather_positions(chosen, q, setup), setup, 0);
+      const SparsePositions sparse = gather_positions(chosen, q, setup);
       t.m = Measured();
-      measure_positions(positions.data(), seq, input.shown, t.m);
+      measure_positions(PrefixReconstruction(chosen, sparse, setup).positions(0).data(), seq, input.shown, t.m);
       t.stream.clear();
     } else {
       t.stream = coder.build(t.step);
@@ -1823,7 +1846,7 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
   // error between frames: then that layer is merged into the previous one (one boundary fewer), until every layer
   // boundary lowers the rmse. Merging changes no quantised value, so the prefixes' errors after a merge are those
   // before it, less the merged boundary's. The errors come from the quantised values where that is exact
-  // (position_errors() in one pass without shown frames, else reconstruct_positions() per prefix), else from
+  // (position_errors() in one pass without shown frames, else PrefixReconstruction per prefix), else from
   // decoding each prefix.
   bool positions_requantised = false;
   if (setup.T > 0 && chosen.h.layer_count > 1) {
@@ -1842,14 +1865,15 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
           });
         parallel_invoke(decodes);
       } else if (!input.shown) {
-        prefix_rmse = position_errors(chosen, q, setup, false);
+        prefix_rmse = position_errors(chosen, q, setup);
         if (measured.rmse != prefix_rmse.back())
           throw std::logic_error("internal error: the encoder's error differs from the decoded stream's");
       } else {
         const SparsePositions sparse = gather_positions(chosen, q, setup);
+        PrefixReconstruction prefixes(chosen, sparse, setup);
         for (uint32_t j = 0; j + 1 < L; ++j) {
           Measured m;
-          measure_positions(reconstruct_positions(chosen, sparse, setup, j + 1).data(), seq, input.shown, m);
+          measure_positions(prefixes.positions(j + 1).data(), seq, input.shown, m);
           prefix_rmse[j] = m.rmse;
         }
       }

@@ -131,9 +131,9 @@ struct EncoderStats {
     double segmentation = 0;  // k-means and refinement, for every K tried
     double prediction = 0;    // cluster maps, closed-loop residuals and their DCT, for every candidate
     double search = 0;        // each candidate's step bound and stream size (choice of K and block length)
-    double rate_control = 0;  // the final step: bound, coefficient prediction, secant steps, layer merging
-    double measure = 0;       // the error: position_errors() of the trials and layer prefixes, and the runtime
-                              // decode of the kept stream (within rate control)
+    double rate_control = 0;  // the final step: bound, coefficient prediction, trials (bracket, bisect), layer merging
+    double measure = 0;       // the error: reconstructed from the quantised values for the trials and layer
+                              // prefixes, and the runtime decode of the kept stream (within rate control)
   } stage_seconds;
 };
 

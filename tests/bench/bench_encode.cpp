@@ -298,8 +298,8 @@ int main(int argc, char** argv) {
               "sequence: frames in point order; features: k-ring affine fits; segmentation: k-means + refinement for "
               "every K tried; prediction: cluster maps, residuals, DCT for every candidate; search: each candidate's step "
               "bound and coded size; rate: final step, coefficient prediction, secant steps, layer merging (of which "
-              "decode: the error of the secant steps and layer prefixes from the quantised spectra, and the one runtime "
-              "decode of the kept stream); measure: the converter's error and JSON; write: compact, save, "
+              "decode: the error of the rate-control trials and layer prefixes reconstructed from the quantised values, and "
+              "the one runtime decode of the kept stream); measure: the converter's error and JSON; write: compact, save, "
               "size. Share = stage / sum of stages. Stages that run as tasks on several threads at once (segmentation, "
               "prediction and search of the default preset's candidates) add up their "
               "threads' time, so the sum can exceed the wall time.");
