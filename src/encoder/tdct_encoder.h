@@ -94,7 +94,8 @@ struct EncoderStats {
   uint32_t affine_predictor = 0;
   uint32_t position_predictor = 0;  // format::Predictor of the position channel
   // Every model the search sized (empty without auto_tune), in the order tried: its stream bytes at the step that
-  // bounds its error by the target; the chosen one is the first smallest.
+  // bounds its error by the target (on meshes above 1024 vertices an estimate from a vertex sample: the exact
+  // label and affine bytes plus the sample's coefficient bytes scaled up); the chosen one is the first smallest.
   struct CandidateSize {
     uint32_t clusters = 0;
     uint32_t block_length = 0;
