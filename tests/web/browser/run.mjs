@@ -193,8 +193,12 @@ try {
   }
   check(await withTimeout(page.evaluate(() => 6 * 7), 10e3, 'page alive') === 42, 'the page survived the damaged files');
 
-  // Progressive loading over HTTP Range requests.
-  for (const label of ['AnimatedMorphSphere default', 'cow default', 'MorphStressTest lod', 'RobotExpressive default']) {
+  // Progressive loading over HTTP Range requests. Files whose streams have one layer (the default model search
+  // codes few-target morph assets with one-frame blocks: one band, nothing to refine) load in one update; at least
+  // one file must load coarse to fine.
+  let coarseToFine = 0;
+  for (const label of ['AnimatedMorphSphere default', 'AnimatedMorphSphere paper', 'cow default', 'MorphStressTest lod',
+                       'MorphStressTest paper', 'RobotExpressive default']) {
     const f = files.find((x) => x.label === label);
     if (!f) continue;
     await attempt(`progressive ${label}`, async () => {
@@ -203,13 +207,15 @@ try {
     // The first layers must show a coarser animation, unless what comes after them is a few bytes (RobotExpressive's
     // three small face streams end the file: the later layers hold almost nothing to refine).
     const coarserExpected = r.updates[0] && r.updates[0].total - r.updates[0].bytes >= 64;
-    const ok = r.problemCount === 0 && r.updates.length === layers && layers > 1 && r.updates[0].bytes < r.updates[0].total &&
+    const ok = r.problemCount === 0 && r.updates.length === layers && layers >= 1 &&
                r.updates.at(-1).bytes === r.updates.at(-1).total && (!coarserExpected || r.firstDiffersFromFull);
+    if (ok && coarserExpected && layers > 1) ++coarseToFine;
     check(ok, `progressive ${label}: ${r.updates.length} updates over ${layers} layers, first at ${r.updates[0]?.bytes} of ` +
               `${r.updates[0]?.total} bytes (coarser: ${r.firstDiffersFromFull}), final values bit-exact` +
               (r.problemCount ? `\n     ${r.problems.join('\n     ')}` : ''));
     });
   }
+  check(coarseToFine > 0, `progressive: ${coarseToFine} file(s) loaded coarse to fine (a first view before the whole file)`);
   // A server without Range support: the progressive load falls back to one ordinary load.
   await attempt('progressive without Range', async () => {
     const f = files.find((x) => x.label === 'AnimatedMorphSphere default');
