@@ -250,10 +250,10 @@ MotionError measure_motion(const MorphPrimitive& primitive, const CodedBase& bas
   for (uint32_t f = 0; f < F; ++f) {
     // The input's frame (the coded frame may hold the decoded base + the target instead: carry_base_error).
     std::vector<float> input_frame(input_frame0);
-    const std::vector<float>* delta = f > 0 ? &primitive.targets.position[sequence.frame_targets[f - 1]] : nullptr;
-    if (delta && !delta->empty())
+    const std::vector<float>* target = f > 0 ? &primitive.targets.position[sequence.frame_targets[f - 1]] : nullptr;
+    if (target && !target->empty())
       for (uint32_t p = 0; p < V; ++p)
-        for (int a = 0; a < 3; ++a) input_frame[p * 3 + a] += (*delta)[size_t(base.point_to_input[p]) * 3 + a];
+        for (int a = 0; a < 3; ++a) input_frame[p * 3 + a] += (*target)[size_t(base.point_to_input[p]) * 3 + a];
     const float* original = input_frame.data();
     const float* decoded = encoded.decoded[0].data() + size_t(f) * V * 3;
     for (uint32_t p = 0; p < V; ++p) {
