@@ -378,6 +378,25 @@ bool SceneEvaluator::replace_accessor_values(int accessor, const std::vector<flo
 
 namespace {
 
+// world = the skin-weighted sum of joint_transforms[joint] applied to x over every JOINTS_n/WEIGHTS_n set of
+// vertex v (linear blend skinning). Positions pass their joint matrices and transform_point, normals their normal
+// matrices and transform_normal; the weights and joint indices are read, and checked, in one place.
+template <class Primitive, class JointTransform, class Apply>
+void blend_skinned(const Primitive& prim, size_t v, const std::vector<JointTransform>& joint_transforms,
+                   Apply apply, const double x[3], double world[3]) {
+  world[0] = world[1] = world[2] = 0;
+  for (size_t set = 0; set < prim.joints.size(); ++set)
+    for (size_t k = 0; k < 4; ++k) {
+      const double w = prim.skin_weights[set][v * 4 + k];
+      if (w == 0) continue;
+      const size_t joint = size_t(prim.joints[set][v * 4 + k]);
+      if (joint >= joint_transforms.size()) throw Error("a JOINTS value exceeds the skin's joint count");
+      double moved[3];
+      apply(joint_transforms[joint], x, moved);
+      for (int c = 0; c < 3; ++c) world[c] += w * moved[c];
+    }
+}
+
 // out[i] = base[i] + the weighted deltas (morph targets in order, each added in double as the glTF formula
 // reads), or + the one delta of a key-frame pose. A target of zero weight with finite deltas adds +-0: skipping
 // it can change at most the sign of a zero coordinate, which compares equal (and squares to the same error).
@@ -431,17 +450,7 @@ std::vector<double> SceneEvaluator::trajectories(const PrimitiveInstance& p, con
             transform_point(state.world[size_t(p.node)], x, world);
             continue;
           }
-          world[0] = world[1] = world[2] = 0;
-          for (size_t set = 0; set < prim.joints.size(); ++set)
-            for (size_t k = 0; k < 4; ++k) {
-              const double w = prim.skin_weights[set][v * 4 + k];
-              if (w == 0) continue;
-              const size_t joint = size_t(prim.joints[set][v * 4 + k]);
-              if (joint >= joint_matrices.size()) throw Error("a JOINTS value exceeds the skin's joint count");
-              double moved[3];
-              transform_point(joint_matrices[joint], x, moved);
-              for (int c = 0; c < 3; ++c) world[c] += w * moved[c];
-            }
+          blend_skinned(prim, v, joint_matrices, transform_point, x, world);
         }
       }
       for (size_t v = 0; v < V; ++v)
@@ -572,17 +581,7 @@ std::vector<double> SceneEvaluator::normal_trajectories(const PrimitiveInstance&
         if (skin < 0 || prim.joints.empty()) {
           transform_normal(node_normal_matrix, x, world);
         } else {
-          world[0] = world[1] = world[2] = 0;
-          for (size_t set = 0; set < prim.joints.size(); ++set)
-            for (size_t k = 0; k < 4; ++k) {
-              const double w = prim.skin_weights[set][v * 4 + k];
-              if (w == 0) continue;
-              const size_t joint = size_t(prim.joints[set][v * 4 + k]);
-              if (joint >= joint_normal_matrices.size()) throw Error("a JOINTS value exceeds the skin's joint count");
-              double moved[3];
-              transform_normal(joint_normal_matrices[joint], x, moved);
-              for (int c = 0; c < 3; ++c) world[c] += w * moved[c];
-            }
+          blend_skinned(prim, v, joint_normal_matrices, transform_normal, x, world);
         }
         const double length = std::sqrt(world[0] * world[0] + world[1] * world[1] + world[2] * world[2]);
         for (int c = 0; c < 3; ++c) world[c] = length > 0 ? world[c] / length : (c == 2 ? 1.0 : 0.0);

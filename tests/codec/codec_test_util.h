@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <map>
+#include <string>
 #include <vector>
 
 #include "common/mesh_sequence.h"
@@ -42,6 +43,25 @@ inline double mean_rmse(const tdct::MeshSequence& a, const std::vector<float>& b
     total += std::sqrt(sum / a.vertex_count);
   }
   return total / a.frame_count;
+}
+
+// Progressive transmission: decodes every layer prefix (1, 2, ... layers) of a single-channel stream and expects
+// the error rmse_of(decoded frames) never to grow from one prefix to the next. `what` names the case in failures.
+template <class RmseOf>
+void expect_rmse_falls_at_every_layer(const std::vector<uint8_t>& stream, const tdct::MeshSequence& seq,
+                                      RmseOf rmse_of, const std::string& what) {
+  tdct_stream_info info;
+  ASSERT_EQ(tdct_read_info(stream.data(), stream.size(), &info), TDCT_OK) << what;
+  double previous = INFINITY;
+  for (uint32_t layers = 1; layers <= info.layer_count; ++layers) {
+    std::vector<float> out;
+    ASSERT_EQ(decode_positions(stream, stream.size(), seq.frame(0), seq.vertex_count, seq.frame_count, out, layers),
+              TDCT_OK)
+        << what << ", " << layers << " layers";
+    const double rmse = rmse_of(out);
+    EXPECT_LE(rmse, previous) << what << ", " << layers << " layers";
+    previous = rmse;
+  }
 }
 
 // Two partitions are equal up to renaming of the labels.

@@ -147,18 +147,9 @@ TEST(Codec, RmseFallsAtEveryLayerBoundary) {
     auto seq = make(kind, 600, 90);
     for (EncoderParams p : {tdct::default_preset(), tdct::paper_preset()}) {
       auto r = encode(seq, p);
-      tdct_stream_info info;
-      ASSERT_EQ(tdct_read_info(r.stream.data(), r.stream.size(), &info), TDCT_OK);
-      double previous = INFINITY;
-      for (uint32_t layers = 1; layers <= info.layer_count; ++layers) {
-        std::vector<float> out;
-        ASSERT_EQ(tdct_test::decode_positions(r.stream, r.stream.size(), seq.frame(0), seq.vertex_count,
-                                              seq.frame_count, out, layers),
-                  TDCT_OK);
-        const double rmse = tdct_test::mean_rmse(seq, out);
-        EXPECT_LE(rmse, previous) << tdct::testgen::kind_name(kind) << ", " << layers << " layers";
-        previous = rmse;
-      }
+      tdct_test::expect_rmse_falls_at_every_layer(
+          r.stream, seq, [&](const std::vector<float>& out) { return tdct_test::mean_rmse(seq, out); },
+          tdct::testgen::kind_name(kind));
     }
   }
 }
@@ -193,18 +184,9 @@ TEST(Codec, EncoderErrorsAreTheDecodersAtEveryLayer) {
         EXPECT_NEAR(r.stats.rmse, tdct_test::mean_rmse(seq, positions), 1e-12 * r.stats.rmse);
         EXPECT_LE(r.stats.rmse_percent, p.target_rmse_percent);
         if (with_normals) continue;  // decode_positions() takes single-channel streams
-        tdct_stream_info info;
-        ASSERT_EQ(tdct_read_info(r.stream.data(), r.stream.size(), &info), TDCT_OK);
-        double previous = INFINITY;
-        for (uint32_t layers = 1; layers <= info.layer_count; ++layers) {
-          std::vector<float> out;
-          ASSERT_EQ(tdct_test::decode_positions(r.stream, r.stream.size(), seq.frame(0), seq.vertex_count,
-                                                seq.frame_count, out, layers),
-                    TDCT_OK);
-          const double rmse = tdct_test::mean_rmse(seq, out);
-          EXPECT_LE(rmse, previous) << tdct::testgen::kind_name(kind) << " block " << block << ", " << layers;
-          previous = rmse;
-        }
+        tdct_test::expect_rmse_falls_at_every_layer(
+            r.stream, seq, [&](const std::vector<float>& out) { return tdct_test::mean_rmse(seq, out); },
+            std::string(tdct::testgen::kind_name(kind)) + " block " + std::to_string(block));
       }
   }
 }

@@ -299,16 +299,8 @@ TEST(RateControl, ShownFramesMeasuredWithoutDecodingAreTheDecodedStreams) {
     tdct_stream_info info;
     ASSERT_EQ(tdct_read_info(r.stream.data(), r.stream.size(), &info), TDCT_OK);
     ASSERT_GT(info.layer_count, 1u);
-    double previous = INFINITY;
-    for (uint32_t layers = 1; layers <= info.layer_count; ++layers) {
-      std::vector<float> out;
-      ASSERT_EQ(tdct_test::decode_positions(r.stream, r.stream.size(), seq.frame(0), seq.vertex_count,
-                                            seq.frame_count, out, layers),
-                TDCT_OK);
-      const double rmse = shown_rmse(seq, shown, out);
-      EXPECT_LE(rmse, previous) << "prefix of " << layers << " layers";
-      previous = rmse;
-    }
+    tdct_test::expect_rmse_falls_at_every_layer(
+        r.stream, seq, [&](const std::vector<float>& out) { return shown_rmse(seq, shown, out); }, "shown frames");
   }
 }
 

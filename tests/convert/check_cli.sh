@@ -11,15 +11,9 @@ cube="$root/gltf_samples/AnimatedMorphCube/AnimatedMorphCube.gltf"
 sphere="$root/gltf_samples/AnimatedMorphSphere/AnimatedMorphSphere.gltf"
 simple="$root/gltf_samples/SimpleMorph/SimpleMorph.gltf"
 cow="$root/../shared/corpus/classic/cow.glb"
-work="$(mktemp -d)"
-trap 'rm -rf "$work"' EXIT
-failures=0
+. "$(dirname "$0")/../check_lib.sh"  # $work, fail, finish
 checks=0
 
-fail() {
-  echo "FAIL: $*"
-  failures=$((failures + 1))
-}
 # expect CODE ARGS...: runs the CLI, stdout/stderr in $work/stdout, $work/stderr; the exit code must be CODE.
 expect() {
   local want="$1"
@@ -156,5 +150,4 @@ expect 0 decompress "$work/single.glb" "$work/prefix-old.glb" --max-bytes 20000 
 has "$work/stderr" "--max-bytes is deprecated"
 cmp -s "$work/prefix.glb" "$work/prefix-old.glb" || fail "--max-bytes differs from --max-stream-bytes"
 
-echo "cli: $checks checks, $failures failures"
-[ "$failures" -eq 0 ]
+finish "cli: $checks checks"

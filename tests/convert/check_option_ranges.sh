@@ -8,15 +8,8 @@ set -uo pipefail
 cli="$1"
 root="$2"
 input="$root/gltf_samples/AnimatedMorphCube/AnimatedMorphCube.gltf"
-work="$(mktemp -d)"
-trap 'rm -rf "$work"' EXIT
-failures=0
+. "$(dirname "$0")/../check_lib.sh"  # $work, fail, finish
 runs=0
-
-fail() {
-  echo "FAIL: $*"
-  failures=$((failures + 1))
-}
 
 # accept ARGS...: the command succeeds and its output loads.
 accept() {
@@ -138,5 +131,4 @@ printf 'v 0 0 1\nv 1 0 0\nv 0 1 0\nf 1 2 3\n' >"$work/obj/f1.obj"
 for v in 0.001 1000; do accept import-obj "$work/obj" "$work/out.glb" --no-compress --quiet --fps $v; done
 for v in 0 1001; do refuse "--fps must be" import-obj "$work/obj" "$work/out.glb" --no-compress --fps $v; done
 
-echo "option ranges: $runs runs, $failures failures"
-[ "$failures" -eq 0 ]
+finish "option ranges: $runs runs"

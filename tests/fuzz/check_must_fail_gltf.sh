@@ -7,15 +7,8 @@
 set -uo pipefail
 cli="$1"
 dir="${2:-$(dirname "$0")/must_fail_gltf}"
-work="$(mktemp -d)"
-trap 'rm -rf "$work"' EXIT
-failures=0
+. "$(dirname "$0")/../check_lib.sh"  # $work, fail, finish
 checked=0
-
-fail() {
-  echo "FAIL: $*"
-  failures=$((failures + 1))
-}
 
 # run NAME EXPECTED_EXIT FRAGMENT INPUT OUTPUT -- command...
 run() {
@@ -57,5 +50,4 @@ while IFS=$'\t' read -r file code fragment commands; do
   run "$file compare B" "$code" "$fragment" "$input" "" -- "$cli" compare "$valid" "$input"
 done <"$dir/expected.tsv"
 
-echo "must_fail_gltf: $checked runs, $failures failures"
-[ "$failures" -eq 0 ]
+finish "must_fail_gltf: $checked runs"
