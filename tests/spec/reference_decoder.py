@@ -54,7 +54,7 @@ def sint(rc, S):
 def parse(s):
     u16 = lambda o: struct.unpack_from('<H', s, o)[0]; u32 = lambda o: struct.unpack_from('<I', s, o)[0]
     f = lambda o: struct.unpack_from('<f', s, o)[0]
-    assert s[:4] == b'TDCT' and s[4] == 1 and s[6] == 0 and s[7] == 0
+    assert s[:4] == b'TDCT' and s[4] == 1 and s[6] == 0 and s[7] & ~0x02 == 0   # kFlagLevelOrder changes no decoding
     h = dict(V=u32(8), F=u32(12), N=u16(16), K=u16(18), A=s[20], ap=s[21], C=s[22], L=s[23],
              center=[f(24), f(28), f(32)], scale=f(36))
     o = 40; h['ch'] = []
