@@ -44,7 +44,7 @@ REQUIRED_PATHS = [
     "layers.one", "layers.many", "blocks.many", "blocks.short_last",
     "lod.level_order", "lod.base_order",
     "times.uniform", "times.delta", "times.raw",
-    "values.constant", "values.dct", "quaternions.constant", "quaternions.dct",
+    "values.constant", "values.dct", "quaternions.constant", "quaternions.constant_not_unit", "quaternions.dct",
     "cubicspline", "weights",
 ]
 
@@ -86,20 +86,33 @@ def stream_paths(doc):
                             lod=ext.get("lod", {}).get("vertexCounts")))
     for i, anim in gltf_io.compressed_animations(doc):
         ext = anim["extensions"][gltf_io.EXTENSION]
-        descriptors, _ = ref.decode_tracks(doc.view_bytes(ext["bufferView"]))
+        descriptors, decoded = ref.decode_tracks(doc.view_bytes(ext["bufferView"]))
         weights_outputs = {anim["samplers"][c["sampler"]]["output"] for c in anim["channels"]
                            if c["target"]["path"] == "weights"}
         tracks = []
-        for a, d in zip(ext["accessors"], descriptors):
+        for a, d, values in zip(ext["accessors"], descriptors, decoded):
             if d["kind"] == 0: coding = "times." + TIMES_CODINGS[d["coding"]]
             else: coding = ("quaternions." if d["kind"] == 2 else "values.") + VALUE_CODINGS[d["coding"]]
             covers.add(coding)
             if d["groups"] == 3: covers.add("cubicspline")
+            if coding == "quaternions.constant" and renormalised(values[:4]) != values[:4]:
+                covers.add("quaternions.constant_not_unit")   # a decoder that renormalises constants fails here
             if a in weights_outputs: covers.add("weights")
             tracks.append(dict(accessor=a, coding=coding, groups=d["groups"], components=d["components"],
                                keys=d["keys"], block=d["block"], step_code=d["step"]))
         streams.append(dict(where="animations[%d]" % i, tracks=tracks))
     return sorted(covers), streams
+
+
+def renormalised(q):
+    """The spec's renormalisation of a quaternion (Appendix: Keyed-track stream, Renormalisation), binary32."""
+    import math
+    x = [gltf_io.f32(c) for c in q]
+    s = gltf_io.f32(gltf_io.f32(gltf_io.f32(gltf_io.f32(x[0] * x[0]) + gltf_io.f32(x[1] * x[1])) +
+                                gltf_io.f32(x[2] * x[2])) + gltf_io.f32(x[3] * x[3]))
+    if not (0 < s < math.inf): return [0.0, 0.0, 0.0, 1.0]
+    r = gltf_io.f32(math.sqrt(s))
+    return [gltf_io.f32(c / r) for c in x]
 
 
 def run(args):

@@ -13,7 +13,7 @@ libm (math.sin, math.cos), which may differ in the last bit elsewhere. Kept to s
                    is best predicted by the previous frame's (kAffineDelta) rather than extrapolated.
   tracks.gltf      four nodes with a small static cube each and one animation whose samplers hit every
                    keyed-track coding: uniform, delta and raw key times; DCT translations, rotations and
-                   CUBICSPLINE rotations; constant scales and an exactly stored, slightly non-unit constant rotation.
+                   CUBICSPLINE rotations; constant scales and a constant rotation that renormalising would change.
 """
 import base64, json, math, os, struct, sys
 
@@ -168,11 +168,11 @@ def tracks():
     sampler(0, "translation", uniform, [f32(x) for k in range(K) for x in
             (0.5 * math.sin(k / 9.0), 0.2 * k / K, 0.3 * math.cos(k / 7.0))], "VEC3")
     sampler(0, "rotation", uniform, [f32(x) for k in range(K) for x in quat_axis_angle((1, 2, 0.5), 2.5 * k / K)], "VEC4")
-    # Node 1: constant scale on the jittered times, a DCT translation on them, and a constant rotation whose
-    # binary32 components are not a unit quaternion (0.6f^2 + 0.8f^2 != 1 in binary32): stored as is.
+    # Node 1: constant scale on the jittered times, a DCT translation on them, and a constant rotation (2 rad about
+    # z) whose binary32 components change when renormalised in binary32: a decoder must store them as they are.
     sampler(1, "scale", jitter, [f32(x) for k in range(K) for x in (1.0, 2.0, 0.5)], "VEC3")
     sampler(1, "translation", jitter, [f32(x) for k in range(K) for x in (1.0 + 0.1 * math.sin(k / 5.0), 0.0, 0.05 * k)], "VEC3")
-    sampler(1, "rotation", jitter, [f32(x) for k in range(K) for x in (0.0, 0.0, 0.6, 0.8)], "VEC4")
+    sampler(1, "rotation", jitter, [f32(x) for k in range(K) for x in (0.0, 0.0, math.sin(1.0), math.cos(1.0))], "VEC4")
     # Node 2: CUBICSPLINE rotation (in-tangent, value, out-tangent per key) on the raw times.
     cubic = []
     for k in range(K):
