@@ -143,6 +143,34 @@ def level_hashes(decoded_path, channels):
                 indices=gltf_io.sha256_indices(doc.accessor_values(prim["indices"], as_float=False)))
 
 
+def write_readme_table(manifest):
+    """Rewrites the vectors table of README.md from the manifest, so that it says what the vectors hold now."""
+    begin, end = "<!-- vectors table: written by make_vectors.py -->", "<!-- end of vectors table -->"
+    rows = ["| File | Source, options | Bytes | Streams | Paths |", "|---|---|---|---|---|"]
+    for v in manifest["vectors"]:
+        described = []
+        for s in v["streams"]:
+            if "tracks" in s:
+                described.append("%s: %d tracks (%s)" % (s["where"], len(s["tracks"]), ", ".join(
+                    t["coding"] + (" G=3" if t["groups"] == 3 else "") for t in s["tracks"])))
+            else:
+                described.append("%s: V=%d F=%d N=%d K=%d L=%d%s%s, %s" % (
+                    s["where"], s["V"], s["F"], s["N"], s["K"], s["layers"], ", Draco" if s["draco"] else "",
+                    ", lod %s" % s["lod"] if s["lod"] else "",
+                    " ".join("%s:%s/%d" % (c["attribute"], c["predictor"], c["coefficient_prediction"])
+                             for c in s["channels"])))
+        rows.append("| `%s` | `%s` %s | %d | %s | %s |" % (
+            v["file"], v["source"], "`%s`" % " ".join(v["options"]) if v["options"] else "(default options)",
+            os.path.getsize(os.path.join(HERE, v["file"])), "; ".join(described), ", ".join(v["covers"])))
+    path = os.path.join(HERE, "README.md")
+    with open(path) as f:
+        text = f.read()
+    head, rest = text.split(begin, 1)
+    _, tail = rest.split(end, 1)
+    with open(path, "w") as f:
+        f.write(head + begin + "\n" + "\n".join(rows) + "\n" + end + tail)
+
+
 def main():
     if len(sys.argv) != 2:
         sys.exit(__doc__)
@@ -188,6 +216,7 @@ def main():
                 entry["levels"] = levels
             manifest["vectors"].append(entry)
             print("%-16s %6d B  %s" % (name, os.path.getsize(glb), " ".join(covers)))
+    write_readme_table(manifest)
     missing = [p for p in REQUIRED_PATHS if p not in covered]
     with open(os.path.join(HERE, "manifest.json"), "w") as f:
         json.dump(manifest, f, indent=1); f.write("\n")
