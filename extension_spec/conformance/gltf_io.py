@@ -2,7 +2,7 @@
 
 Standard library only. Used by make_vectors.py (which writes manifest.json) and by tests/spec/check_conformance.py
 (which checks our decoder and the spec's reference decoder against it)."""
-import base64, hashlib, json, os, re, struct
+import base64, hashlib, json, os, re, struct, sys
 
 COMPONENTS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
 FORMATS = {5120: "b", 5121: "B", 5122: "h", 5123: "H", 5125: "I", 5126: "f"}
@@ -137,11 +137,13 @@ def resolve(doc, path):
 # ---- Stream headers --------------------------------------------------------------------------------------------
 
 def motion_header(s):
-    """The fields of a motion stream header (stream_type 0) that say which coding paths it uses."""
-    u16 = lambda o: struct.unpack_from("<H", s, o)[0]; u32 = lambda o: struct.unpack_from("<I", s, o)[0]
-    h = dict(version=(s[4], s[5]), stream_type=s[6], flags=s[7], V=u32(8), F=u32(12), N=u16(16), K=u16(18),
-             A=s[20], affine_predictor=s[21], C=s[22], L=s[23], channels=[])
-    for c in range(h["C"]):
-        o = 40 + 8 * c
-        h["channels"].append(dict(type=s[o], predictor=s[o + 1], coefficient_prediction=s[o + 2]))
-    return h
+    """The fields of a motion stream header (stream_type 0) that say which coding paths it uses, as the spec's
+    reference decoder parses them (one place to change when the header changes); flags is byte 7, common to every
+    stream type."""
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tests", "spec"))
+    import reference_decoder as ref
+    h = ref.parse(s)
+    return dict(version=(s[4], s[5]), stream_type=s[6], flags=s[7], V=h["V"], F=h["F"], N=h["N"], K=h["K"],
+                A=h["A"], affine_predictor=h["ap"], C=h["C"], L=h["L"],
+                channels=[dict(type=c["type"], predictor=c["pred"], coefficient_prediction=c["cpred"])
+                          for c in h["ch"]])
