@@ -10,7 +10,8 @@ usage: check_conformance.py SOURCE_ROOT GLTF_TDCT
    cover every required path.
 2. Our decoder: `gltf-tdct decompress` of every vector (all layers, every shorter layer prefix, every single level
    of detail) gives the recorded hashes.
-3. The reference decoder (reference_decoder.py, from the spec alone, with reference_loader.py for the glTF side)
+3. Every vector's extension objects follow the schemas, and its layerByteOffsets are the stream's layer ends.
+4. The reference decoder (reference_decoder.py, from the spec alone, with reference_loader.py for the glTF side)
    gives the same hashes. It cannot decode Draco: a Draco-coded base is taken from our decoder's output once its
    hash matched the manifest, so the base values stay pinned.
 """
@@ -41,6 +42,28 @@ def decompress(glb, out, *options):
 
 def values_of(doc, path):
     return doc.accessor_values(gltf_io.resolve(doc, path))
+
+
+def check_json(name, doc):
+    """The vector's extension objects follow the schemas and the file-level rules of the spec's Conformance section
+    (declared extensions, layerByteOffsets equal to the stream's layer ends)."""
+    import check_spec
+    schemas = os.path.join(ROOT, "extension_spec", "EXT_tdct_compression", "schema")
+    with open(os.path.join(schemas, "mesh.primitive.EXT_tdct_compression.schema.json")) as f: primitive_schema = json.load(f)
+    with open(os.path.join(schemas, "animation.EXT_tdct_compression.schema.json")) as f: animation_schema = json.load(f)
+    for key in ("extensionsUsed", "extensionsRequired"):
+        check(gltf_io.EXTENSION in doc.json.get(key, []), "%s: %s lacks %s" % (name, key, gltf_io.EXTENSION))
+    for m, p, prim in gltf_io.compressed_primitives(doc):
+        ext = prim["extensions"][gltf_io.EXTENSION]
+        check_spec.validate(ext, primitive_schema, "%s: meshes[%d].primitives[%d]" % (name, m, p))
+        h = reference_loader.ref.parse(doc.view_bytes(ext["bufferView"]))
+        ends = []; end = h["payload"]
+        for layer in h["ly"]:
+            end += layer["size"]; ends.append(end)
+        check(ext.get("layerByteOffsets", ends) == ends, "%s: layerByteOffsets are not the layer ends" % name)
+    for i, anim in gltf_io.compressed_animations(doc):
+        check_spec.validate(anim["extensions"][gltf_io.EXTENSION], animation_schema, "%s: animations[%d]" % (name, i))
+    FAILURES.extend(check_spec.FAILURES); del check_spec.FAILURES[:]
 
 
 def check_ours(name, entry, glb, tmp):
@@ -134,6 +157,7 @@ def main():
                 covers, _ = make_vectors.stream_paths(doc)
                 check(covers == entry["covers"], "%s: covers %s, the manifest says %s" % (name, covers, entry["covers"]))
                 covered.update(covers)
+                check_json(name, doc)
                 ours = check_ours(name, entry, glb, tmp)
                 check_reference(name, entry, doc, ours)
             except Exception as e:  # a decoder that rejects a vector, or a loader step that cannot follow it
