@@ -30,12 +30,13 @@ VECTORS = [
     ("wave_lod_draco", "extension_spec/conformance/sources/morph_wave.gltf", ["--lod", "2"]),
     ("wave_lod_plain", "extension_spec/conformance/sources/morph_wave.gltf", ["--lod", "2", "--no-draco"]),
     ("walk_default", "extension_spec/conformance/sources/morph_walk.gltf", []),
+    ("walk_quantized_plain", "extension_spec/conformance/sources/morph_walk_quantized.gltf", ["--no-draco"]),
     ("morph_cube", "gltf_samples/AnimatedMorphCube/AnimatedMorphCube.gltf", []),
     ("tracks", "extension_spec/conformance/sources/tracks.gltf", ["--keep-static"]),
 ]
 
 REQUIRED_PATHS = [
-    "base.draco", "base.plain",
+    "base.draco", "base.plain", "base.normalized",
     "channel.POSITION", "channel.NORMAL", "channel.TANGENT",
     "predictor.affine", "predictor.linear", "predictor.none",
     "coefficients.unpredicted", "coefficients.from_previous",
@@ -64,6 +65,8 @@ def stream_paths(doc):
         ext = prim["extensions"][gltf_io.EXTENSION]
         h = gltf_io.motion_header(doc.view_bytes(ext["bufferView"]))
         covers.add("base.draco" if "KHR_draco_mesh_compression" in prim["extensions"] else "base.plain")
+        if any(doc.json["accessors"][prim["attributes"][a]].get("normalized") for a in ext["channels"]):
+            covers.add("base.normalized")
         for c, ch in enumerate(h["channels"]):
             covers.add("channel." + CHANNELS[ch["type"]])
             covers.add("predictor." + PREDICTORS[ch["predictor"]])

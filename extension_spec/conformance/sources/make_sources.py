@@ -11,6 +11,7 @@ libm (math.sin, math.cos), which may differ in the last bit elsewhere. Kept to s
   morph_walk.gltf  an 8 x 8 grid (64 vertices), POSITION only, 20 morph targets: the two halves move rigidly by
                    independent random walks (a fixed linear congruential sequence), so each frame's affine map
                    is best predicted by the previous frame's (kAffineDelta) rather than extrapolated.
+  morph_walk_quantized.gltf  morph_walk with its base POSITION as normalised SHORT (KHR_mesh_quantization).
   tracks.gltf      four nodes with a small static cube each and one animation whose samplers hit every
                    keyed-track coding: uniform, delta and raw key times; DCT translations, rotations and
                    CUBICSPLINE rotations; constant scales and a constant rotation that renormalising would change.
@@ -140,6 +141,28 @@ def morph_walk():
         animations=[{"channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}],
                      "samplers": [{"input": times, "output": weights, "interpolation": "STEP"}]}])
 
+def quantized(doc):
+    """The document with its first primitive's POSITION as a normalised SHORT accessor (KHR_mesh_quantization),
+    stride 8; the morph targets stay FLOAT."""
+    import copy
+    doc = copy.deepcopy(doc)
+    data = bytearray(base64.b64decode(doc["buffers"][0]["uri"].split(",", 1)[1]))
+    index = doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"]
+    acc = doc["accessors"][index]; view = doc["bufferViews"][acc["bufferView"]]
+    values = struct.unpack_from("<%df" % (3 * acc["count"]), data, view["byteOffset"])
+    q = [max(-32767, min(32767, round(v * 32767))) for v in values]
+    raw = b"".join(struct.pack("<4h", q[3 * i], q[3 * i + 1], q[3 * i + 2], 0) for i in range(acc["count"]))
+    while len(data) % 4: data.append(0)
+    doc["bufferViews"].append({"buffer": 0, "byteOffset": len(data), "byteLength": len(raw), "byteStride": 8,
+                               "target": 34962})
+    data += raw
+    acc.update(bufferView=len(doc["bufferViews"]) - 1, componentType=5122, normalized=True,
+               min=[min(q[c::3]) for c in range(3)], max=[max(q[c::3]) for c in range(3)])
+    doc["extensionsUsed"] = doc["extensionsRequired"] = ["KHR_mesh_quantization"]
+    doc["buffers"][0] = {"byteLength": len(data),
+                         "uri": "data:application/octet-stream;base64," + base64.b64encode(bytes(data)).decode()}
+    return doc
+
 def quat_axis_angle(axis, angle):
     axis = normalize(axis); s = math.sin(angle / 2)
     return [axis[0] * s, axis[1] * s, axis[2] * s, math.cos(angle / 2)]
@@ -189,7 +212,9 @@ def tracks():
 
 def main():
     here = os.path.dirname(os.path.abspath(__file__))
-    for name, doc in (("morph_wave", morph_wave()), ("morph_walk", morph_walk()), ("tracks", tracks())):
+    walk = morph_walk()
+    for name, doc in (("morph_wave", morph_wave()), ("morph_walk", walk), ("morph_walk_quantized", quantized(walk)),
+                      ("tracks", tracks())):
         with open(os.path.join(here, name + ".gltf"), "w") as f:
             json.dump(doc, f, separators=(",", ":")); f.write("\n")
 
