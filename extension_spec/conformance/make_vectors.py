@@ -31,6 +31,7 @@ VECTORS = [
     ("wave_lod_plain", "extension_spec/conformance/sources/morph_wave.gltf", ["--lod", "2", "--no-draco"]),
     ("walk_default", "extension_spec/conformance/sources/morph_walk.gltf", []),
     ("walk_quantized_plain", "extension_spec/conformance/sources/morph_walk_quantized.gltf", ["--no-draco"]),
+    ("pair_default", "extension_spec/conformance/sources/morph_pair.gltf", []),
     ("morph_cube", "gltf_samples/AnimatedMorphCube/AnimatedMorphCube.gltf", []),
     ("tracks", "extension_spec/conformance/sources/tracks.gltf", ["--keep-static"]),
 ]
@@ -42,7 +43,7 @@ REQUIRED_PATHS = [
     "coefficients.unpredicted", "coefficients.from_previous",
     "affine_predictor.identity", "affine_predictor.delta", "affine_predictor.extrapolate",
     "clusters.one", "clusters.one_affine", "clusters.many", "blocks.one_frame",
-    "layers.one", "layers.many", "blocks.many", "blocks.short_last",
+    "layers.one", "layers.many", "file.several_streams", "blocks.many", "blocks.short_last",
     "lod.level_order", "lod.base_order",
     "times.uniform", "times.delta", "times.raw",
     "values.constant", "values.dct", "quaternions.constant", "quaternions.constant_not_unit", "quaternions.dct",
@@ -104,6 +105,7 @@ def stream_paths(doc):
             tracks.append(dict(accessor=a, coding=coding, groups=d["groups"], components=d["components"],
                                keys=d["keys"], block=d["block"], step_code=d["step"]))
         streams.append(dict(where="animations[%d]" % i, tracks=tracks))
+    if sum(1 for s in streams if "tracks" not in s) > 1: covers.add("file.several_streams")
     return sorted(covers), streams
 
 

@@ -47,7 +47,8 @@ def primitive_targets(doc, prim, bases, layers=None):
     for name in names:
         b = bases[name]; w = width[name]
         x0.append([b[order[s] * w + a] for s in range(V) for a in range(3)])
-    _, frames = ref.decode(stream, x0, layers)
+    # A prefix of J layers decodes min(J, L) of this stream (a file's streams can have different layer counts).
+    _, frames = ref.decode(stream, x0, min(layers, h["L"]) if layers else None)
     out = {}
     for f in range(1, F):
         t = ext["frameTargets"][f - 1]

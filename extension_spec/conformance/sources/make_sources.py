@@ -12,6 +12,8 @@ libm (math.sin, math.cos), which may differ in the last bit elsewhere. Kept to s
                    independent random walks (a fixed linear congruential sequence), so each frame's affine map
                    is best predicted by the previous frame's (kAffineDelta) rather than extrapolated.
   morph_walk_quantized.gltf  morph_walk with its base POSITION as normalised SHORT (KHR_mesh_quantization).
+  morph_pair.gltf  two walk meshes (6 x 6, 12 targets; 5 x 5, 8 targets) on two nodes, each with its weights
+                   animation: a file with two compressed primitives and two animations.
   tracks.gltf      four nodes with a small static cube each and one animation whose samplers hit every
                    keyed-track coding: uniform, delta and raw key times; DCT translations, rotations and
                    CUBICSPLINE rotations; constant scales and a constant rotation that renormalising would change.
@@ -104,8 +106,8 @@ def morph_wave():
         animations=[{"channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}],
                      "samplers": [{"input": times, "output": weights, "interpolation": "STEP"}]}])
 
-def morph_walk():
-    n = 8; frames = 21; seed = [12345]
+def morph_walk(n=8, frames=21, first_seed=12345):
+    seed = [first_seed]
     def rand():                                          # uniform in [-1, 1), a fixed LCG (no libm, no platform)
         seed[0] = (seed[0] * 1103515245 + 12345) % (1 << 31); return seed[0] / float(1 << 30) - 1.0
     base = [[i / (n - 1) - 0.5, j / (n - 1) - 0.5, 0.0] for j in range(n) for i in range(n)]
@@ -140,6 +142,35 @@ def morph_walk():
                  "weights": [0.0] * T}],
         animations=[{"channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}],
                      "samplers": [{"input": times, "output": weights, "interpolation": "STEP"}]}])
+
+def merged(a, b):
+    """One document with the scenes' nodes, meshes and animations of `a` and of `b` (b's indices shifted), one buffer."""
+    import copy
+    a = copy.deepcopy(a); b = copy.deepcopy(b)
+    data = bytearray(base64.b64decode(a["buffers"][0]["uri"].split(",", 1)[1]))
+    while len(data) % 4: data.append(0)
+    shift_data = len(data); data += base64.b64decode(b["buffers"][0]["uri"].split(",", 1)[1])
+    views, accessors, nodes, meshes = (len(a[k]) for k in ("bufferViews", "accessors", "nodes", "meshes"))
+    materials = len(a.get("materials", []))
+    for v in b["bufferViews"]: v["byteOffset"] = v.get("byteOffset", 0) + shift_data
+    for acc in b["accessors"]: acc["bufferView"] += views
+    for mesh in b["meshes"]:
+        for prim in mesh["primitives"]:
+            prim["attributes"] = {k: i + accessors for k, i in prim["attributes"].items()}
+            prim["indices"] += accessors
+            prim["targets"] = [{k: i + accessors for k, i in t.items()} for t in prim.get("targets", [])]
+            if "material" in prim: prim["material"] += materials
+    for node in b["nodes"]:
+        if "mesh" in node: node["mesh"] += meshes
+    for anim in b.get("animations", []):
+        for sampler in anim["samplers"]: sampler["input"] += accessors; sampler["output"] += accessors
+        for channel in anim["channels"]: channel["target"]["node"] += nodes
+    for key in ("bufferViews", "accessors", "nodes", "meshes", "animations", "materials"):
+        if key in a or key in b: a[key] = a.get(key, []) + b.get(key, [])
+    a["scenes"][0]["nodes"] += [i + nodes for i in b["scenes"][0]["nodes"]]
+    a["buffers"][0] = {"byteLength": len(data),
+                       "uri": "data:application/octet-stream;base64," + base64.b64encode(bytes(data)).decode()}
+    return a
 
 def quantized(doc):
     """The document with its first primitive's POSITION as a normalised SHORT accessor (KHR_mesh_quantization),
@@ -214,7 +245,7 @@ def main():
     here = os.path.dirname(os.path.abspath(__file__))
     walk = morph_walk()
     for name, doc in (("morph_wave", morph_wave()), ("morph_walk", walk), ("morph_walk_quantized", quantized(walk)),
-                      ("tracks", tracks())):
+                      ("morph_pair", merged(morph_walk(6, 13, 777), morph_walk(5, 9, 4242))), ("tracks", tracks())):
         with open(os.path.join(here, name + ".gltf"), "w") as f:
             json.dump(doc, f, separators=(",", ":")); f.write("\n")
 
