@@ -21,6 +21,17 @@ import {
 
 export { TDCTLoadError };
 
+// A base accessor's binary32 values, as the spec's Base values section gives them to the decoder: floats as stored,
+// normalised integers (KHR_mesh_quantization) as glTF 2.0 section 3.11 converts them (float(q) / M, then max(., -1):
+// Float32Array.from rounds the binary64 quotient to the correctly rounded binary32 one), other integers exactly.
+const NORMALISED_MAX = { Int8Array: 127, Uint8Array: 255, Int16Array: 32767, Uint16Array: 65535 };
+function baseFloats(accessor, array) {
+  if (array instanceof Float32Array) return array;
+  const max = NORMALISED_MAX[array.constructor.name];
+  if (!accessor.getNormalized() || max === undefined) return Float32Array.from(array);
+  return Float32Array.from(array, (q) => Math.max(q / max, -1));
+}
+
 export class EXTTdctCompression extends Extension {
   static EXTENSION_NAME = EXTENSION_NAME;
   extensionName = EXTENSION_NAME;
@@ -50,7 +61,7 @@ export class EXTTdctCompression extends Extension {
           throw new TDCTLoadError(`${EXTENSION_NAME}: ${c.where}: base ${name} has no data` +
                                   (draco ? ': register KHRDracoMeshCompression and its draco3d.decoder' : ''));
         }
-        bases.push(array instanceof Float32Array ? array : Float32Array.from(array));
+        bases.push(baseFloats(accessor, array));
         itemSizes.push(accessor.getElementSize());
       }
       const levels = primitiveLevels(c.where, c.def, c.ext, read.info.vertexCount, read.levelOrder, accessors.length,

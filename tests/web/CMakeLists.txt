@@ -23,6 +23,10 @@ add_test(NAME web_browser
 set_tests_properties(web_browser PROPERTIES TIMEOUT 600)
 add_test(NAME web_gltf_transform COMMAND ${TDCT_WEB_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/node/gltf-transform.test.mjs)
 set_tests_properties(web_gltf_transform PROPERTIES TIMEOUT 300 ENVIRONMENT "TDCT_CONVERTER=$<TARGET_FILE:gltf-tdct>")
+# The conformance vectors (extension_spec/conformance/) read by the glTF-Transform extension with draco3dgltf: every
+# decoded accessor has its manifest hash (a second Draco decoder for the bases, the WebAssembly decoder for the rest).
+add_test(NAME web_conformance_vectors COMMAND ${TDCT_WEB_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/node/conformance.test.mjs)
+set_tests_properties(web_conformance_vectors PROPERTIES TIMEOUT 120)
 add_test(NAME web_npm_consumer COMMAND ${TDCT_WEB_NODE} --test --test-concurrency=1 ${CMAKE_CURRENT_SOURCE_DIR}/node/consumer.test.mjs)
 set_tests_properties(web_npm_consumer PROPERTIES TIMEOUT 300)
 add_test(NAME web_extension_checks COMMAND ${TDCT_WEB_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/node/extension-checks.test.mjs)
