@@ -23,3 +23,9 @@ target_link_libraries(test_encode_threads PRIVATE tdct_encoder tdct_testgen Eige
 target_compile_options(test_encode_threads PRIVATE ${TDCT_FP_FLAGS})
 add_test(NAME encode_threads COMMAND test_encode_threads --gtest_brief=1)
 set_tests_properties(encode_threads PROPERTIES TIMEOUT 300)
+
+# The static-table rANS coder and its token syntax (the entropy_coder = 1 prototype, src/decoder/rans_coder.md).
+add_executable(test_rans test_rans.cpp)
+target_link_libraries(test_rans PRIVATE tdct_encoder tdct_decoder GTest::gtest_main)
+target_compile_options(test_rans PRIVATE ${TDCT_FP_FLAGS} ${TDCT_WARNINGS})
+gtest_discover_tests(test_rans DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,236 @@
+// Static-table multi-symbol rANS (decoder side): a candidate entropy layer for TDCT streams (entropy_coder = 1
+// in a later 2.x; see src/decoder/rans_coder.md). Header-only, no allocation, no exceptions: the caller owns the
+// tables. Every read is bounds-checked: past the end of its buffer a reader returns zeros and remembers it, and a
+// stream decodes as valid only if every lane ends in the encoder's initial state with every word consumed, so
+// truncation and corruption are caught without the decoder ever reading out of bounds.
+//
+// Layout of one coded unit (the encoder is src/encoder/rans_encoder.h):
+//   raw bits   LSB-first bit stream (frequency tables, then signs and escape suffixes in decoding order)
+//   words      16-bit little-endian words: kLanes 32-bit initial states (lane 0 first, low half first), then the
+//              renormalisation words in decoding order.
+// Symbols are assigned to lanes by the caller (the coefficient syntax uses the axis, i % 3): the lanes are
+// independent dependency chains, which is what lets one core decode several symbols at once.
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+
+namespace tdct {
+namespace rans {
+
+constexpr int kProbBits = 12;
+constexpr uint32_t kProbScale = 1u << kProbBits;
+constexpr uint32_t kStateLow = 1u << 16;  // states live in [2^16, 2^32); one 16-bit word renormalises
+constexpr int kLanes = 3;
+constexpr uint32_t kMaxAlphabet = 64;
+constexpr int kAlphabetBits = 6;  // a table's alphabet size - 1 is sent in 6 bits
+
+// LSB-first raw bits. Reads past the end give zero bits and set overrun().
+class BitReader {
+ public:
+  BitReader(const uint8_t* data, size_t size) : data_(data), end_(data + size) {}
+
+  // count in [0, 32].
+  uint32_t bits(int count) {
+    if (count == 0) return 0;
+    if (available_ < count) refill();
+    const uint32_t value = uint32_t(buffer_ & ((uint64_t(1) << count) - 1u));
+    buffer_ >>= count;
+    available_ -= count;
+    if (available_ < padding_) {  // consumed some of the zero bits past the end
+      overrun_ = true;
+      padding_ = available_;
+    }
+    return value;
+  }
+  uint32_t bit() { return bits(1); }
+  // Order-0 Exp-Golomb (value + 1 = 1 x..x with as many x as leading zeros), at most 31 leading zeros.
+  bool exp_golomb(uint32_t& value) {
+    int zeros = 0;
+    while (bit() == 0) {
+      if (++zeros > 31 || overrun()) return false;
+    }
+    const uint64_t v1 = (uint64_t(1) << zeros) | bits(zeros);
+    value = uint32_t(v1 - 1u);
+    return true;
+  }
+  bool overrun() const { return overrun_; }
+
+ private:
+  // Fills the buffer to more than 56 bits, with zero bytes past the end (counted in padding_, the top bits).
+  void refill() {
+    while (available_ <= 56) {
+      uint64_t byte = 0;
+      if (data_ < end_)
+        byte = *data_++;
+      else
+        padding_ += 8;
+      buffer_ |= byte << available_;
+      available_ += 8;
+    }
+  }
+
+  const uint8_t* data_;
+  const uint8_t* end_;
+  uint64_t buffer_ = 0;
+  int available_ = 0;
+  int padding_ = 0;
+  bool overrun_ = false;
+};
+
+// Slot table of one context: entry[slot] for slot in [0, 2^12) packs the symbol s whose cumulative range holds
+// the slot, its frequency f and slot - cumulative(s): bits 0-12 f (1..4096), 13-24 the offset, 25-31 s. One load
+// per symbol.
+struct DecodeTable {
+  uint32_t entry[kProbScale];
+  uint32_t alphabet;  // symbols [0, alphabet); 0: the context is absent from the stream (must not be decoded)
+};
+
+inline uint32_t pack_entry(uint32_t symbol, uint32_t frequency, uint32_t offset) {
+  return frequency | (offset << 13) | (symbol << 25);
+}
+
+// Builds the slot table from normalised frequencies. Returns false unless they sum to exactly 2^12 with the
+// last symbol present (alphabet is the smallest that holds every present symbol).
+inline bool build_table(const uint32_t* frequency, uint32_t alphabet, DecodeTable& table) {
+  table.alphabet = 0;
+  if (alphabet == 0 || alphabet > kMaxAlphabet || frequency[alphabet - 1] == 0) return false;
+  uint32_t total = 0;
+  for (uint32_t s = 0; s < alphabet; ++s) {
+    if (frequency[s] > kProbScale - total) return false;
+    total += frequency[s];
+  }
+  if (total != kProbScale) return false;
+  uint32_t slot = 0;
+  for (uint32_t s = 0; s < alphabet; ++s)
+    for (uint32_t k = 0; k < frequency[s]; ++k, ++slot) table.entry[slot] = pack_entry(s, frequency[s], k);
+  table.alphabet = alphabet;
+  return true;
+}
+
+// Serialised table (raw bits): 6 bits alphabet - 1, then the frequencies of symbols 0 .. alphabet - 2 in
+// order-0 Exp-Golomb; the last symbol's frequency is what remains of 2^12 and must be positive. Absent
+// contexts are not serialised (a presence bit precedes each table in the coefficient syntax).
+inline bool read_table(BitReader& in, DecodeTable& table) {
+  table.alphabet = 0;
+  const uint32_t alphabet = in.bits(kAlphabetBits) + 1u;
+  uint32_t frequency[kMaxAlphabet];
+  uint32_t total = 0;
+  for (uint32_t s = 0; s + 1 < alphabet; ++s) {
+    uint32_t f = 0;
+    if (!in.exp_golomb(f) || f >= kProbScale - total) return false;
+    frequency[s] = f;
+    total += f;
+  }
+  frequency[alphabet - 1] = kProbScale - total;
+  if (in.overrun()) return false;
+  return build_table(frequency, alphabet, table);
+}
+
+// kLanes interleaved rANS states over one word stream.
+class Decoder {
+ public:
+  // `words` holds `word_count` 16-bit words (2 * word_count bytes).
+  Decoder(const uint8_t* words, size_t word_count) : data_(words), end_(words + 2 * word_count) {
+    for (int lane = 0; lane < kLanes; ++lane) {
+      const uint32_t low = next_word();
+      state_[lane] = low | (next_word() << 16);
+    }
+  }
+
+  // Decodes one symbol of `table` on `lane` (a constant at the call site keeps the state in a register).
+  // A table with no symbols (an absent context) decodes as symbol 0 and marks the stream invalid.
+  uint32_t decode(const DecodeTable& table, int lane) {
+    uint32_t x = state_[lane];
+    const uint32_t e = table.entry[x & (kProbScale - 1u)];
+    const uint32_t frequency = e & 0x1FFFu;
+    x = frequency * (x >> kProbBits) + ((e >> 13) & 0xFFFu);
+    invalid_ |= frequency == 0;
+    if (x < kStateLow) x = (x << 16) | next_word();
+    state_[lane] = x;
+    return e >> 25;
+  }
+
+  // Every lane back in the encoder's initial state and every word used: the stream was decoded as encoded.
+  bool finished_cleanly() const {
+    if (invalid_ || overrun_ || data_ != end_) return false;
+    for (int lane = 0; lane < kLanes; ++lane)
+      if (state_[lane] != kStateLow) return false;
+    return true;
+  }
+  bool overrun() const { return overrun_; }
+
+ private:
+  uint32_t next_word() {
+    if (data_ + 2 <= end_) {
+      const uint32_t w = uint32_t(data_[0]) | (uint32_t(data_[1]) << 8);
+      data_ += 2;
+      return w;
+    }
+    overrun_ = true;
+    return 0;
+  }
+
+  const uint8_t* data_;
+  const uint8_t* end_;
+  uint32_t state_[kLanes];
+  bool overrun_ = false;
+  bool invalid_ = false;
+};
+
+// Tokens of a non-negative integer: values below `literals` are their own token; a larger value v is token
+// literals + n with n raw bits, where w = v - literals + 1 = 2^n + bits (an Exp-Golomb class). For values up to
+// 2^30 the alphabet is literals + 31 tokens.
+inline uint32_t token_of(uint32_t value, uint32_t literals, int* extra_bits, uint32_t* extra) {
+  if (value < literals) {
+    *extra_bits = 0;
+    *extra = 0;
+    return value;
+  }
+  const uint32_t w = value - literals + 1u;
+  int n = 0;
+  while ((w >> (n + 1)) != 0) ++n;
+  *extra_bits = n;
+  *extra = w - (1u << n);
+  return literals + uint32_t(n);
+}
+
+
+// The tables of `count` contexts, each behind a presence bit (rans_encoder.h write_context_tables). Present
+// tables are built into storage[0 .. capacity); table_of[c] points at context c's, or at `empty` (a table whose
+// entries are all zero: decoding from it marks the stream invalid) when the context is absent.
+inline bool read_context_tables(BitReader& in, uint32_t count, DecodeTable* storage, uint32_t capacity,
+                                const DecodeTable* empty, const DecodeTable** table_of) {
+  uint32_t used = 0;
+  for (uint32_t c = 0; c < count; ++c) {
+    table_of[c] = empty;
+    if (!in.bit()) continue;
+    if (used == capacity || !read_table(in, storage[used])) return false;
+    table_of[c] = &storage[used++];
+  }
+  return !in.overrun();
+}
+
+// One coded unit of the prototype (a layer's tokens): u32 little-endian raw byte count, the raw bytes, then the
+// 16-bit words (an even number of bytes).
+struct UnitView {
+  const uint8_t* raw;
+  size_t raw_size;
+  const uint8_t* words;
+  size_t word_count;
+};
+
+inline bool parse_unit(const uint8_t* data, size_t size, UnitView& unit) {
+  if (size < 4) return false;
+  const uint32_t raw_size = uint32_t(data[0]) | (uint32_t(data[1]) << 8) | (uint32_t(data[2]) << 16) |
+                            (uint32_t(data[3]) << 24);
+  if (raw_size > size - 4 || (size - 4 - raw_size) % 2 != 0) return false;
+  unit.raw = data + 4;
+  unit.raw_size = raw_size;
+  unit.words = data + 4 + raw_size;
+  unit.word_count = (size - 4 - raw_size) / 2;
+  return unit.word_count >= size_t(kLanes) * 2;
+}
+
+}  // namespace rans
+}  // namespace tdct

@@ -1,0 +1,148 @@
+#include "rans_encoder.h"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace tdct {
+namespace rans {
+
+void BitWriter::bits(uint32_t value, int count) {
+  for (int i = 0; i < count; ++i) {
+    if (used_ == 8) {
+      bytes_.push_back(0);
+      used_ = 0;
+    }
+    bytes_.back() = uint8_t(bytes_.back() | (((value >> i) & 1u) << used_));
+    ++used_;
+  }
+}
+
+void BitWriter::exp_golomb(uint32_t value) {
+  const uint64_t v1 = uint64_t(value) + 1u;
+  int zeros = 0;
+  while ((v1 >> (zeros + 1)) != 0) ++zeros;
+  bits(0, zeros);
+  bits(1, 1);
+  bits(uint32_t(v1 - (uint64_t(1) << zeros)), zeros);
+}
+
+void BitWriter::append(const BitWriter& other) {
+  const size_t n = other.bit_count();
+  for (size_t i = 0; i < n; ++i) bits((other.bytes_[i / 8] >> (i % 8)) & 1u, 1);
+}
+
+std::vector<uint8_t> BitWriter::bytes() const { return bytes_; }
+
+uint32_t normalise_frequencies(const uint64_t* counts, uint32_t alphabet, uint32_t* frequency) {
+  uint64_t total = 0;
+  uint32_t used = 0;
+  for (uint32_t s = 0; s < alphabet; ++s) {
+    frequency[s] = 0;
+    total += counts[s];
+    if (counts[s]) used = s + 1;
+  }
+  if (used == 0) return 0;
+  // Nearest proportional share, at least 1 for a counted symbol.
+  uint64_t sum = 0;
+  for (uint32_t s = 0; s < used; ++s) {
+    if (!counts[s]) continue;
+    const uint64_t share = (counts[s] * 2 * kProbScale + total) / (2 * total);
+    frequency[s] = uint32_t(std::max<uint64_t>(share, 1));
+    sum += frequency[s];
+  }
+  // Settle the rounding one unit at a time. Removing a unit from f costs about count / (f - 1/2) (nats, scaled),
+  // adding one gains about count / (f + 1/2): integer comparisons (cross-multiplied), so every platform agrees.
+  while (sum > kProbScale) {
+    int best = -1;
+    for (uint32_t s = 0; s < used; ++s) {
+      if (frequency[s] <= 1) continue;
+      // cost(s) < cost(best)  <=>  c_s (2 f_b - 1) < c_b (2 f_s - 1)
+      if (best < 0 || counts[s] * (2 * uint64_t(frequency[best]) - 1) < counts[best] * (2 * uint64_t(frequency[s]) - 1))
+        best = int(s);
+    }
+    --frequency[best];
+    --sum;
+  }
+  while (sum < kProbScale) {
+    int best = -1;
+    for (uint32_t s = 0; s < used; ++s) {
+      if (!counts[s]) continue;
+      // gain(s) > gain(best)  <=>  c_s (2 f_b + 1) > c_b (2 f_s + 1)
+      if (best < 0 || counts[s] * (2 * uint64_t(frequency[best]) + 1) > counts[best] * (2 * uint64_t(frequency[s]) + 1))
+        best = int(s);
+    }
+    ++frequency[best];
+    ++sum;
+  }
+  return used;
+}
+
+void write_table(BitWriter& out, const uint32_t* frequency, uint32_t alphabet) {
+  out.bits(alphabet - 1u, kAlphabetBits);
+  for (uint32_t s = 0; s + 1 < alphabet; ++s) out.exp_golomb(frequency[s]);
+}
+
+void ContextTables::normalise() {
+  for (uint32_t c = 0; c < contexts(); ++c) {
+    const size_t at = size_t(c) * kMaxAlphabet;
+    alphabet[c] = normalise_frequencies(&counts[at], kMaxAlphabet, &frequency[at]);
+    uint32_t cumulative_frequency = 0;
+    for (uint32_t s = 0; s < kMaxAlphabet; ++s) {
+      cumulative[at + s] = cumulative_frequency;
+      cumulative_frequency += frequency[at + s];
+    }
+  }
+}
+
+void ContextTables::write(BitWriter& out) const {
+  for (uint32_t c = 0; c < contexts(); ++c) {
+    out.bits(alphabet[c] ? 1u : 0u, 1);
+    if (alphabet[c]) write_table(out, &frequency[size_t(c) * kMaxAlphabet], alphabet[c]);
+  }
+}
+
+std::vector<uint8_t> encode_tokens(const std::vector<Token>& tokens, const ContextTables& tables) {
+  uint32_t state[kLanes];
+  for (uint32_t& x : state) x = kStateLow;
+  std::vector<uint16_t> words;  // emitted last-decoded first
+  words.reserve(tokens.size() / 2 + 2 * kLanes);
+  for (size_t t = tokens.size(); t-- > 0;) {
+    const Token& token = tokens[t];
+    const size_t at = size_t(token.context) * kMaxAlphabet + token.symbol;
+    const uint32_t f = tables.frequency[at], c = tables.cumulative[at];
+    if (f == 0) throw std::logic_error("rans: a token's symbol has no frequency in its context");
+    uint32_t& x = state[token.lane];
+    // Renormalise so that the encoded state stays below 2^32: the decoder reads this word back when its state
+    // falls below 2^16.
+    const uint64_t x_max = uint64_t((kStateLow >> kProbBits) << 16) * f;
+    if (x >= x_max) {
+      words.push_back(uint16_t(x & 0xFFFFu));
+      x >>= 16;
+    }
+    x = ((x / f) << kProbBits) + (x % f) + c;
+  }
+  for (int lane = kLanes - 1; lane >= 0; --lane) {
+    words.push_back(uint16_t(state[lane] >> 16));
+    words.push_back(uint16_t(state[lane] & 0xFFFFu));
+  }
+  std::vector<uint8_t> bytes;
+  bytes.reserve(words.size() * 2);
+  for (size_t w = words.size(); w-- > 0;) {
+    bytes.push_back(uint8_t(words[w] & 0xFFu));
+    bytes.push_back(uint8_t(words[w] >> 8));
+  }
+  return bytes;
+}
+
+std::vector<uint8_t> make_unit(const std::vector<uint8_t>& raw, const std::vector<uint8_t>& words) {
+  std::vector<uint8_t> unit;
+  unit.reserve(4 + raw.size() + words.size());
+  const uint32_t n = uint32_t(raw.size());
+  for (int b = 0; b < 4; ++b) unit.push_back(uint8_t(n >> (8 * b)));
+  unit.insert(unit.end(), raw.begin(), raw.end());
+  unit.insert(unit.end(), words.begin(), words.end());
+  return unit;
+}
+
+}  // namespace rans
+}  // namespace tdct
