@@ -78,17 +78,17 @@ class BitReader {
   bool overrun_ = false;
 };
 
-// Slot table of one context: entry[slot] for slot in [0, 2^12) packs the symbol s whose cumulative range holds
-// the slot, its frequency f and slot - cumulative(s): bits 0-12 f (1..4096), 13-24 the offset, 25-31 s. One load
-// per symbol.
+// Slot table of one context: symbol[slot] for slot in [0, 2^12) is the symbol whose cumulative range holds the
+// slot; info[s] packs that symbol's frequency f (bits 0-12, 1..4096) and cumulative frequency c (bits 13-25).
+// 4.3 KB a context, so that the few dozen contexts of a stream stay in L2 (one 4-byte entry per slot, 16 KB a
+// context, missed L2 on Cow's 50 contexts and was slower than the binary coder).
 struct DecodeTable {
-  uint32_t entry[kProbScale];
+  uint8_t symbol[kProbScale];
+  uint32_t info[kMaxAlphabet];
   uint32_t alphabet;  // symbols [0, alphabet); 0: the context is absent from the stream (must not be decoded)
 };
 
-inline uint32_t pack_entry(uint32_t symbol, uint32_t frequency, uint32_t offset) {
-  return frequency | (offset << 13) | (symbol << 25);
-}
+inline uint32_t pack_info(uint32_t frequency, uint32_t cumulative) { return frequency | (cumulative << 13); }
 
 // Builds the slot table from normalised frequencies. Returns false unless they sum to exactly 2^12 with the
 // last symbol present (alphabet is the smallest that holds every present symbol).
@@ -102,8 +102,12 @@ inline bool build_table(const uint32_t* frequency, uint32_t alphabet, DecodeTabl
   }
   if (total != kProbScale) return false;
   uint32_t slot = 0;
-  for (uint32_t s = 0; s < alphabet; ++s)
-    for (uint32_t k = 0; k < frequency[s]; ++k, ++slot) table.entry[slot] = pack_entry(s, frequency[s], k);
+  for (uint32_t s = 0; s < kMaxAlphabet; ++s) {
+    const uint32_t f = s < alphabet ? frequency[s] : 0;
+    table.info[s] = pack_info(f, slot);
+    if (f) std::memset(table.symbol + slot, int(s), f);
+    slot += f;
+  }
   table.alphabet = alphabet;
   return true;
 }
@@ -139,16 +143,18 @@ class Decoder {
   }
 
   // Decodes one symbol of `table` on `lane` (a constant at the call site keeps the state in a register).
-  // A table with no symbols (an absent context) decodes as symbol 0 and marks the stream invalid.
+  // A table with no symbols (an absent context: all zero) decodes as symbol 0 and marks the stream invalid.
   uint32_t decode(const DecodeTable& table, int lane) {
     uint32_t x = state_[lane];
-    const uint32_t e = table.entry[x & (kProbScale - 1u)];
-    const uint32_t frequency = e & 0x1FFFu;
-    x = frequency * (x >> kProbBits) + ((e >> 13) & 0xFFFu);
+    const uint32_t slot = x & (kProbScale - 1u);
+    const uint32_t symbol = table.symbol[slot];
+    const uint32_t info = table.info[symbol];
+    const uint32_t frequency = info & 0x1FFFu;
+    x = frequency * (x >> kProbBits) + slot - (info >> 13);
     invalid_ |= frequency == 0;
     if (x < kStateLow) x = (x << 16) | next_word();
     state_[lane] = x;
-    return e >> 25;
+    return symbol;
   }
 
   // Every lane back in the encoder's initial state and every word used: the stream was decoded as encoded.

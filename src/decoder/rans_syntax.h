@@ -25,17 +25,26 @@ constexpr uint32_t kEndOfBlockContext0 = 0;
 constexpr uint32_t kCoefficientContext0 = kEndOfBlockContext0 + kEndOfBlockContexts;
 constexpr uint32_t kLastContext0 = kCoefficientContext0 + kCoefficientContexts;
 constexpr uint32_t kContextsPerChannel = kLastContext0 + kLastContexts;  // 88
+// Side information contexts (once per stream, after the channels'): "label = previous vertex's label" (tokens 0 /
+// 1), and the affine residuals by coefficient class (tdct_syntax.h affine_class), as today's models.
+constexpr uint32_t kLabelContext = 0;
+constexpr uint32_t kAffineContext0 = 1;
+constexpr uint32_t kSideContexts = kAffineContext0 + 3;
+inline uint32_t stream_contexts(uint32_t channel_count) { return channel_count * kContextsPerChannel + kSideContexts; }
 
 // Token alphabets: literals 0..15, then Exp-Golomb classes (rans_coder.h token_of).
 constexpr uint32_t kCoefficientLiterals = 16;
 constexpr uint32_t kEndOfBlockLiterals = 16;
+constexpr uint32_t kAffineLiterals = 16;
 constexpr int kMaxEscapeBits = 30;
 
+// The decoder's IO policy. It holds the coder and the bit reader by value: each syntax function works on a local
+// copy (and hands it back), so that the compiler keeps the lane states and the bit buffer in registers.
 struct RansDecodeIO {
   static constexpr bool kDecoding = true;
-  const DecodeTable* const* tables;  // the kContextsPerChannel tables of the channel being coded
-  Decoder& rans;
-  BitReader& raw_bits;
+  const DecodeTable* const* tables;  // the contexts of the block being coded (a channel's, or the side ones)
+  Decoder rans;
+  BitReader raw_bits;
   bool failed = false;
   template <int kLane>
   uint32_t symbol(uint32_t context, uint32_t) {
@@ -62,48 +71,121 @@ inline uint32_t code_token_value(IO& io, uint32_t context, uint32_t value, uint3
   return ((1u << extra_bits) | extra) + literals - 1u;
 }
 
-// Calls body(std::integral_constant<int, lane>) for lane = i % 3 of every i in [begin, end): one lane per axis,
-// and a constant lane at each call site so that the coder's states stay in registers.
-template <class Body>
-inline void for_each_axis(uint32_t begin, uint32_t end, Body&& body) {
-  uint32_t i = begin;
-  for (; i < end && i % 3 != 0; ++i) {
-    if (i % 3 == 1)
-      body(i, std::integral_constant<int, 1>());
-    else
-      body(i, std::integral_constant<int, 2>());
+template <int kLane>
+using Lane = std::integral_constant<int, kLane>;
+
+// A signed value: token of its magnitude, then a raw sign bit when non-zero. False on a magnitude beyond
+// kMaxQuantized.
+template <int kLane, class IO>
+inline bool code_signed_token(IO& io, uint32_t context, int32_t& value, uint32_t literals) {
+  const uint32_t magnitude_in = IO::kDecoding ? 0u : uint32_t(value < 0 ? -int64_t(value) : value);
+  const uint32_t magnitude = code_token_value<kLane>(io, context, magnitude_in, literals);
+  if (magnitude == 0) {
+    value = 0;
+    return true;
   }
-  for (; i + 3 <= end; i += 3) {
-    body(i, std::integral_constant<int, 0>());
-    body(i + 1, std::integral_constant<int, 1>());
-    body(i + 2, std::integral_constant<int, 2>());
+  const uint32_t negative = io.raw_bit(value < 0);
+  if (IO::kDecoding) {
+    if (magnitude > uint32_t(format::kMaxQuantized)) {
+      value = 0;
+      return false;
+    }
+    value = negative ? -int32_t(magnitude) : int32_t(magnitude);
   }
-  if (i < end) body(i, std::integral_constant<int, 0>());
-  if (i + 1 < end) body(i + 1, std::integral_constant<int, 1>());
+  return true;
 }
 
-// eob: 3V counts of coded bands of one (channel, block); each in [0, block_frames]. As code_end_of_block.
+// ---- Side information (layer 0), as code_labels and code_affine_maps ---------------------------------------
+
+// A vertex's label: token 1 = the previous vertex's label, else token 0 and the label in raw bits (the bits of
+// today's label tree).
 template <class IO>
-inline void code_end_of_block_tokens(IO& io, uint32_t vertex_count, uint32_t block_frames, uint16_t* eob) {
-  for_each_axis(0, vertex_count * 3, [&](uint32_t i, auto lane) {
+inline void code_labels_tokens(IO& io_in, uint32_t cluster_count, uint32_t vertex_count, uint16_t* labels) {
+  IO io = io_in;
+  const int label_bits = bits_for_clusters(cluster_count);
+  for (uint32_t v = 0; v < vertex_count && !io.failed; ++v) {
+    if (v > 0 && io.template symbol<0>(kLabelContext, labels[v] == labels[v - 1] ? 1u : 0u)) {
+      labels[v] = labels[v - 1];
+      continue;
+    }
+    const uint32_t label = io.raw(IO::kDecoding ? 0u : labels[v], label_bits);
+    if (IO::kDecoding) {
+      if (label >= cluster_count) io.failed = true;
+      labels[v] = uint16_t(label < cluster_count ? label : 0);
+    }
+  }
+  io_in = io;
+}
+
+// The affine residuals of every cluster and frame (same predictors and order as code_affine_maps); coefficient j
+// of a map on lane j % 3.
+template <class IO>
+inline void code_affine_tokens(IO& io_in, uint32_t predictor, uint32_t cluster_count, uint32_t coded_frames,
+                               const int32_t identity[12], int32_t* q) {
+  IO io = io_in;
+  for (uint32_t k = 0; k < cluster_count && !io.failed; ++k) {
+    int32_t* track = q + size_t(k) * coded_frames * 12;
+    for (uint32_t f = 0; f < coded_frames && !io.failed; ++f) {
+      auto one = [&](int j, auto lane) {
+        const int64_t prev1 = f >= 1 ? track[(f - 1) * 12 + j] : identity[j];
+        const int64_t prev2 = f >= 2 ? track[(f - 2) * 12 + j] : identity[j];
+        const int64_t prediction = predictor == format::kAffineFromIdentity ? identity[j]
+                                   : predictor == format::kAffineDelta      ? prev1
+                                                                            : 2 * prev1 - prev2;
+        int32_t residual = IO::kDecoding ? 0 : int32_t(track[f * 12 + j] - prediction);
+        if (!code_signed_token<decltype(lane)::value>(io, kAffineContext0 + uint32_t(affine_class(j)), residual,
+                                                      kAffineLiterals))
+          io.failed = true;
+        if (IO::kDecoding) {
+          const int64_t value = prediction + residual;
+          if (value > format::kMaxQuantized || value < -format::kMaxQuantized) io.failed = true;
+          track[f * 12 + j] = io.failed ? 0 : int32_t(value);
+        }
+      };
+      for (int j = 0; j < 12; j += 3) {
+        one(j, Lane<0>());
+        one(j + 1, Lane<1>());
+        one(j + 2, Lane<2>());
+      }
+    }
+  }
+  io_in = io;
+}
+
+// ---- End of block and coefficients ---------------------------------------------------------------------------
+
+// eob: 3V counts of coded bands of one (channel, block); each in [0, block_frames]. As code_end_of_block; axis a
+// on lane a.
+template <class IO>
+inline void code_end_of_block_tokens(IO& io_in, uint32_t vertex_count, uint32_t block_frames, uint16_t* eob) {
+  IO io = io_in;
+  auto one = [&](uint32_t i, auto lane) {
     const uint32_t context = kEndOfBlockContext0 + (i >= 3 ? uint32_t(magnitude_class(eob[i - 3])) : 0u);
     const uint32_t n = code_token_value<decltype(lane)::value>(io, context, eob[i], kEndOfBlockLiterals);
     if (IO::kDecoding) {
       if (n > block_frames) io.failed = true;
       eob[i] = uint16_t(n > block_frames ? 0 : n);
     }
-  });
+  };
+  for (uint32_t i = 0; i < vertex_count * 3; i += 3) {
+    one(i, Lane<0>());
+    one(i + 1, Lane<1>());
+    one(i + 2, Lane<2>());
+  }
+  io_in = io;
 }
 
 // Band `band` of one (channel, block), as code_band: the same values (q, or q(v) - q(v-1) with `predict`), the
 // same entries skipped (past the end of block), the same context inputs. A coded entry is one token of its
 // magnitude (for the last entry of a trajectory, known non-zero, from the band's last context), then a raw sign
-// bit when non-zero.
+// bit when non-zero. Axis a is on lane a: the contexts of entry i depend on entry i - 3 only, the same lane.
 template <class IO, class Value>
-inline void code_band_tokens(IO& io, uint32_t band, uint32_t vertex_count, const uint16_t* eob,
+inline void code_band_tokens(IO& io_in, uint32_t band, uint32_t vertex_count, const uint16_t* eob,
                              const Value* previous_row, Value* row, const int32_t* residual, bool predict) {
+  IO io = io_in;
   const uint32_t bc = uint32_t(band_class(band));
-  for_each_axis(0, vertex_count * 3, [&](uint32_t i, auto lane) {
+  const uint32_t n = vertex_count * 3;
+  auto one = [&](uint32_t i, auto lane) {
     const Value prediction = predict && i >= 3 ? row[i - 3] : Value(0);
     if (eob[i] <= band) {
       if (IO::kDecoding) row[i] = prediction;
@@ -113,28 +195,38 @@ inline void code_band_tokens(IO& io, uint32_t band, uint32_t vertex_count, const
     const uint32_t neighbours = (previous_row ? small_magnitude_of(previous_row[i]) * 3 : 0) +
                                 (i >= 3 ? small_magnitude_of(row[i - 3]) : 0);
     const uint32_t context = last ? kLastContext0 + bc : kCoefficientContext0 + bc * 9 + neighbours;
-    const int32_t q = IO::kDecoding ? 0 : (residual ? residual[i] : int32_t(row[i]));
-    const uint32_t magnitude = uint32_t(q < 0 ? -int64_t(q) : q);
-    const uint32_t value =
-        code_token_value<decltype(lane)::value>(io, context, magnitude, kCoefficientLiterals);
-    if (value == 0) {
-      if (IO::kDecoding) {
-        if (last) io.failed = true;  // the last coded entry is non-zero by definition of eob
-        row[i] = prediction;
+    int32_t q = IO::kDecoding ? 0 : (residual ? residual[i] : int32_t(row[i]));
+    if (!code_signed_token<decltype(lane)::value>(io, context, q, kCoefficientLiterals) || (last && q == 0))
+      io.failed = true;  // (the last coded entry is non-zero by definition of eob)
+    if (IO::kDecoding) row[i] = Value(q) + prediction;
+  };
+  for (uint32_t i = 0; i < n; i += 3) {
+    if (IO::kDecoding && eob[i] <= band && eob[i + 1] <= band && eob[i + 2] <= band) {
+      // A run of vertices whose trajectories all ended before this band: no symbols, each entry is its
+      // prediction (as code_band's run, in whole vertices so that the lanes stay on their axes).
+      uint32_t end = i + 3;
+      while (end < n && eob[end] <= band && eob[end + 1] <= band && eob[end + 2] <= band) end += 3;
+      if (predict) {
+        uint32_t k = i;
+        for (; k < end && k < 3; ++k) row[k] = Value(0);
+        uint32_t period = 3;
+        while (k < end) {
+          const uint32_t count = end - k < period ? end - k : period;
+          std::memcpy(row + k, row + k - period, count * sizeof(Value));
+          k += count;
+          period += count;
+        }
+      } else {
+        std::memset(row + i, 0, (end - i) * sizeof(Value));
       }
-      return;
+      i = end - 3;
+      continue;
     }
-    const uint32_t negative = io.raw_bit(q < 0);
-    if (IO::kDecoding) {
-      if (value > uint32_t(format::kMaxQuantized)) {
-        io.failed = true;
-        row[i] = prediction;
-        return;
-      }
-      const Value magnitude_value = Value(int32_t(value));
-      row[i] = (negative ? -magnitude_value : magnitude_value) + prediction;
-    }
-  });
+    one(i, Lane<0>());
+    one(i + 1, Lane<1>());
+    one(i + 2, Lane<2>());
+  }
+  io_in = io;
 }
 
 }  // namespace rans

@@ -68,3 +68,15 @@ set_tests_properties(bench_encode_quick PROPERTIES TIMEOUT 120)
 # tests/bench/rate_control_accuracy.sh GLTF_TDCT classic/cow.glb classic/horse-gallop.glb for the long ones.
 add_test(NAME rate_control_accuracy COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/rate_control_accuracy.sh $<TARGET_FILE:gltf-tdct>)
 set_tests_properties(rate_control_accuracy PROPERTIES TIMEOUT 600)
+
+# Entropy layer prototype: today's binary range decoder vs the static-table rANS coder (src/decoder/rans_coder.h)
+# on the same symbols of real streams (Cow, Horse gallop, the Dance-sized generated input), one thread: speed and
+# coded sizes; writes tests/bench/results/entropy_prototype.md with --out.
+add_executable(tdct_bench_entropy bench_entropy.cpp)
+target_link_libraries(tdct_bench_entropy PRIVATE tdct_encoder tdct_decoder tdct_gltf tdct_testgen)
+target_compile_options(tdct_bench_entropy PRIVATE ${TDCT_WARNINGS})
+target_compile_definitions(tdct_bench_entropy PRIVATE TDCT_BENCH_CORPUS_DIR="${CMAKE_SOURCE_DIR}/../shared/corpus")
+# Smoke run on a small generated animation: fails when the decoded symbols do not re-encode to the stream or the
+# rANS decode differs from the binary one.
+add_test(NAME bench_entropy_quick COMMAND tdct_bench_entropy --quick)
+set_tests_properties(bench_entropy_quick PROPERTIES TIMEOUT 120)

@@ -214,8 +214,10 @@ TEST(Rans, TableSerialisationRoundTrip) {
     ASSERT_TRUE(read_table(in, *table));
     ASSERT_EQ(table->alphabet, alphabet);
     uint32_t slot = 0;
-    for (uint32_t s = 0; s < alphabet; ++s)
-      for (uint32_t k = 0; k < frequency[s]; ++k, ++slot) ASSERT_EQ(table->entry[slot], pack_entry(s, frequency[s], k));
+    for (uint32_t s = 0; s < alphabet; ++s) {
+      ASSERT_EQ(table->info[s], pack_info(frequency[s], slot));
+      for (uint32_t k = 0; k < frequency[s]; ++k, ++slot) ASSERT_EQ(table->symbol[slot], s);
+    }
     EXPECT_EQ(slot, kProbScale);
     EXPECT_FALSE(in.overrun());
   }
@@ -253,9 +255,9 @@ TEST(Rans, MalformedTablesAreRejected) {
     w.exp_golomb(100);
     w.exp_golomb(0);
     ASSERT_TRUE(read(w));
-    EXPECT_EQ(table->entry[0] >> 25, 0u);
-    EXPECT_EQ(table->entry[100] >> 25, 2u);  // symbol 1 has no slot: never decoded
-    EXPECT_EQ(table->entry[100] & 0x1FFFu, kProbScale - 100);
+    EXPECT_EQ(table->symbol[0], 0u);
+    EXPECT_EQ(table->symbol[100], 2u);  // symbol 1 has no slot: never decoded
+    EXPECT_EQ(table->info[2], pack_info(kProbScale - 100, 100));
   }
   uint32_t bad[3] = {4096, 0, 0};
   EXPECT_FALSE(build_table(bad, 3, *table));  // last symbol absent: alphabet not minimal
@@ -387,15 +389,14 @@ bool decode_block(const uint8_t* data, size_t size, const Block& shape, std::vec
   if (!read_context_tables(raw, kContextsPerChannel, t.storage.data(), kContextsPerChannel, t.empty.get(),
                            t.of.data()))
     return false;
-  Decoder dec(unit.words, unit.word_count);
-  RansDecodeIO io{t.of.data(), dec, raw};
+  RansDecodeIO io{t.of.data(), Decoder(unit.words, unit.word_count), raw};
   eob->assign(shape.vertices * 3, 0);
   code_end_of_block_tokens(io, shape.vertices, shape.frames, eob->data());
   rows->assign(shape.frames, std::vector<Value>(shape.vertices * 3, Value(0)));
   for (uint32_t band = 0; band < shape.frames && !io.failed; ++band)
     code_band_tokens(io, band, shape.vertices, eob->data(), band ? (*rows)[band - 1].data() : nullptr,
                      (*rows)[band].data(), static_cast<const int32_t*>(nullptr), shape.predict);
-  return !io.failed && dec.finished_cleanly() && !raw.overrun();
+  return !io.failed && io.rans.finished_cleanly() && !io.raw_bits.overrun();
 }
 
 TEST(RansSyntax, CoefficientsAndEndOfBlockRoundTrip) {
@@ -439,6 +440,58 @@ TEST(RansSyntax, TruncatedAndCorruptedBlocksAreSafe) {
     rejected += !ok;
   }
   EXPECT_GT(rejected, trials * 9 / 10);
+}
+
+// Labels and affine maps (all three predictors), as tokens: exact round trip; every truncated prefix rejected.
+TEST(RansSyntax, SideInformationRoundTrip) {
+  Lcg rng{45};
+  for (uint32_t predictor : {0u, 1u, 2u})
+    for (uint32_t clusters : {1u, 3u, 64u}) {
+      const uint32_t vertices = 500, frames = 30;
+      std::vector<uint16_t> labels(vertices);
+      for (uint32_t v = 0; v < vertices; ++v)
+        labels[v] = uint16_t(v > 0 && rng.next() % 4 ? labels[v - 1] : rng.next() % clusters);
+      int32_t identity[12] = {256, 0, 0, 0, 0, 256, 0, 0, 0, 0, 256, 0};
+      std::vector<int32_t> maps(size_t(clusters) * frames * 12);
+      for (int32_t& q : maps) q = int32_t(rng.next() % 2001) - 1000 + (rng.next() % 50 == 0 ? 1 << 20 : 0);
+      ContextTables tables(kSideContexts);
+      std::vector<Token> tokens;
+      BitWriter symbol_bits;
+      RansEncodeIO io{&tokens, &symbol_bits, &tables};
+      std::vector<uint16_t> labels_in = labels;
+      std::vector<int32_t> maps_in = maps;
+      code_labels_tokens(io, clusters, vertices, labels_in.data());
+      code_affine_tokens(io, predictor, clusters, frames, identity, maps_in.data());
+      ASSERT_FALSE(io.failed);
+      tables.normalise();
+      BitWriter raw;
+      tables.write(raw);
+      raw.append(symbol_bits);
+      const std::vector<uint8_t> unit_bytes = make_unit(raw.bytes(), encode_tokens(tokens, tables));
+      auto decode = [&](const std::vector<uint8_t>& bytes, std::vector<uint16_t>* l, std::vector<int32_t>* m) {
+        UnitView unit;
+        if (!parse_unit(bytes.data(), bytes.size(), unit)) return false;
+        BitReader bits(unit.raw, unit.raw_size);
+        Tables t(kSideContexts);
+        if (!read_context_tables(bits, kSideContexts, t.storage.data(), kSideContexts, t.empty.get(), t.of.data()))
+          return false;
+        RansDecodeIO dio{t.of.data(), Decoder(unit.words, unit.word_count), bits};
+        l->assign(vertices, 0);
+        m->assign(maps.size(), 0);
+        code_labels_tokens(dio, clusters, vertices, l->data());
+        if (!dio.failed) code_affine_tokens(dio, predictor, clusters, frames, identity, m->data());
+        return !dio.failed && dio.rans.finished_cleanly() && !dio.raw_bits.overrun();
+      };
+      std::vector<uint16_t> labels_out;
+      std::vector<int32_t> maps_out;
+      ASSERT_TRUE(decode(unit_bytes, &labels_out, &maps_out));
+      EXPECT_EQ(labels_out, labels);
+      EXPECT_EQ(maps_out, maps);
+      for (size_t n = 0; n < unit_bytes.size(); n += 1 + n / 64) {
+        std::vector<uint8_t> prefix(unit_bytes.begin(), unit_bytes.begin() + long(n));
+        EXPECT_FALSE(decode(prefix, &labels_out, &maps_out)) << n;
+      }
+    }
 }
 
 TEST(RansSyntax, DeterministicBytes) {
