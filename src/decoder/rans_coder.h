@@ -23,7 +23,8 @@ constexpr uint32_t kProbScale = 1u << kProbBits;
 constexpr uint32_t kStateLow = 1u << 16;  // states live in [2^16, 2^32); one 16-bit word renormalises
 constexpr int kLanes = 3;
 constexpr uint32_t kMaxAlphabet = 64;
-constexpr int kAlphabetBits = 6;  // a table's alphabet size - 1 is sent in 6 bits
+constexpr int kAlphabetBits = 6;   // a table's alphabet size - 1 is sent in 6 bits
+constexpr int kPrecisionBits = 4;  // and its precision - 1 (frequencies sent in 1..12 bits) in 4
 
 // LSB-first raw bits. Reads past the end give zero bits and set overrun().
 class BitReader {
@@ -44,6 +45,17 @@ class BitReader {
     return value;
   }
   uint32_t bit() { return bits(1); }
+  // One bit if `enable` (0 or 1), else none (returns 0), without a branch on `enable`: signs of values that may
+  // be zero.
+  uint32_t bit_if(uint32_t enable) {
+    if (available_ < 1) refill();
+    const uint32_t value = uint32_t(buffer_) & enable;
+    buffer_ >>= enable;
+    available_ -= int(enable);
+    overrun_ |= available_ < padding_;
+    padding_ = available_ < padding_ ? available_ : padding_;
+    return value;
+  }
   // Order-0 Exp-Golomb (value + 1 = 1 x..x with as many x as leading zeros), at most 31 leading zeros.
   bool exp_golomb(uint32_t& value) {
     int zeros = 0;
@@ -112,21 +124,26 @@ inline bool build_table(const uint32_t* frequency, uint32_t alphabet, DecodeTabl
   return true;
 }
 
-// Serialised table (raw bits): 6 bits alphabet - 1, then the frequencies of symbols 0 .. alphabet - 2 in
-// order-0 Exp-Golomb; the last symbol's frequency is what remains of 2^12 and must be positive. Absent
-// contexts are not serialised (a presence bit precedes each table in the coefficient syntax).
+// Serialised table (raw bits): 6 bits alphabet - 1, 4 bits precision p - 1 (p in [1, 12]), then the frequencies
+// at precision p (summing to 2^p) of symbols 0 .. alphabet - 2 in order-0 Exp-Golomb; the last symbol's is what
+// remains of 2^p and must be positive. The slot table uses them times 2^(12 - p): a context with few symbols
+// sends a coarse table (the encoder picks p for the fewest bits, table included). Absent contexts are not
+// serialised (a presence bit precedes each table, read_context_tables).
 inline bool read_table(BitReader& in, DecodeTable& table) {
   table.alphabet = 0;
   const uint32_t alphabet = in.bits(kAlphabetBits) + 1u;
+  const int precision = int(in.bits(kPrecisionBits)) + 1;
+  if (precision > kProbBits) return false;
+  const uint32_t scale = 1u << precision;
   uint32_t frequency[kMaxAlphabet];
   uint32_t total = 0;
   for (uint32_t s = 0; s + 1 < alphabet; ++s) {
     uint32_t f = 0;
-    if (!in.exp_golomb(f) || f >= kProbScale - total) return false;
-    frequency[s] = f;
+    if (!in.exp_golomb(f) || f >= scale - total) return false;
+    frequency[s] = f << (kProbBits - precision);
     total += f;
   }
-  frequency[alphabet - 1] = kProbScale - total;
+  frequency[alphabet - 1] = (scale - total) << (kProbBits - precision);
   if (in.overrun()) return false;
   return build_table(frequency, alphabet, table);
 }
@@ -152,7 +169,16 @@ class Decoder {
     const uint32_t frequency = info & 0x1FFFu;
     x = frequency * (x >> kProbBits) + slot - (info >> 13);
     invalid_ |= frequency == 0;
-    if (x < kStateLow) x = (x << 16) | next_word();
+    // Renormalise without a branch (the outcome is a coin toss): the word is read from the stream, or from a
+    // zero word once the stream is used up (which makes the stream invalid), and consumed only when needed.
+    const uint32_t need = x < kStateLow;
+    const bool inside = end_ - data_ >= 2;
+    const uint8_t* w = inside ? data_ : kZeroWord;
+    const uint32_t word = uint32_t(w[0]) | (uint32_t(w[1]) << 8);
+    const uint32_t mask = 0u - need;  // masks, not ?: (which GCC compiles to an unpredictable branch here)
+    x = (x & ~mask) | (((x << 16) | word) & mask);
+    data_ += 2 * size_t(need & uint32_t(inside));
+    overrun_ |= need & !inside;
     state_[lane] = x;
     return symbol;
   }
@@ -177,6 +203,7 @@ class Decoder {
     return 0;
   }
 
+  static constexpr uint8_t kZeroWord[2] = {0, 0};
   const uint8_t* data_;
   const uint8_t* end_;
   uint32_t state_[kLanes];

@@ -52,6 +52,7 @@ struct RansDecodeIO {
   }
   uint32_t raw(uint32_t, int count) { return raw_bits.bits(count); }
   uint32_t raw_bit(uint32_t) { return raw_bits.bit(); }
+  uint32_t raw_bit_if(uint32_t enable, uint32_t) { return raw_bits.bit_if(enable); }
 };
 
 // A non-negative integer as a token (and its escape suffix bits, raw).
@@ -80,11 +81,9 @@ template <int kLane, class IO>
 inline bool code_signed_token(IO& io, uint32_t context, int32_t& value, uint32_t literals) {
   const uint32_t magnitude_in = IO::kDecoding ? 0u : uint32_t(value < 0 ? -int64_t(value) : value);
   const uint32_t magnitude = code_token_value<kLane>(io, context, magnitude_in, literals);
-  if (magnitude == 0) {
-    value = 0;
-    return true;
-  }
-  const uint32_t negative = io.raw_bit(value < 0);
+  // The sign bit is there only for a non-zero value; read without a branch on that (zero or not is the least
+  // predictable outcome of the syntax).
+  const uint32_t negative = io.raw_bit_if(magnitude != 0, value < 0);
   if (IO::kDecoding) {
     if (magnitude > uint32_t(format::kMaxQuantized)) {
       value = 0;
@@ -175,16 +174,54 @@ inline void code_end_of_block_tokens(IO& io_in, uint32_t vertex_count, uint32_t 
   io_in = io;
 }
 
+// The vertices of one (channel, block) that still code something at `band` (an axis with eob > band), in
+// increasing order. Bands are coded in increasing order, so each band's list is the previous one's, filtered:
+// start from every vertex (first_active_vertices) and call keep_active before each band. Encoder and decoder
+// derive it from the end-of-block counts alone; it only lets the decoder jump over ended trajectories.
+inline uint32_t first_active_vertices(uint32_t vertex_count, uint32_t* active) {
+  for (uint32_t v = 0; v < vertex_count; ++v) active[v] = v;
+  return vertex_count;
+}
+inline uint32_t keep_active(const uint16_t* eob, uint32_t band, uint32_t* active, uint32_t count) {
+  uint32_t kept = 0;
+  for (uint32_t k = 0; k < count; ++k) {
+    const uint16_t* e = eob + size_t(active[k]) * 3;
+    if (e[0] > band || e[1] > band || e[2] > band) active[kept++] = active[k];
+  }
+  return kept;
+}
+
+// Entries [begin, end) of a row code nothing: each is its prediction (0, or with `predict` the entry 3 before,
+// q(-1) = 0), as code_band's runs: copied in doubling, non-overlapping pieces.
+template <class Value>
+inline void fill_predictions(Value* row, uint32_t begin, uint32_t end, bool predict) {
+  if (begin >= end) return;
+  if (!predict) {
+    std::memset(row + begin, 0, (end - begin) * sizeof(Value));
+    return;
+  }
+  uint32_t k = begin;
+  for (; k < end && k < 3; ++k) row[k] = Value(0);
+  uint32_t period = 3;
+  while (k < end) {
+    const uint32_t count = end - k < period ? end - k : period;
+    std::memcpy(row + k, row + k - period, count * sizeof(Value));
+    k += count;
+    period += count;
+  }
+}
+
 // Band `band` of one (channel, block), as code_band: the same values (q, or q(v) - q(v-1) with `predict`), the
-// same entries skipped (past the end of block), the same context inputs. A coded entry is one token of its
-// magnitude (for the last entry of a trajectory, known non-zero, from the band's last context), then a raw sign
-// bit when non-zero. Axis a is on lane a: the contexts of entry i depend on entry i - 3 only, the same lane.
+// same entries skipped (past the end of block), the same context inputs; `active` (count entries) is the band's
+// keep_active list. A coded entry is one token of its magnitude (for the last entry of a trajectory, known
+// non-zero, from the band's last context), then a raw sign bit when non-zero. Axis a is on lane a: the contexts
+// of entry i depend on entry i - 3 only, the same lane. The decoder writes every entry of the row.
 template <class IO, class Value>
 inline void code_band_tokens(IO& io_in, uint32_t band, uint32_t vertex_count, const uint16_t* eob,
-                             const Value* previous_row, Value* row, const int32_t* residual, bool predict) {
+                             const uint32_t* active, uint32_t active_count, const Value* previous_row, Value* row,
+                             const int32_t* residual, bool predict) {
   IO io = io_in;
   const uint32_t bc = uint32_t(band_class(band));
-  const uint32_t n = vertex_count * 3;
   auto one = [&](uint32_t i, auto lane) {
     const Value prediction = predict && i >= 3 ? row[i - 3] : Value(0);
     if (eob[i] <= band) {
@@ -196,36 +233,20 @@ inline void code_band_tokens(IO& io_in, uint32_t band, uint32_t vertex_count, co
                                 (i >= 3 ? small_magnitude_of(row[i - 3]) : 0);
     const uint32_t context = last ? kLastContext0 + bc : kCoefficientContext0 + bc * 9 + neighbours;
     int32_t q = IO::kDecoding ? 0 : (residual ? residual[i] : int32_t(row[i]));
-    if (!code_signed_token<decltype(lane)::value>(io, context, q, kCoefficientLiterals) || (last && q == 0))
-      io.failed = true;  // (the last coded entry is non-zero by definition of eob)
+    const bool in_range = code_signed_token<decltype(lane)::value>(io, context, q, kCoefficientLiterals);
+    io.failed |= (!in_range) | (last & (q == 0));  // (the last coded entry is non-zero by definition of eob)
     if (IO::kDecoding) row[i] = Value(q) + prediction;
   };
-  for (uint32_t i = 0; i < n; i += 3) {
-    if (IO::kDecoding && eob[i] <= band && eob[i + 1] <= band && eob[i + 2] <= band) {
-      // A run of vertices whose trajectories all ended before this band: no symbols, each entry is its
-      // prediction (as code_band's run, in whole vertices so that the lanes stay on their axes).
-      uint32_t end = i + 3;
-      while (end < n && eob[end] <= band && eob[end + 1] <= band && eob[end + 2] <= band) end += 3;
-      if (predict) {
-        uint32_t k = i;
-        for (; k < end && k < 3; ++k) row[k] = Value(0);
-        uint32_t period = 3;
-        while (k < end) {
-          const uint32_t count = end - k < period ? end - k : period;
-          std::memcpy(row + k, row + k - period, count * sizeof(Value));
-          k += count;
-          period += count;
-        }
-      } else {
-        std::memset(row + i, 0, (end - i) * sizeof(Value));
-      }
-      i = end - 3;
-      continue;
-    }
+  uint32_t written = 0;
+  for (uint32_t k = 0; k < active_count; ++k) {
+    const uint32_t i = active[k] * 3;
+    if (IO::kDecoding) fill_predictions(row, written, i, predict);
     one(i, Lane<0>());
     one(i + 1, Lane<1>());
     one(i + 2, Lane<2>());
+    written = i + 3;
   }
+  if (IO::kDecoding) fill_predictions(row, written, vertex_count * 3, predict);
   io_in = io;
 }
 

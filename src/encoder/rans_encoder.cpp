@@ -33,26 +33,30 @@ void BitWriter::append(const BitWriter& other) {
 
 std::vector<uint8_t> BitWriter::bytes() const { return bytes_; }
 
-uint32_t normalise_frequencies(const uint64_t* counts, uint32_t alphabet, uint32_t* frequency) {
+uint32_t normalise_frequencies(const uint64_t* counts, uint32_t alphabet, uint32_t* frequency, int precision) {
+  const uint32_t target = 1u << precision;
   uint64_t total = 0;
-  uint32_t used = 0;
+  uint32_t used = 0, present = 0;
   for (uint32_t s = 0; s < alphabet; ++s) {
     frequency[s] = 0;
     total += counts[s];
-    if (counts[s]) used = s + 1;
+    if (counts[s]) {
+      used = s + 1;
+      ++present;
+    }
   }
-  if (used == 0) return 0;
+  if (used == 0 || present > target) return 0;
   // Nearest proportional share, at least 1 for a counted symbol.
   uint64_t sum = 0;
   for (uint32_t s = 0; s < used; ++s) {
     if (!counts[s]) continue;
-    const uint64_t share = (counts[s] * 2 * kProbScale + total) / (2 * total);
+    const uint64_t share = (counts[s] * 2 * target + total) / (2 * total);
     frequency[s] = uint32_t(std::max<uint64_t>(share, 1));
     sum += frequency[s];
   }
   // Settle the rounding one unit at a time. Removing a unit from f costs about count / (f - 1/2) (nats, scaled),
   // adding one gains about count / (f + 1/2): integer comparisons (cross-multiplied), so every platform agrees.
-  while (sum > kProbScale) {
+  while (sum > target) {
     int best = -1;
     for (uint32_t s = 0; s < used; ++s) {
       if (frequency[s] <= 1) continue;
@@ -63,7 +67,7 @@ uint32_t normalise_frequencies(const uint64_t* counts, uint32_t alphabet, uint32
     --frequency[best];
     --sum;
   }
-  while (sum < kProbScale) {
+  while (sum < target) {
     int best = -1;
     for (uint32_t s = 0; s < used; ++s) {
       if (!counts[s]) continue;
@@ -77,19 +81,67 @@ uint32_t normalise_frequencies(const uint64_t* counts, uint32_t alphabet, uint32
   return used;
 }
 
-void write_table(BitWriter& out, const uint32_t* frequency, uint32_t alphabet) {
+uint64_t log2_fixed(uint32_t x) {
+  int n = 0;
+  while ((x >> (n + 1)) != 0) ++n;
+  uint64_t y = (uint64_t(x) << 30) >> n;  // x / 2^n in [1, 2) as Q30
+  uint64_t result = uint64_t(n) << 16;
+  for (int bit = 15; bit >= 0; --bit) {
+    y = (y * y) >> 30;
+    if (y >= (uint64_t(2) << 30)) {
+      y >>= 1;
+      result |= uint64_t(1) << bit;
+    }
+  }
+  return result;
+}
+
+void write_table(BitWriter& out, const uint32_t* frequency, uint32_t alphabet, int precision) {
   out.bits(alphabet - 1u, kAlphabetBits);
-  for (uint32_t s = 0; s + 1 < alphabet; ++s) out.exp_golomb(frequency[s]);
+  out.bits(uint32_t(precision - 1), kPrecisionBits);
+  for (uint32_t s = 0; s + 1 < alphabet; ++s) out.exp_golomb(frequency[s] >> (kProbBits - precision));
+}
+
+uint64_t table_bits(const uint32_t* frequency, uint32_t alphabet, int precision) {
+  uint64_t bits = kAlphabetBits + kPrecisionBits;
+  for (uint32_t s = 0; s + 1 < alphabet; ++s) {
+    const uint64_t v1 = uint64_t(frequency[s] >> (kProbBits - precision)) + 1u;
+    int zeros = 0;
+    while ((v1 >> (zeros + 1)) != 0) ++zeros;
+    bits += uint64_t(2 * zeros + 1);
+  }
+  return bits;
 }
 
 void ContextTables::normalise() {
   for (uint32_t c = 0; c < contexts(); ++c) {
     const size_t at = size_t(c) * kMaxAlphabet;
-    alphabet[c] = normalise_frequencies(&counts[at], kMaxAlphabet, &frequency[at]);
+    uint32_t* f = &frequency[at];
+    alphabet[c] = 0;
+    // The precision with the fewest bits (table + symbols, in 2^-16 bits; ties: the finer one).
+    uint64_t best_bits = ~uint64_t(0);
+    int best = kProbBits;
+    for (int p = kProbBits; p >= 1; --p) {
+      uint32_t candidate[kMaxAlphabet];
+      const uint32_t used = normalise_frequencies(&counts[at], kMaxAlphabet, candidate, p);
+      if (used == 0) break;
+      uint64_t bits = 0;
+      for (uint32_t s = 0; s < used; ++s)
+        if (counts[at + s]) bits += counts[at + s] * ((uint64_t(p) << 16) - log2_fixed(candidate[s]));
+      for (uint32_t s = 0; s < used; ++s) candidate[s] <<= kProbBits - p;
+      bits += table_bits(candidate, used, p) << 16;
+      if (bits < best_bits) {
+        best_bits = bits;
+        best = p;
+        alphabet[c] = used;
+        std::copy(candidate, candidate + kMaxAlphabet, f);
+      }
+    }
+    precision[c] = best;
     uint32_t cumulative_frequency = 0;
     for (uint32_t s = 0; s < kMaxAlphabet; ++s) {
       cumulative[at + s] = cumulative_frequency;
-      cumulative_frequency += frequency[at + s];
+      cumulative_frequency += f[s];
     }
   }
 }
@@ -97,7 +149,7 @@ void ContextTables::normalise() {
 void ContextTables::write(BitWriter& out) const {
   for (uint32_t c = 0; c < contexts(); ++c) {
     out.bits(alphabet[c] ? 1u : 0u, 1);
-    if (alphabet[c]) write_table(out, &frequency[size_t(c) * kMaxAlphabet], alphabet[c]);
+    if (alphabet[c]) write_table(out, &frequency[size_t(c) * kMaxAlphabet], alphabet[c], precision[c]);
   }
 }
 

@@ -27,21 +27,29 @@ class BitWriter {
   int used_ = 8;  // bits used in bytes_.back(); 8: start a new byte
 };
 
-// Frequencies summing to 2^12 from symbol counts: every counted symbol gets at least 1, the rest in proportion,
-// rounding settled by the adjustments that cost the fewest bits (ties: the lowest symbol). Deterministic.
-// Returns the alphabet (last counted symbol + 1), 0 when nothing was counted (frequency then all zero).
-uint32_t normalise_frequencies(const uint64_t* counts, uint32_t alphabet, uint32_t* frequency);
+// Frequencies summing to 2^precision from symbol counts: every counted symbol gets at least 1, the rest in
+// proportion, rounding settled by the adjustments that cost the fewest bits (ties: the lowest symbol). Integer
+// arithmetic only: every platform gives the same tables. Returns the alphabet (last counted symbol + 1), 0 when
+// nothing was counted (frequency then all zero) or when more symbols were counted than 2^precision.
+uint32_t normalise_frequencies(const uint64_t* counts, uint32_t alphabet, uint32_t* frequency,
+                               int precision = kProbBits);
 
-// Bits a serialised table takes (rans_coder.h read_table).
-void write_table(BitWriter& out, const uint32_t* frequency, uint32_t alphabet);
+// log2(x) in units of 2^-16 for x in [1, 2^20], exact to the last unit's rounding down, by integer squaring.
+uint64_t log2_fixed(uint32_t x);
+
+// The serialised table (rans_coder.h read_table) of 12-bit `frequency` (multiples of 2^(12 - precision)), and
+// its size in bits.
+void write_table(BitWriter& out, const uint32_t* frequency, uint32_t alphabet, int precision);
+uint64_t table_bits(const uint32_t* frequency, uint32_t alphabet, int precision);
 
 // Per-context symbol counts and, once normalised, the tables the encoder uses.
 struct ContextTables {
   explicit ContextTables(uint32_t contexts) : counts(size_t(contexts) * kMaxAlphabet, 0), frequency(counts.size(), 0),
-                                              cumulative(counts.size(), 0), alphabet(contexts, 0) {}
+                                              cumulative(counts.size(), 0), alphabet(contexts, 0),
+                                              precision(contexts, kProbBits) {}
   uint32_t contexts() const { return uint32_t(alphabet.size()); }
   void count(uint32_t context, uint32_t symbol) { ++counts[size_t(context) * kMaxAlphabet + symbol]; }
-  // Normalises every context's counts.
+  // Normalises every context's counts, at the precision that minimises table bits + coded bits.
   void normalise();
   // Presence bit and table of every context (rans_coder.h read_context_tables).
   void write(BitWriter& out) const;
@@ -49,6 +57,7 @@ struct ContextTables {
   std::vector<uint64_t> counts;
   std::vector<uint32_t> frequency, cumulative;
   std::vector<uint32_t> alphabet;  // 0: absent
+  std::vector<int> precision;      // of each present context's table: the one with the fewest bits in all
 };
 
 struct Token {
@@ -79,6 +88,10 @@ struct RansEncodeIO {
   uint32_t raw_bit(uint32_t value) {
     raw_bits->bits(value, 1);
     return value;
+  }
+  uint32_t raw_bit_if(uint32_t enable, uint32_t value) {
+    if (enable) raw_bits->bits(value, 1);
+    return enable ? value : 0u;
   }
 };
 

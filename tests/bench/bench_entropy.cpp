@@ -10,7 +10,8 @@
 // end-of-block counts and coefficients as rANS tokens, one unit per layer (tables once, in layer 0), labels and
 // maps staying binary in a unit of their own.
 //
-// Timed (median of --runs alternating runs, steady_clock, one thread, all output buffers allocated outside):
+// Timed (median of --runs alternating runs, CPU time of the one thread (CLOCK_THREAD_CPUTIME_ID), all output
+// buffers allocated outside):
 //  - binary, whole entropy layer: every layer's range decode as tdct_decode does it (side information, end of
 //    block, coefficients into float rows; CRC not included);
 //  - binary, side information only: layer 0's labels and affine maps (so binary coefficients = the difference);
@@ -18,10 +19,11 @@
 //    checked bit-identical to the binary decode's rows;
 //  - the side information alone as its own binary unit (what an entropy_coder = 1 stream would decode binary).
 #include <algorithm>
-#include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -51,7 +53,6 @@
 namespace {
 
 using namespace tdct_bench;
-using Clock = std::chrono::steady_clock;
 using tdct::format::Header;
 
 struct Options {
@@ -129,12 +130,18 @@ struct Decoded {
   std::vector<int32_t> affine;
   std::vector<uint32_t> coded;  // per (channel, block): the largest end of block
   std::vector<float> rows;
+  // rANS only: per (channel, block) the vertices still coded at the current band (rans_syntax.h keep_active).
+  std::vector<uint32_t> active, active_count;
   std::unique_ptr<Models> models{new Models()};
 
   explicit Decoded(const Stream& s)
       : labels(s.h.vertex_count), eob(size_t(s.h.channel_count) * s.blocks * s.width),
         affine(size_t(s.h.cluster_count) * s.h.coded_frames() * 12), coded(size_t(s.h.channel_count) * s.blocks),
-        rows(size_t(s.h.channel_count) * s.h.coded_frames() * s.width) {}
+        rows(size_t(s.h.channel_count) * s.h.coded_frames() * s.width),
+        active(size_t(s.h.channel_count) * s.blocks * s.h.vertex_count), active_count(size_t(s.h.channel_count) * s.blocks) {}
+  uint32_t* active_of(const Stream& s, uint32_t ch, uint32_t b) {
+    return active.data() + (size_t(ch) * s.blocks + b) * s.h.vertex_count;
+  }
 };
 
 template <class IO>
@@ -263,6 +270,41 @@ struct RansStream {
   }
 };
 
+void analyse(const Stream& s, const Decoded& d, const Symbols& y, const tdct::rans::ContextTables& tables) {
+  // temporary analysis
+  double ideal = 0;
+  for (uint32_t c = 0; c < tables.contexts(); ++c) {
+    uint64_t total = 0;
+    for (uint32_t k = 0; k < 64; ++k) total += tables.counts[c * 64 + k];
+    for (uint32_t k = 0; k < 64; ++k) { double n = double(tables.counts[c*64+k]); if (n) ideal -= n * std::log2(n / double(total)); }
+  }
+  double coded = 0;
+  for (uint32_t c = 0; c < tables.contexts(); ++c)
+    for (uint32_t k = 0; k < 64; ++k) { double n = double(tables.counts[c*64+k]); if (n) coded -= n * std::log2(double(tables.frequency[c*64+k]) / 4096.0); }
+  uint64_t pos[8] = {}, neg[8] = {};
+  for (uint32_t ch = 0; ch < s.h.channel_count; ++ch)
+    for (uint32_t b = 0; b < s.blocks; ++b)
+      for (uint32_t band = 0; band < d.coded[ch * s.blocks + b]; ++band) {
+        const size_t at = s.row_offset(ch, b, band);
+        const uint16_t* eob = d.eob.data() + (size_t(ch) * s.blocks + b) * s.width;
+        for (size_t i = 0; i < s.width; ++i) {
+          if (eob[i] <= band) continue;
+          int32_t q = s.predicted(ch) ? y.residual[at + i] : y.rows[at + i];
+          if (q > 0) ++pos[tdct::band_class(band)];
+          if (q < 0) ++neg[tdct::band_class(band)];
+        }
+      }
+  double sign_ideal = 0, signs = 0;
+  for (int c = 0; c < 8; ++c) {
+    double p = double(pos[c]), n = double(neg[c]), t = p + n;
+    signs += t;
+    if (p) sign_ideal -= p * std::log2(p / t);
+    if (n) sign_ideal -= n * std::log2(n / t);
+  }
+  std::fprintf(stderr, "ideal static token bytes %.0f, coded with tables %.0f; signs %.0f raw vs %.0f ideal; predicted %d\n",
+               ideal / 8, coded / 8, signs / 8, sign_ideal / 8, int(s.predicted(0)));
+}
+
 RansStream build_rans(const Stream& s, const Decoded& d, const Symbols& y, bool side_in_rans) {
   RansStream r;
   r.side_in_rans = side_in_rans;
@@ -283,6 +325,8 @@ RansStream build_rans(const Stream& s, const Decoded& d, const Symbols& y, bool 
   ContextTables tables(stream_contexts(s.h.channel_count));
   std::vector<std::vector<Token>> tokens(s.h.layer_count);
   std::vector<BitWriter> raw(s.h.layer_count);
+  std::vector<uint32_t> active(size_t(s.h.channel_count) * s.blocks * s.h.vertex_count);
+  std::vector<uint32_t> active_count(size_t(s.h.channel_count) * s.blocks);
   for (uint32_t j = 0; j < s.h.layer_count; ++j) {
     RansEncodeIO io{&tokens[j], &raw[j], &tables};
     if (j == 0 && side_in_rans) {
@@ -305,13 +349,20 @@ RansStream build_rans(const Stream& s, const Decoded& d, const Symbols& y, bool 
           code_end_of_block_tokens(io, s.h.vertex_count, s.h.block_frames(b), eob.data());
         }
     const size_t before = tokens[j].size();
+    if (j == 0)
+      for (size_t k = 0; k < active_count.size(); ++k)
+        active_count[k] = first_active_vertices(s.h.vertex_count, &active[k * s.h.vertex_count]);
     for (uint32_t band = s.h.layers[j].first_band; band < s.h.layer_end_band(j); ++band)
       for (uint32_t ch = 0; ch < s.h.channel_count; ++ch)
         for (uint32_t b = 0; b < s.blocks; ++b) {
           if (band >= d.coded[size_t(ch) * s.blocks + b]) continue;
           io.context_offset = ch * kContextsPerChannel;
           const size_t at = s.row_offset(ch, b, band);
-          code_band_tokens(io, band, s.h.vertex_count, d.eob.data() + (size_t(ch) * s.blocks + b) * s.width,
+          const uint16_t* eob = d.eob.data() + (size_t(ch) * s.blocks + b) * s.width;
+          uint32_t* list = &active[(size_t(ch) * s.blocks + b) * s.h.vertex_count];
+          uint32_t& count = active_count[size_t(ch) * s.blocks + b];
+          count = keep_active(eob, band, list, count);
+          code_band_tokens(io, band, s.h.vertex_count, eob, list, count,
                            band ? &y.rows[at - s.width] : static_cast<const int32_t*>(nullptr),
                            const_cast<int32_t*>(&y.rows[at]), s.predicted(ch) ? &y.residual[at] : nullptr,
                            s.predicted(ch));
@@ -322,6 +373,7 @@ RansStream build_rans(const Stream& s, const Decoded& d, const Symbols& y, bool 
     r.raw_bits += raw[j].bit_count();
   }
   tables.normalise();
+  analyse(s, d, y, tables);
   for (uint32_t j = 0; j < s.h.layer_count; ++j) {
     BitWriter bits;
     if (j == 0) {
@@ -370,6 +422,7 @@ bool rans_decode(const Stream& s, const RansStream& r, RansTables& t, Decoded& d
         for (uint32_t b = 0; b < s.blocks && !io.failed; ++b) {
           code_end_of_block_tokens(io, s.h.vertex_count, s.h.block_frames(b), s.eob_of(d.eob, ch, b));
           update_coded(s, d, ch, b);
+          d.active_count[size_t(ch) * s.blocks + b] = first_active_vertices(s.h.vertex_count, d.active_of(s, ch, b));
         }
       }
     for (uint32_t band = s.h.layers[j].first_band; band < s.h.layer_end_band(j) && !io.failed; ++band)
@@ -377,9 +430,13 @@ bool rans_decode(const Stream& s, const RansStream& r, RansTables& t, Decoded& d
         io.tables = t.of.data() + ch * kContextsPerChannel;
         for (uint32_t b = 0; b < s.blocks; ++b) {
           if (band >= d.coded[size_t(ch) * s.blocks + b]) continue;
+          // (No memset of the row, unlike the binary path: code_band_tokens writes every entry.)
           float* row = d.rows.data() + s.row_offset(ch, b, band);
-          std::memset(row, 0, s.width * sizeof(float));  // as the binary path (tdct_decoder.cpp) does
-          code_band_tokens(io, band, s.h.vertex_count, s.eob_of(d.eob, ch, b),
+          const uint16_t* eob = s.eob_of(d.eob, ch, b);
+          uint32_t* list = d.active_of(s, ch, b);
+          uint32_t& count = d.active_count[size_t(ch) * s.blocks + b];
+          count = keep_active(eob, band, list, count);
+          code_band_tokens(io, band, s.h.vertex_count, eob, list, count,
                            band ? row - s.width : static_cast<const float*>(nullptr), row,
                            static_cast<const int32_t*>(nullptr), s.predicted(ch));
         }
@@ -480,10 +537,16 @@ Result run(const std::string& name, const tdct::MeshSequence& sequence, const Op
   }
 
   std::vector<double> binary_ms, binary_side_ms, split_ms, split_side_ms, all_ms;
-  auto time_ms = [](auto&& f) {
-    const auto t0 = Clock::now();
+  // CPU time of this thread: the machine is shared, and time spent descheduled is not the decoder's.
+  auto thread_ms = [] {
+    timespec t;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+    return double(t.tv_sec) * 1e3 + double(t.tv_nsec) * 1e-6;
+  };
+  auto time_ms = [&](auto&& f) {
+    const double t0 = thread_ms();
     const bool ok = f();
-    const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    const double ms = thread_ms() - t0;
     return ok ? ms : -1.0;
   };
   for (int k = 0; k < o.runs; ++k) {

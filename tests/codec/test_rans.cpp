@@ -197,17 +197,28 @@ TEST(Rans, NormalisedFrequenciesSumExactlyAndKeepEverySymbol) {
   EXPECT_EQ(frequency[12], kProbScale);
 }
 
+TEST(Rans, FixedPointLog2) {
+  for (uint32_t x : {1u, 2u, 3u, 5u, 100u, 4095u, 4096u, 1000000u}) {
+    const double exact = std::log2(double(x)) * 65536.0;
+    EXPECT_LE(double(log2_fixed(x)), exact + 1e-6) << x;
+    EXPECT_GT(double(log2_fixed(x)), exact - 2.0) << x;
+  }
+}
+
 TEST(Rans, TableSerialisationRoundTrip) {
   Lcg rng{11};
-  for (int trial = 0; trial < 200; ++trial) {
+  for (int trial = 0; trial < 400; ++trial) {
+    const int precision = trial < 200 ? kProbBits : 6 + trial % 7;
     uint64_t counts[kMaxAlphabet] = {};
     const uint32_t alphabet = 1 + rng.next() % kMaxAlphabet;
     for (uint32_t s = 0; s < alphabet; ++s) counts[s] = rng.next() % 4 == 0 ? 0 : rng.next() % 1000;
     counts[alphabet - 1] = 1 + rng.next() % 50;
     uint32_t frequency[kMaxAlphabet];
-    ASSERT_EQ(normalise_frequencies(counts, kMaxAlphabet, frequency), alphabet);
+    ASSERT_EQ(normalise_frequencies(counts, kMaxAlphabet, frequency, precision), alphabet);
+    for (uint32_t& f : frequency) f <<= kProbBits - precision;
     BitWriter out;
-    write_table(out, frequency, alphabet);
+    write_table(out, frequency, alphabet, precision);
+    EXPECT_EQ(out.bit_count(), table_bits(frequency, alphabet, precision));
     const std::vector<uint8_t> bytes = out.bytes();
     BitReader in(bytes.data(), bytes.size());
     std::unique_ptr<DecodeTable> table(new DecodeTable());
@@ -233,6 +244,7 @@ TEST(Rans, MalformedTablesAreRejected) {
   {  // the explicit frequencies reach 2^12: the last symbol would get zero
     BitWriter w;
     w.bits(2, kAlphabetBits);
+    w.bits(kProbBits - 1, kPrecisionBits);
     w.exp_golomb(2048);
     w.exp_golomb(2048);
     EXPECT_FALSE(read(w));
@@ -240,24 +252,43 @@ TEST(Rans, MalformedTablesAreRejected) {
   {  // more than 2^12
     BitWriter w;
     w.bits(1, kAlphabetBits);
+    w.bits(kProbBits - 1, kPrecisionBits);
     w.exp_golomb(5000);
     EXPECT_FALSE(read(w));
   }
   {  // truncated: the second frequency is missing
     BitWriter w;
     w.bits(2, kAlphabetBits);
+    w.bits(kProbBits - 1, kPrecisionBits);
     w.exp_golomb(100);
     EXPECT_FALSE(read(w));
   }
   {  // valid: 100, 0, rest
     BitWriter w;
     w.bits(2, kAlphabetBits);
+    w.bits(kProbBits - 1, kPrecisionBits);
     w.exp_golomb(100);
     w.exp_golomb(0);
     ASSERT_TRUE(read(w));
     EXPECT_EQ(table->symbol[0], 0u);
     EXPECT_EQ(table->symbol[100], 2u);  // symbol 1 has no slot: never decoded
     EXPECT_EQ(table->info[2], pack_info(kProbScale - 100, 100));
+  }
+  {  // precision 13 does not exist
+    BitWriter w;
+    w.bits(1, kAlphabetBits);
+    w.bits(12, kPrecisionBits);
+    w.exp_golomb(1);
+    EXPECT_FALSE(read(w));
+  }
+  {  // precision 3: frequencies of 8, scaled by 2^9
+    BitWriter w;
+    w.bits(1, kAlphabetBits);
+    w.bits(2, kPrecisionBits);
+    w.exp_golomb(3);
+    ASSERT_TRUE(read(w));
+    EXPECT_EQ(table->info[0], pack_info(3 << 9, 0));
+    EXPECT_EQ(table->info[1], pack_info(5 << 9, 3 << 9));
   }
   uint32_t bad[3] = {4096, 0, 0};
   EXPECT_FALSE(build_table(bad, 3, *table));  // last symbol absent: alphabet not minimal
@@ -303,9 +334,11 @@ TEST(Rans, CorruptedBytesDecodeSafelyAndMostlyAreRejected) {
     EXPECT_EQ(first, second);
     rejected += !ok;
   }
-  // A flip in the words changes the final states; in the raw bits, a table. Only flips that leave the decoded
-  // tables and every state transition intact can pass (e.g. in padding bits).
-  EXPECT_GT(rejected, trials * 9 / 10);
+  // A flip in the words usually changes the final states, in the raw bits a table. Not always: near-uniform
+  // contexts get coarse tables (few-bit precision, power-of-two frequencies), whose symbol-selecting state bits
+  // drop out of the state like raw bits (here about a fifth of the flips decode, to other symbols). Detecting
+  // corruption is the layer CRC's job; the decoder's is to stay in bounds and be deterministic.
+  EXPECT_GT(rejected, trials * 6 / 10);
 }
 
 // ---- The coefficient and end-of-block token syntax ----------------------------------------------------------
@@ -364,11 +397,15 @@ std::vector<uint8_t> encode_block(const Block& b) {
   RansEncodeIO io{&tokens, &symbol_bits, &tables};
   std::vector<uint16_t> eob = b.eob;
   code_end_of_block_tokens(io, b.vertices, b.frames, eob.data());
+  std::vector<uint32_t> active(b.vertices);
+  uint32_t active_count = first_active_vertices(b.vertices, active.data());
   for (uint32_t band = 0; band < b.frames; ++band) {
     std::vector<int32_t> row = b.rows[band];
     const std::vector<int32_t> residual = b.predict ? residual_of(b, band) : std::vector<int32_t>();
-    code_band_tokens(io, band, b.vertices, b.eob.data(), band ? b.rows[band - 1].data() : nullptr, row.data(),
-                     b.predict ? residual.data() : nullptr, b.predict);
+    active_count = keep_active(b.eob.data(), band, active.data(), active_count);
+    code_band_tokens(io, band, b.vertices, b.eob.data(), active.data(), active_count,
+                     band ? b.rows[band - 1].data() : nullptr, row.data(), b.predict ? residual.data() : nullptr,
+                     b.predict);
   }
   EXPECT_FALSE(io.failed);
   tables.normalise();
@@ -392,10 +429,16 @@ bool decode_block(const uint8_t* data, size_t size, const Block& shape, std::vec
   RansDecodeIO io{t.of.data(), Decoder(unit.words, unit.word_count), raw};
   eob->assign(shape.vertices * 3, 0);
   code_end_of_block_tokens(io, shape.vertices, shape.frames, eob->data());
-  rows->assign(shape.frames, std::vector<Value>(shape.vertices * 3, Value(0)));
-  for (uint32_t band = 0; band < shape.frames && !io.failed; ++band)
-    code_band_tokens(io, band, shape.vertices, eob->data(), band ? (*rows)[band - 1].data() : nullptr,
-                     (*rows)[band].data(), static_cast<const int32_t*>(nullptr), shape.predict);
+  // Rows start as garbage: the decoder must write every entry.
+  rows->assign(shape.frames, std::vector<Value>(shape.vertices * 3, Value(77)));
+  std::vector<uint32_t> active(shape.vertices);
+  uint32_t active_count = first_active_vertices(shape.vertices, active.data());
+  for (uint32_t band = 0; band < shape.frames && !io.failed; ++band) {
+    active_count = keep_active(eob->data(), band, active.data(), active_count);
+    code_band_tokens(io, band, shape.vertices, eob->data(), active.data(), active_count,
+                     band ? (*rows)[band - 1].data() : nullptr, (*rows)[band].data(),
+                     static_cast<const int32_t*>(nullptr), shape.predict);
+  }
   return !io.failed && io.rans.finished_cleanly() && !io.raw_bits.overrun();
 }
 
@@ -500,8 +543,8 @@ TEST(RansSyntax, DeterministicBytes) {
   const std::vector<uint8_t> second = encode_block(random_block(b, 200, 16, true, 30));
   EXPECT_EQ(first, second);
   // Frozen: the same input must give the same bytes on every platform and compiler (integer-only encoder).
-  EXPECT_EQ(first.size(), 6819u);
-  EXPECT_EQ(tdct::crc32(first.data(), first.size()), 2513079762u);
+  EXPECT_EQ(first.size(), 5965u);
+  EXPECT_EQ(tdct::crc32(first.data(), first.size()), 721652490u);
 }
 
 }  // namespace
