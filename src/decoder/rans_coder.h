@@ -18,7 +18,7 @@
 namespace tdct {
 namespace rans {
 
-constexpr int kProbBits = 12;
+constexpr int kProbBits = 10;
 constexpr uint32_t kProbScale = 1u << kProbBits;
 constexpr uint32_t kStateLow = 1u << 16;  // states live in [2^16, 2^32); one 16-bit word renormalises
 constexpr int kLanes = 3;
@@ -229,17 +229,18 @@ inline uint32_t token_of(uint32_t value, uint32_t literals, int* extra_bits, uin
 }
 
 
-// The tables of `count` contexts, each behind a presence bit (rans_encoder.h write_context_tables). Present
-// tables are built into storage[0 .. capacity); table_of[c] points at context c's, or at `empty` (a table whose
-// entries are all zero: decoding from it marks the stream invalid) when the context is absent.
-inline bool read_context_tables(BitReader& in, uint32_t count, DecodeTable* storage, uint32_t capacity,
-                                const DecodeTable* empty, const DecodeTable** table_of) {
-  uint32_t used = 0;
+// The tables of `count` contexts, each behind a presence bit (rans_encoder.h ContextTables::write), into
+// tables[0 .. count): one per context, so that a context's table is found by address arithmetic (no pointer to
+// load on the decoding path). An absent context's table is zeroed: decoding from it marks the stream invalid.
+inline bool read_context_tables(BitReader& in, uint32_t count, DecodeTable* tables) {
   for (uint32_t c = 0; c < count; ++c) {
-    table_of[c] = empty;
-    if (!in.bit()) continue;
-    if (used == capacity || !read_table(in, storage[used])) return false;
-    table_of[c] = &storage[used++];
+    if (in.bit()) {
+      if (!read_table(in, tables[c])) return false;
+    } else {
+      std::memset(tables[c].symbol, 0, sizeof(tables[c].symbol));
+      std::memset(tables[c].info, 0, sizeof(tables[c].info));
+      tables[c].alphabet = 0;
+    }
   }
   return !in.overrun();
 }

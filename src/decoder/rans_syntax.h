@@ -19,17 +19,19 @@ namespace rans {
 // significance / >1 / >2 decisions are; the last coded coefficient of a trajectory (band + 1 == eob, known to be
 // non-zero) has a context per band class; end-of-block counts one per magnitude class of eob[i - 3].
 constexpr uint32_t kEndOfBlockContexts = 8;
-constexpr uint32_t kCoefficientContexts = 8 * 9;
-constexpr uint32_t kLastContexts = 8;
+constexpr uint32_t kNeighbourLevels = 4;  // min(|q|, 3) of each neighbour
+constexpr uint32_t kCoefficientContexts = 8 * kNeighbourLevels * kNeighbourLevels;
+constexpr uint32_t kLastContexts = 8 * kNeighbourLevels;
 constexpr uint32_t kEndOfBlockContext0 = 0;
 constexpr uint32_t kCoefficientContext0 = kEndOfBlockContext0 + kEndOfBlockContexts;
 constexpr uint32_t kLastContext0 = kCoefficientContext0 + kCoefficientContexts;
-constexpr uint32_t kContextsPerChannel = kLastContext0 + kLastContexts;  // 88
+constexpr uint32_t kContextsPerChannel = kLastContext0 + kLastContexts;
 // Side information contexts (once per stream, after the channels'): "label = previous vertex's label" (tokens 0 /
 // 1), and the affine residuals by coefficient class (tdct_syntax.h affine_class), as today's models.
 constexpr uint32_t kLabelContext = 0;
 constexpr uint32_t kAffineContext0 = 1;
-constexpr uint32_t kSideContexts = kAffineContext0 + 3;
+constexpr uint32_t kAffineLevels = 6;  // magnitude class (capped) of the same coefficient's previous residual
+constexpr uint32_t kSideContexts = kAffineContext0 + 3 * kAffineLevels;
 inline uint32_t stream_contexts(uint32_t channel_count) { return channel_count * kContextsPerChannel + kSideContexts; }
 
 // Token alphabets: literals 0..15, then Exp-Golomb classes (rans_coder.h token_of).
@@ -42,13 +44,13 @@ constexpr int kMaxEscapeBits = 30;
 // copy (and hands it back), so that the compiler keeps the lane states and the bit buffer in registers.
 struct RansDecodeIO {
   static constexpr bool kDecoding = true;
-  const DecodeTable* const* tables;  // the contexts of the block being coded (a channel's, or the side ones)
+  const DecodeTable* tables;  // the contexts of the block being coded (a channel's, or the side ones)
   Decoder rans;
   BitReader raw_bits;
   bool failed = false;
   template <int kLane>
   uint32_t symbol(uint32_t context, uint32_t) {
-    return rans.decode(*tables[context], kLane);
+    return rans.decode(tables[context], kLane);
   }
   uint32_t raw(uint32_t, int count) { return raw_bits.bits(count); }
   uint32_t raw_bit(uint32_t) { return raw_bits.bit(); }
@@ -74,6 +76,19 @@ inline uint32_t code_token_value(IO& io, uint32_t context, uint32_t value, uint3
 
 template <int kLane>
 using Lane = std::integral_constant<int, kLane>;
+
+// min(|q|, 3) of an integer-valued row entry (int32, or the decoder's float: read off the bits, as
+// small_magnitude_of; 3.0f is 0x40400000).
+inline uint32_t neighbour_level_of(int32_t q) {
+  const uint32_t m = uint32_t(q < 0 ? -int64_t(q) : q);
+  return m < 3 ? m : 3u;
+}
+inline uint32_t neighbour_level_of(float q) {
+  uint32_t bits;
+  std::memcpy(&bits, &q, sizeof(bits));
+  bits &= 0x7FFFFFFFu;
+  return uint32_t(bits != 0) + uint32_t(bits >= 0x40000000u) + uint32_t(bits >= 0x40400000u);
+}
 
 // A signed value: token of its magnitude, then a raw sign bit when non-zero. False on a magnitude beyond
 // kMaxQuantized.
@@ -124,6 +139,7 @@ inline void code_affine_tokens(IO& io_in, uint32_t predictor, uint32_t cluster_c
   IO io = io_in;
   for (uint32_t k = 0; k < cluster_count && !io.failed; ++k) {
     int32_t* track = q + size_t(k) * coded_frames * 12;
+    uint32_t level[12] = {};  // per coefficient: capped magnitude class of its residual in the previous frame
     for (uint32_t f = 0; f < coded_frames && !io.failed; ++f) {
       auto one = [&](int j, auto lane) {
         const int64_t prev1 = f >= 1 ? track[(f - 1) * 12 + j] : identity[j];
@@ -132,9 +148,10 @@ inline void code_affine_tokens(IO& io_in, uint32_t predictor, uint32_t cluster_c
                                    : predictor == format::kAffineDelta      ? prev1
                                                                             : 2 * prev1 - prev2;
         int32_t residual = IO::kDecoding ? 0 : int32_t(track[f * 12 + j] - prediction);
-        if (!code_signed_token<decltype(lane)::value>(io, kAffineContext0 + uint32_t(affine_class(j)), residual,
-                                                      kAffineLiterals))
-          io.failed = true;
+        const uint32_t context = kAffineContext0 + uint32_t(affine_class(j)) * kAffineLevels + level[j];
+        if (!code_signed_token<decltype(lane)::value>(io, context, residual, kAffineLiterals)) io.failed = true;
+        const uint32_t c = uint32_t(magnitude_class(uint32_t(residual < 0 ? -int64_t(residual) : residual)));
+        level[j] = c < kAffineLevels - 1 ? c : kAffineLevels - 1;
         if (IO::kDecoding) {
           const int64_t value = prediction + residual;
           if (value > format::kMaxQuantized || value < -format::kMaxQuantized) io.failed = true;
@@ -229,12 +246,14 @@ inline void code_band_tokens(IO& io_in, uint32_t band, uint32_t vertex_count, co
       return;
     }
     const bool last = band + 1 == eob[i];
-    const uint32_t neighbours = (previous_row ? small_magnitude_of(previous_row[i]) * 3 : 0) +
-                                (i >= 3 ? small_magnitude_of(row[i - 3]) : 0);
-    const uint32_t context = last ? kLastContext0 + bc : kCoefficientContext0 + bc * 9 + neighbours;
+    const uint32_t before = i >= 3 ? neighbour_level_of(row[i - 3]) : 0;
+    const uint32_t neighbours = (previous_row ? neighbour_level_of(previous_row[i]) * kNeighbourLevels : 0) + before;
+    const uint32_t context = last ? kLastContext0 + bc * kNeighbourLevels + before
+                                  : kCoefficientContext0 + bc * kNeighbourLevels * kNeighbourLevels + neighbours;
     int32_t q = IO::kDecoding ? 0 : (residual ? residual[i] : int32_t(row[i]));
     const bool in_range = code_signed_token<decltype(lane)::value>(io, context, q, kCoefficientLiterals);
-    io.failed |= (!in_range) | (last & (q == 0));  // (the last coded entry is non-zero by definition of eob)
+    const bool out_of_range = !in_range;
+    io.failed |= out_of_range | (last & (q == 0));  // (the last coded entry is non-zero by definition of eob)
     if (IO::kDecoding) row[i] = Value(q) + prediction;
   };
   uint32_t written = 0;

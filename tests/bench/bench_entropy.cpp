@@ -387,12 +387,10 @@ RansStream build_rans(const Stream& s, const Decoded& d, const Symbols& y, bool 
   return r;
 }
 
-// Slot tables of the present contexts (decoder-owned memory in a real integration: the caller's scratch).
+// Slot tables of every context (the caller's scratch in a real integration: 4.4 KB a context).
 struct RansTables {
   std::vector<tdct::rans::DecodeTable> storage;
-  std::unique_ptr<tdct::rans::DecodeTable> empty{new tdct::rans::DecodeTable()};
-  std::vector<const tdct::rans::DecodeTable*> of;
-  RansTables(uint32_t contexts, uint64_t present) : storage(present), of(contexts) {}
+  explicit RansTables(uint32_t contexts) : storage(contexts) {}
 };
 
 bool rans_decode(const Stream& s, const RansStream& r, RansTables& t, Decoded& d) {
@@ -402,13 +400,11 @@ bool rans_decode(const Stream& s, const RansStream& r, RansTables& t, Decoded& d
     UnitView unit;
     if (!parse_unit(r.units[j].data(), r.units[j].size(), unit)) return false;
     BitReader raw(unit.raw, unit.raw_size);
-    if (j == 0 && !read_context_tables(raw, contexts, t.storage.data(), uint32_t(t.storage.size()), t.empty.get(),
-                                       t.of.data()))
-      return false;
-    RansDecodeIO io{t.of.data(), Decoder(unit.words, unit.word_count), raw};
+    if (j == 0 && !read_context_tables(raw, contexts, t.storage.data())) return false;
+    RansDecodeIO io{t.storage.data(), Decoder(unit.words, unit.word_count), raw};
     if (j == 0 && r.side_in_rans) {
       new (d.models.get()) Models();  // as the binary paths (not used here)
-      io.tables = t.of.data() + s.h.channel_count * kContextsPerChannel;
+      io.tables = t.storage.data() + s.h.channel_count * kContextsPerChannel;
       code_labels_tokens(io, s.h.cluster_count, s.h.vertex_count, d.labels.data());
       int32_t identity[12];
       tdct::identity_quantized(s.h.affine_step_log2, identity);
@@ -418,7 +414,7 @@ bool rans_decode(const Stream& s, const RansStream& r, RansTables& t, Decoded& d
     }
     if (j == 0)
       for (uint32_t ch = 0; ch < s.h.channel_count && !io.failed; ++ch) {
-        io.tables = t.of.data() + ch * kContextsPerChannel;
+        io.tables = t.storage.data() + ch * kContextsPerChannel;
         for (uint32_t b = 0; b < s.blocks && !io.failed; ++b) {
           code_end_of_block_tokens(io, s.h.vertex_count, s.h.block_frames(b), s.eob_of(d.eob, ch, b));
           update_coded(s, d, ch, b);
@@ -427,7 +423,7 @@ bool rans_decode(const Stream& s, const RansStream& r, RansTables& t, Decoded& d
       }
     for (uint32_t band = s.h.layers[j].first_band; band < s.h.layer_end_band(j) && !io.failed; ++band)
       for (uint32_t ch = 0; ch < s.h.channel_count; ++ch) {
-        io.tables = t.of.data() + ch * kContextsPerChannel;
+        io.tables = t.storage.data() + ch * kContextsPerChannel;
         for (uint32_t b = 0; b < s.blocks; ++b) {
           if (band >= d.coded[size_t(ch) * s.blocks + b]) continue;
           // (No memset of the row, unlike the binary path: code_band_tokens writes every entry.)
@@ -519,7 +515,7 @@ Result run(const std::string& name, const tdct::MeshSequence& sequence, const Op
   res.split = build_rans(s, binary, symbols, false);
   res.all = build_rans(s, binary, symbols, true);
   const uint32_t contexts = tdct::rans::stream_contexts(s.h.channel_count);
-  RansTables split_tables(contexts, res.split.present_tables), all_tables(contexts, res.all.present_tables);
+  RansTables split_tables(contexts), all_tables(contexts);
   if (!rans_decode(s, res.split, split_tables, split) || !side_information_decode(s, res.split, split)) {
     res.failure = "rANS (side information binary) decode failed";
     return res;

@@ -48,9 +48,7 @@ std::vector<uint8_t> encode_symbols(const Symbols& in) {
 
 struct Tables {
   std::vector<DecodeTable> storage;
-  std::unique_ptr<DecodeTable> empty{new DecodeTable()};
-  std::vector<const DecodeTable*> of;
-  explicit Tables(uint32_t contexts) : storage(contexts), of(contexts) {}
+  explicit Tables(uint32_t contexts) : storage(contexts) {}
 };
 
 // The fast decoder on a unit: false when it rejects it.
@@ -59,12 +57,12 @@ bool decode_symbols(const uint8_t* data, size_t size, const Symbols& shape, std:
   if (!parse_unit(data, size, unit)) return false;
   BitReader raw(unit.raw, unit.raw_size);
   Tables t(shape.contexts);
-  if (!read_context_tables(raw, shape.contexts, t.storage.data(), shape.contexts, t.empty.get(), t.of.data()))
+  if (!read_context_tables(raw, shape.contexts, t.storage.data()))
     return false;
   Decoder dec(unit.words, unit.word_count);
   out->clear();
   for (size_t i = 0; i < shape.context.size(); ++i) {
-    const DecodeTable& table = *t.of[shape.context[i]];
+    const DecodeTable& table = t.storage[shape.context[i]];
     const int lane = int(i % kLanes);
     out->push_back(lane == 0 ? dec.decode(table, 0) : lane == 1 ? dec.decode(table, 1) : dec.decode(table, 2));
   }
@@ -423,10 +421,8 @@ bool decode_block(const uint8_t* data, size_t size, const Block& shape, std::vec
   if (!parse_unit(data, size, unit)) return false;
   BitReader raw(unit.raw, unit.raw_size);
   Tables t(kContextsPerChannel);
-  if (!read_context_tables(raw, kContextsPerChannel, t.storage.data(), kContextsPerChannel, t.empty.get(),
-                           t.of.data()))
-    return false;
-  RansDecodeIO io{t.of.data(), Decoder(unit.words, unit.word_count), raw};
+  if (!read_context_tables(raw, kContextsPerChannel, t.storage.data())) return false;
+  RansDecodeIO io{t.storage.data(), Decoder(unit.words, unit.word_count), raw};
   eob->assign(shape.vertices * 3, 0);
   code_end_of_block_tokens(io, shape.vertices, shape.frames, eob->data());
   // Rows start as garbage: the decoder must write every entry.
@@ -516,9 +512,8 @@ TEST(RansSyntax, SideInformationRoundTrip) {
         if (!parse_unit(bytes.data(), bytes.size(), unit)) return false;
         BitReader bits(unit.raw, unit.raw_size);
         Tables t(kSideContexts);
-        if (!read_context_tables(bits, kSideContexts, t.storage.data(), kSideContexts, t.empty.get(), t.of.data()))
-          return false;
-        RansDecodeIO dio{t.of.data(), Decoder(unit.words, unit.word_count), bits};
+        if (!read_context_tables(bits, kSideContexts, t.storage.data())) return false;
+        RansDecodeIO dio{t.storage.data(), Decoder(unit.words, unit.word_count), bits};
         l->assign(vertices, 0);
         m->assign(maps.size(), 0);
         code_labels_tokens(dio, clusters, vertices, l->data());
