@@ -229,13 +229,21 @@ inline uint32_t token_of(uint32_t value, uint32_t literals, int* extra_bits, uin
 }
 
 
-// The tables of `count` contexts, each behind a presence bit (rans_encoder.h ContextTables::write), into
-// tables[0 .. count): one per context, so that a context's table is found by address arithmetic (no pointer to
-// load on the decoding path). An absent context's table is zeroed: decoding from it marks the stream invalid.
+// The tables of `count` contexts (rans_encoder.h ContextTables::write) into tables[0 .. count): one per context,
+// so that a context's table is found by address arithmetic (no pointer to load on the decoding path). Each context
+// is a presence bit, then for a present one a bit "the same table as the previous present context" or its table.
+// An absent context's table is zeroed: decoding from it marks the stream invalid.
 inline bool read_context_tables(BitReader& in, uint32_t count, DecodeTable* tables) {
+  const DecodeTable* previous = nullptr;
   for (uint32_t c = 0; c < count; ++c) {
     if (in.bit()) {
-      if (!read_table(in, tables[c])) return false;
+      if (in.bit()) {
+        if (!previous) return false;
+        std::memcpy(&tables[c], previous, sizeof(DecodeTable));
+      } else if (!read_table(in, tables[c])) {
+        return false;
+      }
+      previous = &tables[c];
     } else {
       std::memset(tables[c].symbol, 0, sizeof(tables[c].symbol));
       std::memset(tables[c].info, 0, sizeof(tables[c].info));

@@ -20,8 +20,9 @@ namespace rans {
 // non-zero) has a context per band class; end-of-block counts one per magnitude class of eob[i - 3].
 constexpr uint32_t kEndOfBlockContexts = 8;
 constexpr uint32_t kNeighbourLevels = 4;  // min(|q|, 3) of each neighbour
-constexpr uint32_t kCoefficientContexts = 8 * kNeighbourLevels * kNeighbourLevels;
-constexpr uint32_t kLastContexts = 8 * kNeighbourLevels;
+constexpr uint32_t kBandClasses = 16;
+constexpr uint32_t kCoefficientContexts = kBandClasses * kNeighbourLevels * kNeighbourLevels;
+constexpr uint32_t kLastContexts = kBandClasses * kNeighbourLevels;
 constexpr uint32_t kEndOfBlockContext0 = 0;
 constexpr uint32_t kCoefficientContext0 = kEndOfBlockContext0 + kEndOfBlockContexts;
 constexpr uint32_t kLastContext0 = kCoefficientContext0 + kCoefficientContexts;
@@ -76,6 +77,14 @@ inline uint32_t code_token_value(IO& io, uint32_t context, uint32_t value, uint3
 
 template <int kLane>
 using Lane = std::integral_constant<int, kLane>;
+
+// Bands 0..11 each their own class (the statistics move fastest there), then 12..15 for bands 12-15, 16-31,
+// 32-63, 64+ (tdct_syntax.h band_class merges from band 2 on; today's adaptive models follow the drift instead).
+inline uint32_t fine_band_class(uint32_t band) {
+  if (band < 12) return band;
+  const uint32_t c = uint32_t(band_class(band));  // 4 for 8-15, ... 7 for 64+
+  return 12 + (c - 4 < 3 ? c - 4 : 3);
+}
 
 // min(|q|, 3) of an integer-valued row entry (int32, or the decoder's float: read off the bits, as
 // small_magnitude_of; 3.0f is 0x40400000).
@@ -238,7 +247,7 @@ inline void code_band_tokens(IO& io_in, uint32_t band, uint32_t vertex_count, co
                              const uint32_t* active, uint32_t active_count, const Value* previous_row, Value* row,
                              const int32_t* residual, bool predict) {
   IO io = io_in;
-  const uint32_t bc = uint32_t(band_class(band));
+  const uint32_t bc = fine_band_class(band);
   auto one = [&](uint32_t i, auto lane) {
     const Value prediction = predict && i >= 3 ? row[i - 3] : Value(0);
     if (eob[i] <= band) {

@@ -113,35 +113,87 @@ uint64_t table_bits(const uint32_t* frequency, uint32_t alphabet, int precision)
   return bits;
 }
 
+namespace {
+
+// The fewest bits (units of 2^-16 bit: table + symbols) for which a table codes `counts`, over the precisions
+// (ties: the finer one); its 12-bit-scaled frequencies, alphabet and precision. Alphabet 0: nothing counted.
+struct BestTable {
+  uint64_t bits = ~uint64_t(0);
+  uint32_t frequency[kMaxAlphabet] = {};
+  uint32_t alphabet = 0;
+  int precision = kProbBits;
+};
+
+BestTable best_table(const uint64_t* counts) {
+  BestTable best;
+  for (int p = kProbBits; p >= 1; --p) {
+    uint32_t candidate[kMaxAlphabet];
+    const uint32_t used = normalise_frequencies(counts, kMaxAlphabet, candidate, p);
+    if (used == 0) break;
+    uint64_t bits = 0;
+    for (uint32_t s = 0; s < used; ++s)
+      if (counts[s]) bits += counts[s] * ((uint64_t(p) << 16) - log2_fixed(candidate[s]));
+    for (uint32_t s = 0; s < used; ++s) candidate[s] <<= kProbBits - p;
+    bits += table_bits(candidate, used, p) << 16;
+    if (bits < best.bits) {
+      best.bits = bits;
+      best.alphabet = used;
+      best.precision = p;
+      std::copy(candidate, candidate + kMaxAlphabet, best.frequency);
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
 void ContextTables::normalise() {
+  // Greedy grouping in context order: a present context joins the group of the present contexts just before it
+  // (and is sent as "the previous table": one bit) when one table for the merged counts costs fewer bits than a
+  // table of its own. Sparse neighbouring contexts then share a table instead of each paying for one.
+  std::fill(shared.begin(), shared.end(), uint8_t(0));
+  std::vector<uint32_t> group;  // present contexts of the current group
+  uint64_t group_counts[kMaxAlphabet] = {};
+  BestTable group_best;
+  auto close_group = [&]() {
+    for (uint32_t c : group) {
+      const size_t at = size_t(c) * kMaxAlphabet;
+      std::copy(group_best.frequency, group_best.frequency + kMaxAlphabet, &frequency[at]);
+      alphabet[c] = group_best.alphabet;
+      precision[c] = group_best.precision;
+      shared[c] = c != group.front();
+    }
+    group.clear();
+  };
+  for (uint32_t c = 0; c < contexts(); ++c) {
+    const uint64_t* own = &counts[size_t(c) * kMaxAlphabet];
+    alphabet[c] = 0;
+    if (std::all_of(own, own + kMaxAlphabet, [](uint64_t n) { return n == 0; })) continue;
+    const BestTable alone = best_table(own);
+    if (!group.empty()) {
+      uint64_t merged[kMaxAlphabet];
+      for (uint32_t s = 0; s < kMaxAlphabet; ++s) merged[s] = group_counts[s] + own[s];
+      const BestTable together = best_table(merged);
+      // bits(together) vs bits(group) + bits(alone) + the alias bit the own table would not pay.
+      if (together.alphabet && together.bits + (uint64_t(1) << 16) < group_best.bits + alone.bits) {
+        std::copy(merged, merged + kMaxAlphabet, group_counts);
+        group_best = together;
+        group.push_back(c);
+        continue;
+      }
+      close_group();
+    }
+    std::copy(own, own + kMaxAlphabet, group_counts);
+    group_best = alone;
+    group.push_back(c);
+  }
+  if (!group.empty()) close_group();
   for (uint32_t c = 0; c < contexts(); ++c) {
     const size_t at = size_t(c) * kMaxAlphabet;
-    uint32_t* f = &frequency[at];
-    alphabet[c] = 0;
-    // The precision with the fewest bits (table + symbols, in 2^-16 bits; ties: the finer one).
-    uint64_t best_bits = ~uint64_t(0);
-    int best = kProbBits;
-    for (int p = kProbBits; p >= 1; --p) {
-      uint32_t candidate[kMaxAlphabet];
-      const uint32_t used = normalise_frequencies(&counts[at], kMaxAlphabet, candidate, p);
-      if (used == 0) break;
-      uint64_t bits = 0;
-      for (uint32_t s = 0; s < used; ++s)
-        if (counts[at + s]) bits += counts[at + s] * ((uint64_t(p) << 16) - log2_fixed(candidate[s]));
-      for (uint32_t s = 0; s < used; ++s) candidate[s] <<= kProbBits - p;
-      bits += table_bits(candidate, used, p) << 16;
-      if (bits < best_bits) {
-        best_bits = bits;
-        best = p;
-        alphabet[c] = used;
-        std::copy(candidate, candidate + kMaxAlphabet, f);
-      }
-    }
-    precision[c] = best;
     uint32_t cumulative_frequency = 0;
     for (uint32_t s = 0; s < kMaxAlphabet; ++s) {
       cumulative[at + s] = cumulative_frequency;
-      cumulative_frequency += f[s];
+      cumulative_frequency += frequency[at + s];
     }
   }
 }
@@ -149,7 +201,9 @@ void ContextTables::normalise() {
 void ContextTables::write(BitWriter& out) const {
   for (uint32_t c = 0; c < contexts(); ++c) {
     out.bits(alphabet[c] ? 1u : 0u, 1);
-    if (alphabet[c]) write_table(out, &frequency[size_t(c) * kMaxAlphabet], alphabet[c], precision[c]);
+    if (!alphabet[c]) continue;
+    out.bits(shared[c], 1);
+    if (!shared[c]) write_table(out, &frequency[size_t(c) * kMaxAlphabet], alphabet[c], precision[c]);
   }
 }
 

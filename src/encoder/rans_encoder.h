@@ -46,10 +46,11 @@ uint64_t table_bits(const uint32_t* frequency, uint32_t alphabet, int precision)
 struct ContextTables {
   explicit ContextTables(uint32_t contexts) : counts(size_t(contexts) * kMaxAlphabet, 0), frequency(counts.size(), 0),
                                               cumulative(counts.size(), 0), alphabet(contexts, 0),
-                                              precision(contexts, kProbBits) {}
+                                              precision(contexts, kProbBits), shared(contexts, 0) {}
   uint32_t contexts() const { return uint32_t(alphabet.size()); }
   void count(uint32_t context, uint32_t symbol) { ++counts[size_t(context) * kMaxAlphabet + symbol]; }
-  // Normalises every context's counts, at the precision that minimises table bits + coded bits.
+  // Normalises every context's counts, at the precision that minimises table bits + coded bits, neighbouring
+  // contexts sharing one table where that costs fewer bits.
   void normalise();
   // Presence bit and table of every context (rans_coder.h read_context_tables).
   void write(BitWriter& out) const;
@@ -58,6 +59,7 @@ struct ContextTables {
   std::vector<uint32_t> frequency, cumulative;
   std::vector<uint32_t> alphabet;  // 0: absent
   std::vector<int> precision;      // of each present context's table: the one with the fewest bits in all
+  std::vector<uint8_t> shared;     // 1: the same table as the previous present context (sent as one bit)
 };
 
 struct Token {

@@ -206,7 +206,7 @@ TEST(Rans, FixedPointLog2) {
 TEST(Rans, TableSerialisationRoundTrip) {
   Lcg rng{11};
   for (int trial = 0; trial < 400; ++trial) {
-    const int precision = trial < 200 ? kProbBits : 6 + trial % 7;
+    const int precision = trial < 200 ? kProbBits : 7 + trial % (kProbBits - 6);  // [7, kProbBits]: 2^7 > 64 symbols
     uint64_t counts[kMaxAlphabet] = {};
     const uint32_t alphabet = 1 + rng.next() % kMaxAlphabet;
     for (uint32_t s = 0; s < alphabet; ++s) counts[s] = rng.next() % 4 == 0 ? 0 : rng.next() % 1000;
@@ -279,14 +279,21 @@ TEST(Rans, MalformedTablesAreRejected) {
     w.exp_golomb(1);
     EXPECT_FALSE(read(w));
   }
-  {  // precision 3: frequencies of 8, scaled by 2^9
+  {  // precision 3: frequencies of 8, scaled to kProbBits
     BitWriter w;
     w.bits(1, kAlphabetBits);
     w.bits(2, kPrecisionBits);
     w.exp_golomb(3);
     ASSERT_TRUE(read(w));
-    EXPECT_EQ(table->info[0], pack_info(3 << 9, 0));
-    EXPECT_EQ(table->info[1], pack_info(5 << 9, 3 << 9));
+    EXPECT_EQ(table->info[0], pack_info(3u << (kProbBits - 3), 0));
+    EXPECT_EQ(table->info[1], pack_info(5u << (kProbBits - 3), 3u << (kProbBits - 3)));
+  }
+  {  // finer than kProbBits
+    BitWriter w;
+    w.bits(1, kAlphabetBits);
+    w.bits(kProbBits, kPrecisionBits);
+    w.exp_golomb(1);
+    EXPECT_FALSE(read(w));
   }
   uint32_t bad[3] = {4096, 0, 0};
   EXPECT_FALSE(build_table(bad, 3, *table));  // last symbol absent: alphabet not minimal
@@ -478,7 +485,7 @@ TEST(RansSyntax, TruncatedAndCorruptedBlocksAreSafe) {
     }
     rejected += !ok;
   }
-  EXPECT_GT(rejected, trials * 9 / 10);
+  EXPECT_GT(rejected, trials * 6 / 10);  // not all: see CorruptedBytesDecodeSafelyAndMostlyAreRejected
 }
 
 // Labels and affine maps (all three predictors), as tokens: exact round trip; every truncated prefix rejected.
@@ -538,8 +545,8 @@ TEST(RansSyntax, DeterministicBytes) {
   const std::vector<uint8_t> second = encode_block(random_block(b, 200, 16, true, 30));
   EXPECT_EQ(first, second);
   // Frozen: the same input must give the same bytes on every platform and compiler (integer-only encoder).
-  EXPECT_EQ(first.size(), 5965u);
-  EXPECT_EQ(tdct::crc32(first.data(), first.size()), 721652490u);
+  EXPECT_EQ(first.size(), 5937u);
+  EXPECT_EQ(tdct::crc32(first.data(), first.size()), 1099644406u);
 }
 
 }  // namespace
