@@ -6,8 +6,11 @@
 //
 // Layout of one coded unit (the encoder is src/encoder/rans_encoder.h):
 //   raw bits   LSB-first bit stream (frequency tables, then signs and escape suffixes in decoding order)
-//   words      16-bit little-endian words: kLanes 32-bit initial states (lane 0 first, low half first), then the
-//              renormalisation words in decoding order.
+//   words      16-bit little-endian words: the word counts of lanes 0 and 1 (u32 each, low half first), then
+//              each lane's own stream: its 32-bit initial state (low half first), then its renormalisation words
+//              in decoding order. One stream per lane, so that a lane's renormalisation never waits for another
+//              lane's (with one shared stream every word's position depends on all lanes' earlier states, which
+//              chains the lanes together when renormalisation is branch-free).
 // Symbols are assigned to lanes by the caller (the coefficient syntax uses the axis, i % 3): the lanes are
 // independent dependency chains, which is what lets one core decode several symbols at once.
 #pragma once
@@ -148,15 +151,33 @@ inline bool read_table(BitReader& in, DecodeTable& table) {
   return build_table(frequency, alphabet, table);
 }
 
-// kLanes interleaved rANS states over one word stream.
+// kLanes interleaved rANS states, each with its own word stream.
 class Decoder {
  public:
-  // `words` holds `word_count` 16-bit words (2 * word_count bytes).
-  Decoder(const uint8_t* words, size_t word_count) : data_(words), end_(words + 2 * word_count) {
-    for (int lane = 0; lane < kLanes; ++lane) {
-      const uint32_t low = next_word();
-      state_[lane] = low | (next_word() << 16);
+  // `words` holds `word_count` 16-bit words (2 * word_count bytes): the lane sizes, then the lane streams.
+  Decoder(const uint8_t* words, size_t word_count) {
+    const uint8_t* end = words + 2 * word_count;
+    size_t lane_words[kLanes] = {0, 0, 0};
+    bool valid = word_count >= 4;
+    if (valid) {
+      const uint32_t n0 = read_u32(words), n1 = read_u32(words + 4);
+      const size_t left = word_count - 4;
+      valid = n0 <= left && n1 <= left - n0;
+      if (valid) {
+        lane_words[0] = n0;
+        lane_words[1] = n1;
+        lane_words[2] = left - n0 - n1;
+      }
     }
+    const uint8_t* at = valid ? words + 8 : end;
+    for (int lane = 0; lane < kLanes; ++lane) {
+      data_[lane] = at;
+      at += 2 * lane_words[lane];
+      end_[lane] = at;
+      const uint32_t low = next_word(lane);
+      state_[lane] = low | (next_word(lane) << 16);
+    }
+    invalid_ = !valid;
   }
 
   // Decodes one symbol of `table` on `lane` (a constant at the call site keeps the state in a register).
@@ -168,47 +189,51 @@ class Decoder {
     const uint32_t info = table.info[symbol];
     const uint32_t frequency = info & 0x1FFFu;
     x = frequency * (x >> kProbBits) + slot - (info >> 13);
-    invalid_ |= frequency == 0;
-    // Renormalise without a branch (the outcome is a coin toss): the word is read from the stream, or from a
-    // zero word once the stream is used up (which makes the stream invalid), and consumed only when needed.
+    // Per-lane error flags (a flag shared by the lanes would chain them together through memory).
+    bad_[lane] |= uint32_t(frequency == 0);
+    // Renormalise without a branch (the outcome is a coin toss): the word is read from the lane's stream, or from
+    // a zero word once that is used up (which makes the stream invalid), and consumed only when needed.
+    const uint8_t* data = data_[lane];
     const uint32_t need = x < kStateLow;
-    const bool inside = end_ - data_ >= 2;
-    const uint8_t* w = inside ? data_ : kZeroWord;
+    const bool inside = end_[lane] - data >= 2;
+    const uint8_t* w = inside ? data : kZeroWord;
     const uint32_t word = uint32_t(w[0]) | (uint32_t(w[1]) << 8);
     const uint32_t mask = 0u - need;  // masks, not ?: (which GCC compiles to an unpredictable branch here)
     x = (x & ~mask) | (((x << 16) | word) & mask);
-    data_ += 2 * size_t(need & uint32_t(inside));
-    overrun_ |= need & !inside;
+    data_[lane] = data + 2 * size_t(need & uint32_t(inside));
+    bad_[lane] |= need & uint32_t(!inside);
     state_[lane] = x;
     return symbol;
   }
 
   // Every lane back in the encoder's initial state and every word used: the stream was decoded as encoded.
   bool finished_cleanly() const {
-    if (invalid_ || overrun_ || data_ != end_) return false;
+    if (invalid_) return false;
     for (int lane = 0; lane < kLanes; ++lane)
-      if (state_[lane] != kStateLow) return false;
+      if (bad_[lane] || state_[lane] != kStateLow || data_[lane] != end_[lane]) return false;
     return true;
   }
-  bool overrun() const { return overrun_; }
 
  private:
-  uint32_t next_word() {
-    if (data_ + 2 <= end_) {
-      const uint32_t w = uint32_t(data_[0]) | (uint32_t(data_[1]) << 8);
-      data_ += 2;
+  static uint32_t read_u32(const uint8_t* p) {
+    return uint32_t(p[0]) | (uint32_t(p[1]) << 8) | (uint32_t(p[2]) << 16) | (uint32_t(p[3]) << 24);
+  }
+  uint32_t next_word(int lane) {
+    if (end_[lane] - data_[lane] >= 2) {
+      const uint32_t w = uint32_t(data_[lane][0]) | (uint32_t(data_[lane][1]) << 8);
+      data_[lane] += 2;
       return w;
     }
-    overrun_ = true;
+    invalid_ = true;
     return 0;
   }
 
   static constexpr uint8_t kZeroWord[2] = {0, 0};
-  const uint8_t* data_;
-  const uint8_t* end_;
+  const uint8_t* data_[kLanes];
+  const uint8_t* end_[kLanes];
   uint32_t state_[kLanes];
-  bool overrun_ = false;
-  bool invalid_ = false;
+  uint32_t bad_[kLanes] = {0, 0, 0};  // an absent context decoded, or a word read past the lane's end
+  bool invalid_ = false;              // the lane sizes or an initial state did not fit the unit
 };
 
 // Tokens of a non-negative integer: values below `literals` are their own token; a larger value v is token
@@ -271,7 +296,7 @@ inline bool parse_unit(const uint8_t* data, size_t size, UnitView& unit) {
   unit.raw_size = raw_size;
   unit.words = data + 4 + raw_size;
   unit.word_count = (size - 4 - raw_size) / 2;
-  return unit.word_count >= size_t(kLanes) * 2;
+  return unit.word_count >= 4 + size_t(kLanes) * 2;
 }
 
 }  // namespace rans

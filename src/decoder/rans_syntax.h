@@ -237,38 +237,56 @@ inline void fill_predictions(Value* row, uint32_t begin, uint32_t end, bool pred
   }
 }
 
+inline uint32_t neighbour_level_of(int64_t q) {
+  const uint64_t m = uint64_t(q < 0 ? -q : q);
+  return m < 3 ? uint32_t(m) : 3u;
+}
+
 // Band `band` of one (channel, block), as code_band: the same values (q, or q(v) - q(v-1) with `predict`), the
 // same entries skipped (past the end of block), the same context inputs; `active` (count entries) is the band's
 // keep_active list. A coded entry is one token of its magnitude (for the last entry of a trajectory, known
 // non-zero, from the band's last context), then a raw sign bit when non-zero. Axis a is on lane a: the contexts
 // of entry i depend on entry i - 3 only, the same lane. The decoder writes every entry of the row.
+//
+// q(i - 3), the context input and (with `predict`) the prediction, is carried per axis as an integer rather than
+// read back from the row: it is on the decoder's critical path (symbol -> value -> context -> next symbol's
+// table), and a float store, reload and compare would lengthen it. Entries of skipped vertices are 0 without
+// prediction, and repeat q(i - 3) with it, so the carried value stays exact across the active list's gaps. (The
+// decoder stores float(q) of the integer; today's decoder adds floats, equal while |q| < 2^24.)
 template <class IO, class Value>
 inline void code_band_tokens(IO& io_in, uint32_t band, uint32_t vertex_count, const uint16_t* eob,
                              const uint32_t* active, uint32_t active_count, const Value* previous_row, Value* row,
                              const int32_t* residual, bool predict) {
   IO io = io_in;
   const uint32_t bc = fine_band_class(band);
+  int64_t before[3] = {0, 0, 0};  // q(i - 3) of each axis
   auto one = [&](uint32_t i, auto lane) {
-    const Value prediction = predict && i >= 3 ? row[i - 3] : Value(0);
+    constexpr int a = decltype(lane)::value;
+    const int64_t prediction = predict ? before[a] : 0;
     if (eob[i] <= band) {
-      if (IO::kDecoding) row[i] = prediction;
+      if (IO::kDecoding) row[i] = Value(prediction);
+      before[a] = prediction;
       return;
     }
     const bool last = band + 1 == eob[i];
-    const uint32_t before = i >= 3 ? neighbour_level_of(row[i - 3]) : 0;
-    const uint32_t neighbours = (previous_row ? neighbour_level_of(previous_row[i]) * kNeighbourLevels : 0) + before;
-    const uint32_t context = last ? kLastContext0 + bc * kNeighbourLevels + before
+    const uint32_t level = neighbour_level_of(before[a]);
+    const uint32_t neighbours = (previous_row ? neighbour_level_of(previous_row[i]) * kNeighbourLevels : 0) + level;
+    const uint32_t context = last ? kLastContext0 + bc * kNeighbourLevels + level
                                   : kCoefficientContext0 + bc * kNeighbourLevels * kNeighbourLevels + neighbours;
     int32_t q = IO::kDecoding ? 0 : (residual ? residual[i] : int32_t(row[i]));
-    const bool in_range = code_signed_token<decltype(lane)::value>(io, context, q, kCoefficientLiterals);
+    const bool in_range = code_signed_token<a>(io, context, q, kCoefficientLiterals);
     const bool out_of_range = !in_range;
     io.failed |= out_of_range | (last & (q == 0));  // (the last coded entry is non-zero by definition of eob)
-    if (IO::kDecoding) row[i] = Value(q) + prediction;
+    before[a] = prediction + q;
+    if (IO::kDecoding) row[i] = Value(before[a]);
   };
   uint32_t written = 0;
   for (uint32_t k = 0; k < active_count; ++k) {
     const uint32_t i = active[k] * 3;
-    if (IO::kDecoding) fill_predictions(row, written, i, predict);
+    if (i != written) {  // vertices skipped since the last active one
+      if (IO::kDecoding) fill_predictions(row, written, i, predict);
+      if (!predict) before[0] = before[1] = before[2] = 0;
+    }
     one(i, Lane<0>());
     one(i + 1, Lane<1>());
     one(i + 2, Lane<2>());

@@ -210,8 +210,7 @@ void ContextTables::write(BitWriter& out) const {
 std::vector<uint8_t> encode_tokens(const std::vector<Token>& tokens, const ContextTables& tables) {
   uint32_t state[kLanes];
   for (uint32_t& x : state) x = kStateLow;
-  std::vector<uint16_t> words;  // emitted last-decoded first
-  words.reserve(tokens.size() / 2 + 2 * kLanes);
+  std::vector<uint16_t> words[kLanes];  // per lane, emitted last-decoded first
   for (size_t t = tokens.size(); t-- > 0;) {
     const Token& token = tokens[t];
     const size_t at = size_t(token.context) * kMaxAlphabet + token.symbol;
@@ -222,21 +221,27 @@ std::vector<uint8_t> encode_tokens(const std::vector<Token>& tokens, const Conte
     // falls below 2^16.
     const uint64_t x_max = uint64_t((kStateLow >> kProbBits) << 16) * f;
     if (x >= x_max) {
-      words.push_back(uint16_t(x & 0xFFFFu));
+      words[token.lane].push_back(uint16_t(x & 0xFFFFu));
       x >>= 16;
     }
     x = ((x / f) << kProbBits) + (x % f) + c;
   }
-  for (int lane = kLanes - 1; lane >= 0; --lane) {
-    words.push_back(uint16_t(state[lane] >> 16));
-    words.push_back(uint16_t(state[lane] & 0xFFFFu));
+  for (int lane = 0; lane < kLanes; ++lane) {
+    words[lane].push_back(uint16_t(state[lane] >> 16));
+    words[lane].push_back(uint16_t(state[lane] & 0xFFFFu));
   }
   std::vector<uint8_t> bytes;
-  bytes.reserve(words.size() * 2);
-  for (size_t w = words.size(); w-- > 0;) {
-    bytes.push_back(uint8_t(words[w] & 0xFFu));
-    bytes.push_back(uint8_t(words[w] >> 8));
+  auto put16 = [&](uint32_t w) {
+    bytes.push_back(uint8_t(w & 0xFFu));
+    bytes.push_back(uint8_t(w >> 8));
+  };
+  for (int lane = 0; lane < 2; ++lane) {
+    const uint32_t n = uint32_t(words[lane].size());
+    put16(n & 0xFFFFu);
+    put16(n >> 16);
   }
+  for (int lane = 0; lane < kLanes; ++lane)
+    for (size_t w = words[lane].size(); w-- > 0;) put16(words[lane][w]);
   return bytes;
 }
 

@@ -75,18 +75,25 @@ std::vector<uint32_t> reference_decode(const std::vector<uint8_t>& unit_bytes, c
   ContextTables tables(in.contexts);
   for (size_t i = 0; i < in.symbol.size(); ++i) tables.count(in.context[i], in.symbol[i]);
   tables.normalise();
-  UnitView unit;
+  UnitView unit{};
   EXPECT_TRUE(parse_unit(unit_bytes.data(), unit_bytes.size(), unit));
-  size_t at = 0;
-  auto word = [&]() -> uint32_t {
-    const uint32_t w = uint32_t(unit.words[2 * at]) | (uint32_t(unit.words[2 * at + 1]) << 8);
-    ++at;
-    return w;
-  };
+  // Lane sizes, then one stream per lane.
+  auto word_at = [&](size_t w) { return uint32_t(unit.words[2 * w]) | (uint32_t(unit.words[2 * w + 1]) << 8); };
+  const size_t lane_words[kLanes] = {word_at(0) | (word_at(1) << 16), word_at(2) | (word_at(3) << 16),
+                                     unit.word_count - 4 - (word_at(0) | (word_at(1) << 16)) -
+                                         (word_at(2) | (word_at(3) << 16))};
+  size_t at[kLanes], end[kLanes];
+  size_t start = 4;
+  for (int lane = 0; lane < kLanes; ++lane) {
+    at[lane] = start;
+    start += lane_words[lane];
+    end[lane] = start;
+  }
+  auto word = [&](size_t lane) { return word_at(at[lane]++); };
   uint64_t state[kLanes];
-  for (uint64_t& x : state) {
-    const uint32_t low = word();
-    x = low | (uint64_t(word()) << 16);
+  for (int lane = 0; lane < kLanes; ++lane) {
+    const uint32_t low = word(lane);
+    state[lane] = low | (uint64_t(word(lane)) << 16);
   }
   std::vector<uint32_t> out;
   for (size_t i = 0; i < in.context.size(); ++i) {
@@ -96,11 +103,11 @@ std::vector<uint32_t> reference_decode(const std::vector<uint8_t>& unit_bytes, c
     uint32_t s = 0;
     while (!(tables.cumulative[base + s] <= slot && slot < tables.cumulative[base + s] + tables.frequency[base + s])) ++s;
     x = tables.frequency[base + s] * (x / kProbScale) + slot - tables.cumulative[base + s];
-    while (x < kStateLow) x = x * 65536 + word();
+    while (x < kStateLow) x = x * 65536 + word(i % kLanes);
     out.push_back(s);
   }
   for (uint64_t x : state) EXPECT_EQ(x, kStateLow);
-  EXPECT_EQ(at, unit.word_count);
+  for (int lane = 0; lane < kLanes; ++lane) EXPECT_EQ(at[lane], end[lane]);
   return out;
 }
 
@@ -545,8 +552,8 @@ TEST(RansSyntax, DeterministicBytes) {
   const std::vector<uint8_t> second = encode_block(random_block(b, 200, 16, true, 30));
   EXPECT_EQ(first, second);
   // Frozen: the same input must give the same bytes on every platform and compiler (integer-only encoder).
-  EXPECT_EQ(first.size(), 5937u);
-  EXPECT_EQ(tdct::crc32(first.data(), first.size()), 1099644406u);
+  EXPECT_EQ(first.size(), 5945u);
+  EXPECT_EQ(tdct::crc32(first.data(), first.size()), 508772431u);
 }
 
 }  // namespace
