@@ -29,22 +29,17 @@ constexpr uint32_t kMaxAlphabet = 64;
 constexpr int kAlphabetBits = 6;   // a table's alphabet size - 1 is sent in 6 bits
 constexpr int kPrecisionBits = 4;  // and its precision - 1 (frequencies sent in 1..12 bits) in 4
 
-// LSB-first raw bits. Reads past the end give zero bits and set overrun().
+// LSB-first raw bits. Reads past the end give zero bits; overrun() then says so.
 class BitReader {
  public:
   BitReader(const uint8_t* data, size_t size) : data_(data), end_(data + size) {}
 
   // count in [0, 32].
   uint32_t bits(int count) {
-    if (count == 0) return 0;
     if (available_ < count) refill();
     const uint32_t value = uint32_t(buffer_ & ((uint64_t(1) << count) - 1u));
     buffer_ >>= count;
     available_ -= count;
-    if (available_ < padding_) {  // consumed some of the zero bits past the end
-      overrun_ = true;
-      padding_ = available_;
-    }
     return value;
   }
   uint32_t bit() { return bits(1); }
@@ -55,8 +50,6 @@ class BitReader {
     const uint32_t value = uint32_t(buffer_) & enable;
     buffer_ >>= enable;
     available_ -= int(enable);
-    overrun_ |= available_ < padding_;
-    padding_ = available_ < padding_ ? available_ : padding_;
     return value;
   }
   // Order-0 Exp-Golomb (value + 1 = 1 x..x with as many x as leading zeros), at most 31 leading zeros.
@@ -69,10 +62,13 @@ class BitReader {
     value = uint32_t(v1 - 1u);
     return true;
   }
-  bool overrun() const { return overrun_; }
+  // Some of the zero bits past the end were consumed. Past the first padding byte every byte is padding, so the
+  // buffer's top min(available, padding) bits are padding and padding_ > available_ exactly when some was used
+  // (checked by the caller when it is done, not on every read).
+  bool overrun() const { return padding_ > available_; }
 
  private:
-  // Fills the buffer to more than 56 bits, with zero bytes past the end (counted in padding_, the top bits).
+  // Fills the buffer to more than 56 bits, with zero bytes past the end (counted in padding_).
   void refill() {
     while (available_ <= 56) {
       uint64_t byte = 0;
@@ -90,7 +86,6 @@ class BitReader {
   uint64_t buffer_ = 0;
   int available_ = 0;
   int padding_ = 0;
-  bool overrun_ = false;
 };
 
 // Slot table of one context: symbol[slot] for slot in [0, 2^12) is the symbol whose cumulative range holds the
