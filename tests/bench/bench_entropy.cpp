@@ -19,7 +19,6 @@
 //    checked bit-identical to the binary decode's rows;
 //  - the side information alone as its own binary unit (what an entropy_coder = 1 stream would decode binary).
 #include <algorithm>
-#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -270,41 +269,6 @@ struct RansStream {
   }
 };
 
-void analyse(const Stream& s, const Decoded& d, const Symbols& y, const tdct::rans::ContextTables& tables) {
-  // temporary analysis
-  double ideal = 0;
-  for (uint32_t c = 0; c < tables.contexts(); ++c) {
-    uint64_t total = 0;
-    for (uint32_t k = 0; k < 64; ++k) total += tables.counts[c * 64 + k];
-    for (uint32_t k = 0; k < 64; ++k) { double n = double(tables.counts[c*64+k]); if (n) ideal -= n * std::log2(n / double(total)); }
-  }
-  double coded = 0;
-  for (uint32_t c = 0; c < tables.contexts(); ++c)
-    for (uint32_t k = 0; k < 64; ++k) { double n = double(tables.counts[c*64+k]); if (n) coded -= n * std::log2(double(tables.frequency[c*64+k]) / 4096.0); }
-  uint64_t pos[8] = {}, neg[8] = {};
-  for (uint32_t ch = 0; ch < s.h.channel_count; ++ch)
-    for (uint32_t b = 0; b < s.blocks; ++b)
-      for (uint32_t band = 0; band < d.coded[ch * s.blocks + b]; ++band) {
-        const size_t at = s.row_offset(ch, b, band);
-        const uint16_t* eob = d.eob.data() + (size_t(ch) * s.blocks + b) * s.width;
-        for (size_t i = 0; i < s.width; ++i) {
-          if (eob[i] <= band) continue;
-          int32_t q = s.predicted(ch) ? y.residual[at + i] : y.rows[at + i];
-          if (q > 0) ++pos[tdct::band_class(band)];
-          if (q < 0) ++neg[tdct::band_class(band)];
-        }
-      }
-  double sign_ideal = 0, signs = 0;
-  for (int c = 0; c < 8; ++c) {
-    double p = double(pos[c]), n = double(neg[c]), t = p + n;
-    signs += t;
-    if (p) sign_ideal -= p * std::log2(p / t);
-    if (n) sign_ideal -= n * std::log2(n / t);
-  }
-  std::fprintf(stderr, "ideal static token bytes %.0f, coded with tables %.0f; signs %.0f raw vs %.0f ideal; predicted %d\n",
-               ideal / 8, coded / 8, signs / 8, sign_ideal / 8, int(s.predicted(0)));
-}
-
 RansStream build_rans(const Stream& s, const Decoded& d, const Symbols& y, bool side_in_rans) {
   RansStream r;
   r.side_in_rans = side_in_rans;
@@ -373,7 +337,6 @@ RansStream build_rans(const Stream& s, const Decoded& d, const Symbols& y, bool 
     r.raw_bits += raw[j].bit_count();
   }
   tables.normalise();
-  analyse(s, d, y, tables);
   for (uint32_t j = 0; j < s.h.layer_count; ++j) {
     BitWriter bits;
     if (j == 0) {
@@ -458,6 +421,7 @@ struct Result {
   uint64_t stream_bytes = 0, header_bytes = 0, binary_entropy_bytes = 0;
   RansStream split, all;  // split: side information binary in its own unit; all: everything as rANS tokens
   double binary_ms = 0, binary_side_ms = 0, split_ms = 0, split_side_ms = 0, all_ms = 0;
+  double decode_ms = 0;  // today's whole tdct_decode_parallel (1 job, small scratch), for scale
 };
 
 // The rANS decode must give exactly the binary decode's data.
@@ -532,7 +496,31 @@ Result run(const std::string& name, const tdct::MeshSequence& sequence, const Op
     }
   }
 
-  std::vector<double> binary_ms, binary_side_ms, split_ms, split_side_ms, all_ms;
+  // Today's whole decode (entropy + reconstruction), as tdct_bench_decode_vs_meshopt's 1-thread row: all F frames
+  // into float positions, one job, the small scratch.
+  std::vector<float> positions(size_t(res.V) * res.F * 3);
+  tdct_channel_buffers io = {};
+  io.base = sequence.frame(0);
+  io.output = positions.data();
+  io.output_size = positions.size() * sizeof(float);
+  uint64_t small_scratch = 0;
+  if (tdct_decode_scratch_size(encoded.stream.data(), encoded.stream.size(), nullptr, &io, 1, 1, &small_scratch) !=
+      TDCT_OK) {
+    res.failure = "tdct_decode_scratch_size failed";
+    return res;
+  }
+  std::vector<uint8_t> scratch(static_cast<size_t>(small_scratch));
+  const tdct_parallel_options serial = {1, nullptr, nullptr};
+  auto decode_whole = [&] {
+    return tdct_decode_parallel(encoded.stream.data(), encoded.stream.size(), nullptr, &io, 1, scratch.data(),
+                                scratch.size(), &serial) == TDCT_OK;
+  };
+  if (!decode_whole() || positions != encoded.decoded[0]) {
+    res.failure = "tdct_decode_parallel does not give the encoder's reconstruction";
+    return res;
+  }
+
+  std::vector<double> binary_ms, binary_side_ms, split_ms, split_side_ms, all_ms, decode_ms;
   // CPU time of this thread: the machine is shared, and time spent descheduled is not the decoder's.
   auto thread_ms = [] {
     timespec t;
@@ -551,14 +539,16 @@ Result run(const std::string& name, const tdct::MeshSequence& sequence, const Op
     binary_side_ms.push_back(time_ms([&] { return binary_decode(s, binary, true); }));
     split_ms.push_back(time_ms([&] { return rans_decode(s, res.split, split_tables, split); }));
     split_side_ms.push_back(time_ms([&] { return side_information_decode(s, res.split, split); }));
+    decode_ms.push_back(time_ms(decode_whole));
   }
-  for (const auto* v : {&binary_ms, &binary_side_ms, &split_ms, &split_side_ms, &all_ms})
+  for (const auto* v : {&binary_ms, &binary_side_ms, &split_ms, &split_side_ms, &all_ms, &decode_ms})
     if (*std::min_element(v->begin(), v->end()) < 0) res.failure = "a timed decode failed";
   res.binary_ms = median(binary_ms);
   res.binary_side_ms = median(binary_side_ms);
   res.split_ms = median(split_ms);
   res.split_side_ms = median(split_side_ms);
   res.all_ms = median(all_ms);
+  res.decode_ms = median(decode_ms);
   return res;
 }
 
@@ -587,14 +577,18 @@ void report(Report& rep, const std::vector<Result>& results) {
                            double(r.header_bytes + r.all.bytes()) / double(r.stream_bytes)));
   }
   rep.line();
-  rep.line("Decode time (ms, median) and rates, one thread. MB/s = coded bytes of that part / its time; M tok/s = "
-           "tokens (rANS symbols; for binary the same count of coded values) / time; Mvf/s = V x F / time of the "
-           "whole entropy layer. Binary coefficient part = whole - side info (the layer-0 prefix decoded alone).");
+  rep.line("Decode time (ms, median of the runs, CPU time of the thread) and rates, one thread. MB/s = coded bytes of "
+           "that part / its time; M tok/s = tokens (rANS symbols; for binary the same count of coded values) / time; "
+           "Mvf/s = V x F / time. Binary coefficient part = whole - side info (the layer-0 prefix decoded alone). "
+           "Today's whole decode = tdct_decode_parallel with one job and the small scratch (entropy + "
+           "reconstruction, as tdct_bench_decode_vs_meshopt's 1-thread row), timed in the same runs; the estimate "
+           "replaces its entropy part by the rANS one: whole - binary whole + rANS all.");
   rep.line();
   rep.line("| sequence | binary whole | binary side info | binary coeff. part: MB/s, M coeff/s | rANS split: units + "
            "side info (binary) | rANS units: MB/s, M coeff/s | rANS all | rANS all: MB/s, M tok/s | binary Mvf/s | "
-           "rANS all Mvf/s | speed-up (all; split) |");
-  rep.line("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+           "rANS all Mvf/s | speed-up (all; split) | today's whole tdct_decode, 1 job: ms, Mvf/s | the same with rANS "
+           "all instead (estimate): ms, Mvf/s |");
+  rep.line("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
   for (const Result& r : results) {
     if (!r.failure.empty()) continue;
     const double binary_coefficient_ms = r.binary_ms - r.binary_side_ms;
@@ -605,12 +599,13 @@ void report(Report& rep, const std::vector<Result>& results) {
     const double vf = double(r.V) * r.F;
     rep.line(format_string(
         "| %s | %.3f | %.3f | %.1f, %.1f | %.3f + %.3f | %.1f, %.1f | %.3f | %.1f, %.1f | %.1f | %.1f | %.2fx; "
-        "%.2fx |",
+        "%.2fx | %.3f, %.1f | %.3f, %.1f |",
         r.name.c_str(), r.binary_ms, r.binary_side_ms, binary_coefficient_bytes / 1e3 / binary_coefficient_ms,
         coefficient_tokens / 1e3 / binary_coefficient_ms, r.split_ms, r.split_side_ms, units / 1e3 / r.split_ms,
         coefficient_tokens / 1e3 / r.split_ms, r.all_ms, double(r.all.bytes()) / 1e3 / r.all_ms,
         all_tokens / 1e3 / r.all_ms, vf / 1e3 / r.binary_ms, vf / 1e3 / r.all_ms, r.binary_ms / r.all_ms,
-        r.binary_ms / (r.split_ms + r.split_side_ms)));
+        r.binary_ms / (r.split_ms + r.split_side_ms), r.decode_ms, vf / 1e3 / r.decode_ms,
+        r.decode_ms - r.binary_ms + r.all_ms, vf / 1e3 / (r.decode_ms - r.binary_ms + r.all_ms)));
   }
   rep.line();
   for (const Result& r : results) {
