@@ -210,9 +210,11 @@ inline uint32_t first_active_vertices(uint32_t vertex_count, uint32_t* active) {
 }
 inline uint32_t keep_active(const uint16_t* eob, uint32_t band, uint32_t* active, uint32_t count) {
   uint32_t kept = 0;
-  for (uint32_t k = 0; k < count; ++k) {
-    const uint16_t* e = eob + size_t(active[k]) * 3;
-    if (e[0] > band || e[1] > band || e[2] > band) active[kept++] = active[k];
+  for (uint32_t k = 0; k < count; ++k) {  // without a branch on the outcome (which is a coin toss near the end)
+    const uint32_t v = active[k];
+    const uint16_t* e = eob + size_t(v) * 3;
+    active[kept] = v;
+    kept += uint32_t(e[0] > band) | uint32_t(e[1] > band) | uint32_t(e[2] > band);
   }
   return kept;
 }
