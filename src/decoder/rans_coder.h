@@ -123,10 +123,19 @@ inline bool build_table(const uint32_t* frequency, uint32_t alphabet, DecodeTabl
 }
 
 // Serialised table (raw bits): 6 bits alphabet - 1, 4 bits precision p - 1 (p in [1, 12]), then the frequencies
-// at precision p (summing to 2^p) of symbols 0 .. alphabet - 2 in order-0 Exp-Golomb; the last symbol's is what
+// at precision p (summing to 2^p) of symbols 0 .. alphabet - 2, each in Exp-Golomb of order
+// frequency_code_order(the previous symbol's frequency; 2^(p-1) before symbol 0); the last symbol's is what
 // remains of 2^p and must be positive. The slot table uses them times 2^(12 - p): a context with few symbols
 // sends a coarse table (the encoder picks p for the fewest bits, table included). Absent contexts are not
 // serialised (a presence bit precedes each table, read_context_tables).
+// Order of the Exp-Golomb code of a frequency: one below the bit length of the previous symbol's, so that a run
+// of similar frequencies costs about their bit length each rather than twice it.
+inline int frequency_code_order(uint32_t previous) {
+  int length = 0;
+  while ((previous >> length) != 0) ++length;
+  return length >= 2 ? length - 2 : 0;
+}
+
 inline bool read_table(BitReader& in, DecodeTable& table) {
   table.alphabet = 0;
   const uint32_t alphabet = in.bits(kAlphabetBits) + 1u;
@@ -135,11 +144,16 @@ inline bool read_table(BitReader& in, DecodeTable& table) {
   const uint32_t scale = 1u << precision;
   uint32_t frequency[kMaxAlphabet];
   uint32_t total = 0;
+  uint32_t previous = scale / 2;
   for (uint32_t s = 0; s + 1 < alphabet; ++s) {
-    uint32_t f = 0;
-    if (!in.exp_golomb(f) || f >= scale - total) return false;
+    uint32_t high = 0;
+    const int order = frequency_code_order(previous);
+    if (!in.exp_golomb(high) || high >= scale) return false;
+    const uint32_t f = (high << order) | in.bits(order);
+    if (f >= scale - total) return false;
     frequency[s] = f << (kProbBits - precision);
     total += f;
+    previous = f;
   }
   frequency[alphabet - 1] = (scale - total) << (kProbBits - precision);
   if (in.overrun()) return false;

@@ -99,16 +99,27 @@ uint64_t log2_fixed(uint32_t x) {
 void write_table(BitWriter& out, const uint32_t* frequency, uint32_t alphabet, int precision) {
   out.bits(alphabet - 1u, kAlphabetBits);
   out.bits(uint32_t(precision - 1), kPrecisionBits);
-  for (uint32_t s = 0; s + 1 < alphabet; ++s) out.exp_golomb(frequency[s] >> (kProbBits - precision));
+  uint32_t previous = 1u << (precision - 1);
+  for (uint32_t s = 0; s + 1 < alphabet; ++s) {
+    const uint32_t f = frequency[s] >> (kProbBits - precision);
+    const int order = frequency_code_order(previous);
+    out.exp_golomb(f >> order);
+    out.bits(f & ((1u << order) - 1u), order);
+    previous = f;
+  }
 }
 
 uint64_t table_bits(const uint32_t* frequency, uint32_t alphabet, int precision) {
   uint64_t bits = kAlphabetBits + kPrecisionBits;
+  uint32_t previous = 1u << (precision - 1);
   for (uint32_t s = 0; s + 1 < alphabet; ++s) {
-    const uint64_t v1 = uint64_t(frequency[s] >> (kProbBits - precision)) + 1u;
+    const uint32_t f = frequency[s] >> (kProbBits - precision);
+    const int order = frequency_code_order(previous);
+    const uint64_t v1 = uint64_t(f >> order) + 1u;
     int zeros = 0;
     while ((v1 >> (zeros + 1)) != 0) ++zeros;
-    bits += uint64_t(2 * zeros + 1);
+    bits += uint64_t(2 * zeros + 1 + order);
+    previous = f;
   }
   return bits;
 }

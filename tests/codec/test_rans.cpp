@@ -246,62 +246,33 @@ TEST(Rans, MalformedTablesAreRejected) {
     BitReader in(bytes.data(), bytes.size());
     return read_table(in, *table);
   };
-  {  // the explicit frequencies reach 2^12: the last symbol would get zero
+  // A table by hand: header, then frequencies coded as read_table expects (whatever their values).
+  auto write = [](uint32_t alphabet, int precision, std::vector<uint32_t> frequencies) {
     BitWriter w;
-    w.bits(2, kAlphabetBits);
-    w.bits(kProbBits - 1, kPrecisionBits);
-    w.exp_golomb(2048);
-    w.exp_golomb(2048);
-    EXPECT_FALSE(read(w));
-  }
-  {  // more than 2^12
-    BitWriter w;
-    w.bits(1, kAlphabetBits);
-    w.bits(kProbBits - 1, kPrecisionBits);
-    w.exp_golomb(5000);
-    EXPECT_FALSE(read(w));
-  }
-  {  // truncated: the second frequency is missing
-    BitWriter w;
-    w.bits(2, kAlphabetBits);
-    w.bits(kProbBits - 1, kPrecisionBits);
-    w.exp_golomb(100);
-    EXPECT_FALSE(read(w));
-  }
-  {  // valid: 100, 0, rest
-    BitWriter w;
-    w.bits(2, kAlphabetBits);
-    w.bits(kProbBits - 1, kPrecisionBits);
-    w.exp_golomb(100);
-    w.exp_golomb(0);
-    ASSERT_TRUE(read(w));
-    EXPECT_EQ(table->symbol[0], 0u);
-    EXPECT_EQ(table->symbol[100], 2u);  // symbol 1 has no slot: never decoded
-    EXPECT_EQ(table->info[2], pack_info(kProbScale - 100, 100));
-  }
-  {  // precision 13 does not exist
-    BitWriter w;
-    w.bits(1, kAlphabetBits);
-    w.bits(12, kPrecisionBits);
-    w.exp_golomb(1);
-    EXPECT_FALSE(read(w));
-  }
-  {  // precision 3: frequencies of 8, scaled to kProbBits
-    BitWriter w;
-    w.bits(1, kAlphabetBits);
-    w.bits(2, kPrecisionBits);
-    w.exp_golomb(3);
-    ASSERT_TRUE(read(w));
-    EXPECT_EQ(table->info[0], pack_info(3u << (kProbBits - 3), 0));
-    EXPECT_EQ(table->info[1], pack_info(5u << (kProbBits - 3), 3u << (kProbBits - 3)));
-  }
-  {  // finer than kProbBits
-    BitWriter w;
-    w.bits(1, kAlphabetBits);
-    w.bits(kProbBits, kPrecisionBits);
-    w.exp_golomb(1);
-    EXPECT_FALSE(read(w));
-  }
+    w.bits(alphabet - 1, kAlphabetBits);
+    w.bits(uint32_t(precision - 1), kPrecisionBits);
+    uint32_t previous = 1u << (precision - 1);
+    for (uint32_t f : frequencies) {
+      const int order = frequency_code_order(previous);
+      w.exp_golomb(f >> order);
+      w.bits(f & ((1u << order) - 1u), order);
+      previous = f;
+    }
+    return w;
+  };
+  // The explicit frequencies reach 2^p: the last symbol would get zero.
+  EXPECT_FALSE(read(write(3, kProbBits, {kProbScale / 2, kProbScale / 2})));
+  EXPECT_FALSE(read(write(2, kProbBits, {kProbScale + 5})));  // more than 2^p
+  EXPECT_FALSE(read(write(3, kProbBits, {100})));              // truncated: the second frequency is missing
+  ASSERT_TRUE(read(write(3, kProbBits, {100, 0})));             // valid: 100, 0, rest
+  EXPECT_EQ(table->symbol[0], 0u);
+  EXPECT_EQ(table->symbol[100], 2u);  // symbol 1 has no slot: never decoded
+  EXPECT_EQ(table->info[2], pack_info(kProbScale - 100, 100));
+  EXPECT_FALSE(read(write(2, 13, {1})));             // precision 13 does not exist
+  EXPECT_FALSE(read(write(2, kProbBits + 1, {1})));  // finer than kProbBits
+  ASSERT_TRUE(read(write(2, 3, {3})));               // precision 3: frequencies of 8, scaled to kProbBits
+  EXPECT_EQ(table->info[0], pack_info(3u << (kProbBits - 3), 0));
+  EXPECT_EQ(table->info[1], pack_info(5u << (kProbBits - 3), 3u << (kProbBits - 3)));
   uint32_t bad[3] = {4096, 0, 0};
   EXPECT_FALSE(build_table(bad, 3, *table));  // last symbol absent: alphabet not minimal
   uint32_t zero_sum[2] = {0, 0};
@@ -552,8 +523,8 @@ TEST(RansSyntax, DeterministicBytes) {
   const std::vector<uint8_t> second = encode_block(random_block(b, 200, 16, true, 30));
   EXPECT_EQ(first, second);
   // Frozen: the same input must give the same bytes on every platform and compiler (integer-only encoder).
-  EXPECT_EQ(first.size(), 5945u);
-  EXPECT_EQ(tdct::crc32(first.data(), first.size()), 508772431u);
+  EXPECT_EQ(first.size(), 5940u);
+  EXPECT_EQ(tdct::crc32(first.data(), first.size()), 3345489245u);
 }
 
 }  // namespace
