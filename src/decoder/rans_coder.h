@@ -27,7 +27,7 @@ constexpr uint32_t kStateLow = 1u << 16;  // states live in [2^16, 2^32); one 16
 constexpr int kLanes = 3;
 constexpr uint32_t kMaxAlphabet = 64;
 constexpr int kAlphabetBits = 6;   // a table's alphabet size - 1 is sent in 6 bits
-constexpr int kPrecisionBits = 4;  // and its precision - 1 (frequencies sent in 1..12 bits) in 4
+constexpr int kPrecisionBits = 4;  // and its precision - 1 (frequencies sent in 1..kProbBits bits) in 4
 
 // LSB-first raw bits. Reads past the end give zero bits; overrun() then says so.
 class BitReader {
@@ -88,10 +88,10 @@ class BitReader {
   int padding_ = 0;
 };
 
-// Slot table of one context: symbol[slot] for slot in [0, 2^12) is the symbol whose cumulative range holds the
-// slot; info[s] packs that symbol's frequency f (bits 0-12, 1..4096) and cumulative frequency c (bits 13-25).
-// 4.3 KB a context, so that the few dozen contexts of a stream stay in L2 (one 4-byte entry per slot, 16 KB a
-// context, missed L2 on Cow's 50 contexts and was slower than the binary coder).
+// Slot table of one context: symbol[slot] for slot in [0, 2^kProbBits) is the symbol whose cumulative range holds
+// the slot; info[s] packs that symbol's frequency f (bits 0-12) and cumulative frequency c (bits 13-25). 1.3 KB a
+// context, so that the hot contexts of a stream stay in L1/L2 (a first version with 4-byte entries at 12 bits,
+// 16 KB a context, missed L2 on Cow's 50 contexts and decoded slower than the binary coder).
 struct DecodeTable {
   uint8_t symbol[kProbScale];
   uint32_t info[kMaxAlphabet];
@@ -100,7 +100,7 @@ struct DecodeTable {
 
 inline uint32_t pack_info(uint32_t frequency, uint32_t cumulative) { return frequency | (cumulative << 13); }
 
-// Builds the slot table from normalised frequencies. Returns false unless they sum to exactly 2^12 with the
+// Builds the slot table from normalised frequencies. Returns false unless they sum to exactly 2^kProbBits with the
 // last symbol present (alphabet is the smallest that holds every present symbol).
 inline bool build_table(const uint32_t* frequency, uint32_t alphabet, DecodeTable& table) {
   table.alphabet = 0;

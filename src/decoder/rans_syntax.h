@@ -1,8 +1,9 @@
-// The coefficient and end-of-block syntax as multi-symbol tokens for the static-table rANS coder (rans_coder.h):
-// the prototype of entropy_coder = 1 (design: rans_coder.md). Written once over an IO policy like tdct_syntax.h:
-// the encoder's policy (src/encoder/rans_encoder.h) records tokens and writes raw bits, the decoder's
-// (RansDecodeIO below) reads them. The values, their order and the context inputs are exactly today's
-// (tdct_syntax.h: code_end_of_block, code_band); only the binarisation and the coder differ.
+// The motion stream's syntax (labels, affine maps, end-of-block counts, coefficients) as multi-symbol tokens for
+// the static-table rANS coder (rans_coder.h): the prototype of entropy_coder = 1 (design: rans_coder.md). Written
+// once over an IO policy like tdct_syntax.h: the encoder's policy (src/encoder/rans_encoder.h) records tokens and
+// writes raw bits, the decoder's (RansDecodeIO below) reads them. The values and their order are exactly today's
+// (tdct_syntax.h: code_labels, code_affine_maps, code_end_of_block, code_band); the binarisation, the coder and
+// some contexts differ.
 #pragma once
 #include <cstdint>
 #include <cstring>
@@ -15,9 +16,10 @@
 namespace tdct {
 namespace rans {
 
-// Contexts of one channel. A coefficient's token is coded with (band class, neighbour context) as today's
-// significance / >1 / >2 decisions are; the last coded coefficient of a trajectory (band + 1 == eob, known to be
-// non-zero) has a context per band class; end-of-block counts one per magnitude class of eob[i - 3].
+// Contexts of one channel. A coefficient's token: fine band class (16) x neighbour levels of the previous band's
+// entry and of entry i - 3 (4 x 4), from the same inputs as today's significance / >1 / >2 contexts; the last coded
+// coefficient of a trajectory (band + 1 == eob, known to be non-zero): band class x level of entry i - 3;
+// end-of-block counts: magnitude class of eob[i - 3] (8), as today.
 constexpr uint32_t kEndOfBlockContexts = 8;
 constexpr uint32_t kNeighbourLevels = 4;  // min(|q|, 3) of each neighbour
 constexpr uint32_t kBandClasses = 16;
@@ -28,7 +30,8 @@ constexpr uint32_t kCoefficientContext0 = kEndOfBlockContext0 + kEndOfBlockConte
 constexpr uint32_t kLastContext0 = kCoefficientContext0 + kCoefficientContexts;
 constexpr uint32_t kContextsPerChannel = kLastContext0 + kLastContexts;
 // Side information contexts (once per stream, after the channels'): "label = previous vertex's label" (tokens 0 /
-// 1), and the affine residuals by coefficient class (tdct_syntax.h affine_class), as today's models.
+// 1), and the affine residuals by coefficient class (tdct_syntax.h affine_class, as today) x capped magnitude class
+// of the same coefficient's residual in the previous frame (new: today's models have the class only).
 constexpr uint32_t kLabelContext = 0;
 constexpr uint32_t kAffineContext0 = 1;
 constexpr uint32_t kAffineLevels = 6;  // magnitude class (capped) of the same coefficient's previous residual

@@ -127,7 +127,7 @@ uint64_t table_bits(const uint32_t* frequency, uint32_t alphabet, int precision)
 namespace {
 
 // The fewest bits (units of 2^-16 bit: table + symbols) for which a table codes `counts`, over the precisions
-// (ties: the finer one); its 12-bit-scaled frequencies, alphabet and precision. Alphabet 0: nothing counted.
+// (ties: the finer one); its frequencies scaled to kProbBits, alphabet and precision. Alphabet 0: nothing counted.
 struct BestTable {
   uint64_t bits = ~uint64_t(0);
   uint32_t frequency[kMaxAlphabet] = {};

@@ -350,7 +350,7 @@ RansStream build_rans(const Stream& s, const Decoded& d, const Symbols& y, bool 
   return r;
 }
 
-// Slot tables of every context (the caller's scratch in a real integration: 4.4 KB a context).
+// Slot tables of every context (the caller's scratch in a real integration: 1.3 KB a context).
 struct RansTables {
   std::vector<tdct::rans::DecodeTable> storage;
   explicit RansTables(uint32_t contexts) : storage(contexts) {}

@@ -157,7 +157,7 @@ TEST(Rans, SkewedSymbolsRoundTripNearEntropy) {
       if (n) entropy_bits -= double(n) * std::log2(double(n) / double(total));
   }
   const double coded_bits = 8.0 * double(encode_symbols(in).size());
-  EXPECT_LT(coded_bits, entropy_bits * 1.01 + 8 * 200);  // 12-bit probabilities: within 1 % plus the tables
+  EXPECT_LT(coded_bits, entropy_bits * 1.01 + 8 * 200);  // within 1 % of the entropy, plus the tables
 }
 
 TEST(Rans, TinyAndEmptyInputs) {
