@@ -37,8 +37,8 @@ uint32_t normalise_frequencies(const uint64_t* counts, uint32_t alphabet, uint32
 // log2(x) in units of 2^-16 for x in [1, 2^20], exact to the last unit's rounding down, by integer squaring.
 uint64_t log2_fixed(uint32_t x);
 
-// The serialised table (rans_coder.h read_table) of `frequency` at kProbBits (multiples of 2^(kProbBits - precision)), and
-// its size in bits.
+// The serialised table (rans_coder.h read_table) of `frequency` at kProbBits (multiples of
+// 2^(kProbBits - precision)), and its size in bits.
 void write_table(BitWriter& out, const uint32_t* frequency, uint32_t alphabet, int precision);
 uint64_t table_bits(const uint32_t* frequency, uint32_t alphabet, int precision);
 

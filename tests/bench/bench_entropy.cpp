@@ -137,7 +137,8 @@ struct Decoded {
       : labels(s.h.vertex_count), eob(size_t(s.h.channel_count) * s.blocks * s.width),
         affine(size_t(s.h.cluster_count) * s.h.coded_frames() * 12), coded(size_t(s.h.channel_count) * s.blocks),
         rows(size_t(s.h.channel_count) * s.h.coded_frames() * s.width),
-        active(size_t(s.h.channel_count) * s.blocks * s.h.vertex_count), active_count(size_t(s.h.channel_count) * s.blocks) {}
+        active(size_t(s.h.channel_count) * s.blocks * s.h.vertex_count),
+        active_count(size_t(s.h.channel_count) * s.blocks) {}
   uint32_t* active_of(const Stream& s, uint32_t ch, uint32_t b) {
     return active.data() + (size_t(ch) * s.blocks + b) * s.h.vertex_count;
   }

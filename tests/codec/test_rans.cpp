@@ -101,7 +101,8 @@ std::vector<uint32_t> reference_decode(const std::vector<uint8_t>& unit_bytes, c
     const uint32_t slot = uint32_t(x % kProbScale);
     const size_t base = size_t(in.context[i]) * kMaxAlphabet;
     uint32_t s = 0;
-    while (!(tables.cumulative[base + s] <= slot && slot < tables.cumulative[base + s] + tables.frequency[base + s])) ++s;
+    while (!(tables.cumulative[base + s] <= slot && slot < tables.cumulative[base + s] + tables.frequency[base + s]))
+      ++s;
     x = tables.frequency[base + s] * (x / kProbScale) + slot - tables.cumulative[base + s];
     while (x < kStateLow) x = x * 65536 + word(i % kLanes);
     out.push_back(s);
