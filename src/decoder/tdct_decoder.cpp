@@ -81,8 +81,8 @@ struct ScratchLayout {
     at = align_up(at + k * t * sizeof(ColumnMap));
     eob = at;
     at = align_up(at + c * h.block_count() * v * 3 * sizeof(uint16_t));
-    coded = at;
-    at = align_up(at + c * h.block_count() * sizeof(uint32_t));
+    coded = at;  // per (range, channel, block)
+    at = align_up(at + uint64_t(h.range_count) * c * h.block_count() * sizeof(uint32_t));
     active = at;
     at = align_up(at + c * h.block_count() * sizeof(uint32_t));
     coefficients = at;
@@ -102,7 +102,7 @@ struct ScratchLayout {
 
 struct LayerView {
   const uint8_t* data;
-  uint32_t size;
+  uint64_t size;
 };
 
 int count_available_layers(const format::Header& h, size_t stream_size, LayerView* views, uint64_t* ends) {
@@ -208,20 +208,56 @@ class Decoder {
     coded_ = reinterpret_cast<uint32_t*>(scratch + layout_.coded);
   }
 
+  // Version 1.0: the layers one after another, contexts continuing from layer to layer.
   int decode_layers(const uint8_t* payload, const LayerView* views, uint32_t layer_count) {
     for (uint32_t j = 0; j < layer_count; ++j) {
       const uint8_t* data = payload;
       payload += views[j].size;
-      if (crc32(data, views[j].size) != h_.layers[j].crc32) return TDCT_ERROR_CORRUPT;
-      RangeDecoder rc(data, views[j].size);
+      if (crc32(data, size_t(views[j].size)) != h_.layers[j].crc32) return TDCT_ERROR_CORRUPT;
+      RangeDecoder rc(data, size_t(views[j].size));
       DecodeIO io{rc};
       if (j == 0) decode_side_information(io);
       for (uint32_t band = h_.layers[j].first_band; band < h_.layer_end_band(j) && !io.failed; ++band)
-        decode_band(io, band);
+        decode_band(io, band, 0);
       if (io.failed || rc.overrun()) return TDCT_ERROR_CORRUPT;
-      bands_decoded_ = h_.layer_end_band(j);
+    }
+    bands_decoded_ = layer_count ? h_.layer_end_band(layer_count - 1) : 0;
+    return TDCT_OK;
+  }
+
+  // Version 2.0: range r's substreams of layers [0, layer_count), each with fresh contexts (`models`, the
+  // calling job's). With `maps_only`, only the affine map share at the start of its layer-0 substream (a range
+  // past the decoded vertices). Ranges write disjoint memory, so they decode on any jobs in any order.
+  int decode_range(const uint8_t* stream, uint32_t r, uint32_t layer_count, bool maps_only, Models* models) {
+    const uint32_t v0 = h_.range_begin(r), v1 = h_.range_end(r);
+    uint64_t layer_start = h_.payload_offset();
+    for (uint32_t j = 0; j < layer_count; ++j) {
+      uint64_t offset = layer_start;
+      uint32_t size = 0, crc = 0;
+      for (uint32_t s = 0; s <= r; ++s) {
+        substream_record(stream, h_, j, s, &size, &crc);
+        if (s < r) offset += size;
+      }
+      layer_start += h_.layers[j].byte_size;
+      const uint8_t* data = stream + offset;
+      if (crc32(data, size) != crc) return TDCT_ERROR_CORRUPT;
+      new (models) Models();
+      RangeDecoder rc(data, size);
+      DecodeIO io{rc};
+      if (j == 0) {
+        decode_map_share(io, models->affine, r);
+        if (maps_only) return io.failed || rc.overrun() ? TDCT_ERROR_CORRUPT : TDCT_OK;
+        if (!io.failed) code_labels(io, models->labels, h_.cluster_count, v1 - v0, labels_ + v0);
+        if (!io.failed) decode_end_of_block(io, models->end_of_block, r);
+      }
+      for (uint32_t band = h_.layers[j].first_band; band < h_.layer_end_band(j) && !io.failed; ++band)
+        decode_band(io, band, r, models->coefficients);
+      if (io.failed || rc.overrun()) return TDCT_ERROR_CORRUPT;
     }
     return TDCT_OK;
+  }
+  void set_bands_decoded(uint32_t layer_count) {
+    bands_decoded_ = layer_count ? h_.layer_end_band(layer_count - 1) : 0;
   }
 
   // Serial work between entropy decoding and the reconstruction jobs: the maps, the active band counts, the bases.
@@ -293,36 +329,60 @@ class Decoder {
   float* basis_full() const { return reinterpret_cast<float*>(scratch_ + layout_.basis); }
   float* basis_last() const { return reinterpret_cast<float*>(scratch_ + layout_.basis_last); }
 
+  int32_t* quantized_maps() const { return reinterpret_cast<int32_t*>(scratch_ + layout_.maps); }
+  uint32_t* coded_of(uint32_t r, uint32_t ch) const {
+    return coded_ + (size_t(r) * h_.channel_count + ch) * h_.block_count();
+  }
+
+  // Version 1.0's layer 0 side information: every label, every map, every end-of-block count.
   void decode_side_information(DecodeIO& io) {
-    int32_t* affine_q = reinterpret_cast<int32_t*>(scratch_ + layout_.maps);
     code_labels(io, models_->labels, h_.cluster_count, h_.vertex_count, labels_);
     int32_t identity[12];
     identity_quantized(h_.affine_step_log2, identity);
     if (!io.failed)
       code_affine_maps(io, models_->affine, h_.affine_predictor, h_.cluster_count, h_.coded_frames(), identity,
-                       affine_q);
+                       quantized_maps());
+    if (!io.failed) decode_end_of_block(io, models_->end_of_block, 0);
+  }
+
+  // Range r's share of the affine maps (2.0).
+  void decode_map_share(DecodeIO& io, AffineModels& models, uint32_t r) {
+    const uint32_t k0 = h_.range_cluster_begin(r), k1 = h_.range_cluster_begin(r + 1);
+    int32_t identity[12];
+    identity_quantized(h_.affine_step_log2, identity);
+    code_affine_maps(io, models, h_.affine_predictor, k1 - k0, h_.coded_frames(), identity,
+                     quantized_maps() + size_t(k0) * h_.coded_frames() * 12);
+  }
+
+  // The end-of-block counts of range r's vertices (of every vertex in 1.0) and, per (channel, block), the bands
+  // that hold a coded coefficient in the range (its largest count).
+  void decode_end_of_block(DecodeIO& io, EndOfBlockModels* models, uint32_t r) {
+    const uint32_t v0 = h_.range_begin(r), v1 = h_.range_end(r);
     for (uint32_t ch = 0; ch < h_.channel_count; ++ch)
       for (uint32_t b = 0; b < h_.block_count(); ++b) {
         uint32_t n = 0;
         if (!io.failed) {
-          code_end_of_block(io, models_->end_of_block[ch], h_.vertex_count, h_.block_frames(b), eob_of(ch, b));
-          const uint16_t* eob = eob_of(ch, b);
-          for (size_t i = 0; i < size_t(h_.vertex_count) * 3; ++i) n = eob[i] > n ? eob[i] : n;
+          uint16_t* eob = eob_of(ch, b) + size_t(v0) * 3;
+          code_end_of_block(io, models[ch], v1 - v0, h_.block_frames(b), eob);
+          for (size_t i = 0; i < size_t(v1 - v0) * 3; ++i) n = eob[i] > n ? eob[i] : n;
         }
-        coded_[size_t(ch) * h_.block_count() + b] = n;
+        coded_of(r, ch)[b] = n;
       }
   }
 
-  void decode_band(DecodeIO& io, uint32_t band) {
+  // Band `band` of range r (of every vertex in 1.0) in every channel and block.
+  void decode_band(DecodeIO& io, uint32_t band, uint32_t r, CoefficientModels* models = nullptr) {
+    if (!models) models = models_->coefficients;
+    const uint32_t v0 = h_.range_begin(r), v1 = h_.range_end(r);
     for (uint32_t ch = 0; ch < h_.channel_count; ++ch) {
       for (uint32_t b = 0; b < h_.block_count(); ++b) {
         // Past every trajectory's end of block a row codes nothing and is zero (with coefficient prediction too:
         // q(v) = q(v-1) + 0, q(-1) = 0); it is neither stored nor read (reconstruction stops at active_bands).
-        if (band >= coded_[size_t(ch) * h_.block_count() + b]) continue;
-        float* row = row_of(ch, b, band);
-        std::memset(row, 0, size_t(h_.vertex_count) * 3 * sizeof(float));
-        code_band(io, models_->coefficients[ch], band, h_.vertex_count, eob_of(ch, b),
-                  band ? row_of(ch, b, band - 1) : static_cast<const float*>(nullptr), row,
+        if (band >= coded_of(r, ch)[b]) continue;
+        float* row = row_of(ch, b, band) + size_t(v0) * 3;
+        std::memset(row, 0, size_t(v1 - v0) * 3 * sizeof(float));
+        code_band(io, models[ch], band, v1 - v0, eob_of(ch, b) + size_t(v0) * 3,
+                  band ? row_of(ch, b, band - 1) + size_t(v0) * 3 : static_cast<const float*>(nullptr), row,
                   static_cast<const int32_t*>(nullptr),
                   h_.channels[ch].coefficient_prediction == format::kCoefficientsFromPrevious);
         if (io.failed) return;
@@ -426,6 +486,16 @@ class Decoder {
       for (uint32_t j = 0; j < lanes; ++j) n = eob[j] > n ? eob[j] : n;
       bands = n < bands ? n : bands;
     }
+    // A range's rows are stored only up to its own coded bands (decode_band()); past them its entries are zero.
+    // A chunk inside one range stops there; one that spans ranges reads each lane up to its range's bands.
+    const uint32_t r0 = range_of(v0), r1 = range_of(v1 - 1);
+    uint32_t lane_bands[kLanes];
+    if (r0 == r1) {
+      const uint32_t coded = coded_of(r0, ch)[b];
+      bands = coded < bands ? coded : bands;
+    } else {
+      for (uint32_t j = 0; j < lanes; ++j) lane_bands[j] = coded_of(range_of(v0 + j / 3), ch)[b];
+    }
     float* x = k.x;
     uint32_t* active = k.active;
     const float step = h_.channels[ch].step;
@@ -434,10 +504,18 @@ class Decoder {
       const float* row = row_of(ch, b, c) + size_t(v0) * 3;
       float* xc = x + size_t(count) * kLanes;
       uint32_t nonzero = 0;
-      for (uint32_t j = 0; j < lanes; ++j) {
-        const float q = row[j];
-        xc[j] = q * step;
-        nonzero |= q != 0.0f;
+      if (r0 == r1) {
+        for (uint32_t j = 0; j < lanes; ++j) {
+          const float q = row[j];
+          xc[j] = q * step;
+          nonzero |= q != 0.0f;
+        }
+      } else {
+        for (uint32_t j = 0; j < lanes; ++j) {
+          const float q = c < lane_bands[j] ? row[j] : 0.0f;
+          xc[j] = q * step;
+          nonzero |= q != 0.0f;
+        }
       }
       if (!nonzero) continue;
       for (uint32_t j = lanes; j < kLanes; ++j) xc[j] = 0.0f;
@@ -562,6 +640,21 @@ class Decoder {
     }
   }
 
+  // The range holding vertex v (ranges are few and sorted: a binary search).
+ public:
+  uint32_t range_of(uint32_t v) const {
+    uint32_t lo = 0, hi = h_.range_count;  // range_first[lo] <= v < range_first[hi] (V past the end)
+    while (hi - lo > 1) {
+      const uint32_t mid = (lo + hi) / 2;
+      if (h_.range_first[mid] <= v)
+        lo = mid;
+      else
+        hi = mid;
+    }
+    return lo;
+  }
+
+ private:
   uint32_t active_bands_cached(uint32_t ch, uint32_t b) const {
     return active_[size_t(ch) * h_.block_count() + b];
   }
@@ -637,6 +730,46 @@ struct JobContext {
 void run_job(void* context, uint32_t job) {
   JobContext* c = static_cast<JobContext*>(context);
   if (job < c->jobs) c->decoder->reconstruct(job, c->jobs);
+}
+
+static_assert(sizeof(Models) <= TDCT_JOB_SCRATCH_BYTES(1), "a job's contexts fit in its workspace");
+
+// Entropy decoding of a 2.0 stream: the ranges that hold the decoded vertices, in full, and the others' affine
+// map shares, spread over the jobs. Each job's contexts live in its reconstruction workspace (not yet in use).
+struct EntropyContext {
+  Decoder* decoder;
+  const format::Header* header;
+  const uint8_t* stream;
+  uint8_t* workspaces;
+  uint64_t workspace_bytes;
+  uint32_t jobs, layers, needed_ranges;  // ranges [0, needed_ranges) hold the decoded vertices
+  int result[format::kMaxRanges];
+};
+
+// The job that decodes range r: the needed ranges in contiguous runs of about equal vertex counts (by the
+// range's midpoint), the map-only ones round robin. Any assignment gives the same output.
+uint32_t entropy_job_of(const EntropyContext& c, uint32_t r) {
+  if (r >= c.needed_ranges) return r % c.jobs;
+  const format::Header& h = *c.header;
+  const uint64_t mid = (uint64_t(h.range_begin(r)) + h.range_end(r)) / 2;
+  const uint64_t job = mid * c.jobs / h.range_end(c.needed_ranges - 1);
+  return job < c.jobs ? uint32_t(job) : c.jobs - 1;
+}
+
+void run_entropy_job(void* context, uint32_t job) {
+  EntropyContext* c = static_cast<EntropyContext*>(context);
+  if (job >= c->jobs) return;
+  const format::Header& h = *c->header;
+  Models* models = reinterpret_cast<Models*>(c->workspaces + uint64_t(job) * c->workspace_bytes);
+  for (uint32_t r = 0; r < h.range_count; ++r) {
+    if (entropy_job_of(*c, r) != job) continue;
+    const bool maps_only = r >= c->needed_ranges;
+    if (maps_only && h.range_cluster_begin(r) == h.range_cluster_begin(r + 1)) {
+      c->result[r] = TDCT_OK;  // nothing this decode needs
+      continue;
+    }
+    c->result[r] = c->decoder->decode_range(c->stream, r, c->layers, maps_only, models);
+  }
 }
 
 }  // namespace
@@ -717,8 +850,28 @@ extern "C" int tdct_decode_parallel(const void* stream, size_t stream_size, cons
   uint8_t* aligned = reinterpret_cast<uint8_t*>((reinterpret_cast<uintptr_t>(scratch) + kAlign - 1) & ~uintptr_t(kAlign - 1));
 
   Decoder decoder(h, aligned, layout, storage, r);
-  result = decoder.decode_layers(bytes + h.payload_offset(), views, r.layers);
-  if (result != TDCT_OK) return result;
+  if (!h.ranged()) {
+    result = decoder.decode_layers(bytes + h.payload_offset(), views, r.layers);
+    if (result != TDCT_OK) return result;
+  } else {
+    EntropyContext entropy;
+    entropy.decoder = &decoder;
+    entropy.header = &h;
+    entropy.stream = bytes;
+    entropy.workspaces = aligned + layout.jobs;
+    entropy.workspace_bytes = layout.job_bytes;
+    entropy.layers = r.layers;
+    entropy.needed_ranges = decoder.range_of(r.vertices - 1) + 1;
+    entropy.jobs = jobs < h.range_count ? jobs : h.range_count;
+    for (uint32_t i = 0; i < h.range_count; ++i) entropy.result[i] = TDCT_OK;
+    if (entropy.jobs > 1 && parallel && parallel->run_jobs)
+      parallel->run_jobs(parallel->user, run_entropy_job, &entropy, entropy.jobs);
+    else
+      for (uint32_t j = 0; j < entropy.jobs; ++j) run_entropy_job(&entropy, j);
+    for (uint32_t i = 0; i < h.range_count; ++i)
+      if (entropy.result[i] != TDCT_OK) return entropy.result[i];
+    decoder.set_bands_decoded(r.layers);
+  }
   decoder.prepare();
   JobContext context{&decoder, jobs};
   if (jobs > 1 && parallel && parallel->run_jobs)

@@ -6,9 +6,13 @@
  *   owns every buffer. tdct_read_info() says how much scratch memory tdct_decode() needs.
  * - Safe for untrusted input: every entry point takes the stream size and the output sizes, validates the
  *   header against fixed limits before touching any buffer, and never reads or writes out of bounds, whatever
- *   the bytes. Each layer carries a CRC-32; a complete layer that fails it is reported as corrupt.
+ *   the bytes. Each layer (2.0: each substream) carries a CRC-32; a complete one that fails it is reported as
+ *   corrupt.
  * - Progressive: the stream is a sequence of layers ordered from low to high temporal frequency. A prefix of
- *   the stream decodes the complete layers it holds (at least layer 0) into a coarser animation.
+ *   the stream decodes the complete layers it holds (at least layer 0) into a coarser animation. A 2.0 layer is
+ *   complete when all of its vertex ranges' substreams are.
+ * - Levels of detail: with vertex_count at a range boundary of a 2.0 stream, only the substreams of the ranges
+ *   below it are decoded (and the other ranges' layer-0 affine map shares).
  * - Deterministic: the output is bit-identical on every conforming platform (IEEE-754 binary32, no fused
  *   multiply-add contraction; see the spec's "Arithmetic" section).
  */
@@ -86,10 +90,12 @@ const char* tdct_result_string(int result);
 
 /* ---- Multi-threaded decoding and the small-scratch (in-place) decode ---------------------------------------
  *
- * Entropy decoding is serial (every layer's contexts continue the previous layer's), but reconstruction -- the
- * prediction and the inverse DCT of every vertex range -- splits into independent jobs. The library starts no
- * threads: the caller runs the jobs, e.g. on its own thread pool. Every job count and every scratch layout gives
- * output bit-identical to tdct_decode().
+ * A format 2.0 stream splits its vertices into ranges whose substreams are coded independently: their entropy
+ * decoding splits into jobs (the ranges spread over them), and so does reconstruction -- the prediction and the
+ * inverse DCT of every vertex chunk. In a 1.0 stream every layer's contexts continue the previous layer's, so
+ * its entropy decoding is serial and only reconstruction is split. The library starts no threads: the caller
+ * runs the jobs, e.g. on its own thread pool. Every job count and every scratch layout gives output
+ * bit-identical to tdct_decode().
  *
  * Scratch: tdct_decode() and tdct_decode_parallel() accept either
  *  - at least tdct_stream_info.scratch_size (plus TDCT_JOB_SCRATCH_BYTES(block_length) per job beyond the first):
@@ -106,7 +112,7 @@ typedef void (*tdct_job_function)(void* job_context, uint32_t job_index);
 typedef void (*tdct_run_jobs_function)(void* user, tdct_job_function job, void* job_context, uint32_t job_count);
 
 typedef struct tdct_parallel_options {
-  uint32_t job_count;              /* jobs the reconstruction is split into; 0 or 1: one */
+  uint32_t job_count;              /* jobs the decode is split into; 0 or 1: one */
   tdct_run_jobs_function run_jobs; /* NULL: the decoder runs the jobs itself, one after another */
   void* user;                      /* passed to run_jobs */
 } tdct_parallel_options;
@@ -120,8 +126,9 @@ int tdct_decode_scratch_size(const void* stream, size_t stream_size, const tdct_
                              const tdct_channel_buffers* channels, uint32_t channel_count, uint32_t job_count,
                              uint64_t* scratch_size);
 
-/* tdct_decode() with the reconstruction split into parallel->job_count jobs run by parallel->run_jobs.
- * parallel may be NULL (one job). */
+/* tdct_decode() split into parallel->job_count jobs run by parallel->run_jobs: a 2.0 stream's entropy decoding
+ * (one run_jobs call, at most one job per vertex range) and the reconstruction (a second call). parallel may be
+ * NULL (one job). */
 int tdct_decode_parallel(const void* stream, size_t stream_size, const tdct_decode_options* options,
                          const tdct_channel_buffers* channels, uint32_t channel_count, void* scratch,
                          size_t scratch_size, const tdct_parallel_options* parallel);

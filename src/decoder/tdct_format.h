@@ -7,8 +7,13 @@ namespace tdct {
 namespace format {
 
 constexpr uint8_t kMagic[4] = {'T', 'D', 'C', 'T'};
-constexpr uint8_t kVersionMajor = 1;
+// Mesh motion streams: the encoder writes version 2.0 (independent vertex-range substreams); the decoder also
+// decodes 1.0 (one substream per layer, contexts continuing across layers). Keyed-track streams stay at 1.0.
+constexpr uint8_t kVersionMajor = 2;
 constexpr uint8_t kVersionMinor = 0;
+constexpr uint8_t kVersion1Major = 1;
+constexpr uint8_t kTrackVersionMajor = 1;
+constexpr uint8_t kTrackVersionMinor = 0;
 
 enum StreamType : uint8_t {
   kStreamMeshMotion = 0,  // vertex attribute sequences over a fixed connectivity
@@ -44,14 +49,24 @@ enum AffinePredictor : uint8_t {
   kAffineExtrapolate = 2,   // residual = q_f - (2 q_{f-1} - q_{f-2})
 };
 
+// How a 2.0 substream is entropy coded. Every other value is reserved for 2.x and rejected (unsupported).
+enum EntropyCoder : uint16_t {
+  kEntropyAdaptiveBinaryRange = 0,  // the adaptive binary range coder of range_coder.h
+};
+
 constexpr uint32_t kHeaderBytes = 40;
 constexpr uint32_t kChannelRecordBytes = 8;
-constexpr uint32_t kLayerRecordBytes = 12;
+constexpr uint32_t kLayerRecordBytes = 12;     // version 1.0
+constexpr uint32_t kRangeTableBytes = 4;       // version 2.0: u16 range_count, u16 reserved
+constexpr uint32_t kRangeStartBytes = 4;       // version 2.0: u32 range_first_vertex, ranges 1..R-1
+constexpr uint32_t kLayerRecord2Bytes = 4;     // version 2.0: u16 first_band, u16 entropy_coder
+constexpr uint32_t kSubstreamRecordBytes = 8;  // version 2.0: u32 byte_size, u32 crc32, R per layer record
 
 // Limits a decoder enforces before it allocates anything.
 constexpr uint32_t kMaxChannels = 3;
 constexpr uint32_t kMaxClusters = 1024;
 constexpr uint32_t kMaxLayers = 64;
+constexpr uint32_t kMaxRanges = 64;
 constexpr uint32_t kMaxBlockLength = 4096;
 constexpr uint32_t kMaxVertices = 1u << 24;
 constexpr uint32_t kMaxFrames = 1u << 16;
@@ -68,9 +83,16 @@ constexpr int64_t kMaxQuantized = (int64_t(1) << 30) - 1;
 //  16  u16 block_length N, u16 cluster_count K
 //  20  u8 affine_step_log2 A, u8 affine_predictor, u8 channel_count C, u8 layer_count L
 //  24  f32 center[3], f32 scale
+// Version 1.0:
 //  40  C channel records: u8 type, u8 predictor, u8 coefficient_prediction, u8 reserved (0), f32 coefficient step
 //      L layer records:   u16 first_band, u16 reserved (0), u32 byte_size, u32 crc32 of the layer bytes
 //      then the L layer payloads, back to back.
+// Version 2.0 (the vertices split into R ranges; each (layer, range) substream is coded on its own):
+//  40  u16 range_count R (1..kMaxRanges), u16 reserved (0)
+//  44  (R - 1) x u32 range_first_vertex of ranges 1..R-1 (range 0 starts at 0; strictly increasing, < V)
+//      C channel records (as 1.0)
+//      L layer records: u16 first_band, u16 entropy_coder, then R substream records: u32 byte_size, u32 crc32
+//      then the L x R substream payloads, layer-major, range-minor, back to back.
 struct Header {
   uint8_t version_major = kVersionMajor;
   uint8_t version_minor = kVersionMinor;
@@ -94,9 +116,19 @@ struct Header {
   } channels[kMaxChannels];
   struct Layer {
     uint32_t first_band = 0;
-    uint32_t byte_size = 0;
-    uint32_t crc32 = 0;
+    uint32_t entropy_coder = kEntropyAdaptiveBinaryRange;  // 2.0
+    uint64_t byte_size = 0;  // the layer's bytes (2.0: the sum of its R substreams)
+    uint32_t crc32 = 0;      // 1.0; a 2.0 stream has one per substream (read from the layer table)
   } layers[kMaxLayers];
+  // 2.0: range r covers vertices [range_first[r], range_first[r + 1]) (range_first[R] taken as V). 1.0: one range.
+  uint32_t range_count = 1;
+  uint32_t range_first[kMaxRanges] = {0};
+
+  bool ranged() const { return version_major >= 2; }
+  uint32_t range_begin(uint32_t r) const { return range_first[r]; }
+  uint32_t range_end(uint32_t r) const { return r + 1 < range_count ? range_first[r + 1] : vertex_count; }
+  // Range r codes the affine maps of clusters [range_cluster_begin(r), range_cluster_begin(r + 1)).
+  uint32_t range_cluster_begin(uint32_t r) const { return uint32_t(uint64_t(r) * cluster_count / range_count); }
 
   uint32_t coded_frames() const { return frame_count ? frame_count - 1 : 0; }
   uint32_t block_count() const {
@@ -106,9 +138,17 @@ struct Header {
     uint32_t left = coded_frames() - block * block_length;
     return left < block_length ? left : block_length;
   }
-  uint32_t payload_offset() const {
-    return kHeaderBytes + channel_count * kChannelRecordBytes + layer_count * kLayerRecordBytes;
+  uint32_t range_table_bytes() const { return ranged() ? kRangeTableBytes + (range_count - 1) * kRangeStartBytes : 0; }
+  uint32_t layer_record_bytes() const {
+    return ranged() ? kLayerRecord2Bytes + range_count * kSubstreamRecordBytes : kLayerRecordBytes;
   }
+  uint32_t channel_table_offset() const { return kHeaderBytes + range_table_bytes(); }
+  uint32_t layer_table_offset() const { return channel_table_offset() + channel_count * kChannelRecordBytes; }
+  // 2.0: where substream (layer j, range r)'s byte_size and crc32 are in the stream.
+  uint32_t substream_record_offset(uint32_t j, uint32_t r) const {
+    return layer_table_offset() + j * layer_record_bytes() + kLayerRecord2Bytes + r * kSubstreamRecordBytes;
+  }
+  uint32_t payload_offset() const { return layer_table_offset() + layer_count * layer_record_bytes(); }
   // One past the last band of layer j.
   uint32_t layer_end_band(uint32_t j) const {
     return j + 1 < layer_count ? layers[j + 1].first_band : block_length;

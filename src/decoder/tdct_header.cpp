@@ -47,7 +47,8 @@ int parse_header(const uint8_t* p, size_t size, format::Header& h) {
   h.version_minor = p[5];
   h.stream_type = p[6];
   h.flags = p[7];
-  if (h.version_major != format::kVersionMajor || h.stream_type != format::kStreamMeshMotion)
+  if ((h.version_major != format::kVersionMajor && h.version_major != format::kVersion1Major) ||
+      h.stream_type != format::kStreamMeshMotion)
     return TDCT_ERROR_UNSUPPORTED;
   if (h.flags & ~format::kKnownFlags) return TDCT_ERROR_UNSUPPORTED;  // reserved flags
   if (size < format::kHeaderBytes) return TDCT_ERROR_TRUNCATED;
@@ -79,9 +80,21 @@ int parse_header(const uint8_t* p, size_t size, format::Header& h) {
   if (!std::isfinite(h.center[0]) || !std::isfinite(h.center[1]) || !std::isfinite(h.center[2]) ||
       !std::isfinite(h.scale) || !(h.scale > 0))
     return TDCT_ERROR_CORRUPT;
+  h.range_count = 1;
+  h.range_first[0] = 0;
+  if (h.ranged()) {
+    if (size < format::kHeaderBytes + format::kRangeTableBytes) return TDCT_ERROR_TRUNCATED;
+    h.range_count = read_u16(p + 40);
+    if (h.range_count == 0 || h.range_count > format::kMaxRanges || read_u16(p + 42) != 0) return TDCT_ERROR_CORRUPT;
+    if (size < h.channel_table_offset()) return TDCT_ERROR_TRUNCATED;
+    for (uint32_t r = 1; r < h.range_count; ++r) {
+      h.range_first[r] = read_u32(p + format::kHeaderBytes + format::kRangeTableBytes + (r - 1) * format::kRangeStartBytes);
+      if (h.range_first[r] <= h.range_first[r - 1] || h.range_first[r] >= h.vertex_count) return TDCT_ERROR_CORRUPT;
+    }
+  }
   if (size < h.payload_offset()) return TDCT_ERROR_TRUNCATED;
 
-  const uint8_t* q = p + format::kHeaderBytes;
+  const uint8_t* q = p + h.channel_table_offset();
   for (uint32_t c = 0; c < h.channel_count; ++c, q += format::kChannelRecordBytes) {
     h.channels[c].type = q[0];
     h.channels[c].predictor = q[1];
@@ -92,11 +105,22 @@ int parse_header(const uint8_t* p, size_t size, format::Header& h) {
       return TDCT_ERROR_CORRUPT;
     if (!std::isfinite(h.channels[c].step) || !(h.channels[c].step > 0)) return TDCT_ERROR_CORRUPT;
   }
-  for (uint32_t j = 0; j < h.layer_count; ++j, q += format::kLayerRecordBytes) {
+  for (uint32_t j = 0; j < h.layer_count; ++j, q += h.layer_record_bytes()) {
     h.layers[j].first_band = read_u16(q);
-    h.layers[j].byte_size = read_u32(q + 4);
-    h.layers[j].crc32 = read_u32(q + 8);
-    if (read_u16(q + 2) != 0) return TDCT_ERROR_CORRUPT;
+    if (h.ranged()) {
+      h.layers[j].entropy_coder = read_u16(q + 2);
+      if (h.layers[j].entropy_coder != format::kEntropyAdaptiveBinaryRange) return TDCT_ERROR_UNSUPPORTED;
+      // The substream records' sizes and CRCs stay in the stream (substream_record()); the layer's size is their sum.
+      uint64_t bytes = 0;
+      for (uint32_t r = 0; r < h.range_count; ++r)
+        bytes += read_u32(q + format::kLayerRecord2Bytes + r * format::kSubstreamRecordBytes);
+      h.layers[j].byte_size = bytes;
+      h.layers[j].crc32 = 0;
+    } else {
+      h.layers[j].byte_size = read_u32(q + 4);
+      h.layers[j].crc32 = read_u32(q + 8);
+      if (read_u16(q + 2) != 0) return TDCT_ERROR_CORRUPT;
+    }
     if (j == 0 && h.layers[j].first_band != 0) return TDCT_ERROR_CORRUPT;
     if (j > 0 && (h.layers[j].first_band <= h.layers[j - 1].first_band || h.layers[j].first_band >= h.block_length))
       return TDCT_ERROR_CORRUPT;
@@ -104,7 +128,15 @@ int parse_header(const uint8_t* p, size_t size, format::Header& h) {
   return TDCT_OK;
 }
 
-void write_header(const format::Header& h, uint8_t* buffer) {
+void substream_record(const uint8_t* stream, const format::Header& h, uint32_t j, uint32_t r, uint32_t* byte_size,
+                      uint32_t* crc32) {
+  const uint8_t* q = stream + h.substream_record_offset(j, r);
+  *byte_size = read_u32(q);
+  *crc32 = read_u32(q + 4);
+}
+
+void write_header(const format::Header& h, uint8_t* buffer, const uint32_t* substream_sizes,
+                  const uint32_t* substream_crcs) {
   ByteWriter out{buffer};
   for (uint8_t m : format::kMagic) out.push_back(m);
   put_u8(out, h.version_major);
@@ -121,6 +153,11 @@ void write_header(const format::Header& h, uint8_t* buffer) {
   put_u8(out, h.layer_count);
   for (int i = 0; i < 3; ++i) put_f32(out, h.center[i]);
   put_f32(out, h.scale);
+  if (h.ranged()) {
+    put_u16(out, h.range_count);
+    put_u16(out, 0);
+    for (uint32_t r = 1; r < h.range_count; ++r) put_u32(out, h.range_first[r]);
+  }
   for (uint32_t c = 0; c < h.channel_count; ++c) {
     put_u8(out, h.channels[c].type);
     put_u8(out, h.channels[c].predictor);
@@ -130,9 +167,17 @@ void write_header(const format::Header& h, uint8_t* buffer) {
   }
   for (uint32_t j = 0; j < h.layer_count; ++j) {
     put_u16(out, h.layers[j].first_band);
-    put_u16(out, 0);
-    put_u32(out, h.layers[j].byte_size);
-    put_u32(out, h.layers[j].crc32);
+    if (h.ranged()) {
+      put_u16(out, h.layers[j].entropy_coder);
+      for (uint32_t r = 0; r < h.range_count; ++r) {
+        put_u32(out, substream_sizes[size_t(j) * h.range_count + r]);
+        put_u32(out, substream_crcs[size_t(j) * h.range_count + r]);
+      }
+    } else {
+      put_u16(out, 0);
+      put_u32(out, uint32_t(h.layers[j].byte_size));
+      put_u32(out, h.layers[j].crc32);
+    }
   }
 }
 

@@ -49,8 +49,8 @@ constexpr int32_t kMaxStepCode = 4 * 40 - 1;
 //  24  payload: the T track descriptors (kind, coding, groups, components, keys, block length, step), then the
 //      T tracks' data, all in one range-coded bitstream.
 struct TrackHeader {
-  uint8_t version_major = kVersionMajor;
-  uint8_t version_minor = kVersionMinor;
+  uint8_t version_major = kTrackVersionMajor;
+  uint8_t version_minor = kTrackVersionMinor;
   uint32_t track_count = 0;
   uint32_t payload_size = 0;
   uint32_t payload_crc32 = 0;

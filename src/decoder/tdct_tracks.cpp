@@ -64,7 +64,7 @@ int parse_fixed_header(const uint8_t* p, size_t size, TrackHeader& h) {
   if (std::memcmp(p, format::kMagic, 4) != 0) return TDCT_ERROR_UNSUPPORTED;
   h.version_major = p[4];
   h.version_minor = p[5];
-  if (h.version_major != format::kVersionMajor || p[6] != format::kStreamKeyedTracks) return TDCT_ERROR_UNSUPPORTED;
+  if (h.version_major != format::kTrackVersionMajor || p[6] != format::kStreamKeyedTracks) return TDCT_ERROR_UNSUPPORTED;
   if (p[7] != 0) return TDCT_ERROR_UNSUPPORTED;
   if (size < format::kTrackHeaderBytes) return TDCT_ERROR_TRUNCATED;
   h.track_count = read_u32(p + 8);
@@ -260,10 +260,12 @@ int tdct_stream_type(const void* stream, size_t stream_size) {
   const uint8_t* p = static_cast<const uint8_t*>(stream);
   if (!p) return TDCT_ERROR_INVALID_ARGUMENT;
   if (stream_size < 8) return TDCT_ERROR_TRUNCATED;
-  if (std::memcmp(p, tdct::format::kMagic, 4) != 0 || p[4] != tdct::format::kVersionMajor)
-    return TDCT_ERROR_UNSUPPORTED;
-  if (p[6] != tdct::format::kStreamMeshMotion && p[6] != tdct::format::kStreamKeyedTracks)
-    return TDCT_ERROR_UNSUPPORTED;
+  if (std::memcmp(p, tdct::format::kMagic, 4) != 0) return TDCT_ERROR_UNSUPPORTED;
+  // Mesh motion: versions 1.0 and 2.0; keyed tracks: 1.0.
+  const bool motion = p[6] == tdct::format::kStreamMeshMotion &&
+                      (p[4] == tdct::format::kVersionMajor || p[4] == tdct::format::kVersion1Major);
+  const bool tracks = p[6] == tdct::format::kStreamKeyedTracks && p[4] == tdct::format::kTrackVersionMajor;
+  if (!motion && !tracks) return TDCT_ERROR_UNSUPPORTED;
   return p[6];
 }
 

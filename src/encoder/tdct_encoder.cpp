@@ -120,6 +120,16 @@ void validate(const EncoderInput& input, const EncoderParams& params) {
           "affine bits must be in [6, 26]");
   require(params.block_length <= format::kMaxBlockLength, "block length must be at most 4096");
   require(params.max_layers >= 1 && params.max_layers <= format::kMaxLayers, "layers must be in [1, 64]");
+  {
+    uint32_t previous = 0, kept = 0;
+    for (uint32_t v : params.range_starts) {
+      if (v == 0 || v >= s.vertex_count) continue;
+      require(v > previous, "range starts must increase strictly");
+      previous = v;
+      ++kept;
+    }
+    require(kept < format::kMaxRanges, "at most 64 vertex ranges");
+  }
   require(params.rounding >= 0 && params.rounding <= 0.5, "rounding must be in [0, 0.5]");
   require(params.neighbourhood_rings >= 1 && params.neighbourhood_rings <= 8, "neighbourhood rings must be in [1, 8]");
   require(std::isfinite(params.normal_step) && params.normal_step > 0, "normal step must be positive");
@@ -155,14 +165,18 @@ struct Quantized {
   std::vector<uint16_t> eob;      // blocks x 3V, of the coded values
 };
 
-// Layer 0 starts with the labels and the affine maps, which do not change while a candidate's step and
-// coefficient coding are tried: their coded bytes and the range coder's state after them, reused by each build.
+// Each range's layer-0 substream starts with its share of the affine maps and its labels, which do not change
+// while a candidate's step and coefficient coding are tried: their coded bytes and the range coder's state after
+// them, per range, reused by each build. Valid with no ranges' entries: every layer-0 substream starts from a fresh
+// coder (the coefficient data alone).
 struct LayerZeroPrefix {
   bool valid = false;
-  std::vector<uint8_t> bytes;
-  RangeEncoder coder{nullptr};
+  std::vector<std::vector<uint8_t>> bytes;  // per range
+  std::vector<RangeEncoder> coders;
 };
 
+// Writes format 2.0 streams: every (layer, range) substream coded alone with fresh contexts (tdct_syntax.h on the
+// range's slice of each array, so vertex-to-vertex prediction and contexts restart at the range's first vertex).
 class StreamBuilder {
  public:
   StreamBuilder(const format::Header& header, const std::vector<uint16_t>& labels, const std::vector<int32_t>& affine_q)
@@ -171,73 +185,91 @@ class StreamBuilder {
   // Writes the whole stream; `channels` holds the quantised spectra of every channel.
   std::vector<uint8_t> build(format::Header& header, const std::vector<Quantized>& channels,
                              LayerZeroPrefix* prefix = nullptr) const {
-    std::vector<EndOfBlockModels> eob_models(h_.channel_count);
-    std::vector<CoefficientModels> coefficient_models(h_.channel_count);
-    std::vector<std::vector<uint8_t>> layers(h_.layer_count);
+    const uint32_t R = h_.range_count;
+    std::vector<std::vector<uint8_t>> substreams(size_t(h_.layer_count) * R);
     const size_t width = size_t(h_.vertex_count) * 3;
-    for (uint32_t j = 0; j < h_.layer_count; ++j) {
-      RangeEncoder rc(&layers[j]);
-      EncodeIO io{rc};
-      if (j == 0) {
-        LayerZeroPrefix local;
-        if (prefix && !prefix->valid) make_prefix(*prefix);
-        if (!prefix) make_prefix(local);
-        const LayerZeroPrefix& start = prefix ? *prefix : local;
-        layers[0] = start.bytes;
-        rc = start.coder;
-        rc.rebind(&layers[0]);
-        for (uint32_t ch = 0; ch < h_.channel_count; ++ch)
-          for (uint32_t b = 0; b < h_.block_count(); ++b) {
-            std::vector<uint16_t> eob(channels[ch].eob.begin() + b * width, channels[ch].eob.begin() + (b + 1) * width);
-            code_end_of_block(io, eob_models[ch], h_.vertex_count, h_.block_frames(b), eob.data());
+    LayerZeroPrefix local;
+    if (prefix && !prefix->valid) make_prefix(*prefix);
+    if (!prefix) make_prefix(local);
+    const LayerZeroPrefix& start = prefix ? *prefix : local;
+    for (uint32_t j = 0; j < h_.layer_count; ++j)
+      for (uint32_t r = 0; r < R; ++r) {
+        const uint32_t v0 = h_.range_begin(r), v1 = h_.range_end(r);
+        std::vector<uint8_t>& bytes = substreams[size_t(j) * R + r];
+        RangeEncoder rc(&bytes);
+        EncodeIO io{rc};
+        EndOfBlockModels eob_models[format::kMaxChannels];
+        CoefficientModels coefficient_models[format::kMaxChannels];
+        if (j == 0) {
+          if (!start.coders.empty()) {
+            bytes = start.bytes[r];
+            rc = start.coders[r];
+            rc.rebind(&bytes);
           }
+          for (uint32_t ch = 0; ch < h_.channel_count; ++ch)
+            for (uint32_t b = 0; b < h_.block_count(); ++b) {
+              const auto first = channels[ch].eob.begin() + b * width;
+              std::vector<uint16_t> eob(first + size_t(v0) * 3, first + size_t(v1) * 3);
+              code_end_of_block(io, eob_models[ch], v1 - v0, h_.block_frames(b), eob.data());
+            }
+        }
+        for (uint32_t band = h_.layers[j].first_band; band < h_.layer_end_band(j); ++band)
+          for (uint32_t ch = 0; ch < h_.channel_count; ++ch)
+            for (uint32_t b = 0; b < h_.block_count(); ++b) {
+              if (band >= h_.block_frames(b)) continue;
+              const size_t offset = (size_t(b) * h_.block_length + band) * width + size_t(v0) * 3;
+              const int32_t* row = &channels[ch].rows[offset];
+              const int32_t* residual = channels[ch].residual.empty() ? nullptr : &channels[ch].residual[offset];
+              code_band(io, coefficient_models[ch], band, v1 - v0, &channels[ch].eob[b * width + size_t(v0) * 3],
+                        band ? row - width : static_cast<const int32_t*>(nullptr), const_cast<int32_t*>(row),
+                        residual, residual != nullptr);
+            }
+        rc.finish();
       }
-      for (uint32_t band = h_.layers[j].first_band; band < h_.layer_end_band(j); ++band)
-        for (uint32_t ch = 0; ch < h_.channel_count; ++ch)
-          for (uint32_t b = 0; b < h_.block_count(); ++b) {
-            if (band >= h_.block_frames(b)) continue;
-            const size_t offset = (size_t(b) * h_.block_length + band) * width;
-            const int32_t* row = &channels[ch].rows[offset];
-            const int32_t* residual = channels[ch].residual.empty() ? nullptr : &channels[ch].residual[offset];
-            code_band(io, coefficient_models[ch], band, h_.vertex_count, &channels[ch].eob[b * width],
-                      band ? row - width : static_cast<const int32_t*>(nullptr), const_cast<int32_t*>(row),
-                      residual, residual != nullptr);
-          }
-      rc.finish();
-    }
     header = h_;
-    std::vector<uint8_t> stream;
+    std::vector<uint32_t> sizes(substreams.size()), crcs(substreams.size());
     for (uint32_t j = 0; j < h_.layer_count; ++j) {
-      header.layers[j].byte_size = uint32_t(layers[j].size());
-      header.layers[j].crc32 = crc32(layers[j].data(), layers[j].size());
+      header.layers[j].byte_size = 0;
+      header.layers[j].crc32 = 0;
+      for (uint32_t r = 0; r < R; ++r) {
+        const std::vector<uint8_t>& bytes = substreams[size_t(j) * R + r];
+        sizes[size_t(j) * R + r] = uint32_t(bytes.size());
+        crcs[size_t(j) * R + r] = crc32(bytes.data(), bytes.size());
+        header.layers[j].byte_size += bytes.size();
+      }
     }
-    stream.resize(header.payload_offset());
-    write_header(header, stream.data());
-    for (auto& l : layers) stream.insert(stream.end(), l.begin(), l.end());
+    std::vector<uint8_t> stream(header.payload_offset());
+    write_header(header, stream.data(), sizes.data(), crcs.data());
+    for (auto& l : substreams) stream.insert(stream.end(), l.begin(), l.end());
     return stream;
   }
 
-  // Layer 0's labels and affine maps, coded, and the coder's state after them.
+  // Each range's layer-0 affine map share and labels, coded, and the coder's state after them.
   void make_prefix(LayerZeroPrefix& prefix) const {
-    prefix.bytes.clear();
-    RangeEncoder rc(&prefix.bytes);
-    EncodeIO io{rc};
-    LabelModels label_models;
-    AffineModels affine_models;
-    std::vector<uint16_t> labels = labels_;
-    code_labels(io, label_models, h_.cluster_count, h_.vertex_count, labels.data());
-    code_affine(io, affine_models);
-    prefix.coder = rc;
-    prefix.coder.rebind(nullptr);
+    prefix.bytes.assign(h_.range_count, {});
+    prefix.coders.clear();
+    for (uint32_t r = 0; r < h_.range_count; ++r) {
+      RangeEncoder rc(&prefix.bytes[r]);
+      EncodeIO io{rc};
+      AffineModels affine_models;
+      code_affine(io, affine_models, r);
+      LabelModels label_models;
+      code_range_labels(io, label_models, r);
+      prefix.coders.push_back(rc);
+      prefix.coders.back().rebind(nullptr);
+    }
     prefix.valid = true;
   }
 
+  // The parts coded alone (each range's share with fresh contexts, one coder): an estimate of their share.
   size_t affine_bytes(uint32_t predictor) const {
     std::vector<uint8_t> bytes;
     RangeEncoder rc(&bytes);
     EncodeIO io{rc};
-    AffineModels models;
-    code_affine(io, models, predictor);
+    for (uint32_t r = 0; r < h_.range_count; ++r) {
+      AffineModels models;
+      code_affine(io, models, r, predictor);
+    }
     rc.finish();
     return bytes.size();
   }
@@ -245,9 +277,10 @@ class StreamBuilder {
     std::vector<uint8_t> bytes;
     RangeEncoder rc(&bytes);
     EncodeIO io{rc};
-    LabelModels models;
-    std::vector<uint16_t> labels = labels_;
-    code_labels(io, models, h_.cluster_count, h_.vertex_count, labels.data());
+    for (uint32_t r = 0; r < h_.range_count; ++r) {
+      LabelModels models;
+      code_range_labels(io, models, r);
+    }
     rc.finish();
     return bytes.size();
   }
@@ -256,11 +289,15 @@ class StreamBuilder {
     RangeEncoder rc(&bytes);
     EncodeIO io{rc};
     const size_t width = size_t(h_.vertex_count) * 3;
-    for (uint32_t ch = 0; ch < h_.channel_count; ++ch) {
-      EndOfBlockModels models;
-      for (uint32_t b = 0; b < h_.block_count(); ++b) {
-        std::vector<uint16_t> eob(channels[ch].eob.begin() + b * width, channels[ch].eob.begin() + (b + 1) * width);
-        code_end_of_block(io, models, h_.vertex_count, h_.block_frames(b), eob.data());
+    for (uint32_t r = 0; r < h_.range_count; ++r) {
+      const uint32_t v0 = h_.range_begin(r), v1 = h_.range_end(r);
+      for (uint32_t ch = 0; ch < h_.channel_count; ++ch) {
+        EndOfBlockModels models;
+        for (uint32_t b = 0; b < h_.block_count(); ++b) {
+          const auto first = channels[ch].eob.begin() + b * width;
+          std::vector<uint16_t> eob(first + size_t(v0) * 3, first + size_t(v1) * 3);
+          code_end_of_block(io, models, v1 - v0, h_.block_frames(b), eob.data());
+        }
       }
     }
     rc.finish();
@@ -268,12 +305,20 @@ class StreamBuilder {
   }
 
  private:
-  void code_affine(EncodeIO& io, AffineModels& models, int predictor = -1) const {
+  // Range r's share of the maps: clusters [range_cluster_begin(r), range_cluster_begin(r + 1)).
+  void code_affine(EncodeIO& io, AffineModels& models, uint32_t r, int predictor = -1) const {
     int32_t identity[12];
     identity_quantized(h_.affine_step_log2, identity);
+    const uint32_t k0 = h_.range_cluster_begin(r), k1 = h_.range_cluster_begin(r + 1);
     // The syntax takes a mutable array (it writes only when decoding): no copy for encoding.
-    code_affine_maps(io, models, predictor < 0 ? h_.affine_predictor : uint32_t(predictor), h_.cluster_count,
-                     h_.coded_frames(), identity, const_cast<int32_t*>(affine_q_.data()));
+    code_affine_maps(io, models, predictor < 0 ? h_.affine_predictor : uint32_t(predictor), k1 - k0,
+                     h_.coded_frames(), identity,
+                     const_cast<int32_t*>(affine_q_.data()) + size_t(k0) * h_.coded_frames() * 12);
+  }
+  void code_range_labels(EncodeIO& io, LabelModels& models, uint32_t r) const {
+    const uint32_t v0 = h_.range_begin(r), v1 = h_.range_end(r);
+    std::vector<uint16_t> labels(labels_.begin() + v0, labels_.begin() + v1);
+    code_labels(io, models, h_.cluster_count, v1 - v0, labels.data());
   }
 
   const format::Header& h_;
@@ -358,16 +403,20 @@ bool quantize(const Spectra& s, const format::Header& h, float step, double roun
     std::atomic<bool> in_range{true};
     parallel_for(q.rows.size() / width, 8, [&](size_t r_begin, size_t r_end) {
       for (size_t r = r_begin; r < r_end && in_range; ++r) {
-        const int32_t* row = &q.rows[r * width];
-        int32_t* out = &q.residual[r * width];
-        for (size_t i = 0; i < 3 && i < width; ++i) out[i] = row[i];
-        for (size_t i = 3; i < width; ++i) {
-          int64_t d = int64_t(row[i]) - row[i - 3];
-          if (d > format::kMaxQuantized || d < -format::kMaxQuantized) {
-            in_range = false;
-            break;
+        // Each vertex range restarts the prediction (q(v0 - 1) = 0 at its first vertex v0), as it is coded alone.
+        for (uint32_t vr = 0; vr < h.range_count && in_range; ++vr) {
+          const size_t i0 = size_t(h.range_begin(vr)) * 3, i1 = size_t(h.range_end(vr)) * 3;
+          const int32_t* row = &q.rows[r * width];
+          int32_t* out = &q.residual[r * width];
+          for (size_t i = i0; i < i0 + 3; ++i) out[i] = row[i];
+          for (size_t i = i0 + 3; i < i1; ++i) {
+            int64_t d = int64_t(row[i]) - row[i - 3];
+            if (d > format::kMaxQuantized || d < -format::kMaxQuantized) {
+              in_range = false;
+              break;
+            }
+            out[i] = int32_t(d);
           }
-          out[i] = int32_t(d);
         }
       }
     });
@@ -728,6 +777,20 @@ struct AffinePart {
   size_t bytes = 0;        // coded alone with fresh contexts
 };
 
+// The first vertex of every range of a V-vertex stream (EncoderParams::range_starts, else the automatic plan).
+std::vector<uint32_t> range_starts(const EncoderParams& params, uint32_t V) {
+  std::vector<uint32_t> starts{0};
+  if (!params.range_starts.empty()) {
+    for (uint32_t v : params.range_starts)
+      if (v > 0 && v < V) starts.push_back(v);
+    return starts;
+  }
+  const uint32_t by_size = params.min_range_vertices ? V / params.min_range_vertices : 1;
+  const uint32_t R = std::max(1u, std::min({by_size, std::max(1u, params.max_ranges), format::kMaxRanges}));
+  for (uint32_t r = 1; r < R; ++r) starts.push_back(uint32_t(uint64_t(V) * r / R));
+  return starts;
+}
+
 // The header fields that do not depend on the vertex sample: everything but vertex_count.
 format::Header candidate_header(const Setup& s, const EncoderParams& params, uint32_t K, uint32_t block_length) {
   const uint32_t T = s.T;
@@ -744,6 +807,9 @@ format::Header candidate_header(const Setup& s, const EncoderParams& params, uin
   std::vector<uint32_t> first_bands = layer_first_bands(h.block_length, params.max_layers);
   h.layer_count = uint32_t(first_bands.size());
   for (uint32_t j = 0; j < h.layer_count; ++j) h.layers[j].first_band = first_bands[j];
+  const std::vector<uint32_t> starts = range_starts(params, s.V);
+  h.range_count = uint32_t(starts.size());
+  std::copy(starts.begin(), starts.end(), h.range_first);
   return h;
 }
 
@@ -822,6 +888,9 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
   c.h = candidate_header(s, params, K, block_length);
   format::Header& h = c.h;
   h.vertex_count = V;
+  // A sample is coded as one range: its coefficient bytes scale to the whole mesh without the ranges' fixed costs,
+  // which the search adds for the whole mesh (size_of in encode()).
+  if (sample) h.range_count = 1;
   c.labels = affine ? labels : std::vector<uint32_t>(s.V, 0);
   c.labels16.resize(V);
   for (uint32_t i = 0; i < V; ++i) c.labels16[i] = uint16_t(c.labels[vertex_of(i)]);
@@ -1544,7 +1613,10 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     const std::vector<uint16_t> labels16(c.labels.begin(), c.labels.end());
     const size_t label_bytes = StreamBuilder(whole, labels16, c.affine_q).label_bytes();
     const double scale_up = double(setup.V) / double(sample.size());
-    return c.affine_bytes + label_bytes + size_t(std::llround(double(coder.coefficient_bytes(c.bound_step)) * scale_up));
+    // Each substream beyond one per layer costs its layer-table record and the range coder's flush (5 bytes).
+    const size_t substream_bytes = size_t(whole.range_count - 1) * whole.layer_count * (format::kSubstreamRecordBytes + 5);
+    return c.affine_bytes + label_bytes + substream_bytes +
+           size_t(std::llround(double(coder.coefficient_bytes(c.bound_step)) * scale_up));
   };
   std::vector<uint32_t> labels;
   Candidate best;

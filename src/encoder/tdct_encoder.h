@@ -59,6 +59,14 @@ struct EncoderParams {
   // The header flag kFlagLevelOrder: the caller's vertices are a primitive's base points in level order (levels
   // of detail over a Draco base). Only the flag; the coding does not depend on it.
   bool level_order = false;
+  // The vertex ranges of the stream (format 2.0): each range's data is coded in independent substreams, so that
+  // ranges entropy-decode in parallel and a decoder of the first vertices reads only their ranges. range_starts:
+  // the first vertex of each range after the first (e.g. the level-of-detail vertex counts; 0 and values >= V are
+  // ignored; strictly increasing, at most 63 left). Empty: V / min_range_vertices ranges (at least 1, at most
+  // max_ranges) of equal size.
+  std::vector<uint32_t> range_starts;
+  uint32_t min_range_vertices = 1024;
+  uint32_t max_ranges = 4;
 };
 
 // The paper's settings: K = 20, 3-ring fits, 17-bit affine maps, 8-bit residuals, one DCT over the sequence.

@@ -3,11 +3,15 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <utility>
 #include <map>
 #include <vector>
 
 #include "common/mesh_sequence.h"
+#include "crc32.h"
 #include "tdct_decoder.h"
+#include "tdct_header.h"
 
 namespace tdct_test {
 
@@ -27,6 +31,42 @@ inline int decode_positions(const std::vector<uint8_t>& stream, size_t size, con
   tdct_decode_options options = {};
   options.max_layers = max_layers;
   return tdct_decode(stream.data(), size, &options, &io, 1, scratch.data(), scratch.size());
+}
+
+// Where substream (layer j, range r) of a 2.0 stream lies: {offset, size}.
+inline std::pair<size_t, size_t> substream_bytes(const std::vector<uint8_t>& stream, uint32_t j, uint32_t r) {
+  tdct::format::Header h;
+  if (tdct::parse_header(stream.data(), stream.size(), h) != TDCT_OK || !h.ranged()) return {0, 0};
+  uint64_t at = h.payload_offset();
+  for (uint32_t jj = 0; jj <= j; ++jj)
+    for (uint32_t rr = 0; rr < h.range_count; ++rr) {
+      uint32_t size, crc;
+      tdct::substream_record(stream.data(), h, jj, rr, &size, &crc);
+      if (jj == j && rr == r) return {size_t(at), size_t(size)};
+      at += size;
+    }
+  return {0, 0};
+}
+
+// Recomputes, in place, the CRC of every complete layer (1.0) or substream (2.0), so that changed payload bytes
+// reach the range decoder instead of stopping at the CRC check.
+inline void fix_crcs(std::vector<uint8_t>& stream) {
+  tdct::format::Header h;
+  if (tdct::parse_header(stream.data(), stream.size(), h) != TDCT_OK) return;
+  uint64_t at = h.payload_offset();
+  for (uint32_t j = 0; j < h.layer_count; ++j)
+    for (uint32_t r = 0; r < h.range_count; ++r) {
+      uint32_t size = uint32_t(h.layers[j].byte_size), crc = 0;
+      size_t record = h.layer_table_offset() + j * tdct::format::kLayerRecordBytes + 8;
+      if (h.ranged()) {
+        tdct::substream_record(stream.data(), h, j, r, &size, &crc);
+        record = h.substream_record_offset(j, r) + 4;
+      }
+      if (at + size > stream.size()) return;
+      crc = tdct::crc32(stream.data() + at, size);
+      std::memcpy(stream.data() + record, &crc, 4);  // little-endian hosts
+      at += size;
+    }
 }
 
 // Mean over frames of the per-frame vertex rmse (METRICS.md), model units.

@@ -85,31 +85,46 @@ int main(int argc, char** argv) {
     return 2;
   }
   const std::string dir = argv[1];
-  const std::vector<uint8_t> motion = read_file(dir + "/golden_v1_0_grid.tdct");
-  const std::vector<uint8_t> motion_expected = read_file(dir + "/golden_v1_0_grid.f32");
+  // Both frozen motion streams: format 1.0 (entropy decoding serial) and 2.0 (three vertex ranges, entropy decoding
+  // split over the jobs too).
+  const char* motion_names[2] = {"golden_v1_0_grid", "golden_v2_0_grid"};
+  std::vector<uint8_t> motions[2], motions_expected[2];
+  std::vector<float> bases[2];
+  for (int m = 0; m < 2; ++m) {
+    motions[m] = read_file(dir + "/" + motion_names[m] + ".tdct");
+    motions_expected[m] = read_file(dir + "/" + motion_names[m] + ".f32");
+  }
   const std::vector<uint8_t> tracks = read_file(dir + "/golden_v1_0_tracks.tdct");
   const std::vector<uint8_t> tracks_expected = read_file(dir + "/golden_v1_0_tracks.f32");
-  if (motion.empty() || motion_expected.empty() || tracks.empty() || tracks_expected.empty()) {
+  for (int m = 0; m < 2; ++m) {
+    if (motions[m].empty() || motions_expected[m].empty()) {
+      std::fprintf(stderr, "missing golden files in %s\n", dir.c_str());
+      return 1;
+    }
+    // Frame 0 of the frozen output is the base the decoder was given (frame 0 carries no coefficients).
+    tdct_stream_info info;
+    if (tdct_read_info(motions[m].data(), motions[m].size(), &info) != TDCT_OK) return 1;
+    bases[m].resize(size_t(info.vertex_count) * 3);
+    if (motions_expected[m].size() < bases[m].size() * sizeof(float)) return 1;
+    std::memcpy(bases[m].data(), motions_expected[m].data(), bases[m].size() * sizeof(float));
+  }
+  if (tracks.empty() || tracks_expected.empty()) {
     std::fprintf(stderr, "missing golden files in %s\n", dir.c_str());
     return 1;
   }
-  // Frame 0 of the frozen output is the base the decoder was given (frame 0 carries no coefficients).
-  tdct_stream_info info;
-  if (tdct_read_info(motion.data(), motion.size(), &info) != TDCT_OK) return 1;
-  std::vector<float> base(size_t(info.vertex_count) * 3);
-  if (motion_expected.size() < base.size() * sizeof(float)) return 1;
-  std::memcpy(base.data(), motion_expected.data(), base.size() * sizeof(float));
 
-  // Every thread decodes both streams kRounds times, alternating serial and job-parallel motion decodes, into
-  // buffers of its own, while the others do the same: the streams and the base are shared, read-only.
+  // Every thread decodes the streams kRounds times, alternating serial and job-parallel motion decodes, into
+  // buffers of its own, while the others do the same: the streams and the bases are shared, read-only.
   std::vector<int> failures(kThreads, 0);
   std::vector<std::thread> threads;
   for (int t = 0; t < kThreads; ++t)
     threads.emplace_back([&, t] {
       for (int round = 0; round < kRounds; ++round) {
         std::vector<float> positions, values;
-        if (!decode_motion(motion, base.data(), (round + t) % 2 == 0, positions) || !same_bits(positions, motion_expected))
-          ++failures[size_t(t)];
+        for (int m = 0; m < 2; ++m)
+          if (!decode_motion(motions[m], bases[m].data(), (round + t) % 2 == 0, positions) ||
+              !same_bits(positions, motions_expected[m]))
+            ++failures[size_t(t)];
         if (!decode_tracks(tracks, values) || !same_bits(values, tracks_expected)) ++failures[size_t(t)];
       }
     });
@@ -119,7 +134,7 @@ int main(int argc, char** argv) {
     if (failures[size_t(t)]) std::fprintf(stderr, "thread %d: %d decodes differ from the golden output\n", t, failures[size_t(t)]);
     total += failures[size_t(t)];
   }
-  std::printf("decode_threads: %d threads x %d rounds x 2 streams (%u jobs per parallel decode): %s\n", kThreads, kRounds,
+  std::printf("decode_threads: %d threads x %d rounds x 3 streams (%u jobs per parallel decode): %s\n", kThreads, kRounds,
               kJobs, total ? "MISMATCH" : "all bit-identical to the golden output");
   return total ? 1 : 0;
 }

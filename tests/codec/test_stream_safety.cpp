@@ -1,5 +1,5 @@
 // Untrusted streams: every truncated prefix, corrupted bytes, header fields out of range, and the golden
-// stream frozen for format version 1.0.
+// streams frozen for format versions 1.0 (still decoded) and 2.0 (what the encoder writes).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -21,8 +21,10 @@ tdct::MeshSequence small_sequence(uint32_t vertices = 150, uint32_t frames = 17)
   return tdct::testgen::generate(o);
 }
 
-tdct::EncodeResult encode_small(const tdct::MeshSequence& seq, uint32_t block_length = 0) {
+tdct::EncodeResult encode_small(const tdct::MeshSequence& seq, uint32_t block_length = 0,
+                                std::vector<uint32_t> range_starts = {}) {
   tdct::EncoderParams p = tdct::default_preset();
+  p.range_starts = std::move(range_starts);
   p.step_mode = tdct::StepMode::Fixed;
   p.step_relative = 2e-4;
   p.block_length = block_length;
@@ -31,10 +33,12 @@ tdct::EncodeResult encode_small(const tdct::MeshSequence& seq, uint32_t block_le
   return tdct::encode(input, p);
 }
 
+// One vertex range, and four (format 2.0: a prefix holds the layers whose every range's substream it holds).
 TEST(StreamSafety, EveryTruncatedPrefixDecodesCoarserOrFailsCleanly) {
   auto seq = small_sequence();
-  for (uint32_t block : {0u, 5u}) {
-    auto r = encode_small(seq, block);
+  for (uint32_t case_index = 0; case_index < 4; ++case_index) {
+    const uint32_t block = case_index % 2 ? 5u : 0u;
+    auto r = encode_small(seq, block, case_index < 2 ? std::vector<uint32_t>{} : std::vector<uint32_t>{20, 64, 100});
     tdct_stream_info full;
     ASSERT_EQ(tdct_read_info(r.stream.data(), r.stream.size(), &full), TDCT_OK);
     double previous_error = 1e30;
@@ -66,7 +70,7 @@ TEST(StreamSafety, EveryTruncatedPrefixDecodesCoarserOrFailsCleanly) {
 
 TEST(StreamSafety, CorruptedBytesAreRejectedOrDecodeSafely) {
   auto seq = small_sequence();
-  auto r = encode_small(seq);
+  auto r = encode_small(seq, 0, {40, 90});
   uint64_t state = 1234;
   int rejected = 0;
   for (int trial = 0; trial < 600; ++trial) {
@@ -84,7 +88,8 @@ TEST(StreamSafety, CorruptedBytesAreRejectedOrDecodeSafely) {
 
 TEST(StreamSafety, RandomGarbageWithAValidLookingHeaderNeverCrashes) {
   auto seq = small_sequence();
-  auto r = encode_small(seq);
+  for (const std::vector<uint32_t>& ranges : {std::vector<uint32_t>{}, std::vector<uint32_t>{30, 60, 100}}) {
+  auto r = encode_small(seq, 0, ranges);
   tdct_stream_info info;
   ASSERT_EQ(tdct_read_info(r.stream.data(), r.stream.size(), &info), TDCT_OK);
   uint64_t state = 77;
@@ -93,30 +98,21 @@ TEST(StreamSafety, RandomGarbageWithAValidLookingHeaderNeverCrashes) {
   for (int trial = 0; trial < 200; ++trial) {
     std::vector<uint8_t> bad = r.stream;
     // Keep the header, scramble the payload, and fix the CRCs so that the garbage reaches the range decoder.
-    size_t offset = 40 + 8 + 12 * info.layer_count;
+    tdct::format::Header h;
+    ASSERT_EQ(tdct::parse_header(r.stream.data(), r.stream.size(), h), TDCT_OK);
+    const size_t offset = h.payload_offset();
     for (size_t i = offset; i < bad.size(); ++i) {
       state = state * 6364136223846793005ull + 1442695040888963407ull;
       bad[i] = uint8_t(state >> 56);
     }
-    // Recompute each layer CRC in place.
-    size_t start = offset;
-    for (uint32_t j = 0; j < info.layer_count; ++j) {
-      size_t end = size_t(info.layer_end_offset[j]);
-      uint32_t crc = 0xFFFFFFFFu;
-      for (size_t i = start; i < end; ++i) {
-        crc ^= bad[i];
-        for (int k = 0; k < 8; ++k) crc = (crc & 1) ? 0xEDB88320u ^ (crc >> 1) : crc >> 1;
-      }
-      crc ^= 0xFFFFFFFFu;
-      std::memcpy(&bad[40 + 8 + 12 * j + 8], &crc, 4);
-      start = end;
-    }
+    tdct_test::fix_crcs(bad);
     tdct_channel_buffers io = {};
     io.base = seq.frame(0);
     io.output = out.data();
     io.output_size = out.size() * sizeof(float);
     int result = tdct_decode(bad.data(), bad.size(), nullptr, &io, 1, scratch.data(), scratch.size());
     EXPECT_TRUE(result == TDCT_OK || result == TDCT_ERROR_CORRUPT) << result;
+  }
   }
 }
 
@@ -129,16 +125,20 @@ TEST(StreamSafety, HeaderFieldsOutOfRangeAreRejected) {
     int expected;
   } cases[] = {
       {0, 'X', TDCT_ERROR_UNSUPPORTED},   // magic
-      {4, 2, TDCT_ERROR_UNSUPPORTED},     // major version
+      {4, 3, TDCT_ERROR_UNSUPPORTED},     // major version
       {6, 1, TDCT_ERROR_UNSUPPORTED},     // keyed-track stream type, not a mesh motion
       {7, 1, TDCT_ERROR_UNSUPPORTED},     // unknown flag
       {20, 2, TDCT_ERROR_CORRUPT},        // affine step below the minimum
       {21, 3, TDCT_ERROR_CORRUPT},        // affine predictor
       {22, 0, TDCT_ERROR_CORRUPT},        // no channels
       {23, 0, TDCT_ERROR_CORRUPT},        // no layers
-      {40, 9, TDCT_ERROR_CORRUPT},        // channel type
-      {42, 2, TDCT_ERROR_CORRUPT},        // coefficient prediction
-      {43, 1, TDCT_ERROR_CORRUPT},        // reserved
+      {40, 0, TDCT_ERROR_CORRUPT},        // range count 0
+      {40, 65, TDCT_ERROR_CORRUPT},       // range count above kMaxRanges
+      {42, 1, TDCT_ERROR_CORRUPT},        // range table reserved
+      {44, 9, TDCT_ERROR_CORRUPT},        // channel type
+      {46, 2, TDCT_ERROR_CORRUPT},        // coefficient prediction
+      {47, 1, TDCT_ERROR_CORRUPT},        // reserved
+      {54, 1, TDCT_ERROR_UNSUPPORTED},    // layer 0's entropy coder: reserved for 2.x
   };
   for (const Case& c : cases) {
     std::vector<uint8_t> bad = r.stream;
@@ -153,6 +153,19 @@ TEST(StreamSafety, HeaderFieldsOutOfRangeAreRejected) {
   tdct_stream_info info;
   EXPECT_EQ(tdct_read_info(huge.data(), huge.size(), &info), TDCT_ERROR_LIMITS);
   EXPECT_EQ(tdct_read_info(nullptr, 10, &info), TDCT_ERROR_INVALID_ARGUMENT);
+
+  // Range starts (a stream of three ranges: starts at 44 and 48): strictly increasing and below the vertex count.
+  auto ranged = encode_small(seq, 0, {50, 100});
+  ASSERT_EQ(ranged.stream[40], 3);
+  auto with_start = [&](size_t at, uint32_t value) {
+    std::vector<uint8_t> bad = ranged.stream;
+    std::memcpy(&bad[at], &value, 4);  // little-endian hosts
+    return tdct_read_info(bad.data(), bad.size(), &info);
+  };
+  EXPECT_EQ(with_start(44, 50), TDCT_OK);
+  EXPECT_EQ(with_start(44, 0), TDCT_ERROR_CORRUPT);    // range 1 starting at range 0's first vertex
+  EXPECT_EQ(with_start(48, 50), TDCT_ERROR_CORRUPT);   // not increasing
+  EXPECT_EQ(with_start(48, seq.vertex_count), TDCT_ERROR_CORRUPT);  // at the vertex count
 }
 
 // The golden input: a 6 x 6 grid under an explicit polynomial motion (no libm, so it is the same everywhere).
@@ -182,8 +195,13 @@ std::vector<uint8_t> read_file(const std::string& path) {
   return std::vector<uint8_t>(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
-const std::string kGoldenStream = std::string(TDCT_TEST_DATA_DIR) + "/golden_v1_0_grid.tdct";
-const std::string kGoldenDecoded = std::string(TDCT_TEST_DATA_DIR) + "/golden_v1_0_grid.f32";
+const std::string kGoldenDir = std::string(TDCT_TEST_DATA_DIR);
+// Format 1.0, frozen before 2.0: the decoder must still decode it to the same floats.
+const std::string kGolden1Stream = kGoldenDir + "/golden_v1_0_grid.tdct";
+const std::string kGolden1Decoded = kGoldenDir + "/golden_v1_0_grid.f32";
+// Format 2.0, three vertex ranges.
+const std::string kGolden2Stream = kGoldenDir + "/golden_v2_0_grid.tdct";
+const std::string kGolden2Decoded = kGoldenDir + "/golden_v2_0_grid.f32";
 
 // Spelled out in full, so that retuning a preset does not touch the frozen stream.
 tdct::EncoderParams golden_params() {
@@ -197,13 +215,18 @@ tdct::EncoderParams golden_params() {
   p.clusters = 3;
   p.step_mode = tdct::StepMode::Fixed;
   p.step_relative = 1e-3;
+  p.range_starts = {12, 24};
   return p;
 }
 
-TEST(GoldenStream, Version1StreamDecodesToTheFrozenOutput) {
-  auto stream = read_file(kGoldenStream);
-  auto expected = read_file(kGoldenDecoded);
-  ASSERT_FALSE(stream.empty()) << "missing " << kGoldenStream;
+void expect_decodes_to_frozen_output(const std::string& stream_path, const std::string& decoded_path,
+                                     uint32_t version_major) {
+  auto stream = read_file(stream_path);
+  auto expected = read_file(decoded_path);
+  ASSERT_FALSE(stream.empty()) << "missing " << stream_path;
+  tdct_stream_info info;
+  ASSERT_EQ(tdct_read_info(stream.data(), stream.size(), &info), TDCT_OK);
+  EXPECT_EQ(info.version_major, version_major);
   auto seq = golden_sequence();
   std::vector<float> out;
   ASSERT_EQ(tdct_test::decode_positions(stream, stream.size(), seq.frame(0), seq.vertex_count, seq.frame_count, out),
@@ -212,19 +235,30 @@ TEST(GoldenStream, Version1StreamDecodesToTheFrozenOutput) {
   EXPECT_EQ(0, std::memcmp(expected.data(), out.data(), expected.size()));
 }
 
+TEST(GoldenStream, Version1StreamDecodesToTheFrozenOutput) {
+  expect_decodes_to_frozen_output(kGolden1Stream, kGolden1Decoded, 1);
+}
+
+TEST(GoldenStream, Version2StreamDecodesToTheFrozenOutput) {
+  expect_decodes_to_frozen_output(kGolden2Stream, kGolden2Decoded, 2);
+  auto stream = read_file(kGolden2Stream);
+  ASSERT_GE(stream.size(), 42u);
+  EXPECT_EQ(stream[40], 3);  // three vertex ranges
+}
+
 TEST(GoldenStream, EncoderStillWritesTheFrozenStream) {
   auto seq = golden_sequence();
   tdct::EncoderInput input;
   input.positions = &seq;
   auto r = tdct::encode(input, golden_params());
   if (const char* dir = std::getenv("TDCT_WRITE_GOLDEN")) {
-    std::ofstream(std::string(dir) + "/golden_v1_0_grid.tdct", std::ios::binary)
+    std::ofstream(std::string(dir) + "/golden_v2_0_grid.tdct", std::ios::binary)
         .write(reinterpret_cast<const char*>(r.stream.data()), std::streamsize(r.stream.size()));
-    std::ofstream(std::string(dir) + "/golden_v1_0_grid.f32", std::ios::binary)
+    std::ofstream(std::string(dir) + "/golden_v2_0_grid.f32", std::ios::binary)
         .write(reinterpret_cast<const char*>(r.decoded[0].data()), std::streamsize(r.decoded[0].size() * 4));
   }
   // A change here is a format change: bump the version and freeze new golden files on purpose.
-  EXPECT_EQ(r.stream, read_file(kGoldenStream));
+  EXPECT_EQ(r.stream, read_file(kGolden2Stream));
 }
 
 }  // namespace
