@@ -365,6 +365,8 @@ PrimitiveReport compress_morph_primitive(Document& doc, int mesh, int primitive,
   // the base itself is rewritten in that order and the flag stays 0).
   EncoderParams params = options.codec;
   params.level_order = coded.has_levels() && coded.base.draco;
+  // One vertex range per level (the stream's vertices are in level order): decoding a level reads only its ranges.
+  if (coded.has_levels()) params.range_starts = coded.plan.order.vertex_counts;
   const EncodeResult encoded = encode_motion(sequence, params, where, &input, &coded.base, shown_weights);
   report.stages.encoder = encoded.stats.stage_seconds;
   stage_start = std::chrono::steady_clock::now();

@@ -82,18 +82,24 @@ int parse_header(const uint8_t* p, size_t size, format::Header& h) {
     return TDCT_ERROR_CORRUPT;
   h.range_count = 1;
   h.range_first[0] = 0;
+  // The record layouts below (and in write_header()) are marked "layout: <spec table>" for tests/spec/check_spec.py.
   if (h.ranged()) {
+    // layout: Range table
     if (size < format::kHeaderBytes + format::kRangeTableBytes) return TDCT_ERROR_TRUNCATED;
-    h.range_count = read_u16(p + 40);
-    if (h.range_count == 0 || h.range_count > format::kMaxRanges || read_u16(p + 42) != 0) return TDCT_ERROR_CORRUPT;
+    const uint8_t* q = p + format::kHeaderBytes;
+    h.range_count = read_u16(q);
+    if (h.range_count == 0 || h.range_count > format::kMaxRanges || read_u16(q + 2) != 0) return TDCT_ERROR_CORRUPT;
     if (size < h.channel_table_offset()) return TDCT_ERROR_TRUNCATED;
-    for (uint32_t r = 1; r < h.range_count; ++r) {
-      h.range_first[r] = read_u32(p + format::kHeaderBytes + format::kRangeTableBytes + (r - 1) * format::kRangeStartBytes);
+    // layout: Range start
+    q += format::kRangeTableBytes;
+    for (uint32_t r = 1; r < h.range_count; ++r, q += format::kRangeStartBytes) {
+      h.range_first[r] = read_u32(q);
       if (h.range_first[r] <= h.range_first[r - 1] || h.range_first[r] >= h.vertex_count) return TDCT_ERROR_CORRUPT;
     }
   }
   if (size < h.payload_offset()) return TDCT_ERROR_TRUNCATED;
 
+  // layout: Channel record
   const uint8_t* q = p + h.channel_table_offset();
   for (uint32_t c = 0; c < h.channel_count; ++c, q += format::kChannelRecordBytes) {
     h.channels[c].type = q[0];
@@ -105,21 +111,31 @@ int parse_header(const uint8_t* p, size_t size, format::Header& h) {
       return TDCT_ERROR_CORRUPT;
     if (!std::isfinite(h.channels[c].step) || !(h.channels[c].step > 0)) return TDCT_ERROR_CORRUPT;
   }
-  for (uint32_t j = 0; j < h.layer_count; ++j, q += h.layer_record_bytes()) {
-    h.layers[j].first_band = read_u16(q);
+  for (uint32_t j = 0; j < h.layer_count; ++j) {
     if (h.ranged()) {
+      // layout: Layer record
+      h.layers[j].first_band = read_u16(q);
       h.layers[j].entropy_coder = read_u16(q + 2);
       if (h.layers[j].entropy_coder != format::kEntropyAdaptiveBinaryRange) return TDCT_ERROR_UNSUPPORTED;
-      // The substream records' sizes and CRCs stay in the stream (substream_record()); the layer's size is their sum.
-      uint64_t bytes = 0;
-      for (uint32_t r = 0; r < h.range_count; ++r)
-        bytes += read_u32(q + format::kLayerRecord2Bytes + r * format::kSubstreamRecordBytes);
-      h.layers[j].byte_size = bytes;
+      q += format::kLayerRecord2Bytes;
+      // layout: Substream record
+      // The records stay in the stream (substream_record() reads them for the decode, which checks each CRC);
+      // the layer's size is the sum of its substreams'.
+      h.layers[j].byte_size = 0;
       h.layers[j].crc32 = 0;
+      for (uint32_t r = 0; r < h.range_count; ++r, q += format::kSubstreamRecordBytes) {
+        const uint32_t byte_size = read_u32(q);
+        const uint32_t crc32 = read_u32(q + 4);
+        static_cast<void>(crc32);
+        h.layers[j].byte_size += byte_size;
+      }
     } else {
+      // layout: Layer record (1.0)
+      h.layers[j].first_band = read_u16(q);
+      if (read_u16(q + 2) != 0) return TDCT_ERROR_CORRUPT;
       h.layers[j].byte_size = read_u32(q + 4);
       h.layers[j].crc32 = read_u32(q + 8);
-      if (read_u16(q + 2) != 0) return TDCT_ERROR_CORRUPT;
+      q += format::kLayerRecordBytes;
     }
     if (j == 0 && h.layers[j].first_band != 0) return TDCT_ERROR_CORRUPT;
     if (j > 0 && (h.layers[j].first_band <= h.layers[j - 1].first_band || h.layers[j].first_band >= h.block_length))
@@ -154,10 +170,13 @@ void write_header(const format::Header& h, uint8_t* buffer, const uint32_t* subs
   for (int i = 0; i < 3; ++i) put_f32(out, h.center[i]);
   put_f32(out, h.scale);
   if (h.ranged()) {
+    // layout: Range table
     put_u16(out, h.range_count);
     put_u16(out, 0);
+    // layout: Range start
     for (uint32_t r = 1; r < h.range_count; ++r) put_u32(out, h.range_first[r]);
   }
+  // layout: Channel record
   for (uint32_t c = 0; c < h.channel_count; ++c) {
     put_u8(out, h.channels[c].type);
     put_u8(out, h.channels[c].predictor);
@@ -166,16 +185,23 @@ void write_header(const format::Header& h, uint8_t* buffer, const uint32_t* subs
     put_f32(out, h.channels[c].step);
   }
   for (uint32_t j = 0; j < h.layer_count; ++j) {
-    put_u16(out, h.layers[j].first_band);
     if (h.ranged()) {
+      // layout: Layer record
+      put_u16(out, h.layers[j].first_band);
       put_u16(out, h.layers[j].entropy_coder);
+      // layout: Substream record
       for (uint32_t r = 0; r < h.range_count; ++r) {
-        put_u32(out, substream_sizes[size_t(j) * h.range_count + r]);
-        put_u32(out, substream_crcs[size_t(j) * h.range_count + r]);
+        const uint32_t byte_size = substream_sizes[size_t(j) * h.range_count + r];
+        const uint32_t crc32 = substream_crcs[size_t(j) * h.range_count + r];
+        put_u32(out, byte_size);
+        put_u32(out, crc32);
       }
     } else {
+      // layout: Layer record (1.0)
+      const uint32_t byte_size = uint32_t(h.layers[j].byte_size);
+      put_u16(out, h.layers[j].first_band);
       put_u16(out, 0);
-      put_u32(out, uint32_t(h.layers[j].byte_size));
+      put_u32(out, byte_size);
       put_u32(out, h.layers[j].crc32);
     }
   }

@@ -12,6 +12,7 @@
 #include "crc32.h"
 #include "tdct_decoder.h"
 #include "tdct_format.h"
+#include "tdct_header.h"
 #include "tdct_track_format.h"
 
 namespace tdct_fuzz {
@@ -91,20 +92,26 @@ inline Outcome decode_stream(const uint8_t* data, size_t size, int* result = nul
   return Outcome::kDecoded;
 }
 
-// A copy of the stream with the CRC of every complete layer recomputed, so that mutated layer bytes reach the
-// range decoder instead of stopping at the CRC check. Empty if the header does not parse.
+// A copy of the stream with the CRC of every complete layer (1.0) or substream (2.0) recomputed, so that mutated
+// payload bytes reach the range decoder instead of stopping at the CRC check. Empty if the header does not parse.
 inline std::vector<uint8_t> with_valid_crcs(const uint8_t* data, size_t size) {
-  tdct_stream_info info;
-  if (tdct_read_info(data, size, &info) != TDCT_OK) return {};
+  tdct::format::Header h;
+  if (tdct::parse_header(data, size, h) != TDCT_OK) return {};
   std::vector<uint8_t> fixed(data, data + size);
-  const size_t table = tdct::format::kHeaderBytes + info.channel_count * tdct::format::kChannelRecordBytes;
-  uint64_t begin = table + info.layer_count * tdct::format::kLayerRecordBytes;
-  for (uint32_t j = 0; j < info.layers_available; ++j) {
-    const uint64_t end = info.layer_end_offset[j];
-    const uint32_t crc = tdct::crc32(fixed.data() + begin, size_t(end - begin));
-    std::memcpy(fixed.data() + table + j * tdct::format::kLayerRecordBytes + 8, &crc, 4);  // little-endian hosts
-    begin = end;
-  }
+  uint64_t at = h.payload_offset();
+  for (uint32_t j = 0; j < h.layer_count; ++j)
+    for (uint32_t r = 0; r < h.range_count; ++r) {
+      uint32_t bytes = uint32_t(h.layers[j].byte_size), crc = 0;
+      size_t record = h.layer_table_offset() + j * tdct::format::kLayerRecordBytes + 8;
+      if (h.ranged()) {
+        tdct::substream_record(fixed.data(), h, j, r, &bytes, &crc);
+        record = h.substream_record_offset(j, r) + 4;
+      }
+      if (at + bytes > size) return fixed;
+      crc = tdct::crc32(fixed.data() + at, bytes);
+      std::memcpy(fixed.data() + record, &crc, 4);  // little-endian hosts
+      at += bytes;
+    }
   return fixed;
 }
 

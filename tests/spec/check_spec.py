@@ -3,14 +3,14 @@
 
 1. The header / channel record / layer record tables of the spec's "Appendix: Bitstream" (markdown tables with
    columns Offset | Size | Type | Field) are contiguous, their sizes match kHeaderBytes, kChannelRecordBytes and
-   kLayerRecordBytes, and every field sits at the offset parse_header() reads it from and in the order
-   write_header() writes it.
+   kLayerRecordBytes (and the 2.0 range table, range start, layer and substream records), and every field sits at
+   the offset parse_header() reads it from and in the order write_header() writes it.
 2. Every constant and enum value of tdct_format.h (and the range coder / Exp-Golomb constants) appears in the spec
    with the same number.
 3. The spec's example JSON validates against the schema (a hand-written subset of JSON Schema) and satisfies the
    extension's JSON-level conformance rules.
-4. An independent decoder written from the spec alone (reference_decoder.py) decodes the frozen golden stream of
-   tests/codec/golden bit-exactly.
+4. An independent decoder written from the spec alone (reference_decoder.py) decodes the frozen golden streams of
+   tests/codec/golden (format 1.0 and 2.0) bit-exactly.
 5. Keyed-track streams (stream_type 1, tdct_track_format.h): the "Track stream header" table matches what
    parse_track_header() reads and write_track_header() writes and kTrackHeaderBytes; every constant and enum value
    of tdct_track_format.h is given in the spec; every context model of TrackModels is named in the spec's "Track
@@ -126,36 +126,54 @@ def function_body(source, signature):
 READ_SIZES = {"read_u16": 2, "read_u32": 4, "read_f32": 4}
 
 
+# The record kinds: (spec table heading, size constant). parse_header() and write_header() mark where each kind's
+# code starts with a "// layout: <heading>" comment; the code before the first mark is the header.
+RECORD_KINDS = [("Header", "kHeaderBytes"), ("Range table", "kRangeTableBytes"), ("Range start", "kRangeStartBytes"),
+                ("Channel record", "kChannelRecordBytes"), ("Layer record", "kLayerRecord2Bytes"),
+                ("Substream record", "kSubstreamRecordBytes"), ("Layer record (1.0)", "kLayerRecordBytes")]
+
+
+def layout_sections(body):
+    """heading -> the code of that record kind, split at the "// layout: <heading>" marks."""
+    marks = [(m.start(), m.group(1).strip()) for m in re.finditer(r"// layout: ([^\n]+)", body)]
+    sections = {"Header": body[:marks[0][0]] if marks else body}
+    for i, (at, heading) in enumerate(marks):
+        sections[heading] = body[at:marks[i + 1][0] if i + 1 < len(marks) else len(body)]
+    return sections
+
+
+def field_name(lvalue):
+    """`h.layers[j].first_band` -> first_band, `h.range_first[r]` -> range_first, `const uint32_t crc32` -> crc32."""
+    return re.sub(r"\[[^\]]*\]", "", lvalue).split(".")[-1].split()[-1]
+
+
 def parse_offsets(body):
-    """Field offsets and sizes that parse_header() reads, per record kind."""
-    channel_start = body.index("for (uint32_t c = 0")
-    layer_start = body.index("for (uint32_t j = 0")
-    header_src, channel_src, layer_src = body[:channel_start], body[channel_start:layer_start], body[layer_start:]
-
-    header = {}
-    if "memcmp(p, format::kMagic, 4)" in header_src:
-        header["magic"] = (0, 4)
-    for m in re.finditer(r"h\.(\w+) = p\[(\d+)\];", header_src):
-        header[m.group(1)] = (int(m.group(2)), 1)
-    for m in re.finditer(r"h\.(\w+) = (read_u16|read_u32|read_f32)\(p \+ (\d+)\);", header_src):
-        header[m.group(1)] = (int(m.group(3)), READ_SIZES[m.group(2)])
-    for m in re.finditer(r"for \(int i = 0; i < (\d+); \+\+i\) h\.(\w+)\[i\] = read_f32\(p \+ (\d+) \+ 4 \* i\);",
-                         header_src):
-        header[m.group(2)] = (int(m.group(3)), 4 * int(m.group(1)))
-
-    def record(src, prefix):
+    """Field offsets and sizes that parse_header() reads, per record kind (header: from p, records: from q)."""
+    out = []
+    sections = layout_sections(body)
+    for heading, _ in RECORD_KINDS:
+        src = sections.get(heading, "")
         fields = {}
-        for m in re.finditer(prefix + r"\.(\w+) = q\[(\d+)\];", src):
-            fields[m.group(1)] = (int(m.group(2)), 1)
-        for m in re.finditer(prefix + r"\.(\w+) = (read_u16|read_u32|read_f32)\(q(?: \+ (\d+))?\);", src):
-            fields[m.group(1)] = (int(m.group(3) or 0), READ_SIZES[m.group(2)])
-        for m in re.finditer(r"read_u16\(q \+ (\d+)\) != 0", src):
-            fields["reserved"] = (int(m.group(1)), 2)
-        for m in re.finditer(r"q\[(\d+)\] != 0", src):
-            fields["reserved"] = (int(m.group(1)), 1)
-        return fields
-
-    return header, record(channel_src, r"h\.channels\[c\]"), record(layer_src, r"h\.layers\[j\]")
+        if heading == "Header":
+            if "memcmp(p, format::kMagic, 4)" in src:
+                fields["magic"] = (0, 4)
+            for m in re.finditer(r"h\.(\w+) = p\[(\d+)\];", src):
+                fields[m.group(1)] = (int(m.group(2)), 1)
+            for m in re.finditer(r"h\.(\w+) = (read_u16|read_u32|read_f32)\(p \+ (\d+)\);", src):
+                fields[m.group(1)] = (int(m.group(3)), READ_SIZES[m.group(2)])
+            for m in re.finditer(r"for \(int i = 0; i < (\d+); \+\+i\) h\.(\w+)\[i\] = read_f32\(p \+ (\d+) \+ 4 \* i\);", src):
+                fields[m.group(2)] = (int(m.group(3)), 4 * int(m.group(1)))
+        else:
+            for m in re.finditer(r"([\w.\[\] ]+?) = q\[(\d+)\];", src):
+                fields[field_name(m.group(1))] = (int(m.group(2)), 1)
+            for m in re.finditer(r"([\w.\[\] ]+?) = (read_u16|read_u32|read_f32)\(q(?: \+ (\d+))?\);", src):
+                fields[field_name(m.group(1))] = (int(m.group(3) or 0), READ_SIZES[m.group(2)])
+            for m in re.finditer(r"read_u16\(q \+ (\d+)\) != 0", src):
+                fields["reserved"] = (int(m.group(1)), 2)
+            for m in re.finditer(r"q\[(\d+)\] != 0", src):
+                fields["reserved"] = (int(m.group(1)), 1)
+        out.append(fields)
+    return out
 
 
 PUT_TYPES = {"put_u8": "u8", "put_u16": "u16", "put_u32": "u32", "put_f32": "f32"}
@@ -163,11 +181,10 @@ PUT_TYPES = {"put_u8": "u8", "put_u16": "u16", "put_u32": "u32", "put_f32": "f32
 
 def write_order(body):
     """(field, type) in the order write_header() writes them, per record kind."""
-    channel_start = body.index("for (uint32_t c = 0")
-    layer_start = body.index("for (uint32_t j = 0")
-    parts = [body[:channel_start], body[channel_start:layer_start], body[layer_start:]]
+    sections = layout_sections(body)
     out = []
-    for src in parts:
+    for heading, _ in RECORD_KINDS:
+        src = sections.get(heading, "")
         fields = []
         if "format::kMagic" in src:
             fields.append(("magic", "u8[4]"))
@@ -223,8 +240,7 @@ def validate(value, schema, path):
 def check_layouts(spec, constants, header_cpp):
     parsed = parse_offsets(function_body(header_cpp, "int parse_header("))
     written = write_order(function_body(header_cpp, "void write_header("))
-    kinds = [("Header", "kHeaderBytes"), ("Channel record", "kChannelRecordBytes"), ("Layer record", "kLayerRecordBytes")]
-    for (heading, size_name), code_offsets, code_order in zip(kinds, parsed, written):
+    for (heading, size_name), code_offsets, code_order in zip(RECORD_KINDS, parsed, written):
         table = layout_table(spec, heading)
         if not check(table, "spec: no Offset | Size | Type | Field table under heading '%s'" % heading):
             continue
@@ -324,18 +340,31 @@ def check_golden_decode(root):
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
     import reference_decoder as ref
     golden = os.path.join(root, "tests", "codec", "golden")
-    with open(os.path.join(golden, "golden_v1_0_grid.tdct"), "rb") as f:
-        stream = f.read()
-    with open(os.path.join(golden, "golden_v1_0_grid.f32"), "rb") as f:
-        expected = f.read()
     # The golden input's frame 0 (tests/codec/test_stream_safety.cpp): a 6 x 6 grid (x / 5, y / 5, 0).
     base = []
     for y in range(6):
         for x in range(6):
             base += [ref.f32(float(x) / 5.0), ref.f32(float(y) / 5.0), 0.0]
-    _, out = ref.decode(stream, [base])
-    got = b"".join(struct.pack("<f", v) for frame in out[0] for v in frame)
-    check(got == expected, "reference decoder from the spec: golden stream decodes to different bits")
+    # Format 1.0 (still decoded) and 2.0 (three vertex ranges).
+    for name, major in (("golden_v1_0_grid", 1), ("golden_v2_0_grid", 2)):
+        with open(os.path.join(golden, name + ".tdct"), "rb") as f:
+            stream = f.read()
+        with open(os.path.join(golden, name + ".f32"), "rb") as f:
+            expected = f.read()
+        h, out = ref.decode(stream, [base])
+        check(h["major"] == major, "%s: version_major %d, expected %d" % (name, h["major"], major))
+        got = b"".join(struct.pack("<f", v) for frame in out[0] for v in frame)
+        check(got == expected, "reference decoder from the spec: %s decodes to different bits" % name)
+        if major == 2:
+            check(h["R"] > 1, "%s: expected several vertex ranges" % name)
+            # A flipped bit in the last substream is caught by its CRC.
+            broken = bytearray(stream)
+            broken[-3] ^= 0x10
+            try:
+                ref.decode(bytes(broken), [base])
+                check(False, "reference decoder: a flipped bit in %s's last substream is not rejected" % name)
+            except ref.Reject:
+                pass
 
 
 # ---- Keyed-track streams (stream_type 1) -----------------------------------------------------------------------
@@ -558,7 +587,7 @@ def main():
 
     for f in FAILURES:
         print("FAIL:", f)
-    print("%d constants, 4 record layouts, %d track models, 2 schemas and example JSON, golden mesh and track decodes from the spec: %s"
+    print("%d constants, 8 record layouts, %d track models, 2 schemas and example JSON, golden mesh and track decodes from the spec: %s"
           % (len(constants) + len(coder) + len(track_constants), len(track_model_names(track_format_h)), "FAILED" if FAILURES else "ok"))
     return 1 if FAILURES else 0
 

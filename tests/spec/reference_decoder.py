@@ -54,13 +54,26 @@ def sint(rc, S):
 def parse(s):
     u16 = lambda o: struct.unpack_from('<H', s, o)[0]; u32 = lambda o: struct.unpack_from('<I', s, o)[0]
     f = lambda o: struct.unpack_from('<f', s, o)[0]
-    assert s[:4] == b'TDCT' and s[4] == 1 and s[6] == 0 and s[7] == 0
-    h = dict(V=u32(8), F=u32(12), N=u16(16), K=u16(18), A=s[20], ap=s[21], C=s[22], L=s[23],
+    assert s[:4] == b'TDCT' and s[4] in (1, 2) and s[6] == 0 and s[7] & ~2 == 0
+    h = dict(major=s[4], V=u32(8), F=u32(12), N=u16(16), K=u16(18), A=s[20], ap=s[21], C=s[22], L=s[23],
              center=[f(24), f(28), f(32)], scale=f(36))
-    o = 40; h['ch'] = []
+    o = 40; h['R'] = 1; h['first_vertex'] = [0]
+    if h['major'] == 2:                      # range table, range starts
+        h['R'] = u16(40); o = 44
+        if not 1 <= h['R'] <= 64 or u16(42) != 0: raise Reject('range table')
+        for _ in range(h['R'] - 1):
+            h['first_vertex'].append(u32(o)); o += 4
+            if not h['first_vertex'][-2] < h['first_vertex'][-1] < h['V']: raise Reject('range start')
+    h['ch'] = []
     for _ in range(h['C']): h['ch'].append(dict(type=s[o], pred=s[o+1], cpred=s[o+2], step=f(o+4))); o += 8
     h['ly'] = []
-    for _ in range(h['L']): h['ly'].append(dict(first=u16(o), size=u32(o+4), crc=u32(o+8))); o += 12
+    for _ in range(h['L']):
+        if h['major'] == 2:                  # layer record, then R substream records
+            if u16(o+2) != 0: raise Reject('entropy_coder')
+            subs = [(u32(o+4+8*r), u32(o+8+8*r)) for r in range(h['R'])]
+            h['ly'].append(dict(first=u16(o), subs=subs)); o += 4 + 8*h['R']
+        else:
+            h['ly'].append(dict(first=u16(o), subs=[(u32(o+4), u32(o+8))])); o += 12
     h['payload'] = o
     return h
 
@@ -80,73 +93,100 @@ def cospi(m, n):
         v = 1.0 - r*x2
     return -v if neg else v
 
+def models(C):
+    """A fresh set of context models (all probabilities 2048)."""
+    return dict(same=[2048], tree=[2048] * 2048, aff=[sint_model() for _ in range(3)],
+                eob=[[uint_model() for _ in range(8)] for _ in range(C)],
+                sig=[[[2048]*9 for _ in range(8)] for _ in range(C)], sgn=[[2048]*8 for _ in range(C)],
+                g1=[[[2048]*9 for _ in range(8)] for _ in range(C)], g2=[[[2048]*9 for _ in range(8)] for _ in range(C)],
+                rem=[[uint_model() for _ in range(8)] for _ in range(C)])
+
 def decode(s, bases, J=None):
     import binascii
-    h = parse(s); V, F, N, K, C, L = h['V'], h['F'], h['N'], h['K'], h['C'], h['L']
+    h = parse(s); V, F, N, K, C, L, R = h['V'], h['F'], h['N'], h['K'], h['C'], h['L'], h['R']
     T = F - 1; B = (T + N - 1) // N if T else 0
     nb = [min(N, T - b*N) for b in range(B)]
     end = [h['ly'][j+1]['first'] if j + 1 < L else N for j in range(L)]
-    same = [2048]; tree = [2048] * 2048; aff = [sint_model() for _ in range(3)]
-    eobm = [[uint_model() for _ in range(8)] for _ in range(C)]
-    sig = [[[2048]*9 for _ in range(8)] for _ in range(C)]; sgn = [[2048]*8 for _ in range(C)]
-    g1 = [[[2048]*9 for _ in range(8)] for _ in range(C)]; g2 = [[[2048]*9 for _ in range(8)] for _ in range(C)]
-    rem = [[uint_model() for _ in range(8)] for _ in range(C)]
     label = [0]*V; q = {}; eob = {}; Q = {}
-    off = h['payload']; J = J or L
-    for j in range(J):
-        data = s[off:off + h['ly'][j]['size']]; off += h['ly'][j]['size']
-        if binascii.crc32(data) != h['ly'][j]['crc']: raise Reject('crc')
-        rc = RC(data)
-        if j == 0:
-            bits = 0
-            while (1 << bits) < K: bits += 1
-            for v in range(V):
-                if v > 0 and rc.bit(same, 0) == 1: label[v] = label[v-1]; continue
-                node = 1; lab = 0
-                for _ in range(bits):
-                    bt = rc.bit(tree, node); lab = 2*lab + bt; node = 2*node + bt
-                if lab >= K: raise Reject('label')
-                label[v] = lab
-            qI = [0]*12; qI[0] = qI[5] = qI[10] = 1 << h['A']
-            for k in range(K):
-                for g in range(T):
-                    for jj in range(12):
-                        p1 = q[k, g-1][jj] if g >= 1 else qI[jj]; p2 = q[k, g-2][jj] if g >= 2 else qI[jj]
-                        pred = qI[jj] if h['ap'] == 0 else p1 if h['ap'] == 1 else 2*p1 - p2
-                        cls = 2 if jj % 4 == 3 else (0 if jj // 4 == jj % 4 else 1)
-                        q.setdefault((k, g), [0]*12)[jj] = pred + sint(rc, aff[cls])
-                        if abs(q[k, g][jj]) > QMAX: raise Reject('aff')
-            mclass = lambda n: min(7, n.bit_length())
-            for ch in range(C):
-                for b in range(B):
-                    e = eob[ch, b] = [0]*(3*V)
-                    for i in range(3*V):
-                        ctx = mclass(e[i-3]) if i >= 3 else 0
-                        e[i] = uint(rc, eobm[ch][ctx])
-                        if e[i] > nb[b]: raise Reject('eob')
+    for ch in range(C):
+        for b in range(B): eob[ch, b] = [0]*(3*V)
+    mclass = lambda n: min(7, n.bit_length())
+    small = lambda x: 2 if abs(x) >= 2 else (1 if x else 0)
+
+    def labels(rc, M, v0, v1):
+        bits = 0
+        while (1 << bits) < K: bits += 1
+        for v in range(v0, v1):
+            if v > v0 and rc.bit(M['same'], 0) == 1: label[v] = label[v-1]; continue
+            node = 1; lab = 0
+            for _ in range(bits):
+                bt = rc.bit(M['tree'], node); lab = 2*lab + bt; node = 2*node + bt
+            if lab >= K: raise Reject('label')
+            label[v] = lab
+
+    def affine_maps(rc, M, k0, k1):
+        qI = [0]*12; qI[0] = qI[5] = qI[10] = 1 << h['A']
+        for k in range(k0, k1):
+            for g in range(T):
+                for jj in range(12):
+                    p1 = q[k, g-1][jj] if g >= 1 else qI[jj]; p2 = q[k, g-2][jj] if g >= 2 else qI[jj]
+                    pred = qI[jj] if h['ap'] == 0 else p1 if h['ap'] == 1 else 2*p1 - p2
+                    cls = 2 if jj % 4 == 3 else (0 if jj // 4 == jj % 4 else 1)
+                    q.setdefault((k, g), [0]*12)[jj] = pred + sint(rc, M['aff'][cls])
+                    if abs(q[k, g][jj]) > QMAX: raise Reject('aff')
+
+    def end_of_block(rc, M, v0, v1):
+        for ch in range(C):
+            for b in range(B):
+                e = eob[ch, b]
+                for i in range(3*v0, 3*v1):
+                    ctx = mclass(e[i-3]) if i >= 3*v0 + 3 else 0
+                    e[i] = uint(rc, M['eob'][ch][ctx])
+                    if e[i] > nb[b]: raise Reject('eob')
+
+    def bands(rc, M, j, v0, v1):
         for band in range(h['ly'][j]['first'], end[j]):
             bc = 0 if band == 0 else min(7, 1 + band.bit_length() - 1)
-            small = lambda x: 2 if abs(x) >= 2 else (1 if x else 0)
             for ch in range(C):
                 for b in range(B):
                     if band >= nb[b]: continue
-                    row = Q[ch, b, band] = [0.0]*(3*V); prev = Q.get((ch, b, band-1)); e = eob[ch, b]
+                    row = Q.setdefault((ch, b, band), [0.0]*(3*V)); prev = Q.get((ch, b, band-1)); e = eob[ch, b]
                     cp = h['ch'][ch]['cpred'] == 1
-                    for i in range(3*V):
-                        pd = row[i-3] if cp and i >= 3 else 0.0
+                    for i in range(3*v0, 3*v1):
+                        first = i < 3*v0 + 3                       # no previous vertex in the range
+                        pd = row[i-3] if cp and not first else 0.0
                         if e[i] <= band: row[i] = pd; continue
-                        ctx = (3*small(prev[i]) if band > 0 else 0) + (small(row[i-3]) if i >= 3 else 0)
-                        nz = 1 if band + 1 == e[i] else rc.bit(sig[ch][bc], ctx)
+                        ctx = (3*small(prev[i]) if band > 0 else 0) + (small(row[i-3]) if not first else 0)
+                        nz = 1 if band + 1 == e[i] else rc.bit(M['sig'][ch][bc], ctx)
                         if not nz: row[i] = pd; continue
-                        neg = rc.bit(sgn[ch], bc); m = 1
-                        if rc.bit(g1[ch][bc], ctx):
+                        neg = rc.bit(M['sgn'][ch], bc); m = 1
+                        if rc.bit(M['g1'][ch][bc], ctx):
                             m = 2
-                            if rc.bit(g2[ch][bc], ctx):
-                                r = uint(rc, rem[ch][bc])
+                            if rc.bit(M['g2'][ch][bc], ctx):
+                                r = uint(rc, M['rem'][ch][bc])
                                 if r > QMAX - 3: raise Reject('rem')
                                 m = 3 + r
                         row[i] = f32(f32(float(-m if neg else m)) + pd)
-        if rc.over: raise Reject('overrun')
+
+    off = h['payload']; J = J or L
+    shared = models(C)                       # 1.0: one set of models for the whole decode
+    for j in range(J):
+        for r in range(R):
+            size, crc = h['ly'][j]['subs'][r]
+            data = s[off:off + size]; off += size
+            if binascii.crc32(data) != crc: raise Reject('crc')
+            rc = RC(data)
+            if h['major'] == 1:
+                M = shared
+                if j == 0: labels(rc, M, 0, V); affine_maps(rc, M, 0, K); end_of_block(rc, M, 0, V)
+                bands(rc, M, j, 0, V)
+            else:                            # 2.0: fresh models per (layer, range) substream
+                M = models(C)
+                v0 = h['first_vertex'][r]; v1 = h['first_vertex'][r+1] if r + 1 < R else V
+                if j == 0:
+                    affine_maps(rc, M, r*K // R, (r+1)*K // R); labels(rc, M, v0, v1); end_of_block(rc, M, v0, v1)
+                bands(rc, M, j, v0, v1)
+            if rc.over: raise Reject('overrun')
     D = end[J-1]
     step = 1.0
     for _ in range(h['A']): step = f32(step * 0.5)
