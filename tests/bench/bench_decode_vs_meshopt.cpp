@@ -11,8 +11,8 @@
 // float positions (frame 0 included, a copy of the base), scratch and output allocated outside the timed region:
 //  - single thread: tdct_decode_parallel with one job and the small scratch of tdct_decode_scratch_size (the
 //    coefficients are kept in the output buffer);
-//  - multi-thread: the same with one job per hardware thread, run on std::threads by the bench's run_jobs (entropy
-//    decoding stays serial, reconstruction of vertex ranges runs in parallel);
+//  - multi-thread: the same with one job per hardware thread, run on std::threads by the bench's run_jobs (a 2.0
+//    stream's vertex ranges entropy-decode in parallel, then the reconstruction of vertex chunks);
 //  - the classic call, tdct_decode with info.scratch_size (coefficients in the scratch), one thread.
 // Peak decoder memory = output + the scratch of the call.
 //
@@ -483,7 +483,8 @@ int main(int argc, char** argv) {
            "scratch of that call: tdct_decode_scratch_size for the small-scratch calls, info.scratch_size for "
            "tdct_decode's classic call) vs the output alone. TDCT rows: 1 thread = tdct_decode_parallel with one job "
            "and the small scratch (coefficients kept in the output buffer); N threads = the same with N jobs on "
-           "std::threads (entropy decoding is serial, reconstruction is split by vertex ranges). Ratios to meshopt: "
+           "std::threads (format 2.0: entropy decoding split by the stream's vertex ranges, then reconstruction by vertex "
+           "chunks). Ratios to meshopt: "
            "TDCT 1-thread rate / meshopt's, TDCT all-threads rate / meshopt's (meshopt single-threaded), in the same "
            "run.");
 

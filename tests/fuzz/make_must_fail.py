@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
-"""Writes must_fail/: streams derived from the golden v1.0 streams that every decoder must reject.
+"""Writes must_fail/: streams derived from the golden streams that every decoder must reject.
 
-Each file breaks one rule of the bitstream (extension_spec/EXT_tdct_compression, "Appendix: Bitstream"); the
-tracks_* files break the keyed-track stream's header (golden_v1_0_tracks.tdct; "Appendix: Keyed-track stream").
+Each file breaks one rule of the bitstream (extension_spec/EXT_tdct_compression, "Appendix: Bitstream"): the plain
+names break the version 1.0 golden mesh stream (golden_v1_0_grid.tdct), the v2_* files the version 2.0 one
+(golden_v2_0_grid.tdct, three vertex ranges); the tracks_* files break the keyed-track stream's header
+(golden_v1_0_tracks.tdct; "Appendix: Keyed-track stream").
 Track streams whose payload breaks the format with a valid CRC are written by make_track_corpus (C++: they need
 the range coder).
 Run from the repository root: tests/fuzz/make_must_fail.py
@@ -13,6 +15,7 @@ import zlib
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
 GOLDEN = os.path.join(ROOT, "tests", "codec", "golden", "golden_v1_0_grid.tdct")
+GOLDEN_V2 = os.path.join(ROOT, "tests", "codec", "golden", "golden_v2_0_grid.tdct")
 GOLDEN_TRACKS = os.path.join(ROOT, "tests", "codec", "golden", "golden_v1_0_tracks.tdct")
 TRACK_HEADER = 24
 OUT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "must_fail")
@@ -46,7 +49,7 @@ def main():
         "truncated_tables": golden[:payload - 1],
         "truncated_layer0": golden[:payload + layer0_size - 1],
         "bad_magic": patched(0, "<B", ord("X")),
-        "bad_version_major": patched(4, "<B", 2),
+        "bad_version_major": patched(4, "<B", 3),
         "bad_stream_type": patched(6, "<B", 1),
         "bad_flags": patched(7, "<B", 1),
         "zero_vertices": patched(8, "<I", 0),
@@ -72,12 +75,64 @@ def main():
         "bad_crc_layer0": patched(layer_table + 8, "<I", struct.unpack_from("<I", golden, layer_table + 8)[0] ^ 1),
         "corrupt_layer0_byte": flipped(payload + layer0_size // 2),
     }
+    cases.update(v2_cases(open(GOLDEN_V2, "rb").read()))
     cases.update(track_cases(open(GOLDEN_TRACKS, "rb").read()))
     os.makedirs(OUT, exist_ok=True)
     for name, data in sorted(cases.items()):
         with open(os.path.join(OUT, name + ".tdct"), "wb") as f:
             f.write(data)
     print(f"{len(cases)} streams in {OUT}")
+
+
+def v2_cases(golden):
+    """Version 2.0: the range table, range starts, layer records (entropy_coder) and substream records."""
+    assert golden[4] == 2
+    V, channels, layers = struct.unpack_from("<I", golden, 8)[0], golden[22], golden[23]
+    R = struct.unpack_from("<H", golden, 40)[0]
+    assert R >= 3
+    starts = 44
+    layer_table = starts + 4 * (R - 1) + channels * CHANNEL
+    layer_record = 4 + 8 * R
+    payload = layer_table + layers * layer_record
+
+    def substream_record(j, r):
+        return layer_table + j * layer_record + 4 + 8 * r
+
+    sizes = [[struct.unpack_from("<I", golden, substream_record(j, r))[0] for r in range(R)] for j in range(layers)]
+    layer0_end = payload + sum(sizes[0])
+
+    def patched(offset, fmt, value):
+        s = bytearray(golden)
+        struct.pack_into(fmt, s, offset, value)
+        return bytes(s)
+
+    def crc_flipped(j, r):
+        at = substream_record(j, r) + 4
+        return patched(at, "<I", struct.unpack_from("<I", golden, at)[0] ^ 1)
+
+    return {
+        "v2_truncated_range_table": golden[:starts - 1],
+        "v2_truncated_range_starts": golden[:starts + 4 * (R - 1) - 1],
+        "v2_truncated_tables": golden[:payload - 1],
+        "v2_truncated_layer0": golden[:layer0_end - 1],  # the last range's layer-0 substream is one byte short
+        "v2_zero_ranges": patched(40, "<H", 0),
+        "v2_oversized_range_count": patched(40, "<H", 65),
+        "v2_range_table_reserved": patched(42, "<H", 1),
+        "v2_range_start_zero": patched(starts, "<I", 0),
+        "v2_range_starts_not_increasing": patched(starts + 4, "<I", struct.unpack_from("<I", golden, starts)[0]),
+        "v2_range_start_past_vertices": patched(starts + 4 * (R - 2), "<I", V),
+        "v2_unknown_entropy_coder": patched(layer_table + 2, "<H", 1),
+        "v2_unknown_entropy_coder_last_layer": patched(layer_table + (layers - 1) * layer_record + 2, "<H", 0xFFFF),
+        "v2_layer0_first_band_nonzero": patched(layer_table, "<H", 1),
+        "v2_oversized_substream_size": patched(substream_record(0, 1), "<I", 0xFFFFFFFF),
+        "v2_bad_crc_first_substream": crc_flipped(0, 0),
+        "v2_bad_crc_map_share_substream": crc_flipped(0, R - 1),  # a range past any level: its maps are needed
+        "v2_bad_crc_last_substream": crc_flipped(layers - 1, R - 1),
+        "v2_corrupt_substream_byte": (lambda s: s[:payload + sizes[0][0] + 2] + bytes([s[payload + sizes[0][0] + 2] ^ 0x5A])
+                                      + s[payload + sizes[0][0] + 3:])(golden),
+        "v2_swapped_substream_sizes": patched(substream_record(0, 1), "<I", sizes[0][2]) if sizes[0][1] != sizes[0][2]
+                                      else crc_flipped(0, 1),
+    }
 
 
 def track_cases(golden):

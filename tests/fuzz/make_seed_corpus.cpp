@@ -1,7 +1,9 @@
 // Writes the stream fuzzer's seed corpus: encoder output for small testgen sequences of every kind, with and
-// without DCT blocks, the paper preset, and an extra normal channel. Run once and commit the files:
+// without DCT blocks, the paper preset, an extra normal channel, and (format 2.0) several vertex ranges. Run once and
+// commit the files:
 //   make_seed_corpus tests/fuzz/corpus/stream
-// (the golden stream tests/codec/golden/golden_v1_0_grid.tdct is copied next to them by hand).
+// (the golden streams tests/codec/golden/golden_v1_0_grid.tdct and golden_v2_0_grid.tdct are copied next to them by
+// hand: the 1.0 one is the seed of the version 1.0 paths, which the encoder no longer writes).
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -63,6 +65,11 @@ int main(int argc, char** argv) {
     const std::string name = dir + "/" + tdct::testgen::kind_name(kind);
     write(name + ".tdct", tdct::encode(input, fixed_step(tdct::default_preset(), 0)).stream);
     write(name + "-blocks4.tdct", tdct::encode(input, fixed_step(tdct::default_preset(), 4)).stream);
+    // Three vertex ranges: the ranges' substreams, their map shares and prediction restarting at a range's start.
+    tdct::EncoderParams ranged = fixed_step(tdct::default_preset(), 4);
+    ranged.range_starts = {seq.vertex_count / 4, seq.vertex_count / 2};
+    ranged.coefficient_prediction = kind == tdct::testgen::Kind::ClothWave;
+    write(name + "-ranges3.tdct", tdct::encode(input, ranged).stream);
     if (kind == tdct::testgen::Kind::ArticulatedLimbs) {
       tdct::EncoderParams paper = tdct::paper_preset();
       paper.clusters = 6;
