@@ -11,8 +11,8 @@
 //     bbox diagonal; frame 0 carries the Draco quantisation), i.e. what the level's vertices show;
 //   - the surface error of the level: how far every full-resolution original vertex is from the level's
 //     triangles over the animation (lod.h animation_surface_error), i.e. what the simplification loses.
-// Plus the byte cost of the level order (the same encoding with the Draco order, no levels) and, for the
-// choice of collapses (issue 7 item 3), the surface error of the levels planned by each strategy.
+// Plus the byte cost of the level order and its ranges (the same encoding with the Draco order, no levels, automatic
+// ranges) and, for the choice of collapses (issue 7 item 3), the surface error of the levels planned by each strategy.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -180,7 +180,10 @@ Result run(const MeshSequence& seq) {
 
   tdct::EncoderInput input;
   input.positions = &in_order;
-  const tdct::EncodeResult encoded = tdct::encode(input, tdct::default_preset());
+  // As compress --lod does: one vertex range per level, so that a level decode reads only its own ranges.
+  tdct::EncoderParams lod_params = tdct::default_preset();
+  lod_params.range_starts = plan.order.vertex_counts;
+  const tdct::EncodeResult encoded = tdct::encode(input, lod_params);
   input.positions = &plain;
   const tdct::EncodeResult encoded_plain = tdct::encode(input, tdct::default_preset());
   r.stream_lod = encoded.stream.size();
@@ -335,7 +338,7 @@ int main(int argc, char** argv) {
                             "indicative, sizes and errors exact). One thread.",
                             std::thread::hardware_concurrency(), cpu_model().c_str(), load_average().c_str()));
   report.line(format_string("Levels: `compress --lod %u --lod-ratio %.2f` with Draco (12-bit positions, edgebreaker valence), "
-                            "default preset; the stream in level order (header flag kFlagLevelOrder).", kLevels, kRatio));
+                            "default preset; the stream in level order (header flag kFlagLevelOrder), one vertex range per level.", kLevels, kRatio));
   report.line("Decode: tdct_decode of every frame with vertex_count = the level's vertices, median of 15 timed samples "
               "(each a batch of back-to-back decodes lasting at least 20 ms), interleaved with the full decode; ratio = "
               "level / full; \"ratio of fastest runs\" divides the fastest samples (less sensitive to other load on the "
@@ -436,11 +439,11 @@ int main(int argc, char** argv) {
   report.line();
   report.line("## Notes");
   report.line();
-  report.line("- A level decodes at most a few tens of % faster than the full mesh, whatever its share of the vertices: "
-              "the range decoder still reads every vertex's symbols (labels, end-of-block counts and coefficients are "
-              "interleaved vertex by vertex in each band row), and only prediction and the inverse DCT are skipped for "
-              "the vertices past the level. A level that decodes in proportion to its size needs a level-major "
-              "syntax (a format change, not made).");
+  report.line("- Format 2.0: the stream has one vertex range per level (compress --lod passes the level vertex counts "
+              "as range starts), each coded in independent substreams, so a level decode entropy-decodes only its own "
+              "ranges, so its time falls with its share of the vertices; every level still decodes all K x T affine maps "
+              "(the other ranges' map shares at the start of their layer-0 substreams). Format 1.0 interleaved every "
+              "vertex's symbols in each band row, and a level decoded only 10-25 % faster than the full mesh.");
   report.line("- The level order costs bytes where the Draco traversal's coherence mattered to the contexts (labels "
               "`same_as_previous`, previous-vertex contexts); the levels' index accessors are stored raw.");
   report.line("- Regenerate: `cmake --build build --target tdct_bench_lod && build/tests/bench/tdct_bench_lod` (writes "
