@@ -12,6 +12,8 @@
 #include "gltf_util.h"
 #include "lod.h"
 #include "tdct_format.h"
+#include "tdct_decoder.h"
+#include "tdct_header.h"
 #include "tdct_gltf.h"
 
 namespace {
@@ -86,6 +88,21 @@ TEST_P(Lod, StreamIsInLevelOrderOnlyWithDraco) {
   const uint8_t flags = compressed_.buffers[0][view.value("byteOffset", size_t(0)) + 7];
   EXPECT_EQ(flags, GetParam() ? tdct::format::kFlagLevelOrder : 0);
   EXPECT_EQ(compressed_.json["meshes"][0]["primitives"][0]["extensions"].contains(kDracoExtensionName), GetParam());
+}
+
+// Format 2.0: one vertex range per level, so that a level decode reads only its own ranges' substreams.
+TEST_P(Lod, StreamHasOneVertexRangePerLevel) {
+  const json& ext = tdct_ext(compressed_);
+  const json& view = compressed_.json["bufferViews"][ext["bufferView"].get<size_t>()];
+  const uint8_t* stream = compressed_.buffers[0].data() + view.value("byteOffset", size_t(0));
+  const auto counts = ext["lod"]["vertexCounts"].get<std::vector<uint32_t>>();
+  ASSERT_EQ(counts.size(), 3u);
+  tdct::format::Header h;
+  ASSERT_EQ(tdct::parse_header(stream, view["byteLength"].get<size_t>(), h), TDCT_OK);
+  EXPECT_EQ(h.version_major, tdct::format::kVersionMajor);
+  ASSERT_EQ(h.range_count, 3u);
+  EXPECT_EQ(h.range_first[1], counts[0]);
+  EXPECT_EQ(h.range_first[2], counts[1]);
 }
 
 // In the compressed file and in the full decode: the node's MSFT_lod ids name nodes whose meshes share every
