@@ -743,16 +743,18 @@ struct EntropyContext {
   uint8_t* workspaces;
   uint64_t workspace_bytes;
   uint32_t jobs, layers, needed_ranges;  // ranges [0, needed_ranges) hold the decoded vertices
+  // The work of the needed ranges before range r: their substream bytes in the decoded layers (+ 1 per range), the
+  // measure of entropy-decoding work the jobs are balanced by.
+  uint64_t work_before[format::kMaxRanges + 1];
   int result[format::kMaxRanges];
 };
 
-// The job that decodes range r: the needed ranges in contiguous runs of about equal vertex counts (by the
-// range's midpoint), the map-only ones round robin. Any assignment gives the same output.
+// The job that decodes range r: the needed ranges in contiguous runs of about equal work (by the midpoint of the
+// range's work), the map-only ones round robin. Any assignment gives the same output.
 uint32_t entropy_job_of(const EntropyContext& c, uint32_t r) {
   if (r >= c.needed_ranges) return r % c.jobs;
-  const format::Header& h = *c.header;
-  const uint64_t mid = (uint64_t(h.range_begin(r)) + h.range_end(r)) / 2;
-  const uint64_t job = mid * c.jobs / h.range_end(c.needed_ranges - 1);
+  const uint64_t mid = c.work_before[r] + (c.work_before[r + 1] - c.work_before[r]) / 2;
+  const uint64_t job = mid * c.jobs / c.work_before[c.needed_ranges];
   return job < c.jobs ? uint32_t(job) : c.jobs - 1;
 }
 
@@ -863,6 +865,16 @@ extern "C" int tdct_decode_parallel(const void* stream, size_t stream_size, cons
     entropy.layers = r.layers;
     entropy.needed_ranges = decoder.range_of(r.vertices - 1) + 1;
     entropy.jobs = jobs < h.range_count ? jobs : h.range_count;
+    entropy.work_before[0] = 0;
+    for (uint32_t i = 0; i < entropy.needed_ranges; ++i) {
+      uint64_t work = 1;
+      for (uint32_t j = 0; j < r.layers; ++j) {
+        uint32_t size, crc;
+        substream_record(bytes, h, j, i, &size, &crc);
+        work += size;
+      }
+      entropy.work_before[i + 1] = entropy.work_before[i] + work;
+    }
     for (uint32_t i = 0; i < h.range_count; ++i) entropy.result[i] = TDCT_OK;
     if (entropy.jobs > 1 && parallel && parallel->run_jobs)
       parallel->run_jobs(parallel->user, run_entropy_job, &entropy, entropy.jobs);
