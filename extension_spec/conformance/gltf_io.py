@@ -144,6 +144,6 @@ def motion_header(s):
     import reference_decoder as ref
     h = ref.parse(s)
     return dict(version=(s[4], s[5]), stream_type=s[6], flags=s[7], V=h["V"], F=h["F"], N=h["N"], K=h["K"],
-                A=h["A"], affine_predictor=h["ap"], C=h["C"], L=h["L"],
+                A=h["A"], affine_predictor=h["ap"], C=h["C"], L=h["L"], R=h["R"],
                 channels=[dict(type=c["type"], predictor=c["pred"], coefficient_prediction=c["cpred"])
                           for c in h["ch"]])

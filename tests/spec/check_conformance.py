@@ -59,7 +59,7 @@ def check_json(name, doc):
         h = reference_loader.ref.parse(doc.view_bytes(ext["bufferView"]))
         ends = []; end = h["payload"]
         for layer in h["ly"]:
-            end += layer["size"]; ends.append(end)
+            end += sum(size for size, _crc in layer["subs"]); ends.append(end)  # every range's substream
         check(ext.get("layerByteOffsets", ends) == ends, "%s: layerByteOffsets are not the layer ends" % name)
     for i, anim in gltf_io.compressed_animations(doc):
         check_spec.validate(anim["extensions"][gltf_io.EXTENSION], animation_schema, "%s: animations[%d]" % (name, i))
