@@ -144,14 +144,15 @@ struct Decoded {
   }
 };
 
+// Format 2.0 with one vertex range (what run() encodes): layer 0 starts with the affine maps (the one range's
+// share is every cluster), then the labels.
 template <class IO>
 void decode_side_information(IO& io, const Stream& s, Decoded& d) {
-  tdct::code_labels(io, d.models->labels, s.h.cluster_count, s.h.vertex_count, d.labels.data());
   int32_t identity[12];
   tdct::identity_quantized(s.h.affine_step_log2, identity);
-  if (!io.failed)
-    tdct::code_affine_maps(io, d.models->affine, s.h.affine_predictor, s.h.cluster_count, s.h.coded_frames(),
-                           identity, d.affine.data());
+  tdct::code_affine_maps(io, d.models->affine, s.h.affine_predictor, s.h.cluster_count, s.h.coded_frames(),
+                         identity, d.affine.data());
+  if (!io.failed) tdct::code_labels(io, d.models->labels, s.h.cluster_count, s.h.vertex_count, d.labels.data());
 }
 
 void update_coded(const Stream& s, Decoded& d, uint32_t ch, uint32_t b) {
@@ -161,10 +162,11 @@ void update_coded(const Stream& s, Decoded& d, uint32_t ch, uint32_t b) {
   d.coded[size_t(ch) * s.blocks + b] = n;
 }
 
-// Today's entropy decode of every layer, as tdct_decoder.cpp's decode_layers (without the CRC check).
+// Today's entropy decode of every layer, as tdct_decoder.cpp's decode_range for a one-range 2.0 stream (without
+// the CRC check): every layer's substream starts with fresh contexts.
 bool binary_decode(const Stream& s, Decoded& d, bool side_information_only) {
-  new (d.models.get()) Models();
   for (uint32_t j = 0; j < s.h.layer_count; ++j) {
+    new (d.models.get()) Models();
     tdct::RangeDecoder rc(s.layer_data[j], s.layer_size[j]);
     tdct::DecodeIO io{rc};
     if (j == 0) {
@@ -217,19 +219,19 @@ Symbols symbols_of(const Stream& s, const Decoded& d) {
 // Re-encodes the decoded symbols with the binary coder (as tdct_encoder.cpp's StreamBuilder::build): must give
 // the stream's layers back, which proves that the bench holds exactly the stream's symbols.
 bool binary_reencode_matches(const Stream& s, const Decoded& d, const Symbols& y) {
-  std::unique_ptr<Models> m(new Models());
   for (uint32_t j = 0; j < s.h.layer_count; ++j) {
+    std::unique_ptr<Models> m(new Models());  // fresh contexts per substream (2.0)
     std::vector<uint8_t> bytes;
     tdct::RangeEncoder rc(&bytes);
     tdct::EncodeIO io{rc};
     if (j == 0) {
-      std::vector<uint16_t> labels = d.labels;
-      tdct::code_labels(io, m->labels, s.h.cluster_count, s.h.vertex_count, labels.data());
       int32_t identity[12];
       tdct::identity_quantized(s.h.affine_step_log2, identity);
       std::vector<int32_t> affine = d.affine;
       tdct::code_affine_maps(io, m->affine, s.h.affine_predictor, s.h.cluster_count, s.h.coded_frames(), identity,
                              affine.data());
+      std::vector<uint16_t> labels = d.labels;
+      tdct::code_labels(io, m->labels, s.h.cluster_count, s.h.vertex_count, labels.data());
       for (uint32_t ch = 0; ch < s.h.channel_count; ++ch)
         for (uint32_t b = 0; b < s.blocks; ++b) {
           std::vector<uint16_t> eob(d.eob.begin() + long((size_t(ch) * s.blocks + b) * s.width),
@@ -277,13 +279,13 @@ RansStream build_rans(const Stream& s, const Decoded& d, const Symbols& y, bool 
     std::unique_ptr<Models> m(new Models());
     tdct::RangeEncoder rc(&r.side_information);
     tdct::EncodeIO io{rc};
-    std::vector<uint16_t> labels = d.labels;
-    tdct::code_labels(io, m->labels, s.h.cluster_count, s.h.vertex_count, labels.data());
-    int32_t identity[12];
+    int32_t identity[12];  // the order of decode_side_information: maps, then labels
     tdct::identity_quantized(s.h.affine_step_log2, identity);
     std::vector<int32_t> affine = d.affine;
     tdct::code_affine_maps(io, m->affine, s.h.affine_predictor, s.h.cluster_count, s.h.coded_frames(), identity,
                            affine.data());
+    std::vector<uint16_t> labels = d.labels;
+    tdct::code_labels(io, m->labels, s.h.cluster_count, s.h.vertex_count, labels.data());
     rc.finish();
   }
   using namespace tdct::rans;
@@ -446,12 +448,20 @@ Result run(const std::string& name, const tdct::MeshSequence& sequence, const Op
   res.F = sequence.frame_count;
   tdct::EncoderInput input;
   input.positions = &sequence;
-  tdct::EncodeResult encoded = tdct::encode(input, tdct::default_preset());
+  // One vertex range: the binary paths below follow a one-range 2.0 stream (layer-0 substream = maps, labels, end
+  // of block, bands); the rANS units are compared against it, contexts and all.
+  tdct::EncoderParams params = tdct::default_preset();
+  params.max_ranges = 1;
+  tdct::EncodeResult encoded = tdct::encode(input, params);
   res.clusters = encoded.stats.clusters;
   res.block_length = encoded.stats.block_length;
   Stream s;
   if (tdct::parse_header(encoded.stream.data(), encoded.stream.size(), s.h) != TDCT_OK) {
     res.failure = "cannot parse the stream header";
+    return res;
+  }
+  if (s.h.range_count != 1) {
+    res.failure = "the bench reads one-range streams only";
     return res;
   }
   s.width = size_t(s.h.vertex_count) * 3;
@@ -462,7 +472,7 @@ Result run(const std::string& name, const tdct::MeshSequence& sequence, const Op
   const uint8_t* at = encoded.stream.data() + s.h.payload_offset();
   for (uint32_t j = 0; j < s.h.layer_count; ++j) {
     s.layer_data.push_back(at);
-    s.layer_size.push_back(s.h.layers[j].byte_size);
+    s.layer_size.push_back(uint32_t(s.h.layers[j].byte_size));  // one substream: a u32 record
     at += s.h.layers[j].byte_size;
     res.binary_entropy_bytes += s.h.layers[j].byte_size;
   }
