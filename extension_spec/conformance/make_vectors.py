@@ -43,7 +43,7 @@ REQUIRED_PATHS = [
     "coefficients.unpredicted", "coefficients.from_previous",
     "affine_predictor.identity", "affine_predictor.delta", "affine_predictor.extrapolate",
     "clusters.one", "clusters.one_affine", "clusters.many", "blocks.one_frame",
-    "layers.one", "layers.many", "file.several_streams", "blocks.many", "blocks.short_last",
+    "layers.one", "layers.many", "ranges.one", "ranges.many", "ranges.map_shares", "file.several_streams", "blocks.many", "blocks.short_last",
     "lod.level_order", "lod.base_order",
     "times.uniform", "times.delta", "times.raw",
     "values.constant", "values.dct", "quaternions.constant", "quaternions.constant_not_unit", "quaternions.dct",
@@ -77,6 +77,8 @@ def stream_paths(doc):
         if h["K"] == 1 and any(c["predictor"] == 0 for c in h["channels"]): covers.add("clusters.one_affine")
         if h["N"] == 1: covers.add("blocks.one_frame")
         covers.add("layers.one" if h["L"] == 1 else "layers.many")
+        covers.add("ranges.one" if h["R"] == 1 else "ranges.many")  # format 2.0 vertex ranges
+        if h["R"] > 1 and h["K"] > 1: covers.add("ranges.map_shares")  # the maps split over the ranges' substreams
         T = h["F"] - 1
         if T > h["N"]: covers.add("blocks.many")
         if T % h["N"]: covers.add("blocks.short_last")
