@@ -71,6 +71,28 @@ bool preset_by_name(const std::string& name, EncoderParams* params) {
 
 namespace {
 
+// The n x n DCT bases (dct_basis_with_scratch) by block length, each built on first use: a stream has at most two
+// block lengths (the full blocks and a shorter last one). Pointers stay valid as more are added.
+class DctBases {
+ public:
+  const float* of(uint32_t n) {
+    if (const float* basis = find(n)) return basis;
+    std::vector<float> basis(size_t(n) * n);
+    std::vector<double> cosines(4 * size_t(n));
+    dct_basis_with_scratch(n, n, cosines.data(), basis.data());
+    bases_.emplace_back(n, std::move(basis));
+    return bases_.back().second.data();
+  }
+  const float* find(uint32_t n) const {
+    for (const auto& [length, basis] : bases_)
+      if (length == n) return basis.data();
+    return nullptr;
+  }
+
+ private:
+  std::vector<std::pair<uint32_t, std::vector<float>>> bases_;
+};
+
 using Clock = std::chrono::steady_clock;
 
 // Adds the wall time of its scope to a stage counter.
@@ -903,16 +925,7 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
   c.spectra.resize(h.channel_count);
   std::vector<double> residual(size_t(T) * width);
   if (!sample) c.prediction.resize(size_t(T) * width);
-  std::vector<std::pair<uint32_t, std::vector<float>>> bases;  // by block length
-  auto basis_of = [&](uint32_t n) -> const float* {
-    for (auto& [length, basis] : bases)
-      if (length == n) return basis.data();
-    std::vector<float> basis(size_t(n) * n);
-    std::vector<double> cosines(4 * size_t(n));
-    dct_basis_with_scratch(n, n, cosines.data(), basis.data());
-    bases.emplace_back(n, std::move(basis));
-    return bases.back().second.data();
-  };
+  DctBases bases;
   for (uint32_t ch = 0; ch < h.channel_count; ++ch) {
     Spectra& sp = c.spectra[ch];
     sp.type = s.channel_types[ch];
@@ -939,7 +952,7 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
     sp.coefficients.assign(size_t(T) * width, 0.0);
     for (uint32_t b = 0; b < h.block_count(); ++b) {
       const uint32_t n = h.block_frames(b);
-      const float* basis = basis_of(n);
+      const float* basis = bases.of(n);
       const size_t first = size_t(b) * h.block_length;
       // coefficient[band][i] = sum over l, in order from +0, of basis[l][band] * residual[l][i]. Computed on
       // tiles of columns (the residual tile stays in cache across bands) and tiles on threads: each sum keeps its
@@ -973,12 +986,8 @@ struct SparsePositions {
   std::vector<uint32_t> offsets;  // (block, chunk) -> first entry; blocks * chunks + 1
   std::vector<uint16_t> active;   // entry -> band
   std::vector<float> values;      // entry -> 48 lanes
-  std::vector<std::pair<uint32_t, std::vector<float>>> bases;
-  const float* basis(uint32_t n) const {
-    for (auto& entry : bases)
-      if (entry.first == n) return entry.second.data();
-    return nullptr;
-  }
+  DctBases bases;  // every block length of the stream, built by gather_positions()
+  const float* basis(uint32_t n) const { return bases.find(n); }
 };
 
 SparsePositions gather_positions(const Candidate& c, const Quantized& q, const Setup& s) {
@@ -1026,17 +1035,7 @@ SparsePositions gather_positions(const Candidate& c, const Quantized& q, const S
       }
     }
   });
-  std::vector<std::pair<uint32_t, std::vector<float>>>& bases = sp.bases;  // by block length
-  for (uint32_t b = 0; b < blocks; ++b) {
-    const uint32_t n = h.block_frames(b);
-    bool have = false;
-    for (auto& entry : bases) have = have || entry.first == n;
-    if (have) continue;
-    std::vector<float> basis(size_t(n) * n);
-    std::vector<double> cosines(4 * size_t(n));
-    dct_basis_with_scratch(n, n, cosines.data(), basis.data());
-    bases.emplace_back(n, std::move(basis));
-  }
+  for (uint32_t b = 0; b < blocks; ++b) sp.bases.of(h.block_frames(b));
   return sp;
 }
 
@@ -1326,7 +1325,7 @@ class CandidateCoder {
 // the previous ones.
 Overrides refine_outliers(const Candidate& c, const std::vector<int32_t>& rows, double step,
                           const std::vector<float>& vertex_max, double limit, const Overrides& previous,
-                          const std::function<const float*(uint32_t)>& basis_of, uint32_t* refined) {
+                          DctBases& dct_bases, uint32_t* refined) {
   const format::Header& h = c.h;
   const size_t width = size_t(h.vertex_count) * 3;
   const std::vector<double>& coefficients = c.spectra[0].coefficients;
@@ -1335,7 +1334,7 @@ Overrides refine_outliers(const Candidate& c, const std::vector<int32_t>& rows, 
     if (double(vertex_max[v]) > limit) outliers.push_back(v);
   std::vector<Overrides> found(outliers.size());
   std::vector<const float*> bases(h.block_count());
-  for (uint32_t b = 0; b < h.block_count(); ++b) bases[b] = basis_of(h.block_frames(b));
+  for (uint32_t b = 0; b < h.block_count(); ++b) bases[b] = dct_bases.of(h.block_frames(b));
   const double goal = 0.9 * limit;
   parallel_for(outliers.size(), 1, [&](size_t o_begin, size_t o_end) {
     std::vector<double> error;  // n x 3: the block's time-domain error of the vertex per frame and axis
@@ -1765,16 +1764,7 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     bool met = true, ceiling = false;
     double above_rms = -1;  // met, but not within the tolerance: the rmse of the nearest coarser step tried
   } rate_state;
-  std::vector<std::pair<uint32_t, std::vector<float>>> bases;  // DCT bases by block length, for refine_outliers()
-  auto basis_of = [&](uint32_t n) -> const float* {
-    for (auto& [length, basis] : bases)
-      if (length == n) return basis.data();
-    std::vector<float> basis(size_t(n) * n);
-    std::vector<double> cosines(4 * size_t(n));
-    dct_basis_with_scratch(n, n, cosines.data(), basis.data());
-    bases.emplace_back(n, std::move(basis));
-    return bases.back().second.data();
-  };
+  DctBases bases;  // for refine_outliers()
   uint32_t refined_vertices = 0;
   // One step tried: measured, and with a max-error cap its outliers refined (at most kRefineRounds). The error
   // comes from the quantised values (PrefixReconstruction, the decoder's float operations) without coding and
@@ -1806,7 +1796,7 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     measure_trial(t);
     for (int round = 0; round < kRefineRounds && refine_limit > 0 && t.m.max_error > refine_limit; ++round) {
       Overrides refined = refine_outliers(chosen, coder.quantized()[0].rows, std::max(s, min_step), t.m.vertex_max,
-                                          refine_limit, t.overrides, basis_of, &t.refined);
+                                          refine_limit, t.overrides, bases, &t.refined);
       if (refined == t.overrides) break;
       coder.set_overrides(refined);
       t.overrides = std::move(refined);
