@@ -34,3 +34,12 @@ set_tests_properties(web_extension_checks PROPERTIES TIMEOUT 120 ENVIRONMENT "TD
 # The package's .d.ts files type-check against what a TypeScript user writes (typescript, @types/three pinned).
 add_test(NAME web_types COMMAND ${TDCT_WEB_NODE} ${web_src}/node_modules/typescript/bin/tsc -p ${CMAKE_CURRENT_SOURCE_DIR}/types)
 set_tests_properties(web_types PROPERTIES TIMEOUT 180)
+# Smoke run of the wasm decode bench (tests/bench/web/wasm_decode_bench.mjs, results/wasm_decode.md) on a sample, 1
+# run: our wasm decoder and meshoptimizer's npm decoder (on gltfpack's file) must both decode the morph targets and
+# match the input's (rmse < 0.2 %, max err < 1 % of the bbox diagonal). Skipped (exit 77, with a message) when
+# tests/bench/competitors/install.sh has not run, unless CI is set.
+add_test(NAME web_wasm_decode_bench_quick
+         COMMAND ${TDCT_WEB_NODE} ${CMAKE_SOURCE_DIR}/tests/bench/web/wasm_decode_bench.mjs $<TARGET_FILE:gltf-tdct>
+                 --runs 1 --warmups 0 --max-rmse 0.2 --max-error 1
+                 ${CMAKE_SOURCE_DIR}/gltf_samples/AnimatedMorphCube/AnimatedMorphCube.gltf)
+set_tests_properties(web_wasm_decode_bench_quick PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)

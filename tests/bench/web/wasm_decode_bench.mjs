@@ -17,9 +17,10 @@
 // vertex error, both in % of the input's base bbox diagonal.
 // Throughput: M vertex-frames/s = V x F / median seconds, F counting frame 0 (the base) as the C bench does.
 //   node tests/bench/web/wasm_decode_bench.mjs CONVERTER [--runs N] [--warmups W] [--write FILE.md]
-//        [--max-rmse PCT] [INPUT...]
-// Defaults: 21 runs after 3 warm-ups; inputs Cow and Horse gallop from ../shared/corpus/classic/. With --max-rmse the
-// process fails unless both decoders' rmse is below PCT (% diag) on every input (the ctest smoke run uses it).
+//        [--max-rmse PCT] [--max-error PCT] [INPUT...]
+// Defaults: 21 runs after 3 warm-ups; inputs Cow and Horse gallop from ../shared/corpus/classic/. With --max-rmse
+// (--max-error) the process fails unless both decoders' rmse (max err) is below PCT (% diag) on every input (the
+// ctest smoke run uses them); it fails whenever a decode throws.
 // Exit code 77 (ctest SKIP_RETURN_CODE) when gltfpack's node_modules are absent and CI is not set.
 import { execFileSync } from 'node:child_process';
 import { existsSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
@@ -38,9 +39,10 @@ const output = option('--write', null);
 const runs = Number(option('--runs', 21));
 const warmups = Number(option('--warmups', 3));
 const maxRmse = option('--max-rmse', null);
+const maxError = option('--max-error', null);
 const [converter, ...inputArgs] = args;
 if (!converter || !(runs >= 1) || !(warmups >= 0)) {
-  console.error('usage: node wasm_decode_bench.mjs CONVERTER [--runs N] [--warmups W] [--write FILE.md] [--max-rmse PCT] [INPUT...]');
+  console.error('usage: node wasm_decode_bench.mjs CONVERTER [--runs N] [--warmups W] [--write FILE.md] [--max-rmse PCT] [--max-error PCT] [INPUT...]');
   process.exit(1);
 }
 const competitors = join(root, 'tests/bench/competitors');
@@ -368,9 +370,11 @@ try {
                   channels: ours.prims.map((p) => p.c.ext.channels.join('+')).join(', '),
                   meshoptTargets: [...new Set(meshopt.targetAccessors.map((t) => t.name))].join('+') };
     rows.push(row);
-    if (maxRmse !== null && !(oursError.rmse < Number(maxRmse) && meshoptError.rmse < Number(maxRmse))) {
-      console.error(`${name}: rmse ours ${oursError.rmse} / meshopt ${meshoptError.rmse} % diag is not below ${maxRmse}`);
-      failed = true;
+    for (const [what, limit, key] of [['rmse', maxRmse, 'rmse'], ['max err', maxError, 'max']]) {
+      if (limit !== null && !(oursError[key] < Number(limit) && meshoptError[key] < Number(limit))) {
+        console.error(`FAIL ${name}: ${what} ours ${oursError[key]} / meshopt ${meshoptError[key]} % diag is not below ${limit}`);
+        failed = true;
+      }
     }
   }
 } finally {
