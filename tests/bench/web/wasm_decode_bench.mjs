@@ -140,7 +140,17 @@ async function prepareOurs(path) {
     });
     const itemSizes = read.channels.map((name) => prim.getAttribute(name).getElementSize());
     const lodIndices = (l) => document.getRoot().listAccessors()[c.ext.lod.indices[l]].getArray();
-    return { c, stream, bases, itemSizes, lodIndices, V: read.info.vertexCount, F: read.info.frameCount,
+    // The bases in stream vertex order, for the decoder call alone (decodeOnly).
+    const { order } = primitiveLevels(c.where, c.def, c.ext, read.info.vertexCount, read.levelOrder,
+                                      json.accessors.length, lodIndices);
+    const streamBases = bases.map((values, ch) => {
+      const k = itemSizes[ch], out = new Float32Array(read.info.vertexCount * 3);
+      for (let v = 0; v < read.info.vertexCount; ++v) {
+        for (let i = 0; i < 3; ++i) out[3 * v + i] = values[k * (order ? order[v] : v) + i];
+      }
+      return out;
+    });
+    return { c, stream, bases, itemSizes, lodIndices, streamBases, V: read.info.vertexCount, F: read.info.frameCount,
              accessorCount: json.accessors.length };
   });
   return {
@@ -154,6 +164,11 @@ async function prepareOurs(path) {
         const levels = primitiveLevels(p.c.where, p.c.def, p.c.ext, p.V, read.levelOrder, p.accessorCount, p.lodIndices);
         return decodePrimitiveTargets(p.c.where, read, p.stream, p.bases, p.itemSizes, levels.order).targets;
       });
+    },
+    // The decoder.js decode() call alone (all frames as deltas, in stream order, one array per channel).
+    decodeOnly() {
+      return prims.map((p) => TDCTDecoder.decode(p.stream, p.streamBases,
+                                                 { firstFrame: 1, frameCount: p.F - 1, outputDeltas: true }));
     },
   };
 }
@@ -203,13 +218,18 @@ function prepareMeshopt(path) {
     bytes: viewList.reduce((s, v) => s + v.source.byteLength, 0),
     baseIncluded: viewList.some((v) => (json.meshes ?? []).some((mesh) => mesh.primitives.some(
       (prim) => json.accessors[prim.attributes.POSITION]?.bufferView === v.index))),
-    decodeAll() {
+    // decodeGltfBuffer alone (the quantised values a GPU could take as they are).
+    decodeOnly() {
       const decoded = new Map();
       for (const v of viewList) {
         const target = new Uint8Array(v.ext.count * v.ext.byteStride);
         MeshoptDecoder.decodeGltfBuffer(target, v.ext.count, v.ext.byteStride, v.source, v.ext.mode, v.ext.filter);
         decoded.set(v.index, target);
       }
+      return decoded;
+    },
+    decodeAll() {
+      const decoded = this.decodeOnly();
       // Dequantize: q * k per value into one float32 delta array per target accessor.
       return targetAccessors.map((t) => {
         const a = t.accessor;
@@ -352,12 +372,14 @@ try {
     const ours = await prepareOurs(tdctPath);
     const meshopt = prepareMeshopt(meshoptPath);
     const oursError = worst(checkOurs(reference, ours)), meshoptError = worst(checkMeshopt(reference, meshopt));
-    const samples = { ours: [], meshopt: [] };
+    const samples = { ours: [], meshopt: [], oursDecode: [], meshoptDecode: [] };
+    const timed = { ours: () => ours.decodeAll(), meshopt: () => meshopt.decodeAll(),
+                    oursDecode: () => ours.decodeOnly(), meshoptDecode: () => meshopt.decodeOnly() };
+    const order = Object.keys(timed);
     for (let r = -warmups; r < runs; ++r) {
-      for (const kind of r % 2 ? ['ours', 'meshopt'] : ['meshopt', 'ours']) {  // alternate who goes first
-        const decoder = kind === 'ours' ? ours : meshopt;
+      for (const kind of r % 2 ? order : [...order].reverse()) {  // alternate who goes first
         const start = process.hrtime.bigint();
-        decoder.decodeAll();
+        timed[kind]();
         const ms = Number(process.hrtime.bigint() - start) / 1e6;
         if (r >= 0) samples[kind].push(ms);
       }
@@ -390,8 +412,10 @@ const table = [
   ...rows.map((r) => {
     const ratio = r.meshoptMs / r.oursMs;
     const meshoptVf = r.meshoptV * r.meshoptF;
-    return `| ${r.name} | ${r.V} x ${r.F} | ${r.oursBytes} | ${r.meshoptBytes} | ${f(r.oursMs, 3)} | ${f(rate(r.vf, r.oursMs))} | ` +
-           `${f(r.meshoptMs, 3)} | ${f(rate(meshoptVf, r.meshoptMs))} | **${f(ratio, 3)}** | ` +
+    const oursDecode = median(r.samples.oursDecode), meshoptDecode = median(r.samples.meshoptDecode);
+    return `| ${r.name} | ${r.V} x ${r.F} | ${r.oursBytes} | ${r.meshoptBytes} | ${f(r.oursMs, 3)} | ` +
+           `${f(rate(r.vf, r.oursMs))} (decode() only: ${f(rate(r.vf, oursDecode))}) | ${f(r.meshoptMs, 3)} | ` +
+           `${f(rate(meshoptVf, r.meshoptMs))} (decode only: ${f(rate(meshoptVf, meshoptDecode))}) | **${f(ratio, 3)}** | ` +
            `${f(r.oursError.rmse, 4)}; ${f(r.meshoptError.rmse, 4)} | ${f(r.oursError.max, 4)}; ${f(r.meshoptError.max, 4)} |`;
   }),
 ];
@@ -410,6 +434,9 @@ const notes = [
     'base mesh either way). meshopt: decodeGltfBuffer of each EXT_meshopt_compression bufferView holding a morph-target ' +
     'accessor, then q * k into one Float32Array per target accessor (k = node scale for int16 positions, 1/127 for ' +
     'normalized int8 normals: the C bench\'s "delta * step").',
+  '- "decode() only": TDCTDecoder.decode of the streams (bases already in stream order, the result left in ' +
+    'stream order, one array per channel) without the per-target arrays; meshopt "decode only": decodeGltfBuffer ' +
+    'without the dequantize. All four timed alternately in the same runs.',
   '- M vf/s = V x F / median time, F counting frame 0 (the base) as tests/bench/results/decode_vs_meshopt.md does. ' +
     'Bytes: our motion streams; gltfpack\'s compressed bytes of those bufferViews.',
   '- Check: decoded POSITION targets against the input\'s, as positions base + delta (the vertex drawn at weight 1, so ' +
@@ -418,7 +445,8 @@ const notes = [
     'vertex rmse, max = largest vertex error, % of the input base bbox diagonal.',
   ...rows.map((r) => `- ${r.name}: ours decodes ${r.channels}, gltfpack stores ${r.meshoptTargets} targets` +
     ` (${r.meshoptV} x ${r.meshoptF})${r.baseIncluded ? ', and its morph bufferView also holds the base POSITION (1 of F frames, decoded in the timed part)' : ''}; ` +
-    `ours ${stats(r.samples.ours)}, meshopt + dequantize ${stats(r.samples.meshopt)}.`),
+    `ours ${stats(r.samples.ours)}, ours decode() only ${stats(r.samples.oursDecode)}, meshopt + dequantize ` +
+    `${stats(r.samples.meshopt)}, meshopt decode only ${stats(r.samples.meshoptDecode)}.`),
 ];
 const text = `${table.join('\n')}\n\n${notes.join('\n')}\n`;
 console.log(text);
