@@ -453,4 +453,8 @@ console.log(text);
 if (output) {
   writeFileSync(output, `# WebAssembly decode in Node: ours vs meshoptimizer's npm decoder (tests/bench/web/wasm_decode_bench.mjs)\n\n${text}`);
 }
-if (failed || !rows.length) process.exit(1);
+if (!rows.length) {
+  console.log('SKIP: none of the inputs is present');
+  process.exit(process.env.CI ? 1 : 77);
+}
+if (failed) process.exit(1);
