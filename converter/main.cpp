@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "common/allocator.h"
 #include "compare.h"
 #include "gltf/morph_sequence_writer.h"
 #include "import_pc2.h"
@@ -55,9 +56,10 @@ const char* kCompressOptionsHelp = R"(options (numbers outside the range given a
                            (default 0.05); the motion stream, the keyed tracks and the Draco bases share it
   --max-error PCT          in (0, 100]: hard cap on the largest vertex error of morph-target primitives (shown
                            frames and key frames, % of the diagonal; default: 3.8 x the target rmse, kept when
-                           it can be). Met closed loop (outlier vertices re-quantised, else a finer step); if a
-                           primitive cannot meet it the output is still written, a warning says what was
-                           reached, and the exit status is 5
+                           it can be) and of the vertices the keyed tracks move (with the Draco bases' error).
+                           Met closed loop (outlier vertices re-quantised, else a finer step; finer tracks); if a
+                           primitive or the tracks cannot meet it the output is still written, a warning says
+                           what was reached, and the exit status is 5
   --target-bpfv N          in (0, 100]: motion stream bits per frame and vertex instead of an error target
   --step PCT               in (0, 100]: fixed residual quantiser step, % of the bbox diagonal
   --clusters K             in [1, 1024]: motion clusters (default: searched in 8..64; paper 20); disables the
@@ -526,7 +528,8 @@ nlohmann::json report_json(const CompressReport& r, const std::string& input, co
                  {"scene_size", k.scene_size}, {"max_scale_error", k.max_scale_error},
                  {"max_weight_error", k.max_weight_error}};
   if (k.vertex_checked)
-    tracks.update({{"vertex_rmse_percent", k.vertex_rmse_percent}, {"vertex_max_percent", k.vertex_max_percent}});
+    tracks.update({{"vertex_rmse_percent", k.vertex_rmse_percent}, {"vertex_max_percent", k.vertex_max_percent},
+                   {"cap_growth", k.cap_growth}});
   const double vf = t.vertex_frames;
   json totals = {{"vertex_frames", vf}, {"motion_bytes", t.motion_bytes}, {"base_bytes", t.base_bytes}};
   if (vf > 0)
@@ -564,6 +567,7 @@ void print_summary(const CompressReport& r) {
       std::printf("; animated vertices rmse %.4f %% max %.4f %% of bbox diagonal (per-track displacement %.3g x target", t.vertex_rmse_percent,
                   t.vertex_max_percent, t.alpha);
     if (t.vertex_checked && t.morph_alpha > 0) std::printf(", %.3g x on the tracks that move morph-target primitives", t.morph_alpha);
+    if (t.vertex_checked && t.cap_growth > 1) std::printf("; caps %.3g x theirs", t.cap_growth);
     if (t.vertex_checked) std::printf(")");
     std::printf("\n");
     if (t.skipped_accessors) std::printf("animation tracks: %u sampler accessors left as they are (shared or not a TRS/weights track)\n", t.skipped_accessors);
@@ -740,6 +744,7 @@ int compress_many(const CommandLine& line, const CompressOptions& options, const
     // Written, but some primitive could not be kept within --max-error (the warning says which).
     for (const auto& p : f.report.primitives)
       if (f.code == kExitOk && p.compressed && !p.max_error_met) worst = std::max(worst, int(kExitCapNotMet));
+    if (f.code == kExitOk && !f.report.tracks.max_error_met) worst = std::max(worst, int(kExitCapNotMet));
     if (f.code != kExitOk) std::fprintf(stderr, "gltf-tdct: error: %s\n", f.error.c_str());
     for (const auto& w : f.report.warnings) std::fprintf(stderr, "warning: %s: %s\n", f.input.c_str(), w.c_str());
     if (mode.json) {
@@ -816,6 +821,7 @@ int run(const std::vector<std::string>& args) {
     print_report(report, mode, line.positional[0], line.positional[1], seconds_since(start));
     for (const auto& p : report.primitives)
       if (p.compressed && !p.max_error_met) return kExitCapNotMet;
+    if (!report.tracks.max_error_met) return kExitCapNotMet;
     return kExitOk;
   }
   if (command == "decompress") {
@@ -871,6 +877,7 @@ int run(const std::vector<std::string>& args) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  tdct::tune_allocator();
   std::vector<std::string> args(argv, argv + argc);
   try {
     return run(args);

@@ -198,7 +198,8 @@ uint32_t largest_texture_side(const Document& doc, const json& prim) {
 //   none or its size is unknown), over the coordinates' largest extent;
 // - skin weights: unorm8, unorm16 below a 0.01 % target (their rounding moves vertices near joints: at 0.01 %
 //   unorm8 still met the target on CesiumMan, Fox and RobotExpressive, rmse 0.0076, 0.0041, 0.0069 %, and saved
-//   7.4, 0.6 and 1.0 kB; at 0.005 % CesiumMan's came out at 0.0052 %).
+//   7.4, 0.6 and 1.0 kB; at 0.005 % CesiumMan's came out at 0.0052 %). The static and skinned meshes'
+//   compress_in_memory decides instead from the rounding's measured effect on the animation.
 DracoSettings draco_bits_from_budget(const Document& doc, const json& prim, const BaseMesh& base,
                                      const CompressOptions& options, double position_share) {
   DracoSettings s = options.draco;
@@ -244,6 +245,40 @@ DracoSettings draco_bits_from_budget(const Document& doc, const json& prim, cons
   }
   if (s.weights_bits == kBitsFromBudget) s.weights_bits = target >= 0.01 ? 8 : 16;
   return s;
+}
+
+// Whether compress_in_memory Draco-codes this primitive's base alone (a mesh without morph targets).
+bool draco_codes_static(const json& prim, const std::vector<int>& uses, const CompressOptions& options) {
+  return options.draco_static && options.use_draco && prim.contains("attributes") && base_is_rewritable(prim, uses) &&
+         why_base_not_compressible(prim).empty() && why_not_compressible(prim, uses) == "no morph targets";
+}
+
+// The static and skinned bases as their Draco coding will decode them (draco_bits_from_budget's bits).
+std::vector<ExpectedBase> expected_static_bases(const Document& doc, const CompressOptions& options) {
+  const std::vector<int> uses = accessor_use_counts(doc);
+  std::vector<ExpectedBase> bases;
+  const json& meshes = array_member(doc.json, "meshes");
+  for (size_t m = 0; m < meshes.size(); ++m)
+    for (size_t p = 0; p < array_member(meshes[m], "primitives").size(); ++p) {
+      const json& prim = meshes[m]["primitives"][p];
+      if (!draco_codes_static(prim, uses, options)) continue;
+      try {
+        const BaseMesh base = read_base_mesh(doc, prim, "");
+        if (base.indices.empty()) continue;  // not coded ("no triangles")
+        const DracoSettings s = draco_bits_from_budget(doc, prim, base, options, options.static_position_share);
+        ExpectedBase e;
+        e.mesh = int(m), e.primitive = int(p);
+        e.positions = quantised_positions(base.attributes.at("POSITION"), s.position_bits);
+        for (int set = 0;; ++set) {
+          const auto it = base.attributes.find("WEIGHTS_" + std::to_string(set));
+          if (it == base.attributes.end() || base.components.at(it->first) != 4) break;
+          e.skin_weights.push_back(coded_skin_weights(it->second, 4, s.weights_bits));
+        }
+        bases.push_back(std::move(e));
+      } catch (const Error&) {  // reported when the primitive is coded
+      }
+    }
+  return bases;
 }
 
 // A primitive without morph targets: only its base goes through Draco (compress --draco-static).
@@ -480,6 +515,13 @@ void normalize_integers(json& value) {
 }
 
 // compress_document without measuring the .glb (compress_to_file measures the output in its own form).
+// A requested figure as the user would type it (4 significant digits) for messages.
+std::string number_text(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.4g", value);
+  return text;
+}
+
 CompressReport compress_in_memory(Document& doc, const CompressOptions& requested, const std::string& name) {
   const CompressOptions options = resolve_compress_options(requested);
   CompressReport report;
@@ -503,7 +545,6 @@ CompressReport compress_in_memory(Document& doc, const CompressOptions& requeste
   // Tracks first: their vertex-error check evaluates the animation on the input's own meshes. When static and
   // skinned bases are Draco-coded too, their error and the tracks' share the target (error_split.h).
   auto stage_start = std::chrono::steady_clock::now();
-  TrackOptions track_options = options.tracks;
   bool static_meshes = false;  // primitives without morph targets, which Draco will code
   for (const auto& mesh : array_member(doc.json, "meshes"))
     for (const auto& prim : array_member(mesh, "primitives")) static_meshes |= array_member(prim, "targets").empty();
@@ -511,10 +552,30 @@ CompressReport compress_in_memory(Document& doc, const CompressOptions& requeste
   CompressOptions coding = options;
   if (!(coding.static_position_share > 0))
     coding.static_position_share = options.tracks.enabled ? static_error_split(doc).position_share : 1.0;
-  if (static_meshes && options.draco_static && options.use_draco && options.draco.position_bits == kBitsFromBudget)
-    track_options.target_vertex_rmse_percent *=
-        std::sqrt(std::max(0.0, 1.0 - coding.static_position_share * coding.static_position_share));
-  report.tracks = compress_animation_tracks(doc, track_options, report.warnings);
+  // The tracks take what the bases leave of the target: their error check measures with the bases as Draco will
+  // decode them (whole bits leave them below their share: Fox 0.0109 % of a 0.014 % budget).
+  // Skin weights at 8 bits unless their rounding alone would take the bases past their share of the target
+  // (SimpleSkin at 0.01 %: 0.022 % with 8 bits), measured on the animation.
+  CompressOptions static_coding = coding;
+  std::vector<ExpectedBase> expected_bases;
+  if (static_meshes && options.draco_static && options.use_draco) {
+    if (options.draco.weights_bits == kBitsFromBudget && options.tracks.target_vertex_rmse_percent > 0) {
+      static_coding.draco.weights_bits = 8;
+      expected_bases = expected_static_bases(doc, static_coding);
+      double base_rmse = 0;
+      try {
+        base_rmse = expected_bases_vertex_rmse_percent(doc, expected_bases);
+      } catch (const Error&) {  // the scene cannot be evaluated: the tracks' check says so
+      }
+      if (base_rmse > static_coding.static_position_share * options.tracks.target_vertex_rmse_percent) {
+        static_coding.draco.weights_bits = 16;
+        expected_bases = expected_static_bases(doc, static_coding);
+      }
+    } else {
+      expected_bases = expected_static_bases(doc, static_coding);
+    }
+  }
+  report.tracks = compress_animation_tracks(doc, options.tracks, report.warnings, expected_bases);
   report.stages.tracks = seconds_since(stage_start);
   // The morph weights' error (at most morph_share of the target, see TrackOptions) and the motion stream's add up:
   // the motion stream gets what is left, target * sqrt(1 - share^2), assuming the two are uncorrelated.
@@ -567,11 +628,10 @@ CompressReport compress_in_memory(Document& doc, const CompressOptions& requeste
       const bool base_rewritable = prim.contains("attributes") && base_is_rewritable(prim, uses);
       std::string reason = why_not_compressible(prim, uses);
       ++done;
-      if (reason == "no morph targets" && options.draco_static && options.use_draco && base_rewritable &&
-          why_base_not_compressible(prim).empty()) {
+      if (draco_codes_static(prim, uses, options)) {
         if (options.progress) options.progress({done, total, int(m), int(p)});
         report.primitives.push_back(
-            code_or_keep(m, p, [&] { return compress_static_primitive(doc, int(m), int(p), coding); }));
+            code_or_keep(m, p, [&] { return compress_static_primitive(doc, int(m), int(p), static_coding); }));
         continue;
       }
       if (!reason.empty()) {
@@ -605,8 +665,19 @@ CompressReport compress_in_memory(Document& doc, const CompressOptions& requeste
     any |= r.compressed;
     any_draco |= r.draco_bytes > 0;
   }
-  if (!any && report.tracks.animations == 0)
+  bool any_motion = false;
+  for (const PrimitiveReport& r : report.primitives) any_motion |= r.compressed && r.stream_bytes > 0;
+  if (!any && report.tracks.animations == 0) {
     report.warnings.push_back("nothing was coded (no morph targets or animation tracks that coding makes smaller): the output holds the input's content");
+    if (requested.target_error_percent)
+      report.warnings.push_back("target error " + number_text(*requested.target_error_percent) +
+                                " % not reached: the output keeps the input's exact values (error 0), coding made nothing smaller");
+  }
+  if (options.codec.step_mode == StepMode::TargetBpfv && !any_motion)
+    report.warnings.push_back("target " + number_text(options.codec.target_bpfv) +
+                              " bpfv not applied: it sets the size of motion streams, and no primitive got one (no "
+                              "morph targets coded); the rest was coded with the defaults of a vertex error of " +
+                              number_text(default_preset().target_rmse_percent) + " %");
   if (any || report.tracks.animations > 0) {
     add_extension_name(doc.json, "extensionsUsed", kExtensionName);
     add_extension_name(doc.json, "extensionsRequired", kExtensionName);
@@ -637,6 +708,15 @@ CompressOptions resolve_compress_options(const CompressOptions& requested) {
     if (!o.track_caps_given.translation) o.tracks.translation_relative = defaults.translation_relative * scale;
     if (!o.track_caps_given.scale) o.tracks.scale_absolute = defaults.scale_absolute * scale;
     if (!o.track_caps_given.weights) o.tracks.weights_absolute = defaults.weights_absolute * scale;
+  }
+  o.tracks.max_vertex_error_percent = o.codec.max_error_percent;  // --max-error holds the tracks' vertices too
+  // ... and may grow past that where they bind before the vertex target (TrackOptions::growable_caps).
+  if (o.codec.step_mode == StepMode::TargetRmse && o.tracks.target_vertex_rmse_percent > 0) {
+    TrackOptions::GrowableCaps& g = o.tracks.growable_caps;
+    g.rotation |= !o.track_caps_given.rotation;
+    g.translation |= !o.track_caps_given.translation;
+    g.scale |= !o.track_caps_given.scale;
+    g.weights |= !o.track_caps_given.weights;
   }
   o.track_caps_given = {true, true, true, true};  // resolved: applying it again changes nothing
   o.target_error_percent.reset();

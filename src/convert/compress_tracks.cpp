@@ -8,6 +8,8 @@
 #include <map>
 #include <set>
 #include <sstream>
+#include <tuple>
+#include <utility>
 
 #include "common/parallel.h"
 #include "gltf/accessor.h"
@@ -405,6 +407,15 @@ void replace_accessor_data(Document& doc, int accessor, const std::vector<float>
 // diagonal; the overall figure is the mean of those percentages weighted by V * F.
 struct Fitted;
 
+struct VertexErrors {
+  double rmse = 0, max = 0;  // overall rmse (weighted mean), largest max error
+  double morph = 0;          // the largest rmse of a primitive with morph targets
+  // The overall rmse of the primitives without morph targets (of all when every one has some): what the target
+  // controls, as the motion codec brings the morph-target primitives to the target itself.
+  double controlled = 0;
+  bool any_unmorphed = false;  // some primitive without morph targets moves
+};
+
 struct VertexCheck {
   struct Case {
     scene::PrimitiveInstance instance;
@@ -417,6 +428,7 @@ struct VertexCheck {
   scene::SceneEvaluator evaluator;
   std::vector<Case> cases;
   double scene_size = 0;  // bbox diagonal of every animated position
+  std::vector<double> got;  // measure()'s evaluation, its storage kept from one call to the next
 
   explicit VertexCheck(const Document& doc) : evaluator(doc) {
     const scene::SceneEvaluator& e = evaluator;
@@ -448,10 +460,8 @@ struct VertexCheck {
                              (hi[2] - lo[2]) * (hi[2] - lo[2]));
   }
 
-  // Overall rmse (weighted mean) and largest max error, % of the diagonals, with the tracks decoded as in
-  // `fitted`; the largest rmse of a primitive with morph targets.
-  void measure(const std::vector<AnimationTracks>& all, const Fitted& fitted, double* rmse_percent, double* max_percent,
-               double* morph_rmse_percent = nullptr);
+  // The errors, % of the diagonals, with the tracks decoded as in `fitted`.
+  VertexErrors measure(const std::vector<AnimationTracks>& all, const Fitted& fitted);
 };
 
 // The user's cap for a track, in the track's unit (degrees for rotations).
@@ -477,12 +487,24 @@ double cap_of(const Track& t, const TrackOptions& o, double scene_size, double d
   return std::min(cap, sensitive);
 }
 
+// `o` with its growable caps multiplied by `growth`.
+TrackOptions grown_caps(const TrackOptions& o, double growth) {
+  TrackOptions g = o;
+  if (o.growable_caps.rotation) g.rotation_degrees *= growth;
+  if (o.growable_caps.translation) g.translation_relative *= growth;
+  if (o.growable_caps.scale) g.scale_absolute *= growth;
+  if (o.growable_caps.weights) g.weights_absolute *= growth;
+  return g;
+}
+
 struct Fitted {
   std::vector<std::vector<std::vector<float>>> decoded;  // [animation][track]
   std::vector<std::vector<float>> steps;
   // VertexCheck::measure()'s results for these decodings, once measured.
   bool measured = false;
-  double rmse_percent = 0, max_percent = 0, morph_rmse_percent = 0;
+  VertexErrors errors;
+  // The search's parameters that gave them (log2: alpha, the morph movers' alpha or NAN, the caps' growth).
+  double log2_alpha = 0, log2_morph_alpha = NAN, log2_growth = 0;
 };
 
 // Fits every track for the vertex displacement `displacement` (0: the user's caps alone), those that move a
@@ -514,41 +536,53 @@ Fitted fit_all(std::vector<AnimationTracks>& all, const TrackOptions& o, double 
   return f;
 }
 
-void VertexCheck::measure(const std::vector<AnimationTracks>& all, const Fitted& fitted, double* rmse_percent,
-                          double* max_percent, double* morph_rmse_percent) {
-  if (fitted.measured) {  // the same decodings give the same figures
-    *rmse_percent = fitted.rmse_percent;
-    *max_percent = fitted.max_percent;
-    if (morph_rmse_percent) *morph_rmse_percent = fitted.morph_rmse_percent;
-    return;
-  }
+VertexErrors VertexCheck::measure(const std::vector<AnimationTracks>& all, const Fitted& fitted) {
+  if (fitted.measured) return fitted.errors;  // the same decodings give the same figures
   for (size_t a = 0; a < all.size(); ++a)
     for (size_t i = 0; i < all[a].tracks.size(); ++i)
       evaluator.replace_accessor_values(all[a].tracks[i].accessor, fitted.decoded[a][i]);
-  double weighted = 0, weights = 0;
-  *max_percent = 0;
-  if (morph_rmse_percent) *morph_rmse_percent = 0;
+  VertexErrors e;
+  double weighted = 0, weights = 0, unmorphed = 0, unmorphed_weights = 0;
   for (const Case& c : cases) {
-    const std::vector<double> got = evaluator.trajectories(c.instance, c.poses);
+    evaluator.trajectories(c.instance, c.poses, got);
     const size_t F = c.poses.size(), V = got.size() / (3 * F);
     std::vector<double> frame_squared(F, 0.0);
-    double worst = 0;
-    for (size_t v = 0; v < V; ++v)
-      for (size_t f = 0; f < F; ++f) {
-        const size_t at = (v * F + f) * 3;
-        double d2 = 0;
-        for (int k = 0; k < 3; ++k) d2 += (got[at + k] - c.reference[at + k]) * (got[at + k] - c.reference[at + k]);
-        frame_squared[f] += d2;
-        worst = std::max(worst, d2);
+    // Poses on threads: each pose's sum still adds the vertices in order; the largest is the same in any order.
+    std::vector<double> chunk_worst(std::min<size_t>(F, 4 * thread_count()), 0.0);
+    parallel_for(chunk_worst.size(), 1, [&](size_t chunk_begin, size_t chunk_end) {
+      for (size_t chunk = chunk_begin; chunk < chunk_end; ++chunk) {
+        const size_t f0 = F * chunk / chunk_worst.size(), f1 = F * (chunk + 1) / chunk_worst.size();
+        double worst = 0;
+        for (size_t v = 0; v < V; ++v)
+          for (size_t f = f0; f < f1; ++f) {
+            const size_t at = (v * F + f) * 3;
+            double d2 = 0;
+            for (int k = 0; k < 3; ++k) d2 += (got[at + k] - c.reference[at + k]) * (got[at + k] - c.reference[at + k]);
+            frame_squared[f] += d2;
+            worst = std::max(worst, d2);
+          }
+        chunk_worst[chunk] = worst;
       }
+    });
+    double worst = 0;
+    for (double w : chunk_worst) worst = std::max(worst, w);
     double rmse = 0;
     for (double sq : frame_squared) rmse += std::sqrt(sq / double(V)) / double(F);
-    weighted += double(V * F) * 100.0 * rmse / c.diagonal;
-    if (c.morph && morph_rmse_percent) *morph_rmse_percent = std::max(*morph_rmse_percent, 100.0 * rmse / c.diagonal);
-    weights += double(V * F);
-    *max_percent = std::max(*max_percent, 100.0 * std::sqrt(worst) / c.diagonal);
+    const double percent = 100.0 * rmse / c.diagonal, weight = double(V * F);
+    weighted += weight * percent;
+    weights += weight;
+    if (c.morph) {
+      e.morph = std::max(e.morph, percent);
+    } else {
+      unmorphed += weight * percent;
+      unmorphed_weights += weight;
+    }
+    e.max = std::max(e.max, 100.0 * std::sqrt(worst) / c.diagonal);
   }
-  *rmse_percent = weights > 0 ? weighted / weights : 0;
+  e.rmse = weights > 0 ? weighted / weights : 0;
+  e.any_unmorphed = unmorphed_weights > 0;
+  e.controlled = e.any_unmorphed ? unmorphed / unmorphed_weights : e.rmse;
+  return e;
 }
 
 const uint8_t* view_bytes(const Document& doc, int view, size_t* size) {
@@ -565,7 +599,15 @@ const uint8_t* view_bytes(const Document& doc, int view, size_t* size) {
 
 }  // namespace
 
-TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options, std::vector<std::string>& warnings) {
+double expected_bases_vertex_rmse_percent(const Document& doc, const std::vector<ExpectedBase>& bases) {
+  VertexCheck check(doc);
+  if (check.cases.empty()) return 0;
+  for (const ExpectedBase& b : bases) check.evaluator.replace_base(b.mesh, b.primitive, b.positions, b.skin_weights);
+  return check.measure({}, Fitted{}).rmse;
+}
+
+TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options, std::vector<std::string>& warnings,
+                                      const std::vector<ExpectedBase>& bases) {
   TrackReport report;
   if (!options.enabled) return report;
   // Samplers with the same key times share one accessor first: the JSON loses the duplicates and the stream
@@ -576,9 +618,17 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options
 
   std::unique_ptr<VertexCheck> check;
   try {
-    check = std::make_unique<VertexCheck>(doc);
+    check = std::make_unique<VertexCheck>(doc);  // the reference: the input's bases
   } catch (const Error& e) {
     warnings.push_back(std::string("animation tracks: vertex error not checked (") + e.what() + ")");
+  }
+  for (const ExpectedBase& b : bases) {
+    if (!check) break;
+    try {
+      check->evaluator.replace_base(b.mesh, b.primitive, b.positions, b.skin_weights);
+    } catch (const Error& e) {  // a base the evaluator reads otherwise (e.g. weights without joints)
+      warnings.push_back(std::string("animation tracks: the vertex check leaves out a Draco base's rounding (") + e.what() + ")");
+    }
   }
   // Translation caps are relative to the scene: the animated vertices' extent, else the translations' own.
   double scene_size = check ? check->scene_size : 0;
@@ -615,74 +665,151 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options
   // The displacement each track may cause is alpha * target * scene size; alpha is the largest (bisected in log2
   // over [2^-12, 2^8]) whose animated vertices meet the target. Without a target, the user's caps alone apply.
   const bool vertex_target = check && !check->cases.empty() && options.target_vertex_rmse_percent > 0;
-  const double unit = options.target_vertex_rmse_percent / 100.0 * scene_size;
-  double alpha = 0;
-  Fitted fitted;  // with a vertex target, the bisection below fits them
+  const double target = options.target_vertex_rmse_percent;
+  const double unit = target / 100.0 * scene_size;
+  Fitted fitted;  // with a vertex target, the searches below fit them
   if (!vertex_target) fitted = fit_all(all, options, scene_size, 0.0);
   if (vertex_target) {
-    double rmse = 0, max = 0, morph = 0;
-    // log2_morph_alpha: the alpha of the tracks that move morph-target primitives (NAN: the same as the others').
-    auto try_alpha = [&](double log2_alpha, Fitted& out, double log2_morph_alpha = NAN) {
-      out = fit_all(all, options, scene_size, std::exp2(log2_alpha) * unit,
-                    std::isnan(log2_morph_alpha) ? -1.0 : std::exp2(log2_morph_alpha) * unit);
-      check->measure(all, out, &rmse, &max, &morph);
-      out.measured = true;
-      out.rmse_percent = rmse, out.max_percent = max, out.morph_rmse_percent = morph;
-      return rmse <= options.target_vertex_rmse_percent &&
-             morph <= options.morph_share * options.target_vertex_rmse_percent;
+    // How far a trial is from its limit: > 1 fails (the controlled rmse above the target, or the morph-target
+    // primitives' rmse above their share).
+    const double max_cap = options.max_vertex_error_percent;
+    auto excess = [&](const VertexErrors& e) {
+      const double x = std::max(e.controlled / target, e.morph / (options.morph_share * target));
+      return max_cap > 0 ? std::max(x, e.max / max_cap) : x;
     };
-    double lo = -12, hi = 8;
-    Fitted f;
-    if (try_alpha(hi, f)) {  // the user's caps bind everywhere
-      lo = hi;
-      fitted = std::move(f);
-    } else if (!try_alpha(lo, f)) {
-      fitted = std::move(f);
-      warnings.push_back("animation tracks: the vertex target is not met even with 2^-12 of its displacement per track");
-    } else {
-      fitted = std::move(f);
-      for (int i = 0; i < 7; ++i) {
-        const double mid = 0.5 * (lo + hi);
-        if (try_alpha(mid, f)) {
-          lo = mid;
-          fitted = std::move(f);
-        } else {
-          hi = mid;
-        }
+    // Of the trials that meet the target, the one closest to it is kept (the error is not quite monotonic in
+    // alpha and the caps: a track's fit jumps between steps); the nearest error above the target says how far
+    // the error jumps when the kept one falls short.
+    bool found = false;
+    double nearest_above = INFINITY;
+    Fitted failed;  // the last trial that failed: kept when none meets the target
+    bool morph_bound = false;  // a trial failed on the morph-target primitives' share alone
+    bool max_bound = false;    // a trial failed on the largest-error cap alone
+    double last_controlled_ratio = 0;  // the last trial's controlled rmse / target
+    // log2_morph_alpha: the alpha of the tracks that move morph-target primitives (NAN: the same as the others').
+    auto trial = [&](double log2_alpha, double log2_morph_alpha, double log2_growth) {
+      Fitted f = fit_all(all, grown_caps(options, std::exp2(log2_growth)), scene_size, std::exp2(log2_alpha) * unit,
+                         std::isnan(log2_morph_alpha) ? -1.0 : std::exp2(log2_morph_alpha) * unit);
+      f.errors = check->measure(all, f);
+      f.measured = true;
+      f.log2_alpha = log2_alpha, f.log2_morph_alpha = log2_morph_alpha, f.log2_growth = log2_growth;
+      const double x = excess(f.errors);
+      last_controlled_ratio = f.errors.controlled / target;
+      const bool ok = x <= 1;  // false for NaN too (a scene whose evaluation is not finite)
+      if (ok && (!found || f.errors.controlled > fitted.errors.controlled)) {
+        fitted = std::move(f);
+        found = true;
+      } else if (!ok) {
+        // Which limit it failed on: the one it passes by the most.
+        const double over_target = f.errors.controlled / target, over_morph = f.errors.morph / (options.morph_share * target),
+                     over_max = max_cap > 0 ? f.errors.max / max_cap : 0;
+        if (over_max >= over_target && over_max >= over_morph) max_bound = true;
+        else if (over_target >= over_morph) nearest_above = std::min(nearest_above, f.errors.controlled);
+        else morph_bound = true;
+        failed = std::move(f);
       }
+      return ok ? x : std::isnan(x) ? INFINITY : x;
+    };
+    // The largest x in [lo, hi] whose trial meets the target, given lo's excess (<= 1): false position on
+    // log(excess) (the errors grow about as a power of alpha and of the caps), kept inside the middle 80 % of the
+    // bracket so that it always shrinks, stopping once a passing trial is within 2 % of its limit. Fox at
+    // 0.002 %: 5 trials where bisection to the same accuracy took 9. Returns {x, its excess}.
+    auto largest_passing = [](double lo, double excess_lo, double hi, int iterations, auto&& excess_at) {
+      double excess_hi = excess_at(hi);
+      if (excess_hi <= 1) return std::pair{hi, excess_hi};
+      for (int i = 0; i < iterations && excess_lo < 0.98; ++i) {
+        double t = 0.5;
+        if (excess_lo > 0 && excess_hi > excess_lo)
+          t = std::clamp(-std::log(excess_lo) / (std::log(excess_hi) - std::log(excess_lo)), 0.1, 0.9);
+        const double mid = lo + t * (hi - lo), e = excess_at(mid);
+        if (e <= 1) lo = mid, excess_lo = e;
+        else hi = mid, excess_hi = e;
+      }
+      return std::pair{lo, excess_lo};
+    };
+    // Where the morph share binds and stays (the stages below), the searches follow the controlled rmse, which
+    // is what can still grow: a trial's excess as that ratio, failing (just above 1) on the morph share alone.
+    auto controlled_excess = [&](double trial_excess) {
+      if (!(trial_excess <= 1)) return std::isnan(last_controlled_ratio) ? INFINITY : std::max(last_controlled_ratio, std::nextafter(1.0, 2.0));
+      return last_controlled_ratio;
+    };
+    double log2_alpha = -12, excess_alpha = trial(-12, NAN, 0);
+    if (!(excess_alpha <= 1)) {
+      fitted = std::move(failed);
+      char line[300];
+      std::snprintf(line, sizeof line,
+                    "animation tracks: the vertex target%s is not met even with 2^-12 of its displacement per track "
+                    "(rmse %.4g %%, max %.4g %%: the Draco bases' own error, most of it)",
+                    max_cap > 0 ? " or --max-error" : "", fitted.errors.controlled, fitted.errors.max);
+      warnings.push_back(line);
+    } else {
+      std::tie(log2_alpha, excess_alpha) =
+          largest_passing(-12, excess_alpha, 8, 12, [&](double x) { return trial(x, NAN, 0); });
     }
-    alpha = std::exp2(lo);
     // The morph primitives' tighter share (morph_share) often binds first (RobotExpressive's morphed head held
     // its whole skeleton, arms and legs too, to a third of its vertex budget): with the tracks that move those
     // primitives kept at that alpha, the others get the largest alpha of their own that meets both conditions.
     bool movers = false, others = false;
     for (const AnimationTracks& at : all)
       for (const Track& t : at.tracks) (t.moves_morph ? movers : others) |= t.path != Path::Times;
-    if (movers && others && lo > -12 && lo < 8) {
-      const double morph_alpha = lo;
-      double up = 8;
-      if (try_alpha(up, f, morph_alpha)) {
-        lo = up;
-        fitted = std::move(f);
-      } else {
-        for (int i = 0; i < 7; ++i) {
-          const double mid = 0.5 * (lo + up);
-          if (try_alpha(mid, f, morph_alpha)) {
-            lo = mid;
-            fitted = std::move(f);
-          } else {
-            up = mid;
-          }
-        }
-      }
-      report.morph_alpha = std::exp2(morph_alpha);
-      alpha = std::exp2(lo);
+    if (movers && others && log2_alpha > -12 && log2_alpha < 8) {
+      const double log2_morph_alpha = log2_alpha;
+      largest_passing(log2_alpha, fitted.errors.controlled / target, 8, 12,
+                      [&](double x) { return controlled_excess(trial(x, log2_morph_alpha, 0)); });
+    }
+    // Where the caps bind before the vertex target (every track of Fox at 0.05 %), the growable ones grow
+    // together, at the kept trial's alphas, to the largest factor that still meets the target: error where it
+    // shows, up to the target the user asked for. Growing a cap only loosens the tracks it binds.
+    // (Growing the caps to their limit and searching alpha instead gave Fox 0.5 % fewer bytes and a 19 % lower
+    // largest vertex error, but a 0.76 degree largest rotation error against 0.21: angles are what an object
+    // attached to a bone shows, and what gltfpack's users compare.)
+    // Only where primitives without morph targets move: on the others the tracks keep within morph_share of the
+    // target and the motion codec takes the rest.
+    if (found && options.growable_caps.any() && fitted.errors.any_unmorphed && fitted.errors.controlled < 0.97 * target)
+      largest_passing(0, fitted.errors.controlled / target, std::log2(TrackOptions::kMaxCapGrowth), 12,
+                      [&, a = fitted.log2_alpha, m = fitted.log2_morph_alpha](double x) {
+                        return controlled_excess(trial(a, m, x));
+                      });
+    // Short of the target: say why, in the target-error mode (growable caps; elsewhere the target is not what the
+    // user asked for).
+    if (found && options.growable_caps.any() && fitted.errors.any_unmorphed && fitted.errors.controlled < 0.95 * target) {
+      char line[400];
+      if (max_bound)
+        std::snprintf(line, sizeof line,
+                      "animation tracks: target error %.4g %% not reached (%.4g %%): --max-error %.4g %% binds first",
+                      target, fitted.errors.controlled, max_cap);
+      else if (std::isfinite(nearest_above))
+        std::snprintf(line, sizeof line,
+                      "animation tracks: target error %.4g %% falls between two steps of the tracks (the error jumps "
+                      "from %.4g %% to %.4g %%): reached %.4g %%", target, fitted.errors.controlled, nearest_above,
+                      fitted.errors.controlled);
+      else if (morph_bound)
+        std::snprintf(line, sizeof line,
+                      "animation tracks: target error %.4g %% not reached (%.4g %%): the morph-target primitives' "
+                      "share of it (%.0f %%) binds first", target, fitted.errors.controlled, 100 * options.morph_share);
+      else
+        std::snprintf(line, sizeof line,
+                      "animation tracks: target error %.4g %% not reached (%.4g %%): the tracks' error caps bind at "
+                      "%.0f x their default", target, fitted.errors.controlled, TrackOptions::kMaxCapGrowth);
+      warnings.push_back(line);
     }
   }
-  report.alpha = alpha;
+  if (vertex_target && options.max_vertex_error_percent > 0 && fitted.errors.max > options.max_vertex_error_percent) {
+    report.max_error_met = false;
+    char line[200];
+    std::snprintf(line, sizeof line, "animation tracks: --max-error %.4g %% not met: the largest vertex error is %.4g %%",
+                  options.max_vertex_error_percent, fitted.errors.max);
+    warnings.push_back(line);
+  }
+  const TrackOptions grown = grown_caps(options, std::exp2(fitted.log2_growth));
+  report.alpha = vertex_target ? std::exp2(fitted.log2_alpha) : 0;
+  report.morph_alpha = std::isnan(fitted.log2_morph_alpha) ? 0 : std::exp2(fitted.log2_morph_alpha);
+  report.cap_growth = std::exp2(fitted.log2_growth);
   if (check) {
-    check->measure(all, fitted, &report.vertex_rmse_percent, &report.vertex_max_percent,
-                   &report.morph_vertex_rmse_percent);
+    const VertexErrors e = check->measure(all, fitted);
+    report.vertex_rmse_percent = e.rmse;
+    report.vertex_max_percent = e.max;
+    report.morph_vertex_rmse_percent = e.morph;
     report.vertex_checked = !check->cases.empty();
   }
 
@@ -714,7 +841,7 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options
         continue;
       }
       report.constant_tracks += encoded.records[i].coding == format::kValuesConstant;
-      const double e = track_error(t, d, options.rotation_degrees) * (t.path == Path::Translation ? t.parent_scale : 1.0);
+      const double e = track_error(t, d, grown.rotation_degrees) * (t.path == Path::Translation ? t.parent_scale : 1.0);
       double& worst = t.path == Path::Rotation      ? report.max_rotation_degrees
                       : t.path == Path::Translation ? report.max_translation_error
                       : t.path == Path::Scale       ? report.max_scale_error

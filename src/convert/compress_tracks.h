@@ -32,6 +32,17 @@ struct TrackOptions {
   // share of the target: the motion stream gets the rest (compress_file gives it target * sqrt(1 - share^2)), so
   // the two errors together stay within the target.
   double morph_share = 0.25;
+  // Caps that may grow (together, up to kMaxCapGrowth times) when they bind before the vertex target: the caps
+  // the user did not give, in the target-error mode (resolve_compress_options sets them). Without it, files whose
+  // every track is capped land far below the target (Fox at 0.05 %: 0.35 of it, CesiumMan 0.52).
+  struct GrowableCaps {
+    bool rotation = false, translation = false, scale = false, weights = false;
+    bool any() const { return rotation || translation || scale || weights; }
+  } growable_caps;
+  static constexpr double kMaxCapGrowth = 16;
+  // A hard cap on the largest animated vertex error (% of the diagonal, as compare reports it; `--max-error`), met
+  // with the vertex target; 0 = none.
+  double max_vertex_error_percent = 0;
 };
 
 struct TrackReport {
@@ -42,18 +53,36 @@ struct TrackReport {
   uint64_t accessor_bytes = 0;     // bytes the coded accessors held in the input
   uint64_t stream_bytes = 0;
   double alpha = 0;       // each track's error may move vertices by alpha * target * scene size (0: caps only)
+  double cap_growth = 1;  // the factor the growable caps were multiplied by to reach the vertex target
   double morph_alpha = 0;  // the alpha of the tracks that move morph-target primitives, when apart (0: the same)
   double scene_size = 0;  // the diagonal translation errors are relative to
   double max_rotation_degrees = 0, max_translation_error = 0, max_scale_error = 0, max_weight_error = 0;
-  double vertex_rmse_percent = 0, vertex_max_percent = 0;  // overall rmse, worst max (as compare reports them)
+  // Overall rmse, worst max (as compare reports them), with the expected bases (compress_animation_tracks).
+  double vertex_rmse_percent = 0, vertex_max_percent = 0;
   double morph_vertex_rmse_percent = 0;  // the worst rmse on a primitive with morph targets
   bool vertex_checked = false;
+  bool max_error_met = true;  // TrackOptions::max_vertex_error_percent, when one was asked
+};
+
+// A primitive's base as its Draco coding will decode it (positions rounded to the grid, skin weights to their
+// integers): the vertex-error check measures the tracks with it, so that the tracks take what the bases leave
+// of the target.
+struct ExpectedBase {
+  int mesh = 0, primitive = 0;
+  std::vector<float> positions;                   // vertices * 3
+  std::vector<std::vector<float>> skin_weights;  // per WEIGHTS_n set, vertices * 4
 };
 
 // Codes the tracks of `doc` in place: the coded accessors lose their data (bufferView), each animation with
 // coded tracks gets extensions.EXT_tdct_compression {bufferView, accessors}. The caller adds the extension
 // names and compacts the document. Warnings go to `warnings`.
-TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options, std::vector<std::string>& warnings);
+// The animated vertex rmse (% as compare reports it overall, METRICS.md) that `bases` alone cause, the tracks
+// kept exact; 0 when nothing is animated.
+double expected_bases_vertex_rmse_percent(const Document& doc, const std::vector<ExpectedBase>& bases);
+
+// `bases`: the Draco bases the caller will code after the tracks; their rounding counts in the vertex error.
+TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options, std::vector<std::string>& warnings,
+                                      const std::vector<ExpectedBase>& bases = {});
 
 // Decodes every animation's EXT_tdct_compression into its accessors and removes it. Returns the number of
 // animations decoded; throws ConvertError on invalid or corrupt data.

@@ -13,6 +13,7 @@
 #include "lod.h"
 #include "tdct_decoder.h"
 #include "tdct_format.h"
+#include "tdct_header.h"
 #include "tdct_gltf.h"
 
 namespace tdct::gltf {
@@ -367,8 +368,16 @@ std::string describe_file(const std::string& path) {
       const double vf = double(info.vertex_count) * double(info.frame_count);
       s << "TDCT v" << info.version_major << "." << info.version_minor << ", V=" << info.vertex_count
         << " F=" << info.frame_count << " K=" << info.cluster_count << " block=" << info.block_length
-        << " channels=" << array_member(exts[kExtensionName], "channels").dump() << " layers=" << info.layer_count
-        << ", stream " << size << " B, " << 8.0 * double(size) / vf << " bpfv (motion)";
+        << " channels=" << array_member(exts[kExtensionName], "channels").dump() << " layers=" << info.layer_count;
+      // Format 2.0's vertex ranges (independent substreams: parallel entropy decoding, levels of detail that
+      // read only theirs), by their first vertices.
+      format::Header header;
+      if (parse_header(bytes, size, header) == TDCT_OK && header.ranged()) {
+        s << " ranges=" << header.range_count << " (first vertices";
+        for (uint32_t r = 0; r < header.range_count; ++r) s << (r ? ", " : " ") << header.range_begin(r);
+        s << ")";
+      }
+      s << ", stream " << size << " B, " << 8.0 * double(size) / vf << " bpfv (motion)";
       if (exts[kExtensionName].contains("quality")) {
         const json& q = exts[kExtensionName]["quality"];
         double diag = q.value("bboxDiagonal", 0.0);

@@ -35,7 +35,13 @@ BaseMesh read_base_mesh(const Document& doc, const json& prim, const std::string
     base.components[a.key()] = component_count(doc.json["accessors"][a.value().get<size_t>()]["type"].get<std::string>());
     require_finite(base.attributes[a.key()], where + " " + a.key());
   }
+  if (base.components["POSITION"] != 3) throw ConvertError(kExitBadInput, where + " POSITION: not a VEC3 accessor");
   base.vertex_count = uint32_t(base.attributes["POSITION"].size() / 3);
+  // Every attribute has one value per vertex (glTF requires equal counts; the Draco coder reads them so).
+  for (const auto& [name, values] : base.attributes)
+    if (values.size() != size_t(base.vertex_count) * size_t(base.components[name]))
+      throw ConvertError(kExitBadInput, where + " " + name + ": " + std::to_string(values.size() / std::max(1, base.components[name])) +
+                                            " values for " + std::to_string(base.vertex_count) + " vertices");
   if (prim.contains("indices")) {
     base.indices = read_indices(doc, prim["indices"].get<int>());
   } else {
@@ -70,6 +76,11 @@ MorphPrimitive read_morph_primitive(const Document& doc, const json& prim, const
   // Deltas with nothing to add them to are not coded.
   if (out.has_normals && !prim["attributes"].contains("NORMAL")) out.has_normals = false;
   if (out.has_tangents && !prim["attributes"].contains("TANGENT")) out.has_tangents = false;
+  // The directions the deltas are added to: glTF's VEC3 NORMAL and VEC4 TANGENT.
+  if (out.has_normals && out.base.components.at("NORMAL") != 3)
+    throw ConvertError(kExitBadInput, where + " NORMAL: not a VEC3 accessor");
+  if (out.has_tangents && out.base.components.at("TANGENT") != 4)
+    throw ConvertError(kExitBadInput, where + " TANGENT: not a VEC4 accessor");
   return out;
 }
 

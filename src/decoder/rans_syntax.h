@@ -222,26 +222,6 @@ inline uint32_t keep_active(const uint16_t* eob, uint32_t band, uint32_t* active
   return kept;
 }
 
-// Entries [begin, end) of a row code nothing: each is its prediction (0, or with `predict` the entry 3 before,
-// q(-1) = 0), as code_band's runs: copied in doubling, non-overlapping pieces.
-template <class Value>
-inline void fill_predictions(Value* row, uint32_t begin, uint32_t end, bool predict) {
-  if (begin >= end) return;
-  if (!predict) {
-    std::memset(row + begin, 0, (end - begin) * sizeof(Value));
-    return;
-  }
-  uint32_t k = begin;
-  for (; k < end && k < 3; ++k) row[k] = Value(0);
-  uint32_t period = 3;
-  while (k < end) {
-    const uint32_t count = end - k < period ? end - k : period;
-    std::memcpy(row + k, row + k - period, count * sizeof(Value));
-    k += count;
-    period += count;
-  }
-}
-
 inline uint32_t neighbour_level_of(int64_t q) {
   const uint64_t m = uint64_t(q < 0 ? -q : q);
   return m < 3 ? uint32_t(m) : 3u;

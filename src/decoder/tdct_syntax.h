@@ -234,6 +234,26 @@ inline uint32_t small_magnitude_of(float q) {
   return uint32_t(bits != 0) + uint32_t(bits >= 0x40000000u);
 }
 
+// Entries [begin, end) of a row code nothing: each is its prediction, 0, or with `predict` the entry 3 before
+// (row[k] = row[k - 3], and 0 for k < 3, which q(-1) = 0 gives). The run repeats the 3 entries before it, so it is
+// copied in doubling, non-overlapping pieces rather than entry by entry. The decoder's fill of ended trajectories
+// in code_band and of skipped vertices in code_band_tokens (rans_syntax.h).
+template <class Value>
+inline void fill_predictions(Value* row, uint32_t begin, uint32_t end, bool predict) {
+  if (predict) {
+    uint32_t k = begin;
+    for (; k < end && k < 3; ++k) row[k] = Value(0);
+    uint32_t period = 3;
+    while (k < end) {
+      const uint32_t count = end - k < period ? end - k : period;
+      std::memcpy(row + k, row + k - period, count * sizeof(Value));
+      k += count;
+      period += count;
+    }
+  } else
+    for (uint32_t k = begin; k < end; ++k) row[k] = Value(0);
+}
+
 // With `predict`, what is coded is q(v) - q(v-1) (same band and axis, q(-1) = 0) and the end of block counts refer
 // to those differences. Contexts always come from the rows' q values. The encoder passes the differences in
 // `residual` (null when not predicting); the decoder passes null and rebuilds q in `row`.
@@ -248,20 +268,7 @@ inline void code_band(IO& io, CoefficientModels& m, uint32_t band, uint32_t vert
       // entry is its prediction (the encoder, which writes nothing here either, keeps the plain loop).
       uint32_t end = i + 1;
       while (end < n && eob[end] <= band) ++end;
-      if (predict) {
-        // row[k] = row[k - 3]: the run repeats the 3 entries before it; copied in doubling, non-overlapping
-        // pieces (row[k] = 0 for k < 3, which q(-1) = 0 gives).
-        uint32_t k = i;
-        for (; k < end && k < 3; ++k) row[k] = Value(0);
-        uint32_t period = 3;
-        while (k < end) {
-          const uint32_t count = end - k < period ? end - k : period;
-          std::memcpy(row + k, row + k - period, count * sizeof(Value));
-          k += count;
-          period += count;
-        }
-      } else
-        for (uint32_t k = i; k < end; ++k) row[k] = Value(0);
+      fill_predictions(row, i, end, predict);
       i = end - 1;
       continue;
     }

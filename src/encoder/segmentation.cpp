@@ -77,10 +77,17 @@ void squared_distance_pair(const float* a0, const float* b0, const float* a1, co
   out[1] = ((lane1[0] + lane1[1]) + (lane1[2] + lane1[3])) + ((lane1[4] + lane1[5]) + (lane1[6] + lane1[7])) + tail1;
 }
 
-// sums[t] += p[t]: each sum on its own (the AVX2 clone converts and adds four at a time; same doubles).
+// For each point i in order whose cluster is dirty, sums[labels[i]][t] += x[i][t] for t in [t_begin, t_end): each
+// sum on its own (the AVX2 clone converts and adds four at a time; same doubles), one call for all the points.
 TDCT_AVX2_CLONES
-void add_to_sums(double* sums, const float* p, size_t count) {
-  for (size_t t = 0; t < count; ++t) sums[t] += double(p[t]);
+void add_to_sums(double* sums, const float* x, const uint32_t* labels, const char* dirty, size_t n, size_t d,
+                 size_t t_begin, size_t t_end) {
+  for (size_t i = 0; i < n; ++i) {
+    if (!dirty[labels[i]]) continue;
+    double* sum = sums + size_t(labels[i]) * d;
+    const float* p = x + i * d;
+    for (size_t t = t_begin; t < t_end; ++t) sum[t] += double(p[t]);
+  }
 }
 
 // The right-hand sides of the cluster fits for `count` (<= kRhsFrames) frames: for each vertex in order,
@@ -362,9 +369,7 @@ std::vector<uint32_t> kmeans(const float* x, size_t n, size_t d, uint32_t k, uin
     for (size_t i = 0; i < n; ++i) members[labels[i]]++;
     // Dimensions on threads: each sum still adds its points in order.
     parallel_for(d, 16, [&](size_t t_begin, size_t t_end) {
-      for (size_t i = 0; i < n; ++i)
-        if (dirty[labels[i]])
-          add_to_sums(&sums[size_t(labels[i]) * d + t_begin], x + i * d + t_begin, t_end - t_begin);
+      add_to_sums(sums.data(), x, labels.data(), dirty.data(), n, d, t_begin, t_end);
     });
     previous = centers;
     double max_move = 0;
@@ -542,21 +547,54 @@ void refine_clusters(const NormalisedFrames& frames, const Adjacency& adjacency,
         }
         double best = std::numeric_limits<double>::infinity();
         uint32_t best_label = labels[v];
-        for (uint32_t c : candidates) {
-          double cost = 0;
-          const double* m = &maps[size_t(c) * T * 12];
-          const double* y = trajectory.data();
-          for (uint32_t f = 1; f <= T && cost < best; ++f, m += 12, y += 3) {
+        // A candidate's cost from frame f on: the sum over frames, in order, of its rows' squared errors, stopped
+        // once at `limit` or above (the partial sums only grow, so such a candidate cannot be chosen).
+        auto finish = [&](double cost, uint32_t f, const double* m, double limit) {
+          for (const double* y = trajectory.data() + size_t(f - 1) * 3; f <= T && cost < limit; ++f, m += 12, y += 3)
             for (int r = 0; r < 3; ++r) {
               double e = m[r * 4] * d[0] + m[r * 4 + 1] * d[1] + m[r * 4 + 2] * d[2] + m[r * 4 + 3] - y[r];
               cost += e * e;
             }
+          return cost;
+        };
+        // Candidates two at a time, in two independent chains of additions, each stopped at the best cost before
+        // the pair: the second one's would be at most that, so it is computed at least as far as one at a time
+        // computes it, and a cost it stops at or above cannot be chosen either way. Then chosen in order.
+        size_t i = 0;
+        for (; i + 1 < candidates.size(); i += 2) {
+          const double limit = best;
+          const double* ma = &maps[size_t(candidates[i]) * T * 12];
+          const double* mb = &maps[size_t(candidates[i + 1]) * T * 12];
+          double cost_a = 0, cost_b = 0;
+          uint32_t f = 1;
+          for (const double* y = trajectory.data(); f <= T && cost_a < limit && cost_b < limit;
+               ++f, ma += 12, mb += 12, y += 3) {
+            for (int r = 0; r < 3; ++r) {
+              double ea = ma[r * 4] * d[0] + ma[r * 4 + 1] * d[1] + ma[r * 4 + 2] * d[2] + ma[r * 4 + 3] - y[r];
+              double eb = mb[r * 4] * d[0] + mb[r * 4 + 1] * d[1] + mb[r * 4 + 2] * d[2] + mb[r * 4 + 3] - y[r];
+              cost_a += ea * ea;
+              cost_b += eb * eb;
+            }
           }
-          if (cost < best) {
-            best = cost;
-            best_label = c;
+          cost_a = finish(cost_a, f, ma, limit);
+          cost_b = finish(cost_b, f, mb, limit);
+          if (cost_a < best) {
+            best = cost_a;
+            best_label = candidates[i];
+          }
+          if (cost_b < best) {
+            best = cost_b;
+            best_label = candidates[i + 1];
           }
         }
+        if (i < candidates.size()) {
+          const double cost = finish(0.0, 1, &maps[size_t(candidates[i]) * T * 12], best);
+          if (cost < best) {
+            best = cost;
+            best_label = candidates[i];
+          }
+        }
+
         if (best_label != labels[v]) ++changed_here;
         next[v] = best_label;
       }

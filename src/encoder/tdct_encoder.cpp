@@ -214,8 +214,11 @@ class StreamBuilder {
     if (prefix && !prefix->valid) make_prefix(*prefix);
     if (!prefix) make_prefix(local);
     const LayerZeroPrefix& start = prefix ? *prefix : local;
-    for (uint32_t j = 0; j < h_.layer_count; ++j)
-      for (uint32_t r = 0; r < R; ++r) {
+    // The substreams on the threads (each is coded alone, from its own coder and contexts), the last layers (the
+    // most bands) first.
+    std::vector<std::function<void()>> tasks;
+    for (uint32_t j = h_.layer_count; j-- > 0;)
+      for (uint32_t r = 0; r < R; ++r) tasks.emplace_back([&, j, r] {
         const uint32_t v0 = h_.range_begin(r), v1 = h_.range_end(r);
         std::vector<uint8_t>& bytes = substreams[size_t(j) * R + r];
         RangeEncoder rc(&bytes);
@@ -247,7 +250,8 @@ class StreamBuilder {
                         residual, residual != nullptr);
             }
         rc.finish();
-      }
+      });
+    parallel_invoke(tasks);
     header = h_;
     std::vector<uint32_t> sizes(substreams.size()), crcs(substreams.size());
     for (uint32_t j = 0; j < h_.layer_count; ++j) {
@@ -465,8 +469,10 @@ struct Measured {
   std::vector<float> vertex_max;  // per vertex, its largest error over the frames measured
 };
 
-// The position error of `decoded` (F x 3V, frame 0 unused) against the input: m's rmse, max_error, vertex_max.
-void measure_positions(const float* decoded, const MeshSequence& seq, const ShownFrames* shown, Measured& m) {
+// The position error of `decoded` (F x 3V, frame 0 unused) against the input: m's rmse, max_error, vertex_max;
+// with `rmse_only`, m.rmse alone (the same value; the per-vertex largest errors are not tracked).
+void measure_positions(const float* decoded, const MeshSequence& seq, const ShownFrames* shown, Measured& m,
+                       bool rmse_only = false) {
   const size_t width = size_t(seq.vertex_count) * 3;
   // Per frame on threads (each frame's sum in vertex order), then the mean over frames in frame order. Without
   // `shown` the frames are the coded ones (frame 0 exact). With it, two sets are measured and the larger rmse
@@ -477,8 +483,9 @@ void measure_positions(const float* decoded, const MeshSequence& seq, const Show
   auto measure_set = [&](bool blends, std::vector<float>& vertex_max) {
     const uint32_t frames = blends ? uint32_t(shown->weights.size() / std::max(1u, T)) : seq.frame_count;
     std::vector<double> frame_rmse(frames), frame_max(frames);
-    const uint32_t slices = std::max(1u, std::min(thread_count(), frames));
-    std::vector<std::vector<float>> slice_vertex_max(slices, std::vector<float>(seq.vertex_count, 0.0f));
+    // Four slices per thread: on a busy machine a thread that starts late leaves its share to the others.
+    const uint32_t slices = std::max(1u, std::min(4 * thread_count(), frames));
+    std::vector<std::vector<float>> slice_vertex_max(slices, std::vector<float>(rmse_only ? 0 : seq.vertex_count, 0.0f));
     parallel_for(slices, 1, [&](size_t slice_begin, size_t slice_end) {
       std::vector<std::pair<uint32_t, double>> terms;
       for (size_t slice = slice_begin; slice < slice_end; ++slice) {
@@ -498,6 +505,27 @@ void measure_positions(const float* decoded, const MeshSequence& seq, const Show
           }
           const bool base_error = shown && shown->original_base && base_weight != 0;
           double sum = 0, worst = 0;
+          auto add_vertex = [&](size_t i, double e2) {  // vertex i / 3's squared error into the frame's figures
+            sum += e2;
+            if (rmse_only) return;
+            const double error = std::sqrt(e2);
+            worst = std::max(worst, error);
+            slice_max[i / 3] = std::max(slice_max[i / 3], float(error));
+          };
+          if (!base_error && terms.size() == 1 && terms[0].second == 1.0) {
+            // One coded frame at weight 1 (every key frame): e = 0 + 1 * (decoded - input) is the difference
+            // itself (up to the sign of a zero, which its square drops), so the same sums without the blend loop.
+            const float* d = decoded + size_t(terms[0].first) * width;
+            const float* x = seq.positions.data() + size_t(terms[0].first) * width;
+            for (size_t i = 0; i < width; i += 3) {
+              const double ex = double(d[i]) - double(x[i]), ey = double(d[i + 1]) - double(x[i + 1]),
+                           ez = double(d[i + 2]) - double(x[i + 2]);
+              add_vertex(i, (ex * ex + ey * ey) + ez * ez);
+            }
+            frame_rmse[f] = std::sqrt(sum / seq.vertex_count);
+            frame_max[f] = worst;
+            continue;
+          }
           for (size_t i = 0; i < width; i += 3) {
             double e2 = 0;
             for (int a = 0; a < 3; ++a) {
@@ -506,18 +534,17 @@ void measure_positions(const float* decoded, const MeshSequence& seq, const Show
                 e += w * (double(decoded[t * width + i + a]) - double(seq.positions[t * width + i + a]));
               e2 += e * e;
             }
-            sum += e2;
-            const double error = std::sqrt(e2);
-            worst = std::max(worst, error);
-            slice_max[i / 3] = std::max(slice_max[i / 3], float(error));
+            add_vertex(i, e2);
           }
           frame_rmse[f] = std::sqrt(sum / seq.vertex_count);
           frame_max[f] = worst;
         }
       }
     });
-    for (uint32_t slice = 0; slice < slices; ++slice)
-      for (uint32_t v = 0; v < seq.vertex_count; ++v) vertex_max[v] = std::max(vertex_max[v], slice_vertex_max[slice][v]);
+    if (!rmse_only)
+      for (uint32_t slice = 0; slice < slices; ++slice)
+        for (uint32_t v = 0; v < seq.vertex_count; ++v)
+          vertex_max[v] = std::max(vertex_max[v], slice_vertex_max[slice][v]);
     double rmse_sum = 0;
     for (uint32_t f = 0; f < frames; ++f) {
       rmse_sum += frame_rmse[f];
@@ -526,7 +553,7 @@ void measure_positions(const float* decoded, const MeshSequence& seq, const Show
     return frames ? rmse_sum / frames : 0.0;
   };
   m.max_error = 0;
-  m.vertex_max.assign(seq.vertex_count, 0.0f);
+  m.vertex_max.assign(rmse_only ? 0 : seq.vertex_count, 0.0f);
   m.rmse = measure_set(false, m.vertex_max);
   if (shown) m.rmse = std::max(m.rmse, measure_set(true, m.vertex_max));
 }
@@ -588,7 +615,8 @@ struct Setup {
   Adjacency adjacency;
   std::vector<const float*> channel_values;  // per channel, F x V x 3
   std::vector<uint8_t> channel_types;
-  // Segmentation features (computed once, shared by every K tried).
+  // Segmentation features (computed once, shared by every K tried); empty with robust segmentation, which keeps
+  // only the reliable vertices' rows.
   std::vector<float> features;
   std::vector<double> fit_error;
   size_t dimension = 0;
@@ -639,10 +667,19 @@ Setup make_setup(const EncoderInput& input, const EncoderParams& params) {
       std::vector<double> sorted = s.fit_error;
       std::nth_element(sorted.begin(), sorted.begin() + long(s.V / 2), sorted.end());
       s.reliable_threshold = 2.0 * sorted[s.V / 2];
+      // Compacted in place (rows only move forwards): k-means reads these alone, the full matrix is not kept.
+      size_t kept = 0;
       for (uint32_t v = 0; v < s.V; ++v)
-        if (s.fit_error[v] <= s.reliable_threshold)
-          s.reliable_features.insert(s.reliable_features.end(), s.features.begin() + long(v * s.dimension),
-                                     s.features.begin() + long((v + 1) * s.dimension));
+        if (s.fit_error[v] <= s.reliable_threshold) {
+          if (kept != v)
+            std::copy(s.features.begin() + long(size_t(v) * s.dimension),
+                      s.features.begin() + long(size_t(v + 1) * s.dimension),
+                      s.features.begin() + long(kept * s.dimension));
+          ++kept;
+        }
+      s.features.resize(kept * s.dimension);
+      s.reliable_features = std::move(s.features);
+      s.features.clear();
     }
   }
   return s;
@@ -705,14 +742,14 @@ struct Candidate {
 };
 
 // One tile of columns of the forward DCT of a block: out[band * stride + i] = sum over l < n, in order from +0,
-// of basis[l * n + band] * in[l * stride + i], for i < count <= kDctTile. The AVX2 path performs the same
+// of basis[l * n + band] * in[l * in_stride + i], for i < count <= kDctTile. The AVX2 path performs the same
 // IEEE operations four columns per register (no contraction: TDCT_FP_FLAGS), so both give the same doubles.
 constexpr size_t kDctTile = 64;
 #if defined(__x86_64__)
 // Sixteen columns of two bands at a time in eight registers (mul, then add: the same operations per element;
 // eight independent sums keep both FP ports busy).
-__attribute__((target("avx2"))) void dct_tile_avx2(const float* basis, uint32_t n, const double* in, size_t stride,
-                                                    size_t count, double* out) {
+__attribute__((target("avx2"))) void dct_tile_avx2(const float* basis, uint32_t n, const double* in, size_t in_stride,
+                                                    size_t stride, size_t count, double* out) {
   size_t i0 = 0;
   for (; i0 + 16 <= count; i0 += 16) {
     uint32_t band = 0;
@@ -722,7 +759,7 @@ __attribute__((target("avx2"))) void dct_tile_avx2(const float* basis, uint32_t 
       for (uint32_t l = 0; l < n; ++l) {
         const __m256d wa = _mm256_set1_pd(double(basis[size_t(l) * n + band]));
         const __m256d wb = _mm256_set1_pd(double(basis[size_t(l) * n + band + 1]));
-        const double* e = in + size_t(l) * stride + i0;
+        const double* e = in + size_t(l) * in_stride + i0;
         const __m256d e0 = _mm256_loadu_pd(e), e1 = _mm256_loadu_pd(e + 4), e2 = _mm256_loadu_pd(e + 8),
                       e3 = _mm256_loadu_pd(e + 12);
         a0 = _mm256_add_pd(a0, _mm256_mul_pd(wa, e0));
@@ -749,7 +786,7 @@ __attribute__((target("avx2"))) void dct_tile_avx2(const float* basis, uint32_t 
       __m256d s0 = _mm256_setzero_pd(), s1 = _mm256_setzero_pd(), s2 = _mm256_setzero_pd(), s3 = _mm256_setzero_pd();
       for (uint32_t l = 0; l < n; ++l) {
         const __m256d w = _mm256_set1_pd(double(basis[size_t(l) * n + band]));
-        const double* e = in + size_t(l) * stride + i0;
+        const double* e = in + size_t(l) * in_stride + i0;
         s0 = _mm256_add_pd(s0, _mm256_mul_pd(w, _mm256_loadu_pd(e)));
         s1 = _mm256_add_pd(s1, _mm256_mul_pd(w, _mm256_loadu_pd(e + 4)));
         s2 = _mm256_add_pd(s2, _mm256_mul_pd(w, _mm256_loadu_pd(e + 8)));
@@ -765,30 +802,32 @@ __attribute__((target("avx2"))) void dct_tile_avx2(const float* basis, uint32_t 
   for (; i0 < count; ++i0)  // the last columns one by one
     for (uint32_t band = 0; band < n; ++band) {
       double sum = 0;
-      for (uint32_t l = 0; l < n; ++l) sum += double(basis[size_t(l) * n + band]) * in[size_t(l) * stride + i0];
+      for (uint32_t l = 0; l < n; ++l) sum += double(basis[size_t(l) * n + band]) * in[size_t(l) * in_stride + i0];
       out[size_t(band) * stride + i0] = sum;
     }
 }
 #endif
 
-void dct_tile_portable(const float* basis, uint32_t n, const double* in, size_t stride, size_t count, double* out) {
+void dct_tile_portable(const float* basis, uint32_t n, const double* in, size_t in_stride, size_t stride, size_t count,
+                       double* out) {
   double sum[kDctTile];
   for (uint32_t band = 0; band < n; ++band) {
     std::fill(sum, sum + kDctTile, 0.0);
     for (uint32_t l = 0; l < n; ++l) {
       const double w = basis[size_t(l) * n + band];
-      const double* e = in + size_t(l) * stride;
+      const double* e = in + size_t(l) * in_stride;
       for (size_t i = 0; i < count; ++i) sum[i] += w * e[i];
     }
     std::copy(sum, sum + count, out + size_t(band) * stride);
   }
 }
 
-void dct_tile(const float* basis, uint32_t n, const double* in, size_t stride, size_t count, double* out) {
+void dct_tile(const float* basis, uint32_t n, const double* in, size_t in_stride, size_t stride, size_t count,
+              double* out) {
 #if defined(__x86_64__)
-  if (__builtin_cpu_supports("avx2")) return dct_tile_avx2(basis, n, in, stride, count, out);
+  if (__builtin_cpu_supports("avx2")) return dct_tile_avx2(basis, n, in, in_stride, stride, count, out);
 #endif
-  dct_tile_portable(basis, n, in, stride, count, out);
+  dct_tile_portable(basis, n, in, in_stride, stride, count, out);
 }
 
 // The quantised cluster maps of one segmentation and the affine predictor that codes them smallest. They do not
@@ -921,9 +960,9 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
   c.affine_bytes = maps.bytes;
   h.affine_predictor = maps.predictor;
 
-  // Closed-loop residuals against the dequantised maps, and their temporal DCT spectra (section 2.3).
+  // Closed-loop residuals against the dequantised maps, and their temporal DCT spectra (section 2.3), each channel's
+  // computed in place of its spectra (no second T x 3V array to allocate and fault in).
   c.spectra.resize(h.channel_count);
-  std::vector<double> residual(size_t(T) * width);
   if (!sample) c.prediction.resize(size_t(T) * width);
   DctBases bases;
   for (uint32_t ch = 0; ch < h.channel_count; ++ch) {
@@ -931,6 +970,8 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
     sp.type = s.channel_types[ch];
     sp.predictor = !affine ? format::kPredictNone : ch == 0 ? format::kPredictAffine : format::kPredictLinear;
     const float* values = s.channel_values[ch];
+    std::vector<double>& residual = sp.coefficients;
+    residual.resize(size_t(T) * width);
     // Frames on threads: a residual depends on its own frame only.
     parallel_for(T, 4, [&](size_t f_begin, size_t f_end) {
       std::vector<AffineMap> frame_maps(K);
@@ -949,19 +990,21 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
         }
       }
     });
-    sp.coefficients.assign(size_t(T) * width, 0.0);
     for (uint32_t b = 0; b < h.block_count(); ++b) {
       const uint32_t n = h.block_frames(b);
       const float* basis = bases.of(n);
       const size_t first = size_t(b) * h.block_length;
       // coefficient[band][i] = sum over l, in order from +0, of basis[l][band] * residual[l][i]. Computed on
-      // tiles of columns (the residual tile stays in cache across bands) and tiles on threads: each sum keeps its
-      // order, so the doubles are the same as column by column.
+      // tiles of columns (the residual tile, copied out before its spectra overwrite it, stays in cache across
+      // bands) and tiles on threads: each sum keeps its order, so the doubles are the same as column by column.
       parallel_for((width + kDctTile - 1) / kDctTile, 1, [&](size_t t_begin, size_t t_end) {
+        std::vector<double> tile(size_t(n) * kDctTile);
         for (size_t t = t_begin; t < t_end; ++t) {
-          const size_t i0 = t * kDctTile;
-          dct_tile(basis, n, &residual[first * width + i0], width, std::min(kDctTile, width - i0),
-                   &sp.coefficients[first * width + i0]);
+          const size_t i0 = t * kDctTile, count = std::min(kDctTile, width - i0);
+          double* block = &residual[first * width + i0];
+          for (uint32_t l = 0; l < n; ++l)
+            std::copy(block + size_t(l) * width, block + size_t(l) * width + count, &tile[size_t(l) * kDctTile]);
+          dct_tile(basis, n, tile.data(), kDctTile, width, count, block);
         }
       });
     }
@@ -1665,6 +1708,9 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
           const Recipe& r = recipes[i];
           candidates[i] = candidate_timed(*r.labels, r.clusters, r.block_length, *r.maps, sample_or_null, r.affine);
           sizes[i] = size_of(candidates[i]);
+          // A sample's spectra are not used again (the chosen candidate is built anew on every vertex): their
+          // memory goes to the next candidates instead of fresh pages.
+          if (sample_or_null) std::vector<Spectra>().swap(candidates[i].spectra);
         });
       parallel_invoke(batch);
     };
@@ -1712,6 +1758,10 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
       best = std::move(candidates[chosen]);
     }
   }
+  // The segmentation's inputs are not used past the model choice: rate control reuses their memory.
+  setup.normalised = NormalisedFrames();
+  std::vector<float>().swap(setup.features);
+  std::vector<float>().swap(setup.reliable_features);
   const auto rate_start = Clock::now();
   auto decode_and_measure = [&](const std::vector<uint8_t>& stream, const std::vector<const float*>& base_values,
                                 const MeshSequence& sequence, uint32_t max_layers = 0) {
@@ -1932,7 +1982,7 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
         PrefixReconstruction prefixes(chosen, sparse, setup);
         for (uint32_t j = 0; j + 1 < L; ++j) {
           Measured m;
-          measure_positions(prefixes.positions(j + 1).data(), seq, input.shown, m);
+          measure_positions(prefixes.positions(j + 1).data(), seq, input.shown, m, true);
           prefix_rmse[j] = m.rmse;
         }
       }

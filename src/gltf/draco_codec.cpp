@@ -232,6 +232,34 @@ DracoOutput encode_draco(const DracoInput& input, const DracoSettings& settings)
 
 int weights_component_type(int weights_bits) { return weights_bits == 8 ? 5121 : weights_bits == 16 ? 5123 : 5126; }
 
+std::vector<float> coded_skin_weights(const std::vector<float>& weights, int components, int weights_bits) {
+  if (weights_bits != 8 && weights_bits != 16) return weights;
+  const uint32_t maximum = weights_bits == 8 ? 255u : 65535u;
+  std::vector<float> out = skin_weight_integers(weights, components, maximum);
+  for (float& w : out) w = float(w / double(maximum));  // glTF's normalized integer -> float
+  return out;
+}
+
+std::vector<float> quantised_positions(const std::vector<float>& xyz, int bits) {
+  if (xyz.size() < 3) return xyz;
+  // As draco::AttributeQuantizationTransform and draco::Quantizer / Dequantizer compute it, in float.
+  float lo[3] = {xyz[0], xyz[1], xyz[2]}, hi[3] = {xyz[0], xyz[1], xyz[2]};
+  for (size_t i = 0; i < xyz.size(); ++i) {
+    lo[i % 3] = std::min(lo[i % 3], xyz[i]);
+    hi[i % 3] = std::max(hi[i % 3], xyz[i]);
+  }
+  float range = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
+  if (range == 0.f) range = 1.f;
+  const float max_quantized = float((1u << bits) - 1);
+  const float inverse_delta = max_quantized / range, delta = range / max_quantized;
+  std::vector<float> out(xyz.size());
+  for (size_t i = 0; i < xyz.size(); ++i) {
+    const float q = std::floor((xyz[i] - lo[i % 3]) * inverse_delta + 0.5f);
+    out[i] = q * delta + lo[i % 3];
+  }
+  return out;
+}
+
 DracoDecoded decode_draco(const uint8_t* data, size_t size) {
   const std::unique_ptr<draco::Mesh> mesh = decode_mesh(data, size);
   DracoDecoded out;

@@ -66,6 +66,13 @@ struct DracoOutput {
 // The glTF componentType of WEIGHTS_n for a weights_bits setting (5121 unorm8, 5123 unorm16, 5126 float).
 int weights_component_type(int weights_bits);
 
+// What a loader reads back, without coding anything: WEIGHTS_n values (`components` per vertex) as coded with
+// `weights_bits` (8 or 16: the normalized integers encode_draco writes; 0: the values), and POSITION values
+// (xyz) as Draco quantises them with `bits` (a grid of 2^bits - 1 steps over the largest extent, from the
+// per-axis minimum). The converter's track error control measures the animation with them.
+std::vector<float> coded_skin_weights(const std::vector<float>& weights, int components, int weights_bits);
+std::vector<float> quantised_positions(const std::vector<float>& xyz, int bits);
+
 // Encodes with Edgebreaker in valence mode (Touma-Gotsman-like, forced), then decodes the bytes to
 // fill the decoded_* fields.
 //

@@ -376,6 +376,20 @@ bool SceneEvaluator::replace_accessor_values(int accessor, const std::vector<flo
   return found;
 }
 
+void SceneEvaluator::replace_base(int mesh, int primitive, const std::vector<float>& positions,
+                                  const std::vector<std::vector<float>>& skin_weights) {
+  const std::string where = "meshes[" + std::to_string(mesh) + "].primitives[" + std::to_string(primitive) + "]";
+  if (mesh < 0 || size_t(mesh) >= meshes_.size() || primitive < 0 || size_t(primitive) >= meshes_[size_t(mesh)].size())
+    throw Error(where + ": no such primitive to replace");
+  Primitive& p = meshes_[size_t(mesh)][size_t(primitive)];
+  if (positions.size() != p.positions.size() || (!skin_weights.empty() && skin_weights.size() != p.skin_weights.size()))
+    throw Error(where + ": replacement base of another size");
+  for (size_t set = 0; set < skin_weights.size(); ++set)
+    if (skin_weights[set].size() != p.skin_weights[set].size()) throw Error(where + ": replacement weights of another size");
+  p.positions = positions;
+  if (!skin_weights.empty()) p.skin_weights = skin_weights;
+}
+
 namespace {
 
 // world = the skin-weighted sum of joint_transforms[joint] applied to x over every JOINTS_n/WEIGHTS_n set of
@@ -420,10 +434,17 @@ void morph(const std::vector<float>& base, const std::vector<std::vector<float>>
 }  // namespace
 
 std::vector<double> SceneEvaluator::trajectories(const PrimitiveInstance& p, const std::vector<Pose>& poses) const {
+  std::vector<double> out;
+  trajectories(p, poses, out);
+  return out;
+}
+
+void SceneEvaluator::trajectories(const PrimitiveInstance& p, const std::vector<Pose>& poses,
+                                  std::vector<double>& out) const {
   const Primitive& prim = meshes_[size_t(p.mesh)][size_t(p.primitive)];
   const size_t V = prim.positions.size() / 3, F = poses.size();
   const int skin = nodes_[size_t(p.node)].skin;
-  std::vector<double> out(V * F * 3);
+  out.resize(V * F * 3);
   // Poses in parallel: each output value depends on its pose alone. Poses go in tiles of kTile: a tile's
   // positions are computed frame-major, then stored vertex by vertex (kTile consecutive poses of a vertex are
   // contiguous in `out`), instead of one scattered 24-byte store per vertex and pose.
@@ -458,7 +479,6 @@ std::vector<double> SceneEvaluator::trajectories(const PrimitiveInstance& p, con
           for (int c = 0; c < 3; ++c) out[(v * F + f) * 3 + c] = tile[((f - f0) * V + v) * 3 + c];
     }
   });
-  return out;
 }
 
 bool SceneEvaluator::has_normals(const PrimitiveInstance& p) const {

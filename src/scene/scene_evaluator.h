@@ -50,11 +50,19 @@ class SceneEvaluator {
   // World-space positions of `p` (vertex_count * 3) in every pose, vertex-major: out[(v * poses + f) * 3 + c].
   // Poses are evaluated on the threads of parallel.h; each value is computed the same way whatever their number.
   std::vector<double> trajectories(const PrimitiveInstance& p, const std::vector<Pose>& poses) const;
+  // The same into `out`, whose storage is reused when it already has the size (every value is overwritten): a
+  // caller that evaluates many times saves allocating and zeroing megabytes each time.
+  void trajectories(const PrimitiveInstance& p, const std::vector<Pose>& poses, std::vector<double>& out) const;
 
   // Evaluates as if sampler accessor `accessor` (an input or output of some channel) held `values` as floats:
   // the converter's track error control measures candidate decodings without copying and rereading the document.
   // Returns false if no channel reads the accessor; throws gltf::Error if the value count differs from its data.
   bool replace_accessor_values(int accessor, const std::vector<float>& values);
+  // Evaluates mesh `mesh`'s primitive `primitive` as if its base held `positions` (vertices * 3) and, per
+  // JOINTS_n/WEIGHTS_n set, `skin_weights` (vertices * 4; empty: unchanged): the converter's track error control
+  // measures with the values its Draco bases will decode to. Throws gltf::Error on a count mismatch.
+  void replace_base(int mesh, int primitive, const std::vector<float>& positions,
+                    const std::vector<std::vector<float>>& skin_weights);
 
   // True when `p` has a NORMAL attribute of its vertex count (else normal_trajectories() is empty).
   bool has_normals(const PrimitiveInstance& p) const;

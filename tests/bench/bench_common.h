@@ -6,6 +6,7 @@
 #include <cstdarg>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <limits>
@@ -25,6 +26,33 @@ inline std::string format_string(const char* fmt, ...) {
   va_end(args);
   return buffer;
 }
+
+// A bench's command line, read word by word: next() moves to the next word, flag() is that word, value() the word
+// after it (and moves on to it), count() that word as a whole number in [1, 1000000]. A missing or malformed value
+// calls `usage(2)`, the program's usage function, which prints the usage and exits (it must not return).
+class Arguments {
+ public:
+  Arguments(int argc, char** argv, void (*usage)(int status)) : argc_(argc), argv_(argv), usage_(usage) {}
+  bool next() { return ++i_ < argc_; }
+  std::string flag() const { return argv_[i_]; }
+  const char* value() {
+    if (i_ + 1 >= argc_) usage_(2);
+    return argv_[++i_];
+  }
+  uint32_t count() {
+    const char* text = value();
+    char* end = nullptr;
+    const long v = std::strtol(text, &end, 10);
+    if (end == text || *end || v <= 0 || v > 1000000) usage_(2);
+    return uint32_t(v);
+  }
+
+ private:
+  int argc_;
+  char** argv_;
+  void (*usage_)(int status);
+  int i_ = 0;
+};
 
 // Lines printed as they come and kept for the results file.
 class Report {

@@ -94,27 +94,16 @@ struct Options {
 Options parse_options(int argc, char** argv) {
   Options o;
   bool runs_given = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> const char* {
-      if (i + 1 >= argc) usage(2);
-      return argv[++i];
-    };
-    auto count = [&]() {
-      const char* text = value();
-      char* end = nullptr;
-      const long v = std::strtol(text, &end, 10);
-      if (end == text || *end || v <= 0 || v > 1000000) usage(2);
-      return uint32_t(v);
-    };
+  for (Arguments args(argc, argv, usage); args.next();) {
+    const std::string a = args.flag();
     if (a == "--quick") o.quick = true;
-    else if (a == "--runs") { o.runs = int(count()); runs_given = true; }
-    else if (a == "--corpus") o.corpus_dir = value();
-    else if (a == "--out") o.out_path = value();
-    else if (a == "--save-streams") o.save_dir = value();
-    else if (a == "--input") o.input_files.push_back(value());
-    else if (a == "--generated-vertices") o.vertices = count();
-    else if (a == "--generated-frames") o.frames = count();
+    else if (a == "--runs") { o.runs = int(args.count()); runs_given = true; }
+    else if (a == "--corpus") o.corpus_dir = args.value();
+    else if (a == "--out") o.out_path = args.value();
+    else if (a == "--save-streams") o.save_dir = args.value();
+    else if (a == "--input") o.input_files.push_back(args.value());
+    else if (a == "--generated-vertices") o.vertices = args.count();
+    else if (a == "--generated-frames") o.frames = args.count();
     else if (a == "--help" || a == "-h") usage(0);
     else usage(2);
   }

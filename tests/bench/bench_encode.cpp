@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "bench_common.h"
+#include "common/allocator.h"
 #include "gltf/document.h"
 #include "gltf/morph_sequence_writer.h"
 #include "tdct_gltf.h"
@@ -130,6 +131,7 @@ struct Input {
 }  // namespace
 
 int main(int argc, char** argv) {
+  tdct::tune_allocator();  // as gltf-tdct does, so that the in-process stages are timed as the program runs them
   Options o;
   std::vector<std::string> args(argv + 1, argv + argc);
   for (size_t i = 0; i < args.size(); ++i) {

@@ -73,19 +73,15 @@ struct Options {
 Options parse_options(int argc, char** argv) {
   Options o;
   bool runs_given = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    auto value = [&]() -> const char* {
-      if (i + 1 >= argc) usage(2);
-      return argv[++i];
-    };
+  for (Arguments args(argc, argv, usage); args.next();) {
+    const std::string a = args.flag();
     if (a == "--quick") o.quick = true;
     else if (a == "--runs") {
-      o.runs = std::atoi(value());
+      o.runs = std::atoi(args.value());
       runs_given = true;
       if (o.runs <= 0) usage(2);
-    } else if (a == "--corpus") o.corpus_dir = value();
-    else if (a == "--out") o.out_path = value();
+    } else if (a == "--corpus") o.corpus_dir = args.value();
+    else if (a == "--out") o.out_path = args.value();
     else if (a == "--help" || a == "-h") usage(0);
     else usage(2);
   }
@@ -114,6 +110,9 @@ struct Stream {
   uint32_t blocks = 0;
 
   uint16_t* eob_of(std::vector<uint16_t>& eob, uint32_t ch, uint32_t b) const {
+    return eob.data() + (size_t(ch) * blocks + b) * width;
+  }
+  const uint16_t* eob_of(const std::vector<uint16_t>& eob, uint32_t ch, uint32_t b) const {
     return eob.data() + (size_t(ch) * blocks + b) * width;
   }
   size_t row_offset(uint32_t ch, uint32_t b, uint32_t band) const {
@@ -153,6 +152,17 @@ void decode_side_information(IO& io, const Stream& s, Decoded& d) {
   tdct::code_affine_maps(io, d.models->affine, s.h.affine_predictor, s.h.cluster_count, s.h.coded_frames(),
                          identity, d.affine.data());
   if (!io.failed) tdct::code_labels(io, d.models->labels, s.h.cluster_count, s.h.vertex_count, d.labels.data());
+}
+
+// The same through the binary encoder, from copies of d's values (the syntax takes them by non-const pointer).
+void encode_side_information(tdct::EncodeIO& io, Models& m, const Stream& s, const Decoded& d) {
+  int32_t identity[12];
+  tdct::identity_quantized(s.h.affine_step_log2, identity);
+  std::vector<int32_t> affine = d.affine;
+  tdct::code_affine_maps(io, m.affine, s.h.affine_predictor, s.h.cluster_count, s.h.coded_frames(), identity,
+                         affine.data());
+  std::vector<uint16_t> labels = d.labels;
+  tdct::code_labels(io, m.labels, s.h.cluster_count, s.h.vertex_count, labels.data());
 }
 
 void update_coded(const Stream& s, Decoded& d, uint32_t ch, uint32_t b) {
@@ -225,17 +235,10 @@ bool binary_reencode_matches(const Stream& s, const Decoded& d, const Symbols& y
     tdct::RangeEncoder rc(&bytes);
     tdct::EncodeIO io{rc};
     if (j == 0) {
-      int32_t identity[12];
-      tdct::identity_quantized(s.h.affine_step_log2, identity);
-      std::vector<int32_t> affine = d.affine;
-      tdct::code_affine_maps(io, m->affine, s.h.affine_predictor, s.h.cluster_count, s.h.coded_frames(), identity,
-                             affine.data());
-      std::vector<uint16_t> labels = d.labels;
-      tdct::code_labels(io, m->labels, s.h.cluster_count, s.h.vertex_count, labels.data());
+      encode_side_information(io, *m, s, d);
       for (uint32_t ch = 0; ch < s.h.channel_count; ++ch)
         for (uint32_t b = 0; b < s.blocks; ++b) {
-          std::vector<uint16_t> eob(d.eob.begin() + long((size_t(ch) * s.blocks + b) * s.width),
-                                    d.eob.begin() + long((size_t(ch) * s.blocks + b + 1) * s.width));
+          std::vector<uint16_t> eob(s.eob_of(d.eob, ch, b), s.eob_of(d.eob, ch, b) + s.width);
           tdct::code_end_of_block(io, m->end_of_block[ch], s.h.vertex_count, s.h.block_frames(b), eob.data());
         }
     }
@@ -244,8 +247,7 @@ bool binary_reencode_matches(const Stream& s, const Decoded& d, const Symbols& y
         for (uint32_t b = 0; b < s.blocks; ++b) {
           if (band >= s.h.block_frames(b)) continue;
           const size_t at = s.row_offset(ch, b, band);
-          tdct::code_band(io, m->coefficients[ch], band, s.h.vertex_count,
-                          d.eob.data() + (size_t(ch) * s.blocks + b) * s.width,
+          tdct::code_band(io, m->coefficients[ch], band, s.h.vertex_count, s.eob_of(d.eob, ch, b),
                           band ? &y.rows[at - s.width] : static_cast<const int32_t*>(nullptr),
                           const_cast<int32_t*>(&y.rows[at]), s.predicted(ch) ? &y.residual[at] : nullptr,
                           s.predicted(ch));
@@ -279,13 +281,7 @@ RansStream build_rans(const Stream& s, const Decoded& d, const Symbols& y, bool 
     std::unique_ptr<Models> m(new Models());
     tdct::RangeEncoder rc(&r.side_information);
     tdct::EncodeIO io{rc};
-    int32_t identity[12];  // the order of decode_side_information: maps, then labels
-    tdct::identity_quantized(s.h.affine_step_log2, identity);
-    std::vector<int32_t> affine = d.affine;
-    tdct::code_affine_maps(io, m->affine, s.h.affine_predictor, s.h.cluster_count, s.h.coded_frames(), identity,
-                           affine.data());
-    std::vector<uint16_t> labels = d.labels;
-    tdct::code_labels(io, m->labels, s.h.cluster_count, s.h.vertex_count, labels.data());
+    encode_side_information(io, *m, s, d);
     rc.finish();
   }
   using namespace tdct::rans;
@@ -311,8 +307,7 @@ RansStream build_rans(const Stream& s, const Decoded& d, const Symbols& y, bool 
       for (uint32_t ch = 0; ch < s.h.channel_count; ++ch)
         for (uint32_t b = 0; b < s.blocks; ++b) {
           io.context_offset = ch * kContextsPerChannel;
-          std::vector<uint16_t> eob(d.eob.begin() + long((size_t(ch) * s.blocks + b) * s.width),
-                                    d.eob.begin() + long((size_t(ch) * s.blocks + b + 1) * s.width));
+          std::vector<uint16_t> eob(s.eob_of(d.eob, ch, b), s.eob_of(d.eob, ch, b) + s.width);
           code_end_of_block_tokens(io, s.h.vertex_count, s.h.block_frames(b), eob.data());
         }
     const size_t before = tokens[j].size();
@@ -325,7 +320,7 @@ RansStream build_rans(const Stream& s, const Decoded& d, const Symbols& y, bool 
           if (band >= d.coded[size_t(ch) * s.blocks + b]) continue;
           io.context_offset = ch * kContextsPerChannel;
           const size_t at = s.row_offset(ch, b, band);
-          const uint16_t* eob = d.eob.data() + (size_t(ch) * s.blocks + b) * s.width;
+          const uint16_t* eob = s.eob_of(d.eob, ch, b);
           uint32_t* list = &active[(size_t(ch) * s.blocks + b) * s.h.vertex_count];
           uint32_t& count = active_count[size_t(ch) * s.blocks + b];
           count = keep_active(eob, band, list, count);

@@ -10,7 +10,7 @@
 #                      a warning
 # Prints one table row per run and exits 1 if a check failed.
 #   usage: tests/bench/rate_control_accuracy.sh GLTF_TDCT [ASSET...]
-#   ASSET: names under ../shared/corpus (default: the small morph assets); e.g. classic/cow.glb for a long one
+#   ASSET: names under ../shared/corpus (default: every corpus asset with animations, about a minute)
 # Without the corpus it skips with a message (exit 0), and fails when the CI environment variable is set.
 set -uo pipefail
 cli=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
@@ -24,7 +24,9 @@ if [ -z "$corpus" ]; then
 fi
 assets=("$@")
 [ ${#assets[@]} -gt 0 ] || assets=(AnimatedMorphSphere/glTF/AnimatedMorphSphere.gltf AnimatedMorphCube/glTF/AnimatedMorphCube.gltf
-                                   MorphStressTest/glTF/MorphStressTest.gltf MorphPrimitivesTest/glTF/MorphPrimitivesTest.gltf)
+                                   MorphStressTest/glTF/MorphStressTest.gltf MorphPrimitivesTest/glTF/MorphPrimitivesTest.gltf
+                                   SimpleMorph/glTF/SimpleMorph.gltf RobotExpressive/RobotExpressive.glb Fox/Fox.glb
+                                   CesiumMan/CesiumMan.glb SimpleSkin/SimpleSkin.gltf classic/cow.glb classic/horse-gallop.glb)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 failures=0 runs=0

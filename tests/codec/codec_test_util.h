@@ -16,21 +16,28 @@
 
 namespace tdct_test {
 
-// Decodes every frame of a single-channel stream (positions); returns the tdct_result.
+// Decodes every frame of a single-channel stream (positions) of `vertices` vertices and `frames` frames; returns the
+// tdct_result. level_vertices: decode only the first that many vertices (a level of detail; 0: all). parallel:
+// through tdct_decode_parallel with its jobs (the scratch gets TDCT_JOB_SCRATCH_BYTES for each), else tdct_decode.
 inline int decode_positions(const std::vector<uint8_t>& stream, size_t size, const float* base, uint32_t vertices,
-                            uint32_t frames, std::vector<float>& out, uint32_t max_layers = 0) {
+                            uint32_t frames, std::vector<float>& out, uint32_t max_layers = 0,
+                            uint32_t level_vertices = 0, const tdct_parallel_options* parallel = nullptr) {
   tdct_stream_info info;
   int r = tdct_read_info(stream.data(), size, &info);
   if (r != TDCT_OK) return r;
   if (info.vertex_count != vertices || info.frame_count != frames || info.channel_count != 1) return -100;
-  std::vector<uint8_t> scratch(size_t(info.scratch_size));
-  out.assign(size_t(vertices) * frames * 3, 0.0f);
+  const uint64_t job_scratch = parallel ? parallel->job_count * TDCT_JOB_SCRATCH_BYTES(info.block_length) : 0;
+  std::vector<uint8_t> scratch(size_t(info.scratch_size + job_scratch));
+  out.assign(size_t(level_vertices ? level_vertices : vertices) * frames * 3, 0.0f);
   tdct_channel_buffers io = {};
   io.base = base;
   io.output = out.data();
   io.output_size = out.size() * sizeof(float);
   tdct_decode_options options = {};
   options.max_layers = max_layers;
+  options.vertex_count = level_vertices;
+  if (parallel)
+    return tdct_decode_parallel(stream.data(), size, &options, &io, 1, scratch.data(), scratch.size(), parallel);
   return tdct_decode(stream.data(), size, &options, &io, 1, scratch.data(), scratch.size());
 }
 

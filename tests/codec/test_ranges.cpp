@@ -50,24 +50,12 @@ void run_on_threads(void*, tdct_job_function job, void* context, uint32_t count)
   for (std::thread& t : threads) t.join();
 }
 
-// Decodes every frame of the first `vertices` vertices (0: all) with `jobs` jobs on threads.
-int decode(const std::vector<uint8_t>& stream, const float* base, uint32_t vertices, uint32_t jobs,
+// Decodes every frame of the first `vertices` vertices (0: all) of a stream of seq with `jobs` jobs on threads.
+int decode(const std::vector<uint8_t>& stream, const tdct::MeshSequence& seq, uint32_t vertices, uint32_t jobs,
            std::vector<float>& out) {
-  tdct_stream_info info;
-  int r = tdct_read_info(stream.data(), stream.size(), &info);
-  if (r != TDCT_OK) return r;
-  const uint32_t v = vertices ? vertices : info.vertex_count;
-  out.assign(size_t(v) * info.frame_count * 3, 0.0f);
-  tdct_channel_buffers io = {};
-  io.base = base;
-  io.output = out.data();
-  io.output_size = out.size() * sizeof(float);
-  tdct_decode_options options = {};
-  options.vertex_count = vertices;
-  std::vector<uint8_t> scratch(size_t(info.scratch_size + jobs * TDCT_JOB_SCRATCH_BYTES(info.block_length)));
   const tdct_parallel_options parallel = {jobs, run_on_threads, nullptr};
-  return tdct_decode_parallel(stream.data(), stream.size(), &options, &io, 1, scratch.data(), scratch.size(),
-                              &parallel);
+  return tdct_test::decode_positions(stream, stream.size(), seq.frame(0), seq.vertex_count, seq.frame_count, out,
+                                     /*max_layers=*/0, vertices, &parallel);
 }
 
 bool same_bits(const std::vector<float>& a, const std::vector<float>& b) {
@@ -92,7 +80,7 @@ TEST(Ranges, StreamsOfOneTwoAndFourRangesRoundTrip) {
       auto r = encode(seq, p);
       EXPECT_EQ(range_count_of(r.stream), plan.expected_ranges);
       std::vector<float> out;
-      ASSERT_EQ(decode(r.stream, seq.frame(0), 0, 1, out), TDCT_OK);
+      ASSERT_EQ(decode(r.stream, seq, 0, 1, out), TDCT_OK);
       EXPECT_TRUE(same_bits(out, r.decoded[0])) << "the encoder's decoded values are the decoder's";
       EXPECT_LT(r.stats.rmse_percent, 0.05);
     }
@@ -126,19 +114,19 @@ TEST(Ranges, ALevelDecodeReadsOnlyTheSubstreamsItNeeds) {
     ASSERT_NE(damaged, r.stream);
     for (uint32_t jobs : {1u, 2u}) {
       std::vector<float> intact, level;
-      ASSERT_EQ(decode(r.stream, seq.frame(0), vertices, jobs, intact), TDCT_OK);
-      ASSERT_EQ(decode(damaged, seq.frame(0), vertices, jobs, level), TDCT_OK) << "level " << needed;
+      ASSERT_EQ(decode(r.stream, seq, vertices, jobs, intact), TDCT_OK);
+      ASSERT_EQ(decode(damaged, seq, vertices, jobs, level), TDCT_OK) << "level " << needed;
       EXPECT_TRUE(same_bits(intact, level)) << "level " << needed;
       // The level is the full decode's first vertices.
       std::vector<float> full;
-      ASSERT_EQ(decode(r.stream, seq.frame(0), 0, jobs, full), TDCT_OK);
+      ASSERT_EQ(decode(r.stream, seq, 0, jobs, full), TDCT_OK);
       for (uint32_t f = 0; f < seq.frame_count; ++f)
         ASSERT_EQ(0, std::memcmp(&full[size_t(f) * V * 3], &intact[size_t(f) * vertices * 3],
                                  size_t(vertices) * 12));
       // One vertex more needs the next range: the zeroed bytes are then read and rejected.
       std::vector<float> more;
-      EXPECT_EQ(decode(damaged, seq.frame(0), vertices + 1, jobs, more), TDCT_ERROR_CORRUPT);
-      EXPECT_EQ(decode(damaged, seq.frame(0), 0, jobs, more), TDCT_ERROR_CORRUPT);
+      EXPECT_EQ(decode(damaged, seq, vertices + 1, jobs, more), TDCT_ERROR_CORRUPT);
+      EXPECT_EQ(decode(damaged, seq, 0, jobs, more), TDCT_ERROR_CORRUPT);
     }
   }
   // The other ranges' layer-0 substreams hold map shares every level needs: damaging one fails the first level.
@@ -146,7 +134,7 @@ TEST(Ranges, ALevelDecodeReadsOnlyTheSubstreamsItNeeds) {
   const auto [offset, size] = tdct_test::substream_bytes(r.stream, 0, 2);
   damaged[offset + size / 2] ^= 0x40;
   std::vector<float> out;
-  EXPECT_EQ(decode(damaged, seq.frame(0), level0, 1, out), TDCT_ERROR_CORRUPT);
+  EXPECT_EQ(decode(damaged, seq, level0, 1, out), TDCT_ERROR_CORRUPT);
 }
 
 TEST(Ranges, EveryJobCountGivesTheSameBits) {
@@ -161,11 +149,11 @@ TEST(Ranges, EveryJobCountGivesTheSameBits) {
     ASSERT_EQ(range_count_of(r.stream), 5u);
     for (uint32_t vertices : {0u, 333u, seq.vertex_count / 5 * 2}) {
       std::vector<float> reference;
-      ASSERT_EQ(decode(r.stream, seq.frame(0), vertices, 1, reference), TDCT_OK);
+      ASSERT_EQ(decode(r.stream, seq, vertices, 1, reference), TDCT_OK);
       if (vertices == 0) EXPECT_TRUE(same_bits(reference, r.decoded[0]));
       for (uint32_t jobs : {2u, 3u, 4u, 7u}) {
         std::vector<float> out;
-        ASSERT_EQ(decode(r.stream, seq.frame(0), vertices, jobs, out), TDCT_OK);
+        ASSERT_EQ(decode(r.stream, seq, vertices, jobs, out), TDCT_OK);
         EXPECT_TRUE(same_bits(out, reference)) << jobs << " jobs, " << vertices << " vertices";
       }
     }

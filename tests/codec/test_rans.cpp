@@ -51,22 +51,49 @@ struct Tables {
   explicit Tables(uint32_t contexts) : storage(contexts) {}
 };
 
-// The fast decoder on a unit: false when it rejects it.
-bool decode_symbols(const uint8_t* data, size_t size, const Symbols& shape, std::vector<uint32_t>* out) {
+// A unit coded through the syntax's encoder IO: encode(io) records the tokens and raw bits, then the unit is the
+// tables of `contexts` contexts (normalised from what was recorded) and those raw bits, then the words.
+template <class Encode>
+std::vector<uint8_t> encode_unit(uint32_t contexts, Encode&& encode) {
+  ContextTables tables(contexts);
+  std::vector<Token> tokens;
+  BitWriter symbol_bits;
+  RansEncodeIO io{&tokens, &symbol_bits, &tables};
+  encode(io);
+  EXPECT_FALSE(io.failed);
+  tables.normalise();
+  BitWriter raw;
+  tables.write(raw);
+  raw.append(symbol_bits);
+  return make_unit(raw.bytes(), encode_tokens(tokens, tables));
+}
+
+// The fast decoder on a unit: its tables of `contexts` contexts read, then decode(io) on its words and the raw
+// bits after the tables. False when it rejects the unit: the unit or a table is malformed, decode fails, the words
+// do not end in the final states or the raw bits run out.
+template <class Decode>
+bool decode_unit(const uint8_t* data, size_t size, uint32_t contexts, Decode&& decode) {
   UnitView unit;
   if (!parse_unit(data, size, unit)) return false;
   BitReader raw(unit.raw, unit.raw_size);
-  Tables t(shape.contexts);
-  if (!read_context_tables(raw, shape.contexts, t.storage.data()))
-    return false;
-  Decoder dec(unit.words, unit.word_count);
-  out->clear();
-  for (size_t i = 0; i < shape.context.size(); ++i) {
-    const DecodeTable& table = t.storage[shape.context[i]];
-    const int lane = int(i % kLanes);
-    out->push_back(lane == 0 ? dec.decode(table, 0) : lane == 1 ? dec.decode(table, 1) : dec.decode(table, 2));
-  }
-  return dec.finished_cleanly();
+  Tables t(contexts);
+  if (!read_context_tables(raw, contexts, t.storage.data())) return false;
+  RansDecodeIO io{t.storage.data(), Decoder(unit.words, unit.word_count), raw};
+  decode(io);
+  return !io.failed && io.rans.finished_cleanly() && !io.raw_bits.overrun();
+}
+
+// The plain symbols of a unit; false when it rejects it.
+bool decode_symbols(const uint8_t* data, size_t size, const Symbols& shape, std::vector<uint32_t>* out) {
+  return decode_unit(data, size, shape.contexts, [&](RansDecodeIO& io) {
+    Decoder& dec = io.rans;
+    out->clear();
+    for (size_t i = 0; i < shape.context.size(); ++i) {
+      const DecodeTable& table = io.tables[shape.context[i]];
+      const int lane = int(i % kLanes);
+      out->push_back(lane == 0 ? dec.decode(table, 0) : lane == 1 ? dec.decode(table, 1) : dec.decode(table, 2));
+    }
+  });
 }
 
 // Brute-force reference: the textbook rANS decode (linear search of the cumulative frequencies, the encoder's
@@ -110,6 +137,17 @@ std::vector<uint32_t> reference_decode(const std::vector<uint8_t>& unit_bytes, c
   for (uint64_t x : state) EXPECT_EQ(x, kStateLow);
   for (int lane = 0; lane < kLanes; ++lane) EXPECT_EQ(at[lane], end[lane]);
   return out;
+}
+
+// 3000 symbols in 3 contexts, context c's alphabet 4 + 10c: the input of the truncation and corruption tests.
+Symbols mixed_alphabet_symbols(Lcg& rng) {
+  Symbols in;
+  in.contexts = 3;
+  for (int i = 0; i < 3000; ++i) {
+    in.context.push_back(rng.next() % in.contexts);
+    in.symbol.push_back(rng.next() % (4 + 10 * in.context.back()));
+  }
+  return in;
 }
 
 void check_round_trip(const Symbols& in) {
@@ -282,12 +320,7 @@ TEST(Rans, MalformedTablesAreRejected) {
 
 TEST(Rans, EveryTruncatedPrefixIsRejected) {
   Lcg rng{5};
-  Symbols in;
-  in.contexts = 3;
-  for (int i = 0; i < 3000; ++i) {
-    in.context.push_back(rng.next() % in.contexts);
-    in.symbol.push_back(rng.next() % (4 + 10 * in.context.back()));
-  }
+  const Symbols in = mixed_alphabet_symbols(rng);
   const std::vector<uint8_t> unit = encode_symbols(in);
   std::vector<uint32_t> decoded;
   for (size_t n = 0; n < unit.size(); ++n) {
@@ -300,12 +333,7 @@ TEST(Rans, EveryTruncatedPrefixIsRejected) {
 
 TEST(Rans, CorruptedBytesDecodeSafelyAndMostlyAreRejected) {
   Lcg rng{9};
-  Symbols in;
-  in.contexts = 3;
-  for (int i = 0; i < 3000; ++i) {
-    in.context.push_back(rng.next() % in.contexts);
-    in.symbol.push_back(rng.next() % (4 + 10 * in.context.back()));
-  }
+  const Symbols in = mixed_alphabet_symbols(rng);
   const std::vector<uint8_t> unit = encode_symbols(in);
   int rejected = 0, trials = 2000;
   for (int t = 0; t < trials; ++t) {
@@ -375,53 +403,40 @@ std::vector<int32_t> residual_of(const Block& b, uint32_t band) {
 }
 
 std::vector<uint8_t> encode_block(const Block& b) {
-  ContextTables tables(kContextsPerChannel);
-  std::vector<Token> tokens;
-  BitWriter symbol_bits;
-  RansEncodeIO io{&tokens, &symbol_bits, &tables};
-  std::vector<uint16_t> eob = b.eob;
-  code_end_of_block_tokens(io, b.vertices, b.frames, eob.data());
-  std::vector<uint32_t> active(b.vertices);
-  uint32_t active_count = first_active_vertices(b.vertices, active.data());
-  for (uint32_t band = 0; band < b.frames; ++band) {
-    std::vector<int32_t> row = b.rows[band];
-    const std::vector<int32_t> residual = b.predict ? residual_of(b, band) : std::vector<int32_t>();
-    active_count = keep_active(b.eob.data(), band, active.data(), active_count);
-    code_band_tokens(io, band, b.vertices, b.eob.data(), active.data(), active_count,
-                     band ? b.rows[band - 1].data() : nullptr, row.data(), b.predict ? residual.data() : nullptr,
-                     b.predict);
-  }
-  EXPECT_FALSE(io.failed);
-  tables.normalise();
-  BitWriter raw;
-  tables.write(raw);
-  raw.append(symbol_bits);
-  return make_unit(raw.bytes(), encode_tokens(tokens, tables));
+  return encode_unit(kContextsPerChannel, [&](RansEncodeIO& io) {
+    std::vector<uint16_t> eob = b.eob;
+    code_end_of_block_tokens(io, b.vertices, b.frames, eob.data());
+    std::vector<uint32_t> active(b.vertices);
+    uint32_t active_count = first_active_vertices(b.vertices, active.data());
+    for (uint32_t band = 0; band < b.frames; ++band) {
+      std::vector<int32_t> row = b.rows[band];
+      const std::vector<int32_t> residual = b.predict ? residual_of(b, band) : std::vector<int32_t>();
+      active_count = keep_active(b.eob.data(), band, active.data(), active_count);
+      code_band_tokens(io, band, b.vertices, b.eob.data(), active.data(), active_count,
+                       band ? b.rows[band - 1].data() : nullptr, row.data(), b.predict ? residual.data() : nullptr,
+                       b.predict);
+    }
+  });
 }
 
 // Decodes into Value rows (int32_t as the encoder's, float as the decoder's); false when rejected.
 template <class Value>
 bool decode_block(const uint8_t* data, size_t size, const Block& shape, std::vector<uint16_t>* eob,
                   std::vector<std::vector<Value>>* rows) {
-  UnitView unit;
-  if (!parse_unit(data, size, unit)) return false;
-  BitReader raw(unit.raw, unit.raw_size);
-  Tables t(kContextsPerChannel);
-  if (!read_context_tables(raw, kContextsPerChannel, t.storage.data())) return false;
-  RansDecodeIO io{t.storage.data(), Decoder(unit.words, unit.word_count), raw};
-  eob->assign(shape.vertices * 3, 0);
-  code_end_of_block_tokens(io, shape.vertices, shape.frames, eob->data());
-  // Rows start as garbage: the decoder must write every entry.
-  rows->assign(shape.frames, std::vector<Value>(shape.vertices * 3, Value(77)));
-  std::vector<uint32_t> active(shape.vertices);
-  uint32_t active_count = first_active_vertices(shape.vertices, active.data());
-  for (uint32_t band = 0; band < shape.frames && !io.failed; ++band) {
-    active_count = keep_active(eob->data(), band, active.data(), active_count);
-    code_band_tokens(io, band, shape.vertices, eob->data(), active.data(), active_count,
-                     band ? (*rows)[band - 1].data() : nullptr, (*rows)[band].data(),
-                     static_cast<const int32_t*>(nullptr), shape.predict);
-  }
-  return !io.failed && io.rans.finished_cleanly() && !io.raw_bits.overrun();
+  return decode_unit(data, size, kContextsPerChannel, [&](RansDecodeIO& io) {
+    eob->assign(shape.vertices * 3, 0);
+    code_end_of_block_tokens(io, shape.vertices, shape.frames, eob->data());
+    // Rows start as garbage: the decoder must write every entry.
+    rows->assign(shape.frames, std::vector<Value>(shape.vertices * 3, Value(77)));
+    std::vector<uint32_t> active(shape.vertices);
+    uint32_t active_count = first_active_vertices(shape.vertices, active.data());
+    for (uint32_t band = 0; band < shape.frames && !io.failed; ++band) {
+      active_count = keep_active(eob->data(), band, active.data(), active_count);
+      code_band_tokens(io, band, shape.vertices, eob->data(), active.data(), active_count,
+                       band ? (*rows)[band - 1].data() : nullptr, (*rows)[band].data(),
+                       static_cast<const int32_t*>(nullptr), shape.predict);
+    }
+  });
 }
 
 TEST(RansSyntax, CoefficientsAndEndOfBlockRoundTrip) {
@@ -479,32 +494,19 @@ TEST(RansSyntax, SideInformationRoundTrip) {
       int32_t identity[12] = {256, 0, 0, 0, 0, 256, 0, 0, 0, 0, 256, 0};
       std::vector<int32_t> maps(size_t(clusters) * frames * 12);
       for (int32_t& q : maps) q = int32_t(rng.next() % 2001) - 1000 + (rng.next() % 50 == 0 ? 1 << 20 : 0);
-      ContextTables tables(kSideContexts);
-      std::vector<Token> tokens;
-      BitWriter symbol_bits;
-      RansEncodeIO io{&tokens, &symbol_bits, &tables};
-      std::vector<uint16_t> labels_in = labels;
-      std::vector<int32_t> maps_in = maps;
-      code_labels_tokens(io, clusters, vertices, labels_in.data());
-      code_affine_tokens(io, predictor, clusters, frames, identity, maps_in.data());
-      ASSERT_FALSE(io.failed);
-      tables.normalise();
-      BitWriter raw;
-      tables.write(raw);
-      raw.append(symbol_bits);
-      const std::vector<uint8_t> unit_bytes = make_unit(raw.bytes(), encode_tokens(tokens, tables));
+      const std::vector<uint8_t> unit_bytes = encode_unit(kSideContexts, [&](RansEncodeIO& io) {
+        std::vector<uint16_t> labels_in = labels;
+        std::vector<int32_t> maps_in = maps;
+        code_labels_tokens(io, clusters, vertices, labels_in.data());
+        code_affine_tokens(io, predictor, clusters, frames, identity, maps_in.data());
+      });
       auto decode = [&](const std::vector<uint8_t>& bytes, std::vector<uint16_t>* l, std::vector<int32_t>* m) {
-        UnitView unit;
-        if (!parse_unit(bytes.data(), bytes.size(), unit)) return false;
-        BitReader bits(unit.raw, unit.raw_size);
-        Tables t(kSideContexts);
-        if (!read_context_tables(bits, kSideContexts, t.storage.data())) return false;
-        RansDecodeIO dio{t.storage.data(), Decoder(unit.words, unit.word_count), bits};
-        l->assign(vertices, 0);
-        m->assign(maps.size(), 0);
-        code_labels_tokens(dio, clusters, vertices, l->data());
-        if (!dio.failed) code_affine_tokens(dio, predictor, clusters, frames, identity, m->data());
-        return !dio.failed && dio.rans.finished_cleanly() && !dio.raw_bits.overrun();
+        return decode_unit(bytes.data(), bytes.size(), kSideContexts, [&](RansDecodeIO& io) {
+          l->assign(vertices, 0);
+          m->assign(maps.size(), 0);
+          code_labels_tokens(io, clusters, vertices, l->data());
+          if (!io.failed) code_affine_tokens(io, predictor, clusters, frames, identity, m->data());
+        });
       };
       std::vector<uint16_t> labels_out;
       std::vector<int32_t> maps_out;

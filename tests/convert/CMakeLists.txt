@@ -44,7 +44,7 @@ gtest_discover_tests(test_hostile DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 # Whole files (issue 16): never larger than the input (per primitive, per animation, per file), shortest floats.
 add_executable(test_whole_file test_whole_file.cpp)
-target_link_libraries(test_whole_file PRIVATE tdct_convert GTest::gtest_main)
+target_link_libraries(test_whole_file PRIVATE tdct_convert tdct_compare GTest::gtest_main)
 target_compile_definitions(test_whole_file PRIVATE TDCT_CORPUS_DIR="${CMAKE_SOURCE_DIR}/../shared/corpus")
 gtest_discover_tests(test_whole_file DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 

@@ -115,15 +115,19 @@ EOF
 # --- progress: never when stderr is not a terminal; on a terminal only once the work took more than a second.
 expect 0 compress "$sphere" "$work/p.glb"
 [ -s "$work/stderr" ] && fail "progress or noise on a non-terminal stderr: $(head -c 200 "$work/stderr")"
+# info names a 2.0 stream's vertex ranges (the sphere's 1896 vertices: one).
+expect 0 info "$work/p.glb"
+has "$work/stdout" "TDCT v2.0"
+has "$work/stdout" "ranges=1 (first vertices 0)"
 if command -v script >/dev/null; then
   # `script` gives the command a terminal; stdout goes to a file, so what the terminal shows is stderr.
   script -qec "'$cli' compress '$sphere' '$work/p.glb' >/dev/null" /dev/null >"$work/tty" 2>&1
   checks=$((checks + 1))
   grep -q "primitives\[" "$work/tty" && fail "a progress line for work under a second: $(head -c 200 "$work/tty")"
-  if [ -e "$cow" ]; then
-    script -qec "'$cli' compress '$cow' '$work/cow.glb' -j 1 >/dev/null" /dev/null >"$work/tty" 2>&1
+  if [ -e "$cow" ]; then  # cow at 256 clusters on one thread: about 6 s (the default now takes under one)
+    script -qec "'$cli' compress '$cow' '$work/cow.glb' -j 1 --clusters 256 >/dev/null" /dev/null >"$work/tty" 2>&1
     has "$work/tty" "cow.glb: [1/1] meshes[0].primitives[0]"
-    script -qec "'$cli' compress '$cow' '$work/cow.glb' -j 1 --quiet" /dev/null >"$work/tty" 2>&1
+    script -qec "'$cli' compress '$cow' '$work/cow.glb' -j 1 --clusters 256 --quiet" /dev/null >"$work/tty" 2>&1
     checks=$((checks + 1))
     [ -s "$work/tty" ] && fail "--quiet still drew on the terminal: $(head -c 200 "$work/tty")"
   elif [ -n "${CI:-}" ]; then

@@ -59,7 +59,11 @@ void check_skinned_asset(const std::string& relative) {
   const TrackReport& t = report.tracks;
   ASSERT_GT(t.animations, 0u);
   EXPECT_LT(t.stream_bytes, t.accessor_bytes / 2) << "tracks must shrink";
-  EXPECT_LE(t.max_rotation_degrees, options.tracks.rotation_degrees * 1.0001);
+  // The caps grow (together) where they bind before the vertex target: the rotations stay within the grown cap.
+  const double rotation_cap = options.tracks.rotation_degrees * t.cap_growth;
+  EXPECT_GE(t.cap_growth, 1.0);
+  EXPECT_LE(t.cap_growth, TrackOptions::kMaxCapGrowth);
+  EXPECT_LE(t.max_rotation_degrees, rotation_cap * 1.0001);
   ASSERT_TRUE(t.vertex_checked);
   EXPECT_LE(t.vertex_rmse_percent, options.tracks.target_vertex_rmse_percent);
 
@@ -73,7 +77,13 @@ void check_skinned_asset(const std::string& relative) {
     EXPECT_NEAR(cmp.animated.overall.rmse_percent, t.vertex_rmse_percent, 1e-6 + 1e-3 * t.vertex_rmse_percent);
     EXPECT_LE(cmp.animated.overall.rmse_percent, options.tracks.target_vertex_rmse_percent * 1.001);
   } else if (!meshes_coded) {
-    EXPECT_LE(cmp.animated.overall.rmse_percent, options.tracks.target_vertex_rmse_percent * 1.001);
+    // Rate control: the tracks take what the Draco bases leave of the target, measured with the bases as Draco
+    // decodes them, so the file reaches the target (within 5 %) or says why not.
+    const double target = options.tracks.target_vertex_rmse_percent;
+    EXPECT_LE(cmp.animated.overall.rmse_percent, target * 1.02);
+    bool explained = false;
+    for (const std::string& w : report.warnings) explained |= w.rfind("animation tracks: target error", 0) == 0;
+    if (!explained) EXPECT_GE(cmp.animated.overall.rmse_percent, target * 0.95);
   } else {
     EXPECT_LE(cmp.animated.overall.rmse_percent, 2 * options.tracks.target_vertex_rmse_percent);
   }
@@ -138,7 +148,7 @@ void check_skinned_asset(const std::string& relative) {
       const auto qb = read_accessor_floats(back, ab["samplers"][c["sampler"].get<size_t>()]["output"].get<int>());
       ASSERT_EQ(qo.size(), qb.size());
       for (size_t k = 0; k + 4 <= qo.size(); k += 4)
-        EXPECT_LE(rotation_degrees(&qo[k], &qb[k]), options.tracks.rotation_degrees * 1.0001);
+        EXPECT_LE(rotation_degrees(&qo[k], &qb[k]), rotation_cap * 1.0001);
     }
   }
   // Deterministic.
@@ -217,7 +227,7 @@ TEST(Tracks, CubicStepLinearConstantAndSharedTimes) {
   const auto co = read_accessor_floats(a, 3), cb = read_accessor_floats(b, 3);
   ASSERT_EQ(co.size(), cb.size());
   for (size_t k = 0; k < co.size(); k += 12) {
-    EXPECT_LE(rotation_degrees(&co[k + 4], &cb[k + 4]), options.tracks.rotation_degrees * 1.0001);
+    EXPECT_LE(rotation_degrees(&co[k + 4], &cb[k + 4]), options.tracks.rotation_degrees * report.tracks.cap_growth * 1.0001);
     double norm = 0;
     for (int i = 0; i < 4; ++i) norm += double(cb[k + 4 + i]) * cb[k + 4 + i];
     EXPECT_NEAR(norm, 1.0, 1e-6);                                 // values renormalised

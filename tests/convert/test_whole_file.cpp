@@ -13,6 +13,7 @@
 #include <set>
 #include <unistd.h>
 
+#include "compare.h"
 #include "gltf/accessor.h"
 #include "gltf/document.h"
 #include "gltf/json_number.h"
@@ -372,7 +373,9 @@ TEST(WholeFile, StaticMeshPrecisionsFollowTheErrorBudget) {
   fs::remove_all(dir);
 }
 
-// Skin weights are unorm8 at the default target and unorm16 below 0.01 %.
+// Skin weights are unorm8 unless their rounding alone would take the base past its share of the target, as
+// measured on the animation: Fox at the default target keeps 8 bits, Fox at 0.005 % and SimpleSkin (10 vertices
+// near its joint: 0.022 % with 8 bits) at 0.01 % get 16.
 TEST(WholeFile, SkinWeightsAreEightBitsUnlessTheTargetIsFine) {
   const fs::path fox = fs::path(TDCT_CORPUS_DIR) / "Fox" / "Fox.glb";
   if (!fs::exists(fox)) {
@@ -385,7 +388,11 @@ TEST(WholeFile, SkinWeightsAreEightBitsUnlessTheTargetIsFine) {
   options.codec.target_rmse_percent = 0.005;
   options.tracks.target_vertex_rmse_percent = 0.005;
   compress_file(fox.string(), (dir / "fox_fine.glb").string(), options);
-  for (auto [file, type] : {std::pair<const char*, int>{"fox.glb", 5121}, {"fox_fine.glb", 5123}}) {
+  const fs::path simple_skin = fs::path(TDCT_CORPUS_DIR) / "SimpleSkin" / "SimpleSkin.gltf";
+  options.codec.target_rmse_percent = 0.01;
+  options.tracks.target_vertex_rmse_percent = 0.01;
+  compress_file(simple_skin.string(), (dir / "simple_skin.glb").string(), options);
+  for (auto [file, type] : {std::pair<const char*, int>{"fox.glb", 5121}, {"fox_fine.glb", 5123}, {"simple_skin.glb", 5123}}) {
     const Document doc = load((dir / file).string());
     const json& prim = doc.json["meshes"][0]["primitives"][0];
     EXPECT_TRUE(prim["extensions"].contains(kDracoExtensionName)) << file;
@@ -519,6 +526,58 @@ TEST(WholeFile, ErrorSplitFollowsTheCountsOfPositionsAndTrackValues) {
   // Without animations, the positions get the whole target.
   Document still = textured_sheet(64);
   EXPECT_EQ(static_error_split(still).position_share, 1.0);
+}
+
+// Rate control on a file without morph targets (issue 11): a sheet moved by a 7-node rig reaches --target-error
+// (what compare measures, within 5 %) through its Draco base and the keyed tracks, whose caps grow where they
+// bind first, or warns that the tracks' error falls between two steps.
+TEST(WholeFile, TargetErrorIsReachedWithoutMorphTargets) {
+  const fs::path dir = scratch_dir();
+  save(rig_with_duplicate_times(false), (dir / "rig.glb").string());
+  for (double target : {0.05, 0.01, 0.002}) {
+    SCOPED_TRACE(target);
+    CompressOptions options;
+    options.target_error_percent = target;
+    const CompressReport report = compress_file((dir / "rig.glb").string(), (dir / "rig.out.glb").string(), options);
+    ASSERT_EQ(report.tracks.animations, 1u);
+    const tdct::compare::CompareReport cmp = tdct::compare::compare_files((dir / "rig.glb").string(), (dir / "rig.out.glb").string());
+    const double reached = cmp.animated.overall.rmse_percent;
+    std::printf("target %g %%: reached %.5f %%, caps x %.3g\n", target, reached, report.tracks.cap_growth);
+    EXPECT_LE(reached, 1.02 * target);
+    bool warned = false;
+    for (const std::string& w : report.warnings) warned |= w.rfind("animation tracks: target error", 0) == 0;
+    if (!warned) EXPECT_GE(reached, 0.95 * target);
+    // What the tracks' check predicted (the bases as Draco decodes them) is what the file gives.
+    EXPECT_NEAR(report.tracks.vertex_rmse_percent, reached, 0.02 * reached);
+  }
+  fs::remove_all(dir);
+}
+
+// --max-error holds the vertices the tracks move too: met where the tracks can meet it (the rmse then falls short
+// of the target, with a warning saying why), reported as not met (max_error_met, exit status 5 on the command line)
+// below what the Draco base alone gives.
+TEST(WholeFile, MaxErrorCapsTheTracksVertices) {
+  const fs::path dir = scratch_dir();
+  save(rig_with_duplicate_times(false), (dir / "rig.glb").string());
+  CompressOptions options;
+  options.target_error_percent = 0.05;
+  const CompressReport free = compress_file((dir / "rig.glb").string(), (dir / "free.glb").string(), options);
+  const double free_max = tdct::compare::compare_files((dir / "rig.glb").string(), (dir / "free.glb").string()).animated.overall.max_percent;
+  options.codec.max_error_percent = 0.6 * free_max;
+  const CompressReport capped = compress_file((dir / "rig.glb").string(), (dir / "capped.glb").string(), options);
+  const auto cmp = tdct::compare::compare_files((dir / "rig.glb").string(), (dir / "capped.glb").string());
+  std::printf("max %.4f %% free, %.4f %% under a %.4f %% cap\n", free_max, cmp.animated.overall.max_percent,
+              options.codec.max_error_percent);
+  EXPECT_TRUE(free.tracks.max_error_met);
+  EXPECT_TRUE(capped.tracks.max_error_met);
+  EXPECT_LE(cmp.animated.overall.max_percent, options.codec.max_error_percent * 1.001);
+  bool warned = false;
+  for (const std::string& w : capped.warnings) warned |= w.find("--max-error") != std::string::npos;
+  EXPECT_TRUE(warned);
+  options.codec.max_error_percent = 1e-5;  // below the Draco base's own rounding
+  const CompressReport unmet = compress_file((dir / "rig.glb").string(), (dir / "unmet.glb").string(), options);
+  EXPECT_FALSE(unmet.tracks.max_error_met);
+  fs::remove_all(dir);
 }
 
 // A morph-target grid on its own animated node beside the rig: the grid's tighter share of the target

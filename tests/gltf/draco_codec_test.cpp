@@ -109,6 +109,50 @@ TEST(Draco, LosslessAttributesDecodeExactly) {
   }
 }
 
+// quantised_positions() and coded_skin_weights() predict what a decoder reads back, for the converter's track
+// error control: the same floats as Draco's own decode of every test mesh, at several bit depths.
+TEST(Draco, PredictedPositionsAreTheDecodedOnes) {
+  for (int bits : {8, 11, 14}) {
+    DracoSettings settings;
+    settings.position_bits = bits;
+    for (const auto& mesh : draco_test_meshes()) {
+      SCOPED_TRACE(mesh.name + " at " + std::to_string(bits) + " bits");
+      const DracoOutput out = encode_draco(mesh.input, settings);
+      const auto& attributes = mesh.input.attributes;
+      const auto position = std::find_if(attributes.begin(), attributes.end(),
+                                         [](const DracoInput::Attribute& a) { return a.gltf_name == "POSITION"; });
+      ASSERT_NE(position, attributes.end());
+      const std::vector<float> predicted = quantised_positions(position->values, bits);
+      ASSERT_EQ(out.decoded_to_input.size(), out.decoded_vertex_count);
+      size_t differing = 0;
+      for (uint32_t p = 0; p < out.decoded_vertex_count; ++p)
+        for (int c = 0; c < 3; ++c)
+          differing += predicted[size_t(out.decoded_to_input[p]) * 3 + size_t(c)] != out.decoded_positions[size_t(p) * 3 + size_t(c)];
+      EXPECT_EQ(differing, 0u);
+    }
+  }
+}
+
+TEST(Draco, PredictedSkinWeightsAreNormalisedIntegers) {
+  const std::vector<float> weights = {0.5f, 0.3f, 0.2f, 0.0f, 1.0f, 0.0f, 0.0f, 0.0f, 0.333f, 0.333f, 0.334f, 0.0f};
+  for (int bits : {8, 16}) {
+    const std::vector<float> coded = coded_skin_weights(weights, 4, bits);
+    const double maximum = bits == 8 ? 255 : 65535;
+    ASSERT_EQ(coded.size(), weights.size());
+    for (size_t v = 0; v < 3; ++v) {
+      double sum = 0;
+      for (size_t c = 0; c < 4; ++c) {
+        const double units = coded[v * 4 + c] * maximum;
+        EXPECT_NEAR(units, std::round(units), 1e-3) << "a whole number of units";
+        EXPECT_NEAR(coded[v * 4 + c], weights[v * 4 + c], 1.0 / maximum);
+        sum += std::round(units);
+      }
+      EXPECT_EQ(sum, maximum) << "vertex " << v << " sums to one";
+    }
+  }
+  EXPECT_EQ(coded_skin_weights(weights, 4, 0), weights);  // float weights are kept
+}
+
 // Measured with the meshes of draco_meshes.h: identity mapping keeps ordinary meshes, seams and
 // coincident vertices 1:1; non-manifold vertices are split and unreferenced vertices dropped.
 TEST(Draco, DecodedVertexCountFollowsTheMeshConstruction) {
