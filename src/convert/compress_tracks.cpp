@@ -12,6 +12,7 @@
 #include <utility>
 
 #include "common/parallel.h"
+#include "error_split.h"
 #include "gltf/accessor.h"
 #include "gltf_util.h"
 #include "scene_evaluator.h"
@@ -606,10 +607,12 @@ double expected_bases_vertex_rmse_percent(const Document& doc, const std::vector
   return check.measure({}, Fitted{}).rmse;
 }
 
-TrackReport compress_animation_tracks(Document& doc, const TrackOptions& options, std::vector<std::string>& warnings,
+TrackReport compress_animation_tracks(Document& doc, const TrackOptions& requested, std::vector<std::string>& warnings,
                                       const std::vector<ExpectedBase>& bases) {
   TrackReport report;
-  if (!options.enabled) return report;
+  if (!requested.enabled) return report;
+  TrackOptions options = requested;
+  if (!(options.morph_share > 0)) options.morph_share = morph_error_split(doc).weights_share;
   // Samplers with the same key times share one accessor first: the JSON loses the duplicates and the stream
   // codes each set of times once.
   report.shared_time_accessors = share_identical_key_times(doc).removed_accessors;

@@ -30,8 +30,8 @@ struct TrackOptions {
   double target_vertex_rmse_percent = 0.05;
   // On primitives whose morph targets the motion codec also codes, the tracks (their weights) may use only this
   // share of the target: the motion stream gets the rest (compress_file gives it target * sqrt(1 - share^2)), so
-  // the two errors together stay within the target.
-  double morph_share = 0.25;
+  // the two errors together stay within the target. 0 = from the file's counts (morph_error_split(), error_split.h).
+  double morph_share = 0;
   // Caps that may grow (together, up to kMaxCapGrowth times) when they bind before the vertex target: the caps
   // the user did not give, in the target-error mode (resolve_compress_options sets them). Without it, files whose
   // every track is capped land far below the target (Fox at 0.05 %: 0.35 of it, CesiumMan 0.52).

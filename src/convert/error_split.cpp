@@ -73,4 +73,38 @@ ErrorSplit static_error_split(const Document& doc) {
   return split;
 }
 
+MorphSplit morph_error_split(const Document& doc) {
+  MorphSplit split;
+  const json& accessors = array_member(doc.json, "accessors");
+  auto accessor_count_of = [&](const json& index) -> uint64_t {
+    if (!index.is_number_integer() || index.get<int64_t>() < 0 || uint64_t(index.get<int64_t>()) >= accessors.size())
+      return 0;
+    return accessors[size_t(index.get<int64_t>())].value("count", uint64_t(0));
+  };
+  for (const json& mesh : array_member(doc.json, "meshes"))
+    for (const json& prim : array_member(mesh, "primitives")) {
+      const size_t targets = array_member(prim, "targets").size();
+      if (targets == 0) continue;
+      split.motion_values += 3 * targets * accessor_count_of(object_member(prim, "attributes").value("POSITION", json()));
+    }
+  std::set<int64_t> outputs;  // a sampler shared by several channels counts once
+  for (const json& animation : array_member(doc.json, "animations")) {
+    const json& samplers = array_member(animation, "samplers");
+    for (const json& channel : array_member(animation, "channels")) {
+      const json& target = object_member(channel, "target");
+      const json& sampler = channel.value("sampler", json());
+      if (target.value("path", std::string()) != "weights" || !sampler.is_number_integer() ||
+          sampler.get<int64_t>() < 0 || uint64_t(sampler.get<int64_t>()) >= samplers.size())
+        continue;
+      const json& output = samplers[size_t(sampler.get<int64_t>())].value("output", json());
+      if (output.is_number_integer() && outputs.insert(output.get<int64_t>()).second)
+        split.weight_values += accessor_count_of(output);
+    }
+  }
+  if (split.motion_values == 0 || split.weight_values == 0) return split;
+  const double share = std::sqrt(double(split.weight_values) / double(split.weight_values + split.motion_values));
+  split.weights_share = std::clamp(share, MorphSplit::kMinMorphShare, MorphSplit::kMaxMorphShare);
+  return split;
+}
+
 }  // namespace tdct::gltf

@@ -22,4 +22,18 @@ struct ErrorSplit {
 // gets the whole target. The shares are kept within [0.25, 0.97] so neither part is starved on odd counts.
 ErrorSplit static_error_split(const Document& doc);
 
+// The same rule between the motion stream of the primitives with morph targets and the morph weights' tracks
+// that drive them: N_m = 3 x vertices x targets over those primitives (the positions the motion codec codes),
+// N_w = the floats of the weights samplers' outputs; share_w = sqrt(N_w / (N_w + N_m)), within
+// [kMinMorphShare, kMaxMorphShare]. A vertex cache's one-hot weights are cheap next to its motion: Cow
+// (41,412 weights, 1.77 M motion values) gets 0.15, Horse gallop 0.044, where a fixed 0.25 left the weights'
+// error a quarter of the target and the largest errors at 4.5x the rmse.
+struct MorphSplit {
+  uint64_t motion_values = 0;  // N_m
+  uint64_t weight_values = 0;  // N_w
+  double weights_share = kMaxMorphShare;
+  static constexpr double kMinMorphShare = 0.02, kMaxMorphShare = 0.25;
+};
+MorphSplit morph_error_split(const Document& doc);
+
 }  // namespace tdct::gltf

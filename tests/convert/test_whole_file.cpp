@@ -528,6 +528,44 @@ TEST(WholeFile, ErrorSplitFollowsTheCountsOfPositionsAndTrackValues) {
   EXPECT_EQ(static_error_split(still).position_share, 1.0);
 }
 
+// The target's split between the motion stream and the morph weights' tracks follows the same rule:
+// share_w = sqrt(N_w / (N_w + N_m)), N_m = 3 x vertices x targets of the morph-target primitives, N_w = the
+// weights samplers' floats, within [kMinMorphShare, kMaxMorphShare].
+// End to end, the weights' error on the grid stays within that share of the target.
+TEST(WholeFile, MorphSplitFollowsTheCountsOfMotionAndWeightValues) {
+  const MorphSplit tiny = morph_error_split(triangle_with_two_targets());
+  EXPECT_EQ(tiny.motion_values, 3u * 3 * 2);
+  EXPECT_EQ(tiny.weight_values, 6u);
+  EXPECT_EQ(tiny.weights_share, MorphSplit::kMaxMorphShare);  // sqrt(6 / 24) = 0.5, clamped
+  Document grid = rig_with_duplicate_times(false);
+  add_wave_grid(grid);
+  const size_t grid_node = grid.json["nodes"].size() - 1;
+  std::vector<float> times, weights;
+  for (int k = 0; k < 60; ++k) {  // one-hot keys, as a vertex cache converted to morph targets has
+    times.push_back(float(k) / 30);
+    for (int t = 0; t < 8; ++t) weights.push_back(k % 8 == t ? 1.0f : 0.0f);
+  }
+  json& animation = grid.json["animations"][0];
+  const int sampler = int(animation["samplers"].size());
+  animation["samplers"].push_back({{"input", add_floats(grid, times, "SCALAR", true)},
+                                   {"output", add_floats(grid, weights, "SCALAR", false)},
+                                   {"interpolation", "STEP"}});
+  animation["channels"].push_back({{"sampler", sampler}, {"target", {{"node", grid_node}, {"path", "weights"}}}});
+  const MorphSplit split = morph_error_split(grid);
+  EXPECT_EQ(split.motion_values, 3u * 1600 * 8);
+  EXPECT_EQ(split.weight_values, 60u * 8);
+  EXPECT_NEAR(split.weights_share, std::sqrt(480.0 / (480.0 + 38400.0)), 1e-12);
+  const fs::path dir = scratch_dir();
+  save(grid, (dir / "grid.glb").string());
+  CompressOptions options;
+  options.draco_static = false;
+  const CompressReport report = compress_file((dir / "grid.glb").string(), (dir / "grid.out.glb").string(), options);
+  ASSERT_TRUE(report.tracks.vertex_checked);
+  EXPECT_GT(report.tracks.morph_vertex_rmse_percent, 0.0);
+  EXPECT_LE(report.tracks.morph_vertex_rmse_percent, split.weights_share * options.tracks.target_vertex_rmse_percent);
+  fs::remove_all(dir);
+}
+
 // Rate control on a file without morph targets (issue 11): a sheet moved by a 7-node rig reaches --target-error
 // (what compare measures, within 5 %) through its Draco base and the keyed tracks, whose caps grow where they
 // bind first, or warns that the tracks' error falls between two steps.
