@@ -689,6 +689,7 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& request
     bool morph_bound = false;  // a trial failed on the morph-target primitives' share alone
     bool max_bound = false;    // a trial failed on the largest-error cap alone
     double last_controlled_ratio = 0;  // the last trial's controlled rmse / target
+    bool only_morph_primitives = false;  // the last trial moved only primitives with morph targets
     // log2_morph_alpha: the alpha of the tracks that move morph-target primitives (NAN: the same as the others').
     auto trial = [&](double log2_alpha, double log2_morph_alpha, double log2_growth) {
       Fitted f = fit_all(all, grown_caps(options, std::exp2(log2_growth)), scene_size, std::exp2(log2_alpha) * unit,
@@ -698,8 +699,10 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& request
       f.log2_alpha = log2_alpha, f.log2_morph_alpha = log2_morph_alpha, f.log2_growth = log2_growth;
       const double x = excess(f.errors);
       last_controlled_ratio = f.errors.controlled / target;
+      only_morph_primitives = !f.errors.any_unmorphed;
       const bool ok = x <= 1;  // false for NaN too (a scene whose evaluation is not finite)
-      if (ok && (!found || f.errors.controlled > fitted.errors.controlled)) {
+      // Ties go to the later trial: the larger alpha or growth, whose caps bind less when the next stage grows them.
+      if (ok && (!found || f.errors.controlled >= fitted.errors.controlled)) {
         fitted = std::move(f);
         found = true;
       } else if (!ok) {
@@ -717,10 +720,16 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& request
     // log(excess) (the errors grow about as a power of alpha and of the caps), kept inside the middle 80 % of the
     // bracket so that it always shrinks, stopping once a passing trial is within 2 % of its limit. Fox at
     // 0.002 %: 5 trials where bisection to the same accuracy took 9. Returns {x, its excess}.
-    auto largest_passing = [](double lo, double excess_lo, double hi, int iterations, auto&& excess_at) {
-      double excess_hi = excess_at(hi);
+    // (`known_hi`: hi's excess when it was already tried.) Until the error is within 2 % of the limit, or alpha
+    // within 1 % (the steps' jumps make finer pointless). Where only morph-target primitives move, any error
+    // from a tenth of the weights' share up: the motion stream takes what the weights leave of the target
+    // (compress_document), so a closer split only costs trials (Cow: 20-50 ms each to fit 41,412 weights, whose
+    // error jumps from 0.1 to 3.9 times the share between two steps).
+    auto largest_passing = [&only_morph_primitives](double lo, double excess_lo, double hi, int iterations,
+                                                    auto&& excess_at, double known_hi = NAN) {
+      double excess_hi = std::isnan(known_hi) ? excess_at(hi) : known_hi;
       if (excess_hi <= 1) return std::pair{hi, excess_hi};
-      for (int i = 0; i < iterations && excess_lo < 0.98; ++i) {
+      for (int i = 0; i < iterations && excess_lo < (only_morph_primitives ? 0.1 : 0.98) && hi - lo > 0.015; ++i) {
         double t = 0.5;
         if (excess_lo > 0 && excess_hi > excess_lo)
           t = std::clamp(-std::log(excess_lo) / (std::log(excess_hi) - std::log(excess_lo)), 0.1, 0.9);
@@ -736,7 +745,20 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& request
       if (!(trial_excess <= 1)) return std::isnan(last_controlled_ratio) ? INFINITY : std::max(last_controlled_ratio, std::nextafter(1.0, 2.0));
       return last_controlled_ratio;
     };
-    double log2_alpha = -12, excess_alpha = trial(-12, NAN, 0);
+    // From alpha = 1, which usually meets the target: the feasibility trial at 2^-12 (the finest fits, the
+    // costliest: 0.11 s of Cow's 0.37 s of trials) only where it fails.
+    double log2_alpha = 0, excess_alpha = trial(0, NAN, 0);
+    const double unit_alpha_excess = excess_alpha;
+    const bool unit_alpha_passes = excess_alpha <= 1;
+    if (!unit_alpha_passes && std::isfinite(excess_alpha)) {
+      // The error grows about linearly with alpha: just below where that puts the target.
+      log2_alpha = std::max(-12.0, -std::log2(excess_alpha) - 0.25);
+      excess_alpha = trial(log2_alpha, NAN, 0);
+    }
+    if (!(excess_alpha <= 1) && log2_alpha > -12) {
+      log2_alpha = -12;
+      excess_alpha = trial(-12, NAN, 0);
+    }
     if (!(excess_alpha <= 1)) {
       fitted = std::move(failed);
       char line[300];
@@ -747,7 +769,8 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& request
       warnings.push_back(line);
     } else {
       std::tie(log2_alpha, excess_alpha) =
-          largest_passing(-12, excess_alpha, 8, 12, [&](double x) { return trial(x, NAN, 0); });
+          largest_passing(log2_alpha, excess_alpha, unit_alpha_passes ? 8 : 0, 12, [&](double x) { return trial(x, NAN, 0); },
+                          unit_alpha_passes || std::isnan(unit_alpha_excess) ? NAN : unit_alpha_excess);
     }
     // The morph primitives' tighter share (morph_share) often binds first (RobotExpressive's morphed head held
     // its whole skeleton, arms and legs too, to a third of its vertex budget): with the tracks that move those
