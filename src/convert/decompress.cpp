@@ -374,7 +374,7 @@ std::string describe_file(const std::string& path) {
       format::Header header;
       if (parse_header(bytes, size, header) == TDCT_OK && header.ranged()) {
         s << " ranges=" << header.range_count << " (first vertices";
-        for (uint32_t r = 0; r < header.range_count; ++r) s << (r ? ", " : " ") << header.range_begin(r);
+        for (uint32_t range = 0; range < header.range_count; ++range) s << (range ? ", " : " ") << header.range_begin(range);
         s << ")";
       }
       s << ", stream " << size << " B, " << 8.0 * double(size) / vf << " bpfv (motion)";
