@@ -13,6 +13,8 @@
 #include <utility>
 #include <vector>
 
+#include <unistd.h>
+
 #include "testgen/animation_generator.h"
 #include "testgen/sequence_file.h"
 
@@ -305,7 +307,11 @@ class SequenceFile : public testing::Test {
     }
   }
 
-  const std::string path_ = testing::TempDir() + "test_testgen_sequence.tdseq";
+  // One file per test and process: ctest -j runs the tests of this fixture as concurrent processes, and a shared
+  // name let one test's file appear in another's "nothing is written" check (a flake under -j2).
+  const std::string path_ = testing::TempDir() + "test_testgen_sequence_" +
+                            testing::UnitTest::GetInstance()->current_test_info()->name() + "_" +
+                            std::to_string(getpid()) + ".tdseq";
   const MeshSequence sequence_ = generate(make_options(Kind::TwistingBar, 300, 7));
 };
 
