@@ -39,6 +39,7 @@ struct Track {
   std::set<int> nodes;        // outputs: the nodes the channels target
   bool moves_morph = false;   // animating those nodes moves a primitive with morph targets (see morph_movers)
   double reach = 0;           // vertex displacement (world units) per unit of this track's error; 0 = unknown
+  double moved_size = 0;      // the smallest bbox diagonal of the animated primitives its nodes move; 0 = unknown
   std::vector<float> values;  // as coded: rotations sign-continuous
   std::vector<float> original;
   uint64_t input_bytes = 0;
@@ -424,6 +425,7 @@ struct VertexCheck {
     std::vector<double> reference;  // vertex-major: (v * poses + f) * 3 + c
     double diagonal = 0;
     bool morph = false;  // the primitive has morph targets (the motion codec adds its own error)
+    size_t instance_index = 0;  // in evaluator.instances()
   };
   // The input's scene; measure() replaces the coded tracks' data in it (every coded track, every time).
   scene::SceneEvaluator evaluator;
@@ -434,8 +436,9 @@ struct VertexCheck {
   explicit VertexCheck(const Document& doc) : evaluator(doc) {
     const scene::SceneEvaluator& e = evaluator;
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    for (const scene::PrimitiveInstance& p : e.instances()) {
-      Case c{p, {}, {}, 0, e.target_count(p) > 0};
+    for (size_t instance = 0; instance < e.instances().size(); ++instance) {
+      const scene::PrimitiveInstance& p = e.instances()[instance];
+      Case c{p, {}, {}, 0, e.target_count(p) > 0, instance};
       for (size_t a = 0; a < e.animation_count(); ++a)
         for (double t : e.driving_times(int(a), p)) c.poses.push_back(scene::Pose{int(a), t, -1});
       if (c.poses.empty()) continue;  // not animated: no track moves it
@@ -469,7 +472,10 @@ struct VertexCheck {
 double user_cap(const Track& t, const TrackOptions& o, double scene_size) {
   switch (t.path) {
     case Path::Rotation: return o.rotation_degrees;
-    case Path::Translation: return o.translation_relative * scene_size / t.parent_scale;
+    // Relative to what it moves: a finger's translation error shows against the finger (RobotExpressive: 0.4
+    // units across in a 13-unit scene), as compare measures each primitive against its own diagonal.
+    case Path::Translation:
+      return o.translation_relative * (t.moved_size > 0 ? std::min(t.moved_size, scene_size) : scene_size) / t.parent_scale;
     case Path::Scale: return o.scale_absolute;
     case Path::Weights: return o.weights_absolute;
     default: return 0;
@@ -664,6 +670,17 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& request
                                                              : lever;  // rotation (per radian), scale
           t.reach = std::max(t.reach, reach);
         }
+    // The smallest diagonal each node's tracks move: 1 / the largest factor 1 / diagonal among those primitives.
+    std::vector<double> inverse_diagonal(check->evaluator.instances().size(), 0.0);
+    for (const VertexCheck::Case& c : check->cases) inverse_diagonal[c.instance_index] = 1.0 / c.diagonal;
+    const std::vector<double> largest_inverse = check->evaluator.reach(scene::Pose{}, inverse_diagonal).scale;
+    for (AnimationTracks& at : all)
+      for (Track& t : at.tracks)
+        for (int n : t.nodes)
+          if (n >= 0 && size_t(n) < largest_inverse.size() && largest_inverse[size_t(n)] > 0) {
+            const double size = 1.0 / largest_inverse[size_t(n)];
+            t.moved_size = t.moved_size > 0 ? std::min(t.moved_size, size) : size;
+          }
   }
   // The displacement each track may cause is alpha * target * scene size; alpha is the largest (bisected in log2
   // over [2^-12, 2^8]) whose animated vertices meet the target. Without a target, the user's caps alone apply.

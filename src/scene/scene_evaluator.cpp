@@ -489,9 +489,11 @@ std::vector<Matrix4> SceneEvaluator::world_matrices(const Pose& pose) const { re
 
 std::vector<std::vector<double>> SceneEvaluator::morph_weights(const Pose& pose) const { return pose_state(pose).weights; }
 
-SceneEvaluator::Reach SceneEvaluator::reach(const Pose& pose) const {
+SceneEvaluator::Reach SceneEvaluator::reach(const Pose& pose, const std::vector<double>& instance_scale) const {
   const PoseState state = pose_state(pose);
-  Reach r{std::vector<double>(nodes_.size(), 0.0), std::vector<double>(nodes_.size(), 0.0)};
+  Reach r{std::vector<double>(nodes_.size(), 0.0), std::vector<double>(nodes_.size(), 0.0),
+          std::vector<double>(nodes_.size(), 0.0)};
+  auto scale_of = [&](size_t i) { return i < instance_scale.size() ? instance_scale[i] : 1.0; };
   // Every vertex extends the lever of each ancestor of the node that moves it (its mesh node, or each joint that
   // weighs on it). Walking up per vertex costs vertices x depth; past kExactSteps (only hostile hierarchies get
   // there) each node's lever is bounded instead by the farthest corner of the box of the vertices its subtree
@@ -502,17 +504,18 @@ SceneEvaluator::Reach SceneEvaluator::reach(const Pose& pose) const {
     if (nodes_[size_t(n)].parent >= 0) depth[size_t(n)] = depth[size_t(nodes_[size_t(n)].parent)] + 1;
   std::vector<std::vector<double>> positions(instances_.size());
   for (size_t i = 0; i < instances_.size(); ++i) positions[i] = trajectories(instances_[i], {pose});
-  // Calls visit(node, x) for every (moving node, vertex position) pair.
+  // Calls visit(node, x, the instance's factor) for every (moving node, vertex position) pair.
   auto for_each_mover = [&](auto&& visit) {
     for (size_t i = 0; i < instances_.size(); ++i) {
       const PrimitiveInstance& p = instances_[i];
+      const double factor = scale_of(i);
       const Primitive& prim = meshes_[size_t(p.mesh)][size_t(p.primitive)];
       const size_t V = prim.positions.size() / 3;
       const int skin = nodes_[size_t(p.node)].skin;
       for (size_t v = 0; v < V; ++v) {
         const double* x = &positions[i][v * 3];
         if (skin < 0 || prim.joints.empty()) {
-          visit(p.node, x);
+          visit(p.node, x, factor);
           continue;
         }
         const Skin& s = skins_[size_t(skin)];
@@ -520,21 +523,27 @@ SceneEvaluator::Reach SceneEvaluator::reach(const Pose& pose) const {
           for (size_t k = 0; k < 4; ++k) {
             const size_t joint = size_t(prim.joints[set][v * 4 + k]);
             if (prim.skin_weights[set][v * 4 + k] == 0 || joint >= s.joints.size()) continue;
-            visit(s.joints[joint], x);
+            visit(s.joints[joint], x, factor);
           }
       }
     }
   };
   uint64_t steps = 0;
-  for_each_mover([&](int node, const double*) { steps += depth[size_t(node)]; });
+  for_each_mover([&](int node, const double*, double factor) {
+    steps += depth[size_t(node)];
+    r.scale[size_t(node)] = std::max(r.scale[size_t(node)], factor);
+  });
+  for (auto n = parents_first_.rbegin(); n != parents_first_.rend(); ++n)  // children before parents
+    if (nodes_[size_t(*n)].parent >= 0)
+      r.scale[size_t(nodes_[size_t(*n)].parent)] = std::max(r.scale[size_t(nodes_[size_t(*n)].parent)], r.scale[size_t(*n)]);
   auto distance_to_origin = [&](size_t n, const double* x) {
     const Matrix4& m = state.world[n];
     return std::sqrt((x[0] - m[12]) * (x[0] - m[12]) + (x[1] - m[13]) * (x[1] - m[13]) + (x[2] - m[14]) * (x[2] - m[14]));
   };
   if (steps <= kExactSteps) {
-    for_each_mover([&](int node, const double* x) {
+    for_each_mover([&](int node, const double* x, double factor) {
       for (int n = node; n >= 0; n = nodes_[size_t(n)].parent)
-        r.lever[size_t(n)] = std::max(r.lever[size_t(n)], distance_to_origin(size_t(n), x));
+        r.lever[size_t(n)] = std::max(r.lever[size_t(n)], factor * distance_to_origin(size_t(n), x));
     });
   } else {
     std::vector<std::array<double, 6>> box(nodes_.size(), {INFINITY, INFINITY, INFINITY, -INFINITY, -INFINITY, -INFINITY});
@@ -544,7 +553,7 @@ SceneEvaluator::Reach SceneEvaluator::reach(const Pose& pose) const {
         b[size_t(c + 3)] = std::max(b[size_t(c + 3)], hi[c]);
       }
     };
-    for_each_mover([&](int node, const double* x) { extend(box[size_t(node)], x, x); });
+    for_each_mover([&](int node, const double* x, double) { extend(box[size_t(node)], x, x); });
     for (auto n = parents_first_.rbegin(); n != parents_first_.rend(); ++n)  // children before parents
       if (nodes_[size_t(*n)].parent >= 0)
         extend(box[size_t(nodes_[size_t(*n)].parent)], box[size_t(*n)].data(), box[size_t(*n)].data() + 3);
@@ -556,11 +565,13 @@ SceneEvaluator::Reach SceneEvaluator::reach(const Pose& pose) const {
         far[c] = std::fabs(box[n][size_t(c)] - m[size_t(12 + c)]) > std::fabs(box[n][size_t(c + 3)] - m[size_t(12 + c)])
                      ? box[n][size_t(c)]
                      : box[n][size_t(c + 3)];
-      r.lever[n] = distance_to_origin(n, far);
+      r.lever[n] = r.scale[n] * distance_to_origin(n, far);  // with the largest factor: an over-estimate too
     }
   }
-  for (const PrimitiveInstance& p : instances_) {
+  for (size_t i = 0; i < instances_.size(); ++i) {
+    const PrimitiveInstance& p = instances_[i];
     const Primitive& prim = meshes_[size_t(p.mesh)][size_t(p.primitive)];
+    const double factor = scale_of(i);
     // Morph targets: the longest displacement, scaled by the largest axis scale of the node's world matrix.
     const Matrix4& m = state.world[size_t(p.node)];
     double scale = 0;
@@ -568,9 +579,10 @@ SceneEvaluator::Reach SceneEvaluator::reach(const Pose& pose) const {
       scale = std::max(scale, std::sqrt(m[size_t(col * 4)] * m[size_t(col * 4)] + m[size_t(col * 4 + 1)] * m[size_t(col * 4 + 1)] +
                                         m[size_t(col * 4 + 2)] * m[size_t(col * 4 + 2)]));
     for (const std::vector<float>& t : prim.targets)
-      for (size_t i = 0; i + 3 <= t.size(); i += 3)
-        r.morph_reach[size_t(p.node)] =
-            std::max(r.morph_reach[size_t(p.node)], scale * std::sqrt(double(t[i]) * t[i] + double(t[i + 1]) * t[i + 1] + double(t[i + 2]) * t[i + 2]));
+      for (size_t j = 0; j + 3 <= t.size(); j += 3)
+        r.morph_reach[size_t(p.node)] = std::max(
+            r.morph_reach[size_t(p.node)],
+            factor * scale * std::sqrt(double(t[j]) * t[j] + double(t[j + 1]) * t[j + 1] + double(t[j + 2]) * t[j + 2]));
   }
   return r;
 }

@@ -79,10 +79,13 @@ class SceneEvaluator {
   // to a vertex n moves (skinned through a joint in n's subtree, or a mesh on n or below it), i.e. the vertex
   // displacement per radian of rotation of n; morph_reach[n] is, for a node drawing a mesh with morph targets,
   // the largest world-space length of a target displacement (the displacement per unit of weight).
+  // With `instance_scale` (one factor per instances() entry), every displacement of an instance's vertices counts
+  // multiplied by its factor, and scale[n] is the largest factor among the instances whose vertices n moves (0
+  // where it moves none); without it, every factor is 1.
   struct Reach {
-    std::vector<double> lever, morph_reach;
+    std::vector<double> lever, morph_reach, scale;
   };
-  Reach reach(const Pose& pose) const;
+  Reach reach(const Pose& pose, const std::vector<double>& instance_scale = {}) const;
 
  private:
   enum class Path { Translation, Rotation, Scale, Weights };

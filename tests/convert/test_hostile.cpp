@@ -129,6 +129,20 @@ TEST(Hostile, SkinOverATwentyThousandJointChainEvaluates) {
   EXPECT_NEAR(reach.lever[0], 1.0 + kStep, 1e-12);
 }
 
+// reach() with a factor per instance (the keyed-track coder passes 1 / each primitive's diagonal): the levers
+// scale by it, and scale[n] is the largest factor among the instances n moves, on the root too (every joint of
+// the chain is an ancestor of the skinned vertices' joints).
+TEST(Hostile, ReachScalesEachInstancesDisplacements) {
+  const size_t depth = 20000;
+  const scene::SceneEvaluator evaluator(chain_document(depth, true));
+  const scene::SceneEvaluator::Reach plain = evaluator.reach(scene::Pose{});
+  const scene::SceneEvaluator::Reach scaled = evaluator.reach(scene::Pose{}, {2.5});
+  EXPECT_NEAR(scaled.lever[0], 2.5 * plain.lever[0], 1e-12);
+  EXPECT_EQ(plain.scale[0], 1.0);
+  EXPECT_EQ(scaled.scale[0], 2.5);
+  EXPECT_EQ(scaled.scale[1], 2.5);
+}
+
 TEST(Hostile, LeversOfADeepChainOverAThousandVerticesAreBoundedLinearly) {
   // 1,000 vertices under 100,000 ancestors: the exact per-vertex walk would take 1e8 steps, so reach() bounds
   // each lever by its subtree's vertex box. The bound is never below the exact lever, and at most the box's
@@ -156,6 +170,12 @@ TEST(Hostile, LeversOfADeepChainOverAThousandVerticesAreBoundedLinearly) {
                                         std::pow(x[v * 3 + 2] - world[n][14], 2)));
     EXPECT_GE(reach.lever[n], exact - 1e-9) << "nodes[" << n << "]";
     EXPECT_LE(reach.lever[n], exact + diagonal) << "nodes[" << n << "]";
+  }
+  // The bound scales with the instance's factor as the exact lever does.
+  const scene::SceneEvaluator::Reach scaled = evaluator.reach(scene::Pose{}, {0.5});
+  for (size_t n : {size_t(0), depth / 2, depth - 1}) {
+    EXPECT_NEAR(scaled.lever[n], 0.5 * reach.lever[n], 1e-9 * reach.lever[n]) << "nodes[" << n << "]";
+    EXPECT_EQ(scaled.scale[n], 0.5) << "nodes[" << n << "]";
   }
 }
 
