@@ -518,7 +518,7 @@ struct Fitted {
 // primitive with morph targets for `morph_displacement` (negative: the same). Each track's fit depends on that
 // track alone, so the result does not depend on the threads.
 Fitted fit_all(std::vector<AnimationTracks>& all, const TrackOptions& o, double scene_size, double displacement,
-               double morph_displacement = -1) {
+               double morph_displacement = -1, const TrackOptions* morph_o = nullptr) {
   Fitted f;
   std::vector<std::function<void()>> tasks;
   f.decoded.resize(all.size());
@@ -529,9 +529,10 @@ Fitted fit_all(std::vector<AnimationTracks>& all, const TrackOptions& o, double 
     for (size_t i = 0; i < all[a].tracks.size(); ++i)
       tasks.emplace_back([&, a, i] {
         Track& t = all[a].tracks[i];
-        const double cap = cap_of(t, o, scene_size,
-                                  t.moves_morph && morph_displacement >= 0 ? morph_displacement : displacement);
-        f.decoded[a][i] = fit_step(t, cap, t.path == Path::Rotation ? cap : o.rotation_degrees, &f.steps[a][i]);
+        const bool mover = t.moves_morph && morph_displacement >= 0;
+        const TrackOptions& to = mover && morph_o ? *morph_o : o;
+        const double cap = cap_of(t, to, scene_size, mover ? morph_displacement : displacement);
+        f.decoded[a][i] = fit_step(t, cap, t.path == Path::Rotation ? cap : to.rotation_degrees, &f.steps[a][i]);
       });
   }
   // Few tracks (a morph animation: times and one weights track): one after the other, each using the threads
@@ -709,8 +710,10 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& request
     bool only_morph_primitives = false;  // the last trial moved only primitives with morph targets
     // log2_morph_alpha: the alpha of the tracks that move morph-target primitives (NAN: the same as the others').
     auto trial = [&](double log2_alpha, double log2_morph_alpha, double log2_growth) {
+      // The tracks that move morph-target primitives, at their own alpha, keep the caps ungrown: their share of
+      // the target binds them (RobotExpressive's head), and growing them made it bind the others' growth too.
       Fitted f = fit_all(all, grown_caps(options, std::exp2(log2_growth)), scene_size, std::exp2(log2_alpha) * unit,
-                         std::isnan(log2_morph_alpha) ? -1.0 : std::exp2(log2_morph_alpha) * unit);
+                         std::isnan(log2_morph_alpha) ? -1.0 : std::exp2(log2_morph_alpha) * unit, &options);
       f.errors = check->measure(all, f);
       f.measured = true;
       f.log2_alpha = log2_alpha, f.log2_morph_alpha = log2_morph_alpha, f.log2_growth = log2_growth;
