@@ -64,7 +64,8 @@ const char* kCompressOptionsHelp = R"(options (numbers outside the range given a
   --step PCT               in (0, 100]: fixed residual quantiser step, % of the bbox diagonal
   --clusters K             in [1, 1024]: motion clusters (default: searched in 8..64; paper 20); disables the
                            search; K is clamped to the vertex count (a warning names the K used)
-  --affine-bits N          in [6, 26]: affine map precision in bits (default 15; paper 17)
+  --affine-bits N          in [6, 26]: affine map precision in bits (default: 15, 14 or 13, whichever codes
+                           smallest; paper 17); an explicit N is used as given
   --block-length N         in [0, 4096]: temporal DCT length in frames, 0 = whole sequence (default: searched
                            among whole, 32, 16; paper: whole); disables the search
   --layers N               in [1, 64]: progressive layers at most (default 16)
@@ -338,6 +339,7 @@ CompressOptions parse_compress_options(const CommandLine& line, OutputMode* mode
       o.codec.auto_tune = false;  // an explicit K is honoured (the search would try K/4..2K)
     } else if (a == "--affine-bits") {
       o.codec.affine_bits = uint32_t(integer_value(a, value, 6, 26));
+      o.codec.search_affine_bits = false;  // an explicit precision is honoured
     } else if (a == "--block-length") {
       o.codec.block_length = uint32_t(integer_value(a, value, 0, 4096));
       o.codec.auto_tune = false;
@@ -513,6 +515,9 @@ nlohmann::json report_json(const CompressReport& r, const std::string& input, co
     if (p.compressed) {
       j.update({{"vertices", p.vertices}, {"frames", p.frames}, {"clusters", p.clusters}, {"layers", p.layers},
                 {"motion_bytes", p.stream_bytes}, {"base_bytes", p.draco_bytes},
+                {"block_length", p.block_length}, {"affine_bits", p.affine_bits},
+                {"motion_parts", {{"header", p.header_bytes}, {"labels", p.label_bytes}, {"affine_maps", p.affine_bytes},
+                                  {"end_of_block", p.end_of_block_bytes}, {"coefficients", p.coefficient_bytes}}},
                 {"motion_bpfv", n > 0 ? 8.0 * double(p.stream_bytes) / n : 0.0},
                 {"rmse_percent", 100.0 * p.rmse / p.diagonal}, {"max_percent", 100.0 * p.max_error / p.diagonal},
                 {"encode_seconds", p.encode_seconds}, {"stages", stages_json(p.stages)}});

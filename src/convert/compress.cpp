@@ -415,6 +415,13 @@ PrimitiveReport compress_morph_primitive(Document& doc, int mesh, int primitive,
   report.clusters = encoded.stats.clusters;
   report.layers = uint32_t(prim["extensions"][kExtensionName]["layerByteOffsets"].size());
   report.stream_bytes = encoded.stream.size();
+  report.header_bytes = encoded.stats.header_bytes;
+  report.label_bytes = encoded.stats.label_bytes;
+  report.affine_bytes = encoded.stats.affine_bytes;
+  report.end_of_block_bytes = encoded.stats.end_of_block_bytes;
+  report.coefficient_bytes = encoded.stats.coefficient_bytes;
+  report.block_length = encoded.stats.block_length;
+  report.affine_bits = encoded.stats.affine_bits;
   report.draco_bytes = coded.base.draco ? coded.base.draco_output.bytes.size() : 0;
   report.diagonal = error.diagonal;
   report.rmse = error.rmse;

@@ -103,6 +103,10 @@ struct PrimitiveReport {
   bool max_error_met = true; // the --max-error cap (EncoderParams::max_error_percent), when one was asked
   uint32_t vertices = 0, frames = 0, clusters = 0, layers = 0;
   uint64_t stream_bytes = 0, draco_bytes = 0;
+  // The motion stream's parts (EncoderStats: header, labels, affine maps, end-of-block counts, coefficients) and
+  // the model chosen: the side information's share is what format work on the maps and labels would shrink.
+  uint64_t header_bytes = 0, label_bytes = 0, affine_bytes = 0, end_of_block_bytes = 0, coefficient_bytes = 0;
+  uint32_t block_length = 0, affine_bits = 0;
   double diagonal = 0, rmse = 0, max_error = 0;  // positions over all frames vs the input, model units
   double encode_seconds = 0;
   CompressStages stages;

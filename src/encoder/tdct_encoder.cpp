@@ -49,6 +49,8 @@ EncoderParams default_preset() {
   p.feature_frames = 32;
   p.coefficient_prediction = true;  // the clusters are found as well on a few frames, at a fraction of the k-means cost
   p.affine_bits = 15;
+  p.search_affine_bits = true;
+  p.labels_in_runs = true;
   p.block_length = 0;
   p.step_mode = StepMode::TargetRmse;
   p.target_rmse_percent = 0.05;
@@ -930,6 +932,57 @@ AffinePart identity_affine(const Setup& s, const EncoderParams& params) {
   return part;
 }
 
+// Labels cost a "same as the previous vertex" bit when they repeat and a cluster index when they change. A vertex
+// that the previous vertex's cluster predicts as well as its own (on every channel, within float rounding: static
+// vertices under any cluster that does not move them, a cluster boundary through a rigid part) takes that label:
+// a shorter label run at the same residuals. The maps stay those of the segmentation.
+std::vector<uint32_t> labels_in_runs(const Setup& s, const format::Header& h, const std::vector<uint32_t>& labels,
+                                     const AffinePart& maps) {
+  const uint32_t V = s.V, T = s.T, K = h.cluster_count;
+  std::vector<uint32_t> out = labels;
+  if (K <= 1 || T == 0 || V < 2) return out;
+  std::vector<AffineMap> frame_maps(size_t(K) * T);
+  for (uint32_t k = 0; k < K; ++k)
+    for (uint32_t f = 0; f < T; ++f)
+      frame_maps[size_t(k) * T + f] =
+          dequantize_affine(&maps.q[(size_t(k) * T + f) * 12], h.affine_step_log2, h.center, h.scale);
+  const uint32_t C = uint32_t(s.channel_values.size());
+  // Squared-error tolerance per channel and frame: a millionth of the diagonal (positions) or of a unit vector.
+  std::vector<double> tolerance(C);
+  for (uint32_t ch = 0; ch < C; ++ch) {
+    const double unit = ch == 0 ? double(s.scale) : 1.0;
+    tolerance[ch] = 3.0 * (1e-6 * unit) * (1e-6 * unit);
+  }
+  auto cost = [&](uint32_t ch, uint32_t v, uint32_t k) {
+    const uint32_t predictor = ch == 0 ? format::kPredictAffine : format::kPredictLinear;
+    const float* values = s.channel_values[ch];
+    double sum = 0;
+    for (uint32_t f = 1; f <= T; ++f) {
+      float p[3];
+      predict(predictor, frame_maps[size_t(k) * T + (f - 1)], h.center, values + size_t(v) * 3, p);
+      for (int a = 0; a < 3; ++a) {
+        const double e = double(values[(size_t(f) * V + v) * 3 + a]) - double(p[a]);
+        sum += e * e;
+      }
+    }
+    return sum;
+  };
+  parallel_for(h.range_count, 1, [&](size_t r_begin, size_t r_end) {
+    for (size_t r = r_begin; r < r_end; ++r) {
+      const uint32_t v0 = h.range_first[r], v1 = r + 1 < h.range_count ? h.range_first[r + 1] : V;
+      for (uint32_t v = v0 + 1; v < v1; ++v) {
+        const uint32_t previous = out[v - 1];
+        if (out[v] == previous) continue;
+        bool as_good = true;
+        for (uint32_t ch = 0; ch < C && as_good; ++ch)
+          as_good = cost(ch, v, previous) <= cost(ch, v, out[v]) + double(T) * tolerance[ch];
+        if (as_good) out[v] = previous;
+      }
+    }
+  });
+  return out;
+}
+
 // The candidate (K, block length) with `maps` (make_affine() of these labels). With `sample` (ascending vertex
 // indices), only those vertices' residual spectra: a stand-in whose coded size, scaled up, estimates the whole
 // candidate's at a fraction of the cost (each vertex's spectrum is computed exactly as in the whole candidate).
@@ -948,11 +1001,12 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
   Candidate c;
   c.h = candidate_header(s, params, K, block_length);
   format::Header& h = c.h;
+  // The labels of the whole mesh in the whole mesh's ranges (a sample's label bytes are the whole mesh's).
+  c.labels = !affine ? std::vector<uint32_t>(s.V, 0) : params.labels_in_runs ? labels_in_runs(s, h, labels, maps) : labels;
   h.vertex_count = V;
   // A sample is coded as one range: its coefficient bytes scale to the whole mesh without the ranges' fixed costs,
   // which the search adds for the whole mesh (size_of in encode()).
   if (sample) h.range_count = 1;
-  c.labels = affine ? labels : std::vector<uint32_t>(s.V, 0);
   c.labels16.resize(V);
   for (uint32_t i = 0; i < V; ++i) c.labels16[i] = uint16_t(c.labels[vertex_of(i)]);
   c.affine = affine;
@@ -1569,6 +1623,17 @@ std::vector<uint32_t> cluster_count_candidates(const Setup& s, const EncoderPara
   return clusters;
 }
 
+// Affine precisions to try besides params.affine_bits, for the model chosen at it: one and two bits coarser. The
+// maps are most of the side information, and a coarser map whose prediction error stays below the residual step
+// costs fewer bits than the residuals it adds (Cow: 13 bits, 4.5 % smaller at the same error; Horse gallop: 14).
+std::vector<uint32_t> affine_precision_candidates(const EncoderParams& params) {
+  std::vector<uint32_t> bits;
+  if (!params.auto_tune || !params.search_affine_bits) return bits;
+  for (uint32_t fewer : {1u, 2u})
+    if (params.affine_bits >= format::kMinAffineStepLog2 + 2 + fewer) bits.push_back(params.affine_bits - fewer);
+  return bits;
+}
+
 // Whether the models without affine prediction (kPredictNone, K = 1) are tried at every block length of the
 // search (short sequences, where the maps' side information weighs most and each candidate is cheap) or only at
 // the block length chosen for K.
@@ -1629,14 +1694,20 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     StageTimer timer(times.segmentation);
     return segment(setup, params, k);
   };
-  auto affine_timed = [&](const std::vector<uint32_t>& l, uint32_t k, const std::vector<double>* maps = nullptr) {
+  // The search also tries coarser affine maps than params.affine_bits (affine_precision_candidates()).
+  auto with_affine_bits = [&](uint32_t bits) {
+    EncoderParams p = params;
+    if (bits) p.affine_bits = bits;
+    return p;
+  };
+  auto affine_timed = [&](const std::vector<uint32_t>& l, uint32_t k, uint32_t bits = 0) {
     StageTimer timer(times.prediction);
-    return make_affine(setup, params, l, k, maps ? *maps : fit_cluster_maps(setup.normalised, l, k));
+    return make_affine(setup, with_affine_bits(bits), l, k, fit_cluster_maps(setup.normalised, l, k));
   };
   auto candidate_timed = [&](const std::vector<uint32_t>& l, uint32_t k, uint32_t block, const AffinePart& maps,
-                             const std::vector<uint32_t>* sample, bool affine) {
+                             const std::vector<uint32_t>* sample, bool affine, uint32_t bits = 0) {
     StageTimer timer(times.prediction);
-    return make_candidate(setup, params, l, k, block, maps, sample, affine);
+    return make_candidate(setup, with_affine_bits(bits), l, k, block, maps, sample, affine);
   };
   // On large meshes the search compares candidates built on a vertex sample (search_sample()): the exact sizes of
   // the labels and affine maps plus the sample's coefficient bytes scaled to the whole mesh. Only the chosen
@@ -1693,6 +1764,7 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
       uint32_t clusters, block_length;
       const AffinePart* maps;
       bool affine;
+      uint32_t affine_bits = 0;  // 0: params.affine_bits
     };
     std::vector<Recipe> recipes;
     std::vector<Candidate> candidates;
@@ -1706,7 +1778,8 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
       for (size_t i = first; i < recipes.size(); ++i)
         batch.emplace_back([&, i] {
           const Recipe& r = recipes[i];
-          candidates[i] = candidate_timed(*r.labels, r.clusters, r.block_length, *r.maps, sample_or_null, r.affine);
+          candidates[i] = candidate_timed(*r.labels, r.clusters, r.block_length, *r.maps, sample_or_null, r.affine,
+                                          r.affine_bits);
           sizes[i] = size_of(candidates[i]);
           // A sample's spectra are not used again (the chosen candidate is built anew on every vertex): their
           // memory goes to the next candidates instead of fresh pages.
@@ -1731,6 +1804,19 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
       if (i > 0) batch.push_back({&segmentations[i], cluster_counts[i], chosen_block, &maps[i], true});
     if (!unpredicted_at_every_block(setup)) batch.push_back({&labels, 1, chosen_block, &identity, false});
     run_batch(batch);
+    // Then the chosen model with coarser affine maps: the maps' bytes against the residual bytes they add.
+    const Recipe model = recipes[smallest_candidate(sizes)];
+    std::vector<uint32_t> precisions;
+    if (model.affine) precisions = affine_precision_candidates(params);
+    std::vector<AffinePart> coarser_maps(precisions.size());
+    tasks.clear();
+    for (size_t i = 0; i < precisions.size(); ++i)
+      tasks.emplace_back([&, i] { coarser_maps[i] = affine_timed(*model.labels, model.clusters, precisions[i]); });
+    parallel_invoke(tasks);
+    batch.clear();
+    for (size_t i = 0; i < precisions.size(); ++i)
+      batch.push_back({model.labels, model.clusters, model.block_length, &coarser_maps[i], true, precisions[i]});
+    run_batch(batch);
     // Coefficient prediction for the candidates close to the smallest, then the final choice. Candidates sized on a
     // vertex sample cannot choose it (the sample's previous vertex is not the stream's): the chosen one does,
     // once built whole, before rate control.
@@ -1748,12 +1834,12 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     }
     const size_t chosen = smallest_candidate(sizes);
     for (size_t i = 0; i < candidates.size(); ++i)
-      tried.push_back({candidates[i].h.cluster_count, candidates[i].h.block_length, candidates[i].affine, sizes[i],
-                       candidates[i].coefficient_prediction_chosen});
+      tried.push_back({candidates[i].h.cluster_count, candidates[i].h.block_length, candidates[i].affine,
+                       candidates[i].h.affine_step_log2 + 2, sizes[i], candidates[i].coefficient_prediction_chosen});
     if (sample_or_null) {  // the chosen candidate on every vertex
       const Recipe& r = recipes[chosen];
       candidates.clear();
-      best = candidate_timed(*r.labels, r.clusters, r.block_length, *r.maps, nullptr, r.affine);
+      best = candidate_timed(*r.labels, r.clusters, r.block_length, *r.maps, nullptr, r.affine, r.affine_bits);
     } else {
       best = std::move(candidates[chosen]);
     }
@@ -2017,6 +2103,7 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
   st.clusters = chosen.h.cluster_count;
   st.block_length = written.block_length;
   st.affine_predictor = written.affine_predictor;
+  st.affine_bits = written.affine_step_log2 + 2;
   st.position_predictor = written.channels[0].predictor;
   st.candidates = std::move(tried);
   st.position_step = written.channels[0].step;

@@ -40,6 +40,12 @@ struct EncoderParams {
   bool affine_prediction = true;
   uint64_t seed = 1;                  // k-means++ seeding
   uint32_t affine_bits = 17;          // affine coefficient precision: step 2^-(bits - 2) (in diagonal units)
+  // With auto_tune: also try the chosen model's maps 1 and 2 bits coarser than affine_bits (an explicit
+  // --affine-bits turns it off).
+  bool search_affine_bits = false;
+  // A vertex that the previous vertex's cluster predicts as well as its own takes that label (shorter label runs,
+  // the same residuals); off, the labels are the segmentation's, as in the paper.
+  bool labels_in_runs = false;
   uint32_t block_length = 0;          // temporal DCT length; 0 = the whole sequence (the paper)
   uint32_t max_layers = 16;           // progressive layers (bands 0, 1, 2-3, 4-7, ... merged to fit)
   StepMode step_mode = StepMode::TargetRmse;
@@ -103,6 +109,7 @@ struct EncoderStats {
   uint32_t clusters = 0;
   uint32_t block_length = 0;
   uint32_t affine_predictor = 0;
+  uint32_t affine_bits = 0;         // the maps' precision chosen (EncoderParams::affine_bits or coarser)
   uint32_t position_predictor = 0;  // format::Predictor of the position channel
   // Every model the search sized (empty without auto_tune), in the order tried: its stream bytes at the step that
   // bounds its error by the target (on meshes above 1024 vertices an estimate from a vertex sample: the exact
@@ -111,6 +118,7 @@ struct EncoderStats {
     uint32_t clusters = 0;
     uint32_t block_length = 0;
     bool affine = true;                    // false: kPredictNone on every channel
+    uint32_t affine_bits = 0;              // the maps' precision (EncoderParams::affine_bits or coarser)
     uint64_t bytes = 0;
     bool coefficient_prediction = false;   // whether the size includes the per-channel coefficient-prediction choice
   };

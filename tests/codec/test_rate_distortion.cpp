@@ -46,11 +46,12 @@ void expect_decodes_as_reported(const tdct::MeshSequence& seq, const tdct::Encod
 }
 
 // The model the search chose, encoded alone (no search) at the same target.
-EncoderParams alone(EncoderParams p, uint32_t clusters, uint32_t block_length, bool affine) {
+EncoderParams alone(EncoderParams p, uint32_t clusters, uint32_t block_length, bool affine, uint32_t affine_bits = 0) {
   p.auto_tune = false;
   p.clusters = clusters;
   p.block_length = block_length;
   p.affine_prediction = affine;
+  if (affine_bits) p.affine_bits = affine_bits;
   return p;
 }
 
@@ -120,14 +121,16 @@ TEST(ModelChoice, SearchKeepsTheSmallestCandidate) {
     EXPECT_EQ(searched.stats.block_length, chosen.block_length);
     EXPECT_EQ(searched.stats.position_predictor == tdct::format::kPredictAffine, chosen.affine);
     EXPECT_EQ(chosen.affine, c.affine_expected);
-    const auto same = encode(c.seq, alone(p, chosen.clusters, chosen.block_length, chosen.affine));
+    EXPECT_EQ(searched.stats.affine_bits, chosen.affine_bits);
+    const auto same = encode(c.seq, alone(p, chosen.clusters, chosen.block_length, chosen.affine, chosen.affine_bits));
     EXPECT_EQ(same.stream, searched.stream);
     // The best candidate of the other kind, alone.
     size_t other = tried.size();
     for (size_t i = 0; i < tried.size(); ++i)
       if (tried[i].affine != chosen.affine && (other == tried.size() || tried[i].bytes < tried[other].bytes)) other = i;
     ASSERT_LT(other, tried.size());
-    const auto rival = encode(c.seq, alone(p, tried[other].clusters, tried[other].block_length, tried[other].affine));
+    const auto rival = encode(c.seq, alone(p, tried[other].clusters, tried[other].block_length, tried[other].affine,
+                                           tried[other].affine_bits));
     EXPECT_LE(rival.stats.rmse_percent, p.target_rmse_percent * 1.001);
     EXPECT_LE(searched.stats.rmse_percent, p.target_rmse_percent * 1.001);
     EXPECT_LT(searched.stream.size(), rival.stream.size());
@@ -301,6 +304,74 @@ TEST(RateControl, ShownFramesMeasuredWithoutDecodingAreTheDecodedStreams) {
     ASSERT_GT(info.layer_count, 1u);
     tdct_test::expect_rmse_falls_at_every_layer(
         r.stream, seq, [&](const std::vector<float>& out) { return shown_rmse(seq, shown, out); }, "shown frames");
+  }
+}
+
+
+// A grid whose left half stays still while the right half translates, coded with more clusters than motions: the
+// clusters that share a motion predict its vertices equally well, so consecutive vertices of one motion share one
+// label (a label change costs a cluster index, a repeat a fraction of a bit), however the segmentation split them.
+TEST(ModelChoice, VerticesOfOneMotionRepeatThePreviousLabel) {
+  const uint32_t W = 40, H = 40, F = 12;
+  tdct::MeshSequence seq;
+  seq.vertex_count = W * H;
+  seq.frame_count = F;
+  for (uint32_t f = 0; f < F; ++f)
+    for (uint32_t y = 0; y < H; ++y)
+      for (uint32_t x = 0; x < W; ++x) {
+        const float dy = x >= W / 2 ? 0.02f * float(f) : 0.0f;
+        for (float c : {float(x) / W, float(y) / H + dy, 0.1f * std::sin(float(x + y))}) seq.positions.push_back(c);
+      }
+  for (uint32_t y = 0; y + 1 < H; ++y)
+    for (uint32_t x = 0; x + 1 < W; ++x) {
+      const uint32_t v = y * W + x;
+      for (uint32_t i : {v, v + 1, v + W, v + 1, v + W + 1, v + W}) seq.triangles.push_back(i);
+    }
+  for (uint32_t K : {3u, 6u}) {
+    SCOPED_TRACE("K " + std::to_string(K));
+    const auto r = encode(seq, alone(tdct::default_preset(), K, 0, true));
+    expect_decodes_as_reported(seq, r);
+    std::vector<uint32_t> used(K, 0);
+    uint32_t changes = 0, pairs = 0;
+    for (uint32_t v = 0; v < seq.vertex_count; ++v) {
+      ++used[r.labels[v]];
+      if (v % W != 0 && v % W != W / 2) {  // v and v - 1 in the same half of one row
+        ++pairs;
+        changes += r.labels[v] != r.labels[v - 1];
+      }
+    }
+    EXPECT_GT(std::count_if(used.begin(), used.end(), [](uint32_t n) { return n > 0; }), 2);  // a motion was split
+    EXPECT_EQ(pairs, H * (W - 2));
+    EXPECT_EQ(changes, 0u);
+  }
+}
+
+// The search tries the chosen model's affine maps one and two bits coarser and keeps the smallest stream at the
+// target; an explicit precision (search_affine_bits off, as --affine-bits sets it) is used as given.
+TEST(ModelChoice, AffinePrecisionIsSearchedUnlessGiven) {
+  const auto seq = make(Kind::PiecewiseAffine, 1200, 40);
+  EncoderParams p = tdct::default_preset();
+  const auto searched = encode(seq, p);
+  std::vector<uint32_t> bits;
+  for (const auto& c : searched.stats.candidates)
+    if (c.affine && c.clusters == searched.stats.clusters && c.block_length == searched.stats.block_length)
+      bits.push_back(c.affine_bits);
+  std::sort(bits.begin(), bits.end());
+  EXPECT_EQ(bits, (std::vector<uint32_t>{p.affine_bits - 2, p.affine_bits - 1, p.affine_bits}));
+  EXPECT_GE(searched.stats.affine_bits, p.affine_bits - 2);
+  EXPECT_LE(searched.stats.affine_bits, p.affine_bits);
+  EXPECT_LE(searched.stats.rmse_percent, p.target_rmse_percent * 1.0001);
+  // Each precision alone at the same target: the search's choice is not larger than any.
+  for (uint32_t b : bits) {
+    EncoderParams given = p;
+    given.affine_bits = b;
+    given.search_affine_bits = false;
+    const auto r = encode(seq, given);
+    EXPECT_EQ(r.stats.affine_bits, b);
+    for (const auto& c : r.stats.candidates) EXPECT_EQ(c.affine_bits, b);
+    if (b == searched.stats.affine_bits) {
+      EXPECT_EQ(r.stream, searched.stream);
+    }
   }
 }
 

@@ -98,6 +98,10 @@ assert r["stages"]["load"] > 0 and r["stages"]["write"] > 0
 p = r["primitives"][0]
 for key in ("motion_bytes", "base_bytes", "motion_bpfv", "rmse_percent", "max_percent", "stages"):
     assert key in p, key
+parts = p["motion_parts"]  # each side part coded alone; the coefficients are the rest of the stream (at least 0)
+side = sum(parts[k] for k in ("header", "labels", "affine_maps", "end_of_block"))
+assert parts["coefficients"] == max(0, p["motion_bytes"] - side) and parts["header"] > 0, parts
+assert 6 <= p["affine_bits"] <= 26 and p["block_length"] >= 1, p
 t = r["totals"]
 for key in ("motion_bpfv", "with_base_bpfv", "file_bpfv", "rmse_percent", "max_percent"):
     assert t[key] > 0, key

@@ -103,9 +103,13 @@ TEST(Hostile, HundredThousandNodeChainRoundTrips) {
   ASSERT_EQ(world.size(), depth);
   EXPECT_NEAR(world[depth - 1][12], kStep * double(depth - 1), 1e-6 * double(depth));
   EXPECT_EQ(world[depth - 1][13], 0.0);
-  // At the middle key the morph target is fully on: z = 1 for every vertex.
+  // At the middle key the morph target is fully on: z = 1 for every vertex, within the largest vertex error the
+  // compressor measured on the frames a loader shows (the middle key among them).
   const std::vector<double> x = evaluator.trajectories(evaluator.instances()[0], {scene::Pose{0, 0.5, -1}});
-  for (size_t v = 0; v < 3; ++v) EXPECT_NEAR(x[v * 3 + 2], 1.0, 1e-3) << "vertex " << v;
+  const double tolerance = report.primitives[0].max_error * (1 + 1e-6);
+  ASSERT_GT(tolerance, 0.0);
+  ASSERT_LT(tolerance, 0.01);  // the default target: 0.05 % rmse of a 23-unit diagonal, the largest error within 4x
+  for (size_t v = 0; v < 3; ++v) EXPECT_NEAR(x[v * 3 + 2], 1.0, tolerance) << "vertex " << v;
 
   const DecompressReport plain = decompress_file(tmp.file("chain.tdct.glb"), tmp.file("chain.plain.glb"), {});
   EXPECT_EQ(plain.primitives_decoded, 1u);
