@@ -739,7 +739,9 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& request
     // The largest x in [lo, hi] whose trial meets the target, given lo's excess (<= 1): false position on
     // log(excess) (the errors grow about as a power of alpha and of the caps), kept inside the middle 80 % of the
     // bracket so that it always shrinks, stopping once a passing trial is within 2 % of its limit. Fox at
-    // 0.002 %: 5 trials where bisection to the same accuracy took 9. Returns {x, its excess}.
+    // 0.002 %: 5 trials where bisection to the same accuracy took 9; bisection after a failure as far over as
+    // the one before (caps that bind give the same error over a range of alpha, where false position would creep
+    // down from hi by a tenth of the bracket at a time). Returns {x, its excess}.
     // (`known_hi`: hi's excess when it was already tried.) Until the error is within 2 % of the limit, or alpha
     // within 1 % (the steps' jumps make finer pointless). Where only morph-target primitives move, any error
     // from a tenth of the weights' share up: the motion stream takes what the weights leave of the target
@@ -749,13 +751,15 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& request
                                                     auto&& excess_at, double known_hi = NAN) {
       double excess_hi = std::isnan(known_hi) ? excess_at(hi) : known_hi;
       if (excess_hi <= 1) return std::pair{hi, excess_hi};
+      bool flat = false;  // the last failure had the same excess as the one before: where caps bind, not alpha
       for (int i = 0; i < iterations && excess_lo < (only_morph_primitives ? 0.1 : 0.98) && hi - lo > 0.015; ++i) {
         double t = 0.5;
-        if (excess_lo > 0 && excess_hi > excess_lo)
+        if (!flat && excess_lo > 0 && excess_hi > excess_lo)
           t = std::clamp(-std::log(excess_lo) / (std::log(excess_hi) - std::log(excess_lo)), 0.1, 0.9);
         const double mid = lo + t * (hi - lo), e = excess_at(mid);
+        flat = false;
         if (e <= 1) lo = mid, excess_lo = e;
-        else hi = mid, excess_hi = e;
+        else flat = e == excess_hi, hi = mid, excess_hi = e;
       }
       return std::pair{lo, excess_lo};
     };

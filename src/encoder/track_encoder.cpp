@@ -158,6 +158,52 @@ class BasisCache {
   std::vector<double> cosines_;
 };
 
+// Rounding each coefficient leaves key errors that add up across bands: about Gaussian, the largest of a few
+// hundred keys about one step, three times their rms. Greedy adjustments by one unit (the band that lowers the
+// block's largest error most, ties to the lower band) bring the keys towards `limit`, until no single adjustment
+// lowers the largest error or after n / 4 of them: the largest error then follows the rms more closely, as a
+// quantiser of the keys themselves gives it.
+// The converter fits each track's step to a cap on its largest key error, so the limit lets it take a coarser
+// step for the same cap; at equal vertex error the largest rotation error falls (RobotExpressive at a 0.02 %
+// target: 0.079 -> 0.056 degrees, track bytes +1.7 %; issue 16 asks for at most 1.5x gltfpack's largest angle).
+constexpr double kValueErrorLimit = 0.6;     // steps; translations, scales, weights (per component)
+constexpr double kRotationErrorLimit = 0.45;  // steps; the error perpendicular to the unit quaternion
+void limit_block_error(const float* basis, uint32_t n, const double* x, double step, double limit, int32_t* q) {
+  std::vector<double> e(n);
+  for (uint32_t f = 0; f < n; ++f) {
+    double r = 0;
+    for (uint32_t b = 0; b < n; ++b) r += double(basis[size_t(f) * n + b]) * double(q[b]) * step;
+    e[f] = x[f] - r;
+  }
+  for (uint32_t budget = std::max(1u, n / 4); budget > 0; --budget) {
+    uint32_t worst = 0;
+    for (uint32_t f = 1; f < n; ++f)
+      if (std::fabs(e[f]) > std::fabs(e[worst])) worst = f;
+    const double current = std::fabs(e[worst]);
+    if (current <= limit) return;
+    double best_max = current;
+    uint32_t best_band = n;
+    int best_sign = 0;
+    for (uint32_t b = 0; b < n; ++b) {
+      const double w = double(basis[size_t(worst) * n + b]);
+      if (w == 0) continue;
+      const int sign = (e[worst] > 0) == (w > 0) ? 1 : -1;
+      if (std::abs(int64_t(q[b]) + sign) > int64_t(format::kMaxQuantized)) continue;
+      double m = 0;
+      for (uint32_t f = 0; f < n && m < best_max; ++f)
+        m = std::max(m, std::fabs(e[f] - sign * double(basis[size_t(f) * n + b]) * step));
+      if (m < best_max) {
+        best_max = m;
+        best_band = b;
+        best_sign = sign;
+      }
+    }
+    if (best_band == n) return;  // no single adjustment lowers the block's largest error
+    q[best_band] += best_sign;
+    for (uint32_t f = 0; f < n; ++f) e[f] -= best_sign * double(basis[size_t(f) * n + best_band]) * step;
+  }
+}
+
 // Forward orthonormal DCT-II of each block (double precision, on the decoder's float basis) and rounding to
 // the nearest multiple of the step.
 std::vector<int32_t> quantise_sequence(const TrackInput& t, uint32_t group, uint32_t component, uint32_t block_length,
@@ -184,8 +230,74 @@ std::vector<int32_t> quantise_sequence(const TrackInput& t, uint32_t group, uint
         throw std::invalid_argument("track quantisation step too small for its values");
       q[start + band] = int32_t(scaled);
     }
+    if (t.kind == format::kTrackValues && t.limit_key_errors)
+      limit_block_error(basis, n, x.data(), double(t.step), kValueErrorLimit * double(t.step), &q[start]);
   }
   return q;
+}
+
+// The rotation a decoded key shows is its quaternion renormalised: its angle to the original is about twice the
+// error's part perpendicular to the (unit) original. Greedy unit adjustments over the four components' bands (the
+// one that lowers the block's largest perpendicular error most) bring the keys towards `limit`, as for values.
+void limit_rotation_error(const TrackInput& t, uint32_t block_length, BasisCache& bases, double limit,
+                          std::vector<std::vector<int32_t>>& q) {
+  const uint32_t keys = t.key_count();
+  const double step = double(t.step);
+  for (uint32_t start = 0; start < keys; start += block_length) {
+    const uint32_t n = std::min(block_length, keys - start);
+    const float* basis = bases.get(n);
+    // e[f * 4 + c]: original minus reconstruction; u: the unit original.
+    std::vector<double> e(size_t(n) * 4), u(size_t(n) * 4);
+    for (uint32_t f = 0; f < n; ++f) {
+      double norm = 0;
+      for (uint32_t c = 0; c < 4; ++c) {
+        const double x = double(t.values[size_t(start + f) * 4 + c]);
+        double r = 0;
+        for (uint32_t b = 0; b < n; ++b) r += double(basis[size_t(f) * n + b]) * double(q[c][start + b]) * step;
+        e[f * 4 + c] = x - r;
+        u[f * 4 + c] = x;
+        norm += x * x;
+      }
+      norm = norm > 0 ? 1.0 / std::sqrt(norm) : 0.0;
+      for (uint32_t c = 0; c < 4; ++c) u[f * 4 + c] *= norm;
+    }
+    auto perpendicular = [&](const double* d, const double* unit) {
+      const double along = d[0] * unit[0] + d[1] * unit[1] + d[2] * unit[2] + d[3] * unit[3];
+      double sum = 0;
+      for (int c = 0; c < 4; ++c) sum += (d[c] - along * unit[c]) * (d[c] - along * unit[c]);
+      return std::sqrt(sum);
+    };
+    for (uint32_t budget = std::max(1u, n / 4); budget > 0; --budget) {
+      uint32_t worst = 0;
+      double current = 0;
+      for (uint32_t f = 0; f < n; ++f) {
+        const double p = perpendicular(&e[f * 4], &u[f * 4]);
+        if (p > current) current = p, worst = f;
+      }
+      if (current <= limit) break;
+      double best_max = current;
+      uint32_t best_c = 4, best_b = 0;
+      int best_sign = 0;
+      double d[4];
+      for (uint32_t c = 0; c < 4; ++c)
+        for (uint32_t b = 0; b < n; ++b) {
+          const double w = double(basis[size_t(worst) * n + b]);
+          if (w == 0) continue;
+          const int sign = (e[worst * 4 + c] > 0) == (w > 0) ? 1 : -1;
+          if (std::abs(int64_t(q[c][start + b]) + sign) > int64_t(format::kMaxQuantized)) continue;
+          double m = 0;
+          for (uint32_t f = 0; f < n && m < best_max; ++f) {
+            for (uint32_t k = 0; k < 4; ++k) d[k] = e[f * 4 + k];
+            d[c] -= sign * double(basis[size_t(f) * n + b]) * step;
+            m = std::max(m, perpendicular(d, &u[f * 4]));
+          }
+          if (m < best_max) best_max = m, best_c = c, best_b = b, best_sign = sign;
+        }
+      if (best_c == 4) break;
+      q[best_c][start + best_b] += best_sign;
+      for (uint32_t f = 0; f < n; ++f) e[f * 4 + best_c] -= best_sign * double(basis[size_t(f) * n + best_b]) * step;
+    }
+  }
 }
 
 template <class IO>
@@ -278,6 +390,8 @@ TrackPlan plan_values(const TrackInput& t_in) {
       for (uint32_t g = 0; g < t.groups; ++g)
         for (uint32_t c = 0; c < t.components; ++c)
           candidate.coefficients.push_back(quantise_sequence(t, g, c, lengths[i], bases));
+      if (t.kind == format::kTrackQuaternions && t.groups == 1 && t.limit_key_errors)
+        limit_rotation_error(t, lengths[i], bases, kRotationErrorLimit * double(t.step), candidate.coefficients);
       sizes[i] = bytes_alone([&](EncodeIO& io, TrackModels& m) {
         DescriptorContext ctx;
         TrackHeader::Track record = candidate.record;

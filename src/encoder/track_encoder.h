@@ -19,6 +19,9 @@ struct TrackInput {
   // see format::step_of_code). A track whose values all lie within step / 2 of one value per component is coded
   // as a constant.
   float step = 0;
+  // Values: after rounding, adjust coefficients so that no key's error exceeds 0.6 step (rotations: 0.45 step
+  // perpendicular to the unit quaternion) where a few adjustments can. Off: plain rounding (the golden stream's).
+  bool limit_key_errors = true;
   uint32_t key_count() const { return uint32_t(values.size() / (size_t(groups) * components)); }
 };
 

@@ -213,6 +213,43 @@ TEST(TrackRotations, DecodedQuaternionsAreUnitAndClose) {
   EXPECT_LT(max_angle_degrees(q, e.decoded[0]), 0.05);
 }
 
+// The key-error limit, against plain rounding at the same step: the largest error is at least 10 % lower (the
+// adjustments are greedy, so not always down to the limit), and on tracks of a few dozen keys (most skeletal
+// channels) within 30 % of the limit (0.6 step per value; rotations 0.45 step perpendicular to the unit
+// quaternion, about 0.9 step in radians of angle); the rms stays within step / 2.
+TEST(TrackValues, KeyErrorsAreLimitedAtTheSameStep) {
+  auto plain_of = [](TrackInput t) {
+    t.limit_key_errors = false;
+    return t;
+  };
+  const double slack = 1e-5;
+  for (uint32_t keys : {24u, 40u, 241u}) {
+    SCOPED_TRACE(std::to_string(keys) + " keys");
+    const float step = 2e-3f;
+    const TrackInput value_track = values(3, smooth_vec3(keys, 2.0), step);
+    const auto limited = tdct::encode_tracks({value_track});
+    const auto plain = tdct::encode_tracks({plain_of(value_track)});
+    const double limited_max = max_abs_error(value_track.values, limited.decoded[0]);
+    const double plain_max = max_abs_error(value_track.values, plain.decoded[0]);
+    EXPECT_LE(limited_max, 0.9 * plain_max);
+    if (keys <= 40) EXPECT_LE(limited_max, 1.3 * 0.6 * step);
+    double sum = 0;
+    for (size_t i = 0; i < value_track.values.size(); ++i)
+      sum += std::pow(double(value_track.values[i]) - limited.decoded[0][i], 2);
+    EXPECT_LE(std::sqrt(sum / double(value_track.values.size())), step / 2 + slack);
+
+    const float rotation_step = 4e-3f;  // angles well above the float32 floor of an acos-based measure (~0.03 deg)
+    const TrackInput rotation_track = values(4, rotation_keys(keys), rotation_step, 1, format::kTrackQuaternions);
+    const auto limited_rotation = tdct::encode_tracks({rotation_track});
+    const auto plain_rotation = tdct::encode_tracks({plain_of(rotation_track)});
+    const double limited_angle = max_angle_degrees(rotation_track.values, limited_rotation.decoded[0]);
+    const double plain_angle = max_angle_degrees(rotation_track.values, plain_rotation.decoded[0]);
+    const double limit_degrees = 2 * 0.45 * rotation_step * 180 / M_PI;  // the angle: twice the perpendicular error
+    EXPECT_LE(limited_angle, 0.9 * plain_angle);
+    if (keys <= 40) EXPECT_LE(limited_angle, 1.3 * limit_degrees);
+  }
+}
+
 TEST(TrackRotations, CubicSplineTangentsAreNotRenormalised) {
   auto q = rotation_keys(40);
   std::vector<float> cubic;
@@ -475,7 +512,10 @@ const std::string kGoldenTracks = std::string(TDCT_TEST_DATA_DIR) + "/golden_v1_
 const std::string kGoldenTracksDecoded = std::string(TDCT_TEST_DATA_DIR) + "/golden_v1_0_tracks.f32";
 
 TEST(TrackGolden, EncoderStillWritesTheFrozenStream) {
-  auto e = tdct::encode_tracks(golden_tracks());
+  // With plain rounding: the key-error limit is an encoder choice on top of the format, tested apart.
+  std::vector<TrackInput> tracks = golden_tracks();
+  for (TrackInput& t : tracks) t.limit_key_errors = false;
+  auto e = tdct::encode_tracks(tracks);
   if (const char* dir = std::getenv("TDCT_WRITE_GOLDEN")) {
     std::ofstream(std::string(dir) + "/golden_v1_0_tracks.tdct", std::ios::binary)
         .write(reinterpret_cast<const char*>(e.stream.data()), std::streamsize(e.stream.size()));
