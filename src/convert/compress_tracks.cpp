@@ -274,6 +274,10 @@ TrackInput track_input(const Track& t, float step) {
   in.components = t.components;
   in.values = t.values;
   in.step = t.path == Path::Times ? 0.0f : step;
+  // The key-error limit is for the node transforms, whose largest error a bone shows (and an object attached to
+  // it); morph weights are held to their share of the vertex error, and Cow's 204 weights of 203 keys took 0.4 s
+  // more with it.
+  in.limit_key_errors = t.path != Path::Weights;
   return in;
 }
 

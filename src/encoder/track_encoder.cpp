@@ -168,6 +168,21 @@ class BasisCache {
 // target: 0.079 -> 0.056 degrees, track bytes +1.7 %; issue 16 asks for at most 1.5x gltfpack's largest angle).
 constexpr double kValueErrorLimit = 0.6;     // steps; translations, scales, weights (per component)
 constexpr double kRotationErrorLimit = 0.45;  // steps; the error perpendicular to the unit quaternion
+// The bands tried per adjustment: those whose basis weighs most at the worst key (they lower it most per unit),
+// so that an adjustment costs O(n) however long the block.
+constexpr uint32_t kAdjustmentBands = 16;
+std::vector<uint32_t> heaviest_bands(const float* basis, uint32_t n, uint32_t key) {
+  std::vector<uint32_t> bands(n);
+  for (uint32_t b = 0; b < n; ++b) bands[b] = b;
+  const uint32_t count = std::min(n, kAdjustmentBands);
+  const float* row = basis + size_t(key) * n;
+  std::partial_sort(bands.begin(), bands.begin() + count, bands.end(), [&](uint32_t a, uint32_t b) {
+    return std::fabs(row[a]) > std::fabs(row[b]) || (std::fabs(row[a]) == std::fabs(row[b]) && a < b);
+  });
+  bands.resize(count);
+  std::sort(bands.begin(), bands.end());  // then in band order: ties go to the lower band
+  return bands;
+}
 void limit_block_error(const float* basis, uint32_t n, const double* x, double step, double limit, int32_t* q) {
   std::vector<double> e(n);
   for (uint32_t f = 0; f < n; ++f) {
@@ -184,7 +199,7 @@ void limit_block_error(const float* basis, uint32_t n, const double* x, double s
     double best_max = current;
     uint32_t best_band = n;
     int best_sign = 0;
-    for (uint32_t b = 0; b < n; ++b) {
+    for (uint32_t b : heaviest_bands(basis, n, worst)) {
       const double w = double(basis[size_t(worst) * n + b]);
       if (w == 0) continue;
       const int sign = (e[worst] > 0) == (w > 0) ? 1 : -1;
@@ -279,8 +294,9 @@ void limit_rotation_error(const TrackInput& t, uint32_t block_length, BasisCache
       uint32_t best_c = 4, best_b = 0;
       int best_sign = 0;
       double d[4];
+      const std::vector<uint32_t> bands = heaviest_bands(basis, n, worst);
       for (uint32_t c = 0; c < 4; ++c)
-        for (uint32_t b = 0; b < n; ++b) {
+        for (uint32_t b : bands) {
           const double w = double(basis[size_t(worst) * n + b]);
           if (w == 0) continue;
           const int sign = (e[worst * 4 + c] > 0) == (w > 0) ? 1 : -1;
