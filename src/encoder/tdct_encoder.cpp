@@ -838,6 +838,7 @@ struct AffinePart {
   std::vector<int32_t> q;  // K x T x 12
   uint32_t predictor = format::kAffineFromIdentity;
   size_t bytes = 0;        // coded alone with fresh contexts
+  std::vector<double> fitted;  // the maps before quantisation (fit_cluster_maps()), for other precisions
 };
 
 // The first vertex of every range of a V-vertex stream (EncoderParams::range_starts, else the automatic plan).
@@ -916,6 +917,7 @@ AffinePart make_affine(const Setup& s, const EncoderParams& params, const std::v
     }
   }
   choose_affine_predictor(s, params, labels, K, part);
+  part.fitted = maps;
   return part;
 }
 
@@ -1700,9 +1702,10 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     if (bits) p.affine_bits = bits;
     return p;
   };
-  auto affine_timed = [&](const std::vector<uint32_t>& l, uint32_t k, uint32_t bits = 0) {
+  auto affine_timed = [&](const std::vector<uint32_t>& l, uint32_t k, uint32_t bits = 0,
+                          const std::vector<double>* fitted = nullptr) {
     StageTimer timer(times.prediction);
-    return make_affine(setup, with_affine_bits(bits), l, k, fit_cluster_maps(setup.normalised, l, k));
+    return make_affine(setup, with_affine_bits(bits), l, k, fitted ? *fitted : fit_cluster_maps(setup.normalised, l, k));
   };
   auto candidate_timed = [&](const std::vector<uint32_t>& l, uint32_t k, uint32_t block, const AffinePart& maps,
                              const std::vector<uint32_t>* sample, bool affine, uint32_t bits = 0) {
@@ -1811,7 +1814,9 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     std::vector<AffinePart> coarser_maps(precisions.size());
     tasks.clear();
     for (size_t i = 0; i < precisions.size(); ++i)
-      tasks.emplace_back([&, i] { coarser_maps[i] = affine_timed(*model.labels, model.clusters, precisions[i]); });
+      tasks.emplace_back([&, i] {
+        coarser_maps[i] = affine_timed(*model.labels, model.clusters, precisions[i], &model.maps->fitted);
+      });
     parallel_invoke(tasks);
     batch.clear();
     for (size_t i = 0; i < precisions.size(); ++i)
