@@ -559,7 +559,6 @@ CompressReport compress_in_memory(Document& doc, const CompressOptions& requeste
   CompressOptions coding = options;
   if (!(coding.static_position_share > 0))
     coding.static_position_share = options.tracks.enabled ? static_error_split(doc).position_share : 1.0;
-  if (!(coding.tracks.morph_share > 0)) coding.tracks.morph_share = morph_error_split(doc).weights_share;
   // The tracks take what the bases leave of the target: their error check measures with the bases as Draco will
   // decode them (whole bits leave them below their share: Fox 0.0109 % of a 0.014 % budget).
   // Skin weights at 8 bits unless their rounding alone would take the bases past their share of the target
@@ -585,11 +584,12 @@ CompressReport compress_in_memory(Document& doc, const CompressOptions& requeste
   }
   report.tracks = compress_animation_tracks(doc, coding.tracks, report.warnings, expected_bases);
   report.stages.tracks = seconds_since(stage_start);
-  // The morph weights' error (at most morph_share of the target, see TrackOptions) and the motion stream's add up:
+  // The morph weights' error (at most morph_share of the target, see TrackOptions; compress_animation_tracks
+  // resolves it from the file's counts) and the motion stream's add up:
   // the motion stream gets what is left, target * sqrt(1 - share^2), assuming the two are uncorrelated.
   if (report.tracks.morph_vertex_rmse_percent > 0 && coding.codec.step_mode == StepMode::TargetRmse) {
     const double target = coding.codec.target_rmse_percent;
-    const double used = std::min(std::min(0.9, coding.tracks.morph_share) * target, report.tracks.morph_vertex_rmse_percent);
+    const double used = std::min(std::min(0.9, report.tracks.morph_share) * target, report.tracks.morph_vertex_rmse_percent);
     coding.codec.target_rmse_percent = std::sqrt(target * target - used * used);
   }
   const std::vector<int> uses = accessor_use_counts(doc);

@@ -624,6 +624,7 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& request
   if (!requested.enabled) return report;
   TrackOptions options = requested;
   if (!(options.morph_share > 0)) options.morph_share = morph_error_split(doc).weights_share;
+  report.morph_share = options.morph_share;
   // Samplers with the same key times share one accessor first: the JSON loses the duplicates and the stream
   // codes each set of times once.
   report.shared_time_accessors = share_identical_key_times(doc).removed_accessors;
@@ -746,17 +747,14 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& request
     // 0.002 %: 5 trials where bisection to the same accuracy took 9; bisection after a failure as far over as
     // the one before (caps that bind give the same error over a range of alpha, where false position would creep
     // down from hi by a tenth of the bracket at a time). Returns {x, its excess}.
-    // (`known_hi`: hi's excess when it was already tried.) Until the error is within 2 % of the limit, or alpha
-    // within 1 % (the steps' jumps make finer pointless). Where only morph-target primitives move, any error
-    // from a tenth of the weights' share up: the motion stream takes what the weights leave of the target
-    // (compress_document), so a closer split only costs trials (Cow: 20-50 ms each to fit 41,412 weights, whose
-    // error jumps from 0.1 to 3.9 times the share between two steps).
-    auto largest_passing = [&only_morph_primitives](double lo, double excess_lo, double hi, int iterations,
-                                                    auto&& excess_at, double known_hi = NAN) {
+    // (`known_hi`: hi's excess when it was already tried.) Until the error is within `close_enough` of the limit,
+    // or alpha within 1 % (the steps' jumps make finer pointless).
+    auto largest_passing = [](double lo, double excess_lo, double hi, int iterations, double close_enough,
+                              auto&& excess_at, double known_hi = NAN) {
       double excess_hi = std::isnan(known_hi) ? excess_at(hi) : known_hi;
       if (excess_hi <= 1) return std::pair{hi, excess_hi};
       bool flat = false;  // the last failure had the same excess as the one before: where caps bind, not alpha
-      for (int i = 0; i < iterations && excess_lo < (only_morph_primitives ? 0.1 : 0.98) && hi - lo > 0.015; ++i) {
+      for (int i = 0; i < iterations && excess_lo < close_enough && hi - lo > 0.015; ++i) {
         double t = 0.5;
         if (!flat && excess_lo > 0 && excess_hi > excess_lo)
           t = std::clamp(-std::log(excess_lo) / (std::log(excess_hi) - std::log(excess_lo)), 0.1, 0.9);
@@ -773,6 +771,11 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& request
       if (!(trial_excess <= 1)) return std::isnan(last_controlled_ratio) ? INFINITY : std::max(last_controlled_ratio, std::nextafter(1.0, 2.0));
       return last_controlled_ratio;
     };
+    // Within 2 % of the limit; where only morph-target primitives move, any error from a tenth of the weights'
+    // share up: the motion stream takes what the weights leave of the target (compress_document), so a closer
+    // split only costs trials (Cow: 20-50 ms each to fit 41,412 weights, whose error jumps from 0.1 to 3.9 times
+    // the share between two steps). Known once a trial ran (which primitives the tracks move).
+    auto close_enough = [&only_morph_primitives] { return only_morph_primitives ? 0.1 : 0.98; };
     // From alpha = 1, which usually meets the target: the feasibility trial at 2^-12 (the finest fits, the
     // costliest: 0.11 s of Cow's 0.37 s of trials) only where it fails.
     double log2_alpha = 0, excess_alpha = trial(0, NAN, 0);
@@ -797,7 +800,8 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& request
       warnings.push_back(line);
     } else {
       std::tie(log2_alpha, excess_alpha) =
-          largest_passing(log2_alpha, excess_alpha, unit_alpha_passes ? 8 : 0, 12, [&](double x) { return trial(x, NAN, 0); },
+          largest_passing(log2_alpha, excess_alpha, unit_alpha_passes ? 8 : 0, 12, close_enough(),
+                          [&](double x) { return trial(x, NAN, 0); },
                           unit_alpha_passes || std::isnan(unit_alpha_excess) ? NAN : unit_alpha_excess);
     }
     // The morph primitives' tighter share (morph_share) often binds first (RobotExpressive's morphed head held
@@ -808,7 +812,7 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& request
       for (const Track& t : at.tracks) (t.moves_morph ? movers : others) |= t.path != Path::Times;
     if (movers && others && log2_alpha > -12 && log2_alpha < 8) {
       const double log2_morph_alpha = log2_alpha;
-      largest_passing(log2_alpha, fitted.errors.controlled / target, 8, 12,
+      largest_passing(log2_alpha, fitted.errors.controlled / target, 8, 12, close_enough(),
                       [&](double x) { return controlled_excess(trial(x, log2_morph_alpha, 0)); });
     }
     // Where the caps bind before the vertex target (every track of Fox at 0.05 %), the growable ones grow
@@ -820,7 +824,7 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& request
     // Only where primitives without morph targets move: on the others the tracks keep within morph_share of the
     // target and the motion codec takes the rest.
     if (found && options.growable_caps.any() && fitted.errors.any_unmorphed && fitted.errors.controlled < 0.97 * target)
-      largest_passing(0, fitted.errors.controlled / target, std::log2(TrackOptions::kMaxCapGrowth), 12,
+      largest_passing(0, fitted.errors.controlled / target, std::log2(TrackOptions::kMaxCapGrowth), 12, close_enough(),
                       [&, a = fitted.log2_alpha, m = fitted.log2_morph_alpha](double x) {
                         return controlled_excess(trial(a, m, x));
                       });

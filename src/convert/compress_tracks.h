@@ -55,6 +55,7 @@ struct TrackReport {
   double alpha = 0;       // each track's error may move vertices by alpha * target * scene size (0: caps only)
   double cap_growth = 1;  // the factor the growable caps were multiplied by to reach the vertex target
   double morph_alpha = 0;  // the alpha of the tracks that move morph-target primitives, when apart (0: the same)
+  double morph_share = 0;  // the morph weights' share of the target used (TrackOptions::morph_share, resolved)
   double scene_size = 0;  // the diagonal translation errors are relative to
   double max_rotation_degrees = 0, max_translation_error = 0, max_scale_error = 0, max_weight_error = 0;
   // Overall rmse, worst max (as compare reports them), with the expected bases (compress_animation_tracks).
