@@ -839,6 +839,7 @@ struct AffinePart {
   uint32_t predictor = format::kAffineFromIdentity;
   size_t bytes = 0;        // coded alone with fresh contexts
   std::vector<double> fitted;  // the maps before quantisation (fit_cluster_maps()), for other precisions
+  std::vector<uint32_t> labels;  // the labels coded with these maps (EncoderParams::labels_in_runs)
 };
 
 // The first vertex of every range of a V-vertex stream (EncoderParams::range_starts, else the automatic plan).
@@ -898,48 +899,13 @@ void choose_affine_predictor(const Setup& s, const EncoderParams& params, const 
   }
 }
 
-// Piecewise affine prediction (section 2.2): quantises `maps` (fit_cluster_maps() of `labels`) and picks the
-// affine predictor that codes smallest.
-AffinePart make_affine(const Setup& s, const EncoderParams& params, const std::vector<uint32_t>& labels, uint32_t K,
-                       const std::vector<double>& maps) {
-  const uint32_t T = s.T;
-  AffinePart part;
-  const format::Header h = candidate_header(s, params, K, 0);
-  part.q.assign(size_t(K) * T * 12, 0);
-  if (T > 0) {
-    const double inverse_step = std::ldexp(1.0, int(h.affine_step_log2));
-    for (size_t i = 0; i < maps.size(); ++i) {
-      double q = std::nearbyint(maps[i] * inverse_step);
-      // A quarter of the coded range, so that every predictor's residual (up to 4 |q|) stays codable.
-      require(std::fabs(q) <= double(format::kMaxQuantized / 4),
-              "motion too large for the affine precision: lower the affine bits");
-      part.q[i] = int32_t(q);
-    }
-  }
-  choose_affine_predictor(s, params, labels, K, part);
-  part.fitted = maps;
-  return part;
-}
-
-// The maps of the model without affine prediction (K = 1, kPredictNone): the identity in every frame, unused by
-// the prediction but coded (in a few bytes), with the affine predictor that codes them smallest.
-AffinePart identity_affine(const Setup& s, const EncoderParams& params) {
-  AffinePart part;
-  const format::Header h = candidate_header(s, params, 1, 0);
-  int32_t identity[12];
-  identity_quantized(h.affine_step_log2, identity);
-  part.q.resize(size_t(s.T) * 12);
-  for (size_t i = 0; i < part.q.size(); ++i) part.q[i] = identity[i % 12];
-  choose_affine_predictor(s, params, std::vector<uint32_t>(s.V, 0), 1, part);
-  return part;
-}
-
 // Labels cost a "same as the previous vertex" bit when they repeat and a cluster index when they change. A vertex
 // that the previous vertex's cluster predicts as well as its own (on every channel, within float rounding: static
 // vertices under any cluster that does not move them, a cluster boundary through a rigid part) takes that label:
-// a shorter label run at the same residuals. The maps stay those of the segmentation.
+// a shorter label run at the same residuals. The maps stay those of the segmentation; `q` are their quantised
+// coefficients (K x T x 12).
 std::vector<uint32_t> labels_in_runs(const Setup& s, const format::Header& h, const std::vector<uint32_t>& labels,
-                                     const AffinePart& maps) {
+                                     const std::vector<int32_t>& q) {
   const uint32_t V = s.V, T = s.T, K = h.cluster_count;
   std::vector<uint32_t> out = labels;
   if (K <= 1 || T == 0 || V < 2) return out;
@@ -947,7 +913,7 @@ std::vector<uint32_t> labels_in_runs(const Setup& s, const format::Header& h, co
   for (uint32_t k = 0; k < K; ++k)
     for (uint32_t f = 0; f < T; ++f)
       frame_maps[size_t(k) * T + f] =
-          dequantize_affine(&maps.q[(size_t(k) * T + f) * 12], h.affine_step_log2, h.center, h.scale);
+          dequantize_affine(&q[(size_t(k) * T + f) * 12], h.affine_step_log2, h.center, h.scale);
   const uint32_t C = uint32_t(s.channel_values.size());
   // Squared-error tolerance per channel and frame: a millionth of the diagonal (positions) or of a unit vector.
   std::vector<double> tolerance(C);
@@ -985,15 +951,53 @@ std::vector<uint32_t> labels_in_runs(const Setup& s, const format::Header& h, co
   return out;
 }
 
-// The candidate (K, block length) with `maps` (make_affine() of these labels). With `sample` (ascending vertex
+// Piecewise affine prediction (section 2.2): quantises `maps` (fit_cluster_maps() of `labels`), picks the
+// affine predictor that codes smallest and the labels to code with them.
+AffinePart make_affine(const Setup& s, const EncoderParams& params, const std::vector<uint32_t>& labels, uint32_t K,
+                       const std::vector<double>& maps) {
+  const uint32_t T = s.T;
+  AffinePart part;
+  const format::Header h = candidate_header(s, params, K, 0);
+  part.q.assign(size_t(K) * T * 12, 0);
+  if (T > 0) {
+    const double inverse_step = std::ldexp(1.0, int(h.affine_step_log2));
+    for (size_t i = 0; i < maps.size(); ++i) {
+      double q = std::nearbyint(maps[i] * inverse_step);
+      // A quarter of the coded range, so that every predictor's residual (up to 4 |q|) stays codable.
+      require(std::fabs(q) <= double(format::kMaxQuantized / 4),
+              "motion too large for the affine precision: lower the affine bits");
+      part.q[i] = int32_t(q);
+    }
+  }
+  choose_affine_predictor(s, params, labels, K, part);
+  part.fitted = maps;
+  // Once per set of maps: every block length of the search codes the same labels with them.
+  part.labels = params.labels_in_runs ? labels_in_runs(s, h, labels, part.q) : labels;
+  return part;
+}
+
+// The maps of the model without affine prediction (K = 1, kPredictNone): the identity in every frame, unused by
+// the prediction but coded (in a few bytes), with the affine predictor that codes them smallest.
+AffinePart identity_affine(const Setup& s, const EncoderParams& params) {
+  AffinePart part;
+  const format::Header h = candidate_header(s, params, 1, 0);
+  int32_t identity[12];
+  identity_quantized(h.affine_step_log2, identity);
+  part.q.resize(size_t(s.T) * 12);
+  for (size_t i = 0; i < part.q.size(); ++i) part.q[i] = identity[i % 12];
+  part.labels.assign(s.V, 0);
+  choose_affine_predictor(s, params, part.labels, 1, part);
+  return part;
+}
+
+// The candidate (K, block length) with `maps` (make_affine(), with their labels). With `sample` (ascending vertex
 // indices), only those vertices' residual spectra: a stand-in whose coded size, scaled up, estimates the whole
 // candidate's at a fraction of the cost (each vertex's spectrum is computed exactly as in the whole candidate).
 // Without `affine` prediction every channel is predicted by frame 0 itself (kPredictNone), K is 1, the labels are
 // 0 and `maps` are identity_affine(): the model for short animations, where the maps cost more than the residual
 // bits they save.
-Candidate make_candidate(const Setup& s, const EncoderParams& params, const std::vector<uint32_t>& labels, uint32_t K,
-                         uint32_t block_length, const AffinePart& maps, const std::vector<uint32_t>* sample = nullptr,
-                         bool affine = true) {
+Candidate make_candidate(const Setup& s, const EncoderParams& params, uint32_t K, uint32_t block_length,
+                         const AffinePart& maps, const std::vector<uint32_t>* sample = nullptr, bool affine = true) {
   if (!affine) K = 1;
   const uint32_t T = s.T;
   const uint32_t V = sample ? uint32_t(sample->size()) : s.V;
@@ -1003,8 +1007,7 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, const std:
   Candidate c;
   c.h = candidate_header(s, params, K, block_length);
   format::Header& h = c.h;
-  // The labels of the whole mesh in the whole mesh's ranges (a sample's label bytes are the whole mesh's).
-  c.labels = !affine ? std::vector<uint32_t>(s.V, 0) : params.labels_in_runs ? labels_in_runs(s, h, labels, maps) : labels;
+  c.labels = affine ? maps.labels : std::vector<uint32_t>(s.V, 0);  // the whole mesh's (a sample's are a subset)
   h.vertex_count = V;
   // A sample is coded as one range: its coefficient bytes scale to the whole mesh without the ranges' fixed costs,
   // which the search adds for the whole mesh (size_of in encode()).
@@ -1707,10 +1710,10 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     StageTimer timer(times.prediction);
     return make_affine(setup, with_affine_bits(bits), l, k, fitted ? *fitted : fit_cluster_maps(setup.normalised, l, k));
   };
-  auto candidate_timed = [&](const std::vector<uint32_t>& l, uint32_t k, uint32_t block, const AffinePart& maps,
-                             const std::vector<uint32_t>* sample, bool affine, uint32_t bits = 0) {
+  auto candidate_timed = [&](uint32_t k, uint32_t block, const AffinePart& maps, const std::vector<uint32_t>* sample,
+                             bool affine, uint32_t bits = 0) {
     StageTimer timer(times.prediction);
-    return make_candidate(setup, with_affine_bits(bits), l, k, block, maps, sample, affine);
+    return make_candidate(setup, with_affine_bits(bits), k, block, maps, sample, affine);
   };
   // On large meshes the search compares candidates built on a vertex sample (search_sample()): the exact sizes of
   // the labels and affine maps plus the sample's coefficient bytes scaled to the whole mesh. Only the chosen
@@ -1740,7 +1743,7 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
   if (!searching) {
     labels = segment_timed(K);
     const bool affine = params.affine_prediction || K > 1;
-    best = candidate_timed(labels, K, params.block_length, affine ? affine_timed(labels, K) : identity_affine(setup, params),
+    best = candidate_timed(K, params.block_length, affine ? affine_timed(labels, K) : identity_affine(setup, params),
                            nullptr, affine);
   } else {
     const std::vector<uint32_t> blocks = block_length_candidates(setup, params);
@@ -1781,8 +1784,7 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
       for (size_t i = first; i < recipes.size(); ++i)
         batch.emplace_back([&, i] {
           const Recipe& r = recipes[i];
-          candidates[i] = candidate_timed(*r.labels, r.clusters, r.block_length, *r.maps, sample_or_null, r.affine,
-                                          r.affine_bits);
+          candidates[i] = candidate_timed(r.clusters, r.block_length, *r.maps, sample_or_null, r.affine, r.affine_bits);
           sizes[i] = size_of(candidates[i]);
           // A sample's spectra are not used again (the chosen candidate is built anew on every vertex): their
           // memory goes to the next candidates instead of fresh pages.
@@ -1844,7 +1846,7 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     if (sample_or_null) {  // the chosen candidate on every vertex
       const Recipe& r = recipes[chosen];
       candidates.clear();
-      best = candidate_timed(*r.labels, r.clusters, r.block_length, *r.maps, nullptr, r.affine, r.affine_bits);
+      best = candidate_timed(r.clusters, r.block_length, *r.maps, nullptr, r.affine, r.affine_bits);
     } else {
       best = std::move(candidates[chosen]);
     }
