@@ -27,7 +27,7 @@ constexpr uint32_t kLanes = kChunkVertices * 3;
 constexpr uint64_t kAlign = 64;
 constexpr uint64_t kMaxScratch = uint64_t(1) << 38;
 constexpr uint32_t kMaxJobs = 1024;
-// A job's workspace (TDCT_JOB_SCRATCH_BYTES(N) bytes) holds, for each chunk of a group of up to kMaxGroup chunks,
+// A job's workspace (at most TDCT_JOB_SCRATCH_BYTES(N) bytes) holds, for each chunk of a group of up to kMaxGroup chunks,
 // its dequantised bands (N x kLanes floats) and their band numbers (N). A group's frames are written frame by
 // frame, so each frame's writes are one contiguous run of group x 192 bytes (few pages and write streams at once).
 constexpr uint64_t kChunkSpectrumBytes = kLanes * sizeof(float) + sizeof(uint32_t);  // per band
@@ -44,14 +44,17 @@ struct Models {
   EndOfBlockModels end_of_block[format::kMaxChannels];
   CoefficientModels coefficients[format::kMaxChannels];
 };
-// A dequantised map laid out for prediction one vertex at a time: column t of L (rows 0..2, then a zero), and the
-// offset, each a 4-float word. Row r of p = L (x0 - c) + offset is lane r of ((col0 d0 + col1 d1) + col2 d2) +
-// offset: the spec's operations in the spec's order, three rows at once.
+// A dequantised map laid out for prediction one vertex at a time: column t of L (rows 0..2), then the offset, 12
+// floats packed (the size of its 12 quantised coefficients, dequantised in their place). Row r of
+// p = L (x0 - c) + offset is lane r of ((col0 d0 + col1 d1) + col2 d2) + offset: the spec's operations in the spec's
+// order, three rows at once. A 4-float load of a column or of the offset takes one float of what follows as lane 3,
+// which is spare (never stored); the maps array ends with kMapPadFloats zeros so the last load stays inside it.
 struct ColumnMap {
-  float column[3][4];
-  float offset[4];
+  float column[3][3];
+  float offset[3];
 };
-static_assert(sizeof(ColumnMap) >= 12 * sizeof(int32_t), "maps are dequantised in place of their coefficients");
+static_assert(sizeof(ColumnMap) == 12 * sizeof(int32_t), "maps are dequantised in place of their coefficients");
+constexpr uint64_t kMapPadFloats = 1;
 
 #if defined(__GNUC__) || defined(__clang__)
 typedef float Float4 __attribute__((vector_size(16)));
@@ -68,6 +71,7 @@ enum class Storage { kScratch, kOutput };
 // Byte offsets of every scratch array, from the header alone.
 struct ScratchLayout {
   uint64_t models, labels, maps, eob, coded, active, coefficients, basis, basis_last, cosines, jobs, job_bytes, total;
+  uint32_t group;  // vertex chunks a job reconstructs at once
 
   ScratchLayout(const format::Header& h, Storage storage, uint32_t job_count) {
     const uint64_t v = h.vertex_count, t = h.coded_frames(), k = h.cluster_count, c = h.channel_count;
@@ -78,7 +82,7 @@ struct ScratchLayout {
     labels = at;
     at = align_up(at + v * sizeof(uint16_t));
     maps = at;  // the quantised maps, then (in place) the dequantised ones
-    at = align_up(at + k * t * sizeof(ColumnMap));
+    at = align_up(at + k * t * sizeof(ColumnMap) + kMapPadFloats * sizeof(float));
     eob = at;
     at = align_up(at + c * h.block_count() * v * 3 * sizeof(uint16_t));
     coded = at;  // per (range, channel, block)
@@ -93,7 +97,11 @@ struct ScratchLayout {
     if (n_last != n) at = align_up(at + n_last * n_last * sizeof(float));
     cosines = at;
     at = align_up(at + 4 * n * sizeof(double));
-    job_bytes = TDCT_JOB_SCRATCH_BYTES(n);
+    // A job's workspace: its contexts while it entropy-decodes, then its group of chunk spectra. The group is sized
+    // as if the job had TDCT_JOB_SCRATCH_BYTES(N) (the documented bound), and only what it uses is reserved.
+    group = group_chunks(TDCT_JOB_SCRATCH_BYTES(n), uint32_t(n ? n : 1));
+    const uint64_t spectra = uint64_t(group) * n * kChunkSpectrumBytes;
+    job_bytes = align_up(spectra > sizeof(Models) ? spectra : sizeof(Models));
     jobs = at;
     at += job_count * job_bytes;
     total = at + kAlign;  // room to align the caller's pointer
@@ -295,7 +303,7 @@ class Decoder {
         const uint32_t lo = begin > r_.first_frame ? begin : r_.first_frame;
         const uint32_t hi = end < last ? end : last;
         if (lo >= hi) continue;
-        const uint32_t group = group_chunks(layout_.job_bytes, h_.block_length);
+        const uint32_t group = layout_.group;
         const uint64_t spectrum_floats = uint64_t(h_.block_length) * kLanes;
         for (uint32_t g0 = v_begin; g0 < v_end; g0 += group * kChunkVertices) {
           Chunk gathered[kMaxGroup];
@@ -390,24 +398,22 @@ class Decoder {
     }
   }
 
-  // Dequantises every map in the place of its 12 quantised coefficients (packed at 48 bytes each; the larger
-  // ColumnMap records are written from the last one down, so none overwrites a map not yet read).
+  // Dequantises every map in the place of its 12 quantised coefficients (the same 48 bytes), and zeroes the padding
+  // after the last one.
   void prepare_maps() {
     uint8_t* maps = scratch_ + layout_.maps;
     const size_t count = size_t(h_.cluster_count) * h_.coded_frames();
-    for (size_t i = count; i-- > 0;) {
+    for (size_t i = 0; i < count; ++i) {
       int32_t q[12];
       std::memcpy(q, maps + i * sizeof(q), sizeof(q));
       const AffineMap m = dequantize_affine(q, h_.affine_step_log2, h_.center, h_.scale);
       ColumnMap c;
-      for (int t = 0; t < 3; ++t) {
+      for (int t = 0; t < 3; ++t)
         for (int r = 0; r < 3; ++r) c.column[t][r] = m.linear[r * 3 + t];
-        c.column[t][3] = 0.0f;
-        c.offset[t] = m.offset[t];
-      }
-      c.offset[3] = 0.0f;
+      for (int r = 0; r < 3; ++r) c.offset[r] = m.offset[r];
       std::memcpy(maps + i * sizeof(ColumnMap), &c, sizeof(c));
     }
+    std::memset(maps + count * sizeof(ColumnMap), 0, kMapPadFloats * sizeof(float));
   }
 
   // dct_basis(n, columns) on the decoder's scratch (the cosine table lives there too).
@@ -589,16 +595,18 @@ class Decoder {
       } else {
 #ifdef TDCT_HAVE_FLOAT4
         // A map per vertex: rows 0..2 at once in a 4-float word, finished and stored vertex by vertex (lane 3
-        // is spare; a packed vertex's 16-byte store is overwritten by the next vertex, the last stores 12).
+        // is spare, whatever it holds; a packed vertex's 16-byte store is overwritten by the next vertex, the
+        // last stores 12).
         uint8_t* out = io.out + size_t(f - r_.first_frame) * io.frame_stride + size_t(v0) * io.vertex_stride;
         for (uint32_t v = 0; v < vertices; ++v) {
-          const ColumnMap& m = frame_maps[size_t(labels[v]) * t_count];
+          // The map's 12 floats: columns at 0, 3, 6, the offset at 9; each load's lane 3 is what follows.
+          const float* m = reinterpret_cast<const float*>(frame_maps + size_t(labels[v]) * t_count);
           const float* dv = centered + v * 3;
           Float4 c0, c1, c2, o, a, base;
-          std::memcpy(&c0, m.column[0], 16);
-          std::memcpy(&c1, m.column[1], 16);
-          std::memcpy(&c2, m.column[2], 16);
-          std::memcpy(&o, m.offset, 16);
+          std::memcpy(&c0, m + 0, 16);
+          std::memcpy(&c1, m + 3, 16);
+          std::memcpy(&c2, m + 6, 16);
+          std::memcpy(&o, m + 9, 16);
           const Float4 d0 = {dv[0], dv[0], dv[0], dv[0]}, d1 = {dv[1], dv[1], dv[1], dv[1]},
                        d2 = {dv[2], dv[2], dv[2], dv[2]};
           Float4 value = (c0 * d0 + c1 * d1) + c2 * d2;

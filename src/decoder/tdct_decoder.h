@@ -117,7 +117,8 @@ typedef struct tdct_parallel_options {
   void* user;                      /* passed to run_jobs */
 } tdct_parallel_options;
 
-/* Bytes of scratch per job (one vertex chunk's spectra) for streams of this block length. */
+/* At least the bytes of scratch each job needs (a group of vertex chunks' spectra) for streams of this block
+ * length; tdct_decode_scratch_size() gives the exact total. */
 #define TDCT_JOB_SCRATCH_BYTES(block_length) ((uint64_t)(block_length) * 512u + 131072u)
 
 /* The smallest scratch that tdct_decode_parallel() with these arguments (and job_count jobs; 0 means 1) needs,

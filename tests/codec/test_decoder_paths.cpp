@@ -176,14 +176,17 @@ TEST(DecoderPaths, SmallScratchIsAboutTheSideInformation) {
   tdct_stream_info info;
   ASSERT_EQ(tdct_read_info(stream.data(), stream.size(), &info), TDCT_OK);
   Outputs out = make_outputs(e, info.frame_count);
-  uint64_t one = 0, four = 0;
+  uint64_t one = 0, two = 0, four = 0;
   ASSERT_EQ(tdct_decode_scratch_size(stream.data(), stream.size(), nullptr, out.io.data(), 1, 1, &one), TDCT_OK);
+  ASSERT_EQ(tdct_decode_scratch_size(stream.data(), stream.size(), nullptr, out.io.data(), 1, 2, &two), TDCT_OK);
   ASSERT_EQ(tdct_decode_scratch_size(stream.data(), stream.size(), nullptr, out.io.data(), 1, 4, &four), TDCT_OK);
   const double output = double(out.io[0].output_size);
   // Beyond the one job's fixed-size workspace, under a tenth of the output (here: labels, maps, end-of-block counts).
   EXPECT_LT(double(one - TDCT_JOB_SCRATCH_BYTES(info.block_length)), 0.1 * output);
   EXPECT_GT(double(info.scratch_size), output);
-  EXPECT_EQ(four - one, 3 * TDCT_JOB_SCRATCH_BYTES(info.block_length));
+  // Each job beyond the first adds the same workspace, within the documented bound.
+  EXPECT_EQ(four - one, 3 * (two - one));
+  EXPECT_LE(two - one, TDCT_JOB_SCRATCH_BYTES(info.block_length));
 }
 
 TEST(DecoderPaths, SmallScratchNeedsOutputsThatCanHoldTheCoefficients) {
