@@ -183,6 +183,48 @@ std::vector<uint32_t> heaviest_bands(const float* basis, uint32_t n, uint32_t ke
   std::sort(bands.begin(), bands.end());  // then in band order: ties go to the lower band
   return bands;
 }
+// The greedy adjustment of one block of `components` coefficient sequences (q[c] points at the block's first
+// band of component c), given e[f * components + c], original minus reconstruction. `key_error(f, d)` is the
+// error key f shows when its error vector is d: each step takes the one unit adjustment (component, band) that
+// lowers the block's largest key error most, ties to the lower component and band.
+template <class KeyError>
+void limit_errors(const float* basis, uint32_t n, uint32_t components, double step, double limit,
+                  std::vector<double>& e, int32_t* const* q, KeyError key_error) {
+  std::vector<double> d(components);
+  for (uint32_t budget = std::max(1u, n / 4); budget > 0; --budget) {
+    uint32_t worst = 0;
+    double current = 0;
+    for (uint32_t f = 0; f < n; ++f) {
+      const double k = key_error(f, &e[size_t(f) * components]);
+      if (k > current) current = k, worst = f;
+    }
+    if (current <= limit) return;
+    double best_max = current;
+    uint32_t best_c = components, best_b = 0;
+    int best_sign = 0;
+    const std::vector<uint32_t> bands = heaviest_bands(basis, n, worst);
+    for (uint32_t c = 0; c < components; ++c)
+      for (uint32_t b : bands) {
+        const double w = double(basis[size_t(worst) * n + b]);
+        if (w == 0) continue;
+        const int sign = (e[size_t(worst) * components + c] > 0) == (w > 0) ? 1 : -1;
+        if (std::abs(int64_t(q[c][b]) + sign) > int64_t(format::kMaxQuantized)) continue;
+        double m = 0;
+        for (uint32_t f = 0; f < n && m < best_max; ++f) {
+          std::copy_n(&e[size_t(f) * components], components, d.begin());
+          d[c] -= sign * double(basis[size_t(f) * n + b]) * step;
+          m = std::max(m, key_error(f, d.data()));
+        }
+        if (m < best_max) best_max = m, best_c = c, best_b = b, best_sign = sign;
+      }
+    if (best_c == components) return;  // no single adjustment lowers the block's largest error
+    q[best_c][best_b] += best_sign;
+    for (uint32_t f = 0; f < n; ++f)
+      e[size_t(f) * components + best_c] -= best_sign * double(basis[size_t(f) * n + best_b]) * step;
+  }
+}
+
+// Values (translations, scales, weights): each component alone, its key error the absolute difference.
 void limit_block_error(const float* basis, uint32_t n, const double* x, double step, double limit, int32_t* q) {
   std::vector<double> e(n);
   for (uint32_t f = 0; f < n; ++f) {
@@ -190,33 +232,8 @@ void limit_block_error(const float* basis, uint32_t n, const double* x, double s
     for (uint32_t b = 0; b < n; ++b) r += double(basis[size_t(f) * n + b]) * double(q[b]) * step;
     e[f] = x[f] - r;
   }
-  for (uint32_t budget = std::max(1u, n / 4); budget > 0; --budget) {
-    uint32_t worst = 0;
-    for (uint32_t f = 1; f < n; ++f)
-      if (std::fabs(e[f]) > std::fabs(e[worst])) worst = f;
-    const double current = std::fabs(e[worst]);
-    if (current <= limit) return;
-    double best_max = current;
-    uint32_t best_band = n;
-    int best_sign = 0;
-    for (uint32_t b : heaviest_bands(basis, n, worst)) {
-      const double w = double(basis[size_t(worst) * n + b]);
-      if (w == 0) continue;
-      const int sign = (e[worst] > 0) == (w > 0) ? 1 : -1;
-      if (std::abs(int64_t(q[b]) + sign) > int64_t(format::kMaxQuantized)) continue;
-      double m = 0;
-      for (uint32_t f = 0; f < n && m < best_max; ++f)
-        m = std::max(m, std::fabs(e[f] - sign * double(basis[size_t(f) * n + b]) * step));
-      if (m < best_max) {
-        best_max = m;
-        best_band = b;
-        best_sign = sign;
-      }
-    }
-    if (best_band == n) return;  // no single adjustment lowers the block's largest error
-    q[best_band] += best_sign;
-    for (uint32_t f = 0; f < n; ++f) e[f] -= best_sign * double(basis[size_t(f) * n + best_band]) * step;
-  }
+  int32_t* sequences[1] = {q};
+  limit_errors(basis, n, 1, step, limit, e, sequences, [](uint32_t, const double* d) { return std::fabs(d[0]); });
 }
 
 // Forward orthonormal DCT-II of each block (double precision, on the decoder's float basis) and rounding to
@@ -276,43 +293,15 @@ void limit_rotation_error(const TrackInput& t, uint32_t block_length, BasisCache
       norm = norm > 0 ? 1.0 / std::sqrt(norm) : 0.0;
       for (uint32_t c = 0; c < 4; ++c) u[f * 4 + c] *= norm;
     }
-    auto perpendicular = [&](const double* d, const double* unit) {
+    auto perpendicular = [&](uint32_t f, const double* d) {
+      const double* unit = &u[size_t(f) * 4];
       const double along = d[0] * unit[0] + d[1] * unit[1] + d[2] * unit[2] + d[3] * unit[3];
       double sum = 0;
       for (int c = 0; c < 4; ++c) sum += (d[c] - along * unit[c]) * (d[c] - along * unit[c]);
       return std::sqrt(sum);
     };
-    for (uint32_t budget = std::max(1u, n / 4); budget > 0; --budget) {
-      uint32_t worst = 0;
-      double current = 0;
-      for (uint32_t f = 0; f < n; ++f) {
-        const double p = perpendicular(&e[f * 4], &u[f * 4]);
-        if (p > current) current = p, worst = f;
-      }
-      if (current <= limit) break;
-      double best_max = current;
-      uint32_t best_c = 4, best_b = 0;
-      int best_sign = 0;
-      double d[4];
-      const std::vector<uint32_t> bands = heaviest_bands(basis, n, worst);
-      for (uint32_t c = 0; c < 4; ++c)
-        for (uint32_t b : bands) {
-          const double w = double(basis[size_t(worst) * n + b]);
-          if (w == 0) continue;
-          const int sign = (e[worst * 4 + c] > 0) == (w > 0) ? 1 : -1;
-          if (std::abs(int64_t(q[c][start + b]) + sign) > int64_t(format::kMaxQuantized)) continue;
-          double m = 0;
-          for (uint32_t f = 0; f < n && m < best_max; ++f) {
-            for (uint32_t k = 0; k < 4; ++k) d[k] = e[f * 4 + k];
-            d[c] -= sign * double(basis[size_t(f) * n + b]) * step;
-            m = std::max(m, perpendicular(d, &u[f * 4]));
-          }
-          if (m < best_max) best_max = m, best_c = c, best_b = b, best_sign = sign;
-        }
-      if (best_c == 4) break;
-      q[best_c][start + best_b] += best_sign;
-      for (uint32_t f = 0; f < n; ++f) e[f * 4 + best_c] -= best_sign * double(basis[size_t(f) * n + best_b]) * step;
-    }
+    int32_t* sequences[4] = {&q[0][start], &q[1][start], &q[2][start], &q[3][start]};
+    limit_errors(basis, n, 4, step, limit, e, sequences, perpendicular);
   }
 }
 
