@@ -521,6 +521,7 @@ nlohmann::json report_json(const CompressReport& r, const std::string& input, co
                 {"motion_bpfv", n > 0 ? 8.0 * double(p.stream_bytes) / n : 0.0},
                 {"rmse_percent", 100.0 * p.rmse / p.diagonal}, {"max_percent", 100.0 * p.max_error / p.diagonal},
                 {"encode_seconds", p.encode_seconds}, {"stages", stages_json(p.stages)}});
+      if (!p.rate_control.empty()) j["rate_control"] = p.rate_control;
     }
     primitives.push_back(std::move(j));
   }

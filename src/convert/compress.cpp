@@ -428,6 +428,7 @@ PrimitiveReport compress_morph_primitive(Document& doc, int mesh, int primitive,
   report.max_error = error.max_error;
   report.encode_seconds = encoded.stats.encode_seconds;
   report.rate_control = encoded.stats.rate_control_note;
+  report.rate_control_finer = encoded.stats.rate_control_finer;
   report.max_error_met = options.codec.max_error_percent <= 0 || encoded.stats.max_error_met;
   report.note = std::to_string(input.targets.position.size()) + " targets, channels";
   for (const auto& n : sequence.channel_names) report.note += " " + n;
@@ -661,9 +662,13 @@ CompressReport compress_in_memory(Document& doc, const CompressOptions& requeste
       if (options.progress) options.progress({done, total, int(m), int(p)});
       report.primitives.push_back(
           code_or_keep(m, p, [&] { return compress_morph_primitive(doc, int(m), int(p), coding, draco, lod, shown_of(m, p)); }));
-      if (report.primitives.back().compressed && !report.primitives.back().rate_control.empty())
+      // A stream more accurate than the default target is no news to a user who asked for none (--json still
+      // reports the note per primitive); a target the user gave is answered either way.
+      const PrimitiveReport& coded = report.primitives.back();
+      if (coded.compressed && !coded.rate_control.empty() &&
+          (!coded.rate_control_finer || requested.target_error_percent))
         report.warnings.push_back("meshes[" + std::to_string(m) + "].primitives[" + std::to_string(p) +
-                                  "]: " + report.primitives.back().rate_control);
+                                  "]: " + coded.rate_control);
     }
   }
   for (const PrimitiveReport& r : report.primitives) report.stages.add(r.stages);

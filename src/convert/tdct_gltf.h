@@ -100,6 +100,7 @@ struct PrimitiveReport {
   bool compressed = false;
   std::string note;  // why it was passed through, or what was coded
   std::string rate_control;  // what the motion stream's rate control could not meet (EncoderStats::rate_control_note)
+  bool rate_control_finer = false;  // ... only that the stream is more accurate than the target (EncoderStats)
   bool max_error_met = true; // the --max-error cap (EncoderParams::max_error_percent), when one was asked
   uint32_t vertices = 0, frames = 0, clusters = 0, layers = 0;
   uint64_t stream_bytes = 0, draco_bytes = 0;

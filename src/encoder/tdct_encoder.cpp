@@ -1594,6 +1594,7 @@ std::string rate_control_note(const EncoderParams& params, EncoderStats& st, boo
     note = "target error " + format_percent(target) + " falls between two steps (the error jumps from " +
            format_percent(st.rmse_percent) + " to " + format_percent(above_percent) + "): reached " +
            format_percent(st.rmse_percent);
+  st.rate_control_finer = !note.empty() && st.target_met;
   return note;
 }
 

@@ -143,6 +143,9 @@ struct EncoderStats {
   double error_floor_percent = 0;
   uint32_t refined_vertices = 0;  // vertices whose trajectories were re-quantised for the max-error cap
   std::string rate_control_note;  // empty when the request was met; else what was asked and what was reached
+  // The note says the stream is more accurate than the target asked (the smallest stream is below it, or the target
+  // falls between two steps), not that the target was missed.
+  bool rate_control_finer = false;
   double diagonal = 0;
   double encode_seconds = 0;
   // Wall time of each stage of encode() (they add up to about encode_seconds).

@@ -654,3 +654,59 @@ TEST(WholeFile, TracksThatMoveNoMorphPrimitiveAreNotHeldToItsShare) {
 }
 
 }  // namespace
+
+// A grid whose 8 targets each translate it rigidly: one affine map per frame predicts them exactly, so even the
+// smallest stream is far more accurate than the default target. That is no warning when no target was asked
+// (the note stays in the primitive's report), and a warning when the user asked for that target.
+Document rigidly_moving_grid() {
+  Document doc;
+  doc.json["asset"] = {{"version", "2.0"}};
+  const int n = 24;
+  std::vector<float> grid;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) grid.insert(grid.end(), {float(x) / n, float(y) / n, 0.1f * float((x * 7 + y * 3) % 5) / n});
+  std::vector<uint32_t> tris;
+  for (int y = 0; y + 1 < n; ++y)
+    for (int x = 0; x + 1 < n; ++x) {
+      const uint32_t a = uint32_t(y * n + x), b = a + 1, c = a + uint32_t(n), d = c + 1;
+      tris.insert(tris.end(), {a, b, d, a, d, c});
+    }
+  json targets = json::array();
+  for (int t = 0; t < 8; ++t) {
+    std::vector<float> delta;
+    for (int v = 0; v < n * n; ++v) delta.insert(delta.end(), {0.125f * float(t + 1), 0, 0});
+    targets.push_back({{"POSITION", add_floats(doc, delta, "VEC3", true)}});
+  }
+  const int position = add_floats(doc, grid, "VEC3", true);
+  const int index = add_index_accessor(doc, tris.data(), tris.size());
+  doc.json["meshes"] = json::array({{{"primitives", json::array({{{"attributes", {{"POSITION", position}}},
+                                                                  {"indices", index},
+                                                                  {"targets", targets}}})},
+                                     {"weights", std::vector<int>(8, 0)}}});
+  doc.json["nodes"] = json::array({{{"mesh", 0}}});
+  doc.json["scenes"] = json::array({{{"nodes", {0}}}});
+  doc.json["scene"] = 0;
+  return doc;
+}
+
+TEST(WholeFile, AStreamFinerThanTheDefaultTargetIsNoWarning) {
+  auto finer_warnings = [](const CompressReport& report) {
+    int count = 0;
+    for (const std::string& w : report.warnings) count += w.find("above what the smallest stream gives") != std::string::npos;
+    return count;
+  };
+  Document by_default = rigidly_moving_grid();
+  const CompressReport quiet = compress_document(by_default, CompressOptions{}, "grid");
+  ASSERT_EQ(quiet.primitives.size(), 1u);
+  ASSERT_TRUE(quiet.primitives[0].compressed);
+  EXPECT_NE(quiet.primitives[0].rate_control.find("above what the smallest stream gives"), std::string::npos)
+      << quiet.primitives[0].rate_control;
+  EXPECT_TRUE(quiet.primitives[0].rate_control_finer);
+  EXPECT_EQ(finer_warnings(quiet), 0);
+
+  Document asked = rigidly_moving_grid();
+  CompressOptions options;
+  options.target_error_percent = 0.05;
+  const CompressReport told = compress_document(asked, options, "grid");
+  EXPECT_EQ(finer_warnings(told), 1);
+}
