@@ -97,6 +97,17 @@ Document textured_quad() {
   return doc;
 }
 
+// The triangles of an n x n vertex grid (row-major vertices), two per cell.
+std::vector<uint32_t> grid_triangles(int n) {
+  std::vector<uint32_t> tris;
+  for (int y = 0; y + 1 < n; ++y)
+    for (int x = 0; x + 1 < n; ++x) {
+      const uint32_t a = uint32_t(y * n + x), b = a + 1, c = a + uint32_t(n), d = c + 1;
+      tris.insert(tris.end(), {a, b, d, a, d, c});
+    }
+  return tris;
+}
+
 // Adds a 40 x 40 grid (1600 vertices) with 8 wave targets, worth coding, as the last mesh of `doc`, and a node
 // (after those of triangle_with_two_targets()) that shows it.
 void add_wave_grid(Document& doc) {
@@ -104,12 +115,7 @@ void add_wave_grid(Document& doc) {
   std::vector<float> grid;
   for (int y = 0; y < n; ++y)
     for (int x = 0; x < n; ++x) grid.insert(grid.end(), {float(x) / n, float(y) / n, 0});
-  std::vector<uint32_t> tris;
-  for (int y = 0; y + 1 < n; ++y)
-    for (int x = 0; x + 1 < n; ++x) {
-      const uint32_t a = uint32_t(y * n + x), b = a + 1, c = a + uint32_t(n), d = c + 1;
-      tris.insert(tris.end(), {a, b, d, a, d, c});
-    }
+  const std::vector<uint32_t> tris = grid_triangles(n);
   json targets = json::array();
   for (int t = 0; t < 8; ++t) {
     std::vector<float> delta;
@@ -277,12 +283,7 @@ Document textured_sheet(uint32_t texels) {
       normal.insert(normal.end(), {-dz / length, 0, 1 / length});
       uv.insert(uv.end(), {u, 1 - v});
     }
-  std::vector<uint32_t> tris;
-  for (int y = 0; y + 1 < n; ++y)
-    for (int x = 0; x + 1 < n; ++x) {
-      const uint32_t a = uint32_t(y * n + x), b = a + 1, c = a + uint32_t(n), d = c + 1;
-      tris.insert(tris.end(), {a, b, d, a, d, c});
-    }
+  const std::vector<uint32_t> tris = grid_triangles(n);
   const int p = add_floats(doc, position, "VEC3", true), nm = add_floats(doc, normal, "VEC3", false);
   const int t = add_floats(doc, uv, "VEC2", false), i = add_index_accessor(doc, tris.data(), tris.size());
   uint8_t png[33] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A, 0, 0, 0, 13, 'I', 'H', 'D', 'R'};
@@ -437,12 +438,7 @@ Document rig_with_duplicate_times(bool unknown_extension) {
   const int first = int(doc.json["accessors"].size());
   for (int i = 0; i < 3; ++i)
     add_floats(doc, read_accessor_floats(sheet, i), sheet.json["accessors"][size_t(i)]["type"].get<std::string>().c_str(), i == 0);
-  std::vector<uint32_t> tris;
-  for (int y = 0; y + 1 < 40; ++y)
-    for (int x = 0; x + 1 < 40; ++x) {
-      const uint32_t a = uint32_t(y * 40 + x), b = a + 1, c = a + 40, d = c + 1;
-      tris.insert(tris.end(), {a, b, d, a, d, c});
-    }
+  const std::vector<uint32_t> tris = grid_triangles(40);
   add_index_accessor(doc, tris.data(), tris.size());
   doc.json["meshes"] = json::array({{{"primitives", json::array({{{"attributes", {{"POSITION", first}, {"NORMAL", first + 1}, {"TEXCOORD_0", first + 2}}},
                                                                   {"indices", first + 3}}})}}});
@@ -665,12 +661,7 @@ Document rigidly_moving_grid() {
   std::vector<float> grid;
   for (int y = 0; y < n; ++y)
     for (int x = 0; x < n; ++x) grid.insert(grid.end(), {float(x) / n, float(y) / n, 0.1f * float((x * 7 + y * 3) % 5) / n});
-  std::vector<uint32_t> tris;
-  for (int y = 0; y + 1 < n; ++y)
-    for (int x = 0; x + 1 < n; ++x) {
-      const uint32_t a = uint32_t(y * n + x), b = a + 1, c = a + uint32_t(n), d = c + 1;
-      tris.insert(tris.end(), {a, b, d, a, d, c});
-    }
+  const std::vector<uint32_t> tris = grid_triangles(n);
   json targets = json::array();
   for (int t = 0; t < 8; ++t) {
     std::vector<float> delta;
