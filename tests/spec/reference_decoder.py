@@ -101,7 +101,10 @@ def models(C):
                 g1=[[[2048]*9 for _ in range(8)] for _ in range(C)], g2=[[[2048]*9 for _ in range(8)] for _ in range(C)],
                 rem=[[uint_model() for _ in range(8)] for _ in range(C)])
 
-def decode(s, bases, J=None):
+def decode(s, bases, J=None, inspect=None):
+    """Decodes the first J layers (all by default): (header, frames per channel). With a dict `inspect`, only the
+    entropy-coded values are decoded and put in it (labels, quantised maps, end-of-block counts, coefficient rows),
+    and frames is None: for analyses of what a stream codes (tests/bench/rd_prototypes.py)."""
     import binascii
     h = parse(s); V, F, N, K, C, L, R = h['V'], h['F'], h['N'], h['K'], h['C'], h['L'], h['R']
     T = F - 1; B = (T + N - 1) // N if T else 0
@@ -187,6 +190,9 @@ def decode(s, bases, J=None):
                     affine_maps(rc, M, r*K // R, (r+1)*K // R); labels(rc, M, v0, v1); end_of_block(rc, M, v0, v1)
                 bands(rc, M, j, v0, v1)
             if rc.over: raise Reject('overrun')
+    if inspect is not None:
+        inspect.update(labels=label, maps=q, eob=eob, rows=Q)
+        return h, None
     D = end[J-1]
     step = 1.0
     for _ in range(h['A']): step = f32(step * 0.5)
