@@ -68,6 +68,9 @@ const char* kCompressOptionsHelp = R"(options (numbers outside the range given a
                            smallest; paper 17); an explicit N is used as given
   --block-length N         in [0, 4096]: temporal DCT length in frames, 0 = whole sequence (default: searched
                            among whole, 32, 16; paper: whole); disables the search
+  --transform T            temporal transform of the position residuals: auto (default: the DCT, or a coded
+                           basis, the trajectories' principal components, where it codes smaller; format 2.1),
+                           dct, or basis (where allowed: blocks of at most 256 frames and 3V)
   --layers N               in [1, 64]: progressive layers at most (default 16)
   --position-bits N        in [0, 30]: Draco position quantisation, 0 = lossless float (default: from
                            --target-error: the fewest bits whose rounding keeps the vertex rmse within 0.71 x
@@ -214,7 +217,7 @@ using OptionTable = std::map<std::string, bool>;
 
 const OptionTable kCompressOptions = {
     {"--preset", true},       {"--target-error", true},  {"--target-bpfv", true},      {"--max-error", true},      {"--step", true},
-    {"--clusters", true},     {"--affine-bits", true},   {"--block-length", true},     {"--layers", true},
+    {"--clusters", true},     {"--affine-bits", true},   {"--block-length", true},     {"--transform", true},     {"--layers", true},
     {"--position-bits", true}, {"--normal-bits", true},  {"--texcoord-bits", true},    {"--weights-bits", true},
     {"--normal-step", true},  {"--no-draco", false},     {"--draco-static", false}, {"--keep-static", false},    {"--lod", true},
     {"--lod-ratio", true},    {"--no-tracks", false},    {"--track-rotation", true},   {"--track-translation", true},
@@ -343,6 +346,15 @@ CompressOptions parse_compress_options(const CommandLine& line, OutputMode* mode
     } else if (a == "--block-length") {
       o.codec.block_length = uint32_t(integer_value(a, value, 0, 4096));
       o.codec.auto_tune = false;
+    } else if (a == "--transform") {
+      if (value == "dct")
+        o.codec.transform = tdct::Transform::Dct;
+      else if (value == "basis")
+        o.codec.transform = tdct::Transform::CodedBasis;
+      else if (value == "auto")
+        o.codec.transform = tdct::Transform::Search;
+      else
+        usage_error("--transform takes dct, basis or auto, not '" + value + "'");
     } else if (a == "--layers") {
       o.codec.max_layers = uint32_t(integer_value(a, value, 1, 64));
     } else if (a == "--position-bits") {
@@ -516,8 +528,10 @@ nlohmann::json report_json(const CompressReport& r, const std::string& input, co
       j.update({{"vertices", p.vertices}, {"frames", p.frames}, {"clusters", p.clusters}, {"layers", p.layers},
                 {"motion_bytes", p.stream_bytes}, {"base_bytes", p.draco_bytes},
                 {"block_length", p.block_length}, {"affine_bits", p.affine_bits},
+                {"transform", p.coded_basis ? "basis" : "dct"},
                 {"motion_parts", {{"header", p.header_bytes}, {"labels", p.label_bytes}, {"affine_maps", p.affine_bytes},
-                                  {"end_of_block", p.end_of_block_bytes}, {"coefficients", p.coefficient_bytes}}},
+                                  {"end_of_block", p.end_of_block_bytes}, {"basis", p.basis_bytes},
+                                  {"coefficients", p.coefficient_bytes}}},
                 {"motion_bpfv", n > 0 ? 8.0 * double(p.stream_bytes) / n : 0.0},
                 {"rmse_percent", 100.0 * p.rmse / p.diagonal}, {"max_percent", 100.0 * p.max_error / p.diagonal},
                 {"encode_seconds", p.encode_seconds}, {"stages", stages_json(p.stages)}});

@@ -422,6 +422,8 @@ PrimitiveReport compress_morph_primitive(Document& doc, int mesh, int primitive,
   report.coefficient_bytes = encoded.stats.coefficient_bytes;
   report.block_length = encoded.stats.block_length;
   report.affine_bits = encoded.stats.affine_bits;
+  report.basis_bytes = encoded.stats.basis_bytes;
+  report.coded_basis = encoded.stats.position_transform == tdct::format::kTransformCodedBasis;
   report.draco_bytes = coded.base.draco ? coded.base.draco_output.bytes.size() : 0;
   report.diagonal = error.diagonal;
   report.rmse = error.rmse;

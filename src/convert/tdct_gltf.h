@@ -108,6 +108,8 @@ struct PrimitiveReport {
   // the model chosen: the side information's share is what format work on the maps and labels would shrink.
   uint64_t header_bytes = 0, label_bytes = 0, affine_bytes = 0, end_of_block_bytes = 0, coefficient_bytes = 0;
   uint32_t block_length = 0, affine_bits = 0;
+  uint64_t basis_bytes = 0;           // the positions' coded temporal basis (format 2.1; 0 with the DCT)
+  bool coded_basis = false;          // the positions' residuals are on a coded basis, not the DCT
   double diagonal = 0, rmse = 0, max_error = 0;  // positions over all frames vs the input, model units
   double encode_seconds = 0;
   CompressStages stages;

@@ -43,6 +43,7 @@ struct Models {
   AffineModels affine;
   EndOfBlockModels end_of_block[format::kMaxChannels];
   CoefficientModels coefficients[format::kMaxChannels];
+  BasisModels basis;
 };
 // A dequantised map laid out for prediction one vertex at a time: column t of L (rows 0..2), then the offset, 12
 // floats packed (the size of its 12 quantised coefficients, dequantised in their place). Row r of
@@ -71,6 +72,9 @@ enum class Storage { kScratch, kOutput };
 // Byte offsets of every scratch array, from the header alone.
 struct ScratchLayout {
   uint64_t models, labels, maps, eob, coded, active, coefficients, basis, basis_last, cosines, jobs, job_bytes, total;
+  // 2.1's coded bases: per (channel, block) its component count and its table (frames x basis_columns floats,
+  // only for the channels that code one), and the quantised values of one block while it is decoded.
+  uint64_t basis_components, coded_bases, basis_values, coded_basis_channel_floats;
   uint32_t group;  // vertex chunks a job reconstructs at once
 
   ScratchLayout(const format::Header& h, Storage storage, uint32_t job_count) {
@@ -97,6 +101,16 @@ struct ScratchLayout {
     if (n_last != n) at = align_up(at + n_last * n_last * sizeof(float));
     cosines = at;
     at = align_up(at + 4 * n * sizeof(double));
+    uint32_t coded_channels = 0;
+    for (uint32_t ch = 0; ch < c; ++ch) coded_channels += h.coded_basis(ch);
+    basis_components = at;
+    at = align_up(at + c * h.block_count() * sizeof(uint32_t));
+    coded_basis_channel_floats =
+        h.block_count() ? (h.block_count() - 1) * n * h.basis_columns(uint32_t(n)) + n_last * h.basis_columns(uint32_t(n_last)) : 0;
+    coded_bases = at;
+    at = align_up(at + coded_channels * coded_basis_channel_floats * sizeof(float));
+    basis_values = at;
+    if (coded_channels) at = align_up(at + n * h.basis_columns(uint32_t(n)) * (sizeof(int32_t) + 1));
     // A job's workspace: its contexts while it entropy-decodes, then its group of chunk spectra. The group is sized
     // as if the job had TDCT_JOB_SCRATCH_BYTES(N) (the documented bound), and only what it uses is reserved.
     group = group_chunks(TDCT_JOB_SCRATCH_BYTES(n), uint32_t(n ? n : 1));
@@ -214,6 +228,7 @@ class Decoder {
     coefficients_ = reinterpret_cast<float*>(scratch + layout_.coefficients);
     active_ = reinterpret_cast<uint32_t*>(scratch + layout_.active);
     coded_ = reinterpret_cast<uint32_t*>(scratch + layout_.coded);
+    std::memset(scratch + layout_.basis_components, 0, size_t(h.channel_count) * h.block_count() * sizeof(uint32_t));
   }
 
   // Version 1.0: the layers one after another, contexts continuing from layer to layer.
@@ -257,6 +272,7 @@ class Decoder {
         if (maps_only) return io.failed || rc.overrun() ? TDCT_ERROR_CORRUPT : TDCT_OK;
         if (!io.failed) code_labels(io, models->labels, h_.cluster_count, v1 - v0, labels_ + v0);
         if (!io.failed) decode_end_of_block(io, models->end_of_block, r);
+        if (!io.failed && r == 0) decode_bases(io, models->basis);
       }
       for (uint32_t band = h_.layers[j].first_band; band < h_.layer_end_band(j) && !io.failed; ++band)
         decode_band(io, band, r, models->coefficients);
@@ -340,6 +356,40 @@ class Decoder {
   int32_t* quantized_maps() const { return reinterpret_cast<int32_t*>(scratch_ + layout_.maps); }
   uint32_t* coded_of(uint32_t r, uint32_t ch) const {
     return coded_ + (size_t(r) * h_.channel_count + ch) * h_.block_count();
+  }
+
+  uint32_t* basis_components_of(uint32_t ch) const {
+    return reinterpret_cast<uint32_t*>(scratch_ + layout_.basis_components) + size_t(ch) * h_.block_count();
+  }
+  // Channel ch's coded basis of block b: frame f's entries at [f * basis_columns(n)] (n the block's frames).
+  float* coded_basis_of(uint32_t ch, uint32_t b) const {
+    uint32_t rank = 0;
+    for (uint32_t c = 0; c < ch; ++c) rank += h_.coded_basis(c);
+    const uint64_t n = h_.block_length;
+    return reinterpret_cast<float*>(scratch_ + layout_.coded_bases) +
+           rank * layout_.coded_basis_channel_floats + uint64_t(b) * n * h_.basis_columns(uint32_t(n));
+  }
+
+  // 2.1: the coded bases, at the end of range 0's layer-0 side information: per channel that codes one, per block,
+  // its components (code_basis), dequantised into the block's table (columns past the components are zero).
+  void decode_bases(DecodeIO& io, BasisModels& models) {
+    int32_t* values = reinterpret_cast<int32_t*>(scratch_ + layout_.basis_values);
+    const uint64_t max_values = uint64_t(h_.block_length) * h_.basis_columns(h_.block_length);
+    uint8_t* exponents = reinterpret_cast<uint8_t*>(values + max_values);
+    for (uint32_t ch = 0; ch < h_.channel_count; ++ch) {
+      if (!h_.coded_basis(ch)) continue;
+      for (uint32_t b = 0; b < h_.block_count() && !io.failed; ++b) {
+        const uint32_t n = h_.block_frames(b), columns = h_.basis_columns(n);
+        uint32_t components = 0;
+        code_basis(io, models, n, columns, components, exponents, values);
+        if (io.failed) return;
+        basis_components_of(ch)[b] = components;
+        float* table = coded_basis_of(ch, b);
+        for (uint32_t f = 0; f < n; ++f)
+          for (uint32_t k = 0; k < columns; ++k)
+            table[size_t(f) * columns + k] = k < components ? basis_value(values[size_t(k) * n + f], exponents[k]) : 0.0f;
+      }
+    }
   }
 
   // Version 1.0's layer 0 side information: every label, every map, every end-of-block count.
@@ -492,6 +542,11 @@ class Decoder {
       for (uint32_t j = 0; j < lanes; ++j) n = eob[j] > n ? eob[j] : n;
       bands = n < bands ? n : bands;
     }
+    // A coded basis is zero past its components: those bands add nothing (basis * x = +-0 to a sum that is not -0).
+    if (h_.coded_basis(ch)) {
+      const uint32_t components = basis_components_of(ch)[b];
+      bands = components < bands ? components : bands;
+    }
     // A range's rows are stored only up to its own coded bands (decode_band()); past them its entries are zero.
     // A chunk inside one range stops there; one that spans ranges reads each lane up to its range's bands.
     const uint32_t r0 = range_of(v0), r1 = range_of(v1 - 1);
@@ -554,8 +609,9 @@ class Decoder {
   // Frames [f, f + frames) (frames 1 or 2) of a gathered chunk.
   void emit_frames(uint32_t ch, uint32_t b, const Chunk& k, uint32_t f0, uint32_t frames) {
     const bool last_block = b + 1 == h_.block_count() && h_.block_frames(b) != h_.block_length;
-    const uint32_t columns = last_block ? columns_last_ : columns_full_;
-    const float* basis = last_block ? basis_last() : basis_full();
+    const bool coded = h_.coded_basis(ch);
+    const uint32_t columns = coded ? h_.basis_columns(h_.block_frames(b)) : last_block ? columns_last_ : columns_full_;
+    const float* basis = coded ? coded_basis_of(ch, b) : last_block ? basis_last() : basis_full();
     const ChannelIO& io = r_.io[ch];
     const uint32_t predictor = h_.channels[ch].predictor;
     const uint32_t v0 = k.v0, vertices = k.v1 - k.v0;

@@ -11,6 +11,9 @@ constexpr uint8_t kMagic[4] = {'T', 'D', 'C', 'T'};
 // decodes 1.0 (one substream per layer, contexts continuing across layers). Keyed-track streams stay at 1.0.
 constexpr uint8_t kVersionMajor = 2;
 constexpr uint8_t kVersionMinor = 0;
+// 2.1: a channel may code its own temporal basis (kTransformCodedBasis); the encoder writes 2.1 only then, so
+// every other stream stays 2.0, byte for byte.
+constexpr uint8_t kVersionMinorCodedBasis = 1;
 constexpr uint8_t kVersion1Major = 1;
 constexpr uint8_t kTrackVersionMajor = 1;
 constexpr uint8_t kTrackVersionMinor = 0;
@@ -49,6 +52,13 @@ enum AffinePredictor : uint8_t {
   kAffineExtrapolate = 2,   // residual = q_f - (2 q_{f-1} - q_{f-2})
 };
 
+// The temporal transform of a channel's residual trajectories (2.1; byte 3 of the channel record, 0 before).
+enum Transform : uint8_t {
+  kTransformDct = 0,         // the orthonormal DCT-II of each block (dct_basis.h)
+  kTransformCodedBasis = 1,  // per block, a basis coded in the stream (range 0's layer 0): for trajectories that
+                             // share a few temporal shapes (a cyclic gait), the sequence's principal components
+};
+
 // How a 2.0 substream is entropy coded. Every other value is reserved for 2.x and rejected (unsupported).
 enum EntropyCoder : uint16_t {
   kEntropyAdaptiveBinaryRange = 0,  // the adaptive binary range coder of range_coder.h
@@ -72,6 +82,11 @@ constexpr uint32_t kMaxVertices = 1u << 24;
 constexpr uint32_t kMaxFrames = 1u << 16;
 constexpr uint32_t kMinAffineStepLog2 = 4;
 constexpr uint32_t kMaxAffineStepLog2 = 24;
+// A coded basis (2.1): blocks of at most kMaxBasisLength frames; per block at most min(n, 3V) components, each
+// with a power-of-two step 2^-e (e <= kMaxBasisExponent) and values within +-kMaxBasisQuantized (exact in float32).
+constexpr uint32_t kMaxBasisLength = 256;
+constexpr uint32_t kMaxBasisExponent = 30;
+constexpr int32_t kMaxBasisQuantized = (int32_t(1) << 24) - 1;
 // Quantized values (affine coefficients, DCT coefficients) stay within +-kMaxQuantized.
 constexpr int64_t kMaxQuantized = (int64_t(1) << 30) - 1;
 
@@ -84,7 +99,8 @@ constexpr int64_t kMaxQuantized = (int64_t(1) << 30) - 1;
 //  20  u8 affine_step_log2 A, u8 affine_predictor, u8 channel_count C, u8 layer_count L
 //  24  f32 center[3], f32 scale
 // Version 1.0:
-//  40  C channel records: u8 type, u8 predictor, u8 coefficient_prediction, u8 reserved (0), f32 coefficient step
+//  40  C channel records: u8 type, u8 predictor, u8 coefficient_prediction, u8 reserved (0; 2.1: transform),
+//      f32 coefficient step
 //      L layer records:   u16 first_band, u16 reserved (0), u32 byte_size, u32 crc32 of the layer bytes
 //      then the L layer payloads, back to back.
 // Version 2.0 (the vertices split into R ranges; each (layer, range) substream is coded on its own):
@@ -112,6 +128,7 @@ struct Header {
     uint8_t type = kChannelPosition;
     uint8_t predictor = kPredictAffine;
     uint8_t coefficient_prediction = kCoefficientsUnpredicted;
+    uint8_t transform = kTransformDct;
     float step = 0;
   } channels[kMaxChannels];
   struct Layer {
@@ -125,6 +142,12 @@ struct Header {
   uint32_t range_first[kMaxRanges] = {0};
 
   bool ranged() const { return version_major >= 2; }
+  bool coded_basis(uint32_t channel) const { return channels[channel].transform == kTransformCodedBasis; }
+  // Components a coded basis of an n-frame block may have (its table's columns): min(n, 3V).
+  uint32_t basis_columns(uint32_t n) const {
+    const uint64_t lanes = uint64_t(vertex_count) * 3;
+    return lanes < n ? uint32_t(lanes) : n;
+  }
   uint32_t range_begin(uint32_t r) const { return range_first[r]; }
   uint32_t range_end(uint32_t r) const { return r + 1 < range_count ? range_first[r + 1] : vertex_count; }
   // Range r codes the affine maps of clusters [range_cluster_begin(r), range_cluster_begin(r + 1)).

@@ -105,9 +105,15 @@ int parse_header(const uint8_t* p, size_t size, format::Header& h) {
     h.channels[c].type = q[0];
     h.channels[c].predictor = q[1];
     h.channels[c].coefficient_prediction = q[2];
+    h.channels[c].transform = q[3];
     h.channels[c].step = read_f32(q + 4);
     if (q[0] > format::kChannelTangent || q[1] > format::kPredictNone || q[2] > format::kCoefficientsFromPrevious ||
-        q[3] != 0)
+        q[3] > format::kTransformCodedBasis)
+      return TDCT_ERROR_CORRUPT;
+    // A coded basis needs 2.1 (the byte was reserved before) and blocks of at most kMaxBasisLength frames.
+    if (q[3] == format::kTransformCodedBasis &&
+        (h.version_major != format::kVersionMajor || h.version_minor < format::kVersionMinorCodedBasis ||
+         h.block_length > format::kMaxBasisLength))
       return TDCT_ERROR_CORRUPT;
     if (!std::isfinite(h.channels[c].step) || !(h.channels[c].step > 0)) return TDCT_ERROR_CORRUPT;
   }
@@ -181,7 +187,7 @@ void write_header(const format::Header& h, uint8_t* buffer, const uint32_t* subs
     put_u8(out, h.channels[c].type);
     put_u8(out, h.channels[c].predictor);
     put_u8(out, h.channels[c].coefficient_prediction);
-    put_u8(out, 0);
+    put_u8(out, h.channels[c].transform);
     put_f32(out, h.channels[c].step);
   }
   for (uint32_t j = 0; j < h.layer_count; ++j) {

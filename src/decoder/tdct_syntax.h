@@ -164,6 +164,60 @@ inline void code_affine_maps(IO& io, AffineModels& m, uint32_t predictor, uint32
   }
 }
 
+// ---- Coded temporal basis (2.1) ------------------------------------------------------------------------------
+
+struct BasisModels {
+  UIntModel components;
+  UIntModel exponent;
+  SignedModel value;
+};
+
+// One block's coded basis: `components` (<= max_components) columns of n frames, column k at q[k * n], each with
+// its step exponent e (the column's values are float(q) * 2^-e), the values coded as differences along the frames
+// (q(-1) = 0).
+template <class IO>
+inline void code_basis(IO& io, BasisModels& m, uint32_t n, uint32_t max_components, uint32_t& components,
+                       uint8_t* exponents, int32_t* q) {
+  code_uint(io, m.components, components);
+  if (IO::kDecoding && (io.failed || components > max_components)) {
+    io.failed = true;
+    return;
+  }
+  for (uint32_t k = 0; k < components && !io.failed; ++k) {
+    uint32_t e = exponents[k];
+    code_uint(io, m.exponent, e);
+    if (IO::kDecoding) {
+      if (io.failed || e > format::kMaxBasisExponent) {
+        io.failed = true;
+        return;
+      }
+      exponents[k] = uint8_t(e);
+    }
+    int32_t* column = q + size_t(k) * n;
+    int32_t previous = 0;
+    for (uint32_t l = 0; l < n; ++l) {
+      int32_t difference = IO::kDecoding ? 0 : column[l] - previous;
+      code_signed(io, m.value, difference);
+      if (IO::kDecoding) {
+        const int64_t value = int64_t(previous) + difference;
+        if (io.failed || value > format::kMaxBasisQuantized || value < -format::kMaxBasisQuantized) {
+          io.failed = true;
+          return;
+        }
+        column[l] = int32_t(value);
+      }
+      previous = column[l];
+    }
+  }
+}
+
+// float(q) * 2^-e, exactly (|q| < 2^24, e <= 30: no rounding, no subnormal).
+inline float basis_value(int32_t q, uint32_t exponent) {
+  float scale = 1.0f;
+  for (uint32_t i = 0; i < exponent; ++i) scale *= 0.5f;
+  return float(q) * scale;
+}
+
 // ---- End of block per trajectory --------------------------------------------------------------------------
 
 inline int magnitude_class(uint32_t n) {

@@ -13,6 +13,7 @@
 #include <immintrin.h>
 #endif
 
+#include "coded_basis.h"
 #include "common/parallel.h"
 #include "crc32.h"
 #include "common/metrics.h"
@@ -51,6 +52,7 @@ EncoderParams default_preset() {
   p.affine_bits = 15;
   p.search_affine_bits = true;
   p.labels_in_runs = true;
+  p.transform = Transform::Search;
   p.block_length = 0;
   p.step_mode = StepMode::TargetRmse;
   p.target_rmse_percent = 0.05;
@@ -181,13 +183,22 @@ struct Spectra {
   uint32_t type = format::kChannelPosition;
   uint32_t predictor = format::kPredictAffine;
   std::vector<double> coefficients;  // T x 3V
+  std::vector<CodedBlockBasis> coded;  // per block, the coded basis the coefficients are on (empty: the DCT)
 };
 
 struct Quantized {
   std::vector<int32_t> rows;      // T x 3V
   std::vector<int32_t> residual;  // with coefficient prediction: q(v) - q(v-1), the values coded; else empty
   std::vector<uint16_t> eob;      // blocks x 3V, of the coded values
+  const std::vector<CodedBlockBasis>* coded = nullptr;  // the channel's coded bases (Spectra::coded), if any
 };
+
+// A block's coded basis is written up to its largest end of block: later components carry no coefficient.
+uint32_t coded_components(const Quantized& q, size_t width, uint32_t b) {
+  uint32_t m = 0;
+  for (size_t i = 0; i < width; ++i) m = std::max<uint32_t>(m, q.eob[b * width + i]);
+  return m;
+}
 
 // Each range's layer-0 substream starts with its share of the affine maps and its labels, which do not change
 // while a candidate's step and coefficient coding are tried: their coded bytes and the range coder's state after
@@ -239,6 +250,7 @@ class StreamBuilder {
               std::vector<uint16_t> eob(first + size_t(v0) * 3, first + size_t(v1) * 3);
               code_end_of_block(io, eob_models[ch], v1 - v0, h_.block_frames(b), eob.data());
             }
+          if (r == 0) code_bases(io, channels);
         }
         for (uint32_t band = h_.layers[j].first_band; band < h_.layer_end_band(j); ++band)
           for (uint32_t ch = 0; ch < h_.channel_count; ++ch)
@@ -287,6 +299,31 @@ class StreamBuilder {
       prefix.coders.back().rebind(nullptr);
     }
     prefix.valid = true;
+  }
+
+  // 2.1: the coded bases of the channels that have one (range 0's layer 0, after its end-of-block counts).
+  void code_bases(EncodeIO& io, const std::vector<Quantized>& channels) const {
+    BasisModels models;
+    const size_t width = size_t(h_.vertex_count) * 3;
+    for (uint32_t ch = 0; ch < h_.channel_count; ++ch) {
+      if (!h_.coded_basis(ch) || !channels[ch].coded) continue;
+      for (uint32_t b = 0; b < h_.block_count(); ++b) {
+        const CodedBlockBasis& basis = (*channels[ch].coded)[b];
+        uint32_t m = coded_components(channels[ch], width, b);
+        std::vector<uint8_t> exponents = basis.exponents;
+        code_basis(io, models, basis.n, basis.n, m, exponents.data(), const_cast<int32_t*>(basis.q.data()));
+      }
+    }
+  }
+  size_t basis_bytes(const std::vector<Quantized>& channels) const {
+    std::vector<uint8_t> bytes;
+    RangeEncoder rc(&bytes);
+    EncodeIO io{rc};
+    code_bases(io, channels);
+    rc.finish();
+    for (uint32_t ch = 0; ch < h_.channel_count; ++ch)
+      if (h_.coded_basis(ch)) return bytes.size();
+    return 0;
   }
 
   // The parts coded alone (each range's share with fresh contexts, one coder): an estimate of their share.
@@ -408,6 +445,7 @@ bool quantize(const Spectra& s, const format::Header& h, float step, double roun
               const Overrides* overrides = nullptr) {
   const size_t width = size_t(h.vertex_count) * 3;
   q.rows.resize(s.coefficients.size());  // every element is written below
+  q.coded = s.coded.empty() ? nullptr : &s.coded;
   q.residual.clear();
   q.eob.assign(size_t(h.block_count()) * width, 0);
   const double inverse = 1.0 / double(step);
@@ -996,8 +1034,17 @@ AffinePart identity_affine(const Setup& s, const EncoderParams& params) {
 // Without `affine` prediction every channel is predicted by frame 0 itself (kPredictNone), K is 1, the labels are
 // 0 and `maps` are identity_affine(): the model for short animations, where the maps cost more than the residual
 // bits they save.
+// Whether a coded basis (2.1) can replace the DCT of a channel of V vertices in blocks of `block_length` (0: the
+// whole sequence) of T frames: blocks within the format's limit and no longer than the trajectories are many
+// (the basis is square and the coefficients determine it).
+bool coded_basis_allowed(uint32_t T, uint32_t block_length, uint32_t V) {
+  const uint32_t n = block_length == 0 || block_length > T ? T : block_length;
+  return T > 0 && n <= format::kMaxBasisLength && uint64_t(n) <= uint64_t(V) * 3;
+}
+
 Candidate make_candidate(const Setup& s, const EncoderParams& params, uint32_t K, uint32_t block_length,
-                         const AffinePart& maps, const std::vector<uint32_t>* sample = nullptr, bool affine = true) {
+                         const AffinePart& maps, const std::vector<uint32_t>* sample = nullptr, bool affine = true,
+                         bool coded_basis = false) {
   if (!affine) K = 1;
   const uint32_t T = s.T;
   const uint32_t V = sample ? uint32_t(sample->size()) : s.V;
@@ -1031,6 +1078,7 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, uint32_t K
     const float* values = s.channel_values[ch];
     std::vector<double>& residual = sp.coefficients;
     residual.resize(size_t(T) * width);
+    const bool coded = ch == 0 && coded_basis && coded_basis_allowed(T, h.block_length, V);
     // Frames on threads: a residual depends on its own frame only.
     parallel_for(T, 4, [&](size_t f_begin, size_t f_end) {
       std::vector<AffineMap> frame_maps(K);
@@ -1049,6 +1097,10 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, uint32_t K
         }
       }
     });
+    // A coded basis is fitted to the residuals, with a precision set by the step the DCT would have at the
+    // target (or the fixed step): both transforms are orthonormal, so their steps at one error are alike.
+    std::vector<double> residual_copy;
+    if (coded) residual_copy = residual;
     for (uint32_t b = 0; b < h.block_count(); ++b) {
       const uint32_t n = h.block_frames(b);
       const float* basis = bases.of(n);
@@ -1066,6 +1118,23 @@ Candidate make_candidate(const Setup& s, const EncoderParams& params, uint32_t K
           dct_tile(basis, n, tile.data(), kDctTile, width, count, block);
         }
       });
+    }
+    if (coded) {
+      const double target_rms = params.target_rmse_percent / 100.0 * s.diagonal;
+      const double reference =
+          params.step_mode == StepMode::Fixed
+              ? params.step_relative * s.scale
+              : largest_step_within(residual, double(s.scale) * 1e-7, double(s.scale), params.rounding,
+                                    double(V) * s.F * target_rms * target_rms);
+      residual.swap(residual_copy);
+      std::vector<double>().swap(residual_copy);
+      for (uint32_t b = 0; b < h.block_count(); ++b) {
+        double* block = &residual[size_t(b) * h.block_length * width];
+        sp.coded.push_back(principal_basis(block, width, h.block_frames(b), reference));
+        project_on_basis(sp.coded.back(), block, width);
+      }
+      h.channels[0].transform = format::kTransformCodedBasis;
+      h.version_minor = format::kVersionMinorCodedBasis;
     }
   }
   return c;
@@ -1089,7 +1158,8 @@ struct SparsePositions {
   std::vector<uint16_t> active;   // entry -> band
   std::vector<float> values;      // entry -> 48 lanes
   DctBases bases;  // every block length of the stream, built by gather_positions()
-  const float* basis(uint32_t n) const { return bases.find(n); }
+  std::vector<const float*> block_bases;  // per block: its DCT basis or its coded basis (frame f at [f * n])
+  const float* basis(uint32_t b) const { return block_bases[b]; }
 };
 
 SparsePositions gather_positions(const Candidate& c, const Quantized& q, const Setup& s) {
@@ -1137,7 +1207,8 @@ SparsePositions gather_positions(const Candidate& c, const Quantized& q, const S
       }
     }
   });
-  for (uint32_t b = 0; b < blocks; ++b) sp.bases.of(h.block_frames(b));
+  for (uint32_t b = 0; b < blocks; ++b)
+    sp.block_bases.push_back(q.coded ? (*q.coded)[b].table.data() : sp.bases.of(h.block_frames(b)));
   return sp;
 }
 
@@ -1167,7 +1238,7 @@ std::vector<double> position_errors(const Candidate& c, const Quantized& q, cons
     std::vector<double> sums(L);
     for (uint32_t f = uint32_t(f_begin) + 1; f <= f_end; ++f) {
       const uint32_t b = (f - 1) / h.block_length, l = (f - 1) - b * h.block_length, n = h.block_frames(b);
-      const float* basis = sp.basis(n) + size_t(l) * n;
+      const float* basis = sp.basis(b) + size_t(l) * n;
       const float* p = &c.prediction[size_t(f - 1) * width];
       const float* x_in = input + size_t(f) * width;
       std::fill(sums.begin(), sums.end(), 0.0);
@@ -1236,7 +1307,7 @@ class PrefixReconstruction {
       for (uint32_t f = uint32_t(f_begin) + 1; f <= f_end; ++f) {
         const uint32_t b = (f - 1) / h.block_length, l = (f - 1) - b * h.block_length, n = h.block_frames(b);
         const uint32_t band_end = layers == 0 || layers >= h.layer_count ? n : h.layer_end_band(layers - 1);
-        const float* basis = sp_.basis(n) + size_t(l) * n;
+        const float* basis = sp_.basis(b) + size_t(l) * n;
         const float* p = &c_.prediction[size_t(f - 1) * width];
         float* frame_acc = &acc_[size_t(f - 1) * width];
         float* x_out = &positions_[size_t(f) * width];
@@ -1284,6 +1355,7 @@ class CandidateCoder {
       const uint8_t prediction = c.coefficient_prediction_chosen ? c.h.channels[ch].coefficient_prediction
                                                                  : uint8_t(format::kCoefficientsUnpredicted);
       c.h.channels[ch] = {uint8_t(c.spectra[ch].type), uint8_t(c.spectra[ch].predictor), prediction,
+                          uint8_t(c.spectra[ch].coded.empty() ? format::kTransformDct : format::kTransformCodedBasis),
                           float(ch == 0 ? min_step : params.normal_step)};
       if (ch > 0) quantize_channel(ch);
     }
@@ -1436,7 +1508,8 @@ Overrides refine_outliers(const Candidate& c, const std::vector<int32_t>& rows, 
     if (double(vertex_max[v]) > limit) outliers.push_back(v);
   std::vector<Overrides> found(outliers.size());
   std::vector<const float*> bases(h.block_count());
-  for (uint32_t b = 0; b < h.block_count(); ++b) bases[b] = dct_bases.of(h.block_frames(b));
+  for (uint32_t b = 0; b < h.block_count(); ++b)
+    bases[b] = c.spectra[0].coded.empty() ? dct_bases.of(h.block_frames(b)) : c.spectra[0].coded[b].table.data();
   const double goal = 0.9 * limit;
   parallel_for(outliers.size(), 1, [&](size_t o_begin, size_t o_end) {
     std::vector<double> error;  // n x 3: the block's time-domain error of the vertex per frame and axis
@@ -1712,9 +1785,10 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     return make_affine(setup, with_affine_bits(bits), l, k, fitted ? *fitted : fit_cluster_maps(setup.normalised, l, k));
   };
   auto candidate_timed = [&](uint32_t k, uint32_t block, const AffinePart& maps, const std::vector<uint32_t>* sample,
-                             bool affine, uint32_t bits = 0) {
+                             bool affine, uint32_t bits = 0, bool coded_basis = false) {
     StageTimer timer(times.prediction);
-    return make_candidate(setup, with_affine_bits(bits), k, block, maps, sample, affine);
+    return make_candidate(setup, with_affine_bits(bits), k, block, maps, sample, affine,
+                          coded_basis || params.transform == Transform::CodedBasis);
   };
   // On large meshes the search compares candidates built on a vertex sample (search_sample()): the exact sizes of
   // the labels and affine maps plus the sample's coefficient bytes scaled to the whole mesh. Only the chosen
@@ -1735,8 +1809,11 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     const double scale_up = double(setup.V) / double(sample.size());
     // Each substream beyond one per layer costs its layer-table record and the range coder's flush (5 bytes).
     const size_t substream_bytes = size_t(whole.range_count - 1) * whole.layer_count * (format::kSubstreamRecordBytes + 5);
-    return c.affine_bytes + label_bytes + substream_bytes +
-           size_t(std::llround(double(coder.coefficient_bytes(c.bound_step)) * scale_up));
+    // The sample's coefficients scale to the whole mesh; a coded basis (fitted to the sample) does not.
+    const size_t coefficients = coder.coefficient_bytes(c.bound_step);
+    const size_t basis = StreamBuilder(c.h, c.labels16, c.affine_q).basis_bytes(coder.quantized());
+    return c.affine_bytes + label_bytes + substream_bytes + basis +
+           size_t(std::llround(double(coefficients - std::min(basis, coefficients)) * scale_up));
   };
   std::vector<uint32_t> labels;
   Candidate best;
@@ -1772,6 +1849,7 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
       const AffinePart* maps;
       bool affine;
       uint32_t affine_bits = 0;  // 0: params.affine_bits
+      bool coded_basis = false;  // a coded temporal basis instead of the DCT (format 2.1)
     };
     std::vector<Recipe> recipes;
     std::vector<Candidate> candidates;
@@ -1785,7 +1863,8 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
       for (size_t i = first; i < recipes.size(); ++i)
         batch.emplace_back([&, i] {
           const Recipe& r = recipes[i];
-          candidates[i] = candidate_timed(r.clusters, r.block_length, *r.maps, sample_or_null, r.affine, r.affine_bits);
+          candidates[i] = candidate_timed(r.clusters, r.block_length, *r.maps, sample_or_null, r.affine, r.affine_bits,
+                                          r.coded_basis);
           sizes[i] = size_of(candidates[i]);
           // A sample's spectra are not used again (the chosen candidate is built anew on every vertex): their
           // memory goes to the next candidates instead of fresh pages.
@@ -1825,6 +1904,26 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     for (size_t i = 0; i < precisions.size(); ++i)
       batch.push_back({model.labels, model.clusters, model.block_length, &coarser_maps[i], true, precisions[i]});
     run_batch(batch);
+    // Then the smallest so far on a coded temporal basis (format 2.1) at its block length and over the whole
+    // sequence: where the trajectories share a few temporal shapes, their principal components code them in
+    // fewer coefficients than the DCT's bands (Horse gallop: about 0.6 of the coefficient bytes,
+    // tests/bench/results/rd_prototypes.md).
+    if (params.transform == Transform::Search) {
+      const Recipe smallest = recipes[smallest_candidate(sizes)];
+      batch.clear();
+      const uint32_t sized_vertices = sample_or_null ? uint32_t(sample.size()) : setup.V;
+      const bool whole = smallest.block_length == 0 || smallest.block_length >= setup.T;
+      std::vector<uint32_t> lengths{smallest.block_length};
+      if (!whole) lengths.push_back(0);  // and the whole sequence
+      for (uint32_t block : lengths) {
+        if (!coded_basis_allowed(setup.T, block, sized_vertices)) continue;
+        Recipe r = smallest;
+        r.block_length = block;
+        r.coded_basis = true;
+        batch.push_back(r);
+      }
+      run_batch(batch);
+    }
     // Coefficient prediction for the candidates close to the smallest, then the final choice. Candidates sized on a
     // vertex sample cannot choose it (the sample's previous vertex is not the stream's): the chosen one does,
     // once built whole, before rate control.
@@ -1841,13 +1940,17 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
       parallel_invoke(tasks);
     }
     const size_t chosen = smallest_candidate(sizes);
+    if (getenv("TDCT_DEBUG_SEARCH"))
+      for (size_t i = 0; i < candidates.size(); ++i)
+        fprintf(stderr, "candidate %zu: K %u block %u affine %d bits %u basis %d size %zu\n", i, recipes[i].clusters,
+                recipes[i].block_length, int(recipes[i].affine), recipes[i].affine_bits, int(recipes[i].coded_basis), sizes[i]);
     for (size_t i = 0; i < candidates.size(); ++i)
       tried.push_back({candidates[i].h.cluster_count, candidates[i].h.block_length, candidates[i].affine,
                        candidates[i].h.affine_step_log2 + 2, sizes[i], candidates[i].coefficient_prediction_chosen});
     if (sample_or_null) {  // the chosen candidate on every vertex
       const Recipe& r = recipes[chosen];
       candidates.clear();
-      best = candidate_timed(r.clusters, r.block_length, *r.maps, nullptr, r.affine, r.affine_bits);
+      best = candidate_timed(r.clusters, r.block_length, *r.maps, nullptr, r.affine, r.affine_bits, r.coded_basis);
     } else {
       best = std::move(candidates[chosen]);
     }
@@ -2120,7 +2223,9 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
   st.label_bytes = builder.label_bytes();
   st.affine_bytes = chosen.affine_bytes;
   st.end_of_block_bytes = builder.end_of_block_bytes(coder.quantized());
-  uint64_t side = st.header_bytes + st.label_bytes + st.affine_bytes + st.end_of_block_bytes;
+  st.basis_bytes = builder.basis_bytes(coder.quantized());
+  st.position_transform = written.channels[0].transform;
+  uint64_t side = st.header_bytes + st.label_bytes + st.affine_bytes + st.end_of_block_bytes + st.basis_bytes;
   st.coefficient_bytes = stream.size() > side ? stream.size() - side : 0;
   for (uint32_t j = 0; j < written.layer_count; ++j) st.layer_bytes.push_back(written.layers[j].byte_size);
   st.diagonal = setup.diagonal;

@@ -18,6 +18,11 @@ enum class StepMode {
   TargetBpfv,     // the smallest step whose motion stream fits target_bpfv bits per frame and vertex
 };
 
+// The temporal transform of the positions' residuals: chosen by the search (the DCT, or a coded basis where the
+// stream is smaller), or one of them wherever it is allowed (a coded basis: blocks of at most 256 frames and at
+// most 3V frames; elsewhere the DCT).
+enum class Transform { Search, Dct, CodedBasis };
+
 struct EncoderParams {
   uint32_t clusters = 20;             // K; clamped to the vertex count
   uint32_t neighbourhood_rings = 3;   // v* of eq. (1): vertices within this many edges
@@ -47,6 +52,7 @@ struct EncoderParams {
   // the same residuals); off, the labels are the segmentation's, as in the paper.
   bool labels_in_runs = false;
   uint32_t block_length = 0;          // temporal DCT length; 0 = the whole sequence (the paper)
+  Transform transform = Transform::Dct;  // the default preset searches (Transform::Search); the paper's is the DCT
   uint32_t max_layers = 16;           // progressive layers (bands 0, 1, 2-3, 4-7, ... merged to fit)
   StepMode step_mode = StepMode::TargetRmse;
   double step_relative = 0.0005;      // StepMode::Fixed
@@ -129,6 +135,8 @@ struct EncoderStats {
   uint64_t label_bytes = 0;     // each part coded alone with fresh contexts (an estimate of its share)
   uint64_t affine_bytes = 0;
   uint64_t end_of_block_bytes = 0;
+  uint64_t basis_bytes = 0;          // 2.1's coded temporal basis, coded alone (0 with the DCT)
+  uint32_t position_transform = 0;   // format::Transform of the positions
   uint64_t coefficient_bytes = 0;
   std::vector<uint64_t> layer_bytes;
   // Position error of the decoded stream over all F frames (frame 0 exact), or over the shown frames when
