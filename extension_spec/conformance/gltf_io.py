@@ -145,5 +145,6 @@ def motion_header(s):
     h = ref.parse(s)
     return dict(version=(s[4], s[5]), stream_type=s[6], flags=s[7], V=h["V"], F=h["F"], N=h["N"], K=h["K"],
                 A=h["A"], affine_predictor=h["ap"], C=h["C"], L=h["L"], R=h["R"],
-                channels=[dict(type=c["type"], predictor=c["pred"], coefficient_prediction=c["cpred"])
+                channels=[dict(type=c["type"], predictor=c["pred"], coefficient_prediction=c["cpred"],
+                               transform=c["transform"])
                           for c in h["ch"]])

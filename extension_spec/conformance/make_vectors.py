@@ -33,6 +33,10 @@ VECTORS = [
     ("walk_quantized_plain", "extension_spec/conformance/sources/morph_walk_quantized.gltf", ["--no-draco"]),
     ("pair_default", "extension_spec/conformance/sources/morph_pair.gltf", []),
     ("morph_cube", "gltf_samples/AnimatedMorphCube/AnimatedMorphCube.gltf", []),
+    ("wave_basis_plain", "extension_spec/conformance/sources/morph_wave.gltf",
+     ["--no-draco", "--clusters", "4", "--transform", "basis"]),
+    ("walk_basis_blocks", "extension_spec/conformance/sources/morph_walk.gltf",
+     ["--transform", "basis", "--clusters", "2", "--block-length", "16"]),
     ("tracks", "extension_spec/conformance/sources/tracks.gltf", ["--keep-static"]),
 ]
 
@@ -40,7 +44,7 @@ REQUIRED_PATHS = [
     "base.draco", "base.plain", "base.normalized",
     "channel.POSITION", "channel.NORMAL", "channel.TANGENT",
     "predictor.affine", "predictor.linear", "predictor.none",
-    "coefficients.unpredicted", "coefficients.from_previous",
+    "coefficients.unpredicted", "coefficients.from_previous", "transform.dct", "transform.basis",
     "affine_predictor.identity", "affine_predictor.delta", "affine_predictor.extrapolate",
     "clusters.one", "clusters.one_affine", "clusters.many", "blocks.one_frame",
     "layers.one", "layers.many", "ranges.one", "ranges.many", "ranges.map_shares", "file.several_streams", "blocks.many", "blocks.short_last",
@@ -72,6 +76,7 @@ def stream_paths(doc):
             covers.add("channel." + CHANNELS[ch["type"]])
             covers.add("predictor." + PREDICTORS[ch["predictor"]])
             covers.add("coefficients." + ("from_previous" if ch["coefficient_prediction"] else "unpredicted"))
+            covers.add("transform." + ("basis" if ch["transform"] == 1 else "dct"))
         covers.add("affine_predictor." + AFFINE_PREDICTORS[h["affine_predictor"]])
         covers.add("clusters.one" if h["K"] == 1 else "clusters.many")
         if h["K"] == 1 and any(c["predictor"] == 0 for c in h["channels"]): covers.add("clusters.one_affine")
@@ -87,7 +92,8 @@ def stream_paths(doc):
         streams.append(dict(where="meshes[%d].primitives[%d]" % (m, p), V=h["V"], F=h["F"], N=h["N"], K=h["K"],
                             layers=h["L"], flags=h["flags"], affine_predictor=AFFINE_PREDICTORS[h["affine_predictor"]],
                             channels=[dict(attribute=CHANNELS[c["type"]], predictor=PREDICTORS[c["predictor"]],
-                                           coefficient_prediction=c["coefficient_prediction"]) for c in h["channels"]],
+                                           coefficient_prediction=c["coefficient_prediction"],
+                                           transform="basis" if c["transform"] == 1 else "dct") for c in h["channels"]],
                             draco="KHR_draco_mesh_compression" in prim["extensions"],
                             lod=ext.get("lod", {}).get("vertexCounts")))
     for i, anim in gltf_io.compressed_animations(doc):

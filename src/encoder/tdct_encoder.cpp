@@ -1940,13 +1940,10 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
       parallel_invoke(tasks);
     }
     const size_t chosen = smallest_candidate(sizes);
-    if (getenv("TDCT_DEBUG_SEARCH"))
-      for (size_t i = 0; i < candidates.size(); ++i)
-        fprintf(stderr, "candidate %zu: K %u block %u affine %d bits %u basis %d size %zu\n", i, recipes[i].clusters,
-                recipes[i].block_length, int(recipes[i].affine), recipes[i].affine_bits, int(recipes[i].coded_basis), sizes[i]);
     for (size_t i = 0; i < candidates.size(); ++i)
       tried.push_back({candidates[i].h.cluster_count, candidates[i].h.block_length, candidates[i].affine,
-                       candidates[i].h.affine_step_log2 + 2, sizes[i], candidates[i].coefficient_prediction_chosen});
+                       candidates[i].h.affine_step_log2 + 2, sizes[i], candidates[i].coefficient_prediction_chosen,
+                       recipes[i].coded_basis});
     if (sample_or_null) {  // the chosen candidate on every vertex
       const Recipe& r = recipes[chosen];
       candidates.clear();

@@ -127,6 +127,7 @@ struct EncoderStats {
     uint32_t affine_bits = 0;              // the maps' precision (EncoderParams::affine_bits or coarser)
     uint64_t bytes = 0;
     bool coefficient_prediction = false;   // whether the size includes the per-channel coefficient-prediction choice
+    bool coded_basis = false;              // the positions on a coded temporal basis (format 2.1), not the DCT
   };
   std::vector<CandidateSize> candidates;
   double position_step = 0;     // model units

@@ -447,6 +447,7 @@ Result run(const std::string& name, const tdct::MeshSequence& sequence, const Op
   // of block, bands); the rANS units are compared against it, contexts and all.
   tdct::EncoderParams params = tdct::default_preset();
   params.max_ranges = 1;
+  params.transform = tdct::Transform::Dct;  // the 2.0 syntax the prototype re-codes (no coded basis)
   tdct::EncodeResult encoded = tdct::encode(input, params);
   res.clusters = encoded.stats.clusters;
   res.block_length = encoded.stats.block_length;

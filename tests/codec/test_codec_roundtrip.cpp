@@ -204,6 +204,8 @@ TEST(Codec, SampledSearchCodesItsChoiceAsIfConfigured) {
     configured.clusters = r.stats.clusters;
     configured.block_length = r.stats.block_length == seq.frame_count - 1 ? 0 : r.stats.block_length;
     configured.affine_bits = r.stats.affine_bits;
+    configured.transform = r.stats.position_transform == tdct::format::kTransformCodedBasis ? tdct::Transform::CodedBasis
+                                                                                           : tdct::Transform::Dct;
     auto direct = encode(seq, configured);
     EXPECT_EQ(r.stream, direct.stream) << tdct::testgen::kind_name(kind) << " K " << r.stats.clusters << " block "
                                        << r.stats.block_length;

@@ -46,8 +46,10 @@ void expect_decodes_as_reported(const tdct::MeshSequence& seq, const tdct::Encod
 }
 
 // The model the search chose, encoded alone (no search) at the same target.
-EncoderParams alone(EncoderParams p, uint32_t clusters, uint32_t block_length, bool affine, uint32_t affine_bits = 0) {
+EncoderParams alone(EncoderParams p, uint32_t clusters, uint32_t block_length, bool affine, uint32_t affine_bits = 0,
+                    bool coded_basis = false) {
   p.auto_tune = false;
+  p.transform = coded_basis ? tdct::Transform::CodedBasis : tdct::Transform::Dct;
   p.clusters = clusters;
   p.block_length = block_length;
   p.affine_prediction = affine;
@@ -122,7 +124,8 @@ TEST(ModelChoice, SearchKeepsTheSmallestCandidate) {
     EXPECT_EQ(searched.stats.position_predictor == tdct::format::kPredictAffine, chosen.affine);
     EXPECT_EQ(chosen.affine, c.affine_expected);
     EXPECT_EQ(searched.stats.affine_bits, chosen.affine_bits);
-    const auto same = encode(c.seq, alone(p, chosen.clusters, chosen.block_length, chosen.affine, chosen.affine_bits));
+    const auto same = encode(c.seq, alone(p, chosen.clusters, chosen.block_length, chosen.affine, chosen.affine_bits,
+                                          chosen.coded_basis));
     EXPECT_EQ(same.stream, searched.stream);
     // The best candidate of the other kind, alone.
     size_t other = tried.size();
@@ -130,7 +133,7 @@ TEST(ModelChoice, SearchKeepsTheSmallestCandidate) {
       if (tried[i].affine != chosen.affine && (other == tried.size() || tried[i].bytes < tried[other].bytes)) other = i;
     ASSERT_LT(other, tried.size());
     const auto rival = encode(c.seq, alone(p, tried[other].clusters, tried[other].block_length, tried[other].affine,
-                                           tried[other].affine_bits));
+                                           tried[other].affine_bits, tried[other].coded_basis));
     EXPECT_LE(rival.stats.rmse_percent, p.target_rmse_percent * 1.001);
     EXPECT_LE(searched.stats.rmse_percent, p.target_rmse_percent * 1.001);
     EXPECT_LT(searched.stream.size(), rival.stream.size());
@@ -354,7 +357,8 @@ TEST(ModelChoice, AffinePrecisionIsSearchedUnlessGiven) {
   const auto searched = encode(seq, p);
   std::vector<uint32_t> bits;
   for (const auto& c : searched.stats.candidates)
-    if (c.affine && c.clusters == searched.stats.clusters && c.block_length == searched.stats.block_length)
+    if (c.affine && c.clusters == searched.stats.clusters && c.block_length == searched.stats.block_length &&
+        !c.coded_basis)
       bits.push_back(c.affine_bits);
   std::sort(bits.begin(), bits.end());
   EXPECT_EQ(bits, (std::vector<uint32_t>{p.affine_bits - 2, p.affine_bits - 1, p.affine_bits}));

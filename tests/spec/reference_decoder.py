@@ -55,7 +55,7 @@ def parse(s):
     u16 = lambda o: struct.unpack_from('<H', s, o)[0]; u32 = lambda o: struct.unpack_from('<I', s, o)[0]
     f = lambda o: struct.unpack_from('<f', s, o)[0]
     assert s[:4] == b'TDCT' and s[4] in (1, 2) and s[6] == 0 and s[7] & ~0x02 == 0   # kFlagLevelOrder changes no decoding
-    h = dict(major=s[4], V=u32(8), F=u32(12), N=u16(16), K=u16(18), A=s[20], ap=s[21], C=s[22], L=s[23],
+    h = dict(major=s[4], minor=s[5], V=u32(8), F=u32(12), N=u16(16), K=u16(18), A=s[20], ap=s[21], C=s[22], L=s[23],
              center=[f(24), f(28), f(32)], scale=f(36))
     o = 40; h['R'] = 1; h['first_vertex'] = [0]
     if h['major'] == 2:                      # range table, range starts
@@ -65,7 +65,11 @@ def parse(s):
             h['first_vertex'].append(u32(o)); o += 4
             if not h['first_vertex'][-2] < h['first_vertex'][-1] < h['V']: raise Reject('range start')
     h['ch'] = []
-    for _ in range(h['C']): h['ch'].append(dict(type=s[o], pred=s[o+1], cpred=s[o+2], step=f(o+4))); o += 8
+    for _ in range(h['C']):
+        h['ch'].append(dict(type=s[o], pred=s[o+1], cpred=s[o+2], transform=s[o+3], step=f(o+4)))
+        if s[o+3] > 1 or (s[o+3] == 1 and not (h['major'] == 2 and h['minor'] >= 1 and h['N'] <= 256)):
+            raise Reject('transform')
+        o += 8
     h['ly'] = []
     for _ in range(h['L']):
         if h['major'] == 2:                  # layer record, then R substream records
@@ -99,7 +103,8 @@ def models(C):
                 eob=[[uint_model() for _ in range(8)] for _ in range(C)],
                 sig=[[[2048]*9 for _ in range(8)] for _ in range(C)], sgn=[[2048]*8 for _ in range(C)],
                 g1=[[[2048]*9 for _ in range(8)] for _ in range(C)], g2=[[[2048]*9 for _ in range(8)] for _ in range(C)],
-                rem=[[uint_model() for _ in range(8)] for _ in range(C)])
+                rem=[[uint_model() for _ in range(8)] for _ in range(C)],
+                bm=uint_model(), be=uint_model(), bv=sint_model())
 
 def decode(s, bases, J=None, inspect=None):
     """Decodes the first J layers (all by default): (header, frames per channel). With a dict `inspect`, only the
@@ -110,7 +115,7 @@ def decode(s, bases, J=None, inspect=None):
     T = F - 1; B = (T + N - 1) // N if T else 0
     nb = [min(N, T - b*N) for b in range(B)]
     end = [h['ly'][j+1]['first'] if j + 1 < L else N for j in range(L)]
-    label = [0]*V; q = {}; eob = {}; Q = {}
+    label = [0]*V; q = {}; eob = {}; Q = {}; cb = {}
     for ch in range(C):
         for b in range(B): eob[ch, b] = [0]*(3*V)
     mclass = lambda n: min(7, n.bit_length())
@@ -146,6 +151,26 @@ def decode(s, bases, J=None, inspect=None):
                     ctx = mclass(e[i-3]) if i >= 3*v0 + 3 else 0
                     e[i] = uint(rc, M['eob'][ch][ctx])
                     if e[i] > nb[b]: raise Reject('eob')
+
+    def coded_bases(rc, M):                  # 2.1: after range 0's end-of-block counts
+        for ch in range(C):
+            if h['ch'][ch]['transform'] != 1: continue
+            for b in range(B):
+                n = nb[b]; m = uint(rc, M['bm'])
+                if m > min(n, 3*V): raise Reject('basis components')
+                cols = []
+                for _ in range(m):
+                    e = uint(rc, M['be'])
+                    if e > 30: raise Reject('basis exponent')
+                    sc = 1.0
+                    for _ in range(e): sc = f32(sc * 0.5)
+                    col = []; prev = 0
+                    for _ in range(n):
+                        prev += sint(rc, M['bv'])
+                        if abs(prev) > (1 << 24) - 1: raise Reject('basis value')
+                        col.append(f32(f32(float(prev)) * sc))
+                    cols.append(col)
+                cb[ch, b] = cols                 # cols[k][l]: component k at frame l
 
     def bands(rc, M, j, v0, v1):
         for band in range(h['ly'][j]['first'], end[j]):
@@ -188,10 +213,11 @@ def decode(s, bases, J=None, inspect=None):
                 v0 = h['first_vertex'][r]; v1 = h['first_vertex'][r+1] if r + 1 < R else V
                 if j == 0:
                     affine_maps(rc, M, r*K // R, (r+1)*K // R); labels(rc, M, v0, v1); end_of_block(rc, M, v0, v1)
+                    if r == 0: coded_bases(rc, M)
                 bands(rc, M, j, v0, v1)
             if rc.over: raise Reject('overrun')
     if inspect is not None:
-        inspect.update(labels=label, maps=q, eob=eob, rows=Q)
+        inspect.update(labels=label, maps=q, eob=eob, rows=Q, bases=cb)
         return h, None
     D = end[J-1]
     step = 1.0
@@ -210,7 +236,11 @@ def decode(s, bases, J=None, inspect=None):
             n = nb[b]; e = eob[ch, b]; bands = min(D, max(e))
             X = [[f32(v * st) for v in Q[ch, b, c]] for c in range(bands)]
             a0 = math.sqrt(1.0/n); a = math.sqrt(2.0/n)
-            basis = [[f32((a0 if c == 0 else a) * cospi((2*l+1)*c, n)) for c in range(bands)] for l in range(n)]
+            if h['ch'][ch]['transform'] == 1:    # coded basis: zero past its components
+                cols = cb[ch, b]
+                basis = [[cols[c][l] if c < len(cols) else 0.0 for c in range(bands)] for l in range(n)]
+            else:
+                basis = [[f32((a0 if c == 0 else a) * cospi((2*l+1)*c, n)) for c in range(bands)] for l in range(n)]
             for l in range(n):
                 f = 1 + b*N + l; fr = []
                 for v in range(V):
