@@ -1909,18 +1909,28 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     // fewer coefficients than the DCT's bands (Horse gallop: about 0.6 of the coefficient bytes,
     // tests/bench/results/rd_prototypes.md).
     if (params.transform == Transform::Search) {
-      const Recipe smallest = recipes[smallest_candidate(sizes)];
-      batch.clear();
+      // The smallest affine and the smallest unpredicted candidate so far: without affine prediction the basis
+      // takes the rigid motion too (the sequence's principal components, as in PCA coders), which pays on
+      // trajectories that a few temporal shapes span.
+      size_t best_affine = sizes.size(), best_unpredicted = sizes.size();
+      for (size_t i = 0; i < sizes.size(); ++i) {
+        size_t& best = recipes[i].affine ? best_affine : best_unpredicted;
+        if (best == sizes.size() || sizes[i] < sizes[best]) best = i;
+      }
       const uint32_t sized_vertices = sample_or_null ? uint32_t(sample.size()) : setup.V;
-      const bool whole = smallest.block_length == 0 || smallest.block_length >= setup.T;
-      std::vector<uint32_t> lengths{smallest.block_length};
-      if (!whole) lengths.push_back(0);  // and the whole sequence
-      for (uint32_t block : lengths) {
-        if (!coded_basis_allowed(setup.T, block, sized_vertices)) continue;
-        Recipe r = smallest;
-        r.block_length = block;
-        r.coded_basis = true;
-        batch.push_back(r);
+      batch.clear();
+      for (size_t from : {best_affine, best_unpredicted}) {
+        if (from == sizes.size()) continue;
+        const Recipe smallest = recipes[from];
+        std::vector<uint32_t> lengths{smallest.block_length};
+        if (smallest.block_length != 0 && smallest.block_length < setup.T) lengths.push_back(0);  // and the whole sequence
+        for (uint32_t block : lengths) {
+          if (!coded_basis_allowed(setup.T, block, sized_vertices)) continue;
+          Recipe r = smallest;
+          r.block_length = block;
+          r.coded_basis = true;
+          batch.push_back(r);
+        }
       }
       run_batch(batch);
     }

@@ -349,6 +349,51 @@ TEST(ModelChoice, VerticesOfOneMotionRepeatThePreviousLabel) {
   }
 }
 
+// Trajectories that are combinations of two temporal shapes that the DCT does not compact (pseudo-random steps, as
+// in a cyclic capture whose frames are not smooth in time), with weights that vary across the mesh in no affine way:
+// the search puts them on a coded basis (format 2.1), whose two leading components carry them, and the stream is
+// far smaller than the DCT's at the same target; the decoder reproduces the encoder's reconstruction.
+TEST(ModelChoice, SharedTemporalShapesGoOnACodedBasis) {
+  const uint32_t W = 30, F = 48;
+  tdct::MeshSequence seq;
+  seq.vertex_count = W * W;
+  seq.frame_count = F;
+  std::vector<double> shape1(F), shape2(F);
+  uint32_t state = 12345;
+  auto next = [&] { state = state * 1664525u + 1013904223u; return double(state >> 8) / double(1u << 24) - 0.5; };
+  for (uint32_t f = 1; f < F; ++f) {
+    shape1[f] = next();
+    shape2[f] = next();
+  }
+  for (uint32_t f = 0; f < F; ++f)
+    for (uint32_t y = 0; y < W; ++y)
+      for (uint32_t x = 0; x < W; ++x) {
+        const double u = double(x) / (W - 1), v = double(y) / (W - 1);
+        const double a = 0.05 * std::sin(3.0 * u) * std::cos(2.0 * v), b = 0.03 * u * u * v;
+        seq.positions.push_back(float(u + a * shape1[f]));
+        seq.positions.push_back(float(v + b * shape2[f]));
+        seq.positions.push_back(float(0.1 * u * v + (a + b) * shape1[f] * 0.5));
+      }
+  for (uint32_t y = 0; y + 1 < W; ++y)
+    for (uint32_t x = 0; x + 1 < W; ++x) {
+      const uint32_t i = y * W + x;
+      seq.triangles.insert(seq.triangles.end(), {i, i + 1, i + W + 1, i, i + W + 1, i + W});
+    }
+  EncoderParams p = tdct::default_preset();
+  const auto searched = encode(seq, p);
+  EXPECT_EQ(searched.stats.position_transform, tdct::format::kTransformCodedBasis);
+  EXPECT_GT(searched.stats.basis_bytes, 0u);
+  EXPECT_LE(searched.stats.rmse_percent, p.target_rmse_percent * 1.0001);
+  EXPECT_EQ(searched.stream[5], tdct::format::kVersionMinorCodedBasis);
+  expect_decodes_as_reported(seq, searched);
+  p.transform = tdct::Transform::Dct;
+  const auto dct = encode(seq, p);
+  EXPECT_EQ(dct.stats.position_transform, tdct::format::kTransformDct);
+  EXPECT_EQ(dct.stream[5], 0);  // without a coded basis the stream stays 2.0
+  EXPECT_LE(dct.stats.rmse_percent, p.target_rmse_percent * 1.0001);
+  EXPECT_LT(double(searched.stream.size()), 0.7 * double(dct.stream.size()));
+}
+
 // The search tries the chosen model's affine maps one and two bits coarser and keeps the smallest stream at the
 // target; an explicit precision (search_affine_bits off, as --affine-bits sets it) is used as given.
 TEST(ModelChoice, AffinePrecisionIsSearchedUnlessGiven) {

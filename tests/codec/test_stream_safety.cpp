@@ -1,5 +1,5 @@
 // Untrusted streams: every truncated prefix, corrupted bytes, header fields out of range, and the golden
-// streams frozen for format versions 1.0 (still decoded) and 2.0 (what the encoder writes).
+// streams frozen for format versions 1.0 (still decoded), 2.0 and 2.1 (what the encoder writes).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -9,6 +9,7 @@
 
 #include "codec_test_util.h"
 #include "tdct_encoder.h"
+#include "tdct_header.h"
 #include "testgen/animation_generator.h"
 
 namespace {
@@ -22,8 +23,10 @@ tdct::MeshSequence small_sequence(uint32_t vertices = 150, uint32_t frames = 17)
 }
 
 tdct::EncodeResult encode_small(const tdct::MeshSequence& seq, uint32_t block_length = 0,
-                                std::vector<uint32_t> range_starts = {}) {
+                                std::vector<uint32_t> range_starts = {},
+                                tdct::Transform transform = tdct::Transform::Dct) {
   tdct::EncoderParams p = tdct::default_preset();
+  p.transform = transform;
   p.range_starts = std::move(range_starts);
   p.step_mode = tdct::StepMode::Fixed;
   p.step_relative = 2e-4;
@@ -33,12 +36,17 @@ tdct::EncodeResult encode_small(const tdct::MeshSequence& seq, uint32_t block_le
   return tdct::encode(input, p);
 }
 
-// One vertex range, and four (format 2.0: a prefix holds the layers whose every range's substream it holds).
+// One vertex range, and four (format 2.0: a prefix holds the layers whose every range's substream it holds); the DCT,
+// and a coded basis (2.1: range 0's layer 0 carries it).
 TEST(StreamSafety, EveryTruncatedPrefixDecodesCoarserOrFailsCleanly) {
   auto seq = small_sequence();
-  for (uint32_t case_index = 0; case_index < 4; ++case_index) {
+  for (uint32_t case_index = 0; case_index < 8; ++case_index) {
     const uint32_t block = case_index % 2 ? 5u : 0u;
-    auto r = encode_small(seq, block, case_index < 2 ? std::vector<uint32_t>{} : std::vector<uint32_t>{20, 64, 100});
+    const bool ranged = case_index % 4 >= 2;
+    const tdct::Transform transform = case_index >= 4 ? tdct::Transform::CodedBasis : tdct::Transform::Dct;
+    auto r = encode_small(seq, block, ranged ? std::vector<uint32_t>{20, 64, 100} : std::vector<uint32_t>{}, transform);
+    ASSERT_EQ(r.stats.position_transform, case_index >= 4 ? tdct::format::kTransformCodedBasis
+                                                          : tdct::format::kTransformDct);
     tdct_stream_info full;
     ASSERT_EQ(tdct_read_info(r.stream.data(), r.stream.size(), &full), TDCT_OK);
     double previous_error = 1e30;
@@ -137,7 +145,8 @@ TEST(StreamSafety, HeaderFieldsOutOfRangeAreRejected) {
       {42, 1, TDCT_ERROR_CORRUPT},        // range table reserved
       {44, 9, TDCT_ERROR_CORRUPT},        // channel type
       {46, 2, TDCT_ERROR_CORRUPT},        // coefficient prediction
-      {47, 1, TDCT_ERROR_CORRUPT},        // reserved
+      {47, 1, TDCT_ERROR_CORRUPT},        // transform: a coded basis in a 2.0 stream (the byte was reserved)
+      {47, 2, TDCT_ERROR_CORRUPT},        // transform
       {54, 1, TDCT_ERROR_UNSUPPORTED},    // layer 0's entropy coder: reserved for 2.x
   };
   for (const Case& c : cases) {
@@ -166,6 +175,42 @@ TEST(StreamSafety, HeaderFieldsOutOfRangeAreRejected) {
   EXPECT_EQ(with_start(44, 0), TDCT_ERROR_CORRUPT);    // range 1 starting at range 0's first vertex
   EXPECT_EQ(with_start(48, 50), TDCT_ERROR_CORRUPT);   // not increasing
   EXPECT_EQ(with_start(48, seq.vertex_count), TDCT_ERROR_CORRUPT);  // at the vertex count
+
+  // 2.1: a coded basis (channel record at 44, its transform at 47), and only that transform.
+  auto coded = encode_small(seq, 0, {}, tdct::Transform::CodedBasis);
+  ASSERT_EQ(coded.stream[5], tdct::format::kVersionMinorCodedBasis);
+  ASSERT_EQ(coded.stream[47], tdct::format::kTransformCodedBasis);
+  EXPECT_EQ(tdct_read_info(coded.stream.data(), coded.stream.size(), &info), TDCT_OK);
+  std::vector<uint8_t> bad = coded.stream;
+  bad[47] = 2;
+  EXPECT_EQ(tdct_read_info(bad.data(), bad.size(), &info), TDCT_ERROR_CORRUPT);
+  bad = coded.stream;
+  bad[5] = 0;  // a coded basis needs 2.1
+  EXPECT_EQ(tdct_read_info(bad.data(), bad.size(), &info), TDCT_ERROR_CORRUPT);
+}
+
+// A coded basis corrupted byte by byte (its CRCs recomputed, so that the entropy decoder sees the change) is rejected
+// as corrupt or decodes; never a crash or a read past the stream (ASan), whatever component count or values the
+// corrupted bytes give (decode_bases() bounds both before it writes a table).
+TEST(StreamSafety, CorruptedCodedBasisIsRejectedOrDecodesSafely) {
+  auto seq = small_sequence();
+  auto r = encode_small(seq, 0, {}, tdct::Transform::CodedBasis);
+  tdct::format::Header h;
+  ASSERT_EQ(tdct::parse_header(r.stream.data(), r.stream.size(), h), TDCT_OK);
+  uint32_t size = 0, crc = 0;
+  tdct::substream_record(r.stream.data(), h, 0, 0, &size, &crc);
+  const size_t begin = h.payload_offset(), end = begin + size;  // range 0's layer-0 substream: maps ... bases
+  uint32_t rejected = 0;
+  for (size_t at = begin; at < end; ++at) {
+    std::vector<uint8_t> bad = r.stream;
+    bad[at] ^= 0x5A;
+    tdct_test::fix_crcs(bad);
+    std::vector<float> out;
+    const int result = tdct_test::decode_positions(bad, bad.size(), seq.frame(0), seq.vertex_count, seq.frame_count, out);
+    ASSERT_TRUE(result == TDCT_OK || result == TDCT_ERROR_CORRUPT) << "byte " << at << ": " << result;
+    rejected += result != TDCT_OK;
+  }
+  EXPECT_GT(rejected, 0u);
 }
 
 // The golden input: a 6 x 6 grid under an explicit polynomial motion (no libm, so it is the same everywhere).
@@ -202,6 +247,9 @@ const std::string kGolden1Decoded = kGoldenDir + "/golden_v1_0_grid.f32";
 // Format 2.0, three vertex ranges.
 const std::string kGolden2Stream = kGoldenDir + "/golden_v2_0_grid.tdct";
 const std::string kGolden2Decoded = kGoldenDir + "/golden_v2_0_grid.f32";
+// Format 2.1: the same, its positions on a coded basis.
+const std::string kGolden21Stream = kGoldenDir + "/golden_v2_1_grid.tdct";
+const std::string kGolden21Decoded = kGoldenDir + "/golden_v2_1_grid.f32";
 
 // Spelled out in full, so that retuning a preset does not touch the frozen stream.
 tdct::EncoderParams golden_params() {
@@ -259,6 +307,30 @@ TEST(GoldenStream, EncoderStillWritesTheFrozenStream) {
   }
   // A change here is a format change: bump the version and freeze new golden files on purpose.
   EXPECT_EQ(r.stream, read_file(kGolden2Stream));
+}
+
+TEST(GoldenStream, Version21StreamDecodesToTheFrozenOutput) {
+  expect_decodes_to_frozen_output(kGolden21Stream, kGolden21Decoded, 2);
+  auto stream = read_file(kGolden21Stream);
+  ASSERT_GE(stream.size(), 56u);
+  EXPECT_EQ(stream[5], tdct::format::kVersionMinorCodedBasis);
+  EXPECT_EQ(stream[55], tdct::format::kTransformCodedBasis);  // byte 3 of the channel record, after 3 ranges: 40 + 12
+}
+
+TEST(GoldenStream, EncoderStillWritesTheFrozenCodedBasisStream) {
+  auto seq = golden_sequence();
+  tdct::EncoderInput input;
+  input.positions = &seq;
+  tdct::EncoderParams p = golden_params();
+  p.transform = tdct::Transform::CodedBasis;
+  auto r = tdct::encode(input, p);
+  if (const char* dir = std::getenv("TDCT_WRITE_GOLDEN")) {
+    std::ofstream(std::string(dir) + "/golden_v2_1_grid.tdct", std::ios::binary)
+        .write(reinterpret_cast<const char*>(r.stream.data()), std::streamsize(r.stream.size()));
+    std::ofstream(std::string(dir) + "/golden_v2_1_grid.f32", std::ios::binary)
+        .write(reinterpret_cast<const char*>(r.decoded[0].data()), std::streamsize(r.decoded[0].size() * 4));
+  }
+  EXPECT_EQ(r.stream, read_file(kGolden21Stream));
 }
 
 }  // namespace
