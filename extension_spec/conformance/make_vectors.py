@@ -28,7 +28,7 @@ VECTORS = [
     ("wave_k1_affine", "extension_spec/conformance/sources/morph_wave.gltf", ["--no-draco", "--clusters", "1"]),
     ("wave_paper", "extension_spec/conformance/sources/morph_wave.gltf", ["--preset", "paper", "--no-draco"]),
     ("wave_lod_draco", "extension_spec/conformance/sources/morph_wave.gltf", ["--lod", "2"]),
-    ("wave_lod_plain", "extension_spec/conformance/sources/morph_wave.gltf", ["--lod", "2", "--no-draco"]),
+    ("wave_lod_plain", "extension_spec/conformance/sources/morph_wave.gltf", ["--lod", "2", "--no-draco", "--clusters", "4"]),
     ("walk_default", "extension_spec/conformance/sources/morph_walk.gltf", []),
     ("walk_quantized_plain", "extension_spec/conformance/sources/morph_walk_quantized.gltf", ["--no-draco"]),
     ("pair_default", "extension_spec/conformance/sources/morph_pair.gltf", []),

@@ -377,6 +377,10 @@ std::string describe_file(const std::string& path) {
         for (uint32_t range = 0; range < header.range_count; ++range) s << (range ? ", " : " ") << header.range_begin(range);
         s << ")";
       }
+      // Format 2.1: the channels whose residuals are on a coded temporal basis instead of the DCT.
+      if (parse_header(bytes, size, header) == TDCT_OK)
+        for (uint32_t c = 0; c < header.channel_count; ++c)
+          if (header.coded_basis(c)) s << " coded-basis channel " << c;
       s << ", stream " << size << " B, " << 8.0 * double(size) / vf << " bpfv (motion)";
       if (exts[kExtensionName].contains("quality")) {
         const json& q = exts[kExtensionName]["quality"];

@@ -70,6 +70,10 @@ int main(int argc, char** argv) {
     ranged.range_starts = {seq.vertex_count / 4, seq.vertex_count / 2};
     ranged.coefficient_prediction = kind == tdct::testgen::Kind::ClothWave;
     write(name + "-ranges3.tdct", tdct::encode(input, ranged).stream);
+    // Format 2.1: a coded temporal basis per block (range 0's layer 0 carries it), with the three ranges.
+    tdct::EncoderParams basis = ranged;
+    basis.transform = tdct::Transform::CodedBasis;
+    write(name + "-basis.tdct", tdct::encode(input, basis).stream);
     if (kind == tdct::testgen::Kind::ArticulatedLimbs) {
       tdct::EncoderParams paper = tdct::paper_preset();
       paper.clusters = 6;
