@@ -33,9 +33,12 @@ CodedBlockBasis principal_basis(const double* block, size_t width, uint32_t n, d
   basis.q.assign(size_t(n) * n, 0);
   basis.table.assign(size_t(n) * n, 0.0f);
   // A component's error du costs |du|^2 S^2 in the trajectories (S^2 its eigenvalue); quantising its `width`
-  // coefficients at the reference step costs about width * step^2 / 12. A step d = 0.5 step sqrt(width / n) / S
-  // gives (n d^2 / 12) S^2, a quarter of that. Steps are powers of two, at least 2^-6 of the unit vector's scale
-  // and fine enough to keep |q| < 2^24.
+  // coefficients at the reference step costs about width * step^2 / 12. A step d = g step sqrt(width / n) / S gives
+  // (n d^2 / 12) S^2 = g^2 times that. g = 1/8 (1/64 of the coefficients' error) costs a few more basis bytes than
+  // g = 1/2 and keeps the search's transform-domain error estimate honest (at g = 1/2 the generated Dance-size
+  // sequence's basis looked smaller on the search's estimate and came out 4.7 % larger after rate control). Steps
+  // are powers of two, at least 2^-6 of the unit vector's scale and fine enough to keep |q| < 2^24.
+  constexpr double kGain = 0.125;
   constexpr int kMinExponent = 6, kMaxExponent = 23;
   for (uint32_t k = 0; k < n; ++k) {
     const Eigen::Index column = Eigen::Index(n - 1 - k);  // the solver sorts eigenvalues increasingly
@@ -45,7 +48,7 @@ CodedBlockBasis principal_basis(const double* block, size_t width, uint32_t n, d
       if (std::fabs(u(l)) > std::fabs(u(largest))) largest = l;
     if (u(largest) < 0) u = -u;
     const double singular = std::sqrt(std::max(solver.eigenvalues()(column), 0.0));
-    const double step = singular > 0 ? 0.5 * reference_step * std::sqrt(double(width) / n) / singular : 1.0;
+    const double step = singular > 0 ? kGain * reference_step * std::sqrt(double(width) / n) / singular : 1.0;
     int exponent = step > 0 ? int(std::ceil(-std::log2(step))) : kMaxExponent;
     exponent = std::min(std::max(exponent, kMinExponent), kMaxExponent);
     basis.exponents[k] = uint8_t(exponent);

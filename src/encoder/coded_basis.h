@@ -17,7 +17,7 @@ struct CodedBlockBasis {
 
 // The eigenvectors of R R^T (R: the block's n x width residual, row l = frame l, at `block`), by decreasing
 // eigenvalue, each quantised with a power-of-two step that makes its error in the synthesised trajectories
-// about a quarter of what quantising its coefficients at `reference_step` costs (it scales with the component's
+// about 1/64 of what quantising its coefficients at `reference_step` costs (the step scales with the component's
 // singular value). Deterministic: the same doubles give the same basis (each vector's sign fixed by its largest
 // entry). Requires 1 <= n <= width.
 CodedBlockBasis principal_basis(const double* block, size_t width, uint32_t n, double reference_step);

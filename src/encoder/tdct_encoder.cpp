@@ -1958,6 +1958,26 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
       const Recipe& r = recipes[chosen];
       candidates.clear();
       best = candidate_timed(r.clusters, r.block_length, *r.maps, nullptr, r.affine, r.affine_bits, r.coded_basis);
+      // A basis fitted to the sample flatters its candidate (the generated Dance-size sequence: estimated smaller,
+      // 4.7 % larger on every vertex): the smallest DCT candidate is built on every vertex too, and the smaller of
+      // the two streams at the target is kept.
+      if (r.coded_basis) {
+        size_t rival = sizes.size();
+        for (size_t i = 0; i < sizes.size(); ++i)
+          if (!recipes[i].coded_basis && (rival == sizes.size() || sizes[i] < sizes[rival])) rival = i;
+        if (rival < sizes.size()) {
+          const Recipe& d = recipes[rival];
+          Candidate dct = candidate_timed(d.clusters, d.block_length, *d.maps, nullptr, d.affine, d.affine_bits, false);
+          auto whole_size = [&](Candidate& c) {
+            StageTimer timer(times.search);
+            c.bound_step = step_for_error(c, setup, params.rounding, target_rms);
+            CandidateCoder coder(c, params, min_step);
+            c.bound_size = coder.build(c.bound_step).size();
+            return c.bound_size;
+          };
+          if (whole_size(dct) < whole_size(best)) best = std::move(dct);
+        }
+      }
     } else {
       best = std::move(candidates[chosen]);
     }
