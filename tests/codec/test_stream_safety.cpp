@@ -294,19 +294,25 @@ TEST(GoldenStream, Version2StreamDecodesToTheFrozenOutput) {
   EXPECT_EQ(stream[40], 3);  // three vertex ranges
 }
 
-TEST(GoldenStream, EncoderStillWritesTheFrozenStream) {
+// The golden sequence encoded with `params`; with TDCT_WRITE_GOLDEN=DIR set, also writes DIR/NAME.tdct and its
+// decoded positions DIR/NAME.f32 (freezing new golden files is a deliberate act, done once per format version).
+std::vector<uint8_t> encode_golden(const tdct::EncoderParams& params, const std::string& name) {
   auto seq = golden_sequence();
   tdct::EncoderInput input;
   input.positions = &seq;
-  auto r = tdct::encode(input, golden_params());
+  auto r = tdct::encode(input, params);
   if (const char* dir = std::getenv("TDCT_WRITE_GOLDEN")) {
-    std::ofstream(std::string(dir) + "/golden_v2_0_grid.tdct", std::ios::binary)
+    std::ofstream(std::string(dir) + "/" + name + ".tdct", std::ios::binary)
         .write(reinterpret_cast<const char*>(r.stream.data()), std::streamsize(r.stream.size()));
-    std::ofstream(std::string(dir) + "/golden_v2_0_grid.f32", std::ios::binary)
+    std::ofstream(std::string(dir) + "/" + name + ".f32", std::ios::binary)
         .write(reinterpret_cast<const char*>(r.decoded[0].data()), std::streamsize(r.decoded[0].size() * 4));
   }
+  return r.stream;
+}
+
+TEST(GoldenStream, EncoderStillWritesTheFrozenStream) {
   // A change here is a format change: bump the version and freeze new golden files on purpose.
-  EXPECT_EQ(r.stream, read_file(kGolden2Stream));
+  EXPECT_EQ(encode_golden(golden_params(), "golden_v2_0_grid"), read_file(kGolden2Stream));
 }
 
 TEST(GoldenStream, Version21StreamDecodesToTheFrozenOutput) {
@@ -318,19 +324,9 @@ TEST(GoldenStream, Version21StreamDecodesToTheFrozenOutput) {
 }
 
 TEST(GoldenStream, EncoderStillWritesTheFrozenCodedBasisStream) {
-  auto seq = golden_sequence();
-  tdct::EncoderInput input;
-  input.positions = &seq;
   tdct::EncoderParams p = golden_params();
   p.transform = tdct::Transform::CodedBasis;
-  auto r = tdct::encode(input, p);
-  if (const char* dir = std::getenv("TDCT_WRITE_GOLDEN")) {
-    std::ofstream(std::string(dir) + "/golden_v2_1_grid.tdct", std::ios::binary)
-        .write(reinterpret_cast<const char*>(r.stream.data()), std::streamsize(r.stream.size()));
-    std::ofstream(std::string(dir) + "/golden_v2_1_grid.f32", std::ios::binary)
-        .write(reinterpret_cast<const char*>(r.decoded[0].data()), std::streamsize(r.decoded[0].size() * 4));
-  }
-  EXPECT_EQ(r.stream, read_file(kGolden21Stream));
+  EXPECT_EQ(encode_golden(p, "golden_v2_1_grid"), read_file(kGolden21Stream));
 }
 
 }  // namespace
