@@ -99,13 +99,26 @@ p = r["primitives"][0]
 for key in ("motion_bytes", "base_bytes", "motion_bpfv", "rmse_percent", "max_percent", "stages"):
     assert key in p, key
 parts = p["motion_parts"]  # each side part coded alone; the coefficients are the rest of the stream (at least 0)
-side = sum(parts[k] for k in ("header", "labels", "affine_maps", "end_of_block"))
+side = sum(parts[k] for k in ("header", "labels", "affine_maps", "end_of_block", "basis"))
+assert p["transform"] in ("dct", "basis") and (parts["basis"] > 0) == (p["transform"] == "basis"), (p["transform"], parts)
 assert parts["coefficients"] == max(0, p["motion_bytes"] - side) and parts["header"] > 0, parts
 assert 6 <= p["affine_bits"] <= 26 and p["block_length"] >= 1, p
 t = r["totals"]
 for key in ("motion_bpfv", "with_base_bpfv", "file_bpfv", "rmse_percent", "max_percent"):
     assert t[key] > 0, key
 EOF
+# --transform: a coded temporal basis (format 2.1) when asked for; a value it does not know is refused.
+expect 0 compress "$sphere" "$work/basis.glb" --transform basis --json
+python3 - "$work/stdout" <<'EOF' || fail "--transform basis: see above"
+import json, sys
+p = json.load(open(sys.argv[1]))["primitives"][0]
+assert p["transform"] == "basis" and p["motion_parts"]["basis"] > 0, p
+EOF
+expect 0 info "$work/basis.glb"
+has "$work/stdout" "TDCT v2.1"
+has "$work/stdout" "coded-basis channel 0"
+expect 1 compress "$sphere" "$work/bad.glb" --transform bogus
+has "$work/stderr" "--transform takes dct, basis or auto"
 expect 2 compress "$cube" "$work/missing.glb" --out-dir "$work/out" --json
 python3 - "$work/stdout" <<'EOF' || fail "several-input --json report: see above"
 import json, sys
