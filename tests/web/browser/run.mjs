@@ -48,6 +48,8 @@ const samples = [
   'gltf_samples/AnimatedMorphCube/AnimatedMorphCube.gltf',
   'gltf_samples/AnimatedMorphSphere/AnimatedMorphSphere.gltf',
 ].map((p) => ({ input: join(root, p), variants: ['default', 'lod', 'paper'] }));
+// A format 2.1 stream (a coded temporal basis) without the corpus too: the samples' defaults keep the DCT.
+samples[2].variants.push('basis');
 const corpusDir = join(root, '../shared/corpus');
 const corpus = [
   { input: 'MorphStressTest/glTF/MorphStressTest.gltf', variants: ['default', 'lod', 'paper'] },
@@ -59,7 +61,8 @@ const corpus = [
   { input: 'classic/cow.glb', variants: ['default', 'lod'] },
   { input: 'classic/horse-gallop.glb', variants: ['default', 'paper'] },
 ].map((c) => ({ ...c, input: join(corpusDir, c.input) }));
-const OPTIONS = { default: [], lod: ['--lod', '3'], paper: ['--preset', 'paper'], bake: ['--bake-skin'] };
+const OPTIONS = { default: [], lod: ['--lod', '3'], paper: ['--preset', 'paper'], bake: ['--bake-skin'],
+  basis: ['--transform', 'basis'] };
 const cases = [...samples];
 if (existsSync(corpusDir)) cases.push(...corpus);
 else if (process.env.CI) {
