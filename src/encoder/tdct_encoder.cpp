@@ -1028,12 +1028,6 @@ AffinePart identity_affine(const Setup& s, const EncoderParams& params) {
   return part;
 }
 
-// The candidate (K, block length) with `maps` (make_affine(), with their labels). With `sample` (ascending vertex
-// indices), only those vertices' residual spectra: a stand-in whose coded size, scaled up, estimates the whole
-// candidate's at a fraction of the cost (each vertex's spectrum is computed exactly as in the whole candidate).
-// Without `affine` prediction every channel is predicted by frame 0 itself (kPredictNone), K is 1, the labels are
-// 0 and `maps` are identity_affine(): the model for short animations, where the maps cost more than the residual
-// bits they save.
 // Whether a coded basis (2.1) can replace the DCT of a channel of V vertices in blocks of `block_length` (0: the
 // whole sequence) of T frames: blocks within the format's limit and no longer than the trajectories are many
 // (the basis is square and the coefficients determine it).
@@ -1042,6 +1036,12 @@ bool coded_basis_allowed(uint32_t T, uint32_t block_length, uint32_t V) {
   return T > 0 && n <= format::kMaxBasisLength && uint64_t(n) <= uint64_t(V) * 3;
 }
 
+// The candidate (K, block length) with `maps` (make_affine(), with their labels). With `sample` (ascending vertex
+// indices), only those vertices' residual spectra: a stand-in whose coded size, scaled up, estimates the whole
+// candidate's at a fraction of the cost (each vertex's spectrum is computed exactly as in the whole candidate).
+// Without `affine` prediction every channel is predicted by frame 0 itself (kPredictNone), K is 1, the labels are
+// 0 and `maps` are identity_affine(): the model for short animations, where the maps cost more than the residual
+// bits they save.
 Candidate make_candidate(const Setup& s, const EncoderParams& params, uint32_t K, uint32_t block_length,
                          const AffinePart& maps, const std::vector<uint32_t>* sample = nullptr, bool affine = true,
                          bool coded_basis = false) {
@@ -1795,14 +1795,19 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
   // candidate is then built on every vertex. On small meshes every candidate is built and coded whole.
   const std::vector<uint32_t> sample = searching ? search_sample(setup.V) : std::vector<uint32_t>();
   const std::vector<uint32_t>* sample_or_null = sample.empty() ? nullptr : &sample;
-  auto size_of = [&](Candidate& c) -> size_t {
+  // A whole candidate's size: its stream at the step that bounds its error by the target.
+  auto whole_size = [&](Candidate& c) -> size_t {
     StageTimer timer(times.search);
     c.bound_step = step_for_error(c, setup, params.rounding, target_rms);
     CandidateCoder coder(c, params, min_step);
-    if (!sample_or_null) {
-      c.bound_size = coder.build(c.bound_step).size();
-      return c.bound_size;
-    }
+    c.bound_size = coder.build(c.bound_step).size();
+    return c.bound_size;
+  };
+  auto size_of = [&](Candidate& c) -> size_t {
+    if (!sample_or_null) return whole_size(c);
+    StageTimer timer(times.search);
+    c.bound_step = step_for_error(c, setup, params.rounding, target_rms);
+    CandidateCoder coder(c, params, min_step);
     const format::Header whole = candidate_header(setup, params, c.h.cluster_count, c.h.block_length);
     const std::vector<uint16_t> labels16(c.labels.begin(), c.labels.end());
     const size_t label_bytes = StreamBuilder(whole, labels16, c.affine_q).label_bytes();
@@ -1914,8 +1919,8 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
       // trajectories that a few temporal shapes span.
       size_t best_affine = sizes.size(), best_unpredicted = sizes.size();
       for (size_t i = 0; i < sizes.size(); ++i) {
-        size_t& best = recipes[i].affine ? best_affine : best_unpredicted;
-        if (best == sizes.size() || sizes[i] < sizes[best]) best = i;
+        size_t& slot = recipes[i].affine ? best_affine : best_unpredicted;
+        if (slot == sizes.size() || sizes[i] < sizes[slot]) slot = i;
       }
       const uint32_t sized_vertices = sample_or_null ? uint32_t(sample.size()) : setup.V;
       batch.clear();
@@ -1968,13 +1973,6 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
         if (rival < sizes.size()) {
           const Recipe& d = recipes[rival];
           Candidate dct = candidate_timed(d.clusters, d.block_length, *d.maps, nullptr, d.affine, d.affine_bits, false);
-          auto whole_size = [&](Candidate& c) {
-            StageTimer timer(times.search);
-            c.bound_step = step_for_error(c, setup, params.rounding, target_rms);
-            CandidateCoder coder(c, params, min_step);
-            c.bound_size = coder.build(c.bound_step).size();
-            return c.bound_size;
-          };
           if (whole_size(dct) < whole_size(best)) best = std::move(dct);
         }
       }
