@@ -56,7 +56,8 @@ const char* kCompressOptionsHelp = R"(options (numbers outside the range given a
                            (default 0.05); the motion stream, the keyed tracks and the Draco bases share it
   --max-error PCT          in (0, 100]: hard cap on the largest vertex error of morph-target primitives (shown
                            frames and key frames, % of the diagonal; default: 3.8 x the target rmse, kept when
-                           it can be) and of the vertices the keyed tracks move (with the Draco bases' error).
+                           it can be) and of the vertices the keyed tracks move (with the Draco bases' error;
+                           default: the tracks that make errors above 3.8 x the rmse get finer, where they can).
                            Met closed loop (outlier vertices re-quantised, else a finer step; finer tracks); if a
                            primitive or the tracks cannot meet it the output is still written, a warning says
                            what was reached, and the exit status is 5

@@ -725,6 +725,8 @@ CompressOptions resolve_compress_options(const CompressOptions& requested) {
     if (!o.track_caps_given.weights) o.tracks.weights_absolute = defaults.weights_absolute * scale;
   }
   o.tracks.max_vertex_error_percent = o.codec.max_error_percent;  // --max-error holds the tracks' vertices too
+  // Without it, the tracks keep the codec's ratio of largest error to rmse where they can.
+  o.tracks.max_error_ratio = o.codec.step_mode == StepMode::TargetRmse ? o.codec.max_error_ratio : 0.0;
   // ... and may grow past that where they bind before the vertex target (TrackOptions::growable_caps).
   if (o.codec.step_mode == StepMode::TargetRmse && o.tracks.target_vertex_rmse_percent > 0) {
     TrackOptions::GrowableCaps& g = o.tracks.growable_caps;

@@ -40,6 +40,10 @@ struct Track {
   bool moves_morph = false;   // animating those nodes moves a primitive with morph targets (see morph_movers)
   double reach = 0;           // vertex displacement (world units) per unit of this track's error; 0 = unknown
   double moved_size = 0;      // the smallest bbox diagonal of the animated primitives its nodes move; 0 = unknown
+  // A limit on its cap where the largest-error refinement (refine_largest_errors) made it finer (INFINITY: none);
+  // the searches' alpha and cap growth do not loosen it.
+  double cap_limit = INFINITY;
+  double fitted_cap = 0;  // the cap of its last fit (fit_all)
   std::vector<float> values;  // as coded: rotations sign-continuous
   std::vector<float> original;
   uint64_t input_bytes = 0;
@@ -415,6 +419,12 @@ struct Fitted;
 
 struct VertexErrors {
   double rmse = 0, max = 0;  // overall rmse (weighted mean), largest max error
+  // Per VertexCheck case, per pose of the case: the largest error (% of the case's diagonal) and its vertex.
+  struct Worst {
+    double percent = 0;
+    size_t vertex = 0;
+  };
+  std::vector<std::vector<Worst>> worst;
   double morph = 0;          // the largest rmse of a primitive with morph targets
   // The overall rmse of the primitives without morph targets (of all when every one has some): what the target
   // controls, as the motion codec brings the morph-target primitives to the target itself.
@@ -470,6 +480,8 @@ struct VertexCheck {
 
   // The errors, % of the diagonals, with the tracks decoded as in `fitted`.
   VertexErrors measure(const std::vector<AnimationTracks>& all, const Fitted& fitted);
+  // Makes the evaluator read the tracks as `fitted` decodes them.
+  void load(const std::vector<AnimationTracks>& all, const Fitted& fitted);
 };
 
 // The user's cap for a track, in the track's unit (degrees for rotations).
@@ -535,7 +547,8 @@ Fitted fit_all(std::vector<AnimationTracks>& all, const TrackOptions& o, double 
         Track& t = all[a].tracks[i];
         const bool mover = t.moves_morph && morph_displacement >= 0;
         const TrackOptions& to = mover && morph_o ? *morph_o : o;
-        const double cap = cap_of(t, to, scene_size, mover ? morph_displacement : displacement);
+        const double cap = std::min(t.cap_limit, cap_of(t, to, scene_size, mover ? morph_displacement : displacement));
+        t.fitted_cap = cap;
         f.decoded[a][i] = fit_step(t, cap, t.path == Path::Rotation ? cap : to.rotation_degrees, &f.steps[a][i]);
       });
   }
@@ -548,36 +561,44 @@ Fitted fit_all(std::vector<AnimationTracks>& all, const TrackOptions& o, double 
   return f;
 }
 
-VertexErrors VertexCheck::measure(const std::vector<AnimationTracks>& all, const Fitted& fitted) {
-  if (fitted.measured) return fitted.errors;  // the same decodings give the same figures
+void VertexCheck::load(const std::vector<AnimationTracks>& all, const Fitted& fitted) {
   for (size_t a = 0; a < all.size(); ++a)
     for (size_t i = 0; i < all[a].tracks.size(); ++i)
       evaluator.replace_accessor_values(all[a].tracks[i].accessor, fitted.decoded[a][i]);
+}
+
+VertexErrors VertexCheck::measure(const std::vector<AnimationTracks>& all, const Fitted& fitted) {
+  if (fitted.measured) return fitted.errors;  // the same decodings give the same figures
+  load(all, fitted);
   VertexErrors e;
   double weighted = 0, weights = 0, unmorphed = 0, unmorphed_weights = 0;
   for (const Case& c : cases) {
     evaluator.trajectories(c.instance, c.poses, got);
     const size_t F = c.poses.size(), V = got.size() / (3 * F);
     std::vector<double> frame_squared(F, 0.0);
-    // Poses on threads: each pose's sum still adds the vertices in order; the largest is the same in any order.
-    std::vector<double> chunk_worst(std::min<size_t>(F, 4 * thread_count()), 0.0);
-    parallel_for(chunk_worst.size(), 1, [&](size_t chunk_begin, size_t chunk_end) {
+    // Poses on threads: each pose's sum still adds the vertices in order, and its largest error is the first
+    // vertex's of the largest, whatever the chunks (thread count).
+    std::vector<VertexErrors::Worst> pose_worst(F);  // squared distance in `percent` until the end
+    const size_t chunks = std::min<size_t>(F, 4 * thread_count());
+    parallel_for(chunks, 1, [&](size_t chunk_begin, size_t chunk_end) {
       for (size_t chunk = chunk_begin; chunk < chunk_end; ++chunk) {
-        const size_t f0 = F * chunk / chunk_worst.size(), f1 = F * (chunk + 1) / chunk_worst.size();
-        double worst = 0;
+        const size_t f0 = F * chunk / chunks, f1 = F * (chunk + 1) / chunks;
         for (size_t v = 0; v < V; ++v)
           for (size_t f = f0; f < f1; ++f) {
             const size_t at = (v * F + f) * 3;
             double d2 = 0;
             for (int k = 0; k < 3; ++k) d2 += (got[at + k] - c.reference[at + k]) * (got[at + k] - c.reference[at + k]);
             frame_squared[f] += d2;
-            worst = std::max(worst, d2);
+            if (d2 > pose_worst[f].percent) pose_worst[f] = {d2, v};
           }
-        chunk_worst[chunk] = worst;
       }
     });
     double worst = 0;
-    for (double w : chunk_worst) worst = std::max(worst, w);
+    for (VertexErrors::Worst& w : pose_worst) {
+      w.percent = 100.0 * std::sqrt(w.percent) / c.diagonal;
+      worst = std::max(worst, w.percent);
+    }
+    e.worst.push_back(std::move(pose_worst));
     double rmse = 0;
     for (double sq : frame_squared) rmse += std::sqrt(sq / double(V)) / double(F);
     const double percent = 100.0 * rmse / c.diagonal, weight = double(V * F);
@@ -589,12 +610,91 @@ VertexErrors VertexCheck::measure(const std::vector<AnimationTracks>& all, const
       unmorphed += weight * percent;
       unmorphed_weights += weight;
     }
-    e.max = std::max(e.max, 100.0 * std::sqrt(worst) / c.diagonal);
+    e.max = std::max(e.max, worst);
   }
   e.rmse = weights > 0 ? weighted / weights : 0;
   e.any_unmorphed = unmorphed_weights > 0;
   e.controlled = e.any_unmorphed ? unmorphed / unmorphed_weights : e.rmse;
   return e;
+}
+
+// Largest errors (issue 11): a vertex far above the rmse shows as popping, and a few coarse tracks of a bone chain
+// are enough to make one (RobotExpressive's largest error was 10.7 times its rmse, Fox's 6.1). While a primitive
+// without morph targets has a vertex above `cap` at some pose, the tracks of that pose's animation whose exact
+// values would lower that vertex's error the most (at least half as much as the best one) get a cap limit of
+// kFiner times their cap, and every track is refitted (`refit`). Each round mends the worst pose of every
+// animation of every primitive. Lowering every track's error instead (a smaller alpha: --max-error) costs bytes
+// everywhere and lowers the rmse with the max: RobotExpressive at --max-error 0.19 kept a max 7.9 times its rmse.
+// Stops when no vertex is above the cap, when two rounds did not lower the largest error by 1 % (what is left is
+// the bases', or a step the format cannot refine), or after kRounds. Returns the rounds that refitted.
+template <class Refit>
+int refine_largest_errors(std::vector<AnimationTracks>& all, Fitted& fitted, VertexCheck& check, double cap,
+                          Refit&& refit) {
+  constexpr int kRounds = 24;
+  constexpr double kFiner = 0.5;  // 0.4 and 0.25: the same largest errors, more bytes (Fox +24, +84 B)
+  std::vector<double> positions;  // one pose of one case
+  std::set<std::pair<size_t, size_t>> refined;  // (animation, track) made finer this round: once each
+  // Refines the tracks that make vertex `vertex`'s error at pose `f` of case `c`.
+  auto refine_site = [&](const VertexCheck::Case& c, size_t f, size_t vertex) {
+    const scene::Pose pose = c.poses[f];
+    const size_t F = c.poses.size();
+    auto error_now = [&] {
+      check.evaluator.trajectories(c.instance, {pose}, positions);
+      double d2 = 0;
+      for (size_t k = 0; k < 3; ++k) {
+        const double d = positions[vertex * 3 + k] - c.reference[(vertex * F + f) * 3 + k];
+        d2 += d * d;
+      }
+      return std::sqrt(d2);
+    };
+    const double now = error_now();
+    for (size_t a = 0; a < all.size(); ++a) {
+      if (all[a].animation != pose.animation) continue;
+      std::vector<double> gain(all[a].tracks.size(), 0.0);
+      double best = 0;
+      for (size_t i = 0; i < all[a].tracks.size(); ++i) {
+        const Track& t = all[a].tracks[i];
+        if (t.path == Path::Times || refined.count({a, i})) continue;
+        check.evaluator.replace_accessor_values(t.accessor, t.values);  // this track exact, the others as fitted
+        gain[i] = now - error_now();
+        check.evaluator.replace_accessor_values(t.accessor, fitted.decoded[a][i]);
+        best = std::max(best, gain[i]);
+      }
+      if (!(best > 0)) continue;
+      for (size_t i = 0; i < gain.size(); ++i)
+        if (gain[i] >= 0.5 * best) {
+          Track& t = all[a].tracks[i];
+          t.cap_limit = kFiner * t.fitted_cap;
+          refined.insert({a, i});
+        }
+    }
+  };
+  int rounds = 0, stalled = 0;
+  while (rounds < kRounds && stalled < 2) {
+    check.load(all, fitted);
+    refined.clear();
+    for (size_t ci = 0; ci < check.cases.size() && ci < fitted.errors.worst.size(); ++ci) {
+      const VertexCheck::Case& c = check.cases[ci];
+      if (c.morph) continue;  // the motion codec caps those (EncoderParams::max_error_ratio), its error on top
+      const std::vector<VertexErrors::Worst>& pose_worst = fitted.errors.worst[ci];
+      std::map<int, size_t> worst_pose;  // animation -> its worst pose (the first of equals)
+      for (size_t f = 0; f < c.poses.size(); ++f) {
+        auto [it, added] = worst_pose.emplace(c.poses[f].animation, f);
+        if (!added && pose_worst[f].percent > pose_worst[it->second].percent) it->second = f;
+      }
+      for (const auto& [animation, f] : worst_pose)
+        if (pose_worst[f].percent > cap) refine_site(c, f, pose_worst[f].vertex);
+    }
+    if (refined.empty()) break;
+    Fitted f = refit();
+    f.errors = check.measure(all, f);
+    f.measured = true;
+    f.log2_alpha = fitted.log2_alpha, f.log2_morph_alpha = fitted.log2_morph_alpha, f.log2_growth = fitted.log2_growth;
+    stalled = f.errors.max > 0.99 * fitted.errors.max ? stalled + 1 : 0;
+    fitted = std::move(f);
+    ++rounds;
+  }
+  return rounds;
 }
 
 const uint8_t* view_bytes(const Document& doc, int view, size_t* size) {
@@ -828,11 +928,30 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& request
                       [&, a = fitted.log2_alpha, m = fitted.log2_morph_alpha](double x) {
                         return controlled_excess(trial(a, m, x));
                       });
+    // The largest error within max_error_ratio of the controlled rmse where tracks make it (not with --max-error,
+    // whose cap the searches above meet). The rmse falls below the target with it (RobotExpressive 0.050 -> 0.024 %,
+    // Fox 0.050 -> 0.042 %); searching the stages above again with that cap, for the other tracks to grow back,
+    // gave Fox 84 B (0.2 %) and RobotExpressive nothing, for 1.2 s more of RobotExpressive's 2.2 s.
+    double ratio_cap = 0;
+    if (found && max_cap <= 0 && options.max_error_ratio > 0 && fitted.errors.any_unmorphed &&
+        fitted.errors.max > options.max_error_ratio * fitted.errors.controlled) {
+      ratio_cap = options.max_error_ratio * fitted.errors.controlled;
+      report.refine_rounds = refine_largest_errors(
+          all, fitted, *check, ratio_cap,
+          [&, a = fitted.log2_alpha, m = fitted.log2_morph_alpha, g = fitted.log2_growth] {
+            return fit_all(all, grown_caps(options, std::exp2(g)), scene_size, std::exp2(a) * unit,
+                           std::isnan(m) ? -1.0 : std::exp2(m) * unit, &options);
+          });
+    }
     // Short of the target: say why, in the target-error mode (growable caps; elsewhere the target is not what the
     // user asked for).
     if (found && options.growable_caps.any() && fitted.errors.any_unmorphed && fitted.errors.controlled < 0.95 * target) {
       char line[400];
-      if (max_bound)
+      if (ratio_cap > 0)
+        std::snprintf(line, sizeof line,
+                      "animation tracks: target error %.4g %% not reached (%.4g %%): the largest vertex errors are kept "
+                      "within %.3g x the rmse (%.4g %%)", target, fitted.errors.controlled, options.max_error_ratio, ratio_cap);
+      else if (max_bound)
         std::snprintf(line, sizeof line,
                       "animation tracks: target error %.4g %% not reached (%.4g %%): --max-error %.4g %% binds first",
                       target, fitted.errors.controlled, max_cap);

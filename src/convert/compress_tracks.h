@@ -43,6 +43,9 @@ struct TrackOptions {
   // A hard cap on the largest animated vertex error (% of the diagonal, as compare reports it; `--max-error`), met
   // with the vertex target; 0 = none.
   double max_vertex_error_percent = 0;
+  // Without that cap: the tracks whose error makes the largest vertex errors exceed this multiple of the rmse are
+  // made finer, one by one (0 = not); compress sets the motion codec's EncoderParams::max_error_ratio.
+  double max_error_ratio = 0;
 };
 
 struct TrackReport {
@@ -63,6 +66,7 @@ struct TrackReport {
   double morph_vertex_rmse_percent = 0;  // the worst rmse on a primitive with morph targets
   bool vertex_checked = false;
   bool max_error_met = true;  // TrackOptions::max_vertex_error_percent, when one was asked
+  int refine_rounds = 0;      // rounds of the largest-error refinement (TrackOptions::max_error_ratio) that refitted
 };
 
 // A primitive's base as its Draco coding will decode it (positions rounded to the grid, skin weights to their

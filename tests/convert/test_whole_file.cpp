@@ -405,7 +405,8 @@ TEST(WholeFile, SkinWeightsAreEightBitsUnlessTheTargetIsFine) {
 // A spinning, swaying rig of 6 nodes over a static sheet, as exporters write it: every sampler has its own
 // key-time accessor (here 12 hold the same 120 times), one sampler has other times and one identical time
 // accessor carries a name. The sheet's accessors come after the animation's, so removing accessors renumbers them.
-Document rig_with_duplicate_times(bool unknown_extension) {
+// With `sheet_at_root`, the root node shows the sheet too: at the chain's other end from the tip's.
+Document rig_with_duplicate_times(bool unknown_extension, bool sheet_at_root = false) {
   Document doc;
   doc.json["asset"] = {{"version", "2.0"}};
   const int keys = 120;
@@ -443,6 +444,7 @@ Document rig_with_duplicate_times(bool unknown_extension) {
   doc.json["meshes"] = json::array({{{"primitives", json::array({{{"attributes", {{"POSITION", first}, {"NORMAL", first + 1}, {"TEXCOORD_0", first + 2}}},
                                                                   {"indices", first + 3}}})}}});
   nodes[6]["mesh"] = 0;
+  if (sheet_at_root) nodes[0]["mesh"] = 0;
   if (unknown_extension) {
     nodes[0]["extensions"] = {{"EXT_unknown_rig", {{"accessor", first}}}};
     doc.json["extensionsUsed"] = {"EXT_unknown_rig"};
@@ -611,6 +613,48 @@ TEST(WholeFile, MaxErrorCapsTheTracksVertices) {
   options.codec.max_error_percent = 1e-5;  // below the Draco base's own rounding
   const CompressReport unmet = compress_file((dir / "rig.glb").string(), (dir / "unmet.glb").string(), options);
   EXPECT_FALSE(unmet.tracks.max_error_met);
+  fs::remove_all(dir);
+}
+
+// Without --max-error, the default keeps the largest vertex error the tracks make within the codec's ratio of the
+// rmse (issue 11: popping vertices), by making finer only the tracks that make the worst vertices. Against the same
+// compression without it (max_error_ratio 0): the largest error within the ratio of that rmse, in about as many
+// bytes as the same cap met with every track finer (the --max-error route: 1.7 % smaller here at 0.01 %, the same
+// at 0.05 %; 1.3 % larger on Fox, 0.3 % on RobotExpressive); a warning where the rmse falls below the target.
+// The rig shows the sheet at both ends of its 7-node chain: the tip's gathers every joint's error.
+TEST(WholeFile, LargestErrorsStayWithinTheRatioOfTheRmse) {
+  const fs::path dir = scratch_dir();
+  save(rig_with_duplicate_times(false, true), (dir / "rig.glb").string());
+  const std::string rig = (dir / "rig.glb").string();
+  for (double target : {0.05, 0.01}) {
+    SCOPED_TRACE(target);
+    CompressOptions options;
+    options.target_error_percent = target;
+    options.codec.max_error_ratio = 0;
+    const CompressReport plain = compress_file(rig, (dir / "plain.glb").string(), options);
+    const auto before = tdct::compare::compare_files(rig, (dir / "plain.glb").string()).animated.overall;
+    const double ratio = tdct::default_preset().max_error_ratio, cap = ratio * before.rmse_percent;
+    options.codec.max_error_percent = cap;
+    const CompressReport everywhere = compress_file(rig, (dir / "everywhere.glb").string(), options);
+    const auto all_finer = tdct::compare::compare_files(rig, (dir / "everywhere.glb").string()).animated.overall;
+    options.codec.max_error_percent = 0;
+    options.codec.max_error_ratio = ratio;
+    const CompressReport refined = compress_file(rig, (dir / "refined.glb").string(), options);
+    const auto after = tdct::compare::compare_files(rig, (dir / "refined.glb").string()).animated.overall;
+    std::printf("target %g %%: rmse / max %.5f / %.5f %% (%llu B) -> %.5f / %.5f %% (%llu B, %d rounds); every track "
+                "finer: %.5f / %.5f %% (%llu B)\n", target, before.rmse_percent, before.max_percent,
+                (unsigned long long)plain.output_bytes, after.rmse_percent, after.max_percent,
+                (unsigned long long)refined.output_bytes, refined.tracks.refine_rounds, all_finer.rmse_percent,
+                all_finer.max_percent, (unsigned long long)everywhere.output_bytes);
+    EXPECT_EQ(plain.tracks.refine_rounds, 0);
+    ASSERT_GT(before.max_percent, cap) << "the rig must need it";
+    EXPECT_GT(refined.tracks.refine_rounds, 0);
+    EXPECT_LE(after.max_percent, cap * 1.01);
+    EXPECT_LE(refined.output_bytes, everywhere.output_bytes * 1.02);
+    bool warned = false;
+    for (const std::string& w : refined.warnings) warned |= w.find("largest vertex errors are kept within") != std::string::npos;
+    EXPECT_EQ(warned, after.rmse_percent < 0.95 * target);
+  }
   fs::remove_all(dir);
 }
 
