@@ -550,7 +550,8 @@ nlohmann::json report_json(const CompressReport& r, const std::string& input, co
                  {"max_weight_error", k.max_weight_error}};
   if (k.vertex_checked)
     tracks.update({{"vertex_rmse_percent", k.vertex_rmse_percent}, {"vertex_max_percent", k.vertex_max_percent},
-                   {"cap_growth", k.cap_growth}});
+                   {"cap_growth", k.cap_growth}, {"refine_rounds", k.refine_rounds}});
+  if (!k.rate_control.empty()) tracks["rate_control"] = k.rate_control;
   const double vf = t.vertex_frames;
   json totals = {{"vertex_frames", vf}, {"motion_bytes", t.motion_bytes}, {"base_bytes", t.base_bytes}};
   if (vf > 0)

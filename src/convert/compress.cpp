@@ -585,6 +585,8 @@ CompressReport compress_in_memory(Document& doc, const CompressOptions& requeste
       expected_bases = expected_static_bases(doc, static_coding);
     }
   }
+  // As for the motion streams (rate_control_finer): more accurate than the default target is a note, not a warning.
+  coding.tracks.warn_when_finer = requested.target_error_percent.has_value();
   report.tracks = compress_animation_tracks(doc, coding.tracks, report.warnings, expected_bases);
   report.stages.tracks = seconds_since(stage_start);
   // The morph weights' error (at most morph_share of the target, see TrackOptions; compress_animation_tracks

@@ -968,7 +968,8 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& request
         std::snprintf(line, sizeof line,
                       "animation tracks: target error %.4g %% not reached (%.4g %%): the tracks' error caps bind at "
                       "%.0f x their default", target, fitted.errors.controlled, TrackOptions::kMaxCapGrowth);
-      warnings.push_back(line);
+      if (ratio_cap > 0 && !options.warn_when_finer) report.rate_control = line;
+      else warnings.push_back(line);
     }
   }
   if (vertex_target && options.max_vertex_error_percent > 0 && fitted.errors.max > options.max_vertex_error_percent) {

@@ -46,6 +46,9 @@ struct TrackOptions {
   // Without that cap: the tracks whose error makes the largest vertex errors exceed this multiple of the rmse are
   // made finer, one by one (0 = not); compress sets the motion codec's EncoderParams::max_error_ratio.
   double max_error_ratio = 0;
+  // Whether a rmse that ratio keeps below the target is a warning (the user asked for that target) or only the
+  // report's rate_control note (the default target).
+  bool warn_when_finer = true;
 };
 
 struct TrackReport {
@@ -67,6 +70,7 @@ struct TrackReport {
   bool vertex_checked = false;
   bool max_error_met = true;  // TrackOptions::max_vertex_error_percent, when one was asked
   int refine_rounds = 0;      // rounds of the largest-error refinement (TrackOptions::max_error_ratio) that refitted
+  std::string rate_control;   // why the vertex target was not reached, when the reason is not a warning
 };
 
 // A primitive's base as its Draco coding will decode it (positions rounded to the grid, skin weights to their
