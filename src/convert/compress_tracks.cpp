@@ -623,8 +623,9 @@ VertexErrors VertexCheck::measure(const std::vector<AnimationTracks>& all, const
 // without morph targets has a vertex above `cap` at some pose, the tracks of that pose's animation whose exact
 // values would lower that vertex's error the most (at least half as much as the best one) get a cap limit of
 // kFiner times their cap, and every track is refitted (`refit`). Each round mends the worst pose of every
-// animation of every primitive. Lowering every track's error instead (a smaller alpha: --max-error) costs bytes
-// everywhere and lowers the rmse with the max: RobotExpressive at --max-error 0.19 kept a max 7.9 times its rmse.
+// animation of every primitive. Lowering every track's error instead (a smaller alpha, as --max-error does) lowers
+// the rmse with the max: Fox at --max-error 0.19 came out at 6.4 times its rmse and 1.3 % larger, against 4.4 times
+// here; on RobotExpressive, whose worst vertices depend on most of its tracks, both give 7.9 times.
 // Stops when no vertex is above the cap, when two rounds did not lower the largest error by 1 % (what is left is
 // the bases', or a step the format cannot refine), or after kRounds. Returns the rounds that refitted.
 template <class Refit>
