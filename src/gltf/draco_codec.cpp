@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <memory>
 
 #include <draco/compression/config/compression_shared.h>
@@ -119,7 +120,25 @@ std::unique_ptr<draco::Mesh> build_mesh(const DracoInput& input, const DracoSett
   for (size_t i = 0; i < input.indices.size(); i += 3)
     mesh->AddFace({draco::PointIndex(input.indices[i]), draco::PointIndex(input.indices[i + 1]),
                    draco::PointIndex(input.indices[i + 2])});
-  for (const auto& original : input.attributes) {
+  for (size_t a = 0; a < input.attributes.size(); ++a) {
+    const DracoInput::Attribute& original = input.attributes[a];
+    // An attribute equal to an earlier one of the same kind and precision (exporters often write TEXCOORD_1 as a
+    // copy of TEXCOORD_0) names that one's Draco attribute: the extension maps both to one id, coded once.
+    // MorphStressTest's main primitive: 6,605 -> 5,623 B (gzip -9 had already found the copy).
+    bool shared = false;
+    for (size_t e = 0; e < a && !shared; ++e) {
+      const DracoInput::Attribute& earlier = input.attributes[e];
+      if (earlier.components == original.components && draco_type(earlier.gltf_name) == draco_type(original.gltf_name) &&
+          quantization_bits(earlier.gltf_name, settings) == quantization_bits(original.gltf_name, settings) &&
+          is_integer_attribute(earlier.gltf_name, settings) == is_integer_attribute(original.gltf_name, settings) &&
+          starts_with(earlier.gltf_name, "WEIGHTS_") == starts_with(original.gltf_name, "WEIGHTS_") &&
+          attribute_index.count(earlier.gltf_name) &&
+          std::memcmp(earlier.values.data(), original.values.data(), original.values.size() * sizeof(float)) == 0) {
+        attribute_index[original.gltf_name] = attribute_index[earlier.gltf_name];
+        shared = true;
+      }
+    }
+    if (shared) continue;
     const bool weights = starts_with(original.gltf_name, "WEIGHTS_") && settings.weights_bits > 0;
     DracoInput::Attribute quantized;
     if (weights) {

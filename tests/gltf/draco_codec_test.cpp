@@ -109,6 +109,39 @@ TEST(Draco, LosslessAttributesDecodeExactly) {
   }
 }
 
+// A texture coordinate set that copies another (exporters often write TEXCOORD_1 so) names the same Draco
+// attribute, coded once: a smaller stream, both sets decode to the same values as before. A set that differs in
+// one value, or a kind with other bits, keeps its own attribute.
+TEST(Draco, EqualAttributeCopiesShareOneDracoAttribute) {
+  DracoInput mesh = testing::grid(24);
+  DracoInput::Attribute copy = mesh.attributes[1];
+  copy.gltf_name = "TEXCOORD_1";
+  DracoInput with_copy = mesh, with_near_copy = mesh;
+  with_copy.attributes.push_back(copy);
+  copy.values[7] += 1.0f / 64;
+  with_near_copy.attributes.push_back(copy);
+  const DracoSettings settings;
+  const DracoOutput alone = encode_draco(mesh, settings), shared = encode_draco(with_copy, settings),
+                    separate = encode_draco(with_near_copy, settings);
+  EXPECT_EQ(shared.attribute_ids.at("TEXCOORD_1"), shared.attribute_ids.at("TEXCOORD_0"));
+  EXPECT_NE(separate.attribute_ids.at("TEXCOORD_1"), separate.attribute_ids.at("TEXCOORD_0"));
+  EXPECT_EQ(shared.bytes.size(), alone.bytes.size());
+  EXPECT_GT(separate.bytes.size(), alone.bytes.size() + 100);
+  expect_faithful_round_trip(with_copy, settings, shared);
+  expect_faithful_round_trip(with_near_copy, settings, separate);
+  const DracoDecoded decoded = decode_draco(shared.bytes.data(), shared.bytes.size());
+  const DracoDecoded reference = decode_draco(separate.bytes.data(), separate.bytes.size());
+  EXPECT_EQ(decoded.attributes_by_id.at(shared.attribute_ids.at("TEXCOORD_1")),
+            reference.attributes_by_id.at(separate.attribute_ids.at("TEXCOORD_0")));
+  // Equal values of another kind (a COLOR_0 with the UVs' numbers, generic bits) are not shared.
+  DracoInput other_kind = mesh;
+  other_kind.attributes.push_back({"COLOR_0", 2, mesh.attributes[1].values});
+  DracoSettings other_bits = settings;
+  other_bits.generic_bits = 10;
+  const DracoOutput kinds = encode_draco(other_kind, other_bits);
+  EXPECT_NE(kinds.attribute_ids.at("COLOR_0"), kinds.attribute_ids.at("TEXCOORD_0"));
+}
+
 // quantised_positions() and coded_skin_weights() predict what a decoder reads back, for the converter's track
 // error control: the same floats as Draco's own decode of every test mesh, at several bit depths.
 TEST(Draco, PredictedPositionsAreTheDecodedOnes) {

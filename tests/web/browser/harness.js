@@ -18,7 +18,10 @@ function snapshot(gltf) {
     const g = o.geometry;
     const morph = {};
     for (const [name, list] of Object.entries(g.morphAttributes)) morph[name] = list.map((a) => a.array);
-    meshes.push({ name: o.name, position: g.attributes.position.array, index: g.index?.array ?? null, morph });
+    // Texture coordinate sets too: the Draco extension may map two of them to one Draco attribute (equal copies).
+    const uvs = {};
+    for (const [name, a] of Object.entries(g.attributes)) if (name.startsWith('uv')) uvs[name] = a.array;
+    meshes.push({ name: o.name, position: g.attributes.position.array, index: g.index?.array ?? null, morph, uvs });
   });
   const tracks = [];
   // Unnamed nodes are named by their uuid, which differs from load to load.
@@ -40,13 +43,17 @@ function sameBits(a, b) {
 // The differences between two snapshots (empty: equal), and what was compared.
 function diff(got, want) {
   const problems = [];
-  let morphFloats = 0, trackFloats = 0, nonzeroMorph = 0;
+  let morphFloats = 0, trackFloats = 0, nonzeroMorph = 0, uvFloats = 0;
   if (got.meshes.length !== want.meshes.length) problems.push(`${got.meshes.length} meshes, expected ${want.meshes.length}`);
   got.meshes.forEach((m, i) => {
     const w = want.meshes[i];
     if (!w) return;
     if (!sameBits(m.position, w.position)) problems.push(`mesh ${i} (${m.name}): base positions differ`);
     if (!sameBits(m.index ?? [], w.index ?? [])) problems.push(`mesh ${i} (${m.name}): indices differ`);
+    for (const name of new Set([...Object.keys(m.uvs), ...Object.keys(w.uvs)])) {
+      uvFloats += m.uvs[name]?.length ?? 0;
+      if (!sameBits(m.uvs[name], w.uvs[name])) problems.push(`mesh ${i} (${m.name}): ${name} differs`);
+    }
     const names = new Set([...Object.keys(m.morph), ...Object.keys(w.morph)]);
     for (const name of names) {
       const a = m.morph[name] ?? [], b = w.morph[name] ?? [];
@@ -69,7 +76,7 @@ function diff(got, want) {
   });
   if (!sameBits(new Float32Array(got.durations), new Float32Array(want.durations))) problems.push('clip durations differ');
   return { problems: problems.slice(0, 20), problemCount: problems.length, meshes: got.meshes.length,
-           morphFloats, nonzeroMorph, tracks: got.tracks.length, trackFloats };
+           morphFloats, nonzeroMorph, tracks: got.tracks.length, trackFloats, uvFloats };
 }
 
 // Renders one frame of the scene (animations advanced by half a second) and reports WebGL errors.

@@ -165,7 +165,7 @@ try {
                  (!hasTracks || r.trackFloats > 0) && r.render.glError === 0 && r.render.shaderErrors.length === 0 &&
                  r.render.litPixels > 0;
       check(ok, `${f.label}: ${r.meshes} meshes, ${r.primitivesDecoded} TDCT primitives (levels ${JSON.stringify(r.levels)}), ` +
-                `${r.morphFloats} morph floats (${r.nonzeroMorph} nonzero), ${r.tracks} tracks (${r.trackFloats} floats) ` +
+                `${r.morphFloats} morph floats (${r.nonzeroMorph} nonzero), ${r.uvFloats} uv floats, ${r.tracks} tracks (${r.trackFloats} floats) ` +
                 `bit-exact vs decompress; frame: glError ${r.render.glError}, ${r.render.litPixels} lit pixels` +
                 (r.problemCount ? `\n     ${r.problems.join('\n     ')}` : ''));
     } catch (e) {
