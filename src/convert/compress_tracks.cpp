@@ -619,18 +619,20 @@ VertexErrors VertexCheck::measure(const std::vector<AnimationTracks>& all, const
 }
 
 // Largest errors (issue 11): a vertex far above the rmse shows as popping, and a few coarse tracks of a bone chain
-// are enough to make one (RobotExpressive's largest error was 10.7 times its rmse, Fox's 6.1). While a primitive
+// are enough to make one (RobotExpressive's largest error is 10.7 times its rmse, Fox's was 6.1). While a primitive
 // without morph targets has a vertex above `cap` at some pose, the tracks of that pose's animation whose exact
 // values would lower that vertex's error the most (at least half as much as the best one) get a cap limit of
 // kFiner times their cap, and every track is refitted (`refit`). Each round mends the worst pose of every
 // animation of every primitive. Lowering every track's error instead (a smaller alpha, as --max-error does) lowers
 // the rmse with the max: Fox at --max-error 0.19 came out at 6.4 times its rmse and 1.3 % larger, against 4.4 times
-// here; on RobotExpressive, whose worst vertices depend on most of its tracks, both give 7.9 times.
+// here. (On RobotExpressive, whose worst vertices depend on most of its tracks, both gave 7.9 times, with half the
+// rmse: the caller gives such a refinement up.)
 // Stops when no vertex is above the cap, when two rounds did not lower the largest error by 1 % (what is left is
-// the bases', or a step the format cannot refine), or after kRounds. Returns the rounds that refitted.
+// the bases', or a step the format cannot refine), once the controlled rmse is below `rmse_floor`, or after
+// kRounds. Returns the rounds that refitted.
 template <class Refit>
 int refine_largest_errors(std::vector<AnimationTracks>& all, Fitted& fitted, VertexCheck& check, double cap,
-                          Refit&& refit) {
+                          double rmse_floor, Refit&& refit) {
   constexpr int kRounds = 24;
   constexpr double kFiner = 0.5;  // 0.4 and 0.25: the same largest errors, more bytes (Fox +24, +84 B)
   std::vector<double> positions;  // one pose of one case
@@ -694,6 +696,7 @@ int refine_largest_errors(std::vector<AnimationTracks>& all, Fitted& fitted, Ver
     stalled = f.errors.max > 0.99 * fitted.errors.max ? stalled + 1 : 0;
     fitted = std::move(f);
     ++rounds;
+    if (fitted.errors.controlled < rmse_floor) break;  // the caller gives it up
   }
   return rounds;
 }
@@ -930,19 +933,33 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& request
                         return controlled_excess(trial(a, m, x));
                       });
     // The largest error within max_error_ratio of the controlled rmse where tracks make it (not with --max-error,
-    // whose cap the searches above meet). The rmse falls below the target with it (RobotExpressive 0.050 -> 0.024 %,
-    // Fox 0.050 -> 0.042 %); searching the stages above again with that cap, for the other tracks to grow back,
-    // gave Fox 84 B (0.2 %) and RobotExpressive nothing, for 1.2 s more of RobotExpressive's 2.2 s.
+    // whose cap the searches above meet). The rmse falls below the target with it (Fox 0.050 -> 0.042 %); searching
+    // the stages above again with that cap, for the other tracks to grow back, gave Fox 84 B (0.2 %) and
+    // RobotExpressive nothing, for 1.2 s more of RobotExpressive's 2.2 s.
     double ratio_cap = 0;
     if (found && max_cap <= 0 && options.max_error_ratio > 0 && fitted.errors.any_unmorphed &&
         fitted.errors.max > options.max_error_ratio * fitted.errors.controlled) {
       ratio_cap = options.max_error_ratio * fitted.errors.controlled;
+      Fitted unrefined = fitted;
+      constexpr double kRmseKept = 0.7;
       report.refine_rounds = refine_largest_errors(
-          all, fitted, *check, ratio_cap,
+          all, fitted, *check, ratio_cap, kRmseKept * unrefined.errors.controlled,
           [&, a = fitted.log2_alpha, m = fitted.log2_morph_alpha, g = fitted.log2_growth] {
             return fit_all(all, grown_caps(options, std::exp2(g)), scene_size, std::exp2(a) * unit,
                            std::isnan(m) ? -1.0 : std::exp2(m) * unit, &options);
           });
+      // Kept only where it mends outliers, so that the rmse stays within 30 % of where the search put it. Where
+      // most tracks make the worst vertices, the refinement lowers every error alike: it is then only a finer
+      // target, with coarse angles left where no vertex shows them. RobotExpressive: its rmse fell to 0.55 of
+      // the search's, and its largest rotation error at gltfpack's vertex rmse went from 1.28 to 3.5 times
+      // gltfpack's (tracks.md); Fox: 0.83, and 0.89 -> 1.23 times.
+      if (!(fitted.errors.controlled >= kRmseKept * unrefined.errors.controlled)) {
+        fitted = std::move(unrefined);
+        for (AnimationTracks& at : all)
+          for (Track& t : at.tracks) t.cap_limit = INFINITY;
+        report.refine_rounds = 0;
+        ratio_cap = 0;
+      }
     }
     // Short of the target: say why, in the target-error mode (growable caps; elsewhere the target is not what the
     // user asked for).

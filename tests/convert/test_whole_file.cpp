@@ -620,7 +620,7 @@ TEST(WholeFile, MaxErrorCapsTheTracksVertices) {
 // rmse (issue 11: popping vertices), by making finer only the tracks that make the worst vertices. Against the same
 // compression without it (max_error_ratio 0): the largest error within the ratio of that rmse, in about as many
 // bytes as the same cap met with every track finer (the --max-error route: 1.7 % smaller here at 0.01 %, the same
-// at 0.05 %; 1.3 % larger on Fox, 0.3 % on RobotExpressive); a warning where the rmse falls below the target.
+// at 0.05 %; 1.3 % larger on Fox), the rmse at 0.7 or more of before; a warning where it falls below the target.
 // The rig shows the sheet at both ends of its 7-node chain: the tip's gathers every joint's error.
 TEST(WholeFile, LargestErrorsStayWithinTheRatioOfTheRmse) {
   const fs::path dir = scratch_dir();
@@ -651,9 +651,48 @@ TEST(WholeFile, LargestErrorsStayWithinTheRatioOfTheRmse) {
     EXPECT_GT(refined.tracks.refine_rounds, 0);
     EXPECT_LE(after.max_percent, cap * 1.01);
     EXPECT_LE(refined.output_bytes, everywhere.output_bytes * 1.02);
+    EXPECT_GE(after.rmse_percent, 0.7 * before.rmse_percent * 0.98);
     bool warned = false;
     for (const std::string& w : refined.warnings) warned |= w.find("largest vertex errors are kept within") != std::string::npos;
     EXPECT_EQ(warned, after.rmse_percent < 0.95 * target);
+  }
+  fs::remove_all(dir);
+}
+
+// The same on the corpus: Fox's worst vertices are outliers that a few tracks make, and get mended (its largest
+// error 0.30 -> 0.18 % at the default target); RobotExpressive's depend on most of its tracks, the refinement
+// would halve its rmse, so it is given up and its tracks are the ones without it.
+TEST(WholeFile, LargestErrorRefinementMendsOutliersOnly) {
+  const fs::path corpus(TDCT_CORPUS_DIR);
+  const fs::path fox = corpus / "Fox" / "Fox.glb", robot = corpus / "RobotExpressive" / "RobotExpressive.glb";
+  if (!fs::exists(fox) || !fs::exists(robot)) {
+    if (std::getenv("CI")) FAIL() << "corpus missing: " << corpus;
+    GTEST_SKIP() << "corpus missing: " << corpus;
+  }
+  const fs::path dir = scratch_dir();
+  for (const fs::path& input : {fox, robot}) {
+    SCOPED_TRACE(input.filename().string());
+    CompressOptions options;
+    options.codec.max_error_ratio = 0;
+    const CompressReport plain = compress_file(input.string(), (dir / "plain.glb").string(), options);
+    const auto before = tdct::compare::compare_files(input.string(), (dir / "plain.glb").string()).animated.overall;
+    const CompressReport report = compress_file(input.string(), (dir / "refined.glb").string(), {});
+    const auto after = tdct::compare::compare_files(input.string(), (dir / "refined.glb").string()).animated.overall;
+    std::printf("%s: rmse / max %.4f / %.4f %% -> %.4f / %.4f %%, %d rounds\n", input.filename().c_str(),
+                before.rmse_percent, before.max_percent, after.rmse_percent, after.max_percent, report.tracks.refine_rounds);
+    if (input == fox) {
+      EXPECT_GT(report.tracks.refine_rounds, 0);
+      EXPECT_LT(after.max_percent, 0.7 * before.max_percent);
+      EXPECT_GE(after.rmse_percent, 0.7 * before.rmse_percent);
+      EXPECT_FALSE(report.tracks.rate_control.empty());  // the default target: a note, no warning
+      for (const std::string& w : report.warnings) EXPECT_EQ(w.find("largest vertex errors"), std::string::npos) << w;
+    } else {
+      // The same track streams (max_error_ratio 0 also lifts the motion codec's cap on its morphed head).
+      EXPECT_EQ(report.tracks.refine_rounds, 0);
+      EXPECT_TRUE(report.tracks.rate_control.empty());
+      EXPECT_EQ(report.tracks.stream_bytes, plain.tracks.stream_bytes);
+      EXPECT_EQ(report.tracks.vertex_max_percent, plain.tracks.vertex_max_percent);
+    }
   }
   fs::remove_all(dir);
 }
