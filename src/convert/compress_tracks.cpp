@@ -622,10 +622,10 @@ VertexErrors VertexCheck::measure(const std::vector<AnimationTracks>& all, const
 // are enough to make one (RobotExpressive's largest error is 10.7 times its rmse, Fox's was 6.1). While a primitive
 // without morph targets has a vertex above `cap` at some pose, the tracks of that pose's animation whose exact
 // values would lower that vertex's error the most (at least half as much as the best one) get a cap limit of
-// kFiner times their cap, and every track is refitted (`refit`). Each round mends the worst pose of every
-// animation of every primitive. Lowering every track's error instead (a smaller alpha, as --max-error does) lowers
-// the rmse with the max: Fox at --max-error 0.19 came out at 6.4 times its rmse and 1.3 % larger, against 4.4 times
-// here. (On RobotExpressive, whose worst vertices depend on most of its tracks, both gave 7.9 times, with half the
+// kFiner times their cap, and every track is refitted and measured (`refit`, at the search's parameters). Each
+// round mends the worst pose of every animation of every primitive. Lowering every track's error instead (a
+// smaller alpha, as --max-error does) lowers the rmse with the max: Fox at --max-error 0.19 came out at 6.4 times
+// its rmse and 1.3 % larger, against 4.4 times here. (On RobotExpressive, whose worst vertices depend on most of its tracks, both gave 7.9 times, with half the
 // rmse: the caller gives such a refinement up.)
 // Stops when no vertex is above the cap, when two rounds did not lower the largest error by 1 % (what is left is
 // the bases', or a step the format cannot refine), once the controlled rmse is below `rmse_floor`, or after
@@ -690,9 +690,6 @@ int refine_largest_errors(std::vector<AnimationTracks>& all, Fitted& fitted, Ver
     }
     if (refined.empty()) break;
     Fitted f = refit();
-    f.errors = check.measure(all, f);
-    f.measured = true;
-    f.log2_alpha = fitted.log2_alpha, f.log2_morph_alpha = fitted.log2_morph_alpha, f.log2_growth = fitted.log2_growth;
     stalled = f.errors.max > 0.99 * fitted.errors.max ? stalled + 1 : 0;
     fitted = std::move(f);
     ++rounds;
@@ -818,7 +815,8 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& request
     double last_controlled_ratio = 0;  // the last trial's controlled rmse / target
     bool only_morph_primitives = false;  // the last trial moved only primitives with morph targets
     // log2_morph_alpha: the alpha of the tracks that move morph-target primitives (NAN: the same as the others').
-    auto trial = [&](double log2_alpha, double log2_morph_alpha, double log2_growth) {
+    // Every track fitted at these search parameters, and measured.
+    auto fit_measured = [&](double log2_alpha, double log2_morph_alpha, double log2_growth) {
       // The tracks that move morph-target primitives, at their own alpha, keep the caps ungrown: their share of
       // the target binds them (RobotExpressive's head), and growing them made it bind the others' growth too.
       Fitted f = fit_all(all, grown_caps(options, std::exp2(log2_growth)), scene_size, std::exp2(log2_alpha) * unit,
@@ -826,6 +824,10 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& request
       f.errors = check->measure(all, f);
       f.measured = true;
       f.log2_alpha = log2_alpha, f.log2_morph_alpha = log2_morph_alpha, f.log2_growth = log2_growth;
+      return f;
+    };
+    auto trial = [&](double log2_alpha, double log2_morph_alpha, double log2_growth) {
+      Fitted f = fit_measured(log2_alpha, log2_morph_alpha, log2_growth);
       const double x = excess(f.errors);
       last_controlled_ratio = f.errors.controlled / target;
       only_morph_primitives = !f.errors.any_unmorphed;
@@ -944,10 +946,7 @@ TrackReport compress_animation_tracks(Document& doc, const TrackOptions& request
       constexpr double kRmseKept = 0.7;
       report.refine_rounds = refine_largest_errors(
           all, fitted, *check, ratio_cap, kRmseKept * unrefined.errors.controlled,
-          [&, a = fitted.log2_alpha, m = fitted.log2_morph_alpha, g = fitted.log2_growth] {
-            return fit_all(all, grown_caps(options, std::exp2(g)), scene_size, std::exp2(a) * unit,
-                           std::isnan(m) ? -1.0 : std::exp2(m) * unit, &options);
-          });
+          [&, a = fitted.log2_alpha, m = fitted.log2_morph_alpha, g = fitted.log2_growth] { return fit_measured(a, m, g); });
       // Kept only where it mends outliers, so that the rmse stays within 30 % of where the search put it. Where
       // most tracks make the worst vertices, the refinement lowers every error alike: it is then only a finer
       // target, with coarse angles left where no vertex shows them. RobotExpressive: its rmse fell to 0.55 of

@@ -132,7 +132,6 @@ std::unique_ptr<draco::Mesh> build_mesh(const DracoInput& input, const DracoSett
           quantization_bits(earlier.gltf_name, settings) == quantization_bits(original.gltf_name, settings) &&
           is_integer_attribute(earlier.gltf_name, settings) == is_integer_attribute(original.gltf_name, settings) &&
           starts_with(earlier.gltf_name, "WEIGHTS_") == starts_with(original.gltf_name, "WEIGHTS_") &&
-          attribute_index.count(earlier.gltf_name) &&
           std::memcmp(earlier.values.data(), original.values.data(), original.values.size() * sizeof(float)) == 0) {
         attribute_index[original.gltf_name] = attribute_index[earlier.gltf_name];
         shared = true;
