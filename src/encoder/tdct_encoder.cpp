@@ -57,6 +57,7 @@ EncoderParams default_preset() {
   p.step_mode = StepMode::TargetRmse;
   p.target_rmse_percent = 0.05;
   p.rounding = 0.4;
+  p.rdo_lambda = 0.12;  // Horse gallop 2.1 %, Cow 1.9 % smaller at equal rmse (0.1 and 0.13: within 0.1 %; 0.2: 1.2 %)
   p.max_error_ratio = 3.8;  // issue 11: the largest error within 4x the rmse on every corpus asset
   return p;
 }
@@ -441,8 +442,249 @@ __attribute__((target("avx2"))) void quantize_values_avx2(const double* c, size_
 }
 #endif
 
-bool quantize(const Spectra& s, const format::Header& h, float step, double rounding, bool predict, Quantized& q,
-              const Overrides* overrides = nullptr) {
+// Rate-distortion optimised quantisation (EncoderParams::rdo_lambda): each coefficient takes the level of the two
+// nearest to x = c / step, |x| rounded half up or one less, that minimises (x - level)^2 + lambda * bits, and each
+// trajectory's last coefficients are dropped while the bits that saves (the coefficient, the zeros' significance
+// flags before it, a shorter end-of-block count) outweigh the error it adds. Bits are -log2 of the probabilities
+// the coefficient syntax (code_band, code_end_of_block) would learn from the dead-zone levels `rows` arrives with,
+// under today's contexts; the levels are those of unpredicted coding (with coefficient prediction the decisions
+// are the same, so that the error measured on one quantisation is the one coded). Trajectories are decided in
+// coding order within fixed chunks of vertices (the contexts across a chunk's first vertex read the dead-zone
+// levels), chunks on threads: the result does not depend on the thread count.
+class RdoQuantizer {
+ public:
+  RdoQuantizer(const Spectra& s, const format::Header& h, double inverse, double lambda, std::vector<int32_t>& rows)
+      : s_(s), h_(h), inverse_(inverse), lambda_(lambda), rows_(rows), width_(size_t(h.vertex_count) * 3) {}
+
+  void run() {
+    initial_eob_ = end_of_blocks(rows_);
+    components_.assign(h_.block_count(), 0);
+    for (uint32_t b = 0; b < h_.block_count(); ++b)
+      for (size_t i = 0; i < width_; ++i) components_[b] = std::max<uint32_t>(components_[b], initial_eob_[b * width_ + i]);
+    count_statistics();
+    std::vector<int32_t> out(rows_.size());
+    std::vector<uint16_t> eob(size_t(h_.block_count()) * width_);
+    const size_t chunks = (width_ + kChunkLanes - 1) / kChunkLanes;
+    parallel_for(size_t(h_.block_count()) * chunks, 1, [&](size_t begin, size_t end) {
+      for (size_t task = begin; task < end; ++task) decide(uint32_t(task / chunks), (task % chunks) * kChunkLanes, out, eob);
+    });
+    rows_.swap(out);
+  }
+
+ private:
+  static constexpr size_t kChunkLanes = 3 * 1024;
+  struct Binary {
+    double count[2] = {0.5, 0.5};  // + half a decision each way: no certain outcome
+    double bits[2] = {1, 1};
+    void add(int b) { count[b] += 1; }
+    void merge(const Binary& o) {
+      count[0] += o.count[0] - 0.5;
+      count[1] += o.count[1] - 0.5;
+    }
+    void finish() {
+      const double total = count[0] + count[1];
+      for (int b = 0; b < 2; ++b) bits[b] = -std::log2(count[b] / total);
+    }
+  };
+  struct UInt {  // Exp-Golomb: adaptive prefix decisions, direct suffix bits
+    Binary prefix[kMaxExpGolombPrefix + 1];
+    void add(uint32_t value) {
+      const int n = prefix_length(value);
+      for (int length = 0; length <= n && length < kMaxExpGolombPrefix; ++length) prefix[length].add(length < n);
+    }
+    void merge(const UInt& o) {
+      for (int i = 0; i <= kMaxExpGolombPrefix; ++i) prefix[i].merge(o.prefix[i]);
+    }
+    void finish() {
+      for (Binary& b : prefix) b.finish();
+    }
+    double bits(uint32_t value) const {
+      const int n = prefix_length(value);
+      double sum = n;
+      for (int length = 0; length <= n && length < kMaxExpGolombPrefix; ++length) sum += prefix[length].bits[length < n];
+      return sum;
+    }
+    static int prefix_length(uint32_t value) {
+      const uint32_t v1 = value + 1u;
+      int n = 0;
+      while ((v1 >> (n + 1)) != 0) ++n;
+      return n;
+    }
+  };
+  // The bits of level m (significance flag included) in one (band class, context), levels 0-2 tabulated.
+  struct LevelCosts {
+    double small_levels[3] = {0, 0, 0};
+    double above_two = 0;  // a level > 2 before its remainder
+    double bits(uint32_t m, const UInt& remainder) const {
+      return m < 3 ? small_levels[m] : above_two + remainder.bits(m - 3);
+    }
+  };
+  static uint32_t small(int32_t q) { return q >= 2 || q <= -2 ? 2u : (q != 0 ? 1u : 0u); }
+  static uint32_t magnitude(int32_t q) { return uint32_t(q < 0 ? -int64_t(q) : q); }
+
+  size_t index(uint32_t b, uint32_t band, size_t i) const { return (size_t(b) * h_.block_length + band) * width_ + i; }
+
+  std::vector<uint16_t> end_of_blocks(const std::vector<int32_t>& rows) const {
+    std::vector<uint16_t> eob(size_t(h_.block_count()) * width_, 0);
+    parallel_for(h_.block_count(), 1, [&](size_t b_begin, size_t b_end) {
+      for (uint32_t b = uint32_t(b_begin); b < b_end; ++b)
+        for (uint32_t band = 0; band < h_.block_frames(b); ++band)
+          for (size_t i = 0; i < width_; ++i)
+            if (rows[index(b, band, i)]) eob[b * width_ + i] = uint16_t(band + 1);
+    });
+    return eob;
+  }
+
+  struct Statistics {
+    Binary significant[8][9], greater_than_1[8][9], greater_than_2[8][9];
+    UInt remainder[8], end_of_block[8];
+  };
+  // The counts of block b's decisions (whole numbers: their sums do not depend on the order they are added in).
+  void count_block(uint32_t b, Statistics& st) const {
+    const uint16_t* e = &initial_eob_[b * width_];
+    for (size_t i = 0; i < width_; ++i) st.end_of_block[i >= 3 ? magnitude_class(e[i - 3]) : 0].add(e[i]);
+    for (uint32_t band = 0; band < h_.block_frames(b); ++band) {
+      const int bc = band_class(band);
+      for (size_t i = 0; i < width_; ++i) {
+        if (e[i] <= band) continue;
+        const int32_t q = rows_[index(b, band, i)];
+        const uint32_t ctx = context(b, band, i, rows_, rows_, 0);
+        if (band + 1 != e[i]) st.significant[bc][ctx].add(q != 0);
+        if (!q) continue;
+        const uint32_t m = magnitude(q);
+        st.greater_than_1[bc][ctx].add(m > 1);
+        if (m > 1) st.greater_than_2[bc][ctx].add(m > 2);
+        if (m > 2) st.remainder[bc].add(m - 3);
+      }
+    }
+  }
+  void count_statistics() {
+    std::vector<Statistics> per_block(h_.block_count());
+    parallel_for(h_.block_count(), 1, [&](size_t b_begin, size_t b_end) {
+      for (size_t b = b_begin; b < b_end; ++b) count_block(uint32_t(b), per_block[b]);
+    });
+    for (const Statistics& st : per_block)
+      for (int c = 0; c < 8; ++c) {
+        for (int x = 0; x < 9; ++x) {
+          significant_[c][x].merge(st.significant[c][x]);
+          greater_than_1_[c][x].merge(st.greater_than_1[c][x]);
+          greater_than_2_[c][x].merge(st.greater_than_2[c][x]);
+        }
+        remainder_[c].merge(st.remainder[c]);
+        eob_[c].merge(st.end_of_block[c]);
+      }
+    for (auto& by_context : significant_)
+      for (Binary& m : by_context) m.finish();
+    for (auto& by_context : greater_than_1_)
+      for (Binary& m : by_context) m.finish();
+    for (auto& by_context : greater_than_2_)
+      for (Binary& m : by_context) m.finish();
+    for (UInt& m : remainder_) m.finish();
+    for (UInt& m : eob_) m.finish();
+    for (int c = 0; c < 8; ++c)
+      for (int x = 0; x < 9; ++x) {
+        LevelCosts& l = level_costs_[c][x];
+        const double nonzero = significant_[c][x].bits[1] + 1;  // + the sign
+        l.small_levels[0] = significant_[c][x].bits[0];
+        l.small_levels[1] = nonzero + greater_than_1_[c][x].bits[0];
+        l.small_levels[2] = nonzero + greater_than_1_[c][x].bits[1] + greater_than_2_[c][x].bits[0];
+        l.above_two = nonzero + greater_than_1_[c][x].bits[1] + greater_than_2_[c][x].bits[1];
+      }
+  }
+
+  // The context of (block b, band, lane i): the previous band's level and the previous vertex's, read from `own`
+  // at or after lane `first` and from `before` earlier.
+  uint32_t context(uint32_t b, uint32_t band, size_t i, const std::vector<int32_t>& own,
+                   const std::vector<int32_t>& before, size_t first) const {
+    const uint32_t previous_band = band ? small(own[index(b, band - 1, i)]) * 3 : 0;
+    const uint32_t previous_vertex = i >= 3 ? small((i - 3 >= first ? own : before)[index(b, band, i - 3)]) : 0;
+    return previous_band + previous_vertex;
+  }
+
+  // Block b, lanes [first, first + kChunkLanes): the levels band by band (the coding order of each lane's
+  // contexts), then each lane's last levels.
+  void decide(uint32_t b, size_t first, std::vector<int32_t>& out, std::vector<uint16_t>& eob) const {
+    // On a coded basis every component up to the largest end of block is coded too (n values each, a cost the
+    // model leaves out): no level past the dead-zone quantiser's last component.
+    const uint32_t n = s_.coded.empty() ? h_.block_frames(b) : components_[b];
+    const size_t last = std::min(width_, first + kChunkLanes);
+    uint16_t* e = &eob[b * width_];
+    for (size_t i = first; i < last; ++i) e[i] = 0;
+    for (uint32_t band = n; band < h_.block_frames(b); ++band)
+      std::fill(out.begin() + long(index(b, band, first)), out.begin() + long(index(b, band, last)), 0);
+    for (uint32_t band = 0; band < n; ++band) {
+      const int bc = band_class(band);
+      const size_t row = index(b, band, 0);
+      const double* c = &s_.coefficients[row];
+      int32_t* o = &out[row];
+      const int32_t* above = band ? &out[row - width_] : nullptr;  // the previous band's levels
+      for (size_t i = first; i < last; ++i) {
+        const double x = c[i] * inverse_, ax = std::fabs(x);
+        // Rounded half up by truncation (std::floor is a libm call on baseline x86-64).
+        uint32_t level = uint32_t(int64_t(std::min(ax + 0.5, double(format::kMaxQuantized))));
+        if (level >= 1) {
+          const uint32_t ctx = (above ? small(above[i]) * 3 : 0) +
+                               (i >= 3 ? small(i - 3 >= first ? o[i - 3] : rows_[row + i - 3]) : 0);
+          const LevelCosts& costs = level_costs_[bc][ctx];
+          const double d_high = ax - double(level), d_low = d_high + 1;
+          const double high = d_high * d_high + lambda_ * costs.bits(level, remainder_[bc]);
+          const double low = d_low * d_low + lambda_ * costs.bits(level - 1, remainder_[bc]);
+          if (low < high) --level;
+        }
+        o[i] = x < 0 ? -int32_t(level) : int32_t(level);
+        if (level) e[i] = uint16_t(band + 1);
+      }
+    }
+    for (size_t i = first; i < last; ++i) trim(b, i, first, out, eob);
+  }
+
+  // Lane i of block b: drops its last level while the bits that saves outweigh the error it adds.
+  void trim(uint32_t b, size_t i, size_t first, std::vector<int32_t>& out, std::vector<uint16_t>& eob) const {
+    uint32_t e = eob[b * width_ + i];
+    const uint32_t eob_context = i >= 3 ? magnitude_class((i - 3 >= first ? eob : initial_eob_)[b * width_ + i - 3]) : 0;
+    while (e > 0) {
+      const uint32_t band = e - 1;
+      const size_t k = index(b, band, i);
+      const uint32_t m = magnitude(out[k]);
+      uint32_t p = band;  // one past the previous nonzero level
+      while (p > 0 && !out[index(b, p - 1, i)]) --p;
+      const int bc = band_class(band);
+      const uint32_t ctx = context(b, band, i, out, rows_, first);
+      // The last level's significance is implied by the end of block: its other bits, and the count's.
+      double saved = level_costs_[bc][ctx].bits(m, remainder_[bc]) - significant_[bc][ctx].bits[1] +
+                     eob_[eob_context].bits(e) - eob_[eob_context].bits(p);
+      for (uint32_t z = p; z < band; ++z) saved += significant_[band_class(z)][context(b, z, i, out, rows_, first)].bits[0];
+      if (p > 0) saved += significant_[band_class(p - 1)][context(b, p - 1, i, out, rows_, first)].bits[1];  // now implied
+      const double ax = std::fabs(s_.coefficients[k] * inverse_);
+      const double added = ax * ax - (ax - double(m)) * (ax - double(m));
+      if (added >= lambda_ * saved) break;
+      out[k] = 0;
+      e = p;
+    }
+    eob[b * width_ + i] = uint16_t(e);
+  }
+
+  const Spectra& s_;
+  const format::Header& h_;
+  const double inverse_, lambda_;
+  std::vector<int32_t>& rows_;
+  const size_t width_;
+  std::vector<uint16_t> initial_eob_;
+  std::vector<uint32_t> components_;  // per block, the dead-zone levels' largest end of block
+  Binary significant_[8][9], greater_than_1_[8][9], greater_than_2_[8][9];
+  UInt remainder_[8], eob_[8];
+  LevelCosts level_costs_[8][9];
+};
+
+// The levels of one rate-distortion optimised quantisation, kept for the next at the same step (a trial measures
+// the values, then codes them with or without coefficient prediction: the same levels).
+struct RdoLevels {
+  float step = -1;
+  std::vector<int32_t> rows;
+};
+
+bool quantize(const Spectra& s, const format::Header& h, float step, double rounding, double rdo_lambda, bool predict, Quantized& q,
+              const Overrides* overrides = nullptr, RdoLevels* rdo_levels = nullptr) {
   const size_t width = size_t(h.vertex_count) * 3;
   q.rows.resize(s.coefficients.size());  // every element is written below
   q.coded = s.coded.empty() ? nullptr : &s.coded;
@@ -454,13 +696,22 @@ bool quantize(const Spectra& s, const format::Header& h, float step, double roun
 #else
   const bool avx2 = false;
 #endif
-  parallel_for(s.coefficients.size(), 1 << 14, [&](size_t begin, size_t end) {
+  const bool rdo = rdo_lambda > 0 && h.block_length > 0;
+  if (rdo && rdo_levels && rdo_levels->step == step) {
+    q.rows = rdo_levels->rows;
+  } else {
+    parallel_for(s.coefficients.size(), 1 << 14, [&](size_t begin, size_t end) {
 #if defined(__x86_64__)
-    if (avx2) return quantize_values_avx2(&s.coefficients[begin], end - begin, inverse, rounding, &q.rows[begin]);
+      if (avx2) return quantize_values_avx2(&s.coefficients[begin], end - begin, inverse, rounding, &q.rows[begin]);
 #endif
-    (void)avx2;
-    quantize_values_portable(&s.coefficients[begin], end - begin, inverse, rounding, &q.rows[begin]);
-  });
+      (void)avx2;
+      quantize_values_portable(&s.coefficients[begin], end - begin, inverse, rounding, &q.rows[begin]);
+    });
+    if (rdo) {
+      RdoQuantizer(s, h, inverse, rdo_lambda, q.rows).run();
+      if (rdo_levels) *rdo_levels = {step, q.rows};
+    }
+  }
   if (overrides)
     for (const auto& [index, value] : *overrides) q.rows[index] = value;
   bool predicted = false;
@@ -1366,6 +1617,12 @@ class CandidateCoder {
     quantized_as_[0].step = -1;  // the positions must be quantised again
   }
   const Overrides& overrides() const { return overrides_; }
+  // Whether the positions are quantised rate-distortion optimised (EncoderParams::rdo_lambda > 0), until switched off.
+  bool rdo() const { return rdo_ && params_.rdo_lambda > 0; }
+  void set_rdo(bool on) {
+    rdo_ = on;
+    quantized_as_[0].step = -1;  // the positions must be quantised again
+  }
   std::vector<uint8_t> build(double step) {
     c_.h.channels[0].step = float(std::max(step, min_step_));
     quantize_channel(0);
@@ -1396,8 +1653,8 @@ class CandidateCoder {
         sizes[0] = StreamBuilder(c_.h, c_.labels16, c_.affine_q).build(written, quantized_, &prefix_).size();
       });
       builds.emplace_back([&] {
-        in_range = quantize(c_.spectra[0], predicted_header, predicted_header.channels[0].step, params_.rounding, true,
-                            predicted[0], overrides_.empty() ? nullptr : &overrides_);
+        in_range = quantize(c_.spectra[0], predicted_header, predicted_header.channels[0].step, params_.rounding, rdo_lambda(0), true,
+                            predicted[0], overrides_.empty() ? nullptr : &overrides_, &rdo_levels_);
         format::Header written;
         if (in_range)
           sizes[1] = StreamBuilder(predicted_header, c_.labels16, c_.affine_q).build(written, predicted, &prefix_).size();
@@ -1413,6 +1670,7 @@ class CandidateCoder {
       }
       first = 1;
     }
+    c_.h.channels[0].step = float(std::max(step, min_step_));  // the positions at `step`, not at a stale one
     for (uint32_t ch = first; ch < c_.h.channel_count; ++ch) {
       c_.h.channels[ch].coefficient_prediction = format::kCoefficientsFromPrevious;
       if (!quantize_channel(ch)) continue;
@@ -1442,8 +1700,8 @@ class CandidateCoder {
   // The values only: the next build() quantises again, with coefficient prediction as the header says.
   const Quantized& quantize_positions(double step) {
     c_.h.channels[0].step = float(std::max(step, min_step_));
-    quantize(c_.spectra[0], c_.h, c_.h.channels[0].step, params_.rounding, false, quantized_[0],
-             overrides_.empty() ? nullptr : &overrides_);
+    quantize(c_.spectra[0], c_.h, c_.h.channels[0].step, params_.rounding, rdo_lambda(0), false, quantized_[0],
+             overrides_.empty() ? nullptr : &overrides_, &rdo_levels_);
     quantized_as_[0] = {c_.h.channels[0].step, uint8_t(format::kCoefficientsUnpredicted),
                         uint8_t(format::kCoefficientsUnpredicted)};
     return quantized_[0];
@@ -1466,13 +1724,21 @@ class CandidateCoder {
     as.requested = channel.coefficient_prediction;
     const bool predict = channel.coefficient_prediction == format::kCoefficientsFromPrevious;
     const Overrides* overrides = ch == 0 && !overrides_.empty() ? &overrides_ : nullptr;
-    if (!quantize(c_.spectra[ch], c_.h, channel.step, params_.rounding, predict, quantized_[ch], overrides)) {
+    RdoLevels* levels = ch == 0 ? &rdo_levels_ : nullptr;
+    if (!quantize(c_.spectra[ch], c_.h, channel.step, params_.rounding, rdo_lambda(ch), predict, quantized_[ch],
+                  overrides, levels)) {
       channel.coefficient_prediction = format::kCoefficientsUnpredicted;
-      quantize(c_.spectra[ch], c_.h, channel.step, params_.rounding, false, quantized_[ch], overrides);
+      quantize(c_.spectra[ch], c_.h, channel.step, params_.rounding, rdo_lambda(ch), false, quantized_[ch], overrides,
+               levels);
     }
     as.result = channel.coefficient_prediction;
     return as.requested == as.result;
   }
+
+  // Rate-distortion optimised quantisation of the positions only (the normals' step is fixed, not searched).
+  double rdo_lambda(uint32_t ch) const { return ch == 0 && rdo_ ? params_.rdo_lambda : 0.0; }
+  bool rdo_ = true;
+  RdoLevels rdo_levels_;  // the positions' last optimised levels
 
   // What quantized_[ch] holds: the step and coefficient prediction asked for, and the one it got.
   struct QuantizedAs {
@@ -1510,6 +1776,19 @@ Overrides refine_outliers(const Candidate& c, const std::vector<int32_t>& rows, 
   std::vector<const float*> bases(h.block_count());
   for (uint32_t b = 0; b < h.block_count(); ++b)
     bases[b] = c.spectra[0].coded.empty() ? dct_bases.of(h.block_frames(b)) : c.spectra[0].coded[b].table.data();
+  // A coded basis is coded up to the last component any value uses (n numbers each): values change only within
+  // the components already in use, so that one vertex does not add a component for all.
+  std::vector<uint32_t> changeable(h.block_count());
+  for (uint32_t b = 0; b < h.block_count(); ++b) {
+    changeable[b] = h.block_frames(b);
+    if (c.spectra[0].coded.empty()) continue;
+    uint32_t used = 0;
+    for (uint32_t k = 0; k < h.block_frames(b); ++k) {
+      const int32_t* row = &rows[(size_t(b) * h.block_length + k) * width];
+      if (std::any_of(row, row + width, [](int32_t x) { return x != 0; })) used = k + 1;
+    }
+    changeable[b] = used;
+  }
   const double goal = 0.9 * limit;
   parallel_for(outliers.size(), 1, [&](size_t o_begin, size_t o_end) {
     std::vector<double> error;  // n x 3: the block's time-domain error of the vertex per frame and axis
@@ -1543,7 +1822,7 @@ Overrides refine_outliers(const Candidate& c, const std::vector<int32_t>& rows, 
           double best_max = worst;
           uint32_t best_k = 0;
           int best_a = -1, best_delta = 0;
-          for (uint32_t k = 0; k < n; ++k)
+          for (uint32_t k = 0; k < changeable[b]; ++k)
             for (int a = 0; a < 3; ++a) {
               const double weight = double(basis[size_t(worst_frame) * n + k]);
               if (weight == 0) continue;
@@ -1596,9 +1875,13 @@ Overrides refine_outliers(const Candidate& c, const std::vector<int32_t>& rows, 
 }
 
 // ---- Rate control -----------------------------------------------------------------------------------------
-// A target error is met from below to within this fraction (the issue asks for 5 %).
-constexpr double kRateTolerance = 0.03;
+// A target error is met from below to within this fraction. The issue asks for 5 % of the whole file's error, of
+// which a motion stream aims at its share (AnimatedMorphCube's: 0.972 of the target; 2 % below that is 0.953).
+constexpr double kRateTolerance = 0.02;
 constexpr int kRateIterations = 16;
+// Where rate control starts the rate-distortion optimised quantiser: at this fraction of the dead-zone quantiser's
+// step (Cow ends at 0.954 of it, Horse gallop at 0.933).
+constexpr double kRdoStartRatio = 0.95;
 // Refinement rounds of the max-error cap at one step (refine_outliers() then a decode each).
 constexpr int kRefineRounds = 3;
 // A target within this factor of the base's error floor is not attempted (it would take the finest step): rate
@@ -1808,6 +2091,7 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     StageTimer timer(times.search);
     c.bound_step = step_for_error(c, setup, params.rounding, target_rms);
     CandidateCoder coder(c, params, min_step);
+    coder.set_rdo(false);  // the samples compare models, all with the dead-zone quantiser (a quarter of the time)
     const format::Header whole = candidate_header(setup, params, c.h.cluster_count, c.h.block_length);
     const std::vector<uint16_t> labels16(c.labels.begin(), c.labels.end());
     const size_t label_bytes = StreamBuilder(whole, labels16, c.affine_q).label_bytes();
@@ -2103,53 +2387,89 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     auto close = [&](const Trial& t) {
       return t.m.rmse >= (1 - kRateTolerance) * aim_rms || (max_cap > 0 && t.m.max_error >= (1 - kRateTolerance) * max_cap);
     };
-    bool have_lo = false, have_hi = false;
-    double log_lo = 0, log_hi = 0, ls = std::log(step), slope = 1.0, previous_ls = 0, previous_error = 0;
-    Trial best_trial, smallest_error;
-    bool at_ceiling = false;
-    for (int it = 0; it < kRateIterations; ++it) {
-      Trial t = evaluate(std::exp(ls));
-      const double error = std::log(std::max(t.m.rmse, 1e-300));
-      if (it > 0 && std::fabs(ls - previous_ls) > 1e-9) slope = std::max(0.2, (error - previous_error) / (ls - previous_ls));
-      previous_ls = ls;
-      previous_error = error;
-      const bool ok = meets(t);
-      if (!have_lo && !have_hi) smallest_error = t;
-      else if (!ok && t.m.rmse < smallest_error.m.rmse) smallest_error = t;
-      if (ok) {
-        if (!have_lo || ls > log_lo) {
-          log_lo = ls;
-          best_trial = std::move(t);
-        }
-        have_lo = true;
-        if (close(best_trial)) break;
-      } else if (!have_hi || ls < log_hi) {
-        log_hi = ls;
-        have_hi = true;
-        rate_state.above_rms = t.m.rmse;
-      }
-      double next;
-      if (have_lo && have_hi) {
-        if (log_hi - log_lo < 0.003) break;
-        next = 0.5 * (log_lo + log_hi);
-      } else {
-        const Trial& last = have_lo ? best_trial : smallest_error;
-        next = ls + (std::log(aim_rms) - std::log(std::max(last.m.rmse, 1e-300))) / slope;
-        if (max_cap > 0 && last.m.max_error > 0)
-          next = std::min(next, ls + (std::log(max_cap) - std::log(last.m.max_error)) / slope);
-        if (have_lo) {
-          if (ls >= log_max - 1e-9) {
-            at_ceiling = true;  // the coarsest step still meets the target
-            break;
+    struct Search {
+      bool have_lo = false, have_hi = false, at_ceiling = false;
+      Trial best_trial, smallest_error;
+      double above_rms = -1;
+    };
+    // The search as a whole, so that it can run again with the dead-zone quantiser (below).
+    auto search = [&](double first_step) {
+      Search r;
+      bool& have_lo = r.have_lo;
+      bool& have_hi = r.have_hi;
+      Trial& best_trial = r.best_trial;
+      Trial& smallest_error = r.smallest_error;
+      bool& at_ceiling = r.at_ceiling;
+      double log_lo = 0, log_hi = 0, ls = std::log(first_step), slope = 1.0, previous_ls = 0, previous_error = 0;
+      for (int it = 0; it < kRateIterations; ++it) {
+        Trial t = evaluate(std::exp(ls));
+        const double error = std::log(std::max(t.m.rmse, 1e-300));
+        // The same error at another step: every coefficient rounds to zero at both (the prediction alone meets
+        // or misses the target), so the next trial goes as far as it may.
+        const bool flat = it > 0 && error == previous_error;
+        if (it > 0 && std::fabs(ls - previous_ls) > 1e-9) slope = std::max(0.2, (error - previous_error) / (ls - previous_ls));
+        previous_ls = ls;
+        previous_error = error;
+        const bool ok = meets(t);
+        if (!have_lo && !have_hi) smallest_error = t;
+        else if (!ok && t.m.rmse < smallest_error.m.rmse) smallest_error = t;
+        if (ok) {
+          if (!have_lo || ls > log_lo) {
+            log_lo = ls;
+            best_trial = std::move(t);
           }
-          next = std::min(log_max, std::clamp(next, ls + 0.003, ls + std::log(4.0)));
-        } else {
-          if (ls <= log_min + 1e-9) break;  // the finest step does not meet it
-          next = std::max(log_min, std::clamp(next, ls - std::log(4.0), ls - 0.003));
+          have_lo = true;
+          if (close(best_trial)) break;
+        } else if (!have_hi || ls < log_hi) {
+          log_hi = ls;
+          have_hi = true;
+          r.above_rms = t.m.rmse;
         }
+        double next;
+        if (have_lo && have_hi) {
+          if (log_hi - log_lo < 0.003) break;
+          next = 0.5 * (log_lo + log_hi);
+        } else {
+          const Trial& last = have_lo ? best_trial : smallest_error;
+          next = flat ? (have_lo ? ls + std::log(4.0) : ls - std::log(4.0))
+                      : ls + (std::log(aim_rms) - std::log(std::max(last.m.rmse, 1e-300))) / slope;
+          if (max_cap > 0 && last.m.max_error > 0)
+            next = std::min(next, ls + (std::log(max_cap) - std::log(last.m.max_error)) / slope);
+          if (have_lo) {
+            if (ls >= log_max - 1e-9) {
+              at_ceiling = true;  // the coarsest step still meets the target
+              break;
+            }
+            next = std::min(log_max, std::clamp(next, ls + 0.003, ls + std::log(4.0)));
+          } else {
+            if (ls <= log_min + 1e-9) break;  // the finest step does not meet it
+            next = std::max(log_min, std::clamp(next, ls - std::log(4.0), ls - 0.003));
+          }
+        }
+        ls = next;
       }
-      ls = next;
+      return r;
+    };
+    // First with the dead-zone quantiser, whose trials cost less; then the rate-distortion optimised one from the
+    // step found (its error at a step is a little larger, so it ends a few percent finer, in a few trials). Its
+    // decisions, made together, can make the error jump between two nearby steps past the tolerance (tiny streams:
+    // a few hundred coefficients); then the dead-zone result stays.
+    const bool rdo = coder.rdo();
+    coder.set_rdo(false);
+    Search found = search(step);
+    if (rdo && found.have_lo && !found.at_ceiling) {
+      coder.set_rdo(true);
+      Search optimised = search(found.best_trial.step * kRdoStartRatio);
+      if (optimised.have_lo && close(optimised.best_trial))
+        found = std::move(optimised);
+      else
+        coder.set_rdo(false);
     }
+    bool have_lo = found.have_lo;
+    Trial& best_trial = found.best_trial;
+    Trial& smallest_error = found.smallest_error;
+    const bool at_ceiling = found.at_ceiling;
+    rate_state.above_rms = found.above_rms;
     Trial& kept = have_lo ? best_trial : smallest_error;
     refined_vertices = kept.refined;
     chosen_step = kept.step;

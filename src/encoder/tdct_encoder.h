@@ -66,6 +66,9 @@ struct EncoderParams {
   // largest error within about 4x the rmse, where a user sees popping vertices.
   double max_error_ratio = 0;
   double rounding = 0.5;              // quantiser rounding offset; < 0.5 is a dead zone
+  // > 0: rate-distortion optimised quantisation of the position residuals, minimising the squared error in steps^2
+  // plus rdo_lambda x the estimated bits (0: the dead-zone quantiser alone).
+  double rdo_lambda = 0;
   double normal_step = 1.0 / 128;     // step of normal / tangent residual coefficients (unit vectors;
                                       // about the precision of gltfpack's 8-bit normal deltas)
   // The header flag kFlagLevelOrder: the caller's vertices are a primitive's base points in level order (levels

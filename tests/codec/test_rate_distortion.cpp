@@ -214,6 +214,42 @@ TEST(RateControl, MaxErrorCapIsMet) {
   }
 }
 
+// Rate-distortion optimised quantisation (EncoderParams::rdo_lambda), measured on the real coder at one step and
+// one model: it gives up error for bits as its cost says, so the squared error in steps^2 plus lambda x the coded
+// bits is below the dead-zone quantiser's, with a smaller stream and a larger error.
+TEST(RateDistortion, OptimisedQuantisationLowersTheLagrangianCost) {
+  for (Kind kind : {Kind::ClothWave, Kind::TwistingBar, Kind::ArticulatedLimbs}) {
+    const auto seq = make(kind, 2000, 60);
+    EncoderParams p = alone(tdct::default_preset(), 16, 0, true);
+    p.step_mode = StepMode::Fixed;
+    p.step_relative = 0.002;
+    p.max_error_ratio = 0;  // no outlier refinement: the quantisers alone
+    const double lambda = p.rdo_lambda;
+    ASSERT_GT(lambda, 0.0);
+    auto cost = [&](double rdo_lambda, double* squared, size_t* bytes) {
+      p.rdo_lambda = rdo_lambda;
+      const auto r = encode(seq, p);
+      std::vector<float> out;
+      EXPECT_EQ(tdct_test::decode_positions(r.stream, r.stream.size(), seq.frame(0), seq.vertex_count, seq.frame_count, out),
+                TDCT_OK);
+      double sum = 0;
+      for (size_t i = 0; i < out.size(); ++i) sum += (double(out[i]) - seq.positions[i]) * (double(out[i]) - seq.positions[i]);
+      const double step = r.stats.position_step;
+      *squared = sum / (step * step);
+      *bytes = r.stream.size();
+      return *squared + lambda * 8.0 * double(r.stream.size());
+    };
+    double squared_plain, squared_rdo;
+    size_t bytes_plain, bytes_rdo;
+    const double plain = cost(0, &squared_plain, &bytes_plain);
+    const double rdo = cost(lambda, &squared_rdo, &bytes_rdo);
+    SCOPED_TRACE(tdct::testgen::kind_name(kind));
+    EXPECT_LT(rdo, plain);
+    EXPECT_LT(bytes_rdo, bytes_plain);
+    EXPECT_GT(squared_rdo, squared_plain);
+  }
+}
+
 // A cap below what the finest step can reach is reported, not silently missed.
 TEST(RateControl, UnreachableMaxErrorIsReported) {
   const auto seq = make(Kind::ClothWave, 400, 12);

@@ -97,8 +97,9 @@ TEST(Compare, DracoReorderedCopyShowsOnlyTheValueError) {
   const ErrorStats& keyframes = r.keyframes.primitives.at(0).stats;
   EXPECT_EQ(sequence.frame_count, keyframes.frames);
   EXPECT_GT(keyframes.rmse, 0.0);
-  EXPECT_NEAR(truth.rmse, keyframes.rmse, 1e-6 * truth.rmse);
-  EXPECT_NEAR(truth.max_error, keyframes.max_error, 1e-6 * truth.max_error);
+  // Within float32 rounding: the file's targets are deltas from the base, which compare adds back.
+  EXPECT_NEAR(truth.rmse, keyframes.rmse, 1e-5 * truth.rmse);
+  EXPECT_NEAR(truth.max_error, keyframes.max_error, 1e-5 * truth.max_error);
   EXPECT_NEAR(truth.diagonal, keyframes.diagonal, 1e-6 * truth.diagonal);
   // The file's animation shows the frames one by one (STEP, one-hot weights): the same numbers.
   const ErrorStats& animated = r.animated.primitives.at(0).stats;
