@@ -51,7 +51,8 @@ exit codes: 0 ok, 1 usage, 2 invalid or unreadable input, 3 unsupported input, 4
 
 const char* kCompressOptionsHelp = R"(options (numbers outside the range given are refused with exit 1):
   --preset paper|default   codec settings: the paper's (K=20, 3-ring fits, 17-bit affine, 8-bit residual
-                           step) or ours (default; robust segmentation, dead-zone quantiser, error target)
+                           step) or ours (default; robust segmentation, rate-distortion optimised quantiser,
+                           error target)
   --target-error PCT       in (0, 100]: mean position rmse over frames, % of the frame-0 bounding-box diagonal
                            (default 0.05); the motion stream, the keyed tracks and the Draco bases share it
   --max-error PCT          in (0, 100]: hard cap on the largest vertex error of morph-target primitives (shown
