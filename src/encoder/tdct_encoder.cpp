@@ -1882,6 +1882,9 @@ constexpr int kRateIterations = 16;
 // Where rate control starts the rate-distortion optimised quantiser: at this fraction of the dead-zone quantiser's
 // step (Cow ends at 0.954 of it, Horse gallop at 0.933).
 constexpr double kRdoStartRatio = 0.95;
+// How much larger than the dead-zone result's its largest error may be (AnimatedMorphSphere: 10 % larger at a 0.3 %
+// smaller file, its animated largest error then 4.2 x the rmse; Cow and Horse gallop: within 0.3 %).
+constexpr double kRdoMaxErrorGrowth = 1.05;
 // Refinement rounds of the max-error cap at one step (refine_outliers() then a decode each).
 constexpr int kRefineRounds = 3;
 // A target within this factor of the base's error floor is not attempted (it would take the finest step): rate
@@ -2453,14 +2456,16 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     // First with the dead-zone quantiser, whose trials cost less; then the rate-distortion optimised one from the
     // step found (its error at a step is a little larger, so it ends a few percent finer, in a few trials). Its
     // decisions, made together, can make the error jump between two nearby steps past the tolerance (tiny streams:
-    // a few hundred coefficients); then the dead-zone result stays.
+    // a few hundred coefficients), and it must not make the largest error noticeably larger (issue 11: at most 4x
+    // the rmse); else the dead-zone result stays.
     const bool rdo = coder.rdo();
     coder.set_rdo(false);
     Search found = search(step);
     if (rdo && found.have_lo && !found.at_ceiling) {
       coder.set_rdo(true);
       Search optimised = search(found.best_trial.step * kRdoStartRatio);
-      if (optimised.have_lo && close(optimised.best_trial))
+      if (optimised.have_lo && close(optimised.best_trial) &&
+          optimised.best_trial.m.max_error <= kRdoMaxErrorGrowth * found.best_trial.m.max_error)
         found = std::move(optimised);
       else
         coder.set_rdo(false);

@@ -250,6 +250,24 @@ TEST(RateDistortion, OptimisedQuantisationLowersTheLagrangianCost) {
   }
 }
 
+// At a target error the optimised quantiser keeps the dead-zone one's largest error (within 5 %, issue 11: the
+// largest error within 4x the rmse); its stream is within 2 % of the dead-zone one's (a few kB streams, where its
+// bit estimates are noisy, can come out a little larger: facial blend shapes 2986 against 2977 B).
+TEST(RateDistortion, OptimisedQuantisationAtATargetKeepsTheLargestError) {
+  for (Kind kind : tdct::testgen::all_kinds()) {
+    const auto seq = make(kind, 2000, 60);
+    EncoderParams p = tdct::default_preset();
+    const auto optimised = encode(seq, p);
+    p.rdo_lambda = 0;
+    const auto plain = encode(seq, p);
+    SCOPED_TRACE(tdct::testgen::kind_name(kind));
+    EXPECT_LE(optimised.stats.max_error_percent, 1.05 * plain.stats.max_error_percent);
+    EXPECT_LE(double(optimised.stream.size()), 1.02 * double(plain.stream.size()));
+    EXPECT_LE(optimised.stats.rmse_percent, p.target_rmse_percent * 1.0001);
+    expect_decodes_as_reported(seq, optimised);
+  }
+}
+
 // A cap below what the finest step can reach is reported, not silently missed.
 TEST(RateControl, UnreachableMaxErrorIsReported) {
   const auto seq = make(Kind::ClothWave, 400, 12);
