@@ -2086,6 +2086,9 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     StageTimer timer(times.search);
     c.bound_step = step_for_error(c, setup, params.rounding, target_rms);
     CandidateCoder coder(c, params, min_step);
+    // The search compares models at the step whose dead-zone error meets the target: with the dead-zone quantiser
+    // (the optimised one's error there is larger, more so where it zeroes more, which would favour such models).
+    coder.set_rdo(false);
     c.bound_size = coder.build(c.bound_step).size();
     return c.bound_size;
   };
@@ -2094,7 +2097,7 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     StageTimer timer(times.search);
     c.bound_step = step_for_error(c, setup, params.rounding, target_rms);
     CandidateCoder coder(c, params, min_step);
-    coder.set_rdo(false);  // the samples compare models, all with the dead-zone quantiser (a quarter of the time)
+    coder.set_rdo(false);  // as whole_size()
     const format::Header whole = candidate_header(setup, params, c.h.cluster_count, c.h.block_length);
     const std::vector<uint16_t> labels16(c.labels.begin(), c.labels.end());
     const size_t label_bytes = StreamBuilder(whole, labels16, c.affine_q).label_bytes();
@@ -2237,6 +2240,7 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
           tasks.emplace_back([&, i] {
             StageTimer timer(times.search);
             CandidateCoder coder(candidates[i], params, min_step);
+            coder.set_rdo(false);  // as whole_size()
             sizes[i] = candidates[i].bound_size = coder.choose_coefficient_prediction(candidates[i].bound_step, sizes[i]);
           });
       parallel_invoke(tasks);
@@ -2303,8 +2307,12 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
     const double prediction_step = params.step_mode == StepMode::TargetBpfv
                                        ? step_for_error(chosen, setup, params.rounding, target_rms)
                                        : step;
-    // The search coded this candidate at its bound step in the same initial state: its size is known.
-    if (!(chosen.coefficient_prediction_chosen && prediction_step == chosen.bound_step))
+    // The search coded this candidate at its bound step in the same initial state: its size is known, and its
+    // choice made, with the dead-zone quantiser. The optimised levels are chosen for again (they code smaller
+    // unpredicted more often: Cow's stream is 3 % larger coded with the prediction the dead-zone levels chose).
+    if (coder.rdo())
+      coder.choose_coefficient_prediction(prediction_step, 0);
+    else if (!(chosen.coefficient_prediction_chosen && prediction_step == chosen.bound_step))
       coder.choose_coefficient_prediction(prediction_step, prediction_step == chosen.bound_step ? chosen.bound_size : 0);
   }
 

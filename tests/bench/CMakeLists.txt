@@ -80,3 +80,12 @@ target_compile_definitions(tdct_bench_entropy PRIVATE TDCT_BENCH_CORPUS_DIR="${C
 # rANS decode differs from the binary one.
 add_test(NAME bench_entropy_quick COMMAND tdct_bench_entropy --quick)
 set_tests_properties(bench_entropy_quick PROPERTIES TIMEOUT 120)
+
+# The residual quantisers at equal rmse (issue 11): the default's rate-distortion optimised quantisation against
+# the dead-zone quantiser alone on every generated kind; writes tests/bench/results/quantiser.md with --out.
+add_executable(tdct_bench_quantiser bench_quantiser.cpp)
+target_link_libraries(tdct_bench_quantiser PRIVATE tdct_encoder tdct_decoder tdct_testgen)
+target_compile_options(tdct_bench_quantiser PRIVATE ${TDCT_WARNINGS})
+# Smoke run (800 V x 30 F): every stream meets its target and decodes as the encoder reported.
+add_test(NAME bench_quantiser_quick COMMAND tdct_bench_quantiser --quick)
+set_tests_properties(bench_quantiser_quick PROPERTIES TIMEOUT 60)
