@@ -89,7 +89,7 @@ int main(int argc, char** argv) {
         ++failures;
       }
     }
-    char ratio[32] = "n/a (one error)";
+    char ratio[48] = "n/a (same error at both)";
     double reference = 0;
     if (std::fabs(std::log(b.rmse) - std::log(a.rmse)) > 1e-9) {
       const double w = (std::log(optimised.rmse) - std::log(a.rmse)) / (std::log(b.rmse) - std::log(a.rmse));
