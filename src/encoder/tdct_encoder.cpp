@@ -57,7 +57,7 @@ EncoderParams default_preset() {
   p.step_mode = StepMode::TargetRmse;
   p.target_rmse_percent = 0.05;
   p.rounding = 0.4;
-  p.rdo_lambda = 0.12;  // Horse gallop 2.1 %, Cow 1.9 % smaller at equal rmse (0.1 and 0.13: within 0.1 %; 0.2: 1.2 %)
+  p.rdo_lambda = 0.12;  // Horse gallop 2.1 %, Cow 1.9 % smaller at equal rmse (0.1, 0.13: within 0.1 %; 0.2: 1 % less)
   p.max_error_ratio = 3.8;  // issue 11: the largest error within 4x the rmse on every corpus asset
   return p;
 }
@@ -448,7 +448,8 @@ __attribute__((target("avx2"))) void quantize_values_avx2(const double* c, size_
 // flags before it, a shorter end-of-block count) outweigh the error it adds. Bits are -log2 of the probabilities
 // the coefficient syntax (code_band, code_end_of_block) would learn from the dead-zone levels `rows` arrives with,
 // under today's contexts; the levels are those of unpredicted coding (with coefficient prediction the decisions
-// are the same, so that the error measured on one quantisation is the one coded). Trajectories are decided in
+// are the same, so that the error measured on one quantisation is the one coded). On a coded basis no level goes
+// past the dead-zone levels' last component (each component costs its basis column). Trajectories are decided in
 // coding order within fixed chunks of vertices (the contexts across a chunk's first vertex read the dead-zone
 // levels), chunks on threads: the result does not depend on the thread count.
 class RdoQuantizer {
