@@ -5,5 +5,5 @@ target_link_libraries(tdct_testgen PUBLIC tdct_common)
 target_compile_options(tdct_testgen PRIVATE ${TDCT_WARNINGS} ${TDCT_FP_FLAGS})
 
 add_executable(tdct-animgen animgen_main.cpp)
-target_link_libraries(tdct-animgen PRIVATE tdct_testgen)
+target_link_libraries(tdct-animgen PRIVATE tdct_testgen tdct_gltf)
 target_compile_options(tdct-animgen PRIVATE ${TDCT_WARNINGS})

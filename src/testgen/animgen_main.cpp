@@ -1,4 +1,5 @@
-// tdct-animgen: writes a generated test animation to a .tdseq file.
+// tdct-animgen: writes a generated test animation to a .tdseq file, or as a morph-target key-frame .glb (the form of
+// the classic corpus files) that any glTF tool can read: the benchmarks compare other tools on it.
 #include <cerrno>
 #include <chrono>
 #include <cstdint>
@@ -7,6 +8,7 @@
 #include <exception>
 #include <string>
 
+#include "gltf/morph_sequence_writer.h"
 #include "testgen/animation_generator.h"
 #include "testgen/sequence_file.h"
 
@@ -16,7 +18,7 @@ using tdct::testgen::GeneratorOptions;
 
 void print_usage(std::FILE* stream) {
   std::fprintf(stream,
-               "Usage: tdct-animgen --kind K --vertices N --frames F --seed S --out FILE.tdseq\n"
+               "Usage: tdct-animgen --kind K --vertices N --frames F --seed S --out FILE.tdseq|FILE.glb\n"
                "\n"
                "Generates a deterministic synthetic mesh animation (30 fps, frame 0 = rest pose).\n"
                "  --kind K       one of:");
@@ -26,7 +28,8 @@ void print_usage(std::FILE* stream) {
                "  --vertices N   approximate vertex count, %u..%u (the result is within 10%%)\n"
                "  --frames F     frame count, 1..%u\n"
                "  --seed S       unsigned 64-bit seed (default 1)\n"
-               "  --out FILE     output file (.tdseq raw sequence format)\n"
+               "  --out FILE     output file: .tdseq (raw sequence format), or .glb (one morph target per frame after the\n"
+               "                 first, shown by a STEP weights animation at 30 fps)\n"
                "  --help         show this text\n",
                tdct::testgen::kMinTargetVertices, tdct::testgen::kMaxTargetVertices, tdct::testgen::kMaxFrames);
 }
@@ -84,7 +87,11 @@ int main(int argc, char** argv) {
     const auto start = std::chrono::steady_clock::now();
     const tdct::MeshSequence sequence = tdct::testgen::generate(options);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    tdct::testgen::write_sequence_file(sequence, out_path);
+    const bool glb = out_path.size() >= 4 && out_path.compare(out_path.size() - 4, 4, ".glb") == 0;
+    if (glb)
+      tdct::gltf::write_morph_sequence(sequence, out_path, 30);
+    else
+      tdct::testgen::write_sequence_file(sequence, out_path);
     std::printf("%s: %s, %u vertices, %u frames, %zu triangles, seed %llu (generated in %.3f s)\n", out_path.c_str(),
                 tdct::testgen::kind_name(options.kind), sequence.vertex_count, sequence.frame_count,
                 sequence.triangles.size() / 3, static_cast<unsigned long long>(options.seed), seconds);

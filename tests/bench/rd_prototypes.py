@@ -137,9 +137,9 @@ def quantise(x, step, rounding):
     return np.sign(x) * np.floor(np.abs(x) / step + rounding)
 
 
-def load_vertex_cache(tool, path, work):
+def load_vertex_cache(tool, path, work, extra=()):
     out = os.path.join(work, "out.glb")
-    report = json.loads(subprocess.run([tool, "compress", path, out, "--no-draco", "--json"], check=True,
+    report = json.loads(subprocess.run([tool, "compress", path, out, "--no-draco", "--json", *extra], check=True,
                                        capture_output=True, text=True).stdout)
     doc = gltf_io.Gltf(out); source = gltf_io.Gltf(path)
     for m, mesh in enumerate(doc.json["meshes"]):

@@ -34,6 +34,7 @@ const isDef = (r) => r.setting === OURS;
 const PAPER = 'gltf-tdct-paper';
 const hasMorph = (asset) => /morph=1/.test(kinds.get(asset) ?? '');
 const hasOther = (asset) => /other=1/.test(kinds.get(asset) ?? '');
+const isCache = (asset) => /cache=1/.test(kinds.get(asset) ?? '');
 const bpfvFile = (r) => r.compare.animated.bpfvFile;
 
 function flags(r) {
@@ -434,10 +435,13 @@ out.push('| asset | ours / gltfpack (raw) | ours / gltfpack (gzip) | -vp points 
 out.push('|---|---:|---:|---:|---:|---|---:|---|');
 const hl = [];
 const gmRaw = [], gmGz = [], gmPaper = [], gmPaperInterp = [];
+const cacheRaw = [], cacheGz = [];  // issue 11's vertex-cache set: the classic corpus and the generated kinds
 for (const asset of assets) {
   const raw = headline(asset, bytes), gzp = headline(asset, gz);
   if (raw.gm !== null) gmRaw.push(raw.gm);
   if (gzp.gm !== null) gmGz.push(gzp.gm);
+  if (isCache(asset) && raw.gm !== null) cacheRaw.push(raw.gm);
+  if (isCache(asset) && gzp.gm !== null) cacheGz.push(gzp.gm);
   const pr = hasMorph(asset) ? paperRatio(asset) : null;
   if (pr?.gm) gmPaper.push(pr.gm);
   if (pr?.gm && pr.bounds < pr.n) gmPaperInterp.push(pr.gm);
@@ -454,6 +458,11 @@ out.push('');
 out.push(`**Headline: ours / gltfpack -cc -af 0 at equal or lower animated rmse = ${gR?.toFixed(3) ?? 'n/a'} raw, ${gG?.toFixed(3) ?? 'n/a'} gzip -9** ` +
   `(geometric mean over ${gmRaw.length} assets); **our rmse / the paper preset's at equal bpfv = ${gP?.toFixed(3) ?? 'n/a'}** ` +
   `(geometric mean over ${gmPaper.length} morph-target assets; ${gPI?.toFixed(3) ?? 'n/a'} over the ${gmPaperInterp.length} whose figure is not only ≤ bounds).`);
+const cacheLine = `vertex caches (asset_kind cache=1: the classic corpus, the generated kinds): ${geomean(cacheRaw)?.toFixed(3) ?? 'n/a'} raw, ` +
+  `${geomean(cacheGz)?.toFixed(3) ?? 'n/a'} gzip -9 (geometric mean over ${cacheGz.length} assets; issue 11's target: at most 0.12)`;
+const restGz = assets.filter((a) => !isCache(a)).map((a) => headline(a, gz).gm).filter((x) => x !== null);
+out.push('');
+out.push(`**${cacheLine}**; the other assets: ${geomean(restGz)?.toFixed(3) ?? 'n/a'} gzip -9 (${restGz.length}).`);
 console.log(out.join('\n'));
 if (readmeTablePath) {
   const t = ['| asset | ours / gltfpack -cc -af 0, raw | gzip -9 | raw, images apart | gzip, images apart | ours / gltfpack -vp 10/12/14, raw | gzip | ours / paper rmse at equal bpfv |',
@@ -469,4 +478,4 @@ if (readmeTablePath) {
   writeFileSync(readmeTablePath, t.join('\n') + '\n');
 }
 if (headlinePath) writeFileSync(headlinePath, ['headline: ours / gltfpack -cc -af 0 at equal or lower animated rmse (geometric mean over -vp 10/12/14); ours / paper preset rmse at equal bpfv_file',
-  ...hl, `  ${wholeLine}`, `  geometric mean over ${gmRaw.length} assets: raw ${gR?.toFixed(3) ?? 'n/a'}, gzip ${gG?.toFixed(3) ?? 'n/a'}; rmse / paper over ${gmPaper.length} assets: ${gP?.toFixed(3) ?? 'n/a'} (${gPI?.toFixed(3) ?? 'n/a'} over the ${gmPaperInterp.length} not only ≤ bounds)`].join('\n') + '\n');
+  ...hl, `  ${wholeLine}`, `  ${cacheLine}`, `  geometric mean over ${gmRaw.length} assets: raw ${gR?.toFixed(3) ?? 'n/a'}, gzip ${gG?.toFixed(3) ?? 'n/a'}; rmse / paper over ${gmPaper.length} assets: ${gP?.toFixed(3) ?? 'n/a'} (${gPI?.toFixed(3) ?? 'n/a'} over the ${gmPaperInterp.length} not only ≤ bounds)`].join('\n') + '\n');

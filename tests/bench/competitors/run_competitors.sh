@@ -21,6 +21,8 @@
 #   EXTRA_PATHS  more .gltf/.glb files, or folders searched for them (*.tdct.glb skipped), measured after the
 #                corpus and gltf_samples/*/*.gltf; an asset whose content (file + external files) was already
 #                measured is listed once
+#   ANIMGEN      (environment) tdct-animgen, for the generated kinds (default: beside GLTF_TDCT, or its build tree)
+#   GENERATED    (environment) the generated kinds measured (default: all six; "" for none)
 #   ONLY="A B"   (environment) measure only the assets with these names, e.g. ONLY="Fox SimpleSkin", while iterating
 # Needs ./install.sh first (node_modules/) and the shared corpus at ../shared/corpus beside the repository.
 set -eu
@@ -77,6 +79,23 @@ for asset in AnimatedMorphCube/glTF/AnimatedMorphCube.gltf AnimatedMorphSphere/g
   add_asset "$corpus/$asset"
 done
 for f in "$repo"/gltf_samples/*/*.gltf; do add_asset "$f"; done
+# The generated kinds (src/testgen), issue 11's vertex-cache set beside the classic corpus: 3000 vertices x 120
+# frames, seed 1, as tdct_bench_quantiser; written by tdct-animgen (ANIMGEN, else beside GLTF_TDCT or in its build
+# tree). GENERATED="" leaves them out.
+animgen=${ANIMGEN:-}
+for a in "$(dirname "$tdct")/tdct-animgen" "$(dirname "$tdct")/../src/testgen/tdct-animgen"; do
+  [ -z "$animgen" ] && [ -x "$a" ] && animgen=$a
+done
+generated=${GENERATED-articulated-limbs cloth-wave rigid-parts twisting-bar facial-blend-shapes piecewise-affine}
+if [ -n "$generated" ] && [ -z "$animgen" ]; then
+  echo "no tdct-animgen beside $tdct (set ANIMGEN): the generated kinds are left out" >&2
+elif [ -n "$generated" ]; then
+  mkdir -p "$work/generated"
+  for k in $generated; do
+    "$animgen" --kind "$k" --vertices 3000 --frames 120 --seed 1 --out "$work/generated/generated-$k.glb" >> "$log"
+    add_asset "$work/generated/generated-$k.glb"
+  done
+fi
 for p in "$@"; do
   if [ -d "$p" ]; then
     find "$p" -type f \( -name '*.gltf' -o -name '*.glb' \) ! -name '*.tdct.glb' | sort > "$work/found.txt"
