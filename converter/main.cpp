@@ -89,6 +89,10 @@ const char* kCompressOptionsHelp = R"(options (numbers outside the range given a
   --keep-static            keep the primitives without morph targets (static or skinned meshes) exactly as
                            they are; by default their base is Draco-coded too (--draco-static: the default,
                            still accepted)
+  --keep-frames            keep every morph target of a vertex cache; by default a target that repeats an
+                           earlier one (a clip baked for two loops, a held pose) within 0.1 x the target error is
+                           merged into it, and one equal to the base is dropped, the weights animation showing
+                           the kept ones (only meshes with 16 or more targets shown one at a time)
   --lod N                  in [1, 16]: N levels of detail by nested simplification (with or without Draco):
                            shown to every loader as MSFT_lod nodes; the stream orders vertices coarse to fine
                            so a level decodes alone (decompress --level picks one)
@@ -221,7 +225,7 @@ const OptionTable kCompressOptions = {
     {"--preset", true},       {"--target-error", true},  {"--target-bpfv", true},      {"--max-error", true},      {"--step", true},
     {"--clusters", true},     {"--affine-bits", true},   {"--block-length", true},     {"--transform", true},     {"--layers", true},
     {"--position-bits", true}, {"--normal-bits", true},  {"--texcoord-bits", true},    {"--weights-bits", true},
-    {"--normal-step", true},  {"--no-draco", false},     {"--draco-static", false}, {"--keep-static", false},    {"--lod", true},
+    {"--normal-step", true},  {"--no-draco", false},     {"--draco-static", false}, {"--keep-static", false}, {"--keep-frames", false},    {"--lod", true},
     {"--lod-ratio", true},    {"--no-tracks", false},    {"--track-rotation", true},   {"--track-translation", true},
     {"--track-scale", true},  {"--track-weights", true}, {"--bake-skin", false},       {"--quiet", false},
     {"--json", false},        {"--root", true},          {"-j", true},                 {"--threads", true}};
@@ -377,6 +381,8 @@ CompressOptions parse_compress_options(const CommandLine& line, OutputMode* mode
       o.draco_static = true;
     } else if (a == "--keep-static") {
       o.draco_static = false;
+    } else if (a == "--keep-frames") {
+      o.merge_repeated_frames = false;
     } else if (a == "--lod") {
       o.lod_levels = uint32_t(integer_value(a, value, 1, 16));
     } else if (a == "--lod-ratio") {
@@ -562,6 +568,8 @@ nlohmann::json report_json(const CompressReport& r, const std::string& input, co
   return {{"input", input}, {"output", output}, {"input_bytes", r.input_bytes}, {"output_bytes", r.output_bytes},
           {"ratio", r.output_bytes ? double(r.input_bytes) / double(r.output_bytes) : 0.0},
           {"primitives", std::move(primitives)}, {"tracks", std::move(tracks)}, {"totals", std::move(totals)},
+          {"repeated_frames", {{"meshes", r.repeated_frames.meshes}, {"merged", r.repeated_frames.merged},
+                               {"dropped", r.repeated_frames.dropped}}},
           {"seconds", seconds}, {"stages", stages_json(r.stages)}, {"peak_memory_bytes", peak_memory_bytes()},
           {"warnings", r.warnings}};
 }
@@ -596,6 +604,10 @@ void print_summary(const CompressReport& r) {
     if (t.skipped_accessors) std::printf("animation tracks: %u sampler accessors left as they are (shared or not a TRS/weights track)\n", t.skipped_accessors);
     if (t.shared_time_accessors) std::printf("animation tracks: %u key-time accessors identical to another of their animation merged into it\n", t.shared_time_accessors);
   }
+  const tdct::gltf::RepeatedFrames& rf = r.repeated_frames;
+  if (rf.merged + rf.dropped)
+    std::printf("repeated frames: %u morph targets merged into an earlier one like them, %u equal to the base dropped "
+                "(%u vertex-cache meshes; --keep-frames keeps them)\n", rf.merged, rf.dropped, rf.meshes);
   std::printf("input %llu B -> output %llu B, ratio %.2f:1", (unsigned long long)r.input_bytes,
               (unsigned long long)r.output_bytes, r.output_bytes ? double(r.input_bytes) / double(r.output_bytes) : 0.0);
   const double vf = totals.vertex_frames;

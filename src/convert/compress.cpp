@@ -547,6 +547,16 @@ CompressReport compress_in_memory(Document& doc, const CompressOptions& requeste
   }
   if (options.bake_skin)
     for (std::string& w : bake_skins(doc).warnings) report.warnings.push_back(std::move(w));
+  // Repeated frames of vertex caches (baked skins included) before anything reads the targets or their weights.
+  if (options.merge_repeated_frames) {
+    double tolerance = 0;  // without an error target, exact repeats only
+    if (options.codec.step_mode == StepMode::TargetRmse) {
+      tolerance = CompressOptions::kRepeatTolerance * options.codec.target_rmse_percent;
+      if (options.codec.max_error_percent > 0)
+        tolerance = std::min(tolerance, CompressOptions::kRepeatTolerance * options.codec.max_error_percent);
+    }
+    report.repeated_frames = merge_repeated_frames(doc, tolerance);
+  }
   const ShownWeights shown = shown_weights(doc);  // before the tracks are rewritten
   auto shown_of = [&](size_t m, size_t p) -> const std::vector<float>* {
     auto it = shown.find({int(m), int(p)});

@@ -1,11 +1,12 @@
 #include "gltf_util.h"
 
+#include <algorithm>
+#include <filesystem>
+#include <set>
+
 #include "gltf/accessor.h"
 #include "gltf/json_number.h"
 #include "tdct_gltf.h"
-
-#include <algorithm>
-#include <filesystem>
 
 namespace tdct::gltf {
 
@@ -17,6 +18,105 @@ const nlohmann::json& array_member(const nlohmann::json& j, const char* key) {
 const nlohmann::json& object_member(const nlohmann::json& j, const char* key) {
   static const nlohmann::json empty = nlohmann::json::object();
   return j.is_object() && j.contains(key) && j[key].is_object() ? j[key] : empty;
+}
+
+namespace {
+
+using nlohmann::json;
+
+// Extensions known to hold no accessor index (materials, textures, lights, visibility, quantisation, Draco's
+// attribute ids, XMP, levels of detail of nodes): renumbering accessors cannot break them.
+bool names_no_accessor(const std::string& name) {
+  static const char* prefixes[] = {"KHR_materials_", "KHR_texture_", "KHR_lights_", "EXT_texture_", "EXT_lights_",
+                                   "KHR_node_visibility", "KHR_mesh_quantization", "KHR_draco_mesh_compression",
+                                   "KHR_xmp", "MSFT_texture_dds", "MSFT_lod"};
+  for (const char* p : prefixes)
+    if (name.rfind(p, 0) == 0) return true;
+  return false;
+}
+
+// Every extension name the document uses: extensionsUsed and the keys of every "extensions" object, wherever it
+// sits (an extension missing from extensionsUsed still counts).
+void collect_extension_names(const json& j, std::set<std::string>& names) {
+  if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      if (it.key() == "extensions" && it.value().is_object())
+        for (auto e = it.value().begin(); e != it.value().end(); ++e) names.insert(e.key());
+      collect_extension_names(it.value(), names);
+    }
+  } else if (j.is_array()) {
+    for (const json& v : j) collect_extension_names(v, names);
+  }
+}
+
+// Applies `f` to every accessor reference of the core spec (the same ones accessor_use_counts counts).
+template <typename F>
+void for_each_accessor_reference(json& root, F&& f) {
+  auto visit = [&](json& v) {
+    if (v.is_number_integer()) f(v);
+  };
+  if (root.contains("meshes") && root["meshes"].is_array())
+    for (json& mesh : root["meshes"]) {
+      if (!mesh.is_object() || !mesh.contains("primitives") || !mesh["primitives"].is_array()) continue;
+      for (json& prim : mesh["primitives"]) {
+        if (!prim.is_object()) continue;
+        if (prim.contains("attributes") && prim["attributes"].is_object())
+          for (auto& a : prim["attributes"].items()) visit(a.value());
+        if (prim.contains("indices")) visit(prim["indices"]);
+        if (prim.contains("targets") && prim["targets"].is_array())
+          for (json& t : prim["targets"])
+            if (t.is_object())
+              for (auto& a : t.items()) visit(a.value());
+      }
+    }
+  if (root.contains("skins") && root["skins"].is_array())
+    for (json& skin : root["skins"])
+      if (skin.is_object() && skin.contains("inverseBindMatrices")) visit(skin["inverseBindMatrices"]);
+  if (root.contains("animations") && root["animations"].is_array())
+    for (json& anim : root["animations"]) {
+      if (!anim.is_object() || !anim.contains("samplers") || !anim["samplers"].is_array()) continue;
+      for (json& s : anim["samplers"]) {
+        if (!s.is_object()) continue;
+        if (s.contains("input")) visit(s["input"]);
+        if (s.contains("output")) visit(s["output"]);
+      }
+    }
+}
+
+}  // namespace
+
+bool extensions_may_name_accessors(const nlohmann::json& root) {
+  std::set<std::string> extensions;
+  collect_extension_names(root, extensions);
+  for (const json& name : array_member(root, "extensionsUsed"))
+    if (name.is_string()) extensions.insert(name.get<std::string>());
+  for (const std::string& name : extensions)
+    if (!names_no_accessor(name)) return true;
+  return false;
+}
+
+uint32_t remove_accessors(nlohmann::json& root, const std::vector<bool>& removed) {
+  if (!root.contains("accessors") || !root["accessors"].is_array()) return 0;
+  json& accessors = root["accessors"];
+  const size_t accessor_count = accessors.size();
+  std::vector<int> new_index(accessor_count, -1);
+  uint32_t count = 0;
+  json kept = json::array();
+  for (size_t i = 0; i < accessor_count; ++i) {
+    if (i < removed.size() && removed[i]) {
+      ++count;
+      continue;
+    }
+    new_index[i] = int(kept.size());
+    kept.push_back(std::move(accessors[i]));
+  }
+  accessors = std::move(kept);
+  if (count == 0) return 0;  // nothing moved out of `accessors` but the kept ones, all put back
+  for_each_accessor_reference(root, [&](json& v) {
+    const int64_t i = v.get<int64_t>();
+    if (i >= 0 && uint64_t(i) < accessor_count) v = uint64_t(new_index[size_t(i)]);
+  });
+  return count;
 }
 
 std::vector<int> accessor_use_counts(const Document& doc) {

@@ -13,6 +13,15 @@ namespace tdct::gltf {
 const nlohmann::json& array_member(const nlohmann::json& j, const char* key);
 const nlohmann::json& object_member(const nlohmann::json& j, const char* key);
 
+// True when the document uses an extension (extensionsUsed, or an "extensions" key anywhere) that is not known to
+// hold no accessor index: renumbering accessors could then break it.
+bool extensions_may_name_accessors(const nlohmann::json& root);
+
+// Takes out the accessors marked in `removed` and renumbers every accessor reference of the core spec (mesh
+// attributes, indices and targets, inverse bind matrices, sampler inputs and outputs; the same ones
+// accessor_use_counts counts) to the others. The removed ones must be referenced nowhere. Returns how many it removed.
+uint32_t remove_accessors(nlohmann::json& root, const std::vector<bool>& removed);
+
 // How many times each accessor is referenced by meshes, skins and animations.
 std::vector<int> accessor_use_counts(const Document& doc);
 

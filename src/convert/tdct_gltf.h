@@ -10,6 +10,7 @@
 
 #include "compress_tracks.h"
 #include "gltf/draco_codec.h"
+#include "repeated_frames.h"
 #include "tdct_encoder.h"
 
 namespace tdct::gltf {
@@ -61,6 +62,10 @@ struct CompressOptions {
   // Called before each primitive is coded (on the calling thread); the CLI draws its progress line from it.
   std::function<void(const CompressProgress&)> progress;
   bool bake_skin = false;  // first turn skinned meshes into morph-target key frames (bake_skin.h)
+  // Merge the repeated frames of vertex caches into the first target like them (repeated_frames.h), within
+  // kRepeatTolerance of the target error (exactly equal ones without an error target); `--keep-frames` turns it off.
+  bool merge_repeated_frames = true;
+  static constexpr double kRepeatTolerance = 0.1;
   TrackOptions tracks;    // keyed animations: sampler inputs and outputs (issue 6)
   // The track caps the caller chose (used as given). The others are taken as the defaults for the default target
   // (0.05 %) and scaled by target / 0.05 in StepMode::TargetRmse, so that the target moves the whole quality.
@@ -120,6 +125,7 @@ struct CompressReport {
   CompressStages stages;
   std::vector<PrimitiveReport> primitives;
   TrackReport tracks;
+  RepeatedFrames repeated_frames;
   std::vector<std::string> warnings;
 };
 

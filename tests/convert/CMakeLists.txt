@@ -65,3 +65,8 @@ gtest_discover_tests(test_stages DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 add_test(NAME convert_cli
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_cli.sh $<TARGET_FILE:gltf-tdct> ${CMAKE_SOURCE_DIR})
 set_tests_properties(convert_cli PROPERTIES TIMEOUT 300)
+
+# Repeated frames of vertex caches (repeated_frames.h): merged, shown the same, left alone where targets may be API.
+add_executable(test_repeated_frames test_repeated_frames.cpp)
+target_link_libraries(test_repeated_frames PRIVATE tdct_convert tdct_compare tdct_testgen GTest::gtest_main)
+gtest_discover_tests(test_repeated_frames DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
