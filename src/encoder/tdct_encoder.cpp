@@ -2404,7 +2404,8 @@ EncodeResult encode(const EncoderInput& input, const EncoderParams& params) {
       Trial best_trial, smallest_error;
       double above_rms = -1;
     };
-    // The search as a whole, so that it can run again with the dead-zone quantiser (below).
+    // The search as a whole: it runs first with the dead-zone quantiser, then with the optimised one from near the
+    // dead-zone result (below).
     auto search = [&](double first_step) {
       Search r;
       bool& have_lo = r.have_lo;
