@@ -283,6 +283,7 @@ RepeatedFrames merge_repeated_frames(Document& doc, double position_tolerance_pe
     try {
       merge_mesh(doc, m, position_tolerance_percent, result, orphans);
     } catch (const Error&) {  // data that cannot be read: the codec reports it, this pass leaves the mesh alone
+    } catch (const nlohmann::json::exception&) {  // JSON of an unexpected shape (the same); read before any change
     }
   }
   // The targets and weights outputs taken out, where nothing else uses them.
