@@ -362,6 +362,7 @@ const partsCell = (r, g) => (r.parts ? partNames.map((k) => {
 }).join(' / ') : '-');
 const wholeRatios = { raw: [], gz: [], rawNoImg: [], gzNoImg: [] };
 const wholeRows = [], partRows = [], wholeCells = new Map();
+const wholeRatioOf = new Map();  // asset -> its four whole-file ratios (raw, gzip, raw and gzip images apart)
 for (const asset of assets) {
   const input = of(asset, 'input')[0], def = of(asset, 'gltf-tdct').find(isDef);
   const g = of(asset, 'gltfpack').find((r) => r.setting === '-cc -af 0');
@@ -378,6 +379,8 @@ for (const asset of assets) {
       return ratio(o, theirs);
     });
   wholeCells.set(asset, cells);
+  wholeRatioOf.set(asset, [[bytes, bytes(g)], [gz, gz(g)], [noImages, noImages(g)], [noImagesGz, noImagesGz(g)]]
+    .map(([size, theirs], i) => (i >= 2 && !sameImages ? null : at(size) ? at(size).bytes / theirs : null)));
   wholeRows.push(`| ${asset} | ${int(input.compare.a.bytes)} | ${int(gz(input))} | ${int(input.parts?.json ?? 0)} | ${int(bytes(def))} | ${int(gz(def))} | ` +
     `${int(def.parts?.json ?? 0)} | ${pct(animated(def).rmsePercent)} | ${int(bytes(g))} | ${int(gz(g))} | ${int(g.parts?.json ?? 0)} | ${pct(e)} | ` +
     `${cells.join(' | ')} |`);
@@ -475,6 +478,14 @@ if (readmeTablePath) {
   const g = (xs) => (xs.length ? `**${geomean(xs).toFixed(3)}** (${xs.length})` : 'n/a');
   t.push(`| **geometric mean** (assets) | ${g(wholeRatios.raw)} | ${g(wholeRatios.gz)} | ${g(wholeRatios.rawNoImg)} | ${g(wholeRatios.gzNoImg)} | ` +
     `**${gR?.toFixed(3) ?? 'n/a'}** (${gmRaw.length}) | **${gG?.toFixed(3) ?? 'n/a'}** (${gmGz.length}) | **${gP?.toFixed(3) ?? 'n/a'}** (${gmPaper.length}) |`);
+  // Issue 11's two sets: the vertex caches (its 0.12 target) and the other assets (morph targets, skins).
+  for (const [label, pick] of [['vertex caches', isCache], ['the other assets', (a) => !isCache(a)]]) {
+    const set = assets.filter(pick);
+    const of = (f) => set.map(f).filter((x) => x !== null && x !== undefined);
+    const whole = (i) => of((a) => wholeRatioOf.get(a)?.[i]);
+    t.push(`| *${label}* | ${g(whole(0))} | ${g(whole(1))} | ${g(whole(2))} | ${g(whole(3))} | ` +
+      `${g(of((a) => headline(a, bytes).gm))} | ${g(of((a) => headline(a, gz).gm))} | ${g(of((a) => (hasMorph(a) ? paperRatio(a)?.gm : null)))} |`);
+  }
   writeFileSync(readmeTablePath, t.join('\n') + '\n');
 }
 if (headlinePath) writeFileSync(headlinePath, ['headline: ours / gltfpack -cc -af 0 at equal or lower animated rmse (geometric mean over -vp 10/12/14); ours / paper preset rmse at equal bpfv_file',
