@@ -62,6 +62,7 @@ TEST(RepeatedFrames, ALoopBakedTwiceKeepsOneLoopAndShowsTheSameFrames) {
   const Document input = build_morph_sequence_document(s, 30);
   Document doc = input;
   doc.json["meshes"][0]["extras"]["targetNames"][20] = "second loop, first frame";
+  doc.json["nodes"][0]["weights"] = std::vector<float>(39, 0.0f);
   const RepeatedFrames r = merge_repeated_frames(doc, 0.0);  // exact repeats
   EXPECT_EQ(r.meshes, 1u);
   EXPECT_EQ(r.merged, 19u);   // the second loop
@@ -72,6 +73,7 @@ TEST(RepeatedFrames, ALoopBakedTwiceKeepsOneLoopAndShowsTheSameFrames) {
   EXPECT_EQ(doc.json["meshes"][0]["extras"]["targetNames"].size(), 19u);
   EXPECT_EQ(doc.json["meshes"][0]["extras"]["targetNames"][0], "f1");
   EXPECT_EQ(doc.json["meshes"][0]["weights"].size(), 19u);
+  EXPECT_EQ(doc.json["nodes"][0]["weights"].size(), 19u);  // node.weights too
   // Key 20 (frame 20 = the clip's frame 1 again) now shows target 0; the last key shows the base.
   const json& sampler = doc.json["animations"][0]["samplers"][0];
   const std::vector<float> weights = read_accessor_floats(doc, int(sampler["output"].get<int64_t>()));
@@ -154,6 +156,19 @@ TEST(RepeatedFrames, TargetsThatMayBeDrivenByIndexStay) {
   {  // no animation drives them
     Document doc = build_morph_sequence_document(s, 30);
     doc.json.erase("animations");
+    EXPECT_EQ(merge_repeated_frames(doc, 0.0).merged, 0u);
+  }
+  {  // the sampler also drives another mesh's node: its weights could not follow
+    Document doc = build_morph_sequence_document(s, 30);
+    doc.json["nodes"].push_back({{"name", "other"}});
+    const size_t other = doc.json["nodes"].size() - 1;
+    doc.json["scenes"][0]["nodes"].push_back(other);
+    doc.json["animations"][0]["channels"].push_back({{"sampler", 0}, {"target", {{"node", other}, {"path", "weights"}}}});
+    EXPECT_EQ(merge_repeated_frames(doc, 0.0).merged, 0u);
+  }
+  {  // CUBICSPLINE keys carry tangents
+    Document doc = build_morph_sequence_document(s, 30);
+    doc.json["animations"][0]["samplers"][0]["interpolation"] = "CUBICSPLINE";
     EXPECT_EQ(merge_repeated_frames(doc, 0.0).merged, 0u);
   }
   {  // an extension that could name accessors
