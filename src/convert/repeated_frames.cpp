@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "common/metrics.h"
 #include "gltf/accessor.h"
 #include "gltf_util.h"
 
@@ -81,20 +82,13 @@ bool zero_target(const MeshTargets& mt, size_t t) {
   return true;
 }
 
-// The primitive's base POSITION bbox diagonal (0 when it cannot be read).
+// The primitive's base POSITION bbox diagonal, as compare normalises by (0 when it cannot be read).
 double base_diagonal(const Document& doc, const json& prim) {
   const int position = index_in(object_member(prim, "attributes").value("POSITION", json()),
                                 array_member(doc.json, "accessors").size());
   if (position < 0) return 0;
   const std::vector<float> x = read_accessor_floats(doc, position);
-  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-  for (size_t i = 0; i + 2 < x.size(); i += 3)
-    for (int c = 0; c < 3; ++c) {
-      lo[c] = std::min(lo[c], double(x[i + size_t(c)]));
-      hi[c] = std::max(hi[c], double(x[i + size_t(c)]));
-    }
-  if (!(lo[0] <= hi[0])) return 0;
-  return std::sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) + (hi[2] - lo[2]) * (hi[2] - lo[2]));
+  return metrics::bbox_diagonal(x.data(), x.size() / 3);
 }
 
 // Weights rows (T per key): each maps to the kept targets by adding the weights of the targets merged into one.

@@ -19,8 +19,8 @@ tests/bench/rd_prototypes.py does):
 Totals (maps + coefficients + basis) are compared with today's maps + coefficients at equal squared error: today's
 curve is swept over the coefficient step (0.8-1.25 x) and read log-linearly at the variant's error.
 
-The stream is written with --no-draco (vertex order = the input's) and --transform dct (the residual rows are DCT
-bands), like rd_prototypes.py.
+The stream is written as rd_prototypes.py writes it: --no-draco (vertex order = the input's), --transform dct (the
+residual rows are DCT bands), --keep-frames (its frames are the input's targets).
 
   usage: tests/bench/map_basis_prototype.py GLTF_TDCT INPUT.glb     (needs python3-numpy; a minute or two on Cow)
 """
@@ -32,7 +32,7 @@ import tempfile
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from rd_prototypes import AdaptiveCost, dct_matrix, entropy_bytes, load_vertex_cache, quantise  # noqa: E402
+from rd_prototypes import block_dct_cost, entropy_bytes, load_vertex_cache  # noqa: E402
 
 ROUNDING = 0.35
 
@@ -42,7 +42,7 @@ def main():
         sys.exit(__doc__)
     tool, path = sys.argv[1], sys.argv[2]
     with tempfile.TemporaryDirectory() as work:
-        h, state, frames, _, parts, quality = load_vertex_cache(tool, path, work, ("--transform", "dct"))
+        h, state, frames, _, parts, quality = load_vertex_cache(tool, path, work)
     V, F, N, K = h["V"], h["F"], h["N"], h["K"]
     T = F - 1; W = 3 * V
     if h["ch"][0]["pred"] != 0 or h["C"] != 1:
@@ -61,17 +61,10 @@ def main():
         return (frames[1:] - prediction).reshape(T, W)
 
     def coefficient_point(residual, s):
-        c = np.zeros_like(residual)
-        for b in range(0, T, N):
-            n = min(N, T - b)
-            c[b:b + n] = dct_matrix(n) @ residual[b:b + n]
-        q = quantise(c, s, ROUNDING)
-        cost = AdaptiveCost()
-        for b in range(0, T, N):
-            cost.block(q[b:b + min(N, T - b)])
-        err = (c - q * s).reshape(T, V, 3)  # orthonormal blocks: the same error per frame as in time
+        size, error = block_dct_cost(residual, s, N, ROUNDING)
+        err = error.reshape(T, V, 3)
         rmse = float(np.sqrt((err ** 2).sum(axis=2).mean(axis=1)).mean())
-        return cost.bytes(), float((err ** 2).sum()), 100 * rmse / diagonal
+        return size, float((err ** 2).sum()), 100 * rmse / diagonal
 
     coefficient_class = np.array([2 if j % 4 == 3 else (0 if j // 4 == j % 4 else 1) for j in range(12)])
     identity = np.zeros(12, dtype=np.int64); identity[[0, 5, 10]] = 1 << h["A"]

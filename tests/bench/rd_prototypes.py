@@ -17,7 +17,8 @@ Sizes are static zero-order entropies (bytes) of the coded integers, one model p
 contexts) unless a row says otherwise. They estimate relative changes: the adaptive coder of the real stream is
 calibrated in the first table (stream parts from `compress --json`).
 
-The stream is written with --no-draco so that its vertex order is the input's and the originals line up with it
+The stream is written with --no-draco so that its vertex order is the input's and the originals line up with it,
+--transform dct so that its rows are DCT bands, and --keep-frames so that its frames are the input's targets
 (the order Draco chooses gives a stream within 1.5 % of this one on Cow).
 
   usage: tests/bench/rd_prototypes.py GLTF_TDCT INPUT.glb     (needs python3-numpy; takes about a minute on Cow)
@@ -137,9 +138,29 @@ def quantise(x, step, rounding):
     return np.sign(x) * np.floor(np.abs(x) / step + rounding)
 
 
-def load_vertex_cache(tool, path, work, extra=()):
+def block_dct_cost(residual, step, N, rounding):
+    """The residual rows (frames x 3V) under the block DCT of N frames, quantised with `step` and `rounding`:
+    today's coefficient syntax's bytes (`AdaptiveCost`) and the coefficient error, rows x 3V (the blocks are
+    orthonormal, so it is the error in time too)."""
+    T = len(residual)
+    c = np.zeros_like(residual)
+    for b in range(0, T, N):
+        n = min(N, T - b)
+        c[b:b + n] = dct_matrix(n) @ residual[b:b + n]
+    q = quantise(c, step, rounding)
+    cost = AdaptiveCost()
+    for b in range(0, T, N):
+        cost.block(q[b:b + min(N, T - b)])
+    return cost.bytes(), c - q * step
+
+
+def load_vertex_cache(tool, path, work):
+    """The default stream of `path` (one POSITION channel; see the module's docstring for the flags), decoded by the
+    reference decoder with its inner state, the input's frames and triangles, the `compress --json` primitive and
+    the stream's stored quality."""
     out = os.path.join(work, "out.glb")
-    report = json.loads(subprocess.run([tool, "compress", path, out, "--no-draco", "--json", *extra], check=True,
+    report = json.loads(subprocess.run([tool, "compress", path, out, "--no-draco", "--transform", "dct",
+                                        "--keep-frames", "--json"], check=True,
                                        capture_output=True, text=True).stdout)
     doc = gltf_io.Gltf(out); source = gltf_io.Gltf(path)
     for m, mesh in enumerate(doc.json["meshes"]):
@@ -201,7 +222,7 @@ def main():
     print("## %s: V = %d, F = %d, K = %d, block %d, step %.4g, affine bits %d\n" %
           (os.path.basename(path), V, F, K, N, step, h["A"] + 2))
     mp = parts["motion_parts"]
-    print("Stream (--no-draco, `compress --json`): %d B = affine maps %d + labels %d + end of block %d + "
+    print("Stream (--no-draco --transform dct, `compress --json`): %d B = affine maps %d + labels %d + end of block %d + "
           "coefficients %d + header %d; rmse %.4g %% (recomputed here: %.4g %%).\n" %
           (parts["motion_bytes"], mp["affine_maps"], mp["labels"], mp["end_of_block"], mp["coefficients"],
            mp["header"], 100 * quality["rmse"] / quality["bboxDiagonal"], 100 * rmse / quality["bboxDiagonal"]))
@@ -303,15 +324,8 @@ def main():
     u, singular, _ = np.linalg.svd(residual, full_matrices=False)
 
     def dct_point(s):
-        c = np.zeros_like(residual)
-        for b in range(0, T, N):
-            n = min(N, T - b)
-            c[b:b + n] = dct_matrix(n) @ residual[b:b + n]
-        qq = quantise(c, s, rounding)
-        cost = AdaptiveCost()
-        for b in range(0, T, N):
-            cost.block(qq[b:b + min(N, T - b)])
-        return cost.bytes(), float(((c - qq * s) ** 2).sum())
+        size, error = block_dct_cost(residual, s, N, rounding)
+        return size, float((error ** 2).sum())
 
     def klt_point(s):
         coarse = np.zeros_like(u); basis_bytes = 0.0; kept = []

@@ -3,7 +3,7 @@
 numbers per cluster and frame) against today's affine maps (12), measured on a vertex cache before anything is
 built (a prototype: none of this is in the format).
 
-The default stream is written with --no-draco --transform dct and decoded by the spec's reference decoder, which
+The default stream is written as rd_prototypes.py writes it (--no-draco --transform dct --keep-frames) and decoded by the spec's reference decoder, which
 gives its labels, quantised affine maps, step and block length. Then, with the same labels:
   - affine: the stream's own maps (the baseline);
   - rigid: per cluster and frame the least-squares rotation and translation (Kabsch), the rotation as its rotation
@@ -18,10 +18,8 @@ error (log-linear interpolation over the step).
 
   usage: tests/bench/rigid_maps_prototype.py GLTF_TDCT INPUT.glb     (needs python3-numpy)
 """
-import json
 import math
 import os
-import subprocess
 import sys
 import tempfile
 
@@ -30,27 +28,6 @@ import numpy as np
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 import rd_prototypes as rd  # noqa: E402
-
-
-def load(tool, path, work):
-    out = os.path.join(work, "out.glb")
-    report = json.loads(subprocess.run([tool, "compress", path, out, "--no-draco", "--transform", "dct", "--json"],
-                                       check=True, capture_output=True, text=True).stdout)
-    doc = rd.gltf_io.Gltf(out); source = rd.gltf_io.Gltf(path)
-    for m, mesh in enumerate(doc.json["meshes"]):
-        for p, prim in enumerate(mesh["primitives"]):
-            ext = prim.get("extensions", {}).get(rd.gltf_io.EXTENSION)
-            if ext is None:
-                continue
-            state = {}
-            h, _ = rd.ref.decode(doc.view_bytes(ext["bufferView"]), None, inspect=state)
-            original = source.json["meshes"][m]["primitives"][p]
-            base = np.array(source.accessor_values(original["attributes"]["POSITION"])).reshape(-1, 3)
-            frames = [base] + [base + np.array(source.accessor_values(original["targets"][t]["POSITION"])).reshape(-1, 3)
-                               for t in ext["frameTargets"]]
-            parts = next(q for q in report["primitives"] if q.get("mesh") == m and q.get("primitive") == p)
-            return h, state, np.stack(frames), parts
-    sys.exit("rigid_maps_prototype: %s has no compressed primitive" % path)
 
 
 def rotation_vector(R):
@@ -90,7 +67,7 @@ def main():
         sys.exit(__doc__)
     tool, path = sys.argv[1], sys.argv[2]
     with tempfile.TemporaryDirectory() as work:
-        h, state, frames, parts = load(tool, path, work)
+        h, state, frames, _, parts, _ = rd.load_vertex_cache(tool, path, work)
     V, F, N, K, A = h["V"], h["F"], h["N"], h["K"], h["A"]
     T = F - 1; W = 3 * V
     if h["ch"][0]["pred"] != 0 or h["C"] != 1:

@@ -7,6 +7,7 @@
 #include <string>
 #include <unistd.h>
 
+#include "common/metrics.h"
 #include "compare.h"
 #include "gltf/accessor.h"
 #include "gltf/document.h"
@@ -117,16 +118,7 @@ TEST(RepeatedFrames, CompressCodesOneLoopAndMeetsTheTarget) {
 TEST(RepeatedFrames, NearRepeatsMergeOnlyWithinTheTolerance) {
   tdct::MeshSequence s = looped(tdct::testgen::Kind::ClothWave, 20, 2);
   // The second loop moved by 1e-3 of the diagonal in x: a repeat within 0.2 %, not within 0.05 %.
-  const double diagonal = [&] {
-    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    for (uint32_t v = 0; v < s.vertex_count; ++v)
-      for (int c = 0; c < 3; ++c) {
-        lo[c] = std::min(lo[c], s.frame(0)[v * 3 + c]);
-        hi[c] = std::max(hi[c], s.frame(0)[v * 3 + c]);
-      }
-    return std::sqrt(double(hi[0] - lo[0]) * (hi[0] - lo[0]) + double(hi[1] - lo[1]) * (hi[1] - lo[1]) +
-                     double(hi[2] - lo[2]) * (hi[2] - lo[2]));
-  }();
+  const double diagonal = tdct::metrics::bbox_diagonal(s.frame(0), s.vertex_count);
   for (uint32_t f = 20; f < 39; ++f)
     for (uint32_t v = 0; v < s.vertex_count; ++v) s.frame(f)[v * 3] += float(1e-3 * diagonal);
   Document loose = build_morph_sequence_document(s, 30), tight = loose;

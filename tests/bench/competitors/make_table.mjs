@@ -371,16 +371,17 @@ for (const asset of assets) {
   const e = animated(g).rmsePercent;
   const at = (size) => oursAt(ours, e, size);
   const sameImages = (input.parts?.images ?? 0) === (g.parts?.images ?? -1) && (def.parts?.images ?? 0) === (g.parts?.images ?? -1);
+  const ratios = [];  // this asset's four ratios, null where there is none
   const cells = [[bytes, bytes(g), 'raw'], [gz, gz(g), 'gz'], [noImages, noImages(g), 'rawNoImg'], [noImagesGz, noImagesGz(g), 'gzNoImg']]
     .map(([size, theirs, key]) => {
+      ratios.push(null);
       if ((key === 'rawNoImg' || key === 'gzNoImg') && !sameImages) return 'images differ';
       const o = at(size);
-      if (o) wholeRatios[key].push(o.bytes / theirs);
+      if (o) wholeRatios[key].push((ratios[ratios.length - 1] = o.bytes / theirs));
       return ratio(o, theirs);
     });
   wholeCells.set(asset, cells);
-  wholeRatioOf.set(asset, [[bytes, bytes(g)], [gz, gz(g)], [noImages, noImages(g)], [noImagesGz, noImagesGz(g)]]
-    .map(([size, theirs], i) => (i >= 2 && !sameImages ? null : at(size) ? at(size).bytes / theirs : null)));
+  wholeRatioOf.set(asset, ratios);
   wholeRows.push(`| ${asset} | ${int(input.compare.a.bytes)} | ${int(gz(input))} | ${int(input.parts?.json ?? 0)} | ${int(bytes(def))} | ${int(gz(def))} | ` +
     `${int(def.parts?.json ?? 0)} | ${pct(animated(def).rmsePercent)} | ${int(bytes(g))} | ${int(gz(g))} | ${int(g.parts?.json ?? 0)} | ${pct(e)} | ` +
     `${cells.join(' | ')} |`);
